@@ -5,9 +5,11 @@ The reference path (:class:`limbsim.mechanics.StaticsSolver` and
 from Python, then a cvxpy re-solve with Clarabel. This module computes the same numbers for
 ``N`` postures at once:
 
-* :class:`FastStatics` runs only the MuJoCo stages statics needs (kinematics, tendons, and the
-  recursive Newton-Euler gravity term) for a whole chunk of postures in one call of
-  :class:`mujoco.batch.Batch` (C threads, no Python per posture, no allocation per posture).
+* :class:`FastStatics` runs MuJoCo's position and velocity stages (``mjSTAGE_VEL``: kinematics,
+  tendons, and the recursive Newton-Euler bias force) for a whole chunk of postures in one call
+  of :class:`mujoco.batch.Batch` (C threads, no Python per posture, no allocation per posture),
+  on the statics-only model of :mod:`limbsim.statics_model` (no actuators, no visual geoms, no
+  path points that change no moment arm; checked equal to the full model when built).
   Gravity is MuJoCo's ``qfrc_bias`` at ``qvel = 0``, which is ``mj_rne(m, d, 0)``: that equals
   ``mj_inverse``'s ``qfrc_inverse`` at ``qvel = qacc = 0`` when the model has no passive forces
   at rest, which the constructor checks against ``mj_inverse`` itself. Moment arms come from
@@ -74,6 +76,7 @@ import numpy as np
 from limbsim.model import ANGLE_TOLERANCE_RAD, LimbModel
 from limbsim.mechanics import BALANCED_BY_DEFAULT, BodyMoment, PointLoad, Statics, joint_rows
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResult, Status
+from limbsim.statics_model import statics_model
 
 import mujoco  # noqa: E402  (already imported by limbsim.model)
 import mujoco.batch  # noqa: E402
@@ -368,6 +371,10 @@ class FastStatics:
         threads: MuJoCo threads across the postures of a chunk (``mujoco.batch``); 1 keeps to
             the calling thread, 0 uses every CPU.
 
+    Attributes:
+        statics_model: the MuJoCo model the batch runs on and how it relates to the loaded one
+            (:class:`~limbsim.statics_model.StaticsModel`: ``reduced``, ``note``).
+
     Raises:
         ValueError: ``chunk_size`` or ``threads`` is not a positive integer (threads: >= 0), or
             the model has forces at rest other than gravity (springs, gravity compensation),
@@ -386,7 +393,10 @@ class FastStatics:
         m = model.mj_model
         self._m = m
         self.chunk_size = int(chunk_size)
-        self._batch = mujoco.batch.Batch(m, nsim=self.chunk_size, nthread=int(threads))
+        self.statics_model = statics_model(model)
+        reduced = self.statics_model.mj_model
+        self._length_offset = self.statics_model.length_offset_m
+        self._batch = mujoco.batch.Batch(reduced, nsim=self.chunk_size, nthread=int(threads))
         self._qpos = self._batch.bind("qpos")
         self._batch.bind("qvel")[:] = 0.0  # statics: at rest, so qfrc_bias is gravity alone
         self._ten_length = self._batch.bind("ten_length")
@@ -397,7 +407,7 @@ class FastStatics:
         self._xanchor = self._batch.bind("xanchor")
         self._xaxis = self._batch.bind("xaxis")
         self._coupling = np.array(model.coupling, dtype=float)
-        self._gather = _sparse_columns(_moment_arm_operator(m, self._coupling))
+        self._gather = _sparse_columns(_moment_arm_operator(reduced, self._coupling))
         self._moves = _descends(m)
         self._dof_joint = np.array([int(np.flatnonzero(m.jnt_dofadr == v)[0])
                                     for v in range(m.nv)])
@@ -483,7 +493,7 @@ class FastStatics:
             ids = None if c == size else np.arange(c)
             self._qpos[:c] = q[start:stop] @ self._coupling.T
             self._batch.forward(ids=ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
-            lengths[start:stop] = self._ten_length[:c]
+            np.add(self._ten_length[:c], self._length_offset, out=lengths[start:stop])
             _apply_columns(self._ten_J[:c], self._gather, arms[start:stop])
             np.matmul(self._qfrc_bias[:c], self._coupling, out=gravity[start:stop])
             if point_items or moment_items:
