@@ -307,6 +307,7 @@ def _accuracy(results, reference, limbsim_method: bool) -> dict:
 
 def statics_alone(model, n: int, rounds: int, probe: _Probe) -> list[dict]:
     import mujoco
+    import mujoco.batch
 
     from limbsim.fast import FastStatics, PointLoadArray
     from limbsim.mechanics import StaticsSolver, downward_load
@@ -343,20 +344,52 @@ def statics_alone(model, n: int, rounds: int, probe: _Probe) -> list[dict]:
     ss = StaticsSolver(model)
     stage("reference loop: StaticsSolver.compute (all of the above, load torque)",
           lambda i: ss.compute(q[i], [downward_load(w[i])]))
+
+    # the stages statics needs, called one by one, on the full and on the statics-only model
+    one = FastStatics(model, chunk_size=1)
+    for label, mm in (("full model", m), ("statics model", one.statics_model.mj_model)):
+        dd = mujoco.MjData(mm)
+
+        def upto_com(i, mm=mm, dd=dd):
+            dd.qpos[:] = qpos[i]
+            mujoco.mj_kinematics(mm, dd)
+            mujoco.mj_comPos(mm, dd)
+
+        def needed(i, mm=mm, dd=dd):
+            upto_com(i)
+            mujoco.mj_tendon(mm, dd)
+            mujoco.mj_rne(mm, dd, 0, dd.qfrc_bias)
+
+        stage(f"stages loop, {label}: mj_kinematics + mj_comPos + mj_tendon + mj_rne", needed)
+        base = out[-1]["us_per_posture"]
+        stage(f"  of which mj_kinematics + mj_comPos ({label})", upto_com)
+        out.append(dict(method=f"  of which mj_tendon + mj_rne ({label}; by difference)",
+                        postures=loop_n, us_per_posture=base - out[-1]["us_per_posture"]))
+    stage("FastStatics.compute_one (one posture per call, load torque)",
+          lambda i: one.compute_one(q[i], [downward_load(w[i])]))
+
     loads = [PointLoadArray.downward(w)]
     for threads in (1, 2):
         capacity = attempts = None
         if threads > 1:
             capacity, attempts = probe.wait()
         fs = FastStatics(model, threads=threads)
+        full = mujoco.batch.Batch(m, nsim=fs.chunk_size, nthread=threads)
+        full.bind("qpos")[:] = qpos[:fs.chunk_size]
+        for name in ("ten_J", "ten_length", "qfrc_bias", "xpos", "xmat", "xanchor", "xaxis"):
+            full.bind(name)  # the outputs FastStatics copies out of every call
         t, _ = best_of(lambda: fs.compute(q, loads), rounds)
         forward, _ = best_of(lambda: fs._batch.forward(stage=mujoco.mjtStage.mjSTAGE_VEL), rounds)
+        forward_full, _ = best_of(lambda: full.forward(stage=mujoco.mjtStage.mjSTAGE_VEL), rounds)
         out.append(dict(method=f"FastStatics.compute, {threads} MuJoCo thread(s)", postures=n,
                         us_per_posture=t / n * 1e6, capacity=capacity, attempts=attempts))
         out.append(dict(method=f"  of which mujoco.batch forward alone ({fs.chunk_size} postures"
                                f" per call, {threads} thread(s))", postures=fs.chunk_size,
                         us_per_posture=forward / fs.chunk_size * 1e6, capacity=capacity,
                         attempts=attempts))
+        out.append(dict(method=f"  the same forward on the full model ({threads} thread(s))",
+                        postures=fs.chunk_size, us_per_posture=forward_full / fs.chunk_size * 1e6,
+                        capacity=capacity, attempts=attempts))
     return out
 
 
@@ -593,7 +626,12 @@ def report(meta: dict, sharing: list[dict], statics: list[dict], e2e: list[dict]
     for r in statics:
         lines.append(f"| {r['method']} | {r['postures']:,} | {_f(r['us_per_posture'], 2)} | "
                      f"{_f(r.get('capacity'), 2)} |")
-    lines += ["", "## End to end: statics + force sharing + activations", "",
+    lines += ["", "FastStatics runs on the statics-only model of `limbsim.statics_model` (no "
+              "actuators, no bone geoms, no via points fixed in one body; checked equal to the "
+              "full model when built). 'stages loop' calls the four stages statics needs from "
+              "Python, one posture at a time; `mujoco.batch` runs the whole position and "
+              "velocity stages (`mjSTAGE_VEL`) in C.",
+              "", "## End to end: statics + force sharing + activations", "",
               "| objective | postures | method | µs / posture | postures / s | × vs SLSQP loop | "
               "MuJoCo µs | set-up µs | force sharing µs | failed | free cores |",
               "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]

@@ -64,6 +64,7 @@ Example::
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import time
@@ -390,8 +391,7 @@ class FastStatics:
         if not (isinstance(threads, (int, np.integer)) and threads >= 0):
             raise ValueError(f"threads must be an integer >= 0 (0: every CPU); got {threads!r}.")
         self.model = model
-        m = model.mj_model
-        self._m = m
+        m = self._m = copy.copy(model.mj_model)
         self.chunk_size = int(chunk_size)
         self.statics_model = statics_model(model)
         reduced = self.statics_model.mj_model
@@ -407,10 +407,17 @@ class FastStatics:
         self._xanchor = self._batch.bind("xanchor")
         self._xaxis = self._batch.bind("xaxis")
         self._coupling = np.array(model.coupling, dtype=float)
-        self._gather = _sparse_columns(_moment_arm_operator(reduced, self._coupling))
+        self._operator = _moment_arm_operator(reduced, self._coupling)  # (nnz, 3 K)
+        self._gather = _sparse_columns(self._operator)
         self._moves = _descends(m)
         self._dof_joint = np.array([int(np.flatnonzero(m.jnt_dofadr == v)[0])
                                     for v in range(m.nv)])
+        d = self._data = mujoco.MjData(reduced)  # compute_one's: qvel stays 0 (at rest)
+        # compute_one's views of its fields (each attribute access would build a new array)
+        self._one = dict(qpos=d.qpos, ten_J=d.ten_J, ten_length=d.ten_length,
+                         qfrc_bias=d.qfrc_bias, xpos=d.xpos, xmat=d.xmat)
+        self._jac = np.zeros((3, m.nv))
+        self._sites: dict[str, tuple[int, np.ndarray]] = {}  # load site -> (body, local pos)
         self._check_gravity()
 
     @property
@@ -512,6 +519,53 @@ class FastStatics:
             gravity_torque_Nm=gravity, load_torque_Nm=load,
             required_torque_Nm=-(gravity + load), load_torque_per_newton_Nm=per_newton,
             load_N=total)
+
+    def compute_one(self, joint_angles_rad: Sequence[float] | np.ndarray,
+                    loads: Iterable[PointLoad | BodyMoment] = ()) -> Statics:
+        """Statics of one posture, equal to ``StaticsSolver.compute(q, loads)``: the same
+        stages as :meth:`compute`, called on one ``MjData`` without the batch's fixed cost.
+
+        Raises:
+            ValueError: bad angles, an unknown site or body.
+            TypeError: a load of another type.
+        """
+        model, full = self.model, self._m
+        q = model.check_joint_angles(joint_angles_rad)
+        m, d, view = self.statics_model.mj_model, self._data, self._one
+        view["qpos"][:] = self._coupling @ q
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_tendon(m, d)
+        mujoco.mj_rne(m, d, 0, view["qfrc_bias"])
+        arms = (view["ten_J"] @ self._operator).reshape(3, -1)
+        gravity = -(view["qfrc_bias"] @ self._coupling)
+        generalised = np.zeros(self._coupling.shape[0])
+        total = 0.0
+        jac = self._jac
+        for item in loads:
+            if isinstance(item, PointLoad):
+                place = self._sites.get(item.site)
+                if place is None:
+                    site = model.site_id(item.site)
+                    place = self._sites[item.site] = (int(full.site_bodyid[site]),
+                                                      full.site_pos[site].copy())
+                body, local = place
+                # the site's world position, as mj_kinematics: xpos + xmat @ site_pos
+                point = view["xpos"][body] + view["xmat"][body].reshape(3, 3) @ local
+                mujoco.mj_jac(m, d, jac, None, point, body)
+                generalised += jac.T @ np.asarray(item.force_N)
+                total += math.hypot(*item.force_N)
+            elif isinstance(item, BodyMoment):
+                mujoco.mj_jacBody(m, d, None, jac, model.body_id(item.body))
+                generalised += jac.T @ np.asarray(item.moment_Nm)
+            else:
+                raise TypeError(f"Loads must be PointLoad or BodyMoment; got {item!r}.")
+        load = generalised @ self._coupling
+        return Statics(
+            joint_names=model.joint_names, muscle_names=model.muscle_names, angles_rad=q,
+            mtu_length_m=view["ten_length"] + self._length_offset, moment_arms_m=arms,
+            gravity_torque_Nm=gravity, load_torque_Nm=load, required_torque_Nm=-(gravity + load),
+            load_torque_per_newton_Nm=load / total if total > 0 else np.zeros(3))
 
     def _loads(self, loads: Iterable[LoadItem], n: int
                ) -> tuple[list[tuple[int, np.ndarray]], list[tuple[int, np.ndarray]]]:
@@ -876,10 +930,14 @@ def _dual_newton_one(at: np.ndarray, tau: np.ndarray, lo: np.ndarray, hi: np.nda
     outcome = _NOT_CONVERGED
     iterations = 0
     previous = math.inf
+    # the state at ν: s = Ãᵀν, x(ν), its free muscles, the residual r and the dual g (None:
+    # not yet computed). An accepted line-search trial hands its own state on, so nothing is
+    # computed twice.
+    s = nu @ at
+    x, free = law.primal(s, lo, hi)
+    r = tau - at @ x
+    g = None
     for sweep in range(NEWTON_MAX_ITERATIONS + 1):
-        s = nu @ at
-        x, free = law.primal(s, lo, hi)
-        r = tau - at @ x
         size = float(np.abs(r).max())
         if size <= tol:
             outcome = _NEWTON
@@ -900,7 +958,7 @@ def _dual_newton_one(at: np.ndarray, tau: np.ndarray, lo: np.ndarray, hi: np.nda
                 outcome = _CERTIFIED
                 break
         previous = size
-        g0 = dual(x, s, nu)
+        g0 = dual(x, s, nu) if g is None else g
         d0 = float(r @ step)
         noise = _DUAL_NOISE_RTOL * (abs(g0) + 1.0)
         low, high, d_low, d_high = 0.0, math.inf, d0, -math.inf
@@ -909,12 +967,14 @@ def _dual_newton_one(at: np.ndarray, tau: np.ndarray, lo: np.ndarray, hi: np.nda
         for _ in range(LINE_SEARCH_MAX_TRIALS):
             cand = nu + t * step
             s2 = cand @ at
-            x2, _ = law.primal(s2, lo, hi)
-            d = float((tau - at @ x2) @ step)
-            g = dual(x2, s2, cand)
-            if g > best_g:
-                best_t, best_g = t, g
-            if abs(d) <= _CURVATURE_ETA * d0 and g >= g0 - noise:
+            x2, free2 = law.primal(s2, lo, hi)
+            r2 = tau - at @ x2
+            d = float(r2 @ step)
+            g2 = dual(x2, s2, cand)
+            if g2 > best_g:
+                best_t, best_g = t, g2
+            if abs(d) <= _CURVATURE_ETA * d0 and g2 >= g0 - noise:
+                nu, s, x, free, r, g = cand, s2, x2, free2, r2, g2
                 break
             if d > 0:
                 low, d_low = t, d
@@ -929,8 +989,11 @@ def _dual_newton_one(at: np.ndarray, tau: np.ndarray, lo: np.ndarray, hi: np.nda
             t = secant if inside else low + 0.5 * width
         else:  # none accepted: the best one, or the full step if φ is flat to round-off
             t = best_t if best_t > 0.0 else 1.0
-        nu = nu + t * step
-    x, _ = law.primal(nu @ at, lo, hi)
+            nu = nu + t * step
+            s = nu @ at
+            x, free = law.primal(s, lo, hi)
+            r = tau - at @ x
+            g = None
     return x, nu, iterations, outcome
 
 
@@ -1062,16 +1125,19 @@ class FastSharing:
         forces = fmax * x
         dual, lower_dual, upper_dual = self._duals(posture.moment_arms[None], forces[None],
                                                    nu[None], x[None], lo[None], hi[None])
+        residual = posture.moment_arms @ forces - posture.torque
+        deficit = np.zeros(len(setup.joint_names))
+        # arrays made here and owned by the result alone: frozen in place, not copied again
+        for owned in (forces, residual, deficit, posture.torque, posture.lower, posture.upper):
+            owned.setflags(write=False)
         return SharingResult(
             muscle_names=setup.muscle_names, joint_names=setup.joint_names, forces_N=forces,
             objective=setup.objective, objective_value=setup.value(forces, posture),
             status=Status.OPTIMAL, message=_CONVERGED_MESSAGE, solver=SOLVER_NAME,
-            iterations=iterations, required_torque_Nm=posture.torque,
-            residual_Nm=posture.moment_arms @ forces - posture.torque, dual_Nm=dual[0],
-            solve_time_s=time.perf_counter() - started,
-            deficit_Nm=np.zeros(len(setup.joint_names)), lower_bound_N=posture.lower,
-            upper_bound_N=posture.upper, lower_bound_dual=lower_dual[0],
-            upper_bound_dual=upper_dual[0])
+            iterations=iterations, required_torque_Nm=posture.torque, residual_Nm=residual,
+            dual_Nm=dual[0], solve_time_s=time.perf_counter() - started, deficit_Nm=deficit,
+            lower_bound_N=posture.lower, upper_bound_N=posture.upper,
+            lower_bound_dual=lower_dual[0], upper_bound_dual=upper_dual[0])
 
     def _reference(self, posture, outcome: int, iterations: int, started: float) -> SharingResult:
         """The reference's answer for a posture Newton did not solve.

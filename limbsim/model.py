@@ -21,6 +21,7 @@ sit at half their joint's angle; :meth:`LimbModel.qpos` sets them, and
 from __future__ import annotations
 
 import enum
+import functools
 import logging
 import math
 import numbers
@@ -267,8 +268,21 @@ class LimbModel:
         return tuple(s for s in ("hand_end", "hand_com", "wrist_centre", "forearm_com",
                                  "elbow_centre", "arm_com") if s in self.site_names)
 
+    @functools.cached_property
+    def _accepted_ranges(self) -> tuple[np.ndarray, np.ndarray]:
+        """(3,) lowest and highest accepted angle of each joint: the range, widened by
+        ANGLE_TOLERANCE_RAD."""
+        lo, hi = self.joint_ranges_rad.T
+        return lo - ANGLE_TOLERANCE_RAD, hi + ANGLE_TOLERANCE_RAD
+
     def check_joint_angles(self, joint_angles_rad: Sequence[float] | np.ndarray) -> np.ndarray:
         """Validate joint angles (3,) rad: finite and inside the joint ranges. Returns a copy."""
+        if (type(joint_angles_rad) is np.ndarray and joint_angles_rad.dtype == np.float64
+                and joint_angles_rad.shape == (3,)):
+            # the common case, in one vectorised test (NaN fails it and gets the message below)
+            lo, hi = self._accepted_ranges
+            if ((joint_angles_rad >= lo) & (joint_angles_rad <= hi)).all():
+                return joint_angles_rad.copy()
         q = _real_array(joint_angles_rad)
         if q is None:
             raise ValueError(f"Joint angles {joint_angles_rad!r} are not real numbers; give "

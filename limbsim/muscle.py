@@ -66,6 +66,7 @@ __all__ = [
     "activation",
     "normalize_activation",
     "hill_state",
+    "HillCurves",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -487,6 +488,47 @@ def hill_state(
         active_force_N=active_force_length(length, lopt, fmax, params=params),
         passive_force_N=passive_force(length, lopt, fmax, params=params),
     )
+
+
+class HillCurves:
+    """The Hill curves of one set of muscle strings, for lengths evaluated many times.
+
+    :func:`hill_state` validates every argument on every call; this validates the parameters
+    once and then evaluates the same expressions (bit for bit) on MTU lengths that come from
+    the model, with the strings that are slack handled as the solvers need: a string whose MTU
+    is not longer than its tendon (fibre length <= 0) cannot pull, so its ``F_CE`` and ``F_PE``
+    are 0 (the curves are evaluated at ``l_opt`` there to stay finite).
+
+    Args:
+        muscles: the K muscle strings.
+        params: shape parameters of the curves.
+    """
+
+    def __init__(self, muscles: MuscleParameters, params: HillParameters = _DEFAULT_HILL
+                 ) -> None:
+        self.muscles = muscles
+        self.params = params
+        self._slack_length = _finite(muscles.tendon_slack_length_m, "tendon_slack_length_m",
+                                     "m")
+        self._lopt = _positive(muscles.optimal_fibre_length_m, "optimal_fibre_length_m", "m")
+        self._fmax = _positive(muscles.fmax_N, "fmax_N", "N")
+        self._passive_rate = params.c_pe / params.pe_max
+        self._passive_scale = math.expm1(params.c_pe)
+
+    def at(self, mtu_length_m: FloatArray
+           ) -> tuple[FloatArray, FloatArray, FloatArray, npt.NDArray[np.bool_]]:
+        """Fibre length [m], F_CE [N], F_PE [N] (..., K) and the slack mask at MTU lengths
+        (..., K) m (finite: from MuJoCo)."""
+        fibre = mtu_length_m - self._slack_length
+        slack = ~(fibre > 0.0)
+        strain = np.where(slack, self._lopt, fibre) / self._lopt - 1.0
+        active = self._fmax * np.exp(-np.square(strain / self.params.c_sh))
+        passive = (self._fmax * np.expm1(self._passive_rate * np.maximum(strain, 0.0))
+                   / self._passive_scale)
+        if slack.any():
+            active = np.where(slack, 0.0, active)
+            passive = np.where(slack, 0.0, passive)
+        return fibre, active, passive, slack
 
 
 def _first(mask: npt.NDArray[np.bool_]) -> tuple[int, ...]:

@@ -68,6 +68,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import math
 import time
 import warnings
@@ -269,6 +270,11 @@ class Status(enum.Enum):
 
 
 def _frozen_array(value: Any) -> np.ndarray:
+    """A read-only float array of ``value``: a copy, unless it is a read-only float array that
+    owns its memory (nothing else can write to it)."""
+    if (type(value) is np.ndarray and value.dtype == np.float64 and not value.flags.writeable
+            and value.flags.owndata):
+        return value
     array = np.array(value, dtype=float)
     array.setflags(write=False)
     return array
@@ -431,6 +437,8 @@ def _finite_array(value: Any, name: str, shape: tuple[int, ...], meaning: str) -
         raise TypeError(f"{name} must be numeric with shape {shape} ({meaning}); got {value!r}.") from None
     if array.shape != shape:
         raise ValueError(f"{name} must have shape {shape} ({meaning}); got shape {array.shape}.")
+    if np.isfinite(array).all():
+        return array
     bad = np.argwhere(~np.isfinite(array))
     if bad.size:
         index = tuple(int(i) for i in bad[0])
@@ -442,6 +450,8 @@ def _finite_array(value: Any, name: str, shape: tuple[int, ...], meaning: str) -
 
 
 def _check_sign(array: np.ndarray, name: str, labels: tuple[str, ...], *, strict: bool, why: str) -> None:
+    if (array > 0).all() if strict else (array >= 0).all():
+        return
     bad = np.flatnonzero(array <= 0) if strict else np.flatnonzero(array < 0)
     if bad.size:
         k = int(bad[0])
@@ -507,7 +517,7 @@ class _Setup:
     def needs_muscle_state(self) -> bool:
         return self.objective is Objective.SUM_ACTIVATION_POWER or self.bounds is Bounds.PHYSIOLOGICAL
 
-    @property
+    @functools.cached_property
     def scale(self) -> float:
         """SI objective value per unit of the scaled objective solved in ``x = F / Fmax``.
 

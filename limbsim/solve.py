@@ -40,8 +40,7 @@ from limbsim.fast import (DEFAULT_CHUNK, FAST_OBJECTIVES, BatchStatics, BodyMome
                           SharingBatch)
 from limbsim.mechanics import BALANCED_BY_DEFAULT, BodyMoment, PointLoad, Statics, StaticsSolver
 from limbsim.model import LimbModel
-from limbsim.muscle import HillParameters, HillState, MuscleParameters, active_force_length, \
-    passive_force
+from limbsim.muscle import HillCurves, HillParameters, HillState
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResult, Status, \
     solve_slsqp
 
@@ -214,6 +213,9 @@ class PostureSolver:
             **self._common, solver=self.solver)
         self.fast_sharing = (FastSharing(self.problem) if self.backend is Backend.FAST
                              and self.objective in FAST_OBJECTIVES else None)
+        self._curves = HillCurves(model.muscles, self.hill_parameters)
+        # solve()'s statics with the fast backend: FastStatics.compute_one, built on first use
+        self._single_statics: FastStatics | None = None
         self._fast_statics: FastStatics | None = None
         self._fast_key: tuple[int, int] | None = None
         # seconds spent by solve() in MuJoCo, set-up (Hill, arrays) and force sharing
@@ -229,7 +231,12 @@ class PostureSolver:
         """
         loads = list(loads)
         tic = time.perf_counter()
-        st = self.statics_solver.compute(joint_angles_rad, loads)
+        if self.backend is Backend.FAST:
+            if self._single_statics is None:
+                self._single_statics = FastStatics(self.model, chunk_size=1)
+            st = self._single_statics.compute_one(joint_angles_rad, loads)
+        else:
+            st = self.statics_solver.compute(joint_angles_rad, loads)
         toc = time.perf_counter()
         self._timings[0] += toc - tic
         hill, slack = self._hill(st)
@@ -241,8 +248,7 @@ class PostureSolver:
                 f"(F01, F02, F03) or min_max_normalized_force here.")
         A = st.moment_arms_m[self._rows]
         tau = st.required_torque_Nm[self._rows]
-        total = float(sum(np.linalg.norm(ld.force_N) for ld in loads
-                          if isinstance(ld, PointLoad)))
+        total = float(sum(math.hypot(*ld.force_N) for ld in loads if isinstance(ld, PointLoad)))
         extra = {}
         if total > 0:
             extra = dict(load_torque_per_newton_Nm=-st.load_torque_per_newton_Nm[self._rows],
@@ -260,10 +266,9 @@ class PostureSolver:
         toc = time.perf_counter()
         self._timings[2] += toc - tic
         activations = np.full(len(st.muscle_names), np.nan)
-        if res.success:
-            live = hill.active_force_N > 0
-            activations[live] = ((res.forces_N[live] - hill.passive_force_N[live])
-                                 / hill.active_force_N[live])
+        if res.success:  # Eq. 13 where F_CE > 0
+            np.divide(res.forces_N - hill.passive_force_N, hill.active_force_N, out=activations,
+                      where=hill.active_force_N > 0)
         self._timings[1] += time.perf_counter() - toc
         return PostureSolution(statics=st, sharing=res, hill=hill, activations=activations,
                                balanced_joints=self.balanced, max_load_N=res.max_load_scale,
@@ -272,8 +277,8 @@ class PostureSolver:
     def _hill(self, st: Statics) -> tuple[HillState, tuple[str, ...]]:
         """Hill state at the posture's lengths; slack strings get zero F_CE and F_PE."""
         mus = self.model.muscles
-        fibre, f_ce, f_pe, slack_mask = _hill_arrays(mus, self.hill_parameters, st.mtu_length_m)
-        slack = tuple(n for n, s in zip(mus.names, slack_mask) if s)
+        fibre, f_ce, f_pe, slack_mask = self._curves.at(st.mtu_length_m)
+        slack = tuple(n for n, s in zip(mus.names, slack_mask) if s) if slack_mask.any() else ()
         return HillState(names=mus.names, fibre_length_m=fibre, active_force_N=f_ce,
                          passive_force_N=f_pe), slack
 
@@ -361,8 +366,7 @@ class PostureSolver:
     def _fast_sharing_stage(self, bs: BatchStatics, t_mujoco: float) -> PostureBatch:
         """Hill state, force sharing and activations of one chunk whose statics are done."""
         tic = time.perf_counter()
-        mus = self.model.muscles
-        fibre, f_ce, f_pe, slack = _hill_arrays(mus, self.hill_parameters, bs.mtu_length_m)
+        fibre, f_ce, f_pe, slack = self._curves.at(bs.mtu_length_m)
         rows = self._rows
         arms = bs.moment_arms_m[:, rows]
         tau = bs.required_torque_Nm[:, rows]
@@ -441,21 +445,6 @@ _SINGLE_PATH_MAX = 2
 # solve_many solves this few postures one by one even when batched: the batch's fixed cost
 # (~1.4 ms: a MuJoCo batch call, ~300 numpy calls per Newton sweep) exceeds two single solves;
 # measured crossover between 2 and 4 postures.
-
-
-def _hill_arrays(muscles: MuscleParameters, params: HillParameters, mtu_length_m: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Fibre length, F_CE, F_PE (..., K) at MTU lengths (..., K), and the slack mask.
-
-    Rigid tendon: fibre = MTU length - tendon slack length. Slack strings (fibre <= 0) get
-    F_CE = F_PE = 0 (they cannot pull), evaluated at a safe length to keep the curves finite.
-    """
-    fibre = mtu_length_m - muscles.tendon_slack_length_m
-    slack = ~(fibre > 0.0)
-    safe = np.where(slack, muscles.optimal_fibre_length_m, fibre)
-    f_ce = active_force_length(safe, muscles.optimal_fibre_length_m, muscles.fmax_N, params=params)
-    f_pe = passive_force(safe, muscles.optimal_fibre_length_m, muscles.fmax_N, params=params)
-    return fibre, np.where(slack, 0.0, f_ce), np.where(slack, 0.0, f_pe), slack
 
 
 def _activations(sharing: SharingBatch, f_ce: np.ndarray, f_pe: np.ndarray) -> np.ndarray:

@@ -110,6 +110,38 @@ def test_fast_statics_equal_statics_solver_over_a_grid(model):
         np.testing.assert_array_equal(a, ra)
 
 
+def test_compute_one_equals_statics_solver_and_the_batch(model):
+    """The single-posture statics of the fast backend: loads at a path-free site (hand_end is
+    not in the statics model), at a COM site, and moments on two segments."""
+    q = grid(model)
+    loads = [downward_load(35.0), PointLoad("hand_com", (2.0, -1.0, 3.0)),
+             BodyMoment("forearm", (0.0, 1.5, -0.3)), BodyMoment("hand", (0.2, -0.4, 0.1))]
+    engine = FastStatics(model, chunk_size=1)
+    reference = StaticsSolver(model)
+    batch = FastStatics(model).compute(q, loads)
+    for i in range(len(q)):
+        got = engine.compute_one(q[i], loads)
+        for other, what in ((reference.compute(q[i], loads), "StaticsSolver"),
+                            (batch.statics(i), "FastStatics.compute")):
+            for name in ("angles_rad", "mtu_length_m", "moment_arms_m", "gravity_torque_Nm",
+                         "load_torque_Nm", "required_torque_Nm", "load_torque_per_newton_Nm"):
+                np.testing.assert_allclose(getattr(got, name), getattr(other, name), rtol=0,
+                                           atol=STATICS_TOL, err_msg=f"{name} vs {what}, {i}")
+    assert engine.compute_one(q[0]).load_torque_per_newton_Nm.tolist() == [0.0, 0.0, 0.0]
+
+
+def test_compute_one_refuses_bad_input(model):
+    engine = FastStatics(model, chunk_size=1)
+    with pytest.raises(ValueError, match=r"Joint angle elbow=3\.5"):
+        engine.compute_one(np.array([0.0, 3.5, 0.0]))
+    with pytest.raises(ValueError, match="not a finite number"):
+        engine.compute_one(np.array([0.0, np.nan, 0.0]))
+    with pytest.raises(ValueError, match="Unknown site 'thumb'"):
+        engine.compute_one([0.0, 1.0, 0.0], [PointLoad("thumb", (0.0, 0.0, -1.0))])
+    with pytest.raises(TypeError, match="PointLoad or BodyMoment"):
+        engine.compute_one([0.0, 1.0, 0.0], [PointLoadArray.downward([1.0])])
+
+
 def test_mj_rne_gravity_equals_mj_inverse(model):
     """mj_inverse defines the gravity torques; the bias force at rest must be the same."""
     m = model.mj_model

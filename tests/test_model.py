@@ -445,3 +445,19 @@ def test_reference_com_needs_the_custom_numeric(tmp_path: Path) -> None:
     load_model(path=path)  # midpoint COMs do not need it
     with pytest.raises(ModelError, match=r"no <numeric name='reference_com_forearm'>.*midpoint"):
         load_model(path=path, centre_of_mass="reference")
+
+
+def test_check_joint_angles_float_arrays_take_the_same_rules():
+    """A float64 (3,) array is checked in one vectorised test; what fails it gets the message."""
+    model = load_model()
+    lo, hi = model.joint_ranges_rad.T
+    q = (lo + hi) / 2
+    out = model.check_joint_angles(q)
+    assert out is not q and np.array_equal(out, q)
+    edge = hi + 0.5 * ANGLE_TOLERANCE_RAD  # inside the tolerance: accepted
+    assert np.array_equal(model.check_joint_angles(edge), edge)
+    for bad, message in ((hi + 2 * ANGLE_TOLERANCE_RAD, "outside its range"),
+                         (np.array([0.0, np.nan, 0.0]), "not a finite number"),
+                         (np.array([0.0, np.inf, 0.0]), "not a finite number")):
+        with pytest.raises(ValueError, match=message):
+            model.check_joint_angles(bad)

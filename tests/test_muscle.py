@@ -333,3 +333,36 @@ def test_activation_rejects_non_finite_force_and_vanishing_active_force() -> Non
 def test_curves_reject_shapes_that_do_not_broadcast() -> None:
     with pytest.raises(ValueError, match=r"Shapes do not broadcast: fibre_length_m \(2, 3\)"):
         muscle.active_force_length(np.ones((2, 3)), np.ones(2), np.ones(2))
+
+
+# --- HillCurves: the unvalidated evaluator the solvers use -----------------------------------
+
+
+def test_hill_curves_equal_the_validated_functions_bit_for_bit() -> None:
+    m = _muscles()
+    params = HillParameters(c_sh=0.5, c_pe=4.0, pe_max=0.7)
+    rng = np.random.default_rng(3)
+    mtu = m.tendon_slack_length_m + m.optimal_fibre_length_m * rng.uniform(0.3, 1.8, (50, 3))
+    fibre, active, passive, slack = muscle.HillCurves(m, params).at(mtu)
+    state = muscle.hill_state(mtu, m, params=params)
+    assert not slack.any()
+    assert np.array_equal(fibre, state.fibre_length_m)
+    assert np.array_equal(active, state.active_force_N)
+    assert np.array_equal(passive, state.passive_force_N)
+    for (i, k), l in np.ndenumerate(fibre):  # and the plain-Python Eqs 10-11 (paper params)
+        lopt, fmax = m.optimal_fibre_length_m[k], m.fmax_N[k]
+        got = muscle.HillCurves(m).at(mtu[i])
+        assert got[1][k] == pytest.approx(_ref_fl(l, lopt, fmax), rel=EXACT_REL)
+        assert got[2][k] == pytest.approx(_ref_fpe(l, lopt, fmax), rel=EXACT_REL, abs=1e-12)
+
+
+def test_hill_curves_give_slack_strings_no_force() -> None:
+    m = _muscles()
+    mtu = m.tendon_slack_length_m + np.array([0.05, 0.0, -0.01])  # B at, C below its tendon
+    fibre, active, passive, slack = muscle.HillCurves(m).at(mtu)
+    assert slack.tolist() == [False, True, True]
+    assert active[1:].tolist() == [0.0, 0.0] and passive[1:].tolist() == [0.0, 0.0]
+    np.testing.assert_allclose(fibre, [0.05, 0.0, -0.01], rtol=0, atol=1e-15)
+    assert active[0] == pytest.approx(_ref_fl(0.05, 0.1, 500.0), rel=EXACT_REL)
+    with pytest.raises(ValueError, match="fibre length"):  # the validated path refuses them
+        muscle.hill_state(mtu, m)
