@@ -58,9 +58,6 @@ def _add_posture_args(p: argparse.ArgumentParser, *, load: bool = True) -> None:
                    help="muscle routing (default anatomical)")
     p.add_argument("--com", default="midpoint", choices=["midpoint", "reference"],
                    help="segment centres of mass: mid-way (the paper) or the reference model's")
-    p.add_argument("--balance", nargs="+", default=None, metavar="JOINT",
-                   help="joints the muscles must balance (default elbow wrist; the frame holds "
-                        "the shoulder)")
     if load:
         p.add_argument("--load", type=float, default=30.0, metavar="NEWTONS",
                        help="external load magnitude in N (default 30)")
@@ -305,6 +302,9 @@ def build_parser() -> argparse.ArgumentParser:
                               "(sum (F/Fmax)^2), sum_activation_power, min_max_normalized_force",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     _add_posture_args(p)
+    p.add_argument("--balance", nargs="+", default=None, metavar="JOINT",
+                   help="joints the muscles must balance (default elbow wrist; the frame holds "
+                        "the shoulder)")
     p.add_argument("--objective", default="F02", help="objective name or alias (default F02)")
     p.add_argument("--bounds", default="paper", choices=["paper", "physiological"],
                    help="force bounds: 0..Fmax (paper) or activation in [0, 1] (physiological)")

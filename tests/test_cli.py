@@ -392,3 +392,13 @@ def test_segment_angles_out_of_range_name_the_converted_joint_angles(capsys) -> 
     assert main(["solve", "--angles", "0", "90", "0", "--segment-angles"]) == EXIT_BAD_INPUT
     err = capsys.readouterr().err
     assert "wrist -90.0 deg" in err and "[-70.0, 80.0] deg" in err
+
+
+def test_statics_prints_every_joint_and_takes_no_balance_option(capsys) -> None:
+    """The statics hold for every joint; which ones the muscles balance is solve's option."""
+    code, out, _ = _run(capsys, "statics", "--json")
+    assert code == EXIT_OK
+    assert '"shoulder"' in out and '"elbow"' in out and '"wrist"' in out
+    code, _, err = _run(capsys, "statics", "--balance", "elbow")
+    assert code == EXIT_BAD_INPUT
+    assert "unrecognized arguments: --balance" in err
