@@ -184,8 +184,8 @@ def _rows_of_vectors(value: Any, name: str, what: str) -> np.ndarray:
     if v.ndim != 2 or v.shape[1] != 3:
         raise ValueError(f"{what} of {name} needs shape (N, 3), one world-frame vector per "
                          f"posture; got shape {v.shape}.")
-    bad = np.argwhere(~np.isfinite(v))
-    if bad.size:
+    bad = None if np.isfinite(v).all() else np.argwhere(~np.isfinite(v))
+    if bad is not None:
         raise ValueError(f"{what} of {name} is not finite at posture {int(bad[0, 0])}: "
                          f"{v[bad[0, 0]].tolist()}; give numbers in SI units.")
     v.setflags(write=False)

@@ -543,10 +543,7 @@ def _stack(solutions: Sequence[PostureSolution], solver: PostureSolver, load_N: 
     k, j = model.n_muscles, len(solver.balanced)
 
     def rows(get, shape) -> np.ndarray:
-        out = np.empty((n, *shape))
-        for i, sol in enumerate(solutions):
-            out[i] = get(sol)
-        return out
+        return np.array([get(sol) for sol in solutions], dtype=float).reshape(n, *shape)
 
     statics = BatchStatics(
         joint_names=model.joint_names, muscle_names=model.muscle_names,
