@@ -522,8 +522,10 @@ class FastStatics:
 
     def compute_one(self, joint_angles_rad: Sequence[float] | np.ndarray,
                     loads: Iterable[PointLoad | BodyMoment] = ()) -> Statics:
-        """Statics of one posture, equal to ``StaticsSolver.compute(q, loads)``: the same
-        stages as :meth:`compute`, called on one ``MjData`` without the batch's fixed cost.
+        """Statics of one posture, equal to ``StaticsSolver.compute(q, loads)`` and to a row of
+        :meth:`compute`: on the same statics model, only the stages statics reads
+        (``mj_kinematics``, ``mj_comPos``, ``mj_tendon``, ``mj_rne`` at rest) on one ``MjData``,
+        without the batch's fixed cost; load torques from ``mj_jac`` at the load point.
 
         Raises:
             ValueError: bad angles, an unknown site or body.
@@ -1127,9 +1129,6 @@ class FastSharing:
                                                    nu[None], x[None], lo[None], hi[None])
         residual = posture.moment_arms @ forces - posture.torque
         deficit = np.zeros(len(setup.joint_names))
-        # arrays made here and owned by the result alone: frozen in place, not copied again
-        for owned in (forces, residual, deficit, posture.torque, posture.lower, posture.upper):
-            owned.setflags(write=False)
         return SharingResult(
             muscle_names=setup.muscle_names, joint_names=setup.joint_names, forces_N=forces,
             objective=setup.objective, objective_value=setup.value(forces, posture),

@@ -220,10 +220,11 @@ class LimbModel:
         joint_names: ``("shoulder", "elbow", "wrist")``.
         muscle_names: one name per muscle string, tendon and actuator alike.
         site_names: every site of the model (load points, joint centres, via points).
-        joint_ranges_rad: (3, 2) lower and upper limit of each joint.
+        joint_ranges_rad: (3, 2) lower and upper limit of each joint (read-only, from the MJCF).
         muscles: Fmax (from the MJCF actuators), optimal fibre length, tendon slack length,
             pennation and PCSA of every string.
-        coupling: (nv, 3) ``qvel = coupling @ joint_rates``; bisector columns hold 0.5.
+        coupling: (nv, 3) ``qvel = coupling @ joint_rates``; bisector columns hold 0.5
+            (read-only).
         path: the MJCF file.
     """
 
@@ -426,6 +427,8 @@ def load_model(variant: Variant | str = Variant.ANATOMICAL, *,
         pcsa_m2=fmax_arr / SPECIFIC_TENSION_PA,
     )
     sites = tuple(_name(m, mujoco.mjtObj.mjOBJ_SITE, i) for i in range(m.nsite))
+    ranges.setflags(write=False)  # read from the MJCF: the model's, not to be edited
+    coupling.setflags(write=False)
     return LimbModel(mj_model=m, variant=variant, centre_of_mass=com, joint_names=JOINT_NAMES,
                      muscle_names=tuple(names), site_names=sites, joint_ranges_rad=ranges,
                      muscles=muscles, coupling=coupling, path=path)

@@ -270,11 +270,6 @@ class Status(enum.Enum):
 
 
 def _frozen_array(value: Any) -> np.ndarray:
-    """A read-only float array of ``value``: a copy, unless it is a read-only float array that
-    owns its memory (nothing else can write to it)."""
-    if (type(value) is np.ndarray and value.dtype == np.float64 and not value.flags.writeable
-            and value.flags.owndata):
-        return value
     array = np.array(value, dtype=float)
     array.setflags(write=False)
     return array

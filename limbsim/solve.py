@@ -24,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import json
+import logging
 import math
 import os
 import time
@@ -46,6 +47,8 @@ from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResul
 
 __all__ = ["Backend", "PostureBatch", "PostureSolution", "PostureSolver", "solve_posture"]
 
+logger = logging.getLogger(__name__)
+
 
 class Backend(enum.Enum):
     """How :class:`PostureSolver` solves.
@@ -55,9 +58,13 @@ class Backend(enum.Enum):
       ``solver="SLSQP"``) per posture; :meth:`PostureSolver.solve_many` is a plain loop of
       :meth:`PostureSolver.solve`.
     * ``FAST`` (``"fast"``): :mod:`limbsim.fast`: the dual Newton method for F01, F02 and F03
-      (built from, and falling back to, the same cvxpy problem), and in ``solve_many`` batched
-      MuJoCo statics. Other objectives keep the cvxpy problem (``PostureSolver.fast_sharing`` is
-      then None and results name the cvxpy solver).
+      (built from, and falling back to, the same cvxpy problem); the statics of
+      :class:`~limbsim.fast.FastStatics` on the statics-only model of
+      :mod:`limbsim.statics_model`, batched in ``solve_many`` and one posture per call
+      (``compute_one``) in ``solve``. Like every FastStatics it works on a copy of the MuJoCo
+      model taken when first used; a model with forces at rest other than gravity (springs)
+      gets its statics from StaticsSolver instead. Other objectives keep the cvxpy problem
+      (``PostureSolver.fast_sharing`` is then None and results name the cvxpy solver).
     """
 
     REFERENCE = "reference"
@@ -216,6 +223,7 @@ class PostureSolver:
         self._curves = HillCurves(model.muscles, self.hill_parameters)
         # solve()'s statics with the fast backend: FastStatics.compute_one, built on first use
         self._single_statics: FastStatics | None = None
+        self._single_refused = False
         self._fast_statics: FastStatics | None = None
         self._fast_key: tuple[int, int] | None = None
         # seconds spent by solve() in MuJoCo, set-up (Hill, arrays) and force sharing
@@ -231,10 +239,9 @@ class PostureSolver:
         """
         loads = list(loads)
         tic = time.perf_counter()
-        if self.backend is Backend.FAST:
-            if self._single_statics is None:
-                self._single_statics = FastStatics(self.model, chunk_size=1)
-            st = self._single_statics.compute_one(joint_angles_rad, loads)
+        engine = self._single_engine()
+        if engine is not None:
+            st = engine.compute_one(joint_angles_rad, loads)
         else:
             st = self.statics_solver.compute(joint_angles_rad, loads)
         toc = time.perf_counter()
@@ -274,10 +281,31 @@ class PostureSolver:
                                balanced_joints=self.balanced, max_load_N=res.max_load_scale,
                                slack_muscles=slack)
 
+    def _hill_curves(self) -> HillCurves:
+        """The Hill curves of the model's muscles with the current ``hill_parameters``."""
+        if self._curves.params is not self.hill_parameters:
+            self._curves = HillCurves(self.model.muscles, self.hill_parameters)
+        return self._curves
+
+    def _single_engine(self) -> FastStatics | None:
+        """solve()'s fast statics, built on first use; None for the reference backend, or when
+        the model has forces at rest other than gravity (FastStatics refuses it: then
+        StaticsSolver, which handles them, computes the statics)."""
+        if self.backend is not Backend.FAST or self._single_refused:
+            return None
+        if self._single_statics is None:
+            try:
+                self._single_statics = FastStatics(self.model, chunk_size=1)
+            except ValueError as e:
+                self._single_refused = True
+                logger.info("solve() computes the statics with StaticsSolver: %s", e)
+                return None
+        return self._single_statics
+
     def _hill(self, st: Statics) -> tuple[HillState, tuple[str, ...]]:
         """Hill state at the posture's lengths; slack strings get zero F_CE and F_PE."""
         mus = self.model.muscles
-        fibre, f_ce, f_pe, slack_mask = self._curves.at(st.mtu_length_m)
+        fibre, f_ce, f_pe, slack_mask = self._hill_curves().at(st.mtu_length_m)
         slack = tuple(n for n, s in zip(mus.names, slack_mask) if s) if slack_mask.any() else ()
         return HillState(names=mus.names, fibre_length_m=fibre, active_force_N=f_ce,
                          passive_force_N=f_pe), slack
@@ -290,9 +318,10 @@ class PostureSolver:
         """Forces and activations of N postures; row i equals ``solve(q[i], loads_i)``.
 
         With ``backend="fast"`` (and F01-F03) the statics run batched in MuJoCo and the force
-        sharing vectorised; otherwise, with ``batched=False``, or for one or two postures
-        (where two single solves cost less than the batch's fixed cost), this is a plain loop
-        of :meth:`solve` -- the reference loop the batch is tested against.
+        sharing vectorised; otherwise, with ``batched=False``, for one or two postures
+        (where two single solves cost less than the batch's fixed cost), or for a model with
+        forces at rest other than gravity (see :class:`Backend`), this is a plain loop of
+        :meth:`solve` -- the reference loop the batch is tested against.
 
         Args:
             joint_angles_rad: (N, 3) joint angles (shoulder, elbow, wrist), rad.
@@ -329,7 +358,8 @@ class PostureSolver:
         sink = _BatchSink(Path(out), len(q)) if out is not None else None
         parts: list[PostureBatch] = []
         spent: list[Mapping[str, float]] = []
-        if self.fast_sharing is not None and batched and len(q) > _SINGLE_PATH_MAX:
+        if (self.fast_sharing is not None and batched and len(q) > _SINGLE_PATH_MAX
+                and self._single_engine() is not None):  # None: FastStatics refuses the model
             chunks = self._fast_chunks(q, loads, chunk_size, threads)
         else:
             chunks = ((a, self._reference_chunk(q[a:a + chunk_size],
@@ -366,7 +396,7 @@ class PostureSolver:
     def _fast_sharing_stage(self, bs: BatchStatics, t_mujoco: float) -> PostureBatch:
         """Hill state, force sharing and activations of one chunk whose statics are done."""
         tic = time.perf_counter()
-        fibre, f_ce, f_pe, slack = self._curves.at(bs.mtu_length_m)
+        fibre, f_ce, f_pe, slack = self._hill_curves().at(bs.mtu_length_m)
         rows = self._rows
         arms = bs.moment_arms_m[:, rows]
         tau = bs.required_torque_Nm[:, rows]

@@ -13,7 +13,8 @@ read:
   wrapping surface always stay (they decide the wrap). The constant is added back:
   ``full length = statics length + length_offset_m``;
 * **actuators** (the muscles: limbsim computes muscle forces itself), **sites** no path uses,
-  and **geoms** no path wraps over (the bones, drawn for pictures).
+  **geoms** no path wraps over (the bones, drawn for pictures; each body's inertia is set
+  explicitly to the loaded model's first), and sensors and keyframes, which refer to them.
 
 Bodies, joints and their order are kept, so body, joint and dof indices are those of the full
 model, and the numbers MuJoCo reads (body frames and inertia, joint axes, the kept sites' and
@@ -33,8 +34,8 @@ Example::
     from limbsim.statics_model import statics_model
 
     sm = statics_model(limbsim.load_model())
-    sm.reduced, sm.removed_path_points, sm.removed_sites      # True, 80, 88
-    sm.mj_model.nwrap, limbsim.load_model().mj_model.nwrap      # 98, 178
+    print(sm.reduced, sm.removed_path_points, sm.removed_sites)    # True 80 88
+    print(sm.mj_model.nwrap, limbsim.load_model().mj_model.nwrap)  # 98 178
 """
 
 from __future__ import annotations
@@ -107,52 +108,79 @@ def statics_model(model: LimbModel) -> StaticsModel:
     """The statics-only model of a loaded model (see the module docstring); never raises for a
     model :func:`limbsim.load_model` accepted: on any mismatch it returns the full model."""
     try:
-        return _reduce(model)
-    except _Mismatch as why:
-        note = f"statics use the full model: {why}"
-    except (ValueError, OSError) as e:  # the file changed since it was loaded, or is gone
+        spec = mujoco.MjSpec.from_file(str(model.path))
+    except (ValueError, OSError) as e:  # the file is gone, or no longer parses
         note = f"statics use the full model: its MJCF file could not be re-read ({e})."
+    else:
+        try:
+            return _reduce(model, spec)
+        except _Mismatch as why:
+            note = f"statics use the full model: {why}"
     logger.info("%s", note)
     m = copy.copy(model.mj_model)
     return StaticsModel(mj_model=m, length_offset_m=np.zeros(m.ntendon), reduced=False,
                         removed_path_points=0, removed_sites=0, removed_geoms=0, note=note)
 
 
-def _kept_path_points(path) -> list:
-    """The wraps of one spec tendon that statics needs (module docstring, first bullet)."""
+def _kept_path_points(path, site_body: dict[str, int]) -> list:
+    """The wraps of one spec tendon that statics needs (module docstring, first bullet).
+
+    ``site_body`` maps site names to their body ids in the loaded model (bodies are told apart
+    by id: unnamed bodies share the name "").
+    """
     items = list(path)
 
-    def site_body(w) -> str | None:
-        return w.target.parent.name if int(w.type) == _SITE else None
+    def body_of(w) -> int | None:
+        if int(w.type) != _SITE:
+            return None
+        if w.target.name not in site_body:
+            raise _Mismatch(f"path site {w.target.name!r} has no namesake in the loaded model.")
+        return site_body[w.target.name]
 
     kept = []
     for i, w in enumerate(items):
         if int(w.type) == _SITE:
-            body = site_body(w)
+            body = body_of(w)
             before = items[i - 1] if i > 0 else None
             after = items[i + 1] if i + 1 < len(items) else None
-            inner_before = before is None or site_body(before) == body
-            inner_after = after is None or site_body(after) == body
+            inner_before = before is None or body_of(before) == body
+            inner_after = after is None or body_of(after) == body
             if inner_before and inner_after and (before is not None or after is not None):
                 continue
         elif int(w.type) not in _SURFACES:
             raise _Mismatch(f"a tendon path holds a {mujoco.mjtWrap(int(w.type)).name} "
                             f"element, which the statics-only model does not carry over.")
         kept.append(w)
+    if len(kept) < 2:  # a path fixed in one body: keep its two ends (constant length, no arm)
+        kept = [items[0], items[-1]]
     return kept
 
 
-def _reduce(model: LimbModel) -> StaticsModel:
+def _reduce(model: LimbModel, spec: mujoco.MjSpec) -> StaticsModel:
     full = model.mj_model
-    spec = mujoco.MjSpec.from_file(str(model.path))
+    site_body = {name: int(full.site_bodyid[i])
+                 for i, name in enumerate(_names(full, mujoco.mjtObj.mjOBJ_SITE, full.nsite))
+                 if name}
     paths = []
     for tendon in spec.tendons:
         kept = [(int(w.type), w.target.name, w.sidesite.name if w.sidesite else "")
-                for w in _kept_path_points(tendon.path)]
+                for w in _kept_path_points(tendon.path, site_body)]
         paths.append((tendon.name, kept))
     removed_points = int(full.tendon_num.sum()) - sum(len(k) for _, k in paths)
-    for actuator in list(spec.actuators):
-        spec.delete(actuator)
+    # what refers to the elements left out, and reads nothing statics needs
+    for element in [*spec.actuators, *spec.sensors, *spec.keys]:
+        spec.delete(element)
+    # the bodies' inertia as loaded, so that leaving out geoms cannot change it
+    bodies = list(spec.bodies)  # the world first, then in the compiled model's order
+    if [b.name for b in bodies] != _names(full, mujoco.mjtObj.mjOBJ_BODY, full.nbody):
+        raise _Mismatch("its bodies are not those of the loaded model (the MJCF file changed "
+                        "since it was loaded?).")
+    for i, body in enumerate(bodies[1:], start=1):
+        body.explicitinertial = True
+        body.mass = float(full.body_mass[i])
+        body.ipos = full.body_ipos[i].copy()
+        body.iquat = full.body_iquat[i].copy()
+        body.inertia = full.body_inertia[i].copy()
     for tendon in list(spec.tendons):
         spec.delete(tendon)
     used_sites, used_geoms = set(), set()
@@ -175,7 +203,11 @@ def _reduce(model: LimbModel) -> StaticsModel:
     for geom in geoms:
         if geom.name not in used_geoms:
             spec.delete(geom)
-    reduced = spec.compile()
+    try:
+        reduced = spec.compile()
+    except ValueError as e:
+        raise _Mismatch(f"the statics-only model does not compile ({' '.join(str(e).split())})."
+                        ) from None
     _copy_live_fields(full, reduced)
     offset = _check(model, reduced)
     return StaticsModel(mj_model=reduced, length_offset_m=offset, reduced=True,

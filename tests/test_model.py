@@ -461,3 +461,11 @@ def test_check_joint_angles_float_arrays_take_the_same_rules():
                          (np.array([0.0, np.inf, 0.0]), "not a finite number")):
         with pytest.raises(ValueError, match=message):
             model.check_joint_angles(bad)
+
+
+def test_ranges_and_coupling_are_read_only():
+    """check_joint_angles caches the accepted ranges, so the ranges cannot change under it."""
+    model = load_model()
+    for array in (model.joint_ranges_rad, model.coupling):
+        with pytest.raises(ValueError, match="read-only"):
+            array[0, 0] = 1.0

@@ -91,3 +91,50 @@ def test_slack_muscles_are_flagged_not_hidden() -> None:
     assert "ANC" in sol.slack_muscles  # the paper routing's anconeus is shorter than its tendon
     with pytest.raises(ValueError, match="slack in this posture"):
         PostureSolver(paper, objective="sum_activation_power").solve([0.0, 0.0, 0.0])
+
+
+def test_fast_backend_holds_a_model_with_springs(tmp_path):
+    """FastStatics refuses forces at rest other than gravity; the fast backend's solve and
+    solve_many then take StaticsSolver's statics and equal the reference backend."""
+    import re
+
+    text = limbsim.load_model().path.read_text()
+    stiff, count = re.subn(r'(<joint name="elbow"[^>]*?)/>', r'\1 stiffness="0.3"/>', text)
+    assert count == 1
+    path = tmp_path / "springs.xml"
+    path.write_text(stiff)
+    model = limbsim.load_model(path=path)
+    with pytest.raises(ValueError, match="StaticsSolver"):
+        limbsim.fast.FastStatics(model)
+    q = np.radians([[0.0, 60.0, 0.0], [0.0, 90.0, 10.0], [10.0, 110.0, -10.0]])
+    fast = limbsim.PostureSolver(model, objective="F03", backend="fast")
+    ref = limbsim.PostureSolver(model, objective="F03")
+    springless = limbsim.PostureSolver(limbsim.load_model(), objective="F03")
+    batch = fast.solve_many(q, [limbsim.downward_load(20.0)])
+    for i, angles in enumerate(q):
+        a = fast.solve(angles, [limbsim.downward_load(20.0)])
+        b = ref.solve(angles, [limbsim.downward_load(20.0)])
+        assert a.success and b.success
+        np.testing.assert_allclose(a.statics.required_torque_Nm, b.statics.required_torque_Nm,
+                                   rtol=0, atol=1e-12)
+        np.testing.assert_allclose(a.forces_N, b.forces_N, rtol=0, atol=1e-3)
+        np.testing.assert_allclose(batch.forces_N[i], a.forces_N, rtol=0, atol=1e-9)
+        # the spring is really there: the elbow torque differs from the springless model's
+        other = springless.solve(angles, [limbsim.downward_load(20.0)])
+        assert abs(a.statics.required_torque_Nm[1] - other.statics.required_torque_Nm[1]) > 1e-3
+
+
+@pytest.mark.parametrize("backend", ["reference", "fast"])
+def test_new_hill_parameters_take_effect_on_the_next_solve(backend):
+    from limbsim.muscle import HillParameters, hill_state
+
+    model = limbsim.load_model()
+    solver = limbsim.PostureSolver(model, objective="F02", backend=backend)
+    q, loads = np.radians([0.0, 80.0, 0.0]), [downward_load(30.0)]
+    before = solver.solve(q, loads)
+    solver.hill_parameters = HillParameters(c_sh=0.3)
+    after = solver.solve(q, loads)
+    expected = hill_state(after.statics.mtu_length_m, model.muscles,
+                          params=HillParameters(c_sh=0.3))
+    np.testing.assert_array_equal(after.hill.active_force_N, expected.active_force_N)
+    assert not np.array_equal(after.hill.active_force_N, before.hill.active_force_N)

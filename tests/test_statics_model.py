@@ -5,6 +5,7 @@ number statics reads, honours edits of the loaded model, and falls back to the f
 from __future__ import annotations
 
 import logging
+import re
 import shutil
 
 import mujoco
@@ -85,12 +86,26 @@ def test_anatomical_paths_lose_the_via_points_fixed_in_one_body():
     assert np.all(sm.length_offset_m >= -LENGTH_CHECK_TOL_M)
 
 
+COPIED_FIELDS = ("body_pos", "body_quat", "body_ipos", "body_iquat", "body_mass", "body_inertia",
+                 "body_gravcomp", "jnt_pos", "jnt_axis", "site_pos", "site_quat", "geom_pos",
+                 "geom_quat", "geom_size", "tendon_adr", "tendon_num", "wrap_type", "wrap_objid")
+
+
 def test_the_loaded_model_is_left_as_it_was():
+    """Numbers flow from the loaded model to the statics model, never back: an edit made after
+    loading survives, and nothing else changes."""
     model = limbsim.load_model()
-    before = (model.mj_model.nwrap, model.mj_model.nsite, model.mj_model.tendon_num.copy())
-    statics_model(model)
-    assert (model.mj_model.nwrap, model.mj_model.nsite) == before[:2]
-    np.testing.assert_array_equal(model.mj_model.tendon_num, before[2])
+    m = model.mj_model
+    m.body_mass[model.body_id("hand")] *= 1.5
+    before = {f: getattr(m, f).copy() for f in COPIED_FIELDS}
+    gravity, flags = m.opt.gravity.copy(), m.opt.disableflags
+    sm = statics_model(model)
+    assert sm.reduced and sm.mj_model is not m
+    for f, value in before.items():
+        np.testing.assert_array_equal(getattr(m, f), value, err_msg=f)
+    np.testing.assert_array_equal(m.opt.gravity, gravity)
+    assert m.opt.disableflags == flags
+    assert sm.mj_model.body_mass[model.body_id("hand")] == m.body_mass[model.body_id("hand")]
 
 
 def test_edits_of_the_loaded_model_are_honoured():
@@ -151,6 +166,45 @@ def test_a_file_changed_since_loading_falls_back_to_the_full_model(tmp_path):
     assert_equal_to_full(model, sm, random_postures(model, 10))
 
 
+SHIPPED = limbsim.load_model().path.read_text()
+PAPER = limbsim.load_model("paper").path.read_text()
+
+EDITED_FILES = {
+    # a string whose path is fixed in one body: its two ends are kept (no moment arm)
+    "one-body tendon": re.sub(r'(<spatial name="BIClong" class="muscle">).*?(</spatial>)',
+                              r'\1<site site="BIClong_p0"/><site site="BIClong_p1"/>\2',
+                              SHIPPED, flags=re.S),
+    # a keyframe with controls for the actuators the statics model leaves out
+    "keyframe": SHIPPED.replace("</mujoco>", '<keyframe><key name="k" qpos="0 0 0 0" ctrl="'
+                                + " ".join(["0"] * 23) + '"/></keyframe></mujoco>'),
+    # sensors on a site and an actuator the statics model leaves out
+    "sensors": SHIPPED.replace("</mujoco>", '<sensor><framepos objtype="site" objname='
+                               '"hand_end"/><actuatorfrc actuator="BIClong"/></sensor></mujoco>'),
+    # inertia from the geoms the statics model leaves out
+    "inertia from geoms": re.sub(
+        r'\s*<inertial pos="[^"]*" mass="(1\.9976|1\.3389|0\.582)"[^>]*/>', "",
+        SHIPPED).replace('<compiler angle="radian" autolimits="true"/>',
+                         '<compiler angle="radian" autolimits="true" inertiafromgeom="true"/>'),
+    # bodies without names: told apart by id, not by their (empty) names
+    "unnamed segments": SHIPPED.replace('<body name="arm">', "<body>").replace(
+        '<body name="forearm" ', "<body "),
+    "unnamed bisectors (paper)": re.sub(r'<body name="(shoulder|elbow|wrist)_bisector"', "<body",
+                                        PAPER),
+}
+
+
+@pytest.mark.parametrize("case", sorted(EDITED_FILES))
+def test_other_model_files_get_an_exact_statics_model(tmp_path, case):
+    text = EDITED_FILES[case]
+    assert text not in (SHIPPED, PAPER), "the edit must change the file"
+    path = tmp_path / "limb.xml"
+    path.write_text(text)
+    model = limbsim.load_model(path=path)
+    sm = statics_model(model)
+    assert sm.reduced, sm.note
+    assert_equal_to_full(model, sm, random_postures(model, 40))
+
+
 def test_probe_postures_lie_inside_the_ranges():
     model = limbsim.load_model()
     q = probe_postures(model)
@@ -160,7 +214,11 @@ def test_probe_postures_lie_inside_the_ranges():
     assert len({tuple(r) for r in q.round(9)}) == len(q)
 
 
-def test_module_docstring_example_runs():
-    sm = statics_model(limbsim.load_model())
-    assert (sm.reduced, sm.removed_path_points, sm.removed_sites) == (True, 80, 88)
-    assert (sm.mj_model.nwrap, limbsim.load_model().mj_model.nwrap) == (98, 178)
+def test_module_docstring_example_prints_what_its_comments_say(capsys):
+    doc = limbsim.statics_model.__doc__
+    lines = [line[4:] for line in doc.split("Example::\n\n", 1)[1].splitlines()
+             if line.startswith("    ")]
+    exec(compile("\n".join(lines), "statics_model docstring", "exec"), {})
+    printed = capsys.readouterr().out.splitlines()
+    promised = [line.split("# ", 1)[1] for line in lines if line.startswith("print(")]
+    assert printed == promised
