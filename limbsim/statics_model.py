@@ -14,7 +14,8 @@ read:
   ``full length = statics length + length_offset_m``;
 * **actuators** (the muscles: limbsim computes muscle forces itself), **sites** no path uses,
   **geoms** no path wraps over (the bones, drawn for pictures; each body's inertia is set
-  explicitly to the loaded model's first), and sensors and keyframes, which refer to them.
+  explicitly to the loaded model's first), and the sensors, keyframes and contact pairs and
+  exclusions that refer to them.
 
 Bodies, joints and their order are kept, so body, joint and dof indices are those of the full
 model, and the numbers MuJoCo reads (body frames and inertia, joint axes, the kept sites' and
@@ -167,8 +168,9 @@ def _reduce(model: LimbModel, spec: mujoco.MjSpec) -> StaticsModel:
                 for w in _kept_path_points(tendon.path, site_body)]
         paths.append((tendon.name, kept))
     removed_points = int(full.tendon_num.sum()) - sum(len(k) for _, k in paths)
-    # what refers to the elements left out, and reads nothing statics needs
-    for element in [*spec.actuators, *spec.sensors, *spec.keys]:
+    # what refers to the elements left out, and reads nothing statics needs (contacts and
+    # constraints are disabled in a loaded model)
+    for element in [*spec.actuators, *spec.sensors, *spec.keys, *spec.pairs, *spec.excludes]:
         spec.delete(element)
     # the bodies' inertia as loaded, so that leaving out geoms cannot change it
     bodies = list(spec.bodies)  # the world first, then in the compiled model's order

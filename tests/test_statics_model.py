@@ -185,6 +185,10 @@ EDITED_FILES = {
         r'\s*<inertial pos="[^"]*" mass="(1\.9976|1\.3389|0\.582)"[^>]*/>', "",
         SHIPPED).replace('<compiler angle="radian" autolimits="true"/>',
                          '<compiler angle="radian" autolimits="true" inertiafromgeom="true"/>'),
+    # a contact pair and an exclusion naming a bone the statics model leaves out
+    "contact pair": SHIPPED.replace("</mujoco>", '<contact><pair geom1="arm_bone" geom2='
+                                    '"hand_bone"/><exclude body1="arm" body2="hand"/>'
+                                    '</contact></mujoco>'),
     # bodies without names: told apart by id, not by their (empty) names
     "unnamed segments": SHIPPED.replace('<body name="arm">', "<body>").replace(
         '<body name="forearm" ', "<body "),
