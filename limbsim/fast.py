@@ -1079,8 +1079,8 @@ class FastSharing:
             raise ValueError(f"chunk_size must be a positive integer; got {chunk_size!r}.")
         self.problem = problem
         self.chunk_size = int(chunk_size)
-        # The validated setup the cvxpy problem was built from (weights, scale, bounds).
-        self._setup = problem._setup  # noqa: SLF001 -- same package; the reference's own data
+        # The validated formulation the cvxpy problem was built from (weights, scale, bounds).
+        self._setup = problem.formulation
         setup = self._setup
         power = 3 if setup.objective is Objective.SUM_CUBED_STRESS else 2
         # cvxpy minimises Σ (w x)^p (F01, F02) or Σ x² (F03, w = 1): c = w^p
@@ -1316,7 +1316,7 @@ def _batch_array(value: Any, name: str, shape: tuple[int, ...], meaning: str,
 
 
 def _objective_values(setup, forces: np.ndarray) -> np.ndarray:
-    """(n,) SI objective of each row, as ``_Setup.value`` computes it for one."""
+    """(n,) SI objective of each row, as ``Formulation.value`` computes it for one."""
     if setup.objective is Objective.SUM_SQUARED_FORCE:
         return np.sum(forces ** 2, axis=1)
     if setup.objective is Objective.SUM_CUBED_STRESS:

@@ -86,6 +86,7 @@ __all__ = [
     "SharingResult",
     "KKTResidual",
     "ForceSharingProblem",
+    "Formulation",
     "max_load_scale",
     "solve_slsqp",
     "INFEASIBILITY_TOL_NM",
@@ -469,8 +470,19 @@ class _Posture:
 
 
 @dataclasses.dataclass(frozen=True)
-class _Setup:
-    """Validated muscle set, joint set, objective and bounds, shared by both solvers."""
+class Formulation:
+    """The validated numbers a force-sharing problem is built from, shared by its solvers.
+
+    :class:`ForceSharingProblem` builds its cvxpy problem from one, and
+    :class:`limbsim.fast.FastSharing` its dual Newton method from the same one
+    (``ForceSharingProblem.formulation``): the muscle and joint sets, ``fmax`` (K,) N,
+    ``pcsa`` (K,) m², the objective, the bounds and the activation exponent; ``scale`` and
+    ``weights`` give the scaled objective the solvers see (``Σ (w x)^p`` in ``x = F / Fmax``,
+    times ``scale`` in SI units). Build it with :meth:`create`, which validates every input.
+    Its methods ``posture``, ``force_bounds``, ``value`` and ``failure_result`` are the solvers'
+    own steps (validating one posture's inputs, the bounds, the SI objective, the analysis of a
+    load that cannot be held), shared so that both solvers take them identically.
+    """
 
     muscle_names: tuple[str, ...]
     joint_names: tuple[str, ...]
@@ -490,7 +502,7 @@ class _Setup:
         objective: Objective | str,
         bounds: Bounds | str,
         activation_exponent: float,
-    ) -> _Setup:
+    ) -> Formulation:
         muscles = _names(muscle_names, "muscle_names")
         joints = _names(joint_names, "joint_names")
         k = len(muscles)
@@ -868,7 +880,7 @@ _POLISH_START_INSIDE = 1e-6  # in units of Fmax: where a flat free muscle starts
 
 
 def _polish(
-    setup: _Setup,
+    setup: Formulation,
     posture: _Posture,
     forces: np.ndarray,
     dual: np.ndarray,
@@ -979,7 +991,7 @@ _UNVERIFIED = "unverified"  # our status for a cvxpy 'optimal' whose point fails
 
 
 def _unverified_optimum(
-    setup: _Setup, posture: _Posture, forces: np.ndarray
+    setup: Formulation, posture: _Posture, forces: np.ndarray
 ) -> str | None:
     """Why forces reported optimal are no solution (equilibrium or bounds missed), else None."""
     if not np.all(np.isfinite(forces)):
@@ -1064,7 +1076,7 @@ class ForceSharingProblem:
         solver_options: Mapping[str, Any] | None = None,
         polish: bool = True,
     ) -> None:
-        self._setup = _Setup.create(
+        self._setup = Formulation.create(
             muscle_names, joint_names, fmax_N, pcsa_m2, objective, bounds, activation_exponent
         )
         solver_name = str(solver).upper()
@@ -1186,6 +1198,11 @@ class ForceSharingProblem:
     def objective_scale(self) -> float:
         """SI objective per unit of the scaled objective the solver sees (N², Pa³ or 1)."""
         return self._setup.scale
+
+    @property
+    def formulation(self) -> Formulation:
+        """The validated numbers the cvxpy problem is built from (see :class:`Formulation`)."""
+        return self._setup
 
     @property
     def cvxpy_problem(self) -> cp.Problem:
@@ -1492,7 +1509,7 @@ def solve_slsqp(
             ``ftol <= 0``.
     """
     started = time.perf_counter()
-    setup = _Setup.create(muscle_names, joint_names, fmax_N, pcsa_m2, objective, bounds, activation_exponent)
+    setup = Formulation.create(muscle_names, joint_names, fmax_N, pcsa_m2, objective, bounds, activation_exponent)
     if setup.objective is Objective.MIN_MAX_NORMALIZED_FORCE:
         raise ValueError(
             "solve_slsqp supports the smooth objectives only; MIN_MAX_NORMALIZED_FORCE is "

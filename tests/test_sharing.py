@@ -564,3 +564,17 @@ def test_inaccurate_solver_status_is_a_failure_with_nan_forces(limb):
     assert result.status in (Status.ITERATION_LIMIT, Status.INACCURATE)
     assert np.all(np.isnan(result.forces_N))
     assert "numerical failure" in result.message
+
+
+def test_the_formulation_is_what_both_solvers_read() -> None:
+    """FastSharing is built from the cvxpy problem's own validated formulation, not a copy."""
+    from limbsim.fast import FastSharing
+    from limbsim.sharing import Formulation
+
+    problem = ForceSharingProblem(muscle_names=("a", "b"), joint_names=("elbow",),
+                                  fmax_N=[100.0, 200.0], pcsa_m2=[1e-4, 2e-4], objective="F02")
+    assert isinstance(problem.formulation, Formulation)
+    assert problem.formulation.scale == problem.objective_scale
+    assert FastSharing(problem)._setup is problem.formulation
+    with pytest.raises(ValueError, match="fmax_N"):
+        Formulation.create(("a", "b"), ("elbow",), [100.0, -1.0], [1e-4, 2e-4], "F02", "paper", 2.0)
