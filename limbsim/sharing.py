@@ -170,26 +170,7 @@ class Objective(enum.Enum):
             ValueError: the name is not one of the accepted names (all are listed).
             TypeError: the argument is neither an ``Objective`` nor a string.
         """
-        if isinstance(name_or_member, cls):
-            return name_or_member
-        if not isinstance(name_or_member, str):
-            raise TypeError(
-                f"Objective must be an Objective or a string, got {type(name_or_member).__name__} "
-                f"{name_or_member!r}."
-            )
-        key = name_or_member.strip().lower()
-        for member in cls:
-            if key in (member.value, member.name.lower()):
-                return member
-        if key in _OBJECTIVE_ALIASES:
-            return _OBJECTIVE_ALIASES[key]
-        accepted = [m.value for m in cls] + [m.name for m in cls] + sorted(
-            a.upper() for a in _OBJECTIVE_ALIASES
-        )
-        raise ValueError(
-            f"Unknown objective {name_or_member!r}; accepted (case-insensitive): "
-            f"{', '.join(accepted)}."
-        )
+        return _parse_member(cls, name_or_member, "objective", _OBJECTIVE_ALIASES)
 
     @property
     def units(self) -> str:
@@ -235,21 +216,33 @@ class Bounds(enum.Enum):
             ValueError: unknown name (the accepted ones are listed).
             TypeError: neither a ``Bounds`` nor a string.
         """
-        if isinstance(name_or_member, cls):
-            return name_or_member
-        if not isinstance(name_or_member, str):
-            raise TypeError(
-                f"Bounds must be a Bounds or a string, got {type(name_or_member).__name__} "
-                f"{name_or_member!r}."
-            )
-        key = name_or_member.strip().lower()
-        for member in cls:
-            if key in (member.value, member.name.lower()):
-                return member
-        raise ValueError(
-            f"Unknown bounds {name_or_member!r}; accepted (case-insensitive): "
-            f"{', '.join([m.value for m in cls] + [m.name for m in cls])}."
-        )
+        return _parse_member(cls, name_or_member, "bounds", {})
+
+
+def _parse_member(cls: type[enum.Enum], name_or_member: Any, what: str,
+                  aliases: dict[str, Any]) -> Any:
+    """The member of ``cls`` named by a member, its value, its name or an alias (any case).
+
+    Raises:
+        ValueError: an unknown name (every accepted one is listed).
+        TypeError: neither a member of ``cls`` nor a string.
+    """
+    if isinstance(name_or_member, cls):
+        return name_or_member
+    if not isinstance(name_or_member, str):
+        raise TypeError(f"{what.capitalize()} must be a{'n' if cls.__name__[0] in 'AEIOU' else ''}"
+                        f" {cls.__name__} or a string, got {type(name_or_member).__name__} "
+                        f"{name_or_member!r}.")
+    key = name_or_member.strip().lower()
+    for member in cls:
+        if key in (member.value, member.name.lower()):
+            return member
+    if key in aliases:
+        return aliases[key]
+    accepted = ([m.value for m in cls] + [m.name for m in cls]
+                + sorted(a.upper() for a in aliases))
+    raise ValueError(f"Unknown {what} {name_or_member!r}; accepted (case-insensitive): "
+                     f"{', '.join(accepted)}.")
 
 
 class Status(enum.Enum):
