@@ -75,9 +75,10 @@ import numpy as np
 
 # limbsim.model first: it imports MuJoCo (and copes with a MUJOCO_GL value MuJoCo refuses)
 from limbsim.model import ANGLE_TOLERANCE_RAD, LimbModel
-from limbsim.mechanics import BALANCED_BY_DEFAULT, BodyMoment, PointLoad, Statics, joint_rows
+from limbsim.mechanics import (BALANCED_BY_DEFAULT, BodyMoment, PointLoad, Statics, gravity_torque,
+                               joint_rows)
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResult, Status
-from limbsim.statics_model import statics_model
+from limbsim.statics_model import StaticsModel, probe_postures, statics_model, statics_stages
 
 import mujoco  # noqa: E402  (already imported by limbsim.model)
 import mujoco.batch  # noqa: E402
@@ -371,13 +372,16 @@ class FastStatics:
         chunk_size: postures per MuJoCo batch call (see :data:`DEFAULT_CHUNK`).
         threads: MuJoCo threads across the postures of a chunk (``mujoco.batch``); 1 keeps to
             the calling thread, 0 uses every CPU.
+        statics: ``statics_model(model)`` to run on, when one is at hand (several engines of
+            one model can share it); built now when None.
 
     Attributes:
         statics_model: the MuJoCo model the batch runs on and how it relates to the loaded one
             (:class:`~limbsim.statics_model.StaticsModel`: ``reduced``, ``note``).
 
     Raises:
-        ValueError: ``chunk_size`` or ``threads`` is not a positive integer (threads: >= 0), or
+        ValueError: ``chunk_size`` or ``threads`` is not a positive integer (threads: >= 0),
+            ``statics`` is not a statics model of ``model`` (other bodies, dofs or tendons), or
             the model has forces at rest other than gravity (springs, gravity compensation),
             so that ``mj_rne`` would not equal ``mj_inverse``: use ``StaticsSolver``.
 
@@ -385,7 +389,7 @@ class FastStatics:
     """
 
     def __init__(self, model: LimbModel, *, chunk_size: int = DEFAULT_CHUNK,
-                 threads: int = 1) -> None:
+                 threads: int = 1, statics: StaticsModel | None = None) -> None:
         if not (isinstance(chunk_size, (int, np.integer)) and chunk_size >= 1):
             raise ValueError(f"chunk_size must be a positive integer; got {chunk_size!r}.")
         if not (isinstance(threads, (int, np.integer)) and threads >= 0):
@@ -393,8 +397,15 @@ class FastStatics:
         self.model = model
         m = self._m = copy.copy(model.mj_model)
         self.chunk_size = int(chunk_size)
-        self.statics_model = statics_model(model)
-        reduced = self.statics_model.mj_model
+        if statics is None:
+            statics = statics_model(model)
+        reduced = statics.mj_model
+        sizes = ("nbody", "njnt", "nv", "ntendon")
+        if [getattr(reduced, n) for n in sizes] != [getattr(m, n) for n in sizes]:
+            raise ValueError(f"statics has {', '.join(f'{n}={getattr(reduced, n)}' for n in sizes)}"
+                             f" but the model {', '.join(f'{n}={getattr(m, n)}' for n in sizes)}; "
+                             f"pass statics_model(model) of this model, or None.")
+        self.statics_model = statics
         self._length_offset = self.statics_model.length_offset_m
         self._batch = mujoco.batch.Batch(reduced, nsim=self.chunk_size, nthread=int(threads))
         self._qpos = self._batch.bind("qpos")
@@ -427,16 +438,12 @@ class FastStatics:
     def _check_gravity(self) -> None:
         """qfrc_bias at rest must be mj_inverse's qfrc_inverse (no passive forces at rest)."""
         m = self._m
-        lo, hi = self.model.joint_ranges_rad.T
-        probe = lo + (hi - lo) * np.array([[0.1, 0.5, 0.9], [0.7, 0.2, 0.4], [0.5, 0.95, 0.05]])
+        probe = probe_postures(self.model)
         fast = self.compute(probe).gravity_torque_Nm
         d = mujoco.MjData(m)
         for q, g in zip(probe, fast):
             d.qpos[:] = self._coupling @ q
-            d.qvel[:] = 0.0
-            d.qacc[:] = 0.0
-            mujoco.mj_inverse(m, d)
-            ref = -(self._coupling.T @ d.qfrc_inverse)
+            ref = gravity_torque(m, d, self._coupling)  # mj_inverse at rest
             if np.max(np.abs(ref - g)) > GRAVITY_CHECK_TOL_NM:
                 raise ValueError(
                     f"The model has generalised forces at rest other than gravity (mj_inverse "
@@ -535,10 +542,7 @@ class FastStatics:
         q = model.check_joint_angles(joint_angles_rad)
         m, d, view = self.statics_model.mj_model, self._data, self._one
         view["qpos"][:] = self._coupling @ q
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_comPos(m, d)
-        mujoco.mj_tendon(m, d)
-        mujoco.mj_rne(m, d, 0, view["qfrc_bias"])
+        statics_stages(m, d, view["qfrc_bias"])
         arms = (view["ten_J"] @ self._operator).reshape(3, -1)
         gravity = -(view["qfrc_bias"] @ self._coupling)
         generalised = np.zeros(self._coupling.shape[0])

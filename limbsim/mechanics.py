@@ -1,7 +1,8 @@
 """Statics of the upper limb from MuJoCo: lengths, moment arms, gravity and load torques.
 
-This is the only module that reads ``ten_J`` or calls ``mj_inverse``. It owns the sign
-conventions, stated here once:
+This is the only module that calls ``mj_inverse`` or densifies ``ten_J``
+(:mod:`limbsim.fast`, its batched twin, gathers ``ten_J``'s sparse entries itself and is tested
+equal to it). It owns the sign conventions, stated here once:
 
 - Joint angles q (rad): positive = flexion (see :mod:`limbsim.model`).
 - Muscle force F (N): tension is positive. (MuJoCo reports a pulling muscle's actuator force as

@@ -40,6 +40,7 @@ from limbsim.fast import (DEFAULT_CHUNK, FAST_OBJECTIVES, BatchStatics, BodyMome
                           FastSharing, FastStatics, LoadItem, Outcome, PointLoadArray,
                           SharingBatch)
 from limbsim.mechanics import BALANCED_BY_DEFAULT, BodyMoment, PointLoad, Statics, StaticsSolver
+from limbsim.statics_model import StaticsModel
 from limbsim.model import LimbModel
 from limbsim.muscle import HillCurves, HillParameters, HillState
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResult, Status, \
@@ -221,11 +222,10 @@ class PostureSolver:
         self.fast_sharing = (FastSharing(self.problem) if self.backend is Backend.FAST
                              and self.objective in FAST_OBJECTIVES else None)
         self._curves = HillCurves(model.muscles, self.hill_parameters)
-        # solve()'s statics with the fast backend: FastStatics.compute_one, built on first use
-        self._single_statics: FastStatics | None = None
-        self._single_refused = False
-        self._fast_statics: FastStatics | None = None
-        self._fast_key: tuple[int, int] | None = None
+        # the fast backend's FastStatics by (chunk size, threads), and their statics model
+        self._engines: dict[tuple[int, int], FastStatics] = {}
+        self._statics: StaticsModel | None = None
+        self._fast_refused = False
         # seconds spent by solve() in MuJoCo, set-up (Hill, arrays) and force sharing
         self._timings = [0.0, 0.0, 0.0]
 
@@ -239,7 +239,7 @@ class PostureSolver:
         """
         loads = list(loads)
         tic = time.perf_counter()
-        engine = self._single_engine()
+        engine = self._engine(1, 1)
         if engine is not None:
             st = engine.compute_one(joint_angles_rad, loads)
         else:
@@ -287,20 +287,28 @@ class PostureSolver:
             self._curves = HillCurves(self.model.muscles, self.hill_parameters)
         return self._curves
 
-    def _single_engine(self) -> FastStatics | None:
-        """solve()'s fast statics, built on first use; None for the reference backend, or when
-        the model has forces at rest other than gravity (FastStatics refuses it: then
-        StaticsSolver, which handles them, computes the statics)."""
-        if self.backend is not Backend.FAST or self._single_refused:
+    def _engine(self, chunk_size: int, threads: int) -> FastStatics | None:
+        """The fast backend's FastStatics for this chunk size and thread count, built on first
+        use; ``solve`` uses (1, 1) and keeps it, ``solve_many`` keeps its latest one. All run on
+        one statics model, built once. None for the reference backend, or when the model has
+        forces at rest other than gravity (FastStatics refuses it: then StaticsSolver, which
+        handles them, computes the statics)."""
+        if self.backend is not Backend.FAST or self._fast_refused:
             return None
-        if self._single_statics is None:
+        key = (chunk_size, threads)
+        engine = self._engines.get(key)
+        if engine is None:
             try:
-                self._single_statics = FastStatics(self.model, chunk_size=1)
+                engine = FastStatics(self.model, chunk_size=chunk_size, threads=threads,
+                                     statics=self._statics)
             except ValueError as e:
-                self._single_refused = True
-                logger.info("solve() computes the statics with StaticsSolver: %s", e)
+                self._fast_refused = True
+                logger.info("the statics are computed with StaticsSolver: %s", e)
                 return None
-        return self._single_statics
+            self._statics = engine.statics_model
+            self._engines = {k: v for k, v in self._engines.items() if k == (1, 1)}
+            self._engines[key] = engine
+        return engine
 
     def _hill(self, st: Statics) -> tuple[HillState, tuple[str, ...]]:
         """Hill state at the posture's lengths; slack strings get zero F_CE and F_PE."""
@@ -358,9 +366,13 @@ class PostureSolver:
         sink = _BatchSink(Path(out), len(q)) if out is not None else None
         parts: list[PostureBatch] = []
         spent: list[Mapping[str, float]] = []
-        if (self.fast_sharing is not None and batched and len(q) > _SINGLE_PATH_MAX
-                and self._single_engine() is not None):  # None: FastStatics refuses the model
-            chunks = self._fast_chunks(q, loads, chunk_size, threads)
+        engine = None
+        if self.fast_sharing is not None and batched and len(q) > _SINGLE_PATH_MAX:
+            if threads != 1:  # at least ~4 chunks to overlap, of >= 256 postures
+                chunk_size = max(_MIN_PIPELINE_CHUNK, min(chunk_size, -(-len(q) // 4)))
+            engine = self._engine(min(chunk_size, len(q)), threads)  # None: model refused
+        if engine is not None:
+            chunks = self._fast_chunks(engine, q, loads, threads)
         else:
             chunks = ((a, self._reference_chunk(q[a:a + chunk_size],
                                                 _slice_loads(loads, a, a + chunk_size)))
@@ -378,15 +390,6 @@ class PostureSolver:
         if len(parts) == 1:
             return dataclasses.replace(parts[0], timings_s=timings)
         return _concatenate(parts, timings)
-
-    def _statics_engine(self, chunk_size: int, mujoco_threads: int, n: int) -> FastStatics:
-        """The FastStatics for this chunk size and thread count (built once, then reused)."""
-        key = (min(chunk_size, n), mujoco_threads)
-        if self._fast_statics is None or self._fast_key != key:
-            self._fast_statics = FastStatics(self.model, chunk_size=key[0],
-                                             threads=mujoco_threads)
-            self._fast_key = key
-        return self._fast_statics
 
     def _fast_statics_stage(self, engine: FastStatics, q: np.ndarray, loads: list
                             ) -> tuple[BatchStatics, float]:
@@ -417,20 +420,18 @@ class PostureSolver:
                        - sb.newton_time_s - sb.reference_time_s,
                        "solver": sb.newton_time_s, "reference": sb.reference_time_s})
 
-    def _fast_chunks(self, q: np.ndarray, loads: list, chunk_size: int, threads: int
+    def _fast_chunks(self, engine: FastStatics, q: np.ndarray, loads: list, threads: int
                      ) -> Iterator[tuple[int, PostureBatch]]:
-        """(start, batch) of each chunk by the fast path.
+        """(start, batch) of each chunk of ``engine.chunk_size`` postures by the fast path.
 
         With ``threads == 1`` each chunk's statics and force sharing run in turn in the calling
         thread. Otherwise a helper thread computes the statics of the next chunk in MuJoCo
         (``mujoco.batch`` releases the GIL, using ``threads`` threads, 0 = every CPU) while the
         calling thread solves the force sharing of the current one.
         """
-        if threads != 1:  # at least ~4 chunks to overlap, of >= 256 postures (numpy's sweet spot)
-            chunk_size = max(_MIN_PIPELINE_CHUNK, min(chunk_size, -(-len(q) // 4)))
+        chunk_size = engine.chunk_size
         starts = list(range(0, len(q), chunk_size))
         pieces = [(q[a:a + chunk_size], _slice_loads(loads, a, a + chunk_size)) for a in starts]
-        engine = self._statics_engine(chunk_size, threads, len(q))
         if threads == 1 or len(starts) == 1:
             for start, (qc, lc) in zip(starts, pieces):
                 yield start, self._fast_sharing_stage(*self._fast_statics_stage(engine, qc, lc))

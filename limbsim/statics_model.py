@@ -25,7 +25,7 @@ to it after loading (``load_model(centre_of_mass="reference")`` moves the COMs) 
 The result is checked on construction against the full model at :data:`PROBE_POSTURES`
 postures spread over the joint ranges: lengths (after the offset) within
 :data:`LENGTH_CHECK_TOL_M`, ``ten_J`` within :data:`JACOBIAN_CHECK_TOL`, the bias force at rest
-within :data:`GRAVITY_CHECK_TOL_NM`. If the file cannot be re-read, a name does not map, or a
+within :data:`BIAS_CHECK_TOL_NM`. If the file cannot be re-read, a name does not map, or a
 check fails, the full model is used instead (``reduced`` is False and ``note`` says why): the
 statics stay exact, only slower.
 
@@ -49,11 +49,12 @@ import numpy as np
 
 # limbsim.model first: it imports MuJoCo (and copes with a MUJOCO_GL value MuJoCo refuses)
 from limbsim.model import LimbModel
+from limbsim.mechanics import dense_tendon_jacobian
 
 import mujoco  # noqa: E402  (already imported by limbsim.model)
 
-__all__ = ["GRAVITY_CHECK_TOL_NM", "JACOBIAN_CHECK_TOL", "LENGTH_CHECK_TOL_M", "PROBE_POSTURES",
-           "StaticsModel", "statics_model"]
+__all__ = ["BIAS_CHECK_TOL_NM", "JACOBIAN_CHECK_TOL", "LENGTH_CHECK_TOL_M", "PROBE_POSTURES",
+           "StaticsModel", "probe_postures", "statics_model", "statics_stages"]
 
 logger = logging.getLogger(__name__)
 
@@ -64,7 +65,7 @@ LENGTH_CHECK_TOL_M = 1e-12
 JACOBIAN_CHECK_TOL = 1e-12
 """m/rad; ``ten_J`` entries of the two models. Observed: 0 (the same terms are summed)."""
 
-GRAVITY_CHECK_TOL_NM = 1e-12
+BIAS_CHECK_TOL_NM = 1e-12
 """N·m; bias force at rest of the two models. Observed: 0 (the same bodies and inertia)."""
 
 PROBE_POSTURES = 16
@@ -257,40 +258,35 @@ def probe_postures(model: LimbModel) -> np.ndarray:
     return inner_lo + unit * (inner_hi - inner_lo)
 
 
-def _at_rest(m: mujoco.MjModel, d: mujoco.MjData, qpos: np.ndarray) -> None:
-    d.qpos[:] = qpos
-    d.qvel[:] = 0.0
+def statics_stages(m: mujoco.MjModel, d: mujoco.MjData, bias: np.ndarray) -> None:
+    """The MuJoCo stages statics reads, at ``d.qpos`` with ``d.qvel = 0``: kinematics, the COM
+    frames, the tendons (``ten_length``, ``ten_J``) and the bias force, which at rest is
+    gravity's (written to ``bias``, ``d.qfrc_bias`` or a view of it)."""
     mujoco.mj_kinematics(m, d)
     mujoco.mj_comPos(m, d)
     mujoco.mj_tendon(m, d)
-    mujoco.mj_rne(m, d, 0, d.qfrc_bias)
-
-
-def _dense_jacobian(m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
-    out = np.zeros((m.ntendon, m.nv))
-    mujoco.mju_sparse2dense(out, d.ten_J, m.ten_J_rownnz, m.ten_J_rowadr, m.ten_J_colind)
-    return out
+    mujoco.mj_rne(m, d, 0, bias)
 
 
 def _check(model: LimbModel, reduced: mujoco.MjModel) -> np.ndarray:
     """The constant length offset, after checking the two models agree at the probes."""
     full = model.mj_model
-    d_full, d_red = mujoco.MjData(full), mujoco.MjData(reduced)
+    d_full, d_red = mujoco.MjData(full), mujoco.MjData(reduced)  # qvel = 0: at rest
     offset = None
     for q in probe_postures(model):
-        qpos = model.coupling @ q
-        _at_rest(full, d_full, qpos)
-        _at_rest(reduced, d_red, qpos)
+        for m, d in ((full, d_full), (reduced, d_red)):
+            d.qpos[:] = model.coupling @ q
+            statics_stages(m, d, d.qfrc_bias)
         gap = d_full.ten_length - d_red.ten_length
         if offset is None:
             offset = gap.copy()
         worst = {
             "tendon length": (float(np.max(np.abs(gap - offset))), LENGTH_CHECK_TOL_M, "m"),
-            "ten_J": (float(np.max(np.abs(_dense_jacobian(full, d_full)
-                                          - _dense_jacobian(reduced, d_red)))),
+            "ten_J": (float(np.max(np.abs(dense_tendon_jacobian(full, d_full)
+                                          - dense_tendon_jacobian(reduced, d_red)))),
                       JACOBIAN_CHECK_TOL, "m/rad"),
             "bias force at rest": (float(np.max(np.abs(d_full.qfrc_bias - d_red.qfrc_bias))),
-                                   GRAVITY_CHECK_TOL_NM, "N·m"),
+                                   BIAS_CHECK_TOL_NM, "N·m"),
         }
         for what, (value, tol, unit) in worst.items():
             if not value <= tol:

@@ -138,3 +138,33 @@ def test_new_hill_parameters_take_effect_on_the_next_solve(backend):
                           params=HillParameters(c_sh=0.3))
     np.testing.assert_array_equal(after.hill.active_force_N, expected.active_force_N)
     assert not np.array_equal(after.hill.active_force_N, before.hill.active_force_N)
+
+
+def test_fast_backend_builds_its_statics_model_once(monkeypatch):
+    """solve() and solve_many() with other chunk sizes and threads share one statics model."""
+    import limbsim.fast as fast
+
+    built = []
+    real = fast.statics_model
+    monkeypatch.setattr(fast, "statics_model", lambda model: built.append(1) or real(model))
+    model = limbsim.load_model()
+    solver = limbsim.PostureSolver(model, objective="F01", backend="fast")
+    q = np.radians([[0.0, 60.0 + k, 0.0] for k in range(5)])
+    loads = [downward_load(20.0)]
+    single = solver.solve(q[0], loads)
+    one = solver.solve_many(q, loads)
+    two = solver.solve_many(q, loads, threads=2, chunk_size=2)
+    assert len(built) == 1
+    np.testing.assert_allclose(one.forces_N[0], single.forces_N, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(one.forces_N, two.forces_N)
+
+
+def test_fast_statics_refuses_a_statics_model_of_another_model():
+    from limbsim.fast import FastStatics
+    from limbsim.statics_model import statics_model
+
+    anatomical, paper = limbsim.load_model(), limbsim.load_model("paper")
+    shared = statics_model(anatomical)
+    assert FastStatics(anatomical, statics=shared).statics_model is shared
+    with pytest.raises(ValueError, match="statics_model\\(model\\) of this model"):
+        FastStatics(paper, statics=shared)

@@ -15,7 +15,7 @@ import pytest
 import limbsim
 from limbsim.fast import FastStatics, PointLoadArray
 from limbsim.mechanics import StaticsSolver, downward_load
-from limbsim.statics_model import (GRAVITY_CHECK_TOL_NM, JACOBIAN_CHECK_TOL, LENGTH_CHECK_TOL_M,
+from limbsim.statics_model import (BIAS_CHECK_TOL_NM, JACOBIAN_CHECK_TOL, LENGTH_CHECK_TOL_M,
                                    probe_postures, statics_model)
 
 STATICS_TOL = 1e-12  # m, N·m: FastStatics on the statics model against StaticsSolver on the full
@@ -49,7 +49,7 @@ def assert_equal_to_full(model, sm, postures):
         np.testing.assert_allclose(length_r + sm.length_offset_m, length, rtol=0,
                                    atol=LENGTH_CHECK_TOL_M)
         np.testing.assert_allclose(jac_r, jac, rtol=0, atol=JACOBIAN_CHECK_TOL)
-        np.testing.assert_allclose(bias_r, bias, rtol=0, atol=GRAVITY_CHECK_TOL_NM)
+        np.testing.assert_allclose(bias_r, bias, rtol=0, atol=BIAS_CHECK_TOL_NM)
 
 
 @pytest.mark.parametrize("variant", ["anatomical", "paper"])
