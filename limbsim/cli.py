@@ -19,9 +19,12 @@ or written is in SI units with the unit in the name (``angles_rad``, ``forces_N`
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import math
+import os
 import sys
+import textwrap
 from typing import Sequence
 
 import numpy as np
@@ -34,6 +37,7 @@ EXIT_BAD_INPUT = 1
 EXIT_CANNOT_HOLD = 2
 EXIT_ENVIRONMENT = 3
 EXIT_SOLVER_FAILED = 4
+COMPACT_ABOVE = 1e6  # numbers in messages this large are written in exponent notation
 
 
 class _Parser(argparse.ArgumentParser):
@@ -70,27 +74,68 @@ def _add_posture_args(p: argparse.ArgumentParser, *, load: bool = True) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def _numbers(values: Sequence[float]) -> str:
+    """Numbers as typed on the command line, compactly (``1e+308``, not 309 digits)."""
+    return " ".join(f"{v:.6g}" for v in values)
+
+
+def _decimals(value: float, digits: int) -> str:
+    """``value`` with ``digits`` decimals, or in six significant digits where fixed point would
+    be long (``1.74533e+308``, not a 309-digit number)."""
+    return f"{value:.{digits}f}" if abs(value) < COMPACT_ABOVE else f"{value:.6g}"
+
+
+def _warn(args: argparse.Namespace, text: str) -> None:
+    print(f"limbsim {args.command}: warning: {text}", file=sys.stderr)
+
+
 def _joint_angles(args: argparse.Namespace, model) -> np.ndarray:
-    from limbsim.model import segment_to_joint_angles
+    """The joint angles (3,) rad that ``--angles`` asks for, checked against the joint ranges.
+
+    Degrees are the default, and a posture typed in radians by mistake (``--angles 0 1.5708 0``)
+    is a valid posture of a few degrees: when every angle is below pi in magnitude (and not all
+    zero, which is the same posture in either unit) a warning on stderr says how they were read.
+    """
+    from limbsim.model import JOINT_NAMES, segment_to_joint_angles
 
     values = np.array(args.angles, dtype=float)
     if not np.all(np.isfinite(values)):
         raise ValueError(f"--angles {args.angles} must be finite numbers.")
+    if not args.radians and np.any(values != 0) and np.all(np.abs(values) < math.pi):
+        _warn(args, f"--angles {_numbers(values)} are read as degrees (the default), but every "
+                    f"one is below pi = 3.1416 in magnitude, as angles in radians would be; "
+                    f"add --radians if they are radians.")
     if not args.radians:
         values = np.radians(values)
     if not args.segment_angles:
         return values
     q = segment_to_joint_angles(values)
-    from limbsim.model import JOINT_NAMES
-
     try:
         model.check_joint_angles(q)
     except ValueError as e:
+        converted = ", ".join(f"{n} {_decimals(math.degrees(v), 1)} deg"
+                              for n, v in zip(JOINT_NAMES, q))
         raise ValueError(
-            f"--segment-angles {args.angles} (arm, forearm, hand) give the joint angles "
-            f"{', '.join(f'{n} {math.degrees(v):.1f} deg' for n, v in zip(JOINT_NAMES, q))}: "
+            f"--segment-angles {_numbers(args.angles)} (arm, forearm, hand) give the joint "
+            f"angles {converted}: "
             f"{str(e).split('. Joint angles are')[0]}.") from None
     return q
+
+
+def _load_direction(args: argparse.Namespace) -> np.ndarray:
+    """``--load-dir`` as a unit vector (3,). Only its direction counts, so it is divided by its
+    largest component before its length is taken: ``1e308 1e308 0`` (whose length overflows)
+    and ``1e-320 0 0`` (whose length underflows) are directions like any other."""
+    direction = np.array(args.load_dir, dtype=float)
+    if not np.all(np.isfinite(direction)):
+        raise ValueError(f"--load-dir {_numbers(direction)} must be finite numbers; give three "
+                         f"(x, y, z), e.g. 0 0 -1 for straight down.")
+    largest = float(np.max(np.abs(direction)))
+    if largest == 0.0:
+        raise ValueError(f"--load-dir {_numbers(direction)} has no direction; give a non-zero "
+                         f"vector, e.g. 0 0 -1 for straight down.")
+    scaled = direction / largest  # largest component +-1: its length is between 1 and sqrt(3)
+    return scaled / np.linalg.norm(scaled)
 
 
 def _loads(args: argparse.Namespace, model) -> list:
@@ -99,14 +144,31 @@ def _loads(args: argparse.Namespace, model) -> list:
     if not math.isfinite(args.load) or args.load < 0:
         raise ValueError(f"--load {args.load} is not a finite non-negative number of newtons; "
                          f"give the magnitude and set the direction with --load-dir.")
-    direction = np.array(args.load_dir, dtype=float)
-    norm = float(np.linalg.norm(direction))
-    if not math.isfinite(norm) or norm == 0.0:
-        raise ValueError(f"--load-dir {args.load_dir} must be a finite non-zero vector.")
+    unit = _load_direction(args)
     model.site_id(args.load_at)  # raises with the list of load sites
     if args.load == 0:
         return []
-    return [PointLoad(args.load_at, tuple(args.load * direction / norm))]
+    return [PointLoad(args.load_at, tuple(args.load * unit))]
+
+
+def _vector(values: Sequence[float]) -> str:
+    return "(" + ", ".join(f"{_fixed(v, 6):.6g}" for v in values) + ")"
+
+
+def _echo_posture_and_load(args: argparse.Namespace, joint_names: Sequence[str],
+                           angles_rad: np.ndarray) -> None:
+    """Print the posture (deg and rad) and the load that were solved, as the program read them."""
+    print("posture (joint angles): " + ", ".join(f"{n} {math.degrees(v):.6g} deg ({v:.6g} rad)"
+                                                 for n, v in zip(joint_names, angles_rad)))
+    if args.segment_angles:
+        unit = "rad" if args.radians else "deg"
+        print(f"  from --segment-angles {_numbers(args.angles)} {unit} (arm, forearm, hand)")
+    if args.load == 0:
+        print("load: none (--load 0): gravity only")
+    else:
+        unit = _load_direction(args)
+        print(f"load: {args.load:.6g} N at {args.load_at}, direction {_vector(unit)}, force "
+              f"{_vector(args.load * unit)} N")
 
 
 def _json_safe(value):
@@ -156,13 +218,8 @@ def _cmd_statics(args: argparse.Namespace) -> int:
         }
         _print_json(out)
         return EXIT_OK
-    deg = np.degrees(st.angles_rad)
     print(f"limbsim statics ({model.variant.value} model, COM {model.centre_of_mass.value})")
-    print("joint angles: " + ", ".join(f"{n} {v:.4f} rad ({d:.1f} deg)" for n, v, d in
-                                       zip(st.joint_names, st.angles_rad, deg)))
-    for ld in loads:
-        print(f"load: {np.linalg.norm(ld.force_N):.3f} N at {ld.site}, force (N) "
-              f"{tuple(round(f, 4) for f in ld.force_N)}")
+    _echo_posture_and_load(args, st.joint_names, st.angles_rad)
     print()
     print(f"{'torque [N m]':24s}" + "".join(f"{j:>12s}" for j in st.joint_names))
     for label, vec in (("gravity", st.gravity_torque_Nm), ("external load", st.load_torque_Nm),
@@ -232,6 +289,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             "required_torque_Nm": _joint_dict(st.joint_names, st.required_torque_Nm),
             "dual_per_Nm": _joint_dict(res.joint_names, res.dual_Nm),
             "slack_muscles": list(sol.slack_muscles),
+            "loads": [{"site": ld.site, "force_N": list(ld.force_N)} for ld in loads],
+            "passive_force_N": dict(zip(sol.muscle_names, map(float, sol.hill.passive_force_N))),
         }
         if not res.success:
             out["deficit_Nm"] = (None if res.deficit_Nm is None
@@ -241,13 +300,12 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     else:
         print(f"limbsim solve ({model.variant.value} model): {res.objective.value} with "
               f"{res.solver}, {res.iterations} iterations, status {res.status.name}")
+        _echo_posture_and_load(args, st.joint_names, st.angles_rad)
         print(res.message)
         if res.success:
             print(f"objective value {res.objective_value:.6g} {res.objective.units}; residual "
                   f"{np.max(np.abs(res.residual_Nm)):.2e} N m")
-            print(f"\n{'muscle':10s}{'force [N]':>12s}{'activation':>12s}")
-            for n, f, a in zip(sol.muscle_names, res.forces_N, sol.activations):
-                print(f"{n:10s}{_fixed(f, 3):12.3f}{_fixed(a, 4):12.4f}")
+            _print_forces(sol, args.bounds)
     if res.success:
         return EXIT_OK
     if res.status.name == "INFEASIBLE":
@@ -259,6 +317,37 @@ def _cmd_solve(args: argparse.Namespace) -> int:
                 print("the posture cannot be held even without the load", file=sys.stderr)
         return EXIT_CANNOT_HOLD
     return EXIT_SOLVER_FAILED  # a holdable load the solver did not solve: not the user's input
+
+
+ACTIVATION_DIGITS = 4  # decimals printed; "negative" means negative as printed
+NOTE_WIDTH = 96  # characters per line of the notes under the table
+
+
+def _print_forces(sol, bounds: str) -> None:
+    """The table of forces, activations and passive forces, and what its unusual values mean."""
+    passive = sol.hill.passive_force_N
+    print(f"\n{'muscle':10s}{'force [N]':>12s}{'activation':>12s}{'passive [N]':>13s}")
+    for n, f, a, p in zip(sol.muscle_names, sol.forces_N, sol.activations, passive):
+        shown = "n/a" if math.isnan(a) else f"{_fixed(a, ACTIVATION_DIGITS):.{ACTIVATION_DIGITS}f}"
+        print(f"{n:10s}{_fixed(f, 3):12.3f}{shown:>12s}{_fixed(p, 3):13.3f}")
+    negative = [n for n, a in zip(sol.muscle_names, sol.activations)
+                if np.round(a, ACTIVATION_DIGITS) < 0]
+    notes = ["activation = (F - F_PE) / F_CE (Eq. 13), with F_PE the passive force (passive [N]) "
+             "and F_CE the active force at full activation, both at the muscle's length."]
+    if negative:
+        notes.append(
+            f"A negative activation ({', '.join(negative)}) means the force is below the passive "
+            f"force its stretched fibres give at this length without any activation. "
+            + ("The paper's bounds (--bounds paper, 0 <= F <= Fmax) do not depend on length, so "
+               "they allow it; --bounds physiological keeps every activation in [0, 1]."
+               if bounds == "paper" else ""))
+    if sol.slack_muscles:
+        notes.append(f"n/a: {', '.join(sol.slack_muscles)} slack in this posture (path shorter "
+                     f"than the tendon slack length): no active or passive force, activation "
+                     f"undefined.")
+    print()
+    for note in notes:
+        print(textwrap.fill(note, width=NOTE_WIDTH))
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
@@ -290,6 +379,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_statics)
 
     p = sub.add_parser("validate", help="moment arms against the reference model's curves",
+                       description="Moment arms of both routings against the MoBL-ARMS "
+                                   "reference curves: RMSE and largest error per muscle and "
+                                   "joint over the joint sweeps, and the largest jump between "
+                                   "neighbouring angles.",
                        epilog="example: limbsim validate")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_validate)
@@ -313,6 +406,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_solve)
 
     p = sub.add_parser("reproduce", help="the paper's Tables 1, 3, 4 beside its numbers",
+                       description="Rerun the paper's cases: Tables 1, 3 and 4 beside the "
+                                   "published numbers (CSV and Markdown), the Table 4 plot, a "
+                                   "comparison report, and (unless --no-render) the images "
+                                   "and video of the postures.",
                        epilog="example: limbsim reproduce --out out")
     p.add_argument("--out", default="out", help="folder for tables, plot and comparison")
     p.add_argument("--renders", default="renders", help="folder for images and the video")
@@ -340,18 +437,80 @@ def _register_render(sub) -> None:
 _EXTRA_COMMANDS: list = [_register_batch, _register_render]
 
 
-def _os_error_text(e: OSError) -> str:
-    """One sentence naming the path and what the system said, e.g. for ``--out`` on a file."""
-    path = e.filename if e.filename is not None else "a file"
+OUTPUT_OPTIONS = ("out", "renders")  # the options naming what a command writes
+STDOUT_NAME = "<standard output>"  # the file name an OSError from writing stdout is given
+DISK_FULL_ERRNOS = {errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC)}  # no space, quota
+
+
+class _NamedStdout:
+    """``sys.stdout`` whose write errors name it: a failed ``write()`` or ``flush()`` raises an
+    OSError without a file name (disk full under ``> file``, ``/dev/full``), which would leave
+    the message unable to say what could not be written. Everything else is the stream's own."""
+
+    def __init__(self, stream) -> None:
+        self._stream = stream
+
+    def _named(self, e: OSError) -> OSError:
+        # OSError(errno, ...) is the matching subclass: EPIPE stays a BrokenPipeError
+        return OSError(e.errno, e.strerror, STDOUT_NAME) if e.filename is None else e
+
+    def write(self, text: str) -> int:
+        try:
+            return self._stream.write(text)
+        except OSError as e:
+            raise self._named(e) from None
+
+    def flush(self) -> None:
+        try:
+            self._stream.flush()
+        except OSError as e:
+            raise self._named(e) from None
+
+    def __getattr__(self, name: str):
+        return getattr(self._stream, name)
+
+
+def _discard_stdout() -> None:
+    """Send what the failed standard output still holds to the null device, so that Python's
+    own flush at exit does not raise a second error after limbsim's message."""
+    try:
+        sys.stdout.flush()
+    except OSError:
+        try:
+            null = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(null, sys.stdout.fileno())
+            os.close(null)
+        except (OSError, ValueError, AttributeError):
+            pass
+
+
+def _os_error_text(e: OSError, args: argparse.Namespace) -> str:
+    """One sentence naming the path and what the system said, e.g. for ``--out`` on a file.
+
+    A write to an already open file (a full disk) raises an OSError without a file name; the
+    standard output is named by :class:`_NamedStdout`, other files by the command's output
+    options (``--out``, ``--renders``).
+    """
     reason = e.strerror or str(e)
-    return (f"cannot read or write {str(path)!r}: {reason}; check the path and its folder, "
-            f"and that the folder is writable.")
+    full = e.errno in DISK_FULL_ERRNOS
+    advice = ("free space on that disk or write somewhere else" if full else
+              "check the path and its folder, and that the folder is writable")
+    if e.filename == STDOUT_NAME:
+        _discard_stdout()
+        return (f"cannot write the standard output: {reason}; "
+                + ("free space on the disk it is redirected to, or redirect it elsewhere."
+                   if full else "check where the output is redirected."))
+    if e.filename is not None:
+        return f"cannot read or write {str(e.filename)!r}: {reason}; {advice}."
+    outputs = [f"--{name} {str(getattr(args, name))!r}"
+               for name in OUTPUT_OPTIONS if getattr(args, name, None)
+               and not (name == "renders" and getattr(args, "no_render", False))]
+    where = " or ".join(outputs) if outputs else "the command's input or output"
+    return f"cannot read or write the files of {where}: {reason}; {advice}."
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
-    from limbsim.model import ModelError
-
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["render"]:  # its own parser (limbsim.render.main) reads the rest
         from limbsim.render import main as render_main
@@ -362,8 +521,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as e:  # --help (0) or bad usage (EXIT_BAD_INPUT): return it, as documented
         return e.code if isinstance(e.code, int) else EXIT_BAD_INPUT
+    stdout = sys.stdout
+    sys.stdout = _NamedStdout(stdout)
     try:
-        return int(args.func(args))
+        return _run_command(args)
+    finally:
+        sys.stdout = stdout
+
+
+def _run_command(args: argparse.Namespace) -> int:
+    """Run the parsed command; every error a user can cause becomes a message and an exit code."""
+    from limbsim.model import ModelError
+
+    try:
+        code = int(args.func(args))
+        sys.stdout.flush()  # a full disk or closed pipe shows here, not after the exit code
+        return code
     except BrokenPipeError:  # output piped into a reader that stopped (e.g. head)
         sys.stderr.close()
         return EXIT_OK
@@ -373,7 +546,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except OSError as e:  # a path given that cannot be read or written (missing folder, a file
         # where a folder is needed, no permission, disk full)
-        print(f"limbsim {args.command}: error: {_os_error_text(e)}", file=sys.stderr)
+        print(f"limbsim {args.command}: error: {_os_error_text(e, args)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except Exception as e:  # an environment problem the render module names (no GL backend)
         from limbsim.render import RenderError

@@ -93,6 +93,9 @@ MUSCLE_FORCE_PRM = 2
 # paper's sum of cubed stresses does not depend on it (sigma^3 only scales the objective).
 SPECIFIC_TENSION_PA = 35e4
 ANGLE_TOLERANCE_RAD = 1e-9  # angles this close outside a range count as on its edge
+# The range given to a hinge the MJCF leaves unlimited: one full turn, each orientation once.
+UNLIMITED_HINGE_RANGE_RAD = (-math.pi, math.pi)
+COMPACT_ABOVE = 1e6  # numbers in messages this large are written in exponent notation
 
 
 class ModelError(ValueError):
@@ -204,8 +207,25 @@ def _tendon_slack(m: mujoco.MjModel, muscle: str, table: dict[str, dict[str, str
     return float(table[muscle]["tendon_slack_length_m"])
 
 
+def _decimals(value: float, digits: int) -> str:
+    """``value`` with ``digits`` decimals, or in six significant digits where fixed point would
+    be long (``1.74533e+308``, not a 309-digit number)."""
+    return f"{value:.{digits}f}" if abs(value) < COMPACT_ABOVE else f"{value:.6g}"
+
+
 def _name(m: mujoco.MjModel, kind: mujoco.mjtObj, i: int) -> str:
     return mujoco.mj_id2name(m, kind, i) or ""
+
+
+def _actuator_kind(m: mujoco.MjModel, i: int) -> str:
+    """What MJCF element actuator ``i`` compiled from, as far as its gain and bias tell."""
+    gain, bias = int(m.actuator_gaintype[i]), int(m.actuator_biastype[i])
+    if gain == mujoco.mjtGain.mjGAIN_FIXED and bias == mujoco.mjtBias.mjBIAS_NONE:
+        return "a <motor> (fixed gain, no bias)"
+    if gain == mujoco.mjtGain.mjGAIN_FIXED and bias == mujoco.mjtBias.mjBIAS_AFFINE:
+        return "a servo such as <position> or <velocity> (fixed gain, affine bias)"
+    return (f"a <general> actuator (gain {mujoco.mjtGain(gain).name}, bias "
+            f"{mujoco.mjtBias(bias).name})")
 
 
 @dataclass(frozen=True)
@@ -220,7 +240,9 @@ class LimbModel:
         joint_names: ``("shoulder", "elbow", "wrist")``.
         muscle_names: one name per muscle string, tendon and actuator alike.
         site_names: every site of the model (load points, joint centres, via points).
-        joint_ranges_rad: (3, 2) lower and upper limit of each joint (read-only, from the MJCF).
+        joint_ranges_rad: (3, 2) lower and upper limit of each joint (read-only, from the MJCF;
+            a hinge the MJCF leaves unlimited gets one full turn, ``[-pi, pi]``, so that any
+            orientation can be asked for and angles still mean one posture each).
         muscles: Fmax (from the MJCF actuators), optimal fibre length, tendon slack length,
             pennation and PCSA of every string.
         coupling: (nv, 3) ``qvel = coupling @ joint_rates``; bisector columns hold 0.5
@@ -296,9 +318,10 @@ class LimbModel:
                 raise ValueError(f"Joint angle {name}={v} is not a finite number; give radians.")
             if v < lo - ANGLE_TOLERANCE_RAD or v > hi + ANGLE_TOLERANCE_RAD:
                 raise ValueError(
-                    f"Joint angle {name}={v:.6g} rad ({math.degrees(v):.2f} deg) is outside its "
-                    f"range [{lo:.4f}, {hi:.4f}] rad ([{math.degrees(lo):.1f}, "
-                    f"{math.degrees(hi):.1f}] deg). Joint angles are relative to the parent "
+                    f"Joint angle {name}={v:.6g} rad ({_decimals(math.degrees(v), 2)} deg) is "
+                    f"outside its range [{_decimals(lo, 4)}, {_decimals(hi, 4)}] rad "
+                    f"([{_decimals(math.degrees(lo), 1)}, {_decimals(math.degrees(hi), 1)}] deg). "
+                    f"Joint angles are relative to the parent "
                     f"segment; for the paper's absolute segment rotations use "
                     f"segment_to_joint_angles (CLI: --segment-angles).")
         return q
@@ -317,10 +340,14 @@ def load_model(variant: Variant | str = Variant.ANATOMICAL, *,
     Args:
         variant: ``"anatomical"`` (default) or ``"paper"`` routing; ignored when ``path`` is given.
         centre_of_mass: ``"midpoint"`` (the paper) or ``"reference"`` (MoBL-ARMS COMs).
-        path: an MJCF file of the same structure to load instead of the shipped one.
+        path: an MJCF file of the same structure to load instead of the shipped one. A
+            hinge it leaves unlimited (``limited="false"``, or no ``range`` where limits are
+            automatic) accepts angles in ``[-pi, pi]``: MuJoCo stores no range for it, and one
+            full turn reaches every orientation while each angle stays one posture.
 
     Raises:
-        ModelError: the file is missing or malformed, or a muscle lacks Fmax or table data.
+        ModelError: the file is missing or malformed, has no muscles, an actuator is not a
+            ``<muscle>`` on its own tendon, or a muscle lacks Fmax or table data.
         ValueError: an unknown variant or COM option.
     """
     variant = Variant.parse(variant)
@@ -365,7 +392,9 @@ def load_model(variant: Variant | str = Variant.ANATOMICAL, *,
     for k, j in enumerate(JOINT_NAMES):
         jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)
         coupling[m.jnt_dofadr[jid], k] = 1.0
-        ranges[k] = m.jnt_range[jid]
+        # MuJoCo leaves jnt_range at [0, 0] for an unlimited hinge; limbsim gives it one full
+        # turn, where every orientation of the hinge appears once (see joint_ranges_rad).
+        ranges[k] = m.jnt_range[jid] if m.jnt_limited[jid] else UNLIMITED_HINGE_RANGE_RAD
         hid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{j}_bisector")
         if hid >= 0:
             coupling[m.jnt_dofadr[hid], k] = 0.5  # the bisector turns through half the angle
@@ -394,10 +423,21 @@ def load_model(variant: Variant | str = Variant.ANATOMICAL, *,
                 m.site_pos[sid] = com_pos
 
     table = _read_muscle_table()
+    if m.nu == 0:
+        raise ModelError(
+            f"MJCF file {str(path)!r} has no muscles ({m.ntendon} tendons, no actuators); "
+            f"limbsim needs one spatial <tendon> per muscle string and a <muscle> actuator on "
+            f"it, named after the string (limbsim's muscle table has {', '.join(table)}).")
     names = []
     fmax = []
     for i in range(m.nu):
         name = _name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i)
+        if m.actuator_gaintype[i] != mujoco.mjtGain.mjGAIN_MUSCLE:
+            raise ModelError(
+                f"Actuator {name!r} in {str(path)!r} is not a muscle actuator but "
+                f"{_actuator_kind(m, i)}; limbsim reads Fmax and the force-length data from "
+                f"<muscle> actuators: write it as <muscle name=\"{name}\" tendon=\"{name}\" "
+                f"force=\"...\"/> (force in N), or remove it.")
         if m.actuator_trntype[i] != mujoco.mjtTrn.mjTRN_TENDON:
             raise ModelError(f"Actuator {name!r} in {str(path)!r} does not act on a tendon; every "
                              f"actuator must be a muscle on its own tendon.")
