@@ -97,7 +97,7 @@ import sys
 import tempfile
 import time
 from collections import deque
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import closing
@@ -111,8 +111,12 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
+from limbsim import __version__
+from limbsim.batch_record import BatchRecord, make_record, read_record, record_path, write_record
 from limbsim.mechanics import BALANCED_BY_DEFAULT, PointLoad
 from limbsim.model import JOINT_NAMES, CentreOfMass, Variant, load_model, segment_to_joint_angles
+from limbsim.output_files import (LOCK_SUFFIX, OutputLock, create_new, open_existing,
+                                  refuse_link, remove_file)
 from limbsim.sharing import Bounds, Objective, Status
 from limbsim.solve import PostureSolver
 
@@ -138,6 +142,10 @@ STATUS_VALUES = (*(s.name for s in Status), INVALID_INPUT)
 
 _OPTIMAL = Status.OPTIMAL.name
 _SOLVER_ERROR = Status.SOLVER_ERROR.name
+_RETRIED_ON_RESUME = frozenset(s.name for s in (Status.INACCURATE, Status.ITERATION_LIMIT,
+                                                Status.SOLVER_ERROR))
+"""Statuses a resume solves again: a retry can change them. INFEASIBLE and INVALID_INPUT are
+answers about the input under the recorded settings (which a resume checks are unchanged)."""
 
 ANGLE_COLUMNS = tuple(f"{j}_rad" for j in JOINT_NAMES)  # output angles: joint angles, rad
 REQUIRED_TORQUE_COLUMNS = tuple(f"required_torque_{j}_Nm" for j in JOINT_NAMES)
@@ -161,6 +169,8 @@ _SCHEMA = {c: ("int64" if c in _INT_COLUMNS else "str" if c in _STR_COLUMNS else
 _HEADER = ",".join(TABLE_COLUMNS) + "\n"
 _KEY_FIELDS = tuple(TABLE_COLUMNS.index(c) for c in CASE_KEY)
 _MUSCLE_FIELD = TABLE_COLUMNS.index("muscle")
+_INPUT_COLUMNS = (*ANGLE_COLUMNS, "load_site", *LOAD_DIR_COLUMNS)  # a case's input, besides its key
+_INPUT_FIELDS = tuple(TABLE_COLUMNS.index(c) for c in _INPUT_COLUMNS)
 _STATUS_FIELD = TABLE_COLUMNS.index("status")
 
 DEFAULT_LOAD_SITE = "hand_end"
@@ -784,6 +794,23 @@ class _Group(NamedTuple):
     offset: int  # byte offset of the case's first line in the working file
     length: int  # bytes of its lines
     status: str
+    inputs: tuple[str, ...] | None  # the case's _INPUT_COLUMNS as in the file (until checked)
+
+
+def _case_inputs(case: _Case) -> tuple[str, ...]:
+    """The case's _INPUT_COLUMNS as the CSV holds them (exact strings)."""
+    return (*map(_fmt, case.angles_rad), case.load_site, *map(_fmt, case.load_dir))
+
+
+def _show_key(key: tuple[str, str, str]) -> str:
+    return f"posture_id {key[0]}, load_N {key[1] or 'nan'}, objective {key[2]}"
+
+
+def _output_files(out: Path) -> tuple[tuple[Path, str], ...]:
+    """Every file a batch writes for ``out``, with what it is (for messages)."""
+    return ((out, "out"), (out.with_name(out.name + _PARTIAL_SUFFIX), "The working file"),
+            (record_path(out), "The settings record"),
+            (out.with_name(out.name + LOCK_SUFFIX), "The lock file"))
 
 
 class _FileSink:
@@ -791,9 +818,15 @@ class _FileSink:
 
     The index (case key -> offset, length, status) costs a few hundred bytes per case, not per
     row, and lets the final rewrite put cases in case order without holding rows in memory.
+
+    The sink holds the output's lock (:class:`~limbsim.output_files.OutputLock`) from its
+    creation to :meth:`finish` or :meth:`abort`. On resume it refuses a file whose settings
+    record differs from ``record``; :meth:`check_cases` then refuses a file whose cases are not
+    those of the batch. Files are created without following links (``O_EXCL | O_NOFOLLOW``).
     """
 
-    def __init__(self, out: Path, muscles: Sequence[str], resume: bool) -> None:
+    def __init__(self, out: Path, muscles: Sequence[str], resume: bool,
+                 record: BatchRecord) -> None:
         self.out = out
         self.muscles = tuple(muscles)
         self.parquet = out.suffix == _PARQUET_SUFFIX
@@ -801,37 +834,91 @@ class _FileSink:
         # the name ``out`` (it is renamed there at the end), so a killed run leaves no file
         # that looks complete.
         self.working = out.with_name(out.name + _PARTIAL_SUFFIX)
+        self.record_path = record_path(out)
         self.index: dict[tuple[str, str, str], _Group] = {}
-        copied = False
-        if resume and out.is_file() and not self.working.exists():
-            if self.parquet:
-                _parquet_to_csv(out, self.working)
-            else:
-                shutil.copyfile(out, self.working)  # resume from a finished (or edited) file
-            copied = True
-        if resume and self.working.is_file() and self.working.stat().st_size > 0:
-            try:
-                self._scan(shown=out if copied else self.working)
-            except BaseException:
-                if copied:
-                    self.working.unlink(missing_ok=True)
-                raise
-        else:
-            with open(self.working, "wb") as f:  # a fresh file: header only
+        self._fd: int | None = None
+        self._copied = False  # the working file is a copy of ``out`` made by this run
+        self._record_update: BatchRecord | None = None
+        self._checked = False  # check_cases passed: the working file now belongs to this batch
+        self._lock = OutputLock(out).acquire()
+        try:
+            self._open(resume, record)
+        except BaseException:
+            self.abort()
+            raise
+
+    def _open(self, resume: bool, record: BatchRecord) -> None:
+        for path, what in _output_files(self.out)[:3]:  # again, now that the lock is held
+            refuse_link(path, what)
+        has_out, has_working = self.out.is_file(), self.working.is_file()
+        if not (resume and (has_out or has_working)):
+            # a fresh file: resume=False discards the earlier results (and their record) first,
+            # so that no file is left whose record describes other results
+            remove_file(self.out, "out")
+            remove_file(self.working, "The working file")
+            write_record(self.record_path, record)
+            fd = create_new(self.working, "The working file")
+            with os.fdopen(fd, "wb") as f:  # header only
                 f.write(_HEADER.encode())
                 f.flush()
                 os.fsync(f.fileno())
-        self._fd = os.open(self.working, os.O_WRONLY | os.O_APPEND)
+        else:
+            shown = self.working if has_working else self.out
+            if has_working or not self.parquet:
+                self._check_header(shown)
+            old = read_record(self.record_path)
+            if old is None:
+                raise ValueError(
+                    f"{str(shown)!r} has no settings record ({str(self.record_path)!r}), so "
+                    f"the settings it was made with are unknown (a file from an earlier limbsim "
+                    f"or moved without it); pass resume=False (--no-resume) to recompute it, or "
+                    f"choose another out.")
+            changed = old.differences(record)
+            if changed:
+                raise ValueError(
+                    f"{str(shown)!r} was made with other settings than this batch: "
+                    f"{'; '.join(changed)}. Resuming would mix the results of both; pass "
+                    f"resume=False (--no-resume) to recompute it with these settings, or choose "
+                    f"another out.")
+            merged = old.with_backend(record.backends[0])
+            self._record_update = merged if merged != old else None
+            if not has_working:  # resume from a finished (or edited) file
+                self._copied = True
+                fd = create_new(self.working, "The working file")
+                if self.parquet:
+                    os.close(fd)
+                    _parquet_to_csv(self.out, self.working)
+                else:
+                    with open(self.out, "rb") as src, os.fdopen(fd, "wb") as dst:
+                        shutil.copyfileobj(src, dst)
+                        dst.flush()
+                        os.fsync(dst.fileno())
+            self._scan()
+        self._fd = open_existing(self.working, os.O_WRONLY | os.O_APPEND, "The working file")
 
-    def _scan(self, shown: Path) -> None:
+    @staticmethod
+    def _check_header(path: Path) -> None:
+        with open(path, "rb") as f:
+            header = f.readline()
+        if header.endswith(b"\n") and header.decode("utf-8", "replace").rstrip(
+                "\r\n") != _HEADER.rstrip("\n"):
+            raise ValueError(
+                f"{str(path)!r} exists but is not a limbsim batch results file (its header is "
+                f"{header[:200].decode('utf-8', 'replace').strip()!r}; expected "
+                f"{_HEADER.strip()!r}); delete it, choose another path or pass resume=False to "
+                f"overwrite it.")
+
+    def _scan(self) -> None:
         """Index the complete cases of an existing file and cut off what follows the last one.
 
         A case is complete when it has one line per muscle, in model order, each ending in a
-        newline. Anything after the last complete case (a partial line, a case cut short) is
+        newline; a key seen twice (a failed case retried by an earlier resume) keeps its last
+        lines. Anything after the last complete case (a partial line, a case cut short) is
         truncated, so that appended lines never join a partial one.
         """
         k = len(self.muscles)
-        with open(self.working, "rb+") as f:
+        fd = open_existing(self.working, os.O_RDWR, "The working file")
+        with os.fdopen(fd, "rb+") as f:
             header = f.readline()
             if not header.endswith(b"\n"):  # killed while writing the header: start afresh
                 f.seek(0)
@@ -840,15 +927,10 @@ class _FileSink:
                 f.flush()
                 os.fsync(f.fileno())
                 return
-            if header.decode("utf-8", "replace").rstrip("\r\n") != _HEADER.rstrip("\n"):
-                raise ValueError(
-                    f"{str(shown)!r} exists but is not a limbsim batch results file (its "
-                    f"header is {header[:200].decode('utf-8', 'replace').strip()!r}; expected "
-                    f"{_HEADER.strip()!r}); delete it, choose another path or pass resume=False "
-                    f"to overwrite it.")
             end_complete = offset = len(header)
             key = None
             start, rows, broken = offset, [], False
+            inputs: tuple[str, ...] = ()
 
             def close_group() -> None:
                 nonlocal end_complete
@@ -856,8 +938,7 @@ class _FileSink:
                     return
                 if tuple(m for m, _ in rows) != self.muscles:
                     return
-                if key not in self.index:
-                    self.index[key] = _Group(start, offset - start, rows[0][1])
+                self.index[key] = _Group(start, offset - start, rows[0][1], inputs)
                 end_complete = offset
 
             for line in f:
@@ -876,12 +957,61 @@ class _FileSink:
                 if line_key != key:
                     close_group()
                     key, start, rows, broken = line_key, offset, [], False
+                    inputs = tuple(fields[i] for i in _INPUT_FIELDS)
                 rows.append((fields[_MUSCLE_FIELD], fields[_STATUS_FIELD]))
                 offset += len(line)
             close_group()
             f.truncate(end_complete)
             f.flush()
             os.fsync(f.fileno())
+
+    def check_cases(self, all_cases: Callable[[], Iterable[_Case]]) -> None:
+        """Refuse a resumed file that is not a part of this batch.
+
+        Every case of the file must be a case of the batch, and made from the same input (the
+        angles, load site and direction the file records for it); the message names the first
+        differences. Then the sink forgets the inputs (memory stays a few hundred bytes a case).
+        """
+        self._checked = True
+        if not self.index:
+            return
+        seen = 0
+        changed: list[str] = []
+        n_changed = 0
+        for case in all_cases():
+            group = self.index.get(case.key)
+            if group is None:
+                continue
+            seen += 1
+            if group.inputs is not None and group.inputs != _case_inputs(case):
+                n_changed += 1
+                if len(changed) < 3:
+                    diff = ", ".join(f"{c} {old or 'nan'} in the file, {new or 'nan'} in the input"
+                                     for c, old, new in zip(_INPUT_COLUMNS, group.inputs,
+                                                            _case_inputs(case)) if old != new)
+                    changed.append(f"{_show_key(case.key)}: {diff}")
+        shown = self.out if self._copied else self.working
+        if n_changed:
+            self._checked = False
+            raise ValueError(
+                f"{str(shown)!r} holds {n_changed} case(s) made from other input under the same "
+                f"posture_id, load and objective ({'; '.join(changed)}"
+                f"{'; ...' if n_changed > 3 else ''}): this is another batch, not a "
+                f"continuation. Pass resume=False (--no-resume) to recompute, or choose another "
+                f"out.")
+        if seen != len(self.index):
+            self._checked = False  # refused: nothing of this batch is in the working file
+            wanted = {c.key for c in all_cases()}
+            extra = next(k for k in self.index if k not in wanted)
+            raise ValueError(
+                f"{str(shown)!r} holds {len(self.index) - seen} cases this batch does not ask "
+                f"for (e.g. {_show_key(extra)}); a resumed file holds only its batch's cases. "
+                f"Pass resume=False (--no-resume) to recompute this batch alone, or choose "
+                f"another out.")
+        self.index = {key: g._replace(inputs=None) for key, g in self.index.items()}
+        if self._record_update is not None:
+            write_record(self.record_path, self._record_update)
+            self._record_update = None
 
     def write(self, results: Sequence[tuple[_Case, _Outcome]]) -> None:
         """Append the cases' lines in one write of complete lines, then flush to disk."""
@@ -893,53 +1023,61 @@ class _FileSink:
             written += os.write(self._fd, data[written:])
         os.fsync(self._fd)
         for (case, outcome), text in zip(results, texts):
-            self.index.setdefault(case.key, _Group(offset, len(text), outcome.status))
+            # a retried case's new lines replace its old ones (which stay unused in the file)
+            self.index[case.key] = _Group(offset, len(text), outcome.status, None)
             offset += len(text)
 
     def finish(self, keys_in_order: Iterable[tuple[str, str, str]]) -> None:
         """Write ``out`` with every indexed case once, in case order (temp file + os.replace),
-        and remove the working file.
-
-        Cases of the file that are not among ``keys_in_order`` (from an earlier batch with other
-        inputs) follow in file order.
-        """
-        os.close(self._fd)
-        fd, tmp = tempfile.mkstemp(dir=self.working.parent, prefix=self.working.name + ".",
-                                   suffix=".tmp")
+        remove the working file and release the lock."""
         try:
-            # mkstemp makes the file private (0600); keep the permissions the results file had
-            os.chmod(tmp, stat.S_IMODE(os.stat(self.working).st_mode))
-            with open(self.working, "rb") as src, os.fdopen(fd, "wb") as dst:
-                dst.write(_HEADER.encode())
-                done = set()
-                for key in keys_in_order:
-                    group = self.index.get(key)
-                    if group is not None and key not in done:
-                        src.seek(group.offset)
-                        dst.write(src.read(group.length))
-                        done.add(key)
-                for key, group in self.index.items():
-                    if key not in done:
-                        src.seek(group.offset)
-                        dst.write(src.read(group.length))
-                dst.flush()
-                os.fsync(dst.fileno())
-            os.replace(tmp, self.working if self.parquet else self.out)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        if self.parquet:
-            _csv_to_parquet(self.working, self.out)
-        self.working.unlink()
+            self._close()
+            fd, tmp = tempfile.mkstemp(dir=self.working.parent, prefix=self.working.name + ".",
+                                       suffix=".tmp")
+            try:
+                # mkstemp makes the file private (0600); keep the permissions the results file
+                # had
+                os.chmod(tmp, stat.S_IMODE(os.stat(self.working).st_mode))
+                with open(self.working, "rb") as src, os.fdopen(fd, "wb") as dst:
+                    dst.write(_HEADER.encode())
+                    for key in keys_in_order:
+                        group = self.index.get(key)
+                        if group is not None:
+                            src.seek(group.offset)
+                            dst.write(src.read(group.length))
+                    dst.flush()
+                    os.fsync(dst.fileno())
+                os.replace(tmp, self.working if self.parquet else self.out)
+            except BaseException:
+                Path(tmp).unlink(missing_ok=True)
+                raise
+            if self.parquet:
+                _csv_to_parquet(self.working, self.out)
+            self.working.unlink()
+        finally:
+            self._lock.release()
+
+    def _close(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
 
     def abort(self) -> None:
-        os.close(self._fd)
+        """Stop without finishing: keep the working file (to resume from) unless it is only a
+        copy of ``out`` made by this run, and release the lock."""
+        try:
+            self._close()
+            if self._copied and not self._checked:
+                self.working.unlink(missing_ok=True)  # refused before writing: out is intact
+        finally:
+            self._lock.release()
 
 
 def _parquet_to_csv(parquet: Path, working: Path) -> None:
-    """Turn a finished Parquet results file back into the working CSV, to resume from it."""
+    """Turn a finished Parquet results file back into the (new, empty) working CSV."""
     table = read_results(parquet)
-    with open(working, "wb") as f:
+    fd = open_existing(working, os.O_WRONLY | os.O_TRUNC, "The working file")
+    with os.fdopen(fd, "wb") as f:
         f.write(_HEADER.encode())
         buf = io.StringIO()
         writer = csv.writer(buf, lineterminator="\n")
@@ -983,6 +1121,8 @@ class BatchResult:
         n_cases: cases in the result (with ``out`` and resume: in the final file).
         n_failed: cases whose status is not ``OPTIMAL``.
         n_resumed: cases of this batch found finished in the existing file and not re-solved.
+        n_retried: cases of the existing file solved again because they had failed for a
+            reason a retry can change (INACCURATE, ITERATION_LIMIT, SOLVER_ERROR).
         path: the results file, or None.
         elapsed_s: wall-clock time of the call, s.
     """
@@ -995,6 +1135,7 @@ class BatchResult:
     n_resumed: int = 0
     path: Path | None = None
     elapsed_s: float = 0.0
+    n_retried: int = 0
 
     @property
     def success(self) -> bool:
@@ -1119,7 +1260,11 @@ def _parse_loads(loads: Any, per_row: bool) -> tuple[float, ...] | None:
     return tuple(float(v) for v in values)
 
 
-def _check_out(out: str | os.PathLike[str] | None) -> Path | None:
+def _check_out(out: str | os.PathLike[str] | None,
+               input_path: str | os.PathLike[str] | None = None) -> Path | None:
+    """The output path, checked before any work: its suffix and folder, and that none of the
+    files the batch writes for it (``out``, its working file, settings record and lock) is a
+    directory, a symbolic link, or the input file ``input_path``."""
     if out is None:
         return None
     p = Path(out)
@@ -1131,6 +1276,17 @@ def _check_out(out: str | os.PathLike[str] | None) -> Path | None:
     if not p.parent.is_dir():
         raise ValueError(f"The folder of out={str(out)!r} does not exist; create "
                          f"{str(p.parent)!r} first.")
+    source = Path(input_path) if input_path is not None else None
+    for path, what in _output_files(p):
+        refuse_link(path, what)
+        if path.is_dir():
+            raise ValueError(f"{what} {str(path)!r} is a directory; give out as the path of a "
+                             f"results file (e.g. {str(p.parent / 'results.csv')!r}), or move "
+                             f"the directory away.")
+        if source is not None and source.exists() and path.exists() and os.path.samefile(
+                path, source):
+            raise ValueError(f"{what} {str(path)!r} is the input file {str(source)!r}; the "
+                             f"batch would overwrite its own input. Choose another out.")
     return p
 
 
@@ -1241,11 +1397,20 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
         return _iter_cases(table, load_values, objective_names, site, dir_t)
 
     n_total = len(table) * (1 if per_row else len(load_values)) * len(objective_names)
-    sink = _FileSink(path, muscles, resume) if path is not None else None
+    record = make_record({"variant": settings.variant, "centre_of_mass": settings.centre_of_mass,
+                          "bounds": settings.bounds, "balanced": settings.balanced,
+                          "solver": settings.solver.upper(), "limbsim_version": __version__},
+                         muscles, settings.backend)
+    sink = _FileSink(path, muscles, resume, record) if path is not None else None
     try:
-        done = set(sink.index) if sink is not None else set()
+        done: set[tuple[str, str, str]] = set()
+        n_retried = 0
+        if sink is not None:
+            sink.check_cases(all_cases)  # raises unless the file is a part of this batch
+            done = {k for k, g in sink.index.items() if g.status not in _RETRIED_ON_RESUME}
+            n_retried = len(sink.index) - len(done)
         todo = (c for c in all_cases() if c.key not in done)
-        n_resumed = sum(1 for c in all_cases() if c.key in done) if done else 0
+        n_resumed = len(done)  # check_cases: every case of the file is a case of this batch
         n_todo = n_total - n_resumed
         cap = MAX_AUTO_CHUNK_FAST if worker.batched else MAX_AUTO_CHUNK
         size = chunk or max(1, min(cap, math.ceil(n_todo / (4 * n_procs))))
@@ -1283,7 +1448,7 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
     return BatchResult(table=read_results(path) if keep_in_memory else None,
                        muscle_names=muscles, joint_names=joints, n_cases=len(sink.index),
                        n_failed=n_failed, n_resumed=n_resumed, path=path,
-                       elapsed_s=time.perf_counter() - started)
+                       elapsed_s=time.perf_counter() - started, n_retried=n_retried)
 
 
 # --------------------------------------------------------------------------- command line
@@ -1292,6 +1457,7 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
 def _cmd_batch(args: argparse.Namespace) -> int:
     """``limbsim batch``: 0 when done (even with failed cases), 1 on bad input."""
     try:
+        _check_out(args.out, input_path=args.input)  # before any work: not the input, no dir
         postures = read_postures_csv(args.input)
         result = solve_batch(
             postures, loads=args.load, objectives=args.objective or ("F02",),
