@@ -27,6 +27,8 @@ import json
 import logging
 import math
 import os
+import shutil
+import tempfile
 import time
 from collections.abc import Iterator, Mapping
 from concurrent.futures import ThreadPoolExecutor
@@ -338,7 +340,11 @@ class PostureSolver:
                 one vector per posture (e.g. ``PointLoadArray.downward(newtons)``).
             out: a directory to stream the results to, chunk by chunk, as ``<field>.npy`` files
                 (and ``messages.json``); the returned batch then reads them memory-mapped, so
-                memory stays flat in N. None keeps everything in memory.
+                memory stays flat in N. None keeps everything in memory. The files are staged
+                in a hidden ``.partial-*`` subfolder and moved in only when the batch is
+                complete, ``messages.json`` last: an earlier run's files in the folder stay
+                whole if this run is interrupted, and a folder without ``messages.json`` is
+                incomplete.
             chunk_size: postures per chunk (MuJoCo call, Newton sweep, write).
             threads: fast backend: 1 runs everything in the calling thread; otherwise MuJoCo
                 computes the next chunk's statics on ``threads`` threads (0 = every CPU) while
@@ -377,16 +383,25 @@ class PostureSolver:
             chunks = ((a, self._reference_chunk(q[a:a + chunk_size],
                                                 _slice_loads(loads, a, a + chunk_size)))
                       for a in range(0, len(q), chunk_size))
-        for start, part in chunks:
-            spent.append(part.timings_s)
+        try:
+            for start, part in chunks:
+                spent.append(part.timings_s)
+                if sink is not None:
+                    sink.write(part, start)
+                else:
+                    parts.append(part)
+        except BaseException:
             if sink is not None:
-                sink.write(part, start)
-            else:
-                parts.append(part)
+                sink.abort()  # the folder keeps the earlier run's files, whole
+            raise
         timings = {key: sum(t[key] for t in spent) for key in _TIMING_KEYS}
         timings["total"] = time.perf_counter() - started
         if sink is not None:
-            return sink.finish(timings)
+            try:
+                return sink.finish(timings)
+            except BaseException:
+                sink.abort()
+                raise
         if len(parts) == 1:
             return dataclasses.replace(parts[0], timings_s=timings)
         return _concatenate(parts, timings)
@@ -689,11 +704,16 @@ def _concatenate(parts: Sequence[PostureBatch], timings: Mapping[str, float]) ->
 
 
 class _BatchSink:
-    """Streams the chunks of a batch to ``<dir>/<field>.npy`` (written in place, header first).
+    """Streams the chunks of a batch to ``<dir>/<field>.npy``, all new or not at all.
 
-    Each file is a standard .npy file of shape (N, ...) whose rows arrive chunk by chunk and are
-    appended with one ``write``; only the failed rows' messages stay in memory until
-    ``messages.json`` is written at the end.
+    The rows are written chunk by chunk (one ``write`` per file and chunk, header first) into a
+    fresh hidden staging folder ``<dir>/.partial-*`` (made by ``mkdtemp``, so nothing there can
+    be a planted link); only the failed rows' messages stay in memory. :meth:`finish` then
+    removes the folder's old ``messages.json``, renames every new ``.npy`` over the old one and
+    writes the new ``messages.json`` last. So an earlier run's folder stays whole until the new
+    run is complete, and a folder with ``messages.json`` always holds the arrays that file
+    belongs to; a folder without it is incomplete. :meth:`abort` (an exception or Ctrl-C)
+    removes the staging folder; a SIGKILL leaves it, hidden, beside the earlier run's files.
     """
 
     def __init__(self, directory: Path, n: int) -> None:
@@ -702,6 +722,7 @@ class _BatchSink:
                              f"files (it is created if missing).")
         directory.mkdir(parents=True, exist_ok=True)
         self.directory = directory
+        self.staging = Path(tempfile.mkdtemp(dir=directory, prefix=".partial-"))
         self.n = n
         self._files: dict[str, Any] = {}
         self._template: PostureBatch | None = None
@@ -715,7 +736,7 @@ class _BatchSink:
             self._template = part
             for name, value in arrays.items():
                 value = np.asarray(value)
-                fh = open(self.directory / f"{name}.npy", "wb")
+                fh = open(self.staging / f"{name}.npy", "xb")
                 np.lib.format.write_array_header_2_0(fh, {
                     "descr": np.lib.format.dtype_to_descr(value.dtype), "fortran_order": False,
                     "shape": (self.n, *value.shape[1:])})
@@ -731,16 +752,31 @@ class _BatchSink:
 
     def finish(self, timings: Mapping[str, float]) -> PostureBatch:
         for fh in self._files.values():
+            fh.flush()
+            os.fsync(fh.fileno())
             fh.close()
+        staged = self.staging / "messages.json"
+        with open(staged, "x", encoding="utf-8") as f:
+            f.write(json.dumps(
+                {"messages": {str(k): v for k, v in self.messages.items()},
+                 "solvers": {str(k): v for k, v in self.solvers.items()},
+                 "timings_s": dict(timings)}, indent=1))
+            f.flush()
+            os.fsync(f.fileno())
         target = self.directory / "messages.json"
-        partial = self.directory / ".messages.json.partial"  # written whole, then renamed
-        partial.write_text(json.dumps(
-            {"messages": {str(k): v for k, v in self.messages.items()},
-             "solvers": {str(k): v for k, v in self.solvers.items()},
-             "timings_s": dict(timings)}, indent=1), encoding="utf-8")
-        os.replace(partial, target)
+        target.unlink(missing_ok=True)  # from here until the end the folder reads incomplete
+        for name in self._files:
+            os.replace(self.staging / f"{name}.npy", self.directory / f"{name}.npy")
+        os.replace(staged, target)
+        self.staging.rmdir()
         arrays = {name: np.load(self.directory / f"{name}.npy", mmap_mode="r",
                                   allow_pickle=False)
                   for name in self._files}
         return _assemble(self._template, arrays, self.messages, self.solvers, *self._times,
                          timings)
+
+    def abort(self) -> None:
+        """Drop the staged files: the folder keeps what it held before this run."""
+        for fh in self._files.values():
+            fh.close()
+        shutil.rmtree(self.staging, ignore_errors=True)
