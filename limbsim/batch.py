@@ -62,15 +62,36 @@ file lists cases in case order. The case key is ``(posture_id, load_N, objective
 Streaming and resume. With ``out`` each finished chunk of cases is appended, in one ``write`` of
 complete lines then flushed and ``fsync``-ed, to the working file ``<out>.partial.csv``, so a
 killed batch keeps every finished chunk and leaves no file under the name ``out`` that could be
-taken for the finished table. With ``resume=True`` (default) an existing working file (or else an
-existing ``out``) is scanned first: a trailing partial line and any case with fewer rows than
-muscles are dropped, and the finished case keys are skipped. At the end the table is written in
-case order to a temporary file and renamed to ``out`` (``os.replace``), and the working file is
-removed, so the result of an interrupted-and-resumed batch is byte-identical to an uninterrupted
-one. Resuming assumes the same
-model settings (variant, bounds, balanced joints); the file does not record them. Cases of the
-file that the current batch does not ask for are kept, after the others. With
-``keep_in_memory=False`` no row is held in memory, only the postures and an index of about
+taken for the finished table. At the end the table is written in case order to a temporary file
+and renamed to ``out`` (``os.replace``), and the working file is removed, so the result of an
+interrupted-and-resumed batch is byte-identical to an uninterrupted one.
+
+A resume continues the same batch or refuses. Beside ``out`` the settings record
+``<out>.settings.json`` (:mod:`limbsim.batch_record`) names what the rows were made with:
+variant, centre of mass, bounds, balanced joints, solver, limbsim version and the muscles (and,
+for information, the backends that wrote cases: the fast backend is tested equal to the
+reference one, so a resume may switch). With ``resume=True`` (default) an existing working file
+(or else an existing ``out``) is resumed only when its record equals this batch's settings, every
+case in it is a case of this batch, and each was made from the same input (the angles, load site
+and direction it records); otherwise ``ValueError`` names what changed (``limbsim batch`` exits
+1) and nothing is written. A file without a record (from an earlier limbsim) is not resumed. The
+file is then scanned: a trailing partial line and any case with fewer rows than muscles are
+dropped, the finished cases are kept, and cases that failed for a reason a retry can change
+(``INACCURATE``, ``ITERATION_LIMIT``, ``SOLVER_ERROR``) are solved again; ``INFEASIBLE`` and
+``INVALID_INPUT`` are answers about the unchanged input and are kept. A resume may add cases
+(more postures, loads or objectives). ``resume=False`` (``--no-resume``) removes an existing
+``out``, its working file and record before the first case, and recomputes.
+
+Output safety (:mod:`limbsim.output_files`). One batch at a time writes an output: a run holds
+an exclusive lock (``flock``) on ``<out>.lock`` from before it reads the file until it has
+renamed the result, and a second run on the same ``out`` raises ``ValueError`` naming the pid,
+host, start time and command of the first (the lock dies with its process). No file is written
+through a symbolic link: ``out``, the working file, the record or the lock being a link is
+refused, and new files are created with ``O_EXCL | O_NOFOLLOW``. ``out`` (and those files) being
+a directory, or, for ``limbsim batch``, the ``--input`` file, is refused before any case is
+solved.
+
+With ``keep_in_memory=False`` no row is held in memory, only the postures and an index of about
 0.5 kB per case (measured peak Python allocations: 1.3 MB for 500 cases, 2.0 MB for 2000), so
 memory stays flat in the number of rows. ``.parquet`` output needs pyarrow: the working CSV is
 converted at the end (that conversion holds the table once).
@@ -1290,6 +1311,11 @@ def _check_out(out: str | os.PathLike[str] | None,
     return p
 
 
+def _joint_order(joint: str) -> tuple[int, str]:
+    """Joints in model order (the balanced set is a set: its order changes nothing)."""
+    return (JOINT_NAMES.index(joint) if joint in JOINT_NAMES else len(JOINT_NAMES), joint)
+
+
 def _positive_int(value: Any, name: str, allow_none: bool = False) -> int | None:
     if value is None and allow_none:
         return None
@@ -1348,8 +1374,11 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
             default ``min(32, ceil(cases / (4 processes)))``.
         out: a ``.csv`` (or, with pyarrow, ``.parquet``) file that receives finished chunks as
             they come (see the module docstring); None keeps everything in memory.
-        resume: with ``out``: skip the cases already complete in an existing file and keep
-            them; False overwrites the file.
+        resume: with ``out``: continue an earlier run of the same batch (same settings, same
+            input rows; see the module docstring): keep its finished cases, solve the rest and
+            retry its INACCURATE, ITERATION_LIMIT and SOLVER_ERROR cases. An existing file made
+            with other settings or other input is refused. False discards an existing file and
+            recomputes.
         keep_in_memory: return the table; False (needs ``out``) keeps memory flat in N (rows
             go to disk only, ``BatchResult.table`` is None and its methods read the file).
         progress: a tqdm progress bar on stderr; None shows one when there are more than 200
@@ -1361,8 +1390,11 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
     Raises:
         ValueError: input that makes the whole batch meaningless: wrong columns or array shape,
             no postures, repeated posture ids, an unknown objective, variant, bounds, joint,
-            load site or solver, negative or repeated loads, a bad ``out`` path, an existing
-            ``out`` that is not a results file, ``keep_in_memory=False`` without ``out``.
+            load site or solver, negative or repeated loads, a bad ``out`` path (a directory,
+            a symbolic link), an existing ``out`` that is not a results file or (with
+            ``resume``) not a part of this batch, ``out`` being written by another run
+            (:class:`~limbsim.output_files.OutputInUseError`, naming it),
+            ``keep_in_memory=False`` without ``out``.
     """
     started = time.perf_counter()
     objective_names = _parse_objectives(objectives)
@@ -1398,7 +1430,8 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
 
     n_total = len(table) * (1 if per_row else len(load_values)) * len(objective_names)
     record = make_record({"variant": settings.variant, "centre_of_mass": settings.centre_of_mass,
-                          "bounds": settings.bounds, "balanced": settings.balanced,
+                          "bounds": settings.bounds,
+                          "balanced": sorted(set(settings.balanced), key=_joint_order),
                           "solver": settings.solver.upper(), "limbsim_version": __version__},
                          muscles, settings.backend)
     sink = _FileSink(path, muscles, resume, record) if path is not None else None
@@ -1491,8 +1524,8 @@ def add_batch_command(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--input", required=True, metavar="POSTURES.CSV",
                    help="postures file, one posture per line (see read_postures_csv)")
     p.add_argument("--out", required=True, metavar="RESULTS.CSV",
-                   help="results file (.csv, or .parquet with pyarrow); an existing one is "
-                        "resumed")
+                   help="results file (.csv, or .parquet with pyarrow); an existing one of "
+                        "the same batch is resumed (other settings or input: exit 1)")
     p.add_argument("--objective", action="extend", nargs="+", metavar="NAME",
                    help="objective name(s) or alias(es) (default F02)")
     p.add_argument("--load", action="extend", nargs="+", type=float, metavar="NEWTONS",
@@ -1516,7 +1549,7 @@ def add_batch_command(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--processes", type=int, default=1, metavar="P",
                    help="worker processes (default 1)")
     p.add_argument("--no-resume", action="store_true",
-                   help="overwrite --out instead of resuming it")
+                   help="discard an existing --out and recompute instead of resuming it")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar (default: on for more than 200 cases on a terminal)")
     p.set_defaults(func=_cmd_batch)

@@ -317,6 +317,9 @@ def test_resume_after_truncation_gives_the_uninterrupted_file(tmp_path: Path, cu
         kept = lines[0][:20]
     part = tmp_path / "part.csv"
     part.write_bytes(kept)
+    # the settings record travels with the file (a file without one is not resumed)
+    (tmp_path / "part.csv.settings.json").write_bytes(
+        (tmp_path / "full.csv.settings.json").read_bytes())
 
     resumed = solve_batch(q, out=part, **kwargs)
     assert part.read_bytes() == data
@@ -327,18 +330,14 @@ def test_resume_after_truncation_gives_the_uninterrupted_file(tmp_path: Path, cu
     assert resumed.n_resumed == {"half_line": 2, "mid_case": 3}.get(cut, 0)
 
 
-def test_resume_keeps_cases_of_an_earlier_batch(tmp_path: Path) -> None:
+def test_resume_keeps_the_finished_cases_of_the_same_batch(tmp_path: Path) -> None:
+    # (other input under the same ids, or fewer cases, is refused: tests/test_batch_output.py)
     q = _postures(4, seed=4)
     out = tmp_path / "r.csv"
-    solve_batch(q[:3], loads=(30.0,), out=out)
-    grown = solve_batch(q[::-1], loads=(30.0,), out=out)  # ids 0..3, other angles
+    first = solve_batch(q[:3], loads=(30.0,), out=out)
+    grown = solve_batch(q, loads=(30.0,), out=out)
     assert grown.n_resumed == 3 and grown.n_cases == 4
-    # finished cases were kept, not re-solved: ids 0..2 have the first batch's angles
-    np.testing.assert_array_equal(grown.table["elbow_rad"].to_numpy()[::K],
-                                  [*q[:3, 1], q[0, 1]])
-    shrunk = solve_batch(q[:2], loads=(30.0,), out=out)  # cases not asked for stay in the file
-    assert shrunk.n_resumed == 2 and shrunk.n_cases == 4
-    pd.testing.assert_frame_equal(shrunk.table, grown.table)
+    pd.testing.assert_frame_equal(grown.table.iloc[:3 * K], first.table)
 
 
 def test_existing_foreign_file_is_not_overwritten_on_resume(tmp_path: Path) -> None:

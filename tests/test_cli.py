@@ -235,7 +235,7 @@ def test_batch_input_or_output_that_is_not_a_file_exits_1(capsys, tmp_path) -> N
     ]
     folder = tmp_path / "looks_like.csv"
     folder.mkdir()
-    cases.append((["--input", str(good), "--out", str(folder)], "Is a directory"))
+    cases.append((["--input", str(good), "--out", str(folder)], "is a directory"))
     for args, words in cases:
         if "--out" not in args:
             args = [*args, "--out", str(tmp_path / "r.csv")]

@@ -338,15 +338,17 @@ def test_a_failed_final_rewrite_keeps_the_resumable_batch_file(tmp_path, monkeyp
     out = tmp_path / "results.csv"
     real_replace = os.replace
 
-    def crash(src, dst):
-        raise OSError(28, "No space left on device", str(dst))
+    def crash(src, dst):  # the final rename fails (the settings record's rename may pass)
+        if Path(dst).name == out.name:
+            raise OSError(28, "No space left on device", str(dst))
+        return real_replace(src, dst)
 
     monkeypatch.setattr(os, "replace", crash)
     with pytest.raises(OSError, match="No space left"):
         solve_batch(q, loads=(0.0, 30.0), out=out, chunk_size=1)
     monkeypatch.setattr(os, "replace", real_replace)
     # the temporary file is removed; no file named results.csv claims to be the finished table
-    assert _only(tmp_path) == {"results.csv.partial.csv"}
+    assert _only(tmp_path) == {"results.csv.partial.csv", "results.csv.settings.json"}
     assert len(read_results(tmp_path / "results.csv.partial.csv")) == 6 * K  # all cases kept
     resumed = solve_batch(q, loads=(0.0, 30.0), out=out, chunk_size=1)
     assert resumed.n_resumed == 6
