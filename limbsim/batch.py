@@ -1024,9 +1024,11 @@ class _FileSink:
             self._checked = False  # refused: nothing of this batch is in the working file
             wanted = {c.key for c in all_cases()}
             extra = next(k for k in self.index if k not in wanted)
+            n_extra = len(self.index) - seen
             raise ValueError(
-                f"{str(shown)!r} holds {len(self.index) - seen} cases this batch does not ask "
-                f"for (e.g. {_show_key(extra)}); a resumed file holds only its batch's cases. "
+                f"{str(shown)!r} holds {n_extra} case{'s' if n_extra != 1 else ''} this batch "
+                f"does not ask for (e.g. {_show_key(extra)}); a resumed file holds only its "
+                f"batch's cases. "
                 f"Pass resume=False (--no-resume) to recompute this batch alone, or choose "
                 f"another out.")
         self.index = {key: g._replace(inputs=None) for key, g in self.index.items()}
