@@ -149,6 +149,7 @@ def check_balance(
     *,
     loads: Sequence[SiteLoad] = (),
     tolerance_Nm: float = BALANCE_TOL_NM,
+    data: mujoco.MjData | None = None,
 ) -> BalanceCheck:
     """Runs MuJoCo's forward dynamics at rest with the activations and loads, and reports the balance.
 
@@ -158,12 +159,14 @@ def check_balance(
         activations: (K,) activations in [0, 1], in ``model.muscle_names`` order.
         loads: point loads at sites, applied as ``xfrc_applied`` on the site's body.
         tolerance_Nm: the balance allowed (default :data:`BALANCE_TOL_NM`).
+        data: an ``MjData`` of ``model.mj_model`` to work in (default a new one); its state is
+            overwritten.
 
     Returns:
         The balance, ``qacc`` and MuJoCo's tensions; ``result.success`` is the verdict.
     """
     m = model.mj_model
-    d = model.new_data()
+    d = data if data is not None else model.new_data()
     qpos = model.qpos(posture)
     d.qpos[:] = qpos
     d.qvel[:] = 0.0  # statics

@@ -79,6 +79,13 @@ class MuscleCurves:
         return self.passive_force_N + self.active_force_N
 
 
+_KNOWN_BIAS = (mujoco.mjtBias.mjBIAS_MUSCLE, mujoco.mjtBias.mjBIAS_AFFINE, mujoco.mjtBias.mjBIAS_NONE)
+
+
+def _label(model: mujoco.MjModel, actuator: int) -> str:
+    return mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, actuator) or f"actuator {actuator}"
+
+
 def muscle_curves(model: mujoco.MjModel, actuator_ids: Sequence[int], lengths_m: Any, *,
                   names: Sequence[str] | None = None) -> MuscleCurves:
     """Evaluates MuJoCo's muscle gain and bias at given actuator lengths, at zero velocity.
@@ -97,32 +104,36 @@ def muscle_curves(model: mujoco.MjModel, actuator_ids: Sequence[int], lengths_m:
     lengths = np.asarray(lengths_m, dtype=float)
     if lengths.shape != (len(ids),):
         raise ValueError(f"lengths_m must have shape ({len(ids)},), one per actuator; got {lengths.shape}.")
-    fmax, active, passive = (np.empty(len(ids)) for _ in range(3))
-    for k, a in enumerate(ids):
-        label = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or f"actuator {a}"
-        if model.actuator_gaintype[a] != mujoco.mjtGain.mjGAIN_MUSCLE:
-            raise ValueError(f"Actuator {label!r} has gain type "
-                             f"{mujoco.mjtGain(model.actuator_gaintype[a]).name}, not mjGAIN_MUSCLE.")
-        lengthrange = np.array(model.actuator_lengthrange[a], dtype=float)
-        acc0 = float(model.actuator_acc0[a])
-        gainprm = np.array(model.actuator_gainprm[a, :GAIN_PARAMETERS], dtype=float)
-        length = float(lengths[k])
-        active[k] = -mujoco.mju_muscleGain(length, 0.0, lengthrange, acc0, gainprm)
-        # F0 itself: the gain at optimal length, where FL = 1 (MuJoCo's own force/scale rule).
-        fmax[k] = gainprm[2] if gainprm[2] > 0 else gainprm[3] / max(mujoco.mjMINVAL, acc0)
-        bias = mujoco.mjtBias(model.actuator_biastype[a])
-        biasprm = np.array(model.actuator_biasprm[a, :GAIN_PARAMETERS], dtype=float)
-        if bias == mujoco.mjtBias.mjBIAS_MUSCLE:
-            passive[k] = -mujoco.mju_muscleBias(length, lengthrange, acc0, biasprm)
-        elif bias == mujoco.mjtBias.mjBIAS_AFFINE:
-            passive[k] = -(biasprm[0] + biasprm[1] * length)  # + biasprm[2] * velocity, velocity 0
-        elif bias == mujoco.mjtBias.mjBIAS_NONE:
-            passive[k] = 0.0
-        else:
-            raise ValueError(f"Actuator {label!r} has bias type {bias.name}; the passive force of a "
-                             f"muscle is known for muscle, affine and none bias only.")
-    labels = tuple(names) if names is not None else tuple(
-        mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or f"actuator {a}" for a in ids)
+    index = np.array(ids, dtype=int)
+    gaintypes = model.actuator_gaintype[index]
+    not_muscle = np.flatnonzero(gaintypes != int(mujoco.mjtGain.mjGAIN_MUSCLE))
+    if not_muscle.size:
+        a = ids[int(not_muscle[0])]
+        raise ValueError(f"Actuator {_label(model, a)!r} has gain type "
+                         f"{mujoco.mjtGain(model.actuator_gaintype[a]).name}, not mjGAIN_MUSCLE.")
+    biastypes = [mujoco.mjtBias(int(b)) for b in model.actuator_biastype[index]]
+    unknown = [k for k, b in enumerate(biastypes) if b not in _KNOWN_BIAS]
+    if unknown:
+        a = ids[unknown[0]]
+        raise ValueError(f"Actuator {_label(model, a)!r} has bias type {biastypes[unknown[0]].name}; the "
+                         f"passive force of a muscle is known for muscle, affine and none bias only.")
+    # Rows of the model's arrays (contiguous float64, as MuJoCo's functions need); each attribute
+    # access of an MjModel array builds a new view, so they are taken once.
+    lengthranges = np.ascontiguousarray(model.actuator_lengthrange[index])
+    accs = model.actuator_acc0[index]
+    gainprms = np.ascontiguousarray(model.actuator_gainprm[index, :GAIN_PARAMETERS])
+    biasprms = np.ascontiguousarray(model.actuator_biasprm[index, :GAIN_PARAMETERS])
+    # F0 by MuJoCo's own rule: a negative force means scale / acc0.
+    fmax = np.where(gainprms[:, 2] > 0, gainprms[:, 2], gainprms[:, 3] / np.maximum(mujoco.mjMINVAL, accs))
+    active, passive = np.empty(len(ids)), np.zeros(len(ids))
+    for k in range(len(ids)):
+        length, acc0 = float(lengths[k]), float(accs[k])
+        active[k] = -mujoco.mju_muscleGain(length, 0.0, lengthranges[k], acc0, gainprms[k])
+        if biastypes[k] == mujoco.mjtBias.mjBIAS_MUSCLE:
+            passive[k] = -mujoco.mju_muscleBias(length, lengthranges[k], acc0, biasprms[k])
+        elif biastypes[k] == mujoco.mjtBias.mjBIAS_AFFINE:
+            passive[k] = -(biasprms[k, 0] + biasprms[k, 1] * length)  # + biasprm[2] * velocity, velocity 0
+    labels = tuple(names) if names is not None else tuple(_label(model, a) for a in ids)
     return MuscleCurves(labels, lengths, fmax, active, passive)
 
 
