@@ -11,6 +11,7 @@ import pytest
 from limbsim.closed_loop import BALANCE_TOL_NM, check_balance, set_activations
 from limbsim.musculoskeletal import (
     MissingExtraError,
+    dense_actuator_moment,
     ModelLoadError,
     PassiveKind,
     SiteSpec,
@@ -244,10 +245,10 @@ def test_coordinate_jacobian_is_the_derivative_of_qpos(arm):
             up[name] += FD_STEP
             down[name] -= FD_STEP
             dq = (arm.qpos(up) - arm.qpos(down)) / (2 * FD_STEP)
-            # hinge joints only (plus a free body whose qpos does not move): qpos rows = dof rows
-            hinge = np.array([c.qpos_index for c in arm._scalar.values()])  # noqa: SLF001
-            dofs = np.array([c.dof_index for c in arm._scalar.values()])  # noqa: SLF001
-            np.testing.assert_allclose(jac[dofs, i], dq[hinge], atol=1e-8)
+            # hinge joints: one qpos entry and one dof each
+            joints = [arm.coordinate(n) for n in (*arm.coordinate_names, *(c.follower for c in arm.couplings))]
+            np.testing.assert_allclose(jac[[c.dof_index for c in joints], i], dq[[c.qpos_index for c in joints]],
+                                       atol=1e-8)
 
 
 def test_moment_arms_are_total_derivatives_of_actuator_length(arm):
@@ -261,8 +262,6 @@ def test_moment_arms_are_total_derivatives_of_actuator_length(arm):
     data.qpos[:] = statics.qpos
     mujoco.mj_forward(arm.mj_model, data)
     k = arm.muscle_names.index("deltoid")
-    partial = -np.array(data.actuator_moment)  # sparse rows; compare through the dense helper
-    from limbsim.musculoskeletal import dense_actuator_moment
     partial = -dense_actuator_moment(arm.mj_model, data)[arm.muscles[k].actuator_id, arm.coordinate("shoulder").dof_index]
     assert abs(statics.moment_arms_m[0, k] - partial) > 1e-3
 
@@ -480,3 +479,48 @@ def test_sites_are_added_and_bad_sites_reported(arm_spec):
         load_musculoskeletal(arm_spec, sites=[SiteSpec("hand", "fore", (0, 0, 0))])
     with pytest.raises(ValueError, match="Unknown site 'hnd'.*'hand'"):
         musculoskeletal_statics(model, {}, loads=[SiteLoad("hnd", (0, 0, -1))])
+
+
+CHAIN_XML = """
+<mujoco>
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="a"><joint name="driver" type="hinge" axis="0 1 0" range="-1 1"/><geom size="0.05" mass="1"/>
+      <site name="s0" pos="0.05 0 0"/>
+      <body name="b" pos="0 0 -0.2"><joint name="middle" type="hinge" axis="0 1 0"/><geom size="0.05" mass="1"/>
+        <body name="c" pos="0 0 -0.2"><joint name="last" type="hinge" axis="1 0 0"/><geom size="0.05" mass="1"/>
+          <site name="s1" pos="0.05 0 -0.1"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <equality>
+    <joint joint1="last" joint2="middle" polycoef="0.1 -0.5 0.3 0 0"/>
+    <joint joint1="middle" joint2="driver" polycoef="0 0.8 0.2 0 0"/>
+  </equality>
+  <tendon><spatial name="t"><site site="s0"/><site site="s1"/></spatial></tendon>
+  <actuator><muscle name="m" tendon="t" force="100" lengthrange="0.1 0.6"/></actuator>
+</mujoco>
+"""
+
+
+def test_a_follower_may_drive_another_follower():
+    model = load_musculoskeletal(mujoco.MjSpec.from_string(CHAIN_XML))
+    assert model.coordinate_names == ("driver",)
+    assert [c.follower for c in model.couplings] == ["middle", "last"]  # drivers first
+    x = 0.6
+    qpos = model.qpos({"driver": x})
+    middle = 0.8 * x + 0.2 * x**2
+    assert qpos[model.coordinate("middle").qpos_index] == pytest.approx(middle)
+    assert qpos[model.coordinate("last").qpos_index] == pytest.approx(0.1 - 0.5 * middle + 0.3 * middle**2)
+    jac = model.coordinate_jacobian(qpos)
+    dmiddle = 0.8 + 0.4 * x
+    assert jac[model.coordinate("last").dof_index, 0] == pytest.approx((-0.5 + 0.6 * middle) * dmiddle)
+    statics = musculoskeletal_statics(model, {"driver": x})
+    np.testing.assert_allclose(statics.moment_arms_m, _fd_moment_arms(model, {"driver": x}), atol=FD_TOL_M)
+
+
+def test_coupling_cycles_are_reported():
+    xml = CHAIN_XML.replace('joint2="driver"', 'joint2="last"')
+    with pytest.raises(ModelLoadError, match="cycle"):
+        load_musculoskeletal(mujoco.MjSpec.from_string(xml))

@@ -196,3 +196,26 @@ def test_myoarm_with_every_coordinate_balanced_names_the_short_coordinate(arm):
     short = [name for name, deficit in zip(arm.balanced, result.deficit_Nm) if deficit != 0.0]
     assert short and all(name not in ARM_COORDINATES for name in short)
     assert f"joint {short[0]!r} lacks" in result.message
+
+
+def test_myoarm_largest_holdable_load_at_the_hand(arm_hand_locked):
+    model = arm_hand_locked
+    unloaded = musculoskeletal_statics(model, ARM_POSTURE)
+    per_newton = musculoskeletal_statics(model, ARM_POSTURE, loads=[SiteLoad(HAND_SITE, (0.0, 0.0, -1.0))])
+    direction = per_newton.required_torque_Nm - unloaded.required_torque_Nm  # N·m per N of load
+    problem = ForceSharingProblem(
+        muscle_names=model.muscle_names, joint_names=model.balanced, fmax_N=[mu.fmax_N for mu in model.muscles],
+        pcsa_m2=np.ones(len(model.muscles)), objective=Objective.SUM_SQUARED_NORMALIZED_FORCE,
+        bounds="physiological")
+    curves = dict(active_force_N=unloaded.curves.active_force_N, passive_force_N=unloaded.curves.passive_force_N)
+
+    def solve(load_N):
+        return problem.solve(unloaded.moment_arms_m, unloaded.required_torque_Nm + load_N * direction,
+                             load_torque_per_newton_Nm=direction, load_N=load_N, **curves)
+
+    heavy = solve(5000.0)
+    assert heavy.status is Status.INFEASIBLE and heavy.max_load_scale is not None
+    largest = heavy.max_load_scale
+    assert 30.0 < largest < 5000.0  # 30 N is held (test above)
+    assert solve(0.999 * largest).success
+    assert solve(1.001 * largest).status is Status.INFEASIBLE
