@@ -524,3 +524,19 @@ def test_coupling_cycles_are_reported():
     xml = CHAIN_XML.replace('joint2="driver"', 'joint2="last"')
     with pytest.raises(ModelLoadError, match="cycle"):
         load_musculoskeletal(mujoco.MjSpec.from_string(xml))
+
+
+def test_a_muscle_without_activation_dynamics_takes_its_activation_as_control(arm_spec):
+    spec = arm_spec.copy()
+    spec.actuator("flexor").dyntype = mujoco.mjtDyn.mjDYN_NONE
+    model = load_musculoskeletal(spec)
+    k = model.muscle_names.index("flexor")
+    assert model.mj_model.actuator_actnum[model.muscles[k].actuator_id] == 0
+    statics = musculoskeletal_statics(model, POSTURES[1])
+    a = np.linspace(0.1, 0.9, len(model.muscles))
+    data = model.new_data()
+    data.qpos[:] = statics.qpos
+    set_activations(model, data, a)
+    mujoco.mj_forward(model.mj_model, data)
+    np.testing.assert_allclose(-data.actuator_force[model.muscle_actuator_ids],
+                               force_from_activation(statics.curves, a), rtol=1e-12)
