@@ -41,7 +41,6 @@ import os
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
 
 import mujoco
 import numpy as np
@@ -502,10 +501,9 @@ class MusculoskeletalModel:
 
     def coordinate(self, name: str) -> Coordinate:
         """The independent coordinate or coupled joint called ``name``."""
-        if name in self._scalar:
-            return self._scalar[name]
-        self._check_settable(name, "coordinate")
-        raise AssertionError("unreachable")  # _check_settable raised
+        if name not in self._scalar:
+            self._check_settable(name, "coordinate")  # not a scalar joint: raises, naming why
+        return self._scalar[name]
 
     def site_id(self, name: str) -> int:
         """The MuJoCo id of a site, with the nearest names suggested when it does not exist."""
