@@ -21,9 +21,12 @@ these column sets::
     shoulder_rad, elbow_rad, wrist_rad      shoulder_deg, elbow_deg, wrist_deg    (joint angles)
     arm_rad, forearm_rad, hand_rad          arm_deg, forearm_deg, hand_deg        (segment angles)
 
-and optionally ``posture_id`` (integers, default 0..N-1), ``load_N`` (a load per row, instead of
-crossing every posture with ``loads``), ``load_site`` and ``load_dir_x, load_dir_y, load_dir_z``
-(per-row load point and direction). :func:`read_postures_csv` reads and checks such a file.
+and optionally ``posture_id`` (integers in the int64 range, kept exactly; default 0..N-1),
+``load_N`` (a load per row, instead of crossing every posture with ``loads``; with neither, 30 N,
+:data:`DEFAULT_LOAD_N`), ``load_site`` and ``load_dir_x, load_dir_y, load_dir_z`` (per-row load
+point and direction). Names are matched without regard to case; other columns are ignored with
+an :class:`IgnoredColumnsWarning`. :func:`read_postures_csv` reads and checks such a file
+(comma-, semicolon- or tab-separated).
 
 Cases are enumerated posture-major: for each posture, each load, each objective. A case that
 cannot be solved is a result, not an exception: it keeps its rows with NaN forces and its
@@ -37,7 +40,7 @@ objective, no postures) raises ``ValueError`` before anything is solved.
 File format (``out=...csv``). UTF-8 CSV, comma-separated, ``\\n`` line ends, one record per line
 (messages never contain line breaks); the header is :data:`TABLE_COLUMNS`, the long table::
 
-    posture_id                      int, the case's posture label
+    posture_id                      int64, the case's posture label (exactly as given)
     shoulder_rad, elbow_rad,        joint angles, rad (converted from degrees / segment angles)
       wrist_rad
     load_N                          load magnitude, N (0: gravity only)
@@ -79,7 +82,11 @@ Parallel runs (``processes > 1``) use worker processes started with ``spawn``; e
 model and one :class:`~limbsim.solve.PostureSolver` per objective once (the cvxpy problem is
 built once per worker and objective) and solves chunks of cases. Results are written in case
 order and are identical to ``processes=1``. As with any ``spawn`` pool, call it from a script
-guarded by ``if __name__ == "__main__":``.
+guarded by ``if __name__ == "__main__":``. Starting the pool takes a few seconds, so small
+batches are faster with ``processes=1``; ``processes="auto"`` picks 1 or every available core
+from the number of cases. Workers exit as soon as the calling process dies (even by SIGKILL),
+ignore Ctrl-C (the caller gets the KeyboardInterrupt, finished chunks stay in the working
+file), and a worker that dies abruptly raises :class:`BatchWorkerDied`.
 """
 
 from __future__ import annotations
@@ -90,18 +97,24 @@ import enum
 import importlib.util
 import io
 import math
+import multiprocessing
+import multiprocessing.connection
 import os
 import shutil
+import signal
 import stat
 import sys
 import tempfile
+import threading
 import time
+import warnings
 from collections import deque
 from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import closing
 from dataclasses import dataclass, field
+from decimal import Decimal, InvalidOperation
 from itertools import islice
 from multiprocessing import get_context
 from pathlib import Path
@@ -119,8 +132,10 @@ from limbsim.solve import PostureSolver
 __all__ = [
     "AngleConvention",
     "BatchResult",
+    "BatchWorkerDied",
     "CASE_KEY",
     "INVALID_INPUT",
+    "IgnoredColumnsWarning",
     "STATUS_VALUES",
     "TABLE_COLUMNS",
     "add_batch_command",
@@ -163,6 +178,7 @@ _KEY_FIELDS = tuple(TABLE_COLUMNS.index(c) for c in CASE_KEY)
 _MUSCLE_FIELD = TABLE_COLUMNS.index("muscle")
 _STATUS_FIELD = TABLE_COLUMNS.index("status")
 
+DEFAULT_LOAD_N = 30.0  # N, when no load is given: the same default as `limbsim solve`
 DEFAULT_LOAD_SITE = "hand_end"
 DEFAULT_LOAD_DIRECTION = (0.0, 0.0, -1.0)  # straight down
 AUTO_PROGRESS_CASES = 200  # a progress bar is shown by default above this many cases (on a tty)
@@ -227,12 +243,33 @@ class _Postures:
         return len(self.posture_id)
 
 
+class IgnoredColumnsWarning(UserWarning):
+    """Columns of a postures table or file that the batch does not read (they are left out)."""
+
+
+_KNOWN_INPUT_COLUMNS = tuple(dict.fromkeys(
+    [n for names in ANGLE_COLUMN_SETS.values() for n in names] + list(OPTIONAL_INPUT_COLUMNS)))
+
+
+def _canonical_columns(columns: Sequence[str]) -> list[str]:
+    """Column names as the batch reads them: a known name in any case (``Elbow_Deg``) becomes
+    its lower-case form; other names are kept as they are (and later ignored)."""
+    known = {c.lower(): c for c in _KNOWN_INPUT_COLUMNS}
+    return [known.get(str(c).strip().lower(), str(c).strip()) for c in columns]
+
+
 def _angle_column_set(columns: Sequence[str], where: str
-                      ) -> tuple[AngleConvention, str, tuple[str, str, str]]:
-    """The one angle column set among ``columns``; ValueError naming what was found."""
+                      ) -> tuple[AngleConvention, str, tuple[str, str, str], list[str]]:
+    """The one angle column set among ``columns`` (canonical names, see
+    :func:`_canonical_columns`) and the columns that will be ignored; ValueError naming what
+    was found."""
     present = [(key, names) for key, names in ANGLE_COLUMN_SETS.items()
                if any(n in columns for n in names)]
     found = ", ".join(columns) if columns else "none"
+    duplicated = sorted({c for c in columns if list(columns).count(c) > 1})
+    if duplicated:
+        raise ValueError(f"{where} repeats column(s) {', '.join(duplicated)} (names are matched "
+                         f"without regard to case); each column may appear once.")
     if not present:
         raise ValueError(f"{where} has no angle columns; expected one set of: "
                          f"{_describe_column_sets()}; found columns: {found}.")
@@ -245,20 +282,63 @@ def _angle_column_set(columns: Sequence[str], where: str
     if missing:
         raise ValueError(f"{where} lacks column(s) {', '.join(missing)}: the set "
                          f"{', '.join(names)} needs all three; found columns: {found}.")
-    unknown = [c for c in columns if c not in names and c not in OPTIONAL_INPUT_COLUMNS]
-    if unknown:
-        raise ValueError(f"{where} has unknown column(s) {', '.join(unknown)}; allowed: "
-                         f"{', '.join(names)} and optionally {', '.join(OPTIONAL_INPUT_COLUMNS)}; "
-                         f"drop or rename them.")
     present_dir = [c for c in LOAD_DIR_COLUMNS if c in columns]
     if present_dir and len(present_dir) != len(LOAD_DIR_COLUMNS):
         raise ValueError(f"{where} has {', '.join(present_dir)} but not all of "
                          f"{', '.join(LOAD_DIR_COLUMNS)}; give the three components or none.")
-    duplicated = sorted({c for c in columns if list(columns).count(c) > 1})
-    if duplicated:
-        raise ValueError(f"{where} repeats column(s) {', '.join(duplicated)}; each column may "
-                         f"appear once.")
-    return convention, unit, names
+    ignored = [c for c in columns if c not in names and c not in OPTIONAL_INPUT_COLUMNS]
+    return convention, unit, names, ignored
+
+
+def _note_ignored(ignored: Sequence[str], where: str, names: Sequence[str],
+                  stacklevel: int) -> None:
+    """Warn that ``ignored`` columns are left out; ``stacklevel`` points at the user's call."""
+    if ignored:
+        warnings.warn(IgnoredColumnsWarning(
+            f"{where}: ignoring column(s) {', '.join(ignored)}; the batch reads "
+            f"{', '.join(names)} and optionally {', '.join(OPTIONAL_INPUT_COLUMNS)} (names in any "
+            f"case)."), stacklevel=stacklevel + 1)
+
+
+_INT64_MIN, _INT64_MAX = -(2**63), 2**63 - 1
+_FLOAT_EXACT_INT = 2**53  # every integer up to this magnitude is exactly one float64
+
+
+def _posture_id(value: Any, where: str) -> int:
+    """One posture id, exactly: an integer (or integral text, e.g. ``"7"``, ``"7.0"``) in the
+    int64 range; ValueError naming the value otherwise.
+
+    Text is parsed as a decimal (not through a float), so ``9007199254740993`` stays itself; a
+    float id above 2**53 is refused because neighbouring integers share that float."""
+    if isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{where}: {value!r} is not an integer.")
+    if isinstance(value, (int, np.integer)):
+        number = int(value)
+    elif isinstance(value, (float, np.floating)):
+        f = float(value)
+        if not (math.isfinite(f) and f == int(f)):
+            raise ValueError(f"{where}: {value!r} is not an integer.")
+        if abs(f) > _FLOAT_EXACT_INT:
+            raise ValueError(
+                f"{where}: {value!r} is a float above 2**53, which cannot tell "
+                f"neighbouring integers apart; give posture ids as integers (int64) or text.")
+        number = int(f)
+    else:
+        text = str(value).strip()
+        try:
+            d = Decimal(text)
+        except InvalidOperation:
+            raise ValueError(f"{where}: {text!r} is not an integer.") from None
+        if not d.is_finite() or d != d.to_integral_value():
+            raise ValueError(f"{where}: {text!r} is not an integer.")
+        if d.adjusted() > 30:  # far outside int64; do not build a huge integer
+            raise ValueError(f"{where}: {text!r} is outside the int64 range "
+                             f"[{_INT64_MIN}, {_INT64_MAX}]; use smaller ids.")
+        number = int(d)
+    if not _INT64_MIN <= number <= _INT64_MAX:
+        raise ValueError(f"{where}: {value!r} is outside the int64 range "
+                         f"[{_INT64_MIN}, {_INT64_MAX}]; use smaller ids.")
+    return number
 
 
 def _numeric_column(values: pd.Series, column: str, errors: list[str | None]) -> np.ndarray:
@@ -284,11 +364,13 @@ def _unit_direction(d: np.ndarray) -> np.ndarray | None:
 
 
 def _postures_from_frame(frame: pd.DataFrame, convention: AngleConvention | None) -> _Postures:
-    columns = [str(c) for c in frame.columns]
+    columns = _canonical_columns(frame.columns)
     if len(frame) == 0:
         raise ValueError(f"The postures DataFrame has no rows (columns: "
                          f"{', '.join(columns) or 'none'}); give at least one posture.")
-    conv, unit, names = _angle_column_set(columns, "The postures DataFrame")
+    conv, unit, names, ignored = _angle_column_set(columns, "The postures DataFrame")
+    _note_ignored(ignored, "The postures DataFrame", names, stacklevel=4)  # via solve_batch
+    frame = frame.set_axis(columns, axis=1)
     if convention is not None and convention is not conv:
         raise ValueError(f"angle_convention={convention.value!r} contradicts the columns "
                          f"{', '.join(names)}, which hold {conv.value} angles; leave "
@@ -303,18 +385,9 @@ def _postures_from_frame(frame: pd.DataFrame, convention: AngleConvention | None
         angles = segment_to_joint_angles(angles)
 
     if "posture_id" in columns:
-        raw = frame["posture_id"].tolist()
-        ids = np.empty(n, dtype=np.int64)
-        for i, v in enumerate(raw):
-            try:
-                f = float(v)
-                ok = math.isfinite(f) and f == int(f) and not isinstance(v, bool)
-            except (TypeError, ValueError):
-                ok = False
-            if not ok:
-                raise ValueError(f"posture_id must hold integers; row {i} has {v!r}. Leave the "
-                                 f"column out to number the postures 0..{n - 1}.")
-            ids[i] = int(f)
+        ids = np.array([_posture_id(v, f"The postures DataFrame, row {i}, column posture_id")
+                        for i, v in
+                        enumerate(frame["posture_id"].tolist())], dtype=np.int64)
     else:
         ids = np.arange(n, dtype=np.int64)
 
@@ -382,28 +455,47 @@ def _read_postures(postures: Any, convention: AngleConvention | None) -> _Postur
     return _postures_from_array(postures, convention)
 
 
+_DELIMITERS = {",": "comma", ";": "semicolon", "\t": "tab"}
+
+
+def _header_delimiter(text: str) -> str:
+    """The field separator of a postures file, read off its header line: the most frequent of
+    comma, semicolon and tab (column names contain none of them); a comma when there is none."""
+    header = next((line for line in text.splitlines() if line.strip()), "")
+    counts = {d: header.count(d) for d in _DELIMITERS}
+    best = max(counts, key=lambda d: counts[d])
+    return best if counts[best] > 0 else ","
+
+
 def read_postures_csv(path: str | os.PathLike[str]) -> pd.DataFrame:
     """Read and check a postures CSV file for :func:`solve_batch`.
 
     The file has a header line and one posture per line. Columns: exactly one angle set
     (``shoulder_deg, elbow_deg, wrist_deg``, ``shoulder_rad, ...``, or the segment angles
     ``arm_deg, forearm_deg, hand_deg`` / ``arm_rad, ...``), optionally ``posture_id`` (integers),
-    ``load_N``, ``load_site`` and ``load_dir_x, load_dir_y, load_dir_z``. Every cell except
+    ``load_N``, ``load_site`` and ``load_dir_x, load_dir_y, load_dir_z``. Column names are
+    matched without regard to case (``Elbow_Deg`` is ``elbow_deg``); other columns are left
+    out with an :class:`IgnoredColumnsWarning` naming them (a spreadsheet's extra columns need
+    not be deleted). Fields are separated by commas, or by semicolons or tabs when the header
+    line is (the separator is read off the header; messages name it). Every cell except
     ``load_site`` must be a number (``nan`` is accepted and recorded as an invalid case by the
-    batch). Blank lines are skipped; a UTF-8 byte-order mark is ignored.
+    batch). ``posture_id`` values are kept exactly (parsed as decimal integers, not through a
+    float) and must fit in int64. Blank lines are skipped; a UTF-8 byte-order mark is ignored.
 
     Args:
         path: the CSV file.
 
     Returns:
-        The postures, one row per data line, columns as in the file; numbers as float64,
-        ``posture_id`` as int64, ``load_site`` as str.
+        The postures, one row per data line, the columns the batch reads in file order under
+        their lower-case names; numbers as float64, ``posture_id`` as int64, ``load_site`` as
+        str.
 
     Raises:
-        ValueError: the file is missing or empty, has no data rows, missing, mixed, unknown or
-            repeated columns, a line with the wrong number of fields, or a cell that is not a
-            number; the message names the file, line and column, e.g. ``postures.csv line 7,
-            column elbow_deg: 'abc' is not a number``.
+        ValueError: the file is missing or empty, has no data rows, missing, mixed or repeated
+            columns, a line with the wrong number of fields, a cell that is not a number, or a
+            posture_id that is not an integer in the int64 range; the message names the file,
+            line and column, e.g. ``postures.csv line 7, column elbow_deg: 'abc' is not a
+            number``.
     """
     name = str(path)
     p = Path(path)
@@ -422,44 +514,53 @@ def read_postures_csv(path: str | os.PathLike[str]) -> pd.DataFrame:
         raise ValueError(f"{name} is empty; expected a header line such as "
                          f"'posture_id,shoulder_deg,elbow_deg,wrist_deg' and one line per "
                          f"posture.")
-    reader = csv.reader(io.StringIO(text))
+    delimiter = _header_delimiter(text)
+    separated = f"read as {_DELIMITERS[delimiter]}-separated"  # named in format errors
+    reader = csv.reader(io.StringIO(text), delimiter=delimiter)
     header: list[str] | None = None
+    names: tuple[str, ...] = ()
+    ignored: list[str] = []
     rows: list[tuple[int, list[str]]] = []
     for fields in reader:
         if not fields or all(not f.strip() for f in fields):
             continue  # blank line
         if header is None:
-            header = [f.strip() for f in fields]
-            _angle_column_set(header, f"{name} line {reader.line_num} (the header)")
+            header = _canonical_columns(fields)
+            try:
+                _, _, names, ignored = _angle_column_set(
+                    header, f"{name} line {reader.line_num} (the header)")
+            except ValueError as e:  # say how the line was split: a wrong separator shows
+                raise ValueError(f"{str(e).rstrip('.')} (fields {separated}).") from None
             continue
         rows.append((reader.line_num, fields))
     if header is None or not rows:
         raise ValueError(f"{name} has a header ({', '.join(header or [])}) but no postures; add "
                          f"one line per posture.")
-    data: dict[str, list[Any]] = {c: [] for c in header}
+    _note_ignored(ignored, name, names, stacklevel=2)
+    data: dict[str, list[Any]] = {c: [] for c in header if c not in ignored}
     for line, fields in rows:
         if len(fields) != len(header):
             raise ValueError(f"{name} line {line}: {len(fields)} fields, but the header has "
-                             f"{len(header)} ({', '.join(header)}).")
+                             f"{len(header)} ({', '.join(header)}; {separated}).")
         for column, cell in zip(header, fields):
+            if column in ignored:
+                continue
             cell = cell.strip()
             if column in _TEXT_INPUT_COLUMNS:
                 data[column].append(cell)
-                continue
-            try:
-                value = float(cell)
-            except ValueError:
-                raise ValueError(f"{name} line {line}, column {column}: {cell!r} is not a "
-                                 f"number.") from None
-            if column == "posture_id":
-                if not (math.isfinite(value) and value == int(value)):
-                    raise ValueError(f"{name} line {line}, column posture_id: {cell!r} is not "
-                                     f"an integer.")
-                value = int(value)
-            data[column].append(value)
-    frame = pd.DataFrame(data, columns=header)
+            elif column == "posture_id":
+                data[column].append(_posture_id(cell, f"{name} line {line}, column posture_id"))
+            else:
+                try:
+                    data[column].append(float(cell))
+                except ValueError:
+                    hint = (" (a decimal comma? write the number with a point)"
+                            if delimiter != "," and "," in cell else "")
+                    raise ValueError(f"{name} line {line}, column {column}: {cell!r} is not a "
+                                     f"number{hint}.") from None
+    frame = pd.DataFrame(data, columns=list(data))
     return frame.astype({c: ("int64" if c == "posture_id" else "str"
-                             if c in _TEXT_INPUT_COLUMNS else "float64") for c in header})
+                             if c in _TEXT_INPUT_COLUMNS else "float64") for c in data})
 
 
 # --------------------------------------------------------------------------- cases and solving
@@ -611,10 +712,36 @@ class _Worker:
 
 
 _WORKER: _Worker | None = None  # the worker process's solvers (set by _init_worker)
+_PARENT_DIED_EXIT = 70  # exit status of a worker whose parent process died (EX_SOFTWARE)
+
+
+def _exit_when_parent_dies() -> None:
+    """Start a daemon thread that ends this worker process as soon as its parent is gone.
+
+    A pool worker otherwise waits for work forever when its parent is killed (SIGKILL, a
+    crash): it and the multiprocessing resource tracker, which it keeps alive, would be left
+    running. The parent's sentinel (a pipe the parent holds open; see
+    :func:`multiprocessing.parent_process`) becomes readable when the parent dies, on every
+    platform, whatever the worker is doing.
+    """
+    parent = multiprocessing.parent_process()
+    if parent is None:
+        return
+
+    def watch() -> None:
+        multiprocessing.connection.wait([parent.sentinel])
+        os._exit(_PARENT_DIED_EXIT)
+
+    threading.Thread(target=watch, name="limbsim-exit-with-parent", daemon=True).start()
 
 
 def _init_worker(settings: _Settings) -> None:
+    """Set up a worker process: exit with the parent, leave Ctrl-C to the parent, build the
+    solvers once."""
     global _WORKER
+    _exit_when_parent_dies()
+    # Ctrl-C reaches the whole process group; the parent stops the pool and says what was kept.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     _WORKER = _Worker(settings)
 
 
@@ -654,28 +781,98 @@ def _run_serial(worker: _Worker, chunks: Iterable[list[_Case]]
         yield chunk, worker.solve_chunk(chunk)
 
 
+AUTO_PROCESSES = "auto"
+# Rough costs behind processes="auto", measured on the development machine (2 cores, shared):
+# starting the spawn pool (each worker imports cvxpy and MuJoCo and builds its solvers) took
+# 2-4 s; one case took about 4 ms with the reference backend and 0.15 ms with the fast one.
+WORKER_START_S = 3.0
+CASE_COST_S = {"reference": 4e-3, "fast": 1.5e-4}
+
+
+def _available_cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not Linux
+        return os.cpu_count() or 1
+
+
+def _parse_processes(value: Any) -> int | None:
+    """An integer >= 1, or None for ``"auto"``; ValueError otherwise."""
+    if isinstance(value, str) and value.strip().lower() == AUTO_PROCESSES:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"processes must be an integer >= 1 or {AUTO_PROCESSES!r}; got "
+                         f"{value!r}.")
+    return int(value)
+
+
+def _serial_estimate_s(n_cases: int, backend: str) -> float:
+    """Rough seconds of work of ``n_cases`` in one process (see :data:`CASE_COST_S`)."""
+    return n_cases * CASE_COST_S.get(backend, CASE_COST_S["reference"])
+
+
+def _auto_processes(n_cases: int, backend: str) -> int:
+    """Processes for ``processes="auto"``: every available core when the time a pool saves,
+    (1 - 1/P) of the serial work, exceeds the few seconds it takes to start; else 1.
+
+    Small batches are faster in one process: the pool start alone is longer than their work.
+    """
+    cores = _available_cores()
+    work = _serial_estimate_s(n_cases, backend)
+    return cores if cores > 1 and work * (1 - 1 / cores) > WORKER_START_S else 1
+
+
+class BatchWorkerDied(RuntimeError):
+    """A worker process of a parallel batch stopped abruptly (killed, out of memory, a crash in
+    native code). The chunks finished before it are kept in the ``out`` file, if any."""
+
+
+class _SigintIgnored:
+    """Ignore Ctrl-C while worker processes are started, so that they start with SIGINT ignored
+    (Python then installs no KeyboardInterrupt handler in them) and never print a traceback of
+    their own; the parent handles Ctrl-C. Only the main thread can change signal handlers;
+    elsewhere this does nothing."""
+
+    def __enter__(self) -> None:
+        self._old = None
+        if threading.current_thread() is threading.main_thread():
+            self._old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def __exit__(self, *exc: object) -> None:
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old)
+
+
 def _run_parallel(settings: _Settings, processes: int, chunks: Iterable[list[_Case]]
                   ) -> Iterator[tuple[list[_Case], list[_Outcome]]]:
-    """Chunks solved by a spawn pool, yielded in submission order, a bounded number in flight."""
+    """Chunks solved by a spawn pool, yielded in submission order, a bounded number in flight.
+
+    Workers exit when this process dies (:func:`_exit_when_parent_dies`) and ignore Ctrl-C;
+    on Ctrl-C or an error here the pool is shut down (queued chunks cancelled, running ones
+    finished) before the exception goes on.
+    """
     pool = ProcessPoolExecutor(max_workers=processes, mp_context=get_context("spawn"),
                                initializer=_init_worker, initargs=(settings,))
     pending: deque[tuple[list[_Case], Future]] = deque()
     it = iter(chunks)
     try:
-        for chunk in islice(it, IN_FLIGHT_PER_PROCESS * processes):
-            pending.append((chunk, pool.submit(_solve_chunk, chunk)))
+        with _SigintIgnored():  # the first `processes` submits start the worker processes
+            for chunk in islice(it, IN_FLIGHT_PER_PROCESS * processes):
+                pending.append((chunk, pool.submit(_solve_chunk, chunk)))
         while pending:
             chunk, future = pending.popleft()
             try:
                 outcomes = future.result()
-            except BrokenProcessPool as e:
-                raise RuntimeError(
-                    f"A batch worker process died ({e}). Workers are started with 'spawn', which "
-                    f"re-imports the calling script: run the batch from a file that guards it "
-                    f"with `if __name__ == \"__main__\":` (not from stdin or a notebook cell "
-                    f"without a file), check that the machine has memory for {processes} "
-                    f"workers, or use processes=1. Finished chunks are in the out file, if "
-                    f"any.") from e
+            except BrokenProcessPool:
+                ids = [c.posture_id for c in chunk]
+                raise BatchWorkerDied(
+                    f"A batch worker process stopped abruptly (killed by a signal, out of "
+                    f"memory, or a crash in native code) while solving {len(chunk)} case(s) of "
+                    f"posture_id {ids[0]}..{ids[-1]}; the cases finished before it are kept in "
+                    f"the out file, if any, and a rerun resumes from them. Try processes=1 (it "
+                    f"shows a crash's own error). A script that calls solve_batch with "
+                    f"processes > 1 must guard its top level with `if __name__ == "
+                    f"\"__main__\":`, as 'spawn' re-imports it in each worker.") from None
             nxt = next(it, None)
             if nxt is not None:
                 pending.append((nxt, pool.submit(_solve_chunk, nxt)))
@@ -1104,7 +1301,7 @@ def _parse_loads(loads: Any, per_row: bool) -> tuple[float, ...] | None:
                              "loads=... would be ambiguous; drop one of the two.")
         return None
     if loads is None:
-        return (0.0,)
+        return (DEFAULT_LOAD_N,)
     values = np.atleast_1d(np.asarray(loads, dtype=float))
     if values.ndim != 1 or values.size == 0:
         raise ValueError(f"loads must be one or more load magnitudes in N; got shape "
@@ -1154,7 +1351,7 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
                 load_direction: Sequence[float] = DEFAULT_LOAD_DIRECTION,
                 solver: str = "CLARABEL",
                 backend: str = "reference",
-                processes: int = 1,
+                processes: int | str = 1,
                 chunk_size: int | None = None,
                 out: str | os.PathLike[str] | None = None,
                 resume: bool = True,
@@ -1169,7 +1366,8 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
             with one angle column set and optional ``posture_id``, ``load_N``, ``load_site``,
             ``load_dir_x/y/z`` columns (see :func:`read_postures_csv`).
         loads: load magnitude(s), N, crossed with every posture; default: the DataFrame's
-            ``load_N`` column if it has one, else 0 N (gravity only). Not allowed together with
+            ``load_N`` column if it has one, else :data:`DEFAULT_LOAD_N` (30 N, the default of
+            every limbsim command and the paper's Tables 1 and 3). Not allowed together with
             a ``load_N`` column.
         objectives: one or more objectives (names or aliases, e.g. ``"F02"``); the table holds
             their canonical names (``Objective.value``).
@@ -1187,7 +1385,11 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
             (:mod:`limbsim.fast`: MuJoCo statics batched per chunk and a vectorised dual Newton
             for F01-F03, cvxpy for the other objectives and for loads that cannot be held;
             tested equal to the reference within 1e-6 relative objective and 1e-3 N).
-        processes: worker processes; 1 solves in this process.
+        processes: worker processes; 1 (default) solves in this process; ``"auto"`` uses
+            every available core when the batch is large enough to repay starting them (a
+            few seconds: each worker imports cvxpy and MuJoCo and builds its solvers), else 1.
+            A pool is slower than one process for small batches (hundreds of reference cases,
+            tens of thousands of fast ones).
         chunk_size: cases per chunk (the unit of work of a process and of a write to ``out``);
             default ``min(32, ceil(cases / (4 processes)))``.
         out: a ``.csv`` (or, with pyarrow, ``.parquet``) file that receives finished chunks as
@@ -1219,7 +1421,7 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
     if unit_dir is None:
         raise ValueError(f"load_direction must be a finite non-zero (x, y, z) vector in the "
                          f"world frame; got {np.asarray(load_direction).tolist()}.")
-    n_procs = _positive_int(processes, "processes")
+    n_procs_asked = _parse_processes(processes)
     chunk = _positive_int(chunk_size, "chunk_size", allow_none=True)
     path = _check_out(out)
     if not keep_in_memory and path is None:
@@ -1247,6 +1449,7 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
         todo = (c for c in all_cases() if c.key not in done)
         n_resumed = sum(1 for c in all_cases() if c.key in done) if done else 0
         n_todo = n_total - n_resumed
+        n_procs = n_procs_asked or _auto_processes(n_todo, settings.backend)
         cap = MAX_AUTO_CHUNK_FAST if worker.batched else MAX_AUTO_CHUNK
         size = chunk or max(1, min(cap, math.ceil(n_todo / (4 * n_procs))))
         chunks = _chunks(todo, size)
@@ -1289,28 +1492,84 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
 # --------------------------------------------------------------------------- command line
 
 
-def _cmd_batch(args: argparse.Namespace) -> int:
-    """``limbsim batch``: 0 when done (even with failed cases), 1 on bad input."""
+_EXIT_OK, _EXIT_BAD_INPUT, _EXIT_WORKER_DIED = 0, 1, 4  # limbsim.cli's codes 0, 1 and 4
+_EXIT_INTERRUPTED = 130  # 128 + SIGINT, the shell's convention for Ctrl-C
+
+
+def _processes_arg(text: str) -> int | str:
+    """``--processes``: an integer >= 1 or ``auto``."""
+    if text.strip().lower() == AUTO_PROCESSES:
+        return AUTO_PROCESSES
     try:
-        postures = read_postures_csv(args.input)
+        return _parse_processes(int(text))  # type: ignore[return-value]  # int for an int
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer >= 1 or "
+                                         f"{AUTO_PROCESSES!r}") from None
+
+
+def _kept_text(out: str, variant: str) -> str:
+    """What an interrupted batch left for a resume, in one sentence."""
+    p = Path(out)
+    working = p.with_name(p.name + _PARTIAL_SUFFIX)
+    if not working.is_file():
+        return (f"No case was finished; {str(p)!r} is unchanged." if p.exists()
+                else "No case was finished.")
+    with open(working, "rb") as f:
+        lines = sum(block.count(b"\n") for block in iter(lambda: f.read(1 << 20), b""))
+    n_cases = max(0, lines - 1) // load_model(variant).n_muscles
+    return f"{n_cases} finished case(s) are kept in {str(working)!r}."
+
+
+def _cmd_batch(args: argparse.Namespace) -> int:
+    """``limbsim batch``: 0 when done (even with failed cases), 1 on bad input, 4 when a worker
+    process died, 130 on Ctrl-C (no traceback; the message says what was kept)."""
+    resume = "Run the same command again to resume from them (--no-resume starts over)."
+    try:
+        with warnings.catch_warnings(record=True) as notes:
+            warnings.simplefilter("always", IgnoredColumnsWarning)
+            postures = read_postures_csv(args.input)
+        for note in notes:
+            if issubclass(note.category, IgnoredColumnsWarning):
+                print(f"limbsim batch: note: {note.message}", file=sys.stderr)
+            else:
+                warnings.warn_explicit(note.message, note.category, note.filename, note.lineno)
+        objectives = args.objective or ("F02",)
+        if isinstance(args.processes, int) and args.processes > 1:
+            n_loads = 1 if "load_N" in postures.columns else len(args.load or (DEFAULT_LOAD_N,))
+            n_cases = len(postures) * n_loads * len(objectives)
+            if _auto_processes(n_cases, args.backend) == 1:
+                print(f"limbsim batch: note: {n_cases} case(s) are about "
+                      f"{_serial_estimate_s(n_cases, args.backend):.2g} s of work in one "
+                      f"process; starting {args.processes} worker processes takes a few "
+                      f"seconds, so --processes 1 (or auto) is faster here.", file=sys.stderr)
         result = solve_batch(
-            postures, loads=args.load, objectives=args.objective or ("F02",),
+            postures, loads=args.load, objectives=objectives,
             variant=args.variant, centre_of_mass=args.com, bounds=args.bounds,
             balanced=args.balance or BALANCED_BY_DEFAULT, load_site=args.load_at,
             solver=args.solver, backend=args.backend, processes=args.processes, out=args.out,
             resume=not args.no_resume, keep_in_memory=False, progress=args.progress)
     except ValueError as e:
         print(f"limbsim batch: error: {e}", file=sys.stderr)
-        return 1
+        return _EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"limbsim batch: interrupted. {_kept_text(args.out, args.variant)} {resume}",
+              file=sys.stderr)
+        return _EXIT_INTERRUPTED
+    except BatchWorkerDied:
+        print(f"limbsim batch: error: a worker process stopped abruptly (killed by a signal, "
+              f"out of memory, or a crash in native code). {_kept_text(args.out, args.variant)} "
+              f"{resume} --processes 1 shows a crash's own error.", file=sys.stderr)
+        return _EXIT_WORKER_DIED
     print(f"{result.n_cases} cases, {result.n_failed} failed", file=sys.stderr)
-    return 0
+    return _EXIT_OK
 
 
 def add_batch_command(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``limbsim batch`` on an argparse subparsers object; returns its parser.
 
     Its handler (``args.func``) returns 0 when the batch is done, even with failed cases (a
-    line ``N cases, M failed`` goes to stderr), and 1 on bad input.
+    line ``N cases, M failed`` goes to stderr), 1 on bad input, 4 when a worker process died
+    and 130 on Ctrl-C (the finished cases are kept; the same command resumes).
     """
     p = subparsers.add_parser(
         "batch", help="solve many postures from a CSV file into a results table",
@@ -1319,8 +1578,13 @@ def add_batch_command(subparsers: Any) -> argparse.ArgumentParser:
                     "units of its column names (shoulder_deg, ..., or arm_deg, ... for the "
                     "paper's segment angles); results are in SI units (rad, N, N m).",
         epilog="example: limbsim batch --input postures.csv --out results.csv --objective F02 "
-               "F01 --load 0 30 --processes 2\ninput columns: one of "
-               f"{_describe_column_sets()}; optional {', '.join(OPTIONAL_INPUT_COLUMNS)}",
+               "F01 --load 0 30\ninput columns (any case; others are ignored "
+               f"with a note): one of {_describe_column_sets()}; optional "
+               f"{', '.join(OPTIONAL_INPUT_COLUMNS)}; separated by commas, semicolons or tabs; "
+               "posture_id: integers in the int64 range, kept exactly\n"
+               "exit codes: 0 done (failed cases are recorded in their rows), 1 bad input, "
+               "4 a worker process died, 130 interrupted (Ctrl-C; the finished cases are kept "
+               "and the same command resumes)",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--input", required=True, metavar="POSTURES.CSV",
                    help="postures file, one posture per line (see read_postures_csv)")
@@ -1331,7 +1595,8 @@ def add_batch_command(subparsers: Any) -> argparse.ArgumentParser:
                    help="objective name(s) or alias(es) (default F02)")
     p.add_argument("--load", action="extend", nargs="+", type=float, metavar="NEWTONS",
                    help="load magnitude(s) in N at --load-at, straight down (default: the "
-                        "file's load_N column, else 0)")
+                        f"file's load_N column, else {DEFAULT_LOAD_N:g} N as for limbsim solve; "
+                        "0 is gravity only)")
     p.add_argument("--load-at", default=DEFAULT_LOAD_SITE, metavar="SITE",
                    help="site the loads act at (default hand_end)")
     p.add_argument("--variant", default="anatomical", choices=["anatomical", "paper"],
@@ -1347,8 +1612,11 @@ def add_batch_command(subparsers: Any) -> argparse.ArgumentParser:
                    help="force sharing: cvxpy per case (reference, default) or limbsim's "
                         "vectorised dual Newton for F01-F03 (fast; equal to the reference "
                         "within 1e-6 relative objective and 1e-3 N)")
-    p.add_argument("--processes", type=int, default=1, metavar="P",
-                   help="worker processes (default 1)")
+    p.add_argument("--processes", type=_processes_arg, default=AUTO_PROCESSES, metavar="P",
+                   help="worker processes, or auto (default): every core when the batch is "
+                        "large enough to repay their start (a few seconds), else 1; small "
+                        "batches (hundreds of cases, tens of thousands with --backend fast) "
+                        "are faster in one process")
     p.add_argument("--no-resume", action="store_true",
                    help="overwrite --out instead of resuming it")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,

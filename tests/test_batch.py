@@ -221,8 +221,6 @@ def test_degree_segment_and_per_row_load_inputs_match_the_array_form() -> None:
     (pd.DataFrame({"shoulder_rad": [0.0], "elbow_rad": [1.0]}), {}, "lacks column.*wrist_rad"),
     (pd.DataFrame({"shoulder_rad": [0.0], "elbow_deg": [1.0], "wrist_rad": [0.0]}), {},
      "mixes angle column sets"),
-    (pd.DataFrame({"shoulder_rad": [0.0], "elbow_rad": [1.0], "wrist_rad": [0.0],
-                   "note": ["x"]}), {}, "unknown column.*note"),
     (pd.DataFrame({"shoulder_rad": [0.0, 0.1], "elbow_rad": [1.0, 1.0],
                    "wrist_rad": [0.0, 0.0], "posture_id": [4, 4]}), {}, "repeated: 4"),
     (pd.DataFrame({"shoulder_rad": [0.0], "elbow_rad": [1.0], "wrist_rad": [0.0],
@@ -432,7 +430,6 @@ def test_read_postures_csv_returns_a_frame_the_batch_accepts(tmp_path: Path) -> 
     ("shoulder_deg,elbow_deg,wrist_deg\n", "has a header .* but no postures"),
     ("shoulder_deg,elbow_deg,wrist\n0,90,0\n", "lacks column.*wrist_deg.*found columns: "
                                                "shoulder_deg, elbow_deg, wrist"),
-    ("shoulder_deg,elbow_deg,wrist_deg,colour\n0,90,0,red\n", "unknown column.*colour"),
     ("shoulder_deg,elbow_deg,elbow_deg,wrist_deg\n0,90,90,0\n", "repeats column.*elbow_deg"),
     ("shoulder_deg,elbow_deg,wrist_deg\n" + "0,90,0\n" * 5 + "0,abc,0\n",
      "postures.csv line 7, column elbow_deg: 'abc' is not a number"),

@@ -198,8 +198,6 @@ def _file(tmp_path: Path, text: str | bytes, name: str = "postures.csv") -> Path
     ("", ["postures.csv is empty", "expected a header line"]),
     ("\n\n   \n", ["postures.csv is empty"]),
     ("shoulder_deg,elbow_deg,wrist_deg\n", ["has a header", "but no postures"]),
-    ("shoulder_deg,elbow_deg,wrist_deg,colour\n0,90,0,red\n",
-     ["postures.csv line 1 (the header)", "unknown column(s) colour", "allowed: shoulder_deg"]),
     ("shoulder,elbow,wrist\n0,90,0\n", ["postures.csv line 1 (the header)", "no angle columns",
                                         "shoulder_deg, elbow_deg, wrist_deg", "found columns: "
                                         "shoulder, elbow, wrist"]),
