@@ -266,7 +266,8 @@ def _angle_column_set(columns: Sequence[str], where: str
     present = [(key, names) for key, names in ANGLE_COLUMN_SETS.items()
                if any(n in columns for n in names)]
     found = ", ".join(columns) if columns else "none"
-    duplicated = sorted({c for c in columns if list(columns).count(c) > 1})
+    duplicated = sorted({c for c in columns
+                         if c in _KNOWN_INPUT_COLUMNS and list(columns).count(c) > 1})
     if duplicated:
         raise ValueError(f"{where} repeats column(s) {', '.join(duplicated)} (names are matched "
                          f"without regard to case); each column may appear once.")
@@ -295,7 +296,8 @@ def _note_ignored(ignored: Sequence[str], where: str, names: Sequence[str],
     """Warn that ``ignored`` columns are left out; ``stacklevel`` points at the user's call."""
     if ignored:
         warnings.warn(IgnoredColumnsWarning(
-            f"{where}: ignoring column(s) {', '.join(ignored)}; the batch reads "
+            f"{where}: ignoring column(s) {', '.join(c or '(unnamed)' for c in ignored)}; "
+            f"the batch reads "
             f"{', '.join(names)} and optionally {', '.join(OPTIONAL_INPUT_COLUMNS)} (names in any "
             f"case)."), stacklevel=stacklevel + 1)
 
@@ -386,8 +388,7 @@ def _postures_from_frame(frame: pd.DataFrame, convention: AngleConvention | None
 
     if "posture_id" in columns:
         ids = np.array([_posture_id(v, f"The postures DataFrame, row {i}, column posture_id")
-                        for i, v in
-                        enumerate(frame["posture_id"].tolist())], dtype=np.int64)
+                        for i, v in enumerate(frame["posture_id"].tolist())], dtype=np.int64)
     else:
         ids = np.arange(n, dtype=np.int64)
 
@@ -538,12 +539,13 @@ def read_postures_csv(path: str | os.PathLike[str]) -> pd.DataFrame:
                          f"one line per posture.")
     _note_ignored(ignored, name, names, stacklevel=2)
     data: dict[str, list[Any]] = {c: [] for c in header if c not in ignored}
+    read = [c not in ignored for c in header]
     for line, fields in rows:
         if len(fields) != len(header):
             raise ValueError(f"{name} line {line}: {len(fields)} fields, but the header has "
                              f"{len(header)} ({', '.join(header)}; {separated}).")
-        for column, cell in zip(header, fields):
-            if column in ignored:
+        for column, cell, wanted in zip(header, fields, read):
+            if not wanted:
                 continue
             cell = cell.strip()
             if column in _TEXT_INPUT_COLUMNS:
@@ -722,7 +724,8 @@ def _exit_when_parent_dies() -> None:
     crash): it and the multiprocessing resource tracker, which it keeps alive, would be left
     running. The parent's sentinel (a pipe the parent holds open; see
     :func:`multiprocessing.parent_process`) becomes readable when the parent dies, on every
-    platform, whatever the worker is doing.
+    platform; the thread wakes then, unless a native call holds the GIL (solver calls are
+    short).
     """
     parent = multiprocessing.parent_process()
     if parent is None:
@@ -830,8 +833,8 @@ class BatchWorkerDied(RuntimeError):
 class _SigintIgnored:
     """Ignore Ctrl-C while worker processes are started, so that they start with SIGINT ignored
     (Python then installs no KeyboardInterrupt handler in them) and never print a traceback of
-    their own; the parent handles Ctrl-C. Only the main thread can change signal handlers;
-    elsewhere this does nothing."""
+    their own; the parent handles Ctrl-C (one pressed in the milliseconds this lasts is lost).
+    Only the main thread can change signal handlers; elsewhere this does nothing."""
 
     def __enter__(self) -> None:
         self._old = None
@@ -1409,6 +1412,8 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
             no postures, repeated posture ids, an unknown objective, variant, bounds, joint,
             load site or solver, negative or repeated loads, a bad ``out`` path, an existing
             ``out`` that is not a results file, ``keep_in_memory=False`` without ``out``.
+        BatchWorkerDied: with ``processes`` > 1, a worker process stopped abruptly; the chunks
+            finished before are kept in the working file and a rerun resumes from them.
     """
     started = time.perf_counter()
     objective_names = _parse_objectives(objectives)
@@ -1514,16 +1519,19 @@ def _kept_text(out: str, variant: str) -> str:
     if not working.is_file():
         return (f"No case was finished; {str(p)!r} is unchanged." if p.exists()
                 else "No case was finished.")
-    with open(working, "rb") as f:
-        lines = sum(block.count(b"\n") for block in iter(lambda: f.read(1 << 20), b""))
-    n_cases = max(0, lines - 1) // load_model(variant).n_muscles
+    try:
+        with open(working, "rb") as f:
+            lines = sum(block.count(b"\n") for block in iter(lambda: f.read(1 << 20), b""))
+    except OSError:
+        return f"The finished cases are kept in {str(working)!r}."
+    n_cases = max(0, lines - 1) // load_model(variant).n_muscles  # one line per muscle
     return f"{n_cases} finished case(s) are kept in {str(working)!r}."
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:
     """``limbsim batch``: 0 when done (even with failed cases), 1 on bad input, 4 when a worker
     process died, 130 on Ctrl-C (no traceback; the message says what was kept)."""
-    resume = "Run the same command again to resume from them (--no-resume starts over)."
+    resume = "Run the same command again to resume (--no-resume starts over)."
     try:
         with warnings.catch_warnings(record=True) as notes:
             warnings.simplefilter("always", IgnoredColumnsWarning)

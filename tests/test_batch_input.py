@@ -390,3 +390,11 @@ def test_worker_death_in_the_api_raises_batch_worker_died(monkeypatch) -> None:
 
 def _die(cases):
     os._exit(9)
+
+
+def test_empty_trailing_columns_of_a_spreadsheet_export_are_ignored(tmp_path: Path) -> None:
+    path = _write(tmp_path, "shoulder_deg,elbow_deg,wrist_deg,,\n0,90,0,,\n10,45,0,,\n")
+    with pytest.warns(IgnoredColumnsWarning, match=r"\(unnamed\), \(unnamed\)"):
+        frame = read_postures_csv(path)
+    assert list(frame.columns) == ["shoulder_deg", "elbow_deg", "wrist_deg"]
+    assert frame["elbow_deg"].tolist() == [90.0, 45.0]
