@@ -155,7 +155,8 @@ REFERENCE_TEXT = ("posture_id,shoulder_deg,elbow_deg,wrist_deg,load_N\n"
     "posture_id;shoulder_deg;elbow_deg;wrist_deg;load_N\n3;0;90;0;30\n5;10;45.5;-10;12.5\n",
     "posture_id\tshoulder_deg\telbow_deg\twrist_deg\tload_N\n3\t0\t90\t0\t30\n"
     "5\t10\t45.5\t-10\t12.5\n",
-    " POSTURE_ID ; Shoulder_deg ; elbow_deg ; wrist_deg ; load_n \n3;0;90;0;30\n5;10;45.5;-10;12.5\n",
+    " POSTURE_ID ; Shoulder_deg ; elbow_deg ; wrist_deg ; load_n \n"
+    "3;0;90;0;30\n5;10;45.5;-10;12.5\n",
 ])
 def test_header_case_and_separator_do_not_matter(tmp_path: Path, text: str) -> None:
     reference = read_postures_csv(_write(tmp_path, REFERENCE_TEXT, "reference.csv"))
