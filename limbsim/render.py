@@ -80,10 +80,12 @@ if TYPE_CHECKING:  # mujoco is imported only after select_backend has set MUJOCO
     from limbsim.model import LimbModel
 
 __all__ = [
+    "ACTIVATION_RANGE",
     "AUTO_BACKENDS",
     "BACKENDS",
     "FIG13_JOINT_ANGLES_RAD",
     "FLEXION_ANGLES_DEG",
+    "IMAGE_FORMATS",
     "INSTALL_HINT",
     "MUSCLE_GRAY",
     "PAPER_HALF_EXTENT_M",
@@ -99,6 +101,7 @@ __all__ = [
     "muscle_colours",
     "render_flexion_video",
     "render_paper_figures",
+    "save_image",
     "save_png",
     "select_backend",
 ]
@@ -127,6 +130,15 @@ ATTACHMENT_RADIUS_PX = 2.6
 H_POINT_HALF_PX = 6.0
 LOAD_LENGTH_PX = 60.0
 LOAD_RADIUS_PX = 2.2
+FIT_MARGIN_PX = 24.0  # free border around the fitted limb
+LABEL_STRIP_PX = 40.0  # the label's rows at the top, kept free of the limb
+COLOUR_BAR_STRIP_PX = 165.0  # the colour bar's columns at the left, kept free of the limb
+
+ACTIVATION_RANGE = (0.0, 1.0)
+"""The fixed activation colour scale (no activation to full activation): images on it compare."""
+IMAGE_FORMATS = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG"}
+"""Image file extensions :func:`save_image` writes, and the format each names."""
+JPEG_QUALITY = 95
 
 BLACK = (0.0, 0.0, 0.0)
 WHITE = (1.0, 1.0, 1.0)
@@ -137,10 +149,12 @@ BONE = (0.72, 0.66, 0.55)  # the shaded style's segments
 
 # Paper style: depth of each layer in front of the backdrop (metres in front of the shoulder's
 # plane, larger = nearer the camera). The orthographic view keeps X and Z, so depth only orders.
-LAYER_MUSCLE_M = -0.2
+# The muscles lie over the segments: in a horizontal posture their paths run within a few
+# millimetres of the bone line, and a thick black segment drawn over them would hide them.
+LAYER_SEGMENT_M = -0.2
+LAYER_MUSCLE_M = -0.15
 LAYER_MUSCLE_STEP_M = 0.006  # a more active muscle is drawn over a less active one
 LAYER_ATTACHMENT_M = 0.0
-LAYER_SEGMENT_M = 0.05
 LAYER_JOINT_M = 0.1
 LAYER_MARK_M = 0.15  # H-point and load
 
@@ -363,6 +377,41 @@ def select_backend(preferred: str | None = None) -> str:
     raise _no_backend_error(tried)
 
 
+_GL_MAX_SIZE_PX: dict[str, int | None] = {}
+
+
+def _gl_max_size_px(backend: str) -> int | None:
+    """The largest image side, pixels, this process's OpenGL can render, or None if unknown.
+
+    Asked once per backend with a 16 x 16 context: the smaller of GL_MAX_RENDERBUFFER_SIZE and
+    GL_MAX_VIEWPORT_DIMS (MuJoCo renders offscreen into a renderbuffer). A backend that cannot
+    make even that context answers None, and the renderer's own error then says what to install.
+    """
+    if backend in _GL_MAX_SIZE_PX:
+        return _GL_MAX_SIZE_PX[backend]
+    import mujoco
+
+    limit = None
+    try:
+        context = mujoco.GLContext(16, 16)
+    except Exception:  # no working backend: PostureRenderer reports it
+        return None
+    try:
+        context.make_current()
+        from OpenGL import GL
+
+        renderbuffer = int(GL.glGetIntegerv(GL.GL_MAX_RENDERBUFFER_SIZE))
+        viewport = [int(v) for v in np.asarray(GL.glGetIntegerv(GL.GL_MAX_VIEWPORT_DIMS)).ravel()]
+        limit = min([renderbuffer, *viewport])
+        limit = limit if limit > 0 else None
+    except Exception as e:  # an OpenGL without these queries: no limit known
+        logger.info("OpenGL size limits unknown (%s: %s)", type(e).__name__, e)
+    finally:
+        context.free()
+    _GL_MAX_SIZE_PX[backend] = limit
+    return limit
+
+
 def _no_backend_error(tried: dict[str, str]) -> RenderError:
     listing = "; ".join(f"{b}: {why}" for b, why in tried.items())
     return RenderError(f"No OpenGL backend for offscreen rendering works here (tried {listing}). "
@@ -403,6 +452,69 @@ class SagittalCamera:
         centre = d.site_xpos[model.site_id("shoulder_centre")]
         return cls(tuple(float(c) for c in centre), float(half_extent_m))
 
+    @classmethod
+    def fit(cls, model: LimbModel,
+            postures_rad: Sequence[Sequence[float]] | np.ndarray, width: int, height: int, *,
+            load_site: str = "hand_end", show_load: bool = True, colour_bar: bool = False,
+            label: bool = False) -> "SagittalCamera":
+        """The camera that frames everything drawn in ``postures_rad`` as large as the image allows.
+
+        The limb as drawn counts: the segments, every muscle path and the load's arrow (the
+        H-point, a reference mark at the world origin, is drawn only where it falls in the
+        frame). The limb is centred in the image less a free border of ``FIT_MARGIN_PX`` (at
+        800 px; it scales with the image), the colour bar's strip at the left and the label's
+        strip at the top when they are drawn, so that neither covers the limb. Give several
+        postures to frame them all with one camera (the frames of a video).
+
+        Args:
+            model: the loaded model.
+            postures_rad: (3,) one posture or (N, 3) several, rad.
+            width, height: image size, pixels.
+            load_site, show_load: the load's arrow hangs below this site when shown.
+            colour_bar, label: reserve their strips.
+
+        Raises:
+            ValueError: a posture outside the joint ranges, an unknown site or an image too
+                small to hold the margins.
+        """
+        import mujoco
+
+        q_all = np.atleast_2d(np.asarray(postures_rad, dtype=float))
+        scale = min(width, height) / REFERENCE_SIZE_PX
+        load_id = model.site_id(load_site) if show_load else -1
+        m = model.mj_model
+        d = mujoco.MjData(m)
+        points, below = [], []
+        for q in q_all:
+            d.qpos[:] = model.qpos(model.check_joint_angles(q))
+            mujoco.mj_forward(m, d)  # site positions and tendon paths
+            p, b = _limb_points(model, d, load_id, LOAD_LENGTH_PX * scale)
+            points.append(p)
+            below.append(b)
+        p, below_px = np.concatenate(points), np.concatenate(below)
+        margin = FIT_MARGIN_PX * scale
+        left = margin + (COLOUR_BAR_STRIP_PX * scale if colour_bar else 0.0)
+        top = margin + (LABEL_STRIP_PX * scale if label else 0.0)
+        avail_w, avail_h = width - left - margin, height - top - margin
+        if avail_w <= 0 or avail_h <= 0 or np.any(below_px >= avail_h):
+            raise ValueError(f"An image of {width} x {height} pixels is too small to frame the "
+                             f"limb beside its margins; give a larger image.")
+        x, z = p[:, 0], p[:, 2]
+        z_top = float(z.max())
+        limits = [avail_w / max(float(np.ptp(x)), 1e-9), avail_h / max(z_top - float(z.min()),
+                                                                        1e-9)]
+        drop = z_top - z
+        arrow = (below_px > 0) & (drop > 0)  # an arrow needs its length below its site
+        limits += list((avail_h - below_px[arrow]) / drop[arrow])
+        ppm = min(limits)  # pixels per metre
+        extent_px = float(np.max(ppm * drop + below_px))  # top of the limb to its lowest pixel
+        row_top = top + 0.5 * (avail_h - extent_px)
+        col_mid = left + 0.5 * avail_w
+        centre_x = 0.5 * (float(x.min()) + float(x.max())) - (col_mid - 0.5 * width) / ppm
+        centre_z = z_top - (0.5 * height - row_top) / ppm
+        shoulder = cls.for_model(model).centre_m
+        return cls((centre_x, shoulder[1], centre_z), 0.5 * min(width, height) / ppm)
+
     def pixels_per_m(self, width: int, height: int) -> float:
         return min(width, height) / (2.0 * self.half_extent_m)
 
@@ -433,6 +545,31 @@ class SagittalCamera:
         cam.distance = CAMERA_DISTANCE_M
         cam.orthographic = 1
         return cam
+
+
+def _limb_points(model: LimbModel, d: mujoco.MjData, load_id: int, arrow_px: float
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """World points of the limb as drawn in the posture of ``d`` (after ``mj_forward``): segment
+    ends and every muscle path point; and for each the pixels drawn below it (the load's arrow
+    under the load site, else 0). The H-point is left out: it is a reference mark, not the
+    limb, and in most postures lies well below it."""
+    import mujoco
+
+    points = [d.site_xpos[model.site_id(n)] for n in SEGMENT_SITES]
+    below = [0.0] * len(points)
+    if load_id >= 0:
+        points.append(d.site_xpos[load_id])
+        below.append(arrow_px)
+    xpos = d.wrap_xpos.reshape(-1, 3)
+    obj = d.wrap_obj.reshape(-1)
+    for name in model.muscle_names:
+        t = mujoco.mj_name2id(model.mj_model, mujoco.mjtObj.mjOBJ_TENDON, name)
+        adr, num = int(d.ten_wrapadr[t]), int(d.ten_wrapnum[t])
+        for j in range(adr, adr + num):
+            if obj[j] != WRAP_PULLEY:
+                points.append(xpos[j])
+                below.append(0.0)
+    return np.array(points, dtype=float), np.array(below, dtype=float)
 
 
 def camera_projection(points_m: np.ndarray | Sequence[Sequence[float]], camera: SagittalCamera,
@@ -499,6 +636,20 @@ class MuscleColours:
     def n_missing(self) -> int:
         """Muscles without a value (NaN: their posture was not solved)."""
         return 0 if self.values is None else int(np.isnan(self.values).sum())
+
+    @property
+    def n_above(self) -> int:
+        """Muscles whose value exceeds the scale's top (drawn in the top colour)."""
+        if self.values is None or self.value_range is None:
+            return 0
+        return int((self.values[np.isfinite(self.values)] > self.value_range[1]).sum())
+
+    @property
+    def max_value(self) -> float:
+        """The largest value coloured (NaN if none): the bar prints it under the scale."""
+        if self.values is None or not np.isfinite(self.values).any():
+            return math.nan
+        return float(np.nanmax(self.values))
 
 
 def muscle_colours(muscle_names: Sequence[str], values: np.ndarray | Sequence[float] | None = None,
@@ -631,10 +782,14 @@ def _draw_colour_bar(image: np.ndarray, colours: MuscleColours, scale: float) ->
     _draw_text(image, kind.title, round(40 * scale), c0, scale=text)
     low, high = colours.value_range
     label_col = c1 + round(6 * scale)
-    _draw_text(image, kind.format(high), r0 - GLYPH_H * text // 2, label_col, scale=text)
+    top = kind.format(high) + ("+" if colours.n_above else "")  # "+": some values lie above
+    _draw_text(image, top, r0 - GLYPH_H * text // 2, label_col, scale=text)
     _draw_text(image, kind.format(low), r1 - GLYPH_H * text // 2, label_col, scale=text)
+    row = r1 + round(24 * scale)
+    if math.isfinite(colours.max_value):  # on a fixed scale the bar's top is not the maximum
+        _draw_text(image, f"MAX {kind.format(colours.max_value)}", row, c0, scale=text)
+        row += round(24 * scale)
     if colours.n_missing:
-        row = r1 + round(24 * scale)
         image[row:row + GLYPH_H * text, c0:c1] = np.round(np.asarray(MUSCLE_GRAY) * 255)
         _draw_text(image, "NOT SOLVED", row, label_col, scale=text)
 
@@ -651,15 +806,19 @@ class PostureRenderer:
         model: the loaded model.
         width, height: image size, pixels.
         backend: ``"egl"``, ``"osmesa"``, ``"glfw"`` or None (see :func:`select_backend`).
-        camera: the view; default :meth:`SagittalCamera.for_model` (shoulder +- 0.8 m).
+        camera: a fixed view for every image (e.g. :meth:`SagittalCamera.for_model`, the
+            shoulder +- 0.8 m, which holds every posture); default None fits the camera to
+            each image's posture (:meth:`SagittalCamera.fit`).
 
     Attributes:
         backend: the OpenGL backend in use.
-        camera: the view; :meth:`project` maps world points to its pixels.
+        camera: the view of the latest image (before the first, the fixed camera or
+            :meth:`SagittalCamera.for_model`); :meth:`project` maps world points to its pixels.
 
     Raises:
         RenderError: no OpenGL backend works (the message says what to install).
-        ValueError: a bad size or backend name.
+        ValueError: a bad size or backend name, or a size larger than this OpenGL's largest
+            framebuffer (the message gives the limit).
 
     Use it in a ``with`` block, or call :meth:`close`: MuJoCo's renderer holds an OpenGL context,
     and under OSMesa an unclosed one raises at interpreter exit.
@@ -675,12 +834,20 @@ class PostureRenderer:
 
         self.model = model
         self.width, self.height = int(width), int(height)
+        limit = _gl_max_size_px(self.backend)
+        if limit is not None and max(self.width, self.height) > limit:
+            raise ValueError(f"An image of {self.width} x {self.height} pixels is larger than "
+                             f"the {self.backend} OpenGL here can render: at most {limit} "
+                             f"pixels a side (GL_MAX_RENDERBUFFER_SIZE / GL_MAX_VIEWPORT_DIMS). "
+                             f"Give --width and --height of at most {limit} (width= and height= "
+                             f"in Python); limbsim sets MuJoCo's <visual><global offwidth "
+                             f"offheight> to the image size itself.")
+        self._fixed_camera = camera
         self.camera = camera or SagittalCamera.for_model(model)
         m = copy.deepcopy(model.mj_model)  # a private copy: its visual settings are changed
+        # MuJoCo's offscreen buffer must hold the image: <visual><global offwidth offheight>.
         m.vis.global_.offwidth = max(int(m.vis.global_.offwidth), self.width)
         m.vis.global_.offheight = max(int(m.vis.global_.offheight), self.height)
-        # A free orthographic camera's vertical extent is vis.global.fovy, in metres.
-        m.vis.global_.fovy = 2.0 * self.camera.half_height_m(self.width, self.height)
         m.vis.headlight.ambient[:] = 0.0  # shaded style (the paper style has no lights): MuJoCo
         m.light_diffuse[:] = 0.45  # adds an ambient 0.3 of its own, and the key light is 0.7
         m.vis.headlight.diffuse[:] = 0.3
@@ -691,8 +858,7 @@ class PostureRenderer:
         self._option.geomgroup[:] = 0  # the model's own geoms, sites and tendons are hidden:
         self._option.sitegroup[:] = 0  # every element is a custom geom added below
         self._option.tendongroup[:] = 0
-        self._mjv_camera = self.camera.mjv_camera()
-        self._px = 1.0 / self.camera.pixels_per_m(self.width, self.height)  # m per pixel
+        self._use_camera(self.camera)
         self._scale = min(self.width, self.height) / REFERENCE_SIZE_PX
         self._tendon_ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, n)
                             for n in model.muscle_names]
@@ -700,6 +866,14 @@ class PostureRenderer:
         try:
             self._renderer = mujoco.Renderer(m, self.height, self.width, max_geom=max_geom)
         except Exception as e:  # GL errors come as RuntimeError, ImportError, OSError, GLError
+            if limit is not None:  # the backend works (it answered the size query)
+                gib = self.width * self.height * (4 * 8 + 8) / 2**30
+                raise RenderError(f"MuJoCo could not make a {self.width} x {self.height} "
+                                  f"offscreen framebuffer with the {self.backend} backend "
+                                  f"({type(e).__name__}: {e}). The backend works; at this "
+                                  f"size the framebuffer needs about {gib:.1f} GiB (4x "
+                                  f"multisampling) and OpenGL allows at most {limit} pixels a "
+                                  f"side: give a smaller --width and --height.") from None
             raise RenderError(f"MuJoCo could not create an offscreen OpenGL context with the "
                               f"{self.backend} backend: {type(e).__name__}: {e}. "
                               f"{INSTALL_HINT}") from None
@@ -726,8 +900,17 @@ class PostureRenderer:
     def closed(self) -> bool:
         return not self._close.alive
 
+    def _use_camera(self, camera: SagittalCamera) -> None:
+        """Point MuJoCo's camera, its frustum and the pixel-sized widths at ``camera``'s view."""
+        self.camera = camera
+        # A free orthographic camera's vertical extent is vis.global.fovy, in metres.
+        self._m.vis.global_.fovy = 2.0 * camera.half_height_m(self.width, self.height)
+        self._mjv_camera = camera.mjv_camera()
+        self._px = 1.0 / camera.pixels_per_m(self.width, self.height)  # m per pixel
+
     def project(self, points_m: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
-        """(..., 2) ``(column, row)`` pixels of world points (see :func:`camera_projection`)."""
+        """(..., 2) ``(column, row)`` pixels of world points in the latest image's view (see
+        :func:`camera_projection`)."""
         return self.camera.project(points_m, self.width, self.height)
 
     def site_positions(self, joint_angles_rad: Sequence[float] | np.ndarray,
@@ -744,8 +927,12 @@ class PostureRenderer:
                values: np.ndarray | Sequence[float] | None = None,
                value_range: tuple[float, float] | None = None, cmap: str = "gray_red",
                load_site: str = "hand_end", show_load: bool = True,
-               label: str | None = None) -> np.ndarray:
+               label: str | None = None, camera: SagittalCamera | None = None) -> np.ndarray:
         """Draw one posture.
+
+        The camera is, in this order: ``camera``; the renderer's fixed camera; else fitted to
+        this posture (:meth:`SagittalCamera.fit`, with room for the colour bar and label), so
+        that the limb fills the image. :attr:`camera` is then the view used.
 
         Args:
             joint_angles_rad: (3,) shoulder, elbow, wrist, rad, relative to the parent segment.
@@ -753,12 +940,14 @@ class PostureRenderer:
             color_by: None (gray muscles), ``"activation"`` or ``"force"``.
             values: (K,) one value per muscle in ``model.muscle_names`` order (activations,
                 dimensionless, or forces, N); NaN = not solved, drawn gray.
-            value_range: (low, high) of the colour scale; default ``(0, max(values))``. Fix it
-                to compare images; values outside it get the colour of the nearer end.
+            value_range: (low, high) of the colour scale; default ``(0, max(values))``.
+                :data:`ACTIVATION_RANGE` (0-1) fixes it so that images compare; values outside
+                it get the colour of the nearer end (the bar then says so).
             cmap: ``"gray_red"`` or a matplotlib colour map name.
             load_site: site the load hangs from (marked by a downward arrow of fixed length).
             show_load: draw that arrow.
             label: text written at the top right (letters, digits and ``.-+:/%()=,``).
+            camera: the view of this image (see above).
 
         Returns:
             (height, width, 3) uint8 RGB image.
@@ -777,6 +966,10 @@ class PostureRenderer:
         load_id = self.model.site_id(load_site) if show_load else -1
         if self.closed:
             raise RuntimeError("This PostureRenderer is closed; create a new one to render.")
+        view = camera or self._fixed_camera or SagittalCamera.fit(
+            self.model, q, self.width, self.height, load_site=load_site, show_load=show_load,
+            colour_bar=colours.color_by is not None, label=bool(label))
+        self._use_camera(view)
         m, d = self._m, self._d
         d.qpos[:] = self.model.qpos(q)
         mujoco.mj_forward(m, d)  # kinematics and tendon paths (wrap points)
@@ -939,10 +1132,47 @@ def _atomic_output(path: Path) -> Iterator[Path]:
         tmp.unlink(missing_ok=True)
 
 
-def save_png(image: np.ndarray, path: str | Path) -> Path:
-    """Write an (H, W, 3) uint8 image as PNG (mediapy.write_image); creates the folder.
+def _check_output_path(path: str | os.PathLike[str], *, suffixes: Sequence[str] | None = None,
+                      what: str = "file") -> Path:
+    """``path`` as a Path once it can be written: a file name in an existing folder.
 
-    The file appears complete or not at all (written under a temporary name, then renamed).
+    The folder is not created (as ``limbsim batch`` does not create it): a typing mistake in
+    a folder name would otherwise scatter files silently.
+
+    Args:
+        path: the file to write.
+        suffixes: the allowed extensions (lower case, with the dot), or None for any.
+        what: what the file is, for the messages.
+
+    Raises:
+        ValueError: an empty name, an existing folder, an extension not in ``suffixes`` or a
+            folder that does not exist (the message names it).
+    """
+    text = os.fspath(path)
+    if not str(text).strip():
+        raise ValueError(f"The {what} name is empty; give a file name such as elbow90.png.")
+    p = Path(text)
+    if p.is_dir():
+        raise ValueError(f"{text!r} is a folder; give a {what} name inside it, e.g. "
+                         f"{str(p / ('elbow90' + (suffixes[0] if suffixes else '.png')))!r}.")
+    if suffixes is not None and p.suffix.lower() not in suffixes:
+        raise ValueError(f"{text!r} has the extension {p.suffix!r}; a {what} must end in "
+                         f"{' or '.join(suffixes)}.")
+    if not p.parent.is_dir():
+        raise ValueError(f"The folder of {text!r} does not exist; create {str(p.parent)!r} "
+                         f"first.")
+    return p
+
+
+def save_image(image: np.ndarray, path: str | Path) -> Path:
+    """Write an (H, W, 3) uint8 image in the format its extension names (:data:`IMAGE_FORMATS`:
+    ``.png``, or ``.jpg``/``.jpeg`` at quality 95), with Pillow through mediapy.
+
+    The file appears complete or not at all (written under a temporary name, then renamed);
+    its folder must exist. The same image gives the same bytes.
+
+    Raises:
+        ValueError: a bad image, an unknown extension, a missing folder or an empty name.
     """
     import mediapy
 
@@ -950,10 +1180,25 @@ def save_png(image: np.ndarray, path: str | Path) -> Path:
     if a.ndim != 3 or a.shape[2] != 3 or a.dtype != np.uint8:
         raise ValueError(f"An image to save needs shape (H, W, 3) and dtype uint8; got shape "
                          f"{a.shape} and dtype {a.dtype}.")
-    path = Path(path)
+    path = _check_output_path(path, suffixes=tuple(IMAGE_FORMATS), what="image file")
+    fmt = IMAGE_FORMATS[path.suffix.lower()]
+    options = {"quality": JPEG_QUALITY} if fmt == "JPEG" else {}
     with _atomic_output(path) as tmp:
-        mediapy.write_image(tmp, a)
+        mediapy.write_image(tmp, a, fmt=fmt, **options)
     return path
+
+
+def save_png(image: np.ndarray, path: str | Path) -> Path:
+    """Write an (H, W, 3) uint8 image as PNG to a ``.png`` path (see :func:`save_image`).
+
+    Raises:
+        ValueError: ``path`` does not end in ``.png`` (:func:`save_image` writes JPEG), or as
+            :func:`save_image`.
+    """
+    if Path(path).suffix.lower() != ".png":
+        raise ValueError(f"save_png writes PNG, and {str(path)!r} does not end in .png; use "
+                         f"save_image for {', '.join(IMAGE_FORMATS)}.")
+    return save_image(image, path)
 
 
 def _ensure_ffmpeg() -> None:
@@ -1008,13 +1253,16 @@ def render_flexion_video(model: LimbModel, path: str | Path, *,
                          load_N: float = 30.0, load_site: str = "hand_end", fps: float = 20.0,
                          shoulder_deg: float = 0.0, wrist_deg: float = 0.0,
                          objective: str = "F02", width: int = 800, height: int = 800,
-                         backend: str | None = None) -> FlexionVideo:
+                         backend: str | None = None,
+                         value_range: tuple[float, float] | None = ACTIVATION_RANGE
+                         ) -> FlexionVideo:
     """MP4 of the elbow flexing through ``angles_deg`` holding the load, muscles by activation.
 
     Each frame's activations come from :class:`limbsim.solve.PostureSolver` (``objective``,
     default F02) with ``load_N`` hanging at ``load_site``; the colour scale is shared by all
-    frames (0 to the largest activation of the sweep). A posture that is not solved is drawn
-    with gray muscles and "NOT SOLVED", and is logged as a warning.
+    frames (default the fixed 0-1 :data:`ACTIVATION_RANGE`), and so is the camera, fitted to
+    every frame's posture at once. A posture that is not solved is drawn with gray muscles
+    and "NOT SOLVED", and is logged as a warning.
 
     Args:
         model: the loaded model.
@@ -1027,9 +1275,11 @@ def render_flexion_video(model: LimbModel, path: str | Path, *,
         objective: force-sharing objective.
         width, height: frame size, pixels (even numbers suit H.264).
         backend: OpenGL backend (see :func:`select_backend`).
+        value_range: (low, high) of the colour scale; None for 0 to the sweep's largest
+            activation.
 
     Raises:
-        ValueError: an angle outside the joint ranges, a bad fps or load.
+        ValueError: an angle outside the joint ranges, a bad fps or load, a missing folder.
         RenderError: no OpenGL backend or no ffmpeg.
     """
     import mediapy
@@ -1039,6 +1289,7 @@ def render_flexion_video(model: LimbModel, path: str | Path, *,
 
     if not (math.isfinite(fps) and fps > 0):
         raise ValueError(f"Frame-per-second value {fps!r} is invalid; give a positive number.")
+    path = _check_output_path(path, what="video file")
     elbow = np.radians(np.asarray(angles_deg, dtype=float).reshape(-1))
     if elbow.size == 0:
         raise ValueError("angles_deg is empty; give the elbow angles of the frames in degrees.")
@@ -1059,9 +1310,13 @@ def render_flexion_video(model: LimbModel, path: str | Path, *,
         logger.warning("Not solved at elbow %s deg (drawn gray): %s",
                        ", ".join(f"{a:.1f}" for a in np.degrees(elbow[~success])),
                        "the muscles cannot hold the load there")
-    finite = activations[np.isfinite(activations)]
-    high = float(finite.max()) if finite.size else 1.0
-    value_range = (0.0, high if high > 0.0 else 1.0)
+    if value_range is None:
+        finite = activations[np.isfinite(activations)]
+        high = float(finite.max()) if finite.size else 1.0
+        value_range = (0.0, high if high > 0.0 else 1.0)
+    value_range = (float(value_range[0]), float(value_range[1]))
+    camera = SagittalCamera.fit(model, q_all, width, height, load_site=load_site,
+                                show_load=load_N > 0, colour_bar=True, label=True)
     frames = []
     with PostureRenderer(model, width=width, height=height, backend=backend) as r:
         for i, q in enumerate(q_all):
@@ -1070,9 +1325,8 @@ def render_flexion_video(model: LimbModel, path: str | Path, *,
                 label += " NOT SOLVED"
             frames.append(r.render(q, color_by=ColorBy.ACTIVATION, values=activations[i],
                                    value_range=value_range, load_site=load_site,
-                                   show_load=load_N > 0, label=label))
+                                   show_load=load_N > 0, label=label, camera=camera))
     _ensure_ffmpeg()
-    path = Path(path)
     with _atomic_output(path) as tmp:  # a killed ffmpeg leaves no truncated MP4 at path
         mediapy.write_video(tmp, frames, fps=fps)
     return FlexionVideo(path, q_all, activations, success, value_range, float(fps))
@@ -1084,13 +1338,17 @@ PAPER_LOAD_N = 30.0  # the load of Tables 1 and 3, at the hand's end
 
 def render_paper_figures(out_dir: str | Path, *, model: LimbModel | None = None,
                          backend: str | None = None, width: int = 800, height: int = 800,
-                         video: bool = True) -> list[Path]:
+                         video: bool = True,
+                         value_range: tuple[float, float] | None = ACTIVATION_RANGE
+                         ) -> list[Path]:
     """Write the paper-style images and the flexion video into ``out_dir``.
 
     Files: ``position_1.png`` ... ``position_4.png`` (Table 2's segment angles, gray muscles,
     the 30 N load's arrow at the hand), ``fig13_elbow90.png`` (arm hanging, elbow 90 deg, hand
     in line; muscles by F02 activation holding 30 N at the hand end, as in Fig. 13) and
-    ``elbow_flexion.mp4`` (:func:`render_flexion_video`).
+    ``elbow_flexion.mp4`` (:func:`render_flexion_video`). Each image's camera is fitted to its
+    posture; the activations are on the fixed 0-1 scale unless ``value_range`` says otherwise,
+    so that the figure and the video frames compare.
 
     Args:
         out_dir: folder, created if missing.
@@ -1098,6 +1356,7 @@ def render_paper_figures(out_dir: str | Path, *, model: LimbModel | None = None,
         backend: OpenGL backend (see :func:`select_backend`).
         width, height: image size, pixels.
         video: also write the MP4.
+        value_range: the activation colour scale; None for 0 to each image's largest value.
 
     Returns:
         The paths written.
@@ -1124,12 +1383,13 @@ def render_paper_figures(out_dir: str | Path, *, model: LimbModel | None = None,
         values = sol.activations if sol.success else np.full(model.n_muscles, np.nan)
         if not sol.success:
             logger.warning("Fig. 13 posture not solved (%s); muscles drawn gray.", sol.message)
-        image = r.render(q, color_by=ColorBy.ACTIVATION, values=values,
+        image = r.render(q, color_by=ColorBy.ACTIVATION, values=values, value_range=value_range,
                          label=f"ELBOW 90 DEG, {PAPER_LOAD_N:g} N")
         written.append(save_png(image, out / "fig13_elbow90.png"))
     if video:
         written.append(render_flexion_video(model, out / "elbow_flexion.mp4", load_N=PAPER_LOAD_N,
-                                            width=width, height=height, backend=backend).path)
+                                            width=width, height=height, backend=backend,
+                                            value_range=value_range).path)
     return written
 
 
@@ -1141,31 +1401,49 @@ def render_paper_figures(out_dir: str | Path, *, model: LimbModel | None = None,
 def _parser(prog: str = "python -m limbsim.render") -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog=prog,
-        description="Render a posture offscreen (PNG), or the paper's figures and video.",
+        description="Render a posture offscreen (PNG or JPEG), or the paper's figures and video. "
+                    "The camera is fitted to the limb; muscle activations are coloured on a "
+                    "fixed 0-1 scale unless --auto-range or --value-range is given.",
         epilog=f"example: {prog} --out elbow90.png --angles 0 90 0 --color-by activation "
                f"(--backend osmesa to choose OpenGL's backend)")
     p.add_argument("--backend", choices=BACKENDS, default=None,
                    help="OpenGL backend (default: MUJOCO_GL, else egl, else osmesa)")
     target = p.add_mutually_exclusive_group(required=True)
-    target.add_argument("--out", type=Path, help="PNG file to write")
-    target.add_argument("--figures", type=Path, metavar="DIR",
-                        help="write the paper's figures and the flexion video into DIR")
+    target.add_argument("--out", metavar="FILE",
+                        help="image to write: .png, or .jpg/.jpeg for JPEG; its folder must "
+                             "exist")
+    target.add_argument("--figures", metavar="DIR",
+                        help="write the paper's figures and the flexion video into DIR "
+                             "(created if missing; its parent folder must exist)")
     p.add_argument("--angles", nargs=3, type=float, default=[0.0, 90.0, 0.0],
                    metavar=("SH", "EL", "WR"),
                    help="joint angles in degrees, relative to the parent segment (default 0 90 0)")
     p.add_argument("--segment-angles", action="store_true",
                    help="read --angles as the paper's absolute segment rotations (Table 2)")
     p.add_argument("--radians", action="store_true", help="--angles are in radians")
-    p.add_argument("--variant", default="anatomical", choices=["anatomical", "paper"])
-    p.add_argument("--style", default="paper", choices=[s.value for s in Style])
+    p.add_argument("--variant", default="anatomical", choices=["anatomical", "paper"],
+                   help="muscle routing: anatomical (MoBL-ARMS paths, default) or paper (the "
+                        "paper's simplified routing)")
+    p.add_argument("--style", default="paper", choices=[s.value for s in Style],
+                   help="paper: flat black segments and gray muscles on white, as the paper's "
+                        "figures (default); shaded: lit 3D capsules")
     p.add_argument("--color-by", default=None, choices=[c.value for c in ColorBy],
                    help="colour the muscles by the F02 solution holding --load")
+    p.add_argument("--value-range", nargs=2, type=float, default=None, metavar=("LOW", "HIGH"),
+                   help="ends of the colour scale (default: 0 1 for activation, 0 to the "
+                        "largest force for force)")
+    p.add_argument("--auto-range", action="store_true",
+                   help="scale the colours from 0 to this image's largest value instead")
     p.add_argument("--load", type=float, default=PAPER_LOAD_N, metavar="NEWTONS",
                    help="weight at --load-at, N (default 30; 0 = none)")
-    p.add_argument("--load-at", default="hand_end", metavar="SITE")
-    p.add_argument("--width", type=int, default=800)
-    p.add_argument("--height", type=int, default=800)
-    p.add_argument("--no-video", action="store_true", help="with --figures: skip the MP4")
+    p.add_argument("--load-at", default="hand_end", metavar="SITE",
+                   help="model site the load hangs from: hand_end (default), hand_com, ...; "
+                        "an arrow marks it")
+    p.add_argument("--width", type=int, default=800, metavar="PX",
+                   help="image width in pixels (default 800; at least 16)")
+    p.add_argument("--height", type=int, default=800, metavar="PX",
+                   help="image height in pixels (default 800; at least 16)")
+    p.add_argument("--no-video", action="store_true", help="with --figures: skip the MP4 video")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     return p
 
@@ -1176,6 +1454,8 @@ def _render_one(args: argparse.Namespace, model: LimbModel) -> tuple[dict[str, A
     from limbsim.model import segment_to_joint_angles
     from limbsim.solve import PostureSolver
 
+    out = _check_output_path(args.out, suffixes=tuple(IMAGE_FORMATS), what="--out image")
+    value_range = _value_range(args)
     angles = np.array(args.angles, dtype=float)
     if not np.all(np.isfinite(angles)):
         raise ValueError(f"--angles {args.angles} must be finite numbers.")
@@ -1194,14 +1474,45 @@ def _render_one(args: argparse.Namespace, model: LimbModel) -> tuple[dict[str, A
             values, message = np.full(model.n_muscles, np.nan), sol.message
     with PostureRenderer(model, width=args.width, height=args.height, backend=args.backend) as r:
         image = r.render(q, style=args.style, color_by=args.color_by, values=values,
-                         load_site=args.load_at, show_load=args.load > 0)
+                         value_range=value_range, load_site=args.load_at,
+                         show_load=args.load > 0)
         pixels = {n: [round(float(c), 2) for c in r.project(p)]
                   for n, p in zip(SEGMENT_SITES, r.site_positions(q, SEGMENT_SITES))}
         backend = r.backend
-    save_png(image, args.out)
-    return {"backend": backend, "out": str(args.out), "shape": list(image.shape),
+    colours = muscle_colours(model.muscle_names, values, args.color_by, value_range=value_range)
+    save_image(image, out)
+    return {"backend": backend, "out": str(out), "shape": list(image.shape),
             "joint_angles_rad": [float(v) for v in q], "pixels": pixels,
+            "value_range": list(colours.value_range) if colours.value_range else None,
             "solved": not message, "message": message}, message
+
+
+def _value_range(args: argparse.Namespace) -> tuple[float, float] | None:
+    """The colour scale the options ask for; None = 0 to the image's largest value."""
+    if args.value_range is not None:
+        if args.auto_range:
+            raise ValueError("--value-range and --auto-range contradict each other; give one.")
+        low, high = args.value_range
+        if not (math.isfinite(low) and math.isfinite(high) and high > low):
+            raise ValueError(f"--value-range {low:g} {high:g} must be two finite numbers, LOW "
+                             f"< HIGH (e.g. --value-range 0 1).")
+        return (low, high)
+    if args.auto_range or args.color_by != ColorBy.ACTIVATION.value:
+        return None
+    return ACTIVATION_RANGE
+
+
+def _check_figures_dir(folder: str) -> Path:
+    """``--figures DIR``: DIR is created, but not its parents (as --out needs its folder)."""
+    if not str(folder).strip():
+        raise ValueError("The --figures folder name is empty; give a folder such as renders.")
+    p = Path(folder)
+    if p.exists() and not p.is_dir():
+        raise ValueError(f"--figures {folder!r} is a file; give a folder.")
+    if not p.parent.is_dir():
+        raise ValueError(f"The parent folder of --figures {folder!r} does not exist; create "
+                         f"{str(p.parent)!r} first.")
+    return p
 
 
 def main(argv: Sequence[str] | None = None, *, prog: str = "python -m limbsim.render") -> int:
@@ -1223,7 +1534,11 @@ def main(argv: Sequence[str] | None = None, *, prog: str = "python -m limbsim.re
     try:
         model = load_model(args.variant)
         if args.figures is not None:
-            paths = render_paper_figures(args.figures, model=model, backend=args.backend,
+            figures = _check_figures_dir(args.figures)
+            if args.color_by or args.value_range or args.auto_range:
+                raise ValueError("--color-by, --value-range and --auto-range apply to --out; "
+                                 "the figures use their own (activation on the 0-1 scale).")
+            paths = render_paper_figures(figures, model=model, backend=args.backend,
                                          width=args.width, height=args.height,
                                          video=not args.no_video)
             info: dict[str, Any] = {"backend": select_backend(args.backend),

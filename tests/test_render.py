@@ -105,11 +105,12 @@ def rendered(request, tmp_path_factory):
 
 
 def _joint_pixels(model, q, sites, size=SIZE_PX) -> np.ndarray:
-    """Pixel (column, row) of each site, projected independently of the renderer."""
+    """Pixel (column, row) of each site, projected independently of the renderer with the camera
+    fitted to the posture (what the renderer uses for an image without colour bar or label)."""
     statics = StaticsSolver(model)
     statics.set_posture(q)
     points = np.array([statics.site_position(s) for s in sites])
-    camera = render.SagittalCamera.for_model(model)
+    camera = render.SagittalCamera.fit(model, q, size, size)
     return render.camera_projection(points, camera, width=size, height=size)
 
 
@@ -149,9 +150,11 @@ def test_joint_centres_are_black_where_the_camera_projects_them(rendered, model)
         patch = image[r - n:r + n + 1, c - n:c + n + 1]
         assert patch.shape[:2] == (2 * n + 1, 2 * n + 1), f"{site} projects off the image"
         assert patch.max() <= DARK_LEVEL, f"{site} at pixel ({r}, {c}) is not black: {patch}"
-    # and a point in front of the hand, away from the limb, is background
-    far = _joint_pixels(model, POSTURE_RAD, ["hand_end"])[0] + [60, -60]
-    assert image[int(far[1]), int(far[0])].min() >= WHITE_LEVEL
+    # and the fitted camera's free border, away from the limb, is background
+    border = int(render.FIT_MARGIN_PX * SIZE_PX / render.REFERENCE_SIZE_PX) // 2
+    for row, col in ((SIZE_PX // 2, border), (border, SIZE_PX // 2),
+                     (SIZE_PX // 2, SIZE_PX - 1 - border)):
+        assert image[row, col].min() >= WHITE_LEVEL, (row, col)
 
 
 def test_colour_by_activation_colours_the_muscles(rendered):
