@@ -3,8 +3,9 @@
 This is the only module of limbsim that touches OpenGL. It draws the limb the way the paper's
 Figs 7-10 do, in a sagittal view on a white background: the segments as thick black lines from
 joint centre to joint centre to the hand's end point, the muscles as gray lines along MuJoCo's
-computed tendon paths, the joint centres as black dots, origins and insertions as gray dots and
-the H-point (the world origin) as a gray square::
+computed tendon paths (drawn over the segments, which they hug in horizontal postures), the
+joint centres as black dots, origins and insertions as gray dots and the H-point (the world
+origin) as a gray square::
 
     import numpy as np
     import limbsim
@@ -15,8 +16,9 @@ the H-point (the world origin) as a gray square::
     sol = limbsim.PostureSolver(model, objective="F02").solve(q, [limbsim.downward_load(30.0)])
     with render.PostureRenderer(model) as r:                   # 800 x 800 px
         gray = r.render(q)                                     # (800, 800, 3) uint8
-        hot = r.render(q, color_by="activation", values=sol.activations)
-    render.save_png(hot, "renders/elbow90.png")
+        hot = r.render(q, color_by="activation", values=sol.activations,
+                       value_range=render.ACTIVATION_RANGE)   # the fixed 0-1 scale
+    render.save_image(hot, "renders/elbow90.png")              # .png or .jpg
     render.render_paper_figures("renders")                    # the PNGs and the MP4
 
 **Backend.** MuJoCo picks its OpenGL backend from the environment variable ``MUJOCO_GL`` when
@@ -33,17 +35,30 @@ starting Python. EGL needs Debian's ``libegl1`` and ``libegl-mesa0`` (or a GPU d
 failed and what to install.
 
 **Camera.** :class:`SagittalCamera` is an orthographic camera looking along +Y (from the right
-side of this right arm) with X (ventral) to the right of the image and Z (cranial) up. It frames
-the shoulder centre +- 0.8 m along the shorter side of the image, which holds every posture of
-the joint ranges (the limb reaches 0.63 m) and the H-point. :func:`camera_projection` maps world
-points to the pixels of that camera. In the paper style every element is drawn at its true X and
-Z but at a depth chosen by its layer (muscles behind segments behind dots), which an orthographic
-view does not show; the shaded style keeps the true depths and lights the scene.
+side of this right arm) with X (ventral) to the right of the image and Z (cranial) up. By
+default it is fitted to each image: it frames a posture as large as the image allows
+(:meth:`SagittalCamera.fit`: the segments, muscle paths and load arrow, inside a free border
+and clear of the colour bar's strip at the left and the label's strip at the top); a video uses
+one camera fitted to all its frames. A fixed camera can be given instead:
+:meth:`SagittalCamera.for_model` frames the shoulder centre +- 0.8 m, which holds every posture
+of the joint ranges (the limb reaches 0.63 m) and the H-point. :func:`camera_projection` maps
+world points to the pixels of a camera. In the paper style every element is drawn at its true
+X and Z but at a depth chosen by its layer (segments behind muscles behind dots), which an
+orthographic view does not show; the shaded style keeps the true depths and lights the scene.
+
+**Size.** MuJoCo renders offscreen into a framebuffer of ``<visual><global offwidth
+offheight>`` pixels, which :class:`PostureRenderer` sets to the image size; OpenGL caps it (16384
+pixels a side with Mesa's llvmpipe). A larger image is refused with that limit before any
+drawing.
 
 **Colour.** ``color_by="activation"`` or ``"force"`` colours each muscle by its value on a
 colour map (default gray -> orange -> red, so that an inactive muscle stays the paper's gray),
-scaled from 0 to the largest value unless ``value_range`` is given (a negative activation --
-the passive force exceeding the total -- is drawn like 0). A colour
+scaled from 0 to the largest value unless ``value_range`` is given. :data:`ACTIVATION_RANGE`
+(0-1: no activation to full activation) is the fixed scale on which images compare; the paper
+figures, the video and ``limbsim render --color-by activation`` use it (``--auto-range`` for
+0 to the image's largest value). Values outside the scale get the nearer end's colour: the bar's
+top label then ends in "+", and a negative activation -- the passive force exceeding the
+total -- is drawn like 0. Under the bar, "MAX" gives the largest value in the image. A colour
 bar with its end values, a title and any ``label`` are drawn into the image with numpy (a 5 x 7
 pixel font); muscles whose value is NaN (not solved) stay gray and the bar says so.
 
@@ -1422,8 +1437,9 @@ def _parser(prog: str = "python -m limbsim.render") -> argparse.ArgumentParser:
                    help="read --angles as the paper's absolute segment rotations (Table 2)")
     p.add_argument("--radians", action="store_true", help="--angles are in radians")
     p.add_argument("--variant", default="anatomical", choices=["anatomical", "paper"],
-                   help="muscle routing: anatomical (MoBL-ARMS paths, default) or paper (the "
-                        "paper's simplified routing)")
+                   help="muscle routing: anatomical (the reference model's via points and "
+                        "elbow wrapping, default) or paper (origin, insertion and one special "
+                        "point per crossed joint, the paper's Sec. 2.3)")
     p.add_argument("--style", default="paper", choices=[s.value for s in Style],
                    help="paper: flat black segments and gray muscles on white, as the paper's "
                         "figures (default); shaded: lit 3D capsules")
