@@ -1148,7 +1148,7 @@ def _atomic_output(path: Path) -> Iterator[Path]:
 
 
 def _check_output_path(path: str | os.PathLike[str], *, suffixes: Sequence[str] | None = None,
-                      what: str = "file") -> Path:
+                      what: str = "file", example: str = "elbow90.png") -> Path:
     """``path`` as a Path once it can be written: a file name in an existing folder.
 
     The folder is not created (as ``limbsim batch`` does not create it): a typing mistake in
@@ -1158,6 +1158,7 @@ def _check_output_path(path: str | os.PathLike[str], *, suffixes: Sequence[str] 
         path: the file to write.
         suffixes: the allowed extensions (lower case, with the dot), or None for any.
         what: what the file is, for the messages.
+        example: a file name to suggest.
 
     Raises:
         ValueError: an empty name, an existing folder, an extension not in ``suffixes`` or a
@@ -1165,14 +1166,15 @@ def _check_output_path(path: str | os.PathLike[str], *, suffixes: Sequence[str] 
     """
     text = os.fspath(path)
     if not str(text).strip():
-        raise ValueError(f"The {what} name is empty; give a file name such as elbow90.png.")
+        raise ValueError(f"The {what} name is empty; give a file name such as {example}.")
     p = Path(text)
     if p.is_dir():
-        raise ValueError(f"{text!r} is a folder; give a {what} name inside it, e.g. "
-                         f"{str(p / ('elbow90' + (suffixes[0] if suffixes else '.png')))!r}.")
+        raise ValueError(f"{text!r} is a folder; give the {what}'s name inside it, e.g. "
+                         f"{str(p / example)!r}.")
     if suffixes is not None and p.suffix.lower() not in suffixes:
-        raise ValueError(f"{text!r} has the extension {p.suffix!r}; a {what} must end in "
-                         f"{' or '.join(suffixes)}.")
+        raise ValueError(f"{text!r} has the extension {p.suffix!r}; the {what} must end in "
+                         f"{', '.join(suffixes[:-1])} or {suffixes[-1]} (the format follows "
+                         f"the extension).")
     if not p.parent.is_dir():
         raise ValueError(f"The folder of {text!r} does not exist; create {str(p.parent)!r} "
                          f"first.")
@@ -1304,7 +1306,7 @@ def render_flexion_video(model: LimbModel, path: str | Path, *,
 
     if not (math.isfinite(fps) and fps > 0):
         raise ValueError(f"Frame-per-second value {fps!r} is invalid; give a positive number.")
-    path = _check_output_path(path, what="video file")
+    path = _check_output_path(path, what="video file", example="elbow_flexion.mp4")
     elbow = np.radians(np.asarray(angles_deg, dtype=float).reshape(-1))
     if elbow.size == 0:
         raise ValueError("angles_deg is empty; give the elbow angles of the frames in degrees.")
@@ -1505,6 +1507,9 @@ def _render_one(args: argparse.Namespace, model: LimbModel) -> tuple[dict[str, A
 
 def _value_range(args: argparse.Namespace) -> tuple[float, float] | None:
     """The colour scale the options ask for; None = 0 to the image's largest value."""
+    if args.color_by is None and (args.value_range is not None or args.auto_range):
+        raise ValueError("--value-range and --auto-range set the colour scale of --color-by; "
+                         "add --color-by activation or --color-by force.")
     if args.value_range is not None:
         if args.auto_range:
             raise ValueError("--value-range and --auto-range contradict each other; give one.")

@@ -292,3 +292,24 @@ def test_colour_bar_marks_values_beyond_the_scale(model):
     colours = render.muscle_colours(model.muscle_names, values, "activation",
                                     value_range=render.ACTIVATION_RANGE)
     assert colours.n_above == 1 and math.isclose(colours.max_value, 1.4)
+
+
+def test_colour_scale_options_need_color_by(tmp_path):
+    out = tmp_path / "x.png"
+    assert render.main(["--out", str(out), "--value-range", "0", "1"]) == EXIT_BAD_INPUT
+    assert render.main(["--out", str(out), "--auto-range"]) == EXIT_BAD_INPUT
+    assert render.main(["--figures", str(tmp_path / "f"), "--color-by", "force"]) == EXIT_BAD_INPUT
+    assert not out.exists() and not (tmp_path / "f").exists()
+
+
+def test_rendering_twice_gives_identical_files(tmp_path):
+    for name in ("a.png", "b.jpg"):
+        runs = []
+        for i in range(2):
+            out = tmp_path / f"{i}{name}"
+            proc = _cli("--out", str(out), "--color-by", "activation", "--width", "160",
+                        "--height", "160")
+            _skip_without_egl(proc)
+            assert proc.returncode == EXIT_OK, proc.stderr
+            runs.append(out.read_bytes())
+        assert runs[0] == runs[1], name
