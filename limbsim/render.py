@@ -1169,7 +1169,8 @@ def _check_output_path(path: str | os.PathLike[str], *, suffixes: Sequence[str] 
         raise ValueError(f"The {what} name is empty; give a file name such as {example}.")
     p = Path(text)
     if p.is_dir():
-        raise ValueError(f"{text!r} is a folder; give the {what}'s name inside it, e.g. "
+        raise ValueError(f"cannot write {text!r}: it is a folder; give the {what}'s name "
+                         f"inside it, e.g. "
                          f"{str(p / example)!r}.")
     if suffixes is not None and p.suffix.lower() not in suffixes:
         raise ValueError(f"{text!r} has the extension {p.suffix!r}; the {what} must end in "

@@ -114,7 +114,7 @@ def test_missing_folder_is_refused_and_named(tmp_path):
 def test_folder_as_out_is_refused(tmp_path):
     proc = _cli("--out", str(tmp_path))
     assert proc.returncode == EXIT_BAD_INPUT, proc.stderr
-    assert "is a folder" in proc.stderr
+    assert f"cannot write {str(tmp_path)!r}: it is a folder" in proc.stderr
 
 
 def test_too_large_image_names_the_size_limit(tmp_path):
