@@ -4,10 +4,12 @@ Usage::
 
     python benchmarks/run.py                      # sizes 1 100 10000 100000, ~5-10 minutes
     python benchmarks/run.py --quick              # sizes 1 100 2000, small subsamples, ~1 min
+                                                  # (into results_quick.md: never the full run's)
     python benchmarks/run.py --sizes 1 100 10000  # choose the sizes
 
-It prints Markdown tables and writes them to ``benchmarks/results.md`` (and every number to
-``benchmarks/results.json``). Speeds are compared as ratios of methods measured in the same run
+It needs DAQP, the peer it times against: ``pip install -e ".[bench]"``. It prints Markdown
+tables and writes them to ``benchmarks/results.md`` (and every number to
+``benchmarks/results.json``; ``--quick`` to ``results_quick.md`` and ``.json``). Speeds are compared as ratios of methods measured in the same run
 on the same postures and loads, never against fixed thresholds (these are not tests).
 
 What is compared:
@@ -105,20 +107,23 @@ PARALLEL_MIN_CAPACITY = 1.5  # cores; below it a parallel measurement waits and 
 PARALLEL_ATTEMPTS = 4
 PARALLEL_WAIT_S = 15.0
 PARALLEL_WAIT_BUDGET_S = 240.0  # in all, so that a busy machine does not stretch the run
+QUICK_WAIT_BUDGET_S = 0.0  # --quick never waits: it probes and records the capacity only
 
 
 class _Probe:
-    """Waits (up to PARALLEL_ATTEMPTS probes) until two cores are free for a parallel row."""
+    """Waits (up to PARALLEL_ATTEMPTS probes, ``budget_s`` in all) until two cores are free for
+    a parallel row; the capacity found is recorded beside the row either way."""
 
-    def __init__(self) -> None:
+    def __init__(self, budget_s: float = PARALLEL_WAIT_BUDGET_S) -> None:
         self.pool = multiprocessing.get_context("spawn").Pool(2)
         self.waited_s = 0.0
+        self.budget_s = budget_s
 
     def wait(self) -> tuple[float, int]:
         for attempt in range(1, PARALLEL_ATTEMPTS + 1):
             capacity = parallel_capacity(self.pool)
             if (capacity >= PARALLEL_MIN_CAPACITY or attempt == PARALLEL_ATTEMPTS
-                    or self.waited_s >= PARALLEL_WAIT_BUDGET_S):
+                    or self.waited_s >= self.budget_s):
                 return capacity, attempt
             time.sleep(PARALLEL_WAIT_S)
             self.waited_s += PARALLEL_WAIT_S
@@ -141,7 +146,7 @@ def _burn(n: int) -> float:
 
 
 def sharing_alone(model, subsample: int, batch_sizes: list[int], rounds: int) -> list[dict]:
-    import daqp
+    import daqp  # checked in main(): the `bench` extra
     import scipy.optimize
 
     import limbsim.fast as fast
@@ -375,7 +380,8 @@ def statics_alone(model, n: int, rounds: int, probe: _Probe) -> list[dict]:
             capacity, attempts = probe.wait()
         fs = FastStatics(model, threads=threads)
         full = mujoco.batch.Batch(m, nsim=fs.chunk_size, nthread=threads)
-        full.bind("qpos")[:] = qpos[:fs.chunk_size]
+        # one full chunk of postures, repeated when the run has fewer (--quick: 2000 < 2048)
+        full.bind("qpos")[:] = np.resize(qpos, (fs.chunk_size, qpos.shape[1]))
         for name in ("ten_J", "ten_length", "qfrc_bias", "xpos", "xmat", "xanchor", "xaxis"):
             full.bind(name)  # the outputs FastStatics copies out of every call
         t, _ = best_of(lambda: fs.compute(q, loads), rounds)
@@ -646,9 +652,10 @@ def report(meta: dict, sharing: list[dict], statics: list[dict], e2e: list[dict]
               "that LP) plus, for SLSQP, postures it did not solve. Two processes: "
               "`multiprocessing` spawn pool, each worker with its own model and solver built "
               "before timing. 'free cores': the parallel capacity probed just before a "
-              f"two-core row (it waits up to {PARALLEL_ATTEMPTS} x {PARALLEL_WAIT_S:g} s for "
-              f"{PARALLEL_MIN_CAPACITY:g}, {PARALLEL_WAIT_BUDGET_S:g} s in all; the attempts "
-              "are in results.json).", ""]
+              + (f"two-core row (it waits up to {PARALLEL_ATTEMPTS} x {PARALLEL_WAIT_S:g} s for "
+                 f"{PARALLEL_MIN_CAPACITY:g}, {meta['wait_budget_s']:g} s in all; the attempts "
+                 "are in results.json)." if meta["wait_budget_s"] > 0 else
+                 "two-core row (--quick: measured once, never waited for)."), ""]
     lines += ["## Peak memory (fast batch, Σσ³, fresh process per row)", "",
               "| postures | results | RSS before [MB] | peak RSS [MB] | growth [MB] | inputs [MB] | "
               "wall [s] |", "|---:|---|---:|---:|---:|---:|---:|"]
@@ -671,10 +678,18 @@ def main(argv=None) -> int:
     p.add_argument("--rounds", type=int, default=None, help="repeats, best taken (default 3)")
     p.add_argument("--quick", action="store_true", help="small sizes and subsamples")
     p.add_argument("--no-processes", action="store_true", help="skip the 2-process runs")
-    p.add_argument("--out", type=Path, default=HERE / "results.md")
+    p.add_argument("--out", type=Path, default=None,
+                   help="Markdown report; the JSON goes beside it (default benchmarks/results.md, with --quick benchmarks/results_quick.md so that a quick run never replaces the full run's tables)")
     p.add_argument("--memory-child", nargs=3, metavar=("N", "OBJECTIVE", "MODE"),
                    help=argparse.SUPPRESS)
     args = p.parse_args(argv)
+    try:
+        import daqp  # noqa: F401  (the peer timed in sharing_alone)
+    except ImportError:
+        p.error("DAQP is not installed; the benchmarks time it as a peer of limbsim's QP solver. "
+                'Install the benchmark extra: pip install -e ".[bench]"')
+    if args.out is None:
+        args.out = HERE / ("results_quick.md" if args.quick else "results.md")
     if args.memory_child:
         n, objective, mode = args.memory_child
         memory_child(int(n), objective, mode == "stream")
@@ -697,7 +712,7 @@ def main(argv=None) -> int:
     import limbsim
 
     model = limbsim.load_model()
-    probe = _Probe()
+    probe = _Probe(QUICK_WAIT_BUDGET_S if args.quick else PARALLEL_WAIT_BUDGET_S)
     capacity = parallel_capacity(probe.pool)
     print(f"effective parallel capacity: {capacity:.2f} cores", flush=True)
     sharing = sharing_alone(model, subsample, [s for s in sizes if s > subsample], rounds)
@@ -717,6 +732,7 @@ def main(argv=None) -> int:
                 python=platform.python_version(), mujoco=mujoco.__version__,
                 cvxpy=cvxpy.__version__, scipy=scipy.__version__, numpy=np.__version__,
                 cpus=os.cpu_count(), capacity=capacity, rounds=rounds,
+                wait_budget_s=probe.budget_s,
                 capacity_before_e2e=capacity_before_e2e, capacity_after_e2e=capacity_after_e2e,
                 command="python benchmarks/run.py " + " ".join(argv if argv is not None
                                                                 else sys.argv[1:]),
