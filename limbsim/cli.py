@@ -262,12 +262,25 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from limbsim.reproduce import reproduce
+    from pathlib import Path
 
-    renders = None if args.no_render else args.renders
-    path = reproduce(args.out, renders_dir=renders)
-    print(f"\nwrote {path.parent}/table1.*, table3.*, table4.*, table4.png, comparison.md"
-          + ("" if renders is None else f"; images and video in {renders}/"))
+    from limbsim.render import RenderError
+    from limbsim.reproduce import RENDERS_SUBDIR, reproduce
+
+    out = Path(args.out)
+    renders = None if args.no_render else Path(args.renders or out / RENDERS_SUBDIR)
+    wrote = f"wrote {out}/table1.*, table3.*, table4.*, table4.png, comparison.md"
+    try:
+        reproduce(out, render=renders is not None, renders_dir=renders,
+                  progress=lambda line: print(f"limbsim reproduce: {line}", file=sys.stderr,
+                                              flush=True))
+    except RenderError as e:  # the tables came first: they are complete, only images are missing
+        print(f"\n{wrote}; no images or video (no renderer, see the message on stderr)")
+        print(f"limbsim reproduce: error: {e}\nThe tables, plot and comparison are complete in "
+              f"{out}/; only the images and video in {renders}/ are missing. Rerun with "
+              f"--no-render to skip them.", file=sys.stderr)
+        return EXIT_ENVIRONMENT
+    print(f"\n{wrote}" + ("" if renders is None else f"; images and video in {renders}/"))
     return EXIT_OK
 
 
@@ -314,9 +327,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("reproduce", help="the paper's Tables 1, 3, 4 beside its numbers",
                        epilog="example: limbsim reproduce --out out")
-    p.add_argument("--out", default="out", help="folder for tables, plot and comparison")
-    p.add_argument("--renders", default="renders", help="folder for images and the video")
-    p.add_argument("--no-render", action="store_true", help="skip images and video")
+    p.add_argument("--out", default="out",
+                   help="folder for tables, plot and comparison, and for the images and video "
+                        "in OUT/renders unless --renders is given (default out)")
+    images = p.add_mutually_exclusive_group()
+    images.add_argument("--renders", default=None, metavar="DIR",
+                        help="folder for the images and video instead of OUT/renders "
+                             "(`--renders renders` regenerates the repository's figures)")
+    images.add_argument("--no-render", action="store_true",
+                        help="skip the images and video (no OpenGL backend needed)")
     p.set_defaults(func=_cmd_reproduce)
 
     for register in _EXTRA_COMMANDS:

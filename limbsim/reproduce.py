@@ -3,7 +3,14 @@
 Everything here is computed from the model, with no factor tuned to the paper: the anatomy is
 MoBL-ARMS's (Holzbaur et al. 2005; Saul et al. 2015), the paper's own anatomy table being
 unpublished. :func:`reproduce` writes CSV and Markdown tables, a plot of Table 4 and a written
-comparison; ``limbsim reproduce`` is its command line.
+comparison; ``limbsim reproduce`` is its command line. ``docs/reproduction.md`` is the
+``comparison.md`` of a run, and a test checks that it equals a fresh one.
+
+Every file is the same from run to run and whatever the number of BLAS threads: an SLSQP run
+that did not converge takes a different number of iterations each time (SciPy's SLSQP calls
+BLAS), so a count is given only for a solve that returned a solution ("n/a" otherwise), and the
+CSV values are rounded to :data:`CSV_DECIMALS` decimals (converged SLSQP runs differ in the
+last ~12 digits with the thread count).
 
 The cases (:mod:`limbsim.paper` holds the published numbers):
 
@@ -20,9 +27,10 @@ from __future__ import annotations
 import csv
 import io
 import math
+import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -33,13 +41,18 @@ from limbsim.sharing import Objective
 from limbsim.solve import PostureSolution, PostureSolver
 
 __all__ = ["Table1Case", "Table4Curve", "reproduce", "table1", "table3", "table4",
-           "TABLE_LOAD_SITE", "TABLE_4_LOAD_SITE"]
+           "table4_plot_notes", "TABLE_LOAD_SITE", "TABLE_4_LOAD_SITE", "RENDERS_SUBDIR",
+           "CSV_DECIMALS"]
 
 TABLE_LOAD_SITE = "hand_end"  # "the end of the hand" (Sec. 3.2)
 TABLE_4_LOAD_SITE = "hand_com"  # "the supposed centre of gravity of the hand" (Sec. 4.1)
 BICEPS = "BIClong"  # the paper's "biceps brachii (LH)"
 PAPER_OBJECTIVES = ("F01", "F02", "F03")
 SLSQP_TIGHT_FTOL = 1e-12  # with normalised variables: converges to the cvxpy optimum
+RENDERS_SUBDIR = "renders"  # images and video go to <out>/renders unless a folder is given
+CSV_DECIMALS = 6  # N to 1 µN, activations to 1e-6: far above the BLAS-thread noise (~1e-12)
+ROUND_OFF = 1e-9  # a deviation below this from a straight line is floating-point round-off
+NOT_CONVERGED = "n/a"  # iterations of a solve that returned no solution: they vary run to run
 
 
 def _joint_angles(position: int) -> np.ndarray:
@@ -130,10 +143,19 @@ def table4(model: LimbModel) -> list[Table4Curve]:
     return curves
 
 
+def _fixed(value: float, decimals: int) -> str:
+    """``value`` with ``decimals`` decimals; NaN as ``nan``; no minus sign on a rounded zero (a
+    force of -1e-12 N must not print differently from +1e-12 N in another run)."""
+    if math.isnan(value):
+        return "nan"
+    text = f"{value:.{decimals}f}"
+    return text.lstrip("-") if float(text) == 0.0 else text
+
+
 def _md_table(header: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
     def cell(v: object) -> str:
         if isinstance(v, float):
-            return "n/a" if math.isnan(v) else f"{v:.3f}"
+            return "n/a" if math.isnan(v) else _fixed(v, 3)
         return str(v)
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(cell(v) for v in r) + " |" for r in rows]
@@ -145,7 +167,7 @@ def _write(out: Path, stem: str, header: Sequence[str], rows: Sequence[Sequence[
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(header)
-    w.writerows(rows)
+    w.writerows([_fixed(v, CSV_DECIMALS) if isinstance(v, float) else v for v in r] for r in rows)
     _write_text_atomically(out / f"{stem}.csv", buf.getvalue())
     md = f"### {title}\n\n{_md_table(header, rows)}\n"
     _write_text_atomically(out / f"{stem}.md", md)
@@ -168,6 +190,12 @@ def _force(sol: PostureSolution, strings: Sequence[str]) -> float:
     return sol.forces_by_group({"g": strings})["g"]
 
 
+def _iterations(sol: PostureSolution) -> int | str:
+    """The solver's iteration count if it returned a solution, else :data:`NOT_CONVERGED`: a
+    failed SLSQP run stops after a different number of iterations from run to run."""
+    return sol.sharing.iterations if sol.success else NOT_CONVERGED
+
+
 def _status_note(sol: PostureSolution) -> str:
     if sol.success:
         return "optimal"
@@ -177,6 +205,29 @@ def _status_note(sol: PostureSolution) -> str:
     elif sol.status.name == "INFEASIBLE":
         note += "; not even its own weight"
     return note
+
+
+def _and_list(items: Sequence[str]) -> str:
+    items = list(items)
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def table4_plot_notes(curves: Sequence[Table4Curve]) -> list[str]:
+    """The notes printed on the Table 4 plot: for each curve with loads its solver returned no
+    solution for, which loads and why its line has a gap there."""
+    notes = []
+    for c in curves:
+        failed = [i for i, st in enumerate(c.statuses) if st != "OPTIMAL"]
+        if not failed:
+            continue
+        loads = _and_list([f"{c.loads_kg[i]:.1f}" for i in failed])
+        statuses = _and_list(sorted({c.statuses[i].lower() for i in failed}))
+        early = ("\nwhere it returned one, SLSQP stopped early (absolute ftol on F in N),"
+                 "\noff the converged F03" if "SLSQP" in c.label and c.label.startswith("F03")
+                 else "")
+        notes.append(f"limbsim {c.label}: no solution at {loads} kg ({statuses}),\n"
+                     f"hence the gap in its line (thin red lines);{early}; see comparison.md")
+    return notes
 
 
 def _plot_table4(path: Path, curves: dict[str, list[Table4Curve]]) -> None:
@@ -194,16 +245,27 @@ def _plot_table4(path: Path, curves: dict[str, list[Table4Curve]]) -> None:
                 label=f"paper model {name}")
     widths = {"F01": 5.0, "F02": 3.0, "F03": 1.2}  # the three nearly coincide: keep all visible
     for c in curves["anatomical"]:
+        # rounded as in the CSV: SLSQP's last digits change with the BLAS threads, and so would
+        # the anti-aliased pixels
+        values = np.round(c.normalized, CSV_DECIMALS)
         if c.label in styles:
-            ax.plot(c.loads_kg, c.normalized, "-", color=styles[c.label], lw=widths[c.label],
+            ax.plot(c.loads_kg, values, "-", color=styles[c.label], lw=widths[c.label],
                     label=f"limbsim {c.label}")
         else:
-            ax.plot(c.loads_kg, c.normalized, ":", color="C3", lw=2, label=f"limbsim {c.label}")
+            ax.plot(c.loads_kg, values, ":", color="C3", lw=2, label=f"limbsim {c.label}")
+            for kg, st in zip(c.loads_kg, c.statuses):  # where the dotted line breaks
+                if st != "OPTIMAL":
+                    ax.axvline(kg, color="C3", lw=0.8, alpha=0.35)
+    notes = table4_plot_notes(curves["anatomical"])
+    if notes:
+        ax.text(0.98, 0.03, "\n".join(notes), transform=ax.transAxes, ha="right", va="bottom",
+                fontsize=7, color="C3",
+                bbox=dict(boxstyle="round", facecolor="white", edgecolor="C3", alpha=0.9))
     ax.set_xlabel("load hung at the hand's centre of gravity [kg]")
     ax.set_ylabel("biceps activation / activation at 5 kg [-]")
-    ax.set_title("Table 4: normalised biceps brachii activation, elbow at 90°")
+    ax.set_title("Table 4: normalised biceps activation, elbow at 90°")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
     from limbsim.render import _atomic_output
 
@@ -214,37 +276,76 @@ def _plot_table4(path: Path, curves: dict[str, list[Table4Curve]]) -> None:
         plt.close(fig)
 
 
-def reproduce(out_dir: str | Path = "out", *, renders_dir: str | Path | None = "renders",
-              variants: Sequence[str] = ("anatomical", "paper"), verbose: bool = True) -> Path:
+class _Progress:
+    """Reports each step of :func:`reproduce` with the seconds since it started."""
+
+    def __init__(self, report: Callable[[str], None] | None) -> None:
+        self._report = report
+        self._started = time.perf_counter()
+
+    def __call__(self, what: str) -> None:
+        if self._report is not None:
+            self._report(f"[{time.perf_counter() - self._started:5.1f} s] {what}")
+
+
+@dataclass(frozen=True)
+class _ExtraSolves:
+    """Solves the written comparison quotes beyond the tables (anatomical routing, position 3,
+    30 N, F02): SLSQP unscaled with the tight ftol, and Clarabel with the load at the hand's
+    centre of gravity."""
+
+    slsqp_f02_tight_ftol: PostureSolution
+    f02_at_hand_com: PostureSolution
+
+
+def reproduce(out_dir: str | Path = "out", *, render: bool = True,
+              renders_dir: str | Path | None = None,
+              variants: Sequence[str] = ("anatomical", "paper"), verbose: bool = True,
+              progress: Callable[[str], None] | None = None) -> Path:
     """Compute Tables 1, 3, 4 and write them with the paper's numbers beside them.
+
+    The tables, plot and comparison are written before the images, so that they are complete
+    even when rendering fails (no OpenGL backend: :class:`limbsim.render.RenderError`).
 
     Args:
         out_dir: folder for ``table1.*``, ``table3.*``, ``table4.*``, ``table4.png`` and
             ``comparison.md`` (created if missing).
-        renders_dir: folder for the posture images and video, or None to skip rendering.
+        render: also render the posture images and the flexion video.
+        renders_dir: folder for them; default ``<out_dir>/renders`` (:data:`RENDERS_SUBDIR`).
+            ``"renders"`` from the repository root regenerates the committed figures.
         variants: model variants for Tables 1 and 3 (Table 4 uses the anatomical model).
-        verbose: print the Markdown tables.
+        verbose: print the comparison (tables included) on stdout.
+        progress: called with one line per step (``limbsim reproduce`` prints them on stderr);
+            None for silence.
 
     Returns:
         The path of ``comparison.md``.
     """
     out = Path(out_dir)
+    renders = None if not render else (Path(renders_dir) if renders_dir is not None
+                                       else out / RENDERS_SUBDIR)
+    step = _Progress(progress)
     out.mkdir(parents=True, exist_ok=True)
+    step(f"loading the {', '.join(variants)} model(s)")
     models = {v: load_model(Variant.parse(v)) for v in variants}
     sections = []
 
-    header = ["variant", "objective", "biceps LH [N] limbsim (Clarabel)", "biceps LH [N] paper",
-              "iterations Clarabel", "iterations SLSQP ftol 1e-6", "biceps LH [N] SLSQP 1e-6",
-              "SLSQP 1e-6 status", "iterations SLSQP tight", "biceps LH [N] SLSQP tight",
-              "iterations paper", "status"]
+    header = ["routing", "objective", "biceps LH [N] limbsim Clarabel",
+              "biceps LH [N] published", "iterations Clarabel", "iterations SLSQP ftol 1e-6",
+              "biceps LH [N] SLSQP ftol 1e-6", "SLSQP ftol 1e-6 status",
+              "iterations SLSQP scaled, ftol 1e-12", "biceps LH [N] SLSQP scaled, ftol 1e-12",
+              "iterations published", "Clarabel status"]
     rows = []
-    t1_cases = {v: table1(m) for v, m in models.items()}
+    t1_cases = {}
+    for v, m in models.items():
+        step(f"Table 1, {v} routing: F01-F03 with Clarabel and SLSQP (two tolerances)")
+        t1_cases[v] = table1(m)
     for v in models:
         for c in t1_cases[v]:
             rows.append([v, c.objective, _force(c.clarabel, [BICEPS]), c.paper_biceps_N,
-                         c.clarabel.sharing.iterations, c.slsqp_default.sharing.iterations,
+                         _iterations(c.clarabel), _iterations(c.slsqp_default),
                          _force(c.slsqp_default, [BICEPS]), _status_note(c.slsqp_default),
-                         c.slsqp_tight.sharing.iterations,
+                         _iterations(c.slsqp_tight),
                          _force(c.slsqp_tight, [BICEPS]), c.paper_iterations,
                          _status_note(c.clarabel)])
     sections.append(_write(out, "table1", header, rows,
@@ -252,9 +353,12 @@ def reproduce(out_dir: str | Path = "out", *, renders_dir: str | Path | None = "
 
     header = ["id", "muscle (paper)", "model strings"]
     for v in models:
-        header += [f"{v} P{n} [N]" for n in paper.TABLE_2_POSITIONS]
-    header += [f"paper P{n} [N]" for n in paper.TABLE_2_POSITIONS]
-    sols = {v: table3(m) for v, m in models.items()}
+        header += [f"{v} routing P{n} [N]" for n in paper.TABLE_2_POSITIONS]
+    header += [f"published P{n} [N]" for n in paper.TABLE_2_POSITIONS]
+    sols = {}
+    for v, m in models.items():
+        step(f"Table 3, {v} routing: F02 in positions 1-4")
+        sols[v] = table3(m)
     rows = []
     for row in paper.TABLE_3:
         strings = paper.TABLE_3_MODEL_MUSCLES[row.id]
@@ -274,12 +378,14 @@ def reproduce(out_dir: str | Path = "out", *, renders_dir: str | Path | None = "
     sections.append(_write(out, "table3", header, rows,
                            "Table 3: muscle forces, F02, 30 N at the end of the hand"))
 
-    curves = {"anatomical": table4(models.get("anatomical") or load_model())}
-    header = ["load [kg]", "measured EMG (paper)"]
+    step("Table 4: 10 loads, F01-F03 with Clarabel and F03 with SLSQP")
+    anatomical = models.get("anatomical") or load_model()
+    curves = {"anatomical": table4(anatomical)}
+    header = ["load [kg]", "measured EMG (published)"]
     header += [f"limbsim {c.label}" for c in curves["anatomical"]]
-    header += [f"paper model {o}" for o in PAPER_OBJECTIVES]
+    header += [f"published model {o}" for o in PAPER_OBJECTIVES]
     header += [f"diff limbsim {o} vs EMG [%]" for o in PAPER_OBJECTIVES]
-    header += [f"diff paper {o} printed [%]" for o in PAPER_OBJECTIVES]
+    header += [f"published diff {o} [%]" for o in PAPER_OBJECTIVES]
     rows = []
     for i, prow in enumerate(paper.TABLE_4):
         r = [prow.load_kg, prow.measured_emg]
@@ -300,15 +406,25 @@ def reproduce(out_dir: str | Path = "out", *, renders_dir: str | Path | None = "
                            "hand's centre of gravity"))
     _plot_table4(out / "table4.png", curves)
 
-    text = _comparison(models, curves, sections, t1_cases, sols)
+    step("written comparison")
+    q3, load30 = _joint_angles(3), 30.0  # Table 1's case: 30 N, position 3
+    extras = _ExtraSolves(
+        slsqp_f02_tight_ftol=PostureSolver(anatomical, objective="F02", solver="SLSQP",
+                                           slsqp_ftol=SLSQP_TIGHT_FTOL).solve(
+            q3, [downward_load(load30, TABLE_LOAD_SITE)]),
+        f02_at_hand_com=PostureSolver(anatomical, objective="F02").solve(
+            q3, [downward_load(load30, TABLE_4_LOAD_SITE)]))
+    text = _comparison(models, curves, sections, t1_cases, sols, extras)
     path = out / "comparison.md"
     _write_text_atomically(path, text)
-    if renders_dir is not None:
+    if verbose:
+        print(text, flush=True)
+    if renders is not None:
         from limbsim.render import render_paper_figures
 
-        render_paper_figures(Path(renders_dir))
-    if verbose:
-        print(text)
+        step(f"images and video into {renders}/ (--no-render skips them)")
+        render_paper_figures(renders)
+    step("done")
     return path
 
 
@@ -317,6 +433,17 @@ def _linearity(curve: Table4Curve) -> float:
     good = ~np.isnan(curve.normalized)
     coef = np.polyfit(curve.loads_kg[good], curve.normalized[good], 1)
     return float(np.max(np.abs(np.polyval(coef, curve.loads_kg[good]) - curve.normalized[good])))
+
+
+def _sci(value: float) -> str:
+    """Two significant digits in scientific notation, ``6.9e14``."""
+    mantissa, exponent = f"{value:.1e}".split("e")
+    return f"{mantissa}e{int(exponent)}"
+
+
+def _deviation_text(value: float) -> str:
+    """A deviation for the text; round-off is named as such (its digits change with BLAS)."""
+    return f"less than {_sci(ROUND_OFF)} (round-off)" if value < ROUND_OFF else f"{value:.3f}"
 
 
 def _reference_arms_at_90() -> str:
@@ -334,17 +461,75 @@ def _moment_arms_at_90(model: LimbModel) -> dict[str, float]:
     return {n: st.moment_arm(n, "elbow") for n in ("BIClong", "BRA", "BRD", "TRIlong")}
 
 
+TRICEPS = ("TRIlong", "TRIlat", "TRImed")
+SILENT_N = 1e-3  # N: a force below this prints as 0.000 in the tables
+
+
+def _elbow_angle_where(fn: Callable[[float], float], lo_deg: float, hi_deg: float
+                       ) -> float | None:
+    """Elbow angle (deg) in [lo, hi] where ``fn(elbow_rad)`` changes sign, None if it does not."""
+    import scipy.optimize
+
+    lo, hi = math.radians(lo_deg), math.radians(hi_deg)
+    if fn(lo) * fn(hi) > 0.0:
+        return None
+    return math.degrees(scipy.optimize.brentq(fn, lo, hi, xtol=1e-6))
+
+
+def _triceps_geometry(model: LimbModel) -> dict[str, float] | None:
+    """Why the paper routing's triceps flex the elbow in deep flexion (see :func:`_comparison`).
+
+    Returns None unless every triceps head runs straight from origin to insertion (no special
+    point) and inserts on the forearm; else the insertion's position in the forearm frame
+    (``behind_mm``, ``above_mm`` the elbow centre), the elbow angle at which it passes in front
+    of the elbow centre (``insertion_deg``) and the angle at which TRIlong's moment arm turns
+    positive (``arm_deg``).
+    """
+    import mujoco
+
+    from limbsim.mechanics import StaticsSolver
+
+    m = model.mj_model
+    for name in TRICEPS:
+        tendon = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, name)
+        site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{name}_insertion")
+        if tendon < 0 or site < 0 or m.tendon_num[tendon] != 2 \
+                or m.body(int(m.site_bodyid[site])).name != "forearm":
+            return None
+    site = m.site("TRIlong_insertion")
+    data = mujoco.MjData(m)
+
+    def insertion_ahead_m(elbow: float) -> float:  # world X: ventral
+        data.qpos[:] = model.coupling @ np.array([0.0, elbow, 0.0])
+        mujoco.mj_kinematics(m, data)
+        return float(data.site("TRIlong_insertion").xpos[0] - data.site("elbow_centre").xpos[0])
+
+    statics = StaticsSolver(model)
+    insertion_deg = _elbow_angle_where(insertion_ahead_m, 0.0, 150.0)
+    arm_deg = _elbow_angle_where(
+        lambda e: statics.compute([0.0, e, 0.0]).moment_arm("TRIlong", "elbow"), 0.0, 150.0)
+    if insertion_deg is None or arm_deg is None:
+        return None
+    return dict(behind_mm=-1e3 * float(site.pos[0]), above_mm=1e3 * float(site.pos[2]),
+                insertion_deg=insertion_deg, arm_deg=arm_deg)
+
+
 def _comparison(models: dict[str, LimbModel], curves: dict[str, list[Table4Curve]],
                 sections: list[str], t1_cases: dict[str, list[Table1Case]],
-                t3_solutions: dict[str, dict[int, PostureSolution]]) -> str:
-    """The written comparison, from the tables already computed (nothing is solved again)."""
+                t3_solutions: dict[str, dict[int, PostureSolution]],
+                extras: _ExtraSolves) -> str:
+    """The written comparison, from the tables already computed and ``extras``."""
     from limbsim.mechanics import compute_statics
 
     c4 = {c.label: c for c in curves["anatomical"]}
     lines = ["# limbsim against Valdmanová & Čechová (2013)", "",
              "Computed by `limbsim reproduce`; nothing is tuned to the paper. "
-             "Anatomy: MoBL-ARMS (Holzbaur et al. 2005; Saul et al. 2015). Forces in N, "
-             "iterations as the solvers report them.", ""]
+             "Anatomy: MoBL-ARMS (Holzbaur et al. 2005; Saul et al. 2015). Forces in N. "
+             "*published* marks the paper's numbers; *anatomical* and *paper* are limbsim's two "
+             "muscle routings (`--variant`). Iterations as the solvers report them, for solves "
+             "that returned a solution (n/a otherwise: a failed SLSQP run stops after a "
+             "different number of iterations from run to run and with the number of BLAS "
+             "threads).", ""]
     lines += sections
     lines += ["", "## Where and why we differ", ""]
     arms = {v: _moment_arms_at_90(m) for v, m in models.items()}
@@ -355,8 +540,10 @@ def _comparison(models: dict[str, LimbModel], curves: dict[str, list[Table4Curve
             f"attachments, Fmax and fibre lengths. At 90° of elbow flexion the anatomical model's "
             f"moment arms are biceps {1e3 * a['BIClong']:.1f} mm, brachialis "
             f"{1e3 * a['BRA']:.1f} mm, brachioradialis {1e3 * a['BRD']:.1f} mm (the reference "
-            f"model's: {_reference_arms_at_90()}), so the forces differ from the paper's even where the "
-            f"pattern (elbow and wrist flexors on, extensors off) agrees.")
+            f"model's: {_reference_arms_at_90()}), so the forces differ from the paper's even "
+            f"where the pattern agrees: in positions 2-4 the elbow and wrist flexors carry the "
+            f"load.")
+        lines += _extensor_lines(t3_solutions["anatomical"])
         sol3 = t3_solutions["anatomical"]
         st1 = sol3[1].statics
         lines.append(
@@ -389,10 +576,9 @@ def _comparison(models: dict[str, LimbModel], curves: dict[str, list[Table4Curve
             f"With 30 N at the end of the hand: {held}. The paper's own, unpublished, "
             f"attachment points evidently avoided this; `limbsim validate` lists both variants' "
             f"moment arms against the reference curves.")
-    lines.append(
-        "- **Forearm rotation.** The paper's experiment (Table 4) had the palm turned to the body; "
-        "limbsim's planar model keeps the forearm supinated, its initial posture, which changes "
-        "the biceps moment arm.")
+        lines += _paper_routing_position_2_lines(models["paper"], sol3p,
+                                                 t3_solutions.get("anatomical"))
+    lines += _table1_case_lines(t1_cases, extras)
     if "anatomical" in models:
         t1 = {c.objective: c for c in t1_cases["anatomical"]}
         f1 = _force(t1["F01"].clarabel, [BICEPS])
@@ -402,6 +588,7 @@ def _comparison(models: dict[str, LimbModel], curves: dict[str, list[Table4Curve
             f"(138.708108 and 138.707543 N). In limbsim they are {f1:.1f} and {f2:.1f} N: with "
             f"PCSA proportional to Fmax (Fmax / 35 N/cm²), Σσ³ = Σ(F/PCSA)³ shifts force to the "
             f"muscles with large PCSA (brachialis) while ΣF² spreads it by moment arm.")
+        lines += _slsqp_f02_lines(models["anatomical"], t1["F02"], extras)
     c0 = c4.get("F02")
     if c0 is not None:
         measured = np.array([p.measured_emg for p in paper.TABLE_4])
@@ -418,26 +605,184 @@ def _comparison(models: dict[str, LimbModel], curves: dict[str, list[Table4Curve
     slsqp = c4.get("F03 (SLSQP, ftol 1e-6)")
     if tight_f03 is not None and slsqp is not None and "anatomical" in models:
         t1 = {c.objective: c for c in t1_cases["anatomical"]}["F03"]
-        it_default, it_clar = t1.slsqp_default.sharing.iterations, t1.clarabel.sharing.iterations
+        it_default, it_clar = _iterations(t1.slsqp_default), _iterations(t1.clarabel)
         b_default = _force(t1.slsqp_default, [BICEPS])
         b_tight = _force(t1.clarabel, [BICEPS])
-        failed = sum(st != "OPTIMAL" for st in slsqp.statuses)
+        failed = [i for i, st in enumerate(slsqp.statuses) if st != "OPTIMAL"]
+        gap = ""
+        if failed:
+            gap = (f" ({_and_list([f'{slsqp.loads_kg[i]:.1f}' for i in failed])} kg: "
+                   f"{_and_list(sorted({slsqp.statuses[i].lower() for i in failed}))}; the "
+                   f"gap in its dotted line on the plot `table4.png`, which says so)")
         lines.append(
             f"- **F03 and SLSQP's stopping rule.** At a fixed posture the F03 optimum is affine in "
             f"the load while the set of active muscles stays the same, so the normalised "
             f"activation is a straight line in the load: limbsim's F03 (Clarabel) deviates from "
-            f"its straight-line fit by at most {_linearity(tight_f03):.1e}. SciPy's SLSQP with "
-            f"its default ftol = 1e-6, the paper's solver, works on F in newtons with an objective "
-            f"of order 0.1-1, so its absolute tolerance is met early: its curve deviates from a "
-            f"straight line by up to {_linearity(slsqp):.3f}, and {failed} of its 10 loads did "
-            f"not converge at all. In Table 1 the early stop costs SLSQP {it_default} iterations "
-            f"against {it_clar} for Clarabel and gives the biceps {b_default:.1f} N instead of "
-            f"{b_tight:.1f} N. The paper's F03 column is not affine either (deviation "
-            f"{_paper_f03_nonlinearity():.3f} from a straight line), and its Table 1 gives F03 "
-            f"20 iterations against 4 and 2 and a biceps force 2 % off F01's: an early stop of "
-            f"the same kind fits both, though the published numbers alone cannot prove it.")
+            f"its straight-line fit by {_deviation_text(_linearity(tight_f03))}. SciPy's SLSQP "
+            f"with its default ftol = 1e-6, the paper's solver, works on F in newtons with an "
+            f"objective of order 0.1-1, so its absolute tolerance is met early: its curve "
+            f"deviates from a straight line by up to {_deviation_text(_linearity(slsqp))}, and "
+            f"{len(failed)} of its 10 loads returned no solution at all{gap}. In Table 1 the "
+            f"early stop costs SLSQP {it_default} iterations against {it_clar} for Clarabel and "
+            f"gives the biceps {b_default:.1f} N instead of {b_tight:.1f} N. The paper's F03 "
+            f"column is not affine either (deviation {_paper_f03_nonlinearity():.3f} from a "
+            f"straight line), and its Table 1 gives F03 20 iterations against 4 and 2 and a "
+            f"biceps force 2 % off F01's: an early stop of the same kind fits both, though the "
+            f"published numbers alone cannot prove it.")
     lines.append("")
     return "\n".join(lines)
+
+
+def _extensor_lines(solutions: dict[int, PostureSolution]) -> list[str]:
+    """Which extensors limbsim recruits in positions 2-4 where the paper has none, and why."""
+    loaded = [n for n in (2, 3, 4) if solutions[n].success]
+    active, silent = [], []
+    for row in paper.TABLE_3:
+        strings = paper.TABLE_3_MODEL_MUSCLES[row.id]
+        on = [(n, _force(solutions[n], strings)) for n in loaded]
+        on = [(n, f) for n, f in on if f > SILENT_N]
+        if not on and all(row.force_at(n) == 0.0 for n in loaded):
+            if row.name not in silent:  # the triceps has two rows
+                silent.append(row.name)
+        elif on and row.name.startswith("extensor"):
+            active.append((row, on))
+    if not active:
+        return [f"- **Extensors.** As in the paper, the extensors stay off in positions 2-4."]
+    parts, arms, flexing = [], [], True
+    for row, on in active:
+        strings = paper.TABLE_3_MODEL_MUSCLES[row.id]
+        parts.append(f"{'+'.join(strings)} " + _and_list(
+            [f"{f:.1f} N at P{n}" for n, f in on]))
+        for n, _ in on:
+            forces = solutions[n].forces_by_name()
+            main = max(strings, key=lambda s: forces[s])
+            st = solutions[n].statics
+            elbow, wrist = st.moment_arm(main, "elbow"), st.moment_arm(main, "wrist")
+            flexing &= elbow > 0.0 and wrist < 0.0
+            arms.append(f"{main} at P{n}: elbow {1e3 * elbow:+.1f} mm, wrist {1e3 * wrist:+.1f} mm")
+    need = _and_list([f"P{n} {solutions[n].statics.required_torque_Nm[1]:.1f} against "
+                      f"{solutions[n].statics.required_torque_Nm[2]:.1f}" for n in loaded])
+    why = (" Both cross the elbow as well as the wrist, and at the elbow they flex: the "
+           "elbow needs far more torque than the wrist (N·m, elbow against wrist: "
+           f"{need}), so F02 uses them as elbow flexors while the wrist flexors balance their "
+           "wrist extension." if flexing else "")
+    return [f"- **Extensors.** The paper's extensors carry nothing in positions 2-4. limbsim's "
+            f"anatomical routing recruits {_and_list(parts)} (Table 3); their moment arms there "
+            f"({'; '.join(arms)}; positive = flexing).{why} Silent in positions 2-4, as in the "
+            f"paper: {_and_list(silent).rstrip('.')}."]
+
+
+def _paper_routing_position_2_lines(model: LimbModel, solutions: dict[int, PostureSolution],
+                                    anatomical: dict[int, PostureSolution] | None) -> list[str]:
+    """Why the paper routing recruits the triceps at position 2 (elbow 135 deg)."""
+    sol = solutions.get(2)
+    if sol is None or not sol.success:
+        return []
+    forces = sol.forces_by_name()
+    fmax = dict(zip(sol.muscle_names, sol.sharing.upper_bound_N))
+    st = sol.statics
+    if not all(forces[n] > SILENT_N and st.moment_arm(n, "elbow") > 0.0 for n in TRICEPS):
+        return []
+    elbow_deg = math.degrees(st.angles_rad[1])
+    tri = ", ".join(f"{n} {forces[n]:.1f} N ({100 * forces[n] / fmax[n]:.0f} % of Fmax)"
+                    for n in TRICEPS)
+    tri_arms = ", ".join(f"{1e3 * st.moment_arm(n, 'elbow'):+.1f}" for n in TRICEPS)
+    others = ", ".join(f"{n} {1e3 * st.moment_arm(n, 'elbow'):+.1f}"
+                       for n in ("BIClong", "BICshort", "BRA", "BRD"))
+    flexors = [n for n in sol.muscle_names if n not in TRICEPS and st.moment_arm(n, "elbow") > 0]
+    largest = (f", whose Fmax ({min(fmax[n] for n in TRICEPS):.0f}-"
+               f"{max(fmax[n] for n in TRICEPS):.0f} N) exceeds that of every other string that "
+               f"flexes the elbow there" if min(fmax[n] for n in TRICEPS)
+               > max(fmax[n] for n in flexors) else "")
+    geometry = _triceps_geometry(model)
+    how = ""
+    if geometry is not None:
+        how = (f" The construction gives the three triceps heads no special point at the elbow "
+               f"(their straight origin-insertion line does not cross the elbow's plane Ω in the "
+               f"hanging posture), so each runs straight to the olecranon insertion, "
+               f"{geometry['behind_mm']:.1f} mm behind and {geometry['above_mm']:.1f} mm above "
+               f"the elbow centre in the forearm's frame. Flexing the elbow swings that point "
+               f"forward: it passes in front of the elbow centre at "
+               f"{geometry['insertion_deg']:.1f}°, and from {geometry['arm_deg']:.1f}° on "
+               f"(TRIlong) the straight strings run in front of the joint and shorten as the "
+               f"elbow flexes further, i.e. they flex it.")
+    wrap = ""
+    if anatomical is not None and 2 in anatomical:
+        wrap = (f" In the anatomical routing the triceps wrap around the distal humerus (the "
+                f"reference model's wrapping cylinder) and keep an extending moment arm "
+                f"({1e3 * anatomical[2].statics.moment_arm('TRIlong', 'elbow'):+.1f} mm for "
+                f"TRIlong at {elbow_deg:.0f}°).")
+    return [f"- **Position 2 in the paper routing.** The triceps carry {tri}, "
+            f"{forces['TRIlat'] + forces['TRImed']:.1f} N for TRIlat + TRImed (Table 3 row 4), "
+            f"where the paper's triceps carry nothing.{how} At {elbow_deg:.0f}° their elbow "
+            f"moment arms are {tri_arms} mm against {others} mm (positive = flexing): the "
+            f"triceps are the strongest elbow flexors this routing has there. The load and the "
+            f"limb's weight need {st.required_torque_Nm[1]:.1f} N·m of elbow flexion; with moment "
+            f"arms of a few millimetres the strings that flex it pull "
+            f"{sum(forces[n] for n in TRICEPS + tuple(flexors)):.0f} N in all. F02's optimum "
+            f"gives a string below its bounds whose only balanced joint is the elbow a force "
+            f"F ∝ PCSA^1.5 √r (PCSA ∝ Fmax), so most of it goes to the triceps{largest}, "
+            f"close to their upper bound Fmax.{wrap}"]
+
+
+def _table1_case_lines(t1_cases: dict[str, list[Table1Case]], extras: _ExtraSolves) -> list[str]:
+    """What limbsim computes for Table 1 instead of Sec. 3.1's palm-to-body case, and why."""
+    p_t1 = paper.TABLE_1["F02"].biceps_force_N
+    p_t3 = paper.TABLE_3[0].force_at(3)
+    here = ""
+    if "anatomical" in t1_cases:
+        f02 = {c.objective: c for c in t1_cases["anatomical"]}["F02"]
+        here = (f" With the 30 N at the hand's centre of gravity instead (Table 4's site, the "
+                f"point of limbsim's hand nearest the palm's middle) the F02 biceps force is "
+                f"{_force(extras.f02_at_hand_com, [BICEPS]):.1f} N instead of "
+                f"{_force(f02.clarabel, [BICEPS]):.1f} N.")
+    return [f"- **Table 1's case (Sec. 3.1) and forearm rotation.** The paper computes Table 1 "
+            f"with the palm turned to the body and the 30 N \"vertically down to the palm\", and "
+            f"its EMG experiment (Table 4) has the palm turned to the body too. limbsim uses "
+            f"Table 3's position 3 instead: the forearm supinated (palm forward when the arm "
+            f"hangs, so palm up at 90° of elbow flexion) and the load at the end of the hand "
+            f"(the head of the third metacarpal). Why: limbsim's model is planar, with no "
+            f"pronation-supination joint, and MoBL-ARMS's muscle paths and the reference moment "
+            f"arms it is validated against are those of the supinated forearm; the paper's own "
+            f"Table 1 F02 biceps force ({p_t1:.6f} N) equals its Table 3 position 3 value "
+            f"({p_t3:.3f} N) to {1e3 * abs(p_t1 - p_t3):.1f} mN, so its Table 1 run was the "
+            f"Table 3 case whatever Sec. 3.1 says; and \"down to the palm\" names no point of "
+            f"the hand.{here} The biceps' moment arm also changes with forearm rotation, which "
+            f"limbsim cannot represent."]
+
+
+def _slsqp_f02_lines(model: LimbModel, case: Table1Case, extras: _ExtraSolves) -> list[str]:
+    """Why SciPy's SLSQP fails on F02 in the paper's units, and what the paper may have done."""
+    default, tight = case.slsqp_default, extras.slsqp_f02_tight_ftol
+    if default.success or not case.clarabel.success:
+        return []
+    reason = default.sharing.message.removeprefix("SLSQP: ").split(".")[0]
+    same = ("stops the same way" if tight.sharing.message.startswith(
+        default.sharing.message.split(".")[0]) else f"ends {tight.status.name.lower()}")
+    forces = case.clarabel.sharing.forces_N
+    pcsa = model.muscles.pcsa_m2
+    gradient = float(np.max(3.0 * forces ** 2 / pcsa ** 3))
+    scaled = case.slsqp_tight
+    converged = ""
+    if scaled.success:
+        converged = (f" Scaled, with F/Fmax as unknowns and the objective divided by its value "
+                     f"with every muscle at 10 % of Fmax (`PostureSolver(..., solver=\"SLSQP\", "
+                     f"slsqp_normalized=True)`), the same SLSQP with ftol = 1e-12 converges in "
+                     f"{_iterations(scaled)} iterations to Clarabel's optimum (biceps "
+                     f"{_force(scaled, [BICEPS]):.3f} N against {_force(case.clarabel, [BICEPS]):.3f}"
+                     f" N; Table 1, \"SLSQP scaled\").")
+    return [f"- **SLSQP on F02.** On the paper's formulation (forces in N, σ = F/PCSA in Pa) "
+            f"SciPy's SLSQP stops on F02 with \"{reason}\" at the default ftol = 1e-6 "
+            f"(solver_error in Table 1; an LP confirms that the load can be held), and with "
+            f"ftol = 1e-12 it {same}: the tolerance is not the cause, the scaling is. In SI "
+            f"units Σσ³ is {_sci(case.clarabel.sharing.objective_value)} Pa³ at the optimum and "
+            f"its gradient 3σ²/PCSA up to {_sci(gradient)} Pa³/N, while the equilibrium "
+            f"constraints are a few N·m; SLSQP starts from F = 0 with the identity as its "
+            f"Hessian estimate, and on a problem scaled like this its line search finds no "
+            f"descent.{converged} The paper reports convergence in 2 iterations and does not "
+            f"state σ's units: in N/cm² or MPa the same objective is 1e12 or 1e18 times "
+            f"smaller than in Pa, which changes how SLSQP behaves; the published numbers cannot "
+            f"tell what the paper used."]
 
 
 def _paper_f03_nonlinearity() -> float:
