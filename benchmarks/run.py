@@ -9,8 +9,9 @@ Usage::
 
 It needs DAQP, the peer it times against: ``pip install -e ".[bench]"``. It prints Markdown
 tables and writes them to ``benchmarks/results.md`` (and every number to
-``benchmarks/results.json``; ``--quick`` to ``results_quick.md`` and ``.json``). Speeds are compared as ratios of methods measured in the same run
-on the same postures and loads, never against fixed thresholds (these are not tests).
+``benchmarks/results.json``; ``--quick`` to ``results_quick.md`` and ``.json``). Speeds are
+compared as ratios of methods measured in the same run on the same postures and loads, never
+against fixed thresholds (these are not tests).
 
 What is compared:
 
@@ -679,7 +680,9 @@ def main(argv=None) -> int:
     p.add_argument("--quick", action="store_true", help="small sizes and subsamples")
     p.add_argument("--no-processes", action="store_true", help="skip the 2-process runs")
     p.add_argument("--out", type=Path, default=None,
-                   help="Markdown report; the JSON goes beside it (default benchmarks/results.md, with --quick benchmarks/results_quick.md so that a quick run never replaces the full run's tables)")
+                   help="Markdown report; the JSON goes beside it (default "
+                        "benchmarks/results.md, with --quick benchmarks/results_quick.md so "
+                        "that a quick run never replaces the full run's tables)")
     p.add_argument("--memory-child", nargs=3, metavar=("N", "OBJECTIVE", "MODE"),
                    help=argparse.SUPPRESS)
     args = p.parse_args(argv)

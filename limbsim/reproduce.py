@@ -769,8 +769,8 @@ def _slsqp_f02_lines(model: LimbModel, case: Table1Case, extras: _ExtraSolves) -
                      f"with every muscle at 10 % of Fmax (`PostureSolver(..., solver=\"SLSQP\", "
                      f"slsqp_normalized=True)`), the same SLSQP with ftol = 1e-12 converges in "
                      f"{_iterations(scaled)} iterations to Clarabel's optimum (biceps "
-                     f"{_force(scaled, [BICEPS]):.3f} N against {_force(case.clarabel, [BICEPS]):.3f}"
-                     f" N; Table 1, \"SLSQP scaled\").")
+                     f"{_force(scaled, [BICEPS]):.3f} N against "
+                     f"{_force(case.clarabel, [BICEPS]):.3f} N; Table 1, \"SLSQP scaled\").")
     return [f"- **SLSQP on F02.** On the paper's formulation (forces in N, σ = F/PCSA in Pa) "
             f"SciPy's SLSQP stops on F02 with \"{reason}\" at the default ftol = 1e-6 "
             f"(solver_error in Table 1; an LP confirms that the load can be held), and with "
