@@ -732,8 +732,8 @@ def _table1_case_lines(t1_cases: dict[str, list[Table1Case]], extras: _ExtraSolv
     here = ""
     if "anatomical" in t1_cases:
         f02 = {c.objective: c for c in t1_cases["anatomical"]}["F02"]
-        here = (f" With the 30 N at the hand's centre of gravity instead (Table 4's site, the "
-                f"point of limbsim's hand nearest the palm's middle) the F02 biceps force is "
+        here = (f" With the 30 N at the hand's centre of gravity instead (Table 4's site, "
+                f"mid-way along the hand, about where the middle of the palm is) the F02 biceps force is "
                 f"{_force(extras.f02_at_hand_com, [BICEPS]):.1f} N instead of "
                 f"{_force(f02.clarabel, [BICEPS]):.1f} N.")
     return [f"- **Table 1's case (Sec. 3.1) and forearm rotation.** The paper computes Table 1 "
@@ -745,8 +745,8 @@ def _table1_case_lines(t1_cases: dict[str, list[Table1Case]], extras: _ExtraSolv
             f"pronation-supination joint, and MoBL-ARMS's muscle paths and the reference moment "
             f"arms it is validated against are those of the supinated forearm; the paper's own "
             f"Table 1 F02 biceps force ({p_t1:.6f} N) equals its Table 3 position 3 value "
-            f"({p_t3:.3f} N) to {1e3 * abs(p_t1 - p_t3):.1f} mN, so its Table 1 run was the "
-            f"Table 3 case whatever Sec. 3.1 says; and \"down to the palm\" names no point of "
+            f"({p_t3:.3f} N) to {1e3 * abs(p_t1 - p_t3):.1f} mN, so its Table 1 run was evidently "
+            f"the Table 3 case, whatever Sec. 3.1 says; and \"down to the palm\" names no point of "
             f"the hand.{here} The biceps' moment arm also changes with forearm rotation, which "
             f"limbsim cannot represent."]
 
