@@ -239,9 +239,11 @@ def _parse_member(cls: type[enum.Enum], name_or_member: Any, what: str,
             return member
     if key in aliases:
         return aliases[key]
-    accepted = ([m.value for m in cls] + [m.name for m in cls]
-                + sorted(a.upper() for a in aliases))
-    raise ValueError(f"Unknown {what} {name_or_member!r}; accepted (case-insensitive): "
+    # Each accepted name once: a member's name is its value in upper case (listed only where
+    # it is not), and case does not matter.
+    accepted = [m.value for m in cls] + [m.name for m in cls if m.name.lower() != m.value]
+    accepted += sorted(a.upper() for a in aliases)
+    raise ValueError(f"Unknown {what} {name_or_member!r}; accepted (in any case): "
                      f"{', '.join(accepted)}.")
 
 
@@ -1015,6 +1017,54 @@ _CVXPY_STATUS = {
 }
 
 
+_highs_banner_silenced = False
+
+
+def _silence_highs_banner() -> None:
+    """Lets HiGHS print its start-up banner into /dev/null, once per process.
+
+    highspy prints "Running HiGHS ..." to the C-level stdout when the process builds its first
+    ``Highs`` object, before any option can turn output off, and cvxpy builds one on every
+    solve; the banner would then land in the middle of a caller's output (``limbsim solve
+    --json`` would not be JSON). This builds that first object with file descriptor 1 pointed
+    at /dev/null (C's buffers flushed before it is restored); later objects print nothing, and
+    cvxpy's own ``verbose=False`` keeps the solves quiet.
+    """
+    global _highs_banner_silenced
+    if _highs_banner_silenced:
+        return
+    _highs_banner_silenced = True
+    try:
+        import highspy
+    except ImportError:  # cvxpy then cannot offer HIGHS either
+        return
+    import ctypes
+    import os
+    import sys
+
+    try:
+        libc_fflush = ctypes.CDLL(None).fflush
+    except (OSError, AttributeError):  # no C library to flush (e.g. Windows): flush nothing
+        libc_fflush = None
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:  # no stdout at all: the banner goes nowhere anyway
+        highspy.Highs()
+        return
+    try:
+        with open(os.devnull, "w", encoding="utf-8") as null:
+            os.dup2(null.fileno(), 1)
+            try:
+                highspy.Highs()
+            finally:
+                if libc_fflush is not None:
+                    libc_fflush(None)
+                os.dup2(saved, 1)
+    finally:
+        os.close(saved)
+
+
 class ForceSharingProblem:
     """The force-sharing problem of one muscle set, joint set, objective and bounds.
 
@@ -1079,6 +1129,8 @@ class ForceSharingProblem:
                 f"{', '.join(cp.installed_solvers())}."
             )
         self._solver = solver_name
+        if solver_name == "HIGHS":
+            _silence_highs_banner()
         self._polish = bool(polish)
         self._solver_options = dict(solver_options or {})
         self._fallback_options = tuple({**self._solver_options, **fallback}

@@ -475,8 +475,8 @@ def test_objective_parse_unknown_lists_all_names():
         Objective.parse("F04")
     message = str(info.value)
     assert "'F04'" in message
-    for member in Objective:
-        assert member.value in message and member.name in message
+    for member in Objective:  # each once, in the case of its value (any case is accepted)
+        assert member.value in message
     for alias in ("F01", "F02", "F03"):
         assert alias in message
     with pytest.raises(TypeError, match="int"):
