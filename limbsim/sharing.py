@@ -94,6 +94,7 @@ __all__ = [
     "POLISH_MAX_STEPS",
     "POLISH_MAX_ROUNDS",
     "REFERENCE_ACTIVITY",
+    "OPTIMALITY_RTOL",
 ]
 
 INFEASIBILITY_TOL_NM = 1e-6
@@ -104,6 +105,11 @@ micro-newton-metre."""
 
 FALLBACK_SOLVER_OPTIONS: Mapping[str, Sequence[Mapping[str, Any]]] = {
     "CLARABEL": (
+        # Clarabel's gap tolerances (1e-8, absolute or relative) are loose where the scaled
+        # objective is tiny (light loads in low-torque postures, Σσ³ ~1e-7 of its reference):
+        # there it stopped "optimal" up to 1.6 % above the optimum, with a polish that could not
+        # verify. Such points fail the OPTIMALITY_RTOL check; tighter gaps solved every case found.
+        {"tol_gap_abs": 1e-16, "tol_gap_rel": 1e-10},
         # Clarabel's power cones (Σσ³, activation exponents other than 1 and 2) stall now and
         # then short of full accuracy (OPTIMAL_INACCURATE, ~1 solve in 1000 on 23-muscle limbs);
         # a second attempt without equilibration solved every one of those cases. Its defaults
@@ -117,8 +123,18 @@ FALLBACK_SOLVER_OPTIONS: Mapping[str, Sequence[Mapping[str, Any]]] = {
     ),
 }
 """Option sets merged over ``solver_options`` and tried in turn when a solve does not end OPTIMAL
-(or ends OPTIMAL at a point that misses equilibrium or the bounds). After the first retry, a
+(or ends OPTIMAL at a point that misses equilibrium, the bounds or ``OPTIMALITY_RTOL``). After the first retry, a
 repeated verdict of infeasibility is accepted (an LP then confirms it)."""
+
+OPTIMALITY_RTOL = 1e-6
+"""What ``Status.OPTIMAL`` promises: the KKT conditions hold to this relative tolerance, so the
+reported objective is within ``OPTIMALITY_RTOL`` (relative) of the optimum. For the smooth
+objectives it is checked as the Lagrangian duality gap of the forces and their equilibrium
+multipliers ``y`` (``dual_Nm``), ``f(F) - min_{lower <= G <= upper} [f(G) - y^T (A G - tau)]``,
+which bounds ``f(F) - f*`` and is zero exactly when the KKT conditions hold; for the min-max LP
+as the stationarity and complementarity of :meth:`ForceSharingProblem.kkt_residual`. A solver's
+"optimal" that misses it is re-solved with tighter solver tolerances, else reported INACCURATE.
+The fast backend (:mod:`limbsim.fast`) is held to the same number against this reference."""
 
 REFERENCE_ACTIVITY = 0.1
 """F / Fmax at which the scaled F01 and F02 objectives equal 1 (see the module docstring)."""
@@ -647,6 +663,40 @@ class Formulation:
             curvature = np.full_like(activation, 2.0)
         return curvature / posture.active**2
 
+    def duality_gap(self, forces: np.ndarray, dual: np.ndarray, posture: _Posture) -> float:
+        """Relative Lagrangian duality gap of a smooth objective at (forces, dual) (see
+        ``OPTIMALITY_RTOL``): ``(f(F) - g(y)) / f(F)``, with the dual function
+        ``g(y) = min_{lower <= G <= upper} f(G) - y^T (A G - tau)`` in closed form per muscle
+        (the objectives are separable). Round-off of the sums is allowed for; NaN for min-max."""
+        lower, upper = posture.lower, posture.upper
+        push = posture.moment_arms.T @ dual  # (K,) s = A^T y, objective units per N
+        objective = self.objective
+        if objective is Objective.SUM_SQUARED_FORCE:
+            best = np.clip(push / 2.0, lower, upper)
+        elif objective is Objective.SUM_CUBED_STRESS:
+            best = np.clip(np.sign(push) * np.sqrt(np.abs(push) * self.pcsa**3 / 3.0), lower, upper)
+        elif objective is Objective.SUM_SQUARED_NORMALIZED_FORCE:
+            best = np.clip(push * self.fmax**2 / 2.0, lower, upper)
+        elif objective is Objective.SUM_ACTIVATION_POWER:
+            active, passive, p = posture.active, posture.passive, self.exponent
+            slope = push * active  # per unit of activation
+            a_lo, a_hi = (lower - passive) / active, (upper - passive) / active
+            if p == 1.0:
+                free = np.where(slope > 1.0, a_hi, a_lo)
+            else:
+                free = np.power(np.maximum(slope, 0.0) / p, 1.0 / (p - 1.0))
+            best = passive + active * np.clip(free, a_lo, a_hi)
+        else:
+            return math.nan
+        value = self.value(forces, posture)
+        best_value = self.value(best, posture)
+        lagrangian = best_value - float(push @ best) + float(dual @ posture.torque)
+        magnitude = abs(value) + abs(best_value) + float(np.abs(push * best).sum()) + abs(float(dual @ posture.torque))
+        gap = value - lagrangian - 64 * np.finfo(float).eps * magnitude
+        if gap <= 0.0:
+            return 0.0
+        return gap / value if value > 0.0 else math.inf
+
     @property
     def polishable(self) -> bool:
         """True where Newton's method suits the objective: not the LPs (min-max, ``p = 1``), nor
@@ -1005,6 +1055,25 @@ def _unverified_optimum(
     return " and ".join(flaws) or None
 
 
+def _short_of_optimal(
+    setup: Formulation, posture: _Posture, forces: np.ndarray, dual: np.ndarray,
+    lower_dual: np.ndarray, upper_dual: np.ndarray,
+) -> str | None:
+    """Why a point that solves the equilibrium within bounds is not optimal to
+    ``OPTIMALITY_RTOL`` (its KKT conditions miss it), else None."""
+    if setup.objective is Objective.MIN_MAX_NORMALIZED_FORCE:
+        kkt = _kkt_residual(setup, posture, forces, dual, lower_dual, upper_dual)
+        worst = max(kkt.stationarity, kkt.dual_infeasibility, kkt.complementarity)
+        if worst > OPTIMALITY_RTOL:
+            return f"its KKT residual is {worst:.3g} (tolerance {OPTIMALITY_RTOL:g})"
+        return None
+    gap = setup.duality_gap(forces, dual, posture)
+    if not gap <= OPTIMALITY_RTOL:
+        return (f"its duality gap is {gap:.3g} of the objective (tolerance {OPTIMALITY_RTOL:g}): "
+                "it is not the optimum")
+    return None
+
+
 _CVXPY_STATUS = {
     cp.OPTIMAL_INACCURATE: Status.INACCURATE,
     cp.INFEASIBLE_INACCURATE: Status.INACCURATE,
@@ -1323,6 +1392,12 @@ class ForceSharingProblem:
                 forces, dual, lower_dual, upper_dual, polish_note = self._read_optimum(posture)
                 flaw = _unverified_optimum(setup, posture, forces)
                 if flaw is None:
+                    # Within the bounds exactly (an interior point may sit ~1e-8 Fmax outside:
+                    # never a negative force), then equilibrium and optimality checked again.
+                    forces = np.clip(forces, posture.lower, posture.upper)
+                    flaw = (_unverified_optimum(setup, posture, forces)
+                            or _short_of_optimal(setup, posture, forces, dual, lower_dual, upper_dual))
+                if flaw is None:
                     break
                 # Seen with Clarabel on Σσ³ at loads just beyond what can be held: "optimal"
                 # with forces far outside their bounds. Such a point is not a solution.
@@ -1447,35 +1522,41 @@ class ForceSharingProblem:
         posture = setup.posture(
             moment_arms_m, result.required_torque_Nm, active_force_N, passive_force_N, None, None
         )
-        forces = result.forces_N
-        lower, upper = result.lower_bound_N, result.upper_bound_N
-        lam_lo, lam_up = result.lower_bound_dual, result.upper_bound_dual
-        pushed = posture.moment_arms.T @ result.dual_Nm + lam_lo - lam_up
-        primal = float(np.max(np.abs(posture.moment_arms @ forces - posture.torque)))
-        violation = float(max(np.max(lower - forces), np.max(forces - upper), 0.0))
-        if setup.objective is Objective.MIN_MAX_NORMALIZED_FORCE:
-            ratio = forces / setup.fmax
-            nu = pushed * setup.fmax
-            stationarity = float(max(abs(np.sum(nu) - 1.0), np.max(-nu), 0.0))
-            per_newton = 1.0 / setup.fmax  # gradient scale of max(F / Fmax) per muscle
-            epigraph = float(np.max(np.maximum(nu, 0.0) * (np.max(ratio) - ratio)))
-        else:
-            gradient = setup.gradient(forces, posture)
-            scale = max(float(np.max(np.abs(gradient))), float(np.max(np.abs(posture.moment_arms.T @ result.dual_Nm))))
-            scale = scale if scale > 0.0 else 1.0
-            stationarity = float(np.max(np.abs(gradient - pushed))) / scale
-            per_newton = np.full_like(forces, scale)
-            epigraph = 0.0
-        dual_infeasibility = float(max(np.max(-lam_lo / per_newton), np.max(-lam_up / per_newton), 0.0))
-        slack_scale = per_newton * setup.fmax
-        complementarity = float(
-            max(
-                np.max(np.abs(lam_lo * (forces - lower)) / slack_scale),
-                np.max(np.abs(lam_up * (upper - forces)) / slack_scale),
-                epigraph,
-            )
+        posture = dataclasses.replace(posture, lower=result.lower_bound_N, upper=result.upper_bound_N)
+        return _kkt_residual(setup, posture, result.forces_N, result.dual_Nm, result.lower_bound_dual,
+                             result.upper_bound_dual)
+
+
+def _kkt_residual(setup: Formulation, posture: _Posture, forces: np.ndarray, dual: np.ndarray,
+                  lam_lo: np.ndarray, lam_up: np.ndarray) -> KKTResidual:
+    """The KKT residuals of :meth:`ForceSharingProblem.kkt_residual` for given multipliers."""
+    lower, upper = posture.lower, posture.upper
+    pushed = posture.moment_arms.T @ dual + lam_lo - lam_up
+    primal = float(np.max(np.abs(posture.moment_arms @ forces - posture.torque)))
+    violation = float(max(np.max(lower - forces), np.max(forces - upper), 0.0))
+    if setup.objective is Objective.MIN_MAX_NORMALIZED_FORCE:
+        ratio = forces / setup.fmax
+        nu = pushed * setup.fmax
+        stationarity = float(max(abs(np.sum(nu) - 1.0), np.max(-nu), 0.0))
+        per_newton = 1.0 / setup.fmax  # gradient scale of max(F / Fmax) per muscle
+        epigraph = float(np.max(np.maximum(nu, 0.0) * (np.max(ratio) - ratio)))
+    else:
+        gradient = setup.gradient(forces, posture)
+        scale = max(float(np.max(np.abs(gradient))), float(np.max(np.abs(posture.moment_arms.T @ dual))))
+        scale = scale if scale > 0.0 else 1.0
+        stationarity = float(np.max(np.abs(gradient - pushed))) / scale
+        per_newton = np.full_like(forces, scale)
+        epigraph = 0.0
+    dual_infeasibility = float(max(np.max(-lam_lo / per_newton), np.max(-lam_up / per_newton), 0.0))
+    slack_scale = per_newton * setup.fmax
+    complementarity = float(
+        max(
+            np.max(np.abs(lam_lo * (forces - lower)) / slack_scale),
+            np.max(np.abs(lam_up * (upper - forces)) / slack_scale),
+            epigraph,
         )
-        return KKTResidual(primal, violation, stationarity, dual_infeasibility, complementarity)
+    )
+    return KKTResidual(primal, violation, stationarity, dual_infeasibility, complementarity)
 
 
 # --------------------------------------------------------------------------- SLSQP reference
