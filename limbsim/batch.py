@@ -1186,7 +1186,7 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
         backend: ``"reference"`` (each case through the cvxpy problem) or ``"fast"``
             (:mod:`limbsim.fast`: MuJoCo statics batched per chunk and a vectorised dual Newton
             for F01-F03, cvxpy for the other objectives and for loads that cannot be held;
-            tested equal to the reference within 1e-6 relative objective and 1e-3 N).
+            tested equal to the reference within 1e-6 relative objective and 1e-6 N per muscle).
         processes: worker processes; 1 solves in this process.
         chunk_size: cases per chunk (the unit of work of a process and of a write to ``out``);
             default ``min(32, ceil(cases / (4 processes)))``.
@@ -1346,7 +1346,7 @@ def add_batch_command(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--backend", default="reference", choices=["reference", "fast"],
                    help="force sharing: cvxpy per case (reference, default) or limbsim's "
                         "vectorised dual Newton for F01-F03 (fast; equal to the reference "
-                        "within 1e-6 relative objective and 1e-3 N)")
+                        "within 1e-6 relative objective and 1e-6 N per muscle)")
     p.add_argument("--processes", type=int, default=1, metavar="P",
                    help="worker processes (default 1)")
     p.add_argument("--no-resume", action="store_true",

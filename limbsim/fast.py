@@ -37,7 +37,10 @@ condition except equilibrium exactly (it is within bounds and minimises the Lagr
 construction), and equilibrium to ``EQUILIBRIUM_RTOL``. Postures that are certified
 infeasible get the reference's own infeasibility analysis (the deficit LP and the largest load);
 postures that do not converge within ``NEWTON_MAX_ITERATIONS`` are solved by the cvxpy
-reference; both are recorded per posture (``fallback``).
+reference; both are recorded per posture (``fallback``). The results equal the reference's
+within 1e-6 relative objective and 1e-6 N per muscle (:data:`FAST_EQUALS_REFERENCE`; tested on
+grids of postures and loads, including light loads in low-torque postures and loads at the
+largest holdable load).
 
 The other objectives stay with cvxpy: OpenSim's activation power ``Σ a^p`` (separable too, but
 for any real ``p >= 1``, including the linear programme ``p = 1``) and AnyBody's min-max (a
@@ -77,7 +80,8 @@ import numpy as np
 from limbsim.model import ANGLE_TOLERANCE_RAD, LimbModel
 from limbsim.mechanics import (BALANCED_BY_DEFAULT, BodyMoment, PointLoad, Statics, gravity_torque,
                                joint_rows)
-from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResult, Status
+from limbsim.sharing import (OPTIMALITY_RTOL, Bounds, ForceSharingProblem, Objective,
+                             SharingResult, Status)
 from limbsim.statics_model import StaticsModel, probe_postures, statics_model, statics_stages
 
 import mujoco  # noqa: E402  (already imported by limbsim.model)
@@ -88,6 +92,9 @@ __all__ = [
     "BodyMomentArray",
     "DEFAULT_CHUNK",
     "EQUILIBRIUM_RTOL",
+    "FAST_EQUALS_REFERENCE",
+    "FAST_EQUALS_REFERENCE_FORCE_N",
+    "FAST_EQUALS_REFERENCE_RTOL",
     "FAST_OBJECTIVES",
     "FastSharing",
     "FastStatics",
@@ -106,6 +113,19 @@ SOLVER_NAME = "limbsim-dual-newton"
 FAST_OBJECTIVES = (Objective.SUM_SQUARED_FORCE, Objective.SUM_CUBED_STRESS,
                    Objective.SUM_SQUARED_NORMALIZED_FORCE)
 """Objectives :class:`FastSharing` solves (F01, F02, F03); the others need cvxpy."""
+
+FAST_EQUALS_REFERENCE_RTOL = OPTIMALITY_RTOL
+"""Relative objective difference allowed between the fast backend and the reference: the
+reference's own promise for OPTIMAL (``limbsim.sharing.OPTIMALITY_RTOL``, 1e-6); the fast
+method itself is exact to round-off (its KKT conditions hold by construction)."""
+
+FAST_EQUALS_REFERENCE_FORCE_N = 1e-6
+"""Force difference allowed per muscle between the fast backend and the reference [N]: both
+are polished to round-off (observed <= 5e-8 N)."""
+
+FAST_EQUALS_REFERENCE = "within 1e-6 relative objective and 1e-6 N per muscle"
+"""The one statement of how equal the fast backend is to the reference, used word for word in
+the README, ``limbsim batch --help`` and the docstrings (tests check that it is)."""
 
 DEFAULT_CHUNK = 2048
 """Postures per MuJoCo batch call and per Newton sweep: large enough that Python's overhead
@@ -1063,7 +1083,8 @@ class FastSharing:
     It reads the problem's muscle set, joint set, weights, scale and bounds -- the numbers its
     cvxpy objective and constraints are built from -- and solves the same problem by the dual
     Newton method of the module docstring. The cvxpy problem stays the reference: postures that
-    Newton does not solve go to it, and infeasible ones to its deficit LP.
+    Newton does not solve go to it, and infeasible ones to its deficit LP. Its results equal the
+    reference's within 1e-6 relative objective and 1e-6 N per muscle.
 
     Args:
         problem: the cvxpy formulation, with an objective in :data:`FAST_OBJECTIVES`.

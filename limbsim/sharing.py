@@ -266,7 +266,9 @@ def _parse_member(cls: type[enum.Enum], name_or_member: Any, what: str,
 class Status(enum.Enum):
     """Outcome of a force-sharing solve. Only ``OPTIMAL`` counts as success.
 
-    * ``OPTIMAL``: solved to the solver's tolerances.
+    * ``OPTIMAL``: solved, with the KKT conditions holding to ``OPTIMALITY_RTOL`` (the
+      objective is within 1e-6, relative, of the optimum), forces within their bounds and
+      equilibrium within ``INFEASIBILITY_TOL_NM``.
     * ``INFEASIBLE``: the muscles cannot hold the load within their bounds (see ``deficit_Nm``).
     * ``INACCURATE``: the solver stopped near a solution without reaching its tolerances
       (cvxpy's ``*_INACCURATE``); treated as a failure.

@@ -27,6 +27,8 @@ from limbsim.cli import EXIT_CANNOT_HOLD, EXIT_OK, main
 from limbsim.sharing import Bounds, Objective
 
 SUBPROCESS_TIMEOUT_S = 180  # a fresh interpreter imports cvxpy and MuJoCo (~2 s) first
+STATED_RTOL = 1e-6  # the stated "fast equals reference" and OPTIMAL tolerance (relative objective)
+STATED_FORCE_N = 1e-6  # ... and per muscle force; test_one_statement_... checks the package's
 
 
 def _run(capsys, *argv: str) -> tuple[int, str, str]:
@@ -81,3 +83,96 @@ def test_highs_json_output_is_json_only() -> None:
         capture_output=True, text=True, timeout=SUBPROCESS_TIMEOUT_S)
     assert api.returncode == 0, api.stderr
     assert api.stdout == "done\n"
+
+
+# -- item 7: OPTIMAL means optimal to a stated tolerance -------------------------------------
+
+# The issue's posture: forearm near vertical, 0.01 N at the hand: the gravity torque is tiny, the
+# scaled F02 objective ~1e-7 of its reference, and Clarabel's default gaps stopped 1.6 % high.
+LOW_TORQUE_POSTURE_RAD = (0.8868401418799098, 2.2326525952368166, 0.0)
+
+
+def _near_vertical_forearms(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """(n, 3) postures with the forearm within 3 deg of vertical, and light loads [N]."""
+    rng = np.random.default_rng(seed)
+    shoulder = rng.uniform(0.6, 1.5, n)  # the elbow reaches 150 deg at most
+    elbow = np.pi - shoulder + rng.uniform(-0.05, 0.05, n)
+    return (np.column_stack([shoulder, elbow, np.zeros(n)]),
+            rng.choice([0.0, 0.01, 0.1, 1.0], n))
+
+
+def test_issue_low_torque_posture_is_optimal_to_tolerance(capsys) -> None:
+    """The issue's command: the reference's OPTIMAL objective equals the fast backend's."""
+    import limbsim
+
+    args = ["solve", "--radians", "--angles", *map(str, LOW_TORQUE_POSTURE_RAD), "--load", "0.01",
+            "--json"]
+    values = {}
+    for backend in ("reference", "fast"):
+        model = limbsim.load_model()
+        solver = limbsim.PostureSolver(model, objective="F02", backend=backend)
+        sol = solver.solve(LOW_TORQUE_POSTURE_RAD, [limbsim.downward_load(0.01)])
+        assert sol.success, sol.message
+        values[backend] = sol.sharing.objective_value
+        kkt = solver.problem.kkt_residual(
+            sol.sharing, sol.statics.moment_arms_m[1:], active_force_N=sol.hill.active_force_N,
+            passive_force_N=sol.hill.passive_force_N)
+        assert kkt.stationarity <= STATED_RTOL, (backend, kkt)
+    assert abs(values["reference"] - values["fast"]) <= STATED_RTOL * values["fast"], values
+    code, out, _ = _run(capsys, *args)
+    assert code == EXIT_OK
+    assert json.loads(out)["objective_value"] == pytest.approx(values["fast"], rel=STATED_RTOL)
+
+
+@pytest.mark.parametrize("objective", ["F02", "F03"])
+def test_reference_optimal_equals_fast_in_low_torque_postures(objective) -> None:
+    """Property over near-vertical forearms: every OPTIMAL reference solution is within the
+    stated tolerance of the fast backend's (exact to round-off) in objective and forces."""
+    import limbsim
+
+    model = limbsim.load_model()
+    reference = limbsim.PostureSolver(model, objective=objective)
+    fast = limbsim.PostureSolver(model, objective=objective, backend="fast")
+    postures, loads = _near_vertical_forearms(120, seed=1)
+    for q, load in zip(postures, loads):
+        items = [limbsim.downward_load(float(load))] if load > 0 else []
+        ref, got = reference.solve(q, items), fast.solve(q, items)
+        assert ref.success and got.success, (q, load, ref.message)
+        gap = abs(ref.sharing.objective_value - got.sharing.objective_value)
+        assert gap <= STATED_RTOL * got.sharing.objective_value, (q, load, ref.message)
+        assert np.max(np.abs(ref.forces_N - got.forces_N)) <= STATED_FORCE_N, (
+            q, load, ref.message)
+
+
+def test_one_statement_of_fast_equals_reference(capsys) -> None:
+    """README, `limbsim batch --help` and the docstrings state the same tolerance, and it is
+    the number the reference's OPTIMAL promises."""
+    from pathlib import Path
+
+    import limbsim.batch
+    import limbsim.fast
+    from limbsim.fast import (FAST_EQUALS_REFERENCE, FAST_EQUALS_REFERENCE_FORCE_N,
+                              FAST_EQUALS_REFERENCE_RTOL)
+    from limbsim.sharing import OPTIMALITY_RTOL
+
+    assert FAST_EQUALS_REFERENCE_RTOL == OPTIMALITY_RTOL == STATED_RTOL
+    assert FAST_EQUALS_REFERENCE_FORCE_N == STATED_FORCE_N
+    def short(value: float) -> str:  # 1e-06 -> 1e-6
+        return f"{value:.0e}".replace("e-0", "e-")
+
+    assert FAST_EQUALS_REFERENCE == (f"within {short(FAST_EQUALS_REFERENCE_RTOL)} relative "
+                                     f"objective and {short(FAST_EQUALS_REFERENCE_FORCE_N)} N per "
+                                     "muscle")
+
+    def flat(text: str) -> str:
+        return " ".join(text.split())
+
+    readme = flat((Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8"))
+    assert FAST_EQUALS_REFERENCE in readme
+    assert main(["batch", "--help"]) == EXIT_OK
+    assert FAST_EQUALS_REFERENCE in flat(capsys.readouterr().out)
+    for doc in (limbsim.fast.__doc__, limbsim.fast.FastSharing.__doc__,
+                limbsim.batch.solve_batch.__doc__):
+        assert FAST_EQUALS_REFERENCE in flat(doc)
+    for text in (readme, flat(limbsim.fast.__doc__), flat(limbsim.batch.solve_batch.__doc__)):
+        assert "1e-3 N" not in text  # the other number that used to be stated
