@@ -81,7 +81,8 @@ from limbsim.model import ANGLE_TOLERANCE_RAD, LimbModel
 from limbsim.mechanics import (BALANCED_BY_DEFAULT, BodyMoment, PointLoad, Statics, gravity_torque,
                                joint_rows)
 from limbsim.sharing import (OPTIMALITY_RTOL, Bounds, ForceSharingProblem, Objective,
-                             SharingResult, Status)
+                             SharingResult, Status, holds_more_load)
+from limbsim.sharing import _LOAD_HEADROOM  # the reference's own margin (see beyond_largest_load)
 from limbsim.statics_model import StaticsModel, probe_postures, statics_model, statics_stages
 
 import mujoco  # noqa: E402  (already imported by limbsim.model)
@@ -187,7 +188,9 @@ class Outcome:
 
     * ``NEWTON``: the dual Newton method converged (``solver`` is :data:`SOLVER_NAME`).
     * ``CERTIFIED_INFEASIBLE``: a Farkas direction showed that the load cannot be held, and the
-      reference's deficit LP confirmed it (deficit and largest load as the reference reports).
+      reference's deficit LP confirmed it (deficit and largest load as the reference reports);
+      or Newton converged on a load beyond the reference's largest holdable load, which the
+      reference reports INFEASIBLE too (``Formulation.beyond_largest_load``).
     * ``REFERENCE``: the posture was solved by the cvxpy reference (Newton did not converge, or
       a certificate was not confirmed by the LP).
     """
@@ -1150,6 +1153,9 @@ class FastSharing:
         if outcome != _NEWTON:
             return self._reference(posture, outcome, iterations, started)
         forces = fmax * x
+        if setup.beyond_largest_load(posture, forces):  # as the reference decides it
+            return setup.failure_result(posture, Status.INFEASIBLE, "", solver=SOLVER_NAME,
+                                        iterations=iterations, started=started)
         dual, lower_dual, upper_dual = self._duals(posture.moment_arms[None], forces[None],
                                                    nu[None], x[None], lo[None], hi[None])
         residual = posture.moment_arms @ forces - posture.torque
@@ -1270,6 +1276,26 @@ class FastSharing:
         solvers: dict[int, str] = {}
         final = np.full(n, Outcome.NEWTON, dtype=np.int8)
         tic = time.perf_counter()
+        # A converged load just beyond the reference's largest holdable load is INFEASIBLE, as
+        # the reference decides it: rows that cannot prove headroom by linear algebra get the
+        # reference's load LP (Formulation.beyond_largest_load).
+        loaded = np.zeros(n, dtype=bool)
+        if load is not None:
+            loaded = ((outcome == _NEWTON) & np.isfinite(load) & (np.nan_to_num(load) > 0)
+                      & np.all(np.isfinite(direction), axis=1))
+        if np.any(loaded):
+            rows = np.flatnonzero(loaded)
+            sure = holds_more_load(arms[rows], tau[rows], direction[rows], forces[rows],
+                                   lower[rows], upper[rows], load[rows] * _LOAD_HEADROOM)
+            loaded[rows[sure]] = False
+        for i in np.flatnonzero(loaded):
+            i = int(i)
+            posture = setup.posture(
+                arms[i], tau[i], None if active_force_N is None else np.asarray(active_force_N)[i],
+                None if passive_force_N is None else np.asarray(passive_force_N)[i],
+                direction[i], load[i])
+            if setup.beyond_largest_load(posture, forces[i]):
+                outcome[i] = _CERTIFIED  # handled below as a certified infeasible posture
         for i in np.flatnonzero(outcome != _NEWTON):
             i = int(i)
             has_load = load is not None and np.isfinite(load[i]) and np.all(np.isfinite(direction[i]))

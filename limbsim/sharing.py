@@ -730,10 +730,46 @@ class Formulation:
         defaults.update(fields)
         return SharingResult(**defaults)
 
+    def largest_load(self, posture: _Posture) -> float | None:
+        """The largest holdable load [N] along the posture's load direction
+        (:func:`max_load_scale`), None when there is no load direction or even zero load cannot
+        be held."""
+        if posture.load_direction is None:
+            return None
+        fixed = posture.torque - posture.load * posture.load_direction
+        try:
+            return max_load_scale(posture.moment_arms, fixed, posture.load_direction, posture.lower,
+                                  posture.upper, joint_names=self.joint_names)
+        except ValueError:
+            return None
+
+    def beyond_largest_load(self, posture: _Posture, forces: np.ndarray) -> bool:
+        """True when the posture's load, which ``forces`` hold, exceeds :meth:`largest_load`.
+
+        A solver may call a load just beyond the largest holdable one optimal, since it accepts
+        a small equilibrium residual; such a load is reported INFEASIBLE, so that every load up
+        to the reported largest load solves and every load above it does not. The LP runs only
+        when the forces cannot be corrected, within their bounds, to hold ``1 + 1e-6`` times
+        the load exactly (a load well inside the limit passes that test by linear algebra).
+        """
+        if posture.load_direction is None or not posture.load > 0.0:
+            return False
+        if holds_more_load(posture.moment_arms, posture.torque, posture.load_direction, forces,
+                           posture.lower, posture.upper, np.array(posture.load * _LOAD_HEADROOM)):
+            return False
+        largest = self.largest_load(posture)
+        return largest is not None and posture.load > largest * (1.0 + _LOAD_ROUNDOFF)
+
     def failure_result(
         self, posture: _Posture, status: Status, message: str, *, solver: str, iterations: int, started: float
     ) -> SharingResult:
-        """A failed solve: decide with an LP whether the load is unholdable, and explain."""
+        """A failed solve: decide with LPs whether the load is unholdable, and explain.
+
+        INFEASIBLE when the deficit LP finds a joint short of torque by more than
+        ``INFEASIBILITY_TOL_NM``, or when a load direction is given and the load exceeds the
+        largest holdable load (:meth:`largest_load`); otherwise the solver's own status (a
+        numerical failure on a holdable load).
+        """
         empty = np.flatnonzero(posture.lower > posture.upper)
         if empty.size:
             listed = ", ".join(
@@ -750,7 +786,9 @@ class Formulation:
                 solve_time_s=time.perf_counter() - started,
             )
         deficit = _min_l1_deficit(posture.moment_arms, posture.torque, posture.lower, posture.upper, self.fmax)
-        if deficit is None:
+        scale = self.largest_load(posture)
+        beyond = scale is not None and posture.load > scale * (1.0 + _LOAD_ROUNDOFF)
+        if deficit is None and not beyond:
             return self.nan_result(
                 posture,
                 status=status,
@@ -759,7 +797,9 @@ class Formulation:
                 iterations=iterations,
                 solve_time_s=time.perf_counter() - started,
             )
-        if np.max(np.abs(deficit)) <= INFEASIBILITY_TOL_NM:
+        if deficit is None:
+            deficit = np.full(len(self.joint_names), math.nan)
+        if not beyond and np.max(np.abs(deficit)) <= INFEASIBILITY_TOL_NM:
             # The solver's verdict of infeasibility is overruled by the LP: a numerical failure,
             # typically a load at the very limit of what the muscles can hold.
             return self.nan_result(
@@ -772,26 +812,21 @@ class Formulation:
                 solve_time_s=time.perf_counter() - started,
                 deficit_Nm=deficit,
             )
-        message = "The load cannot be held: " + "; ".join(
+        short = [
             f"joint {self.joint_names[j]!r} lacks {abs(d):.4g} N·m of "
             f"{'flexion' if d > 0 else 'extension'} torque"
             for j, d in enumerate(deficit)
-            if d != 0.0
-        ) + "."
-        scale = None
+            if np.isfinite(d) and d != 0.0
+        ]
+        if short:
+            message = "The load cannot be held: " + "; ".join(short) + "."
+        else:
+            message = (f"The load cannot be held: it is beyond the largest holdable load (each "
+                       f"joint lacks less than {INFEASIBILITY_TOL_NM:g} N·m).")
         if posture.load_direction is not None:
-            fixed = posture.torque - posture.load * posture.load_direction
-            try:
-                scale = max_load_scale(
-                    posture.moment_arms,
-                    fixed,
-                    posture.load_direction,
-                    posture.lower,
-                    posture.upper,
-                    joint_names=self.joint_names,
-                )
+            if scale is not None:
                 message += f" The largest load that can be held is {scale:.6g} N (asked: {posture.load:.6g} N)."
-            except ValueError:
+            else:
                 message += " Even without the load the posture cannot be held."
         return self.nan_result(
             posture,
@@ -803,6 +838,48 @@ class Formulation:
             deficit_Nm=deficit,
             max_load_scale=scale,
         )
+
+
+_LOAD_ROUNDOFF = 1e-12
+# Relative: the largest load recomputed from another load along the same direction differs by
+# round-off (~1e-14 seen, from fixed = tau - load * direction); a load counts as beyond it only
+# above this, so that the reported largest load itself is never called unholdable.
+
+_LOAD_HEADROOM = 1e-6
+# Relative extra load that forces must be able to take on, within their bounds, for
+# Formulation.beyond_largest_load to skip the load LP (the reported largest load is 1e-9 below
+# the LP's optimum, so a load that passes is far inside it).
+
+
+def holds_more_load(moment_arms_m: np.ndarray, torque_Nm: np.ndarray, direction_Nm: np.ndarray,
+                    forces_N: np.ndarray, lower_N: np.ndarray, upper_N: np.ndarray,
+                    extra_N: np.ndarray) -> np.ndarray:
+    """Whether forces that hold a torque can be corrected, within their bounds, to hold
+    ``extra_N`` more load along ``direction_Nm`` exactly (a proof, by linear algebra, that the
+    load is below the largest holdable one by at least ``extra_N``).
+
+    The correction is the weighted least-norm ``dF`` with ``A dF = tau + extra u - A F`` and
+    weights ``min(F - lower, upper - F)`` (a muscle at a bound does not move); it is accepted
+    when ``F + dF`` is within the bounds and balances the torque to 1e-12 of the muscles'
+    capacity. Arrays may carry leading batch axes: (..., J, K), (..., J), (..., J), (..., K),
+    (..., K), (..., K), (...,); returns (...,) bools.
+    """
+    room = np.maximum(np.minimum(forces_N - lower_N, upper_N - forces_N), 0.0)
+    weight = room**2
+    target = torque_Nm + extra_N[..., None] * direction_Nm
+    need = target - np.einsum("...jk,...k->...j", moment_arms_m, forces_N)
+    normal = np.einsum("...jk,...k,...ik->...ji", moment_arms_m, weight, moment_arms_m)
+    j = normal.shape[-1]
+    ridge = 1e-15 * np.trace(normal, axis1=-2, axis2=-1) + 1e-300  # never singular; checked below
+    normal = normal + ridge[..., None, None] * np.eye(j)
+    multiplier = np.linalg.solve(normal, need[..., None])[..., 0]
+    moved = forces_N + weight * np.einsum("...jk,...j->...k", moment_arms_m, multiplier)
+    capacity = np.max(np.einsum("...jk,...k->...j", np.abs(moment_arms_m),
+                                np.maximum(np.abs(lower_N), np.abs(upper_N))), axis=-1)
+    miss = np.max(np.abs(np.einsum("...jk,...k->...j", moment_arms_m, moved) - target), axis=-1)
+    with np.errstate(invalid="ignore"):
+        return ((miss <= 1e-12 * np.maximum(capacity, 1.0)) & np.all(moved >= lower_N, axis=-1)
+                & np.all(moved <= upper_N, axis=-1))
 
 
 # --------------------------------------------------------------------------- linear programmes
@@ -1400,6 +1477,9 @@ class ForceSharingProblem:
                     flaw = (_unverified_optimum(setup, posture, forces)
                             or _short_of_optimal(setup, posture, forces, dual, lower_dual, upper_dual))
                 if flaw is None:
+                    if setup.beyond_largest_load(posture, forces):
+                        return setup.failure_result(posture, Status.INFEASIBLE, "", solver=self._solver,
+                                                    iterations=0, started=started)
                     break
                 # Seen with Clarabel on Σσ³ at loads just beyond what can be held: "optimal"
                 # with forces far outside their bounds. Such a point is not a solution.
