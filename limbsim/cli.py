@@ -254,7 +254,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         if not args.json:
             if sol.max_load_N is not None:
                 print(f"largest load this posture can hold along the given direction: "
-                      f"{sol.max_load_N:.3f} N", file=sys.stderr)
+                      f"{math.floor(sol.max_load_N * 1e3) / 1e3:.3f} N",  # down: a holdable load
+                      file=sys.stderr)
             else:
                 print("the posture cannot be held even without the load", file=sys.stderr)
         return EXIT_CANNOT_HOLD

@@ -825,7 +825,8 @@ class Formulation:
                        f"joint lacks less than {INFEASIBILITY_TOL_NM:g} N·m).")
         if posture.load_direction is not None:
             if scale is not None:
-                message += f" The largest load that can be held is {scale:.6g} N (asked: {posture.load:.6g} N)."
+                message += (f" The largest load that can be held is {_rounded_down(scale, 6)} N "
+                            f"(asked: {posture.load:.6g} N).")
             else:
                 message += " Even without the load the posture cannot be held."
         return self.nan_result(
@@ -838,6 +839,15 @@ class Formulation:
             deficit_Nm=deficit,
             max_load_scale=scale,
         )
+
+
+def _rounded_down(value: float, digits: int) -> str:
+    """``value`` to ``digits`` significant digits, rounded toward zero: a largest load as
+    printed is then one that can be held."""
+    if not (math.isfinite(value) and value > 0.0):
+        return f"{value:.{digits}g}"
+    step = 10.0 ** (math.floor(math.log10(value)) - digits + 1)
+    return f"{math.floor(value / step) * step:.{digits}g}"
 
 
 _LOAD_ROUNDOFF = 1e-12

@@ -176,3 +176,99 @@ def test_one_statement_of_fast_equals_reference(capsys) -> None:
         assert FAST_EQUALS_REFERENCE in flat(doc)
     for text in (readme, flat(limbsim.fast.__doc__), flat(limbsim.batch.solve_batch.__doc__)):
         assert "1e-3 N" not in text  # the other number that used to be stated
+
+
+# -- item 8: every load up to the reported largest load solves, every load above it does not --
+
+INSIDE = (0.0, 1e-12, 1e-9, 1e-7, 1e-5, 1e-3)  # relative distances below the reported largest
+OUTSIDE = (1e-11, 1e-9, 1e-7, 1e-5, 1e-3)  # ... and above it (1e-12 is round-off: see sharing)
+ALL_JOINTS = ("shoulder", "elbow", "wrist")
+
+
+def _largest_load_json(capsys, *balance: str) -> float:
+    extra = ["--balance", *balance] if balance else []
+    code, out, _ = _run(capsys, "solve", "--load", "1000", "--json", *extra)
+    assert code == EXIT_CANNOT_HOLD
+    return json.loads(out)["max_load_N"]
+
+
+@pytest.mark.parametrize("balance", [(), ALL_JOINTS], ids=["elbow-wrist", "three-joints"])
+def test_issue_f02_at_and_around_the_reported_largest_load(capsys, balance) -> None:
+    """The issue's commands: `limbsim solve --load 306.4713` (F02, elbow 90 deg) failed with
+    exit 4 below the reported 306.47137 N; with three joints, loads just above the largest came
+    back ITERATION_LIMIT / SOLVER_ERROR (exit 4) or OPTIMAL with a negative force."""
+    largest = _largest_load_json(capsys, *balance)
+    extra = ["--balance", *balance] if balance else []
+    loads = [largest * (1.0 - d) for d in INSIDE] + ([306.4713] if not balance else [])
+    for load in loads:
+        code, out, err = _run(capsys, "solve", "--load", repr(load), "--json", *extra)
+        data = json.loads(out)
+        assert code == EXIT_OK, (load, largest, data["message"])
+        assert min(data["forces_N"].values()) >= 0.0, (load, data["forces_N"])
+    for d in OUTSIDE:
+        load = largest * (1.0 + d)
+        code, out, err = _run(capsys, "solve", "--load", repr(load), "--json", *extra)
+        data = json.loads(out)
+        assert code == EXIT_CANNOT_HOLD, (load, largest, data["status"], data["message"])
+        assert data["max_load_N"] == pytest.approx(largest, rel=1e-9)
+        code, _, err = _run(capsys, "solve", "--load", repr(load), *extra)  # the text output
+        assert code == EXIT_CANNOT_HOLD
+        printed = float(err.split("direction: ")[1].split(" N")[0])
+        assert printed <= largest  # rounded down: the printed load can be held
+
+
+EDGE_CASES = [  # objective, balanced joints, backend
+    ("F02", ("elbow", "wrist"), "reference"),
+    ("F02", ALL_JOINTS, "reference"),
+    ("F02", ("elbow", "wrist"), "fast"),
+    ("F03", ALL_JOINTS, "fast"),
+    ("F01", ("elbow", "wrist"), "reference"),
+    ("min_max_normalized_force", ALL_JOINTS, "reference"),
+]
+
+
+@pytest.mark.parametrize("objective, balance, backend", EDGE_CASES)
+def test_loads_around_the_largest_load_solve_or_are_infeasible(objective, balance, backend) -> None:
+    """Property over random postures: at and below the reported largest load every solve is
+    OPTIMAL with forces within their bounds; above it every one is INFEASIBLE and reports the
+    same largest load."""
+    import limbsim
+
+    model = limbsim.load_model()
+    solver = limbsim.PostureSolver(model, objective=objective, balanced=balance, backend=backend)
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(6):
+        q = [rng.uniform(0.0, 1.2), rng.uniform(0.2, 2.4), rng.uniform(-0.8, 0.8)]
+        largest = solver.solve(q, [limbsim.downward_load(5000.0)]).max_load_N
+        if largest is None:  # not even gravity alone can be held here
+            continue
+        checked += 1
+        for d in INSIDE:
+            sol = solver.solve(q, [limbsim.downward_load(largest * (1.0 - d))])
+            assert sol.success, (q, d, largest, sol.message)
+            assert np.all(sol.forces_N >= sol.sharing.lower_bound_N), (q, d)
+            assert np.all(sol.forces_N <= sol.sharing.upper_bound_N), (q, d)
+        for d in OUTSIDE:
+            sol = solver.solve(q, [limbsim.downward_load(largest * (1.0 + d))])
+            assert sol.status.name == "INFEASIBLE", (q, d, largest, sol.message)
+            assert sol.max_load_N == pytest.approx(largest, rel=1e-9)
+    assert checked >= 4
+
+
+def test_batched_fast_backend_agrees_at_the_largest_load() -> None:
+    """solve_many (batched Newton) calls the same loads holdable or not as single solves."""
+    import limbsim
+
+    model = limbsim.load_model()
+    solver = limbsim.PostureSolver(model, objective="F02", backend="fast")
+    q = np.array([[0.0, np.pi / 2, 0.0], [0.3, 1.2, 0.4], [0.8, 2.0, -0.5]])
+    largest = [solver.solve(row, [limbsim.downward_load(5000.0)]).max_load_N for row in q]
+    factors = [1.0 - d for d in INSIDE] + [1.0 + d for d in OUTSIDE]
+    postures = np.repeat(q, len(factors), axis=0)
+    loads = np.array([m * f for m in largest for f in factors])
+    batch = solver.solve_many(postures, [limbsim.PointLoadArray.downward(loads, "hand_end")])
+    expected = np.tile([True] * len(INSIDE) + [False] * len(OUTSIDE), len(q))
+    np.testing.assert_array_equal(batch.success, expected)
+    np.testing.assert_allclose(batch.max_load_N[~expected], np.repeat(largest, len(OUTSIDE)),
+                               rtol=1e-9)
