@@ -203,6 +203,15 @@ class Outcome:
 # --------------------------------------------------------------------------- loads per posture
 
 
+def _magnitudes(force: np.ndarray) -> np.ndarray:
+    """Lengths of (3,) or (N, 3) force vectors without overflow (1e300 N has length 1e300, not
+    inf as sqrt(sum of squares) would give): scaled by the largest component first."""
+    largest = np.max(np.abs(force), axis=-1)
+    scale = np.where(largest > 0, largest, 1.0)
+    return largest * np.sqrt(np.sum((force / scale[..., None] if force.ndim == 2 else force / scale)
+                                    ** 2, axis=-1))
+
+
 def _rows_of_vectors(value: Any, name: str, what: str) -> np.ndarray:
     v = np.array(value, dtype=float)
     if v.ndim != 2 or v.shape[1] != 3:
@@ -539,7 +548,7 @@ class FastStatics:
         load = load_q @ self._coupling
         total = np.zeros(n)
         for _, force in point_items:
-            total += np.linalg.norm(force, axis=1) if force.ndim == 2 else np.linalg.norm(force)
+            total += _magnitudes(force)
         per_newton = np.zeros((n, 3))
         held = total > 0
         per_newton[held] = load[held] / total[held, None]

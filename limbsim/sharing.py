@@ -820,9 +820,12 @@ class Formulation:
         ]
         if short:
             message = "The load cannot be held: " + "; ".join(short) + "."
-        else:
+        elif np.all(np.isfinite(deficit)):
             message = (f"The load cannot be held: it is beyond the largest holdable load (each "
                        f"joint lacks less than {INFEASIBILITY_TOL_NM:g} N·m).")
+        else:
+            message = ("The load cannot be held: it is beyond the largest holdable load (the "
+                       "deficit LP failed on this torque, so what each joint lacks is unknown).")
         if posture.load_direction is not None:
             if scale is not None:
                 message += (f" The largest load that can be held is {_rounded_down(scale, 6)} N "

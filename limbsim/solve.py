@@ -44,7 +44,8 @@ from limbsim.statics_model import StaticsModel
 from limbsim.model import LimbModel
 from limbsim.muscle import HillCurves, HillParameters, HillState
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResult, Status, \
-    solve_slsqp
+    max_load_scale, solve_slsqp
+from limbsim.sharing import _LOAD_ROUNDOFF, _rounded_down  # the reference's own rules for loads
 
 __all__ = ["Backend", "PostureBatch", "PostureSolution", "PostureSolver", "solve_posture"]
 
@@ -255,11 +256,16 @@ class PostureSolver:
                 f"(F01, F02, F03) or min_max_normalized_force here.")
         A = st.moment_arms_m[self._rows]
         tau = st.required_torque_Nm[self._rows]
-        total = float(sum(math.hypot(*ld.force_N) for ld in loads if isinstance(ld, PointLoad)))
+        points = [ld for ld in loads if isinstance(ld, PointLoad)]
+        moments = [ld for ld in loads if not isinstance(ld, PointLoad)]
+        total = float(sum(math.hypot(*ld.force_N) for ld in points))
         extra = {}
         if total > 0:
-            extra = dict(load_torque_per_newton_Nm=-st.load_torque_per_newton_Nm[self._rows],
-                         load_N=total)
+            per_newton = st.load_torque_per_newton_Nm
+            if moments:  # Statics scales the moments too; only the point loads are scaled
+                per_newton = self.statics_solver.compute(
+                    joint_angles_rad, _unit_point_loads(points, total)).load_torque_Nm
+            extra = dict(load_torque_per_newton_Nm=-per_newton[self._rows], load_N=total)
         state = dict(active_force_N=hill.active_force_N, passive_force_N=hill.passive_force_N)
         tic = time.perf_counter()
         self._timings[1] += tic - toc
@@ -270,6 +276,8 @@ class PostureSolver:
             res = self.fast_sharing.solve(A, tau, **state, **extra)
         else:
             res = self.problem.solve(A, tau, **state, **extra)
+        if total > 0 and not res.success:
+            res = self._exact_largest_load(res, joint_angles_rad, points, moments, total)
         toc = time.perf_counter()
         self._timings[2] += toc - tic
         activations = np.full(len(st.muscle_names), np.nan)
@@ -280,6 +288,31 @@ class PostureSolver:
         return PostureSolution(statics=st, sharing=res, hill=hill, activations=activations,
                                balanced_joints=self.balanced, max_load_N=res.max_load_scale,
                                slack_muscles=slack)
+
+    def _exact_largest_load(self, res: SharingResult, joint_angles_rad: Any,
+                            points: Sequence[PointLoad], moments: Sequence[BodyMoment],
+                            total_N: float) -> SharingResult:
+        """The failed result with the largest holdable load computed from the posture itself.
+
+        The force-sharing layer recovers the torque without the load as
+        ``tau - load * direction``, which loses its digits when the asked load is huge (1e14 N
+        and more): here gravity and the body moments come from a statics of the posture
+        without the point loads, and the direction from the point loads scaled to 1 N, so the
+        answer does not depend on how much was asked. Only the point loads are scaled. A load
+        above the largest is INFEASIBLE whatever the solver said (a solver may fail outright on
+        an absurd load); a holdable load keeps the solver's own status.
+        """
+        rows = self._rows
+        fixed = self.statics_solver.compute(joint_angles_rad, moments).required_torque_Nm[rows]
+        direction = -self.statics_solver.compute(
+            joint_angles_rad, _unit_point_loads(points, total_N)).load_torque_Nm[rows]
+        arms = self.statics_solver.compute(joint_angles_rad).moment_arms_m[rows]
+        try:
+            largest = max_load_scale(arms, fixed, direction, res.lower_bound_N, res.upper_bound_N,
+                                     joint_names=self.balanced)
+        except ValueError:
+            largest = None
+        return _with_largest_load(res, largest, total_N)
 
     def _hill_curves(self) -> HillCurves:
         """The Hill curves of the model's muscles with the current ``hill_parameters``."""
@@ -396,7 +429,8 @@ class PostureSolver:
         tic = time.perf_counter()
         return engine.compute(q, loads), time.perf_counter() - tic
 
-    def _fast_sharing_stage(self, bs: BatchStatics, t_mujoco: float) -> PostureBatch:
+    def _fast_sharing_stage(self, bs: BatchStatics, t_mujoco: float, loads: list,
+                            engine: FastStatics) -> PostureBatch:
         """Hill state, force sharing and activations of one chunk whose statics are done."""
         tic = time.perf_counter()
         fibre, f_ce, f_pe, slack = self._hill_curves().at(bs.mtu_length_m)
@@ -404,11 +438,18 @@ class PostureSolver:
         arms = bs.moment_arms_m[:, rows]
         tau = bs.required_torque_Nm[:, rows]
         has_load = bs.load_N > 0
-        direction = np.where(has_load[:, None], -bs.load_torque_per_newton_Nm[:, rows], np.nan)
+        per_newton = bs.load_torque_per_newton_Nm
+        if np.any(has_load) and any(isinstance(ld, (BodyMoment, BodyMomentArray)) for ld in loads):
+            # Statics scales the moments too; only the point loads are scaled (as in solve)
+            unit = [PointLoadArray(ld.site, _per_newton(ld, bs.load_N)) for ld in loads
+                    if isinstance(ld, (PointLoad, PointLoadArray))]
+            per_newton = engine.compute(bs.angles_rad, unit).load_torque_Nm
+        direction = np.where(has_load[:, None], -per_newton[:, rows], np.nan)
         load = np.where(has_load, bs.load_N, np.nan)
         t_setup = time.perf_counter() - tic
         sb = self.fast_sharing.solve_batch(arms, tau, active_force_N=f_ce, passive_force_N=f_pe,
                                            load_torque_per_newton_Nm=direction, load_N=load)
+        sb = self._exact_largest_loads(sb, bs, loads)
         tic = time.perf_counter()
         activations = _activations(sb, f_ce, f_pe)
         t_setup += time.perf_counter() - tic
@@ -419,6 +460,28 @@ class PostureSolver:
             timings_s={"mujoco": t_mujoco, "setup": t_setup + sb.solve_time_s
                        - sb.newton_time_s - sb.reference_time_s,
                        "solver": sb.newton_time_s, "reference": sb.reference_time_s})
+
+    def _exact_largest_loads(self, sb: SharingBatch, bs: BatchStatics, loads: list) -> SharingBatch:
+        """The batch with each failed loaded row's largest holdable load and status as
+        :meth:`solve` gives them (see :meth:`_exact_largest_load`)."""
+        failed = np.flatnonzero(~sb.success & (bs.load_N > 0))
+        if failed.size == 0:
+            return sb
+        codes = {st: np.int8(i) for i, st in enumerate(Status)}
+        status, largest = sb.status_code.copy(), sb.max_load_scale.copy()
+        messages = dict(sb.messages)
+        for i in failed:
+            i = int(i)
+            items = [_row_load(ld, i) for ld in loads]
+            points = [ld for ld in items if isinstance(ld, PointLoad)]
+            moments = [ld for ld in items if not isinstance(ld, PointLoad)]
+            res = self._exact_largest_load(sb.result(i), bs.angles_rad[i], points, moments,
+                                           float(bs.load_N[i]))
+            status[i] = codes[res.status]
+            largest[i] = math.nan if res.max_load_scale is None else res.max_load_scale
+            messages[i] = res.message
+        return dataclasses.replace(sb, status_code=status, max_load_scale=largest,
+                                   messages=messages)
 
     def _fast_chunks(self, engine: FastStatics, q: np.ndarray, loads: list, threads: int
                      ) -> Iterator[tuple[int, PostureBatch]]:
@@ -434,7 +497,8 @@ class PostureSolver:
         pieces = [(q[a:a + chunk_size], _slice_loads(loads, a, a + chunk_size)) for a in starts]
         if threads == 1 or len(starts) == 1:
             for start, (qc, lc) in zip(starts, pieces):
-                yield start, self._fast_sharing_stage(*self._fast_statics_stage(engine, qc, lc))
+                yield start, self._fast_sharing_stage(*self._fast_statics_stage(engine, qc, lc), lc,
+                                                      engine)
             return
         with ThreadPoolExecutor(max_workers=1, thread_name_prefix="limbsim-statics") as pool:
             ahead = pool.submit(self._fast_statics_stage, engine, *pieces[0])
@@ -442,7 +506,7 @@ class PostureSolver:
                 bs, t_mujoco = ahead.result()
                 if k + 1 < len(starts):  # MuJoCo on the next chunk while numpy works on this
                     ahead = pool.submit(self._fast_statics_stage, engine, *pieces[k + 1])
-                yield start, self._fast_sharing_stage(bs, t_mujoco)
+                yield start, self._fast_sharing_stage(bs, t_mujoco, pieces[k][1], engine)
 
     def _reference_chunk(self, q: np.ndarray, loads: list) -> PostureBatch:
         """One chunk by a plain loop of :meth:`solve`, stacked into arrays."""
@@ -456,6 +520,47 @@ class PostureSolver:
         mujoco_s, setup_s, sharing_s = (a - b for a, b in zip(self._timings, before))
         return _stack(sols, self, totals, {"mujoco": mujoco_s, "setup": setup_s,
                                            "solver": sharing_s, "reference": 0.0})
+
+
+def _per_newton(item: PointLoad | PointLoadArray, total_N: np.ndarray) -> np.ndarray:
+    """(n, 3) the point load's force per newton of each posture's total point load."""
+    force = np.broadcast_to(np.asarray(item.force_N, dtype=float), (len(total_N), 3))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(total_N[:, None] > 0, force / np.where(total_N > 0, total_N, 1.0)[:, None],
+                        0.0)
+
+
+def _unit_point_loads(points: Sequence[PointLoad], total_N: float) -> list[PointLoad]:
+    """The point loads scaled together to 1 N of total magnitude (the direction of the load
+    whose largest holdable multiple is asked for)."""
+    return [PointLoad(ld.site, tuple(np.asarray(ld.force_N, dtype=float) / total_N))
+            for ld in points]
+
+
+_LARGEST_SENTENCES = (" The largest load that can be held is",
+                      " Even without the load the posture cannot be held.")
+
+
+def _with_largest_load(res: SharingResult, largest: float | None, load_N: float) -> SharingResult:
+    """A failed result with ``largest`` as its largest holdable load and the status it implies:
+    INFEASIBLE when the load exceeds it, else the result as it was (a numerical failure on a
+    holdable load, or a posture that cannot be held even without the load)."""
+    beyond = largest is not None and load_N > largest * (1.0 + _LOAD_ROUNDOFF)
+    if not beyond and res.status is not Status.INFEASIBLE:
+        return res
+    head = res.message
+    for sentence in _LARGEST_SENTENCES:
+        head = head.split(sentence)[0]
+    if res.status is not Status.INFEASIBLE:
+        head = (f"The load cannot be held: it exceeds the largest holdable load (the solver "
+                f"stopped with {res.status.name}).")
+    if largest is None:
+        tail = _LARGEST_SENTENCES[1]
+    else:
+        tail = (f" The largest load that can be held is {_rounded_down(largest, 6)} N "
+                f"(asked: {load_N:.6g} N).")
+    return dataclasses.replace(res, status=Status.INFEASIBLE, message=head + tail,
+                               max_load_scale=largest)
 
 
 def solve_posture(model: LimbModel, joint_angles_rad: Sequence[float] | np.ndarray,
