@@ -1157,8 +1157,11 @@ class FastSharing:
                 load_torque_per_newton_Nm=load_torque_per_newton_Nm, load_N=load_N)
         fmax = setup.fmax
         lo, hi = posture.lower / fmax, posture.upper / fmax
-        x, nu, iterations, outcome = _dual_newton_one(posture.moment_arms * fmax,
-                                                      posture.torque, lo, hi, self._law)
+        # An absurd load (~1e300 N) overflows the dual's value; Newton then does not converge
+        # and the reference decides, so the overflow is no error.
+        with np.errstate(over="ignore", invalid="ignore"):
+            x, nu, iterations, outcome = _dual_newton_one(posture.moment_arms * fmax,
+                                                          posture.torque, lo, hi, self._law)
         if outcome != _NEWTON:
             return self._reference(posture, outcome, iterations, started)
         forces = fmax * x
@@ -1269,8 +1272,9 @@ class FastSharing:
             lo_x, hi_x = lower[sl] / fmax, upper[sl] / fmax
             at = np.ascontiguousarray((arms[sl] * fmax).transpose(1, 0, 2))  # (J, n, K)
             tic = time.perf_counter()
-            x, nu, it, oc = _dual_newton(at, np.ascontiguousarray(tau[sl].T), lo_x, hi_x,
-                                         self._law)
+            with np.errstate(over="ignore", invalid="ignore"):  # absurd loads: as in solve
+                x, nu, it, oc = _dual_newton(at, np.ascontiguousarray(tau[sl].T), lo_x, hi_x,
+                                             self._law)
             newton_time += time.perf_counter() - tic
             forces[sl] = fmax * x
             dual[sl], lower_dual[sl], upper_dual[sl] = self._duals(arms[sl], forces[sl], nu.T,

@@ -246,7 +246,7 @@ class StaticsSolver:
             if isinstance(item, PointLoad):
                 tau = point_load_torque(m, d, C, model.site_id(item.site), item.force_N,
                                         self._jacp)
-                total += float(np.linalg.norm(item.force_N))
+                total += math.hypot(*item.force_N)  # no overflow at 1e300 N
             elif isinstance(item, BodyMoment):
                 tau = body_moment_torque(m, d, C, model.body_id(item.body), item.moment_Nm,
                                          self._jacr)

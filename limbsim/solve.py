@@ -514,7 +514,7 @@ class PostureSolver:
         sols, totals = [], np.zeros(len(q))
         for i in range(len(q)):
             items = [_row_load(item, i) for item in loads]
-            totals[i] = sum(float(np.linalg.norm(ld.force_N)) for ld in items
+            totals[i] = sum(math.hypot(*ld.force_N) for ld in items
                             if isinstance(ld, PointLoad))
             sols.append(self.solve(q[i], items))
         mujoco_s, setup_s, sharing_s = (a - b for a, b in zip(self._timings, before))

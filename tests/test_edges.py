@@ -272,3 +272,84 @@ def test_batched_fast_backend_agrees_at_the_largest_load() -> None:
     np.testing.assert_array_equal(batch.success, expected)
     np.testing.assert_allclose(batch.max_load_N[~expected], np.repeat(largest, len(OUTSIDE)),
                                rtol=1e-9)
+
+
+# -- item 9: the largest load scales the point load only, whatever was asked ----------------
+
+ELBOW_90_RAD = (0.0, np.pi / 2, 0.0)
+HAND_MOMENT_NM = (0.0, 8.0, 0.0)  # the issue's BodyMoment on the hand
+ABSURD_LOADS_N = (1e3, 1e6, 1e14, 1e20, 1e100, 1e300)
+
+
+def _independent_largest_load(model, q, balance, moment) -> float:
+    """The LP of max_load_scale on statics computed separately: gravity and the moment fixed,
+    the point load's torque per newton from a 1 N load."""
+    from limbsim.mechanics import BodyMoment, StaticsSolver, downward_load
+    from limbsim.sharing import max_load_scale
+
+    statics = StaticsSolver(model)
+    rows = [model.joint_names.index(j) for j in balance]
+    fixed = statics.compute(q, [BodyMoment("hand", moment)]).required_torque_Nm[rows]
+    unit = statics.compute(q, [downward_load(1.0)])
+    return max_load_scale(unit.moment_arms_m[rows], fixed, -unit.load_torque_Nm[rows],
+                          np.zeros(model.n_muscles), model.muscles.fmax_N)
+
+
+@pytest.mark.parametrize("backend", ["reference", "fast"])
+def test_issue_largest_load_with_a_body_moment_is_holdable(backend) -> None:
+    import limbsim
+    from limbsim.fast import BodyMomentArray, PointLoadArray
+    from limbsim.mechanics import BodyMoment
+
+    model = limbsim.load_model()
+    solver = limbsim.PostureSolver(model, objective="F02", backend=backend)
+    moment = BodyMoment("hand", HAND_MOMENT_NM)
+    sol = solver.solve(ELBOW_90_RAD, [limbsim.downward_load(1000.0), moment])
+    assert sol.status.name == "INFEASIBLE"
+    largest = sol.max_load_N
+    expected = _independent_largest_load(model, ELBOW_90_RAD, solver.balanced, HAND_MOMENT_NM)
+    assert largest == pytest.approx(expected, rel=1e-9)
+    at = solver.solve(ELBOW_90_RAD, [limbsim.downward_load(largest), moment])
+    assert at.success, at.message  # the answer can be held, with the moment as given
+    above = solver.solve(ELBOW_90_RAD, [limbsim.downward_load(largest * (1 + 1e-6)), moment])
+    assert above.status.name == "INFEASIBLE"
+    assert above.max_load_N == pytest.approx(largest, rel=1e-9)
+    # the batch path, with the moment given once or per posture
+    q = np.array([ELBOW_90_RAD] * 3)
+    loads = PointLoadArray.downward(np.array([1000.0, largest, largest * (1 + 1e-6)]), "hand_end")
+    for moments in (moment, BodyMomentArray("hand", np.tile(HAND_MOMENT_NM, (3, 1)))):
+        batch = solver.solve_many(q, [loads, moments])
+        np.testing.assert_array_equal(batch.success, [False, True, False])
+        np.testing.assert_allclose(batch.max_load_N[[0, 2]], largest, rtol=1e-9)
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # no overflow warnings either
+@pytest.mark.parametrize("backend", ["reference", "fast"])
+def test_largest_load_does_not_depend_on_the_asked_load(backend) -> None:
+    """1e3 N to 1e300 N asked: the same largest load, INFEASIBLE every time, and holdable."""
+    import limbsim
+    from limbsim.fast import PointLoadArray
+
+    model = limbsim.load_model()
+    solver = limbsim.PostureSolver(model, objective="F02", backend=backend)
+    reported = []
+    for asked in ABSURD_LOADS_N:
+        sol = solver.solve(ELBOW_90_RAD, [limbsim.downward_load(asked)])
+        assert sol.status.name == "INFEASIBLE", (asked, sol.message)
+        assert f"asked: {asked:.6g} N" in sol.message
+        reported.append(sol.max_load_N)
+    assert reported == pytest.approx([reported[0]] * len(reported), rel=1e-12)
+    assert solver.solve(ELBOW_90_RAD, [limbsim.downward_load(reported[0])]).success
+    q = np.array([ELBOW_90_RAD] * len(ABSURD_LOADS_N))
+    batch = solver.solve_many(q, [PointLoadArray.downward(np.array(ABSURD_LOADS_N), "hand_end")])
+    assert not np.any(batch.success)
+    np.testing.assert_allclose(batch.max_load_N, reported[0], rtol=1e-12)
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+def test_cli_absurd_load_is_infeasible_with_the_same_largest_load(capsys) -> None:
+    largest = _largest_load_json(capsys)
+    for asked in ("1e14", "1e300"):
+        code, out, _ = _run(capsys, "solve", "--load", asked, "--json")
+        assert code == EXIT_CANNOT_HOLD
+        assert json.loads(out)["max_load_N"] == pytest.approx(largest, rel=1e-12)

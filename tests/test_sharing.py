@@ -414,7 +414,8 @@ def test_infeasible_load_names_joint_and_largest_load(limb, objective):
 
     largest = result.max_load_scale
     assert largest is not None and 0 < largest < load
-    assert f"{largest:.6g} N" in result.message
+    printed = float(result.message.split("can be held is ")[1].split(" N")[0])
+    assert largest * (1 - 1e-5) <= printed <= largest  # six digits, rounded down: holdable
     held = problem.solve(posture.moment_arms, posture.torque + (1 - LOAD_MARGIN) * largest * per_newton,
                          **posture.state)
     assert held.success, held.message
