@@ -95,7 +95,10 @@ class PostureSolution:
         activations: (K,) ``N_a = (F - F_PE) / F_CE`` (Eq. 13), NaN when not solved.
         balanced_joints: the joints the muscles balance.
         max_load_N: when the load cannot be held, the largest load (N, same direction and
-            point) that can be; None otherwise.
+            point) that can be; None otherwise. Only the point loads are scaled (body moments
+            stay as given), and it is computed from the posture without the load, so it does not
+            depend on how much was asked. Every load up to it solves; every load above it is
+            INFEASIBLE.
         slack_muscles: strings whose path is shorter than their tendon slack length in this
             posture (rigid tendon: fibre length <= 0). They produce no active or passive force
             (``F_CE = F_PE = 0``) and their activation is NaN; under the paper's bounds, which
