@@ -177,7 +177,8 @@ def test_a_solve_holds_the_posture_or_reports_the_largest_load_it_can(case) -> N
         assert unloaded.status is Status.INFEASIBLE, (name, unloaded.status, unloaded.message)
         return
     assert 0.0 <= sol.max_load_N < newtons, (sol.max_load_N, newtons)
-    assert f"{sol.max_load_N:.6g} N" in sol.message, sol.message
+    printed = float(sol.message.split("can be held is ")[1].split(" N")[0])
+    assert sol.max_load_N * (1 - 1e-5) <= printed <= sol.max_load_N, sol.message  # rounded down
     _check_holds(name, solver, q, _load(site, HOLDABLE_FRACTION * sol.max_load_N, direction))
     above = UNHOLDABLE_FRACTION * sol.max_load_N
     if above > 0.0:  # the reported load is the largest one: a little more is not held
