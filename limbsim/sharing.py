@@ -105,11 +105,6 @@ micro-newton-metre."""
 
 FALLBACK_SOLVER_OPTIONS: Mapping[str, Sequence[Mapping[str, Any]]] = {
     "CLARABEL": (
-        # Clarabel's gap tolerances (1e-8, absolute or relative) are loose where the scaled
-        # objective is tiny (light loads in low-torque postures, Σσ³ ~1e-7 of its reference):
-        # there it stopped "optimal" up to 1.6 % above the optimum, with a polish that could not
-        # verify. Such points fail the OPTIMALITY_RTOL check; tighter gaps solved every case found.
-        {"tol_gap_abs": 1e-16, "tol_gap_rel": 1e-10},
         # Clarabel's power cones (Σσ³, activation exponents other than 1 and 2) stall now and
         # then short of full accuracy (OPTIMAL_INACCURATE, ~1 solve in 1000 on 23-muscle limbs);
         # a second attempt without equilibration solved every one of those cases. Its defaults
@@ -120,11 +115,16 @@ FALLBACK_SOLVER_OPTIONS: Mapping[str, Sequence[Mapping[str, Any]]] = {
         # balanced (~2 % of such loads); shorter steps (0.9 of the way to the cone's boundary
         # instead of 0.99) solved every case found.
         {"max_step_fraction": 0.9},
+        # Last: Clarabel's gap tolerances (1e-8, absolute or relative) are loose where the scaled
+        # objective is tiny (light loads in low-torque postures, Σσ³ ~1e-7 of its reference):
+        # there it stopped "optimal" up to 1.6 % above the optimum, with a polish that could not
+        # verify. Such points fail the OPTIMALITY_RTOL check; tighter gaps solved every case found.
+        {"tol_gap_abs": 1e-16, "tol_gap_rel": 1e-10},
     ),
 }
 """Option sets merged over ``solver_options`` and tried in turn when a solve does not end OPTIMAL
-(or ends OPTIMAL at a point that misses equilibrium, the bounds or ``OPTIMALITY_RTOL``). After the first retry, a
-repeated verdict of infeasibility is accepted (an LP then confirms it)."""
+(or ends OPTIMAL at a point that misses equilibrium, the bounds or ``OPTIMALITY_RTOL``). After
+the first retry, a repeated verdict of infeasibility is accepted (an LP then confirms it)."""
 
 OPTIMALITY_RTOL = 1e-6
 """What ``Status.OPTIMAL`` promises: the KKT conditions hold to this relative tolerance, so the
