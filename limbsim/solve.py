@@ -306,10 +306,10 @@ class PostureSolver:
         an absurd load); a holdable load keeps the solver's own status.
         """
         rows = self._rows
-        fixed = self.statics_solver.compute(joint_angles_rad, moments).required_torque_Nm[rows]
+        unloaded = self.statics_solver.compute(joint_angles_rad, moments)
+        fixed, arms = unloaded.required_torque_Nm[rows], unloaded.moment_arms_m[rows]
         direction = -self.statics_solver.compute(
             joint_angles_rad, _unit_point_loads(points, total_N)).load_torque_Nm[rows]
-        arms = self.statics_solver.compute(joint_angles_rad).moment_arms_m[rows]
         try:
             largest = max_load_scale(arms, fixed, direction, res.lower_bound_N, res.upper_bound_N,
                                      joint_names=self.balanced)
