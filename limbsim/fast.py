@@ -37,7 +37,10 @@ condition except equilibrium exactly (it is within bounds and minimises the Lagr
 construction), and equilibrium to ``EQUILIBRIUM_RTOL``. Postures that are certified
 infeasible get the reference's own infeasibility analysis (the deficit LP and the largest load);
 postures that do not converge within ``NEWTON_MAX_ITERATIONS`` are solved by the cvxpy
-reference; both are recorded per posture (``fallback``).
+reference; both are recorded per posture (``fallback``). The results equal the reference's
+within 1e-6 relative objective and 1e-6 N per muscle (:data:`FAST_EQUALS_REFERENCE`; tested on
+grids of postures and loads, including light loads in low-torque postures and loads at the
+largest holdable load).
 
 The other objectives stay with cvxpy: OpenSim's activation power ``Σ a^p`` (separable too, but
 for any real ``p >= 1``, including the linear programme ``p = 1``) and AnyBody's min-max (a
@@ -77,7 +80,9 @@ import numpy as np
 from limbsim.model import ANGLE_TOLERANCE_RAD, LimbModel
 from limbsim.mechanics import (BALANCED_BY_DEFAULT, BodyMoment, PointLoad, Statics, gravity_torque,
                                joint_rows)
-from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResult, Status
+from limbsim.sharing import (OPTIMALITY_RTOL, Bounds, ForceSharingProblem, Objective,
+                             SharingResult, Status, holds_more_load)
+from limbsim.sharing import _LOAD_HEADROOM  # the reference's own margin (see beyond_largest_load)
 from limbsim.statics_model import StaticsModel, probe_postures, statics_model, statics_stages
 
 import mujoco  # noqa: E402  (already imported by limbsim.model)
@@ -88,6 +93,9 @@ __all__ = [
     "BodyMomentArray",
     "DEFAULT_CHUNK",
     "EQUILIBRIUM_RTOL",
+    "FAST_EQUALS_REFERENCE",
+    "FAST_EQUALS_REFERENCE_FORCE_N",
+    "FAST_EQUALS_REFERENCE_RTOL",
     "FAST_OBJECTIVES",
     "FastSharing",
     "FastStatics",
@@ -106,6 +114,19 @@ SOLVER_NAME = "limbsim-dual-newton"
 FAST_OBJECTIVES = (Objective.SUM_SQUARED_FORCE, Objective.SUM_CUBED_STRESS,
                    Objective.SUM_SQUARED_NORMALIZED_FORCE)
 """Objectives :class:`FastSharing` solves (F01, F02, F03); the others need cvxpy."""
+
+FAST_EQUALS_REFERENCE_RTOL = OPTIMALITY_RTOL
+"""Relative objective difference allowed between the fast backend and the reference: the
+reference's own promise for OPTIMAL (``limbsim.sharing.OPTIMALITY_RTOL``, 1e-6); the fast
+method itself is exact to round-off (its KKT conditions hold by construction)."""
+
+FAST_EQUALS_REFERENCE_FORCE_N = 1e-6
+"""Force difference allowed per muscle between the fast backend and the reference [N]: both
+are polished to round-off (observed <= 5e-8 N)."""
+
+FAST_EQUALS_REFERENCE = "within 1e-6 relative objective and 1e-6 N per muscle"
+"""The one statement of how equal the fast backend is to the reference, used word for word in
+the README, ``limbsim batch --help`` and the docstrings (tests check that it is)."""
 
 DEFAULT_CHUNK = 2048
 """Postures per MuJoCo batch call and per Newton sweep: large enough that Python's overhead
@@ -167,7 +188,9 @@ class Outcome:
 
     * ``NEWTON``: the dual Newton method converged (``solver`` is :data:`SOLVER_NAME`).
     * ``CERTIFIED_INFEASIBLE``: a Farkas direction showed that the load cannot be held, and the
-      reference's deficit LP confirmed it (deficit and largest load as the reference reports).
+      reference's deficit LP confirmed it (deficit and largest load as the reference reports);
+      or Newton converged on a load beyond the reference's largest holdable load, which the
+      reference reports INFEASIBLE too (``Formulation.beyond_largest_load``).
     * ``REFERENCE``: the posture was solved by the cvxpy reference (Newton did not converge, or
       a certificate was not confirmed by the LP).
     """
@@ -178,6 +201,15 @@ class Outcome:
 
 
 # --------------------------------------------------------------------------- loads per posture
+
+
+def _magnitudes(force: np.ndarray) -> np.ndarray:
+    """Lengths of (3,) or (N, 3) force vectors without overflow (1e300 N has length 1e300, not
+    inf as sqrt(sum of squares) would give): scaled by the largest component first."""
+    largest = np.max(np.abs(force), axis=-1)
+    scale = np.where(largest > 0, largest, 1.0)
+    return largest * np.sqrt(np.sum((force / scale[..., None] if force.ndim == 2 else force / scale)
+                                    ** 2, axis=-1))
 
 
 def _rows_of_vectors(value: Any, name: str, what: str) -> np.ndarray:
@@ -516,7 +548,7 @@ class FastStatics:
         load = load_q @ self._coupling
         total = np.zeros(n)
         for _, force in point_items:
-            total += np.linalg.norm(force, axis=1) if force.ndim == 2 else np.linalg.norm(force)
+            total += _magnitudes(force)
         per_newton = np.zeros((n, 3))
         held = total > 0
         per_newton[held] = load[held] / total[held, None]
@@ -1063,7 +1095,8 @@ class FastSharing:
     It reads the problem's muscle set, joint set, weights, scale and bounds -- the numbers its
     cvxpy objective and constraints are built from -- and solves the same problem by the dual
     Newton method of the module docstring. The cvxpy problem stays the reference: postures that
-    Newton does not solve go to it, and infeasible ones to its deficit LP.
+    Newton does not solve go to it, and infeasible ones to its deficit LP. Its results equal the
+    reference's within 1e-6 relative objective and 1e-6 N per muscle.
 
     Args:
         problem: the cvxpy formulation, with an objective in :data:`FAST_OBJECTIVES`.
@@ -1124,11 +1157,17 @@ class FastSharing:
                 load_torque_per_newton_Nm=load_torque_per_newton_Nm, load_N=load_N)
         fmax = setup.fmax
         lo, hi = posture.lower / fmax, posture.upper / fmax
-        x, nu, iterations, outcome = _dual_newton_one(posture.moment_arms * fmax,
-                                                      posture.torque, lo, hi, self._law)
+        # An absurd load (~1e300 N) overflows the dual's value; Newton then does not converge
+        # and the reference decides, so the overflow is no error.
+        with np.errstate(over="ignore", invalid="ignore"):
+            x, nu, iterations, outcome = _dual_newton_one(posture.moment_arms * fmax,
+                                                          posture.torque, lo, hi, self._law)
         if outcome != _NEWTON:
             return self._reference(posture, outcome, iterations, started)
         forces = fmax * x
+        if setup.beyond_largest_load(posture, forces):  # as the reference decides it
+            return setup.failure_result(posture, Status.INFEASIBLE, "", solver=SOLVER_NAME,
+                                        iterations=iterations, started=started)
         dual, lower_dual, upper_dual = self._duals(posture.moment_arms[None], forces[None],
                                                    nu[None], x[None], lo[None], hi[None])
         residual = posture.moment_arms @ forces - posture.torque
@@ -1233,8 +1272,9 @@ class FastSharing:
             lo_x, hi_x = lower[sl] / fmax, upper[sl] / fmax
             at = np.ascontiguousarray((arms[sl] * fmax).transpose(1, 0, 2))  # (J, n, K)
             tic = time.perf_counter()
-            x, nu, it, oc = _dual_newton(at, np.ascontiguousarray(tau[sl].T), lo_x, hi_x,
-                                         self._law)
+            with np.errstate(over="ignore", invalid="ignore"):  # absurd loads: as in solve
+                x, nu, it, oc = _dual_newton(at, np.ascontiguousarray(tau[sl].T), lo_x, hi_x,
+                                             self._law)
             newton_time += time.perf_counter() - tic
             forces[sl] = fmax * x
             dual[sl], lower_dual[sl], upper_dual[sl] = self._duals(arms[sl], forces[sl], nu.T,
@@ -1249,6 +1289,26 @@ class FastSharing:
         solvers: dict[int, str] = {}
         final = np.full(n, Outcome.NEWTON, dtype=np.int8)
         tic = time.perf_counter()
+        # A converged load just beyond the reference's largest holdable load is INFEASIBLE, as
+        # the reference decides it: rows that cannot prove headroom by linear algebra get the
+        # reference's load LP (Formulation.beyond_largest_load).
+        loaded = np.zeros(n, dtype=bool)
+        if load is not None:
+            loaded = ((outcome == _NEWTON) & np.isfinite(load) & (np.nan_to_num(load) > 0)
+                      & np.all(np.isfinite(direction), axis=1))
+        if np.any(loaded):
+            rows = np.flatnonzero(loaded)
+            sure = holds_more_load(arms[rows], tau[rows], direction[rows], forces[rows],
+                                   lower[rows], upper[rows], load[rows] * _LOAD_HEADROOM)
+            loaded[rows[sure]] = False
+        for i in np.flatnonzero(loaded):
+            i = int(i)
+            posture = setup.posture(
+                arms[i], tau[i], None if active_force_N is None else np.asarray(active_force_N)[i],
+                None if passive_force_N is None else np.asarray(passive_force_N)[i],
+                direction[i], load[i])
+            if setup.beyond_largest_load(posture, forces[i]):
+                outcome[i] = _CERTIFIED  # handled below as a certified infeasible posture
         for i in np.flatnonzero(outcome != _NEWTON):
             i = int(i)
             has_load = load is not None and np.isfinite(load[i]) and np.all(np.isfinite(direction[i]))

@@ -94,6 +94,7 @@ __all__ = [
     "POLISH_MAX_STEPS",
     "POLISH_MAX_ROUNDS",
     "REFERENCE_ACTIVITY",
+    "OPTIMALITY_RTOL",
 ]
 
 INFEASIBILITY_TOL_NM = 1e-6
@@ -114,11 +115,26 @@ FALLBACK_SOLVER_OPTIONS: Mapping[str, Sequence[Mapping[str, Any]]] = {
         # balanced (~2 % of such loads); shorter steps (0.9 of the way to the cone's boundary
         # instead of 0.99) solved every case found.
         {"max_step_fraction": 0.9},
+        # Last: Clarabel's gap tolerances (1e-8, absolute or relative) are loose where the scaled
+        # objective is tiny (light loads in low-torque postures, Σσ³ ~1e-7 of its reference):
+        # there it stopped "optimal" up to 1.6 % above the optimum, with a polish that could not
+        # verify. Such points fail the OPTIMALITY_RTOL check; tighter gaps solved every case found.
+        {"tol_gap_abs": 1e-16, "tol_gap_rel": 1e-10},
     ),
 }
 """Option sets merged over ``solver_options`` and tried in turn when a solve does not end OPTIMAL
-(or ends OPTIMAL at a point that misses equilibrium or the bounds). After the first retry, a
-repeated verdict of infeasibility is accepted (an LP then confirms it)."""
+(or ends OPTIMAL at a point that misses equilibrium, the bounds or ``OPTIMALITY_RTOL``). After
+the first retry, a repeated verdict of infeasibility is accepted (an LP then confirms it)."""
+
+OPTIMALITY_RTOL = 1e-6
+"""What ``Status.OPTIMAL`` promises: the KKT conditions hold to this relative tolerance, so the
+reported objective is within ``OPTIMALITY_RTOL`` (relative) of the optimum. For the smooth
+objectives it is checked as the Lagrangian duality gap of the forces and their equilibrium
+multipliers ``y`` (``dual_Nm``), ``f(F) - min_{lower <= G <= upper} [f(G) - y^T (A G - tau)]``,
+which bounds ``f(F) - f*`` and is zero exactly when the KKT conditions hold; for the min-max LP
+as the stationarity and complementarity of :meth:`ForceSharingProblem.kkt_residual`. A solver's
+"optimal" that misses it is re-solved with tighter solver tolerances, else reported INACCURATE.
+The fast backend (:mod:`limbsim.fast`) is held to the same number against this reference."""
 
 REFERENCE_ACTIVITY = 0.1
 """F / Fmax at which the scaled F01 and F02 objectives equal 1 (see the module docstring)."""
@@ -239,16 +255,20 @@ def _parse_member(cls: type[enum.Enum], name_or_member: Any, what: str,
             return member
     if key in aliases:
         return aliases[key]
-    accepted = ([m.value for m in cls] + [m.name for m in cls]
-                + sorted(a.upper() for a in aliases))
-    raise ValueError(f"Unknown {what} {name_or_member!r}; accepted (case-insensitive): "
+    # Each accepted name once: a member's name is its value in upper case (listed only where
+    # it is not), and case does not matter.
+    accepted = [m.value for m in cls] + [m.name for m in cls if m.name.lower() != m.value]
+    accepted += sorted(a.upper() for a in aliases)
+    raise ValueError(f"Unknown {what} {name_or_member!r}; accepted (in any case): "
                      f"{', '.join(accepted)}.")
 
 
 class Status(enum.Enum):
     """Outcome of a force-sharing solve. Only ``OPTIMAL`` counts as success.
 
-    * ``OPTIMAL``: solved to the solver's tolerances.
+    * ``OPTIMAL``: solved, with the KKT conditions holding to ``OPTIMALITY_RTOL`` (the
+      objective is within 1e-6, relative, of the optimum), forces within their bounds and
+      equilibrium within ``INFEASIBILITY_TOL_NM``.
     * ``INFEASIBLE``: the muscles cannot hold the load within their bounds (see ``deficit_Nm``).
     * ``INACCURATE``: the solver stopped near a solution without reaching its tolerances
       (cvxpy's ``*_INACCURATE``); treated as a failure.
@@ -645,6 +665,40 @@ class Formulation:
             curvature = np.full_like(activation, 2.0)
         return curvature / posture.active**2
 
+    def duality_gap(self, forces: np.ndarray, dual: np.ndarray, posture: _Posture) -> float:
+        """Relative Lagrangian duality gap of a smooth objective at (forces, dual) (see
+        ``OPTIMALITY_RTOL``): ``(f(F) - g(y)) / f(F)``, with the dual function
+        ``g(y) = min_{lower <= G <= upper} f(G) - y^T (A G - tau)`` in closed form per muscle
+        (the objectives are separable). Round-off of the sums is allowed for; NaN for min-max."""
+        lower, upper = posture.lower, posture.upper
+        push = posture.moment_arms.T @ dual  # (K,) s = A^T y, objective units per N
+        objective = self.objective
+        if objective is Objective.SUM_SQUARED_FORCE:
+            best = np.clip(push / 2.0, lower, upper)
+        elif objective is Objective.SUM_CUBED_STRESS:
+            best = np.clip(np.sign(push) * np.sqrt(np.abs(push) * self.pcsa**3 / 3.0), lower, upper)
+        elif objective is Objective.SUM_SQUARED_NORMALIZED_FORCE:
+            best = np.clip(push * self.fmax**2 / 2.0, lower, upper)
+        elif objective is Objective.SUM_ACTIVATION_POWER:
+            active, passive, p = posture.active, posture.passive, self.exponent
+            slope = push * active  # per unit of activation
+            a_lo, a_hi = (lower - passive) / active, (upper - passive) / active
+            if p == 1.0:
+                free = np.where(slope > 1.0, a_hi, a_lo)
+            else:
+                free = np.power(np.maximum(slope, 0.0) / p, 1.0 / (p - 1.0))
+            best = passive + active * np.clip(free, a_lo, a_hi)
+        else:
+            return math.nan
+        value = self.value(forces, posture)
+        best_value = self.value(best, posture)
+        lagrangian = best_value - float(push @ best) + float(dual @ posture.torque)
+        magnitude = abs(value) + abs(best_value) + float(np.abs(push * best).sum()) + abs(float(dual @ posture.torque))
+        gap = value - lagrangian - 64 * np.finfo(float).eps * magnitude
+        if gap <= 0.0:
+            return 0.0
+        return gap / value if value > 0.0 else math.inf
+
     @property
     def polishable(self) -> bool:
         """True where Newton's method suits the objective: not the LPs (min-max, ``p = 1``), nor
@@ -676,10 +730,46 @@ class Formulation:
         defaults.update(fields)
         return SharingResult(**defaults)
 
+    def largest_load(self, posture: _Posture) -> float | None:
+        """The largest holdable load [N] along the posture's load direction
+        (:func:`max_load_scale`), None when there is no load direction or even zero load cannot
+        be held."""
+        if posture.load_direction is None:
+            return None
+        fixed = posture.torque - posture.load * posture.load_direction
+        try:
+            return max_load_scale(posture.moment_arms, fixed, posture.load_direction, posture.lower,
+                                  posture.upper, joint_names=self.joint_names)
+        except ValueError:
+            return None
+
+    def beyond_largest_load(self, posture: _Posture, forces: np.ndarray) -> bool:
+        """True when the posture's load, which ``forces`` hold, exceeds :meth:`largest_load`.
+
+        A solver may call a load just beyond the largest holdable one optimal, since it accepts
+        a small equilibrium residual; such a load is reported INFEASIBLE, so that every load up
+        to the reported largest load solves and every load above it does not. The LP runs only
+        when the forces cannot be corrected, within their bounds, to hold ``1 + 1e-6`` times
+        the load exactly (a load well inside the limit passes that test by linear algebra).
+        """
+        if posture.load_direction is None or not posture.load > 0.0:
+            return False
+        if holds_more_load(posture.moment_arms, posture.torque, posture.load_direction, forces,
+                           posture.lower, posture.upper, np.array(posture.load * _LOAD_HEADROOM)):
+            return False
+        largest = self.largest_load(posture)
+        return largest is not None and posture.load > largest * (1.0 + _LOAD_ROUNDOFF)
+
     def failure_result(
         self, posture: _Posture, status: Status, message: str, *, solver: str, iterations: int, started: float
     ) -> SharingResult:
-        """A failed solve: decide with an LP whether the load is unholdable, and explain."""
+        """A failed solve: decide with LPs whether the load is unholdable, and explain.
+
+        INFEASIBLE when the deficit LP finds a joint short of torque by more than
+        ``INFEASIBILITY_TOL_NM``, or when a load direction is given and the load exceeds the
+        largest holdable load (:meth:`largest_load`); otherwise the solver's own status (a
+        numerical failure on a holdable load).
+        """
         empty = np.flatnonzero(posture.lower > posture.upper)
         if empty.size:
             listed = ", ".join(
@@ -696,7 +786,9 @@ class Formulation:
                 solve_time_s=time.perf_counter() - started,
             )
         deficit = _min_l1_deficit(posture.moment_arms, posture.torque, posture.lower, posture.upper, self.fmax)
-        if deficit is None:
+        scale = self.largest_load(posture)
+        beyond = scale is not None and posture.load > scale * (1.0 + _LOAD_ROUNDOFF)
+        if deficit is None and not beyond:
             return self.nan_result(
                 posture,
                 status=status,
@@ -705,7 +797,9 @@ class Formulation:
                 iterations=iterations,
                 solve_time_s=time.perf_counter() - started,
             )
-        if np.max(np.abs(deficit)) <= INFEASIBILITY_TOL_NM:
+        if deficit is None:
+            deficit = np.full(len(self.joint_names), math.nan)
+        if not beyond and np.max(np.abs(deficit)) <= INFEASIBILITY_TOL_NM:
             # The solver's verdict of infeasibility is overruled by the LP: a numerical failure,
             # typically a load at the very limit of what the muscles can hold.
             return self.nan_result(
@@ -718,26 +812,25 @@ class Formulation:
                 solve_time_s=time.perf_counter() - started,
                 deficit_Nm=deficit,
             )
-        message = "The load cannot be held: " + "; ".join(
+        short = [
             f"joint {self.joint_names[j]!r} lacks {abs(d):.4g} N·m of "
             f"{'flexion' if d > 0 else 'extension'} torque"
             for j, d in enumerate(deficit)
-            if d != 0.0
-        ) + "."
-        scale = None
+            if np.isfinite(d) and d != 0.0
+        ]
+        if short:
+            message = "The load cannot be held: " + "; ".join(short) + "."
+        elif np.all(np.isfinite(deficit)):
+            message = (f"The load cannot be held: it is beyond the largest holdable load (each "
+                       f"joint lacks less than {INFEASIBILITY_TOL_NM:g} N·m).")
+        else:
+            message = ("The load cannot be held: it is beyond the largest holdable load (the "
+                       "deficit LP failed on this torque, so what each joint lacks is unknown).")
         if posture.load_direction is not None:
-            fixed = posture.torque - posture.load * posture.load_direction
-            try:
-                scale = max_load_scale(
-                    posture.moment_arms,
-                    fixed,
-                    posture.load_direction,
-                    posture.lower,
-                    posture.upper,
-                    joint_names=self.joint_names,
-                )
-                message += f" The largest load that can be held is {scale:.6g} N (asked: {posture.load:.6g} N)."
-            except ValueError:
+            if scale is not None:
+                message += (f" The largest load that can be held is {_rounded_down(scale, 6)} N "
+                            f"(asked: {posture.load:.6g} N).")
+            else:
                 message += " Even without the load the posture cannot be held."
         return self.nan_result(
             posture,
@@ -749,6 +842,57 @@ class Formulation:
             deficit_Nm=deficit,
             max_load_scale=scale,
         )
+
+
+def _rounded_down(value: float, digits: int) -> str:
+    """``value`` to ``digits`` significant digits, rounded toward zero: a largest load as
+    printed is then one that can be held."""
+    if not (math.isfinite(value) and value > 0.0):
+        return f"{value:.{digits}g}"
+    step = 10.0 ** (math.floor(math.log10(value)) - digits + 1)
+    return f"{math.floor(value / step) * step:.{digits}g}"
+
+
+_LOAD_ROUNDOFF = 1e-12
+# Relative: the largest load recomputed from another load along the same direction differs by
+# round-off (~1e-14 seen, from fixed = tau - load * direction); a load counts as beyond it only
+# above this, so that the reported largest load itself is never called unholdable.
+
+_LOAD_HEADROOM = 1e-6
+# Relative extra load that forces must be able to take on, within their bounds, for
+# Formulation.beyond_largest_load to skip the load LP (the reported largest load is 1e-9 below
+# the LP's optimum, so a load that passes is far inside it).
+
+
+def holds_more_load(moment_arms_m: np.ndarray, torque_Nm: np.ndarray, direction_Nm: np.ndarray,
+                    forces_N: np.ndarray, lower_N: np.ndarray, upper_N: np.ndarray,
+                    extra_N: np.ndarray) -> np.ndarray:
+    """Whether forces that hold a torque can be corrected, within their bounds, to hold
+    ``extra_N`` more load along ``direction_Nm`` exactly (a proof, by linear algebra, that the
+    load is below the largest holdable one by at least ``extra_N``).
+
+    The correction is the weighted least-norm ``dF`` with ``A dF = tau + extra u - A F`` and
+    weights ``min(F - lower, upper - F)`` (a muscle at a bound does not move); it is accepted
+    when ``F + dF`` is within the bounds and balances the torque to 1e-12 of the muscles'
+    capacity. Arrays may carry leading batch axes: (..., J, K), (..., J), (..., J), (..., K),
+    (..., K), (..., K), (...,); returns (...,) bools.
+    """
+    room = np.maximum(np.minimum(forces_N - lower_N, upper_N - forces_N), 0.0)
+    weight = room**2
+    target = torque_Nm + extra_N[..., None] * direction_Nm
+    need = target - np.einsum("...jk,...k->...j", moment_arms_m, forces_N)
+    normal = np.einsum("...jk,...k,...ik->...ji", moment_arms_m, weight, moment_arms_m)
+    j = normal.shape[-1]
+    ridge = 1e-15 * np.trace(normal, axis1=-2, axis2=-1) + 1e-300  # never singular; checked below
+    normal = normal + ridge[..., None, None] * np.eye(j)
+    multiplier = np.linalg.solve(normal, need[..., None])[..., 0]
+    moved = forces_N + weight * np.einsum("...jk,...j->...k", moment_arms_m, multiplier)
+    capacity = np.max(np.einsum("...jk,...k->...j", np.abs(moment_arms_m),
+                                np.maximum(np.abs(lower_N), np.abs(upper_N))), axis=-1)
+    miss = np.max(np.abs(np.einsum("...jk,...k->...j", moment_arms_m, moved) - target), axis=-1)
+    with np.errstate(invalid="ignore"):
+        return ((miss <= 1e-12 * np.maximum(capacity, 1.0)) & np.all(moved >= lower_N, axis=-1)
+                & np.all(moved <= upper_N, axis=-1))
 
 
 # --------------------------------------------------------------------------- linear programmes
@@ -1003,6 +1147,25 @@ def _unverified_optimum(
     return " and ".join(flaws) or None
 
 
+def _short_of_optimal(
+    setup: Formulation, posture: _Posture, forces: np.ndarray, dual: np.ndarray,
+    lower_dual: np.ndarray, upper_dual: np.ndarray,
+) -> str | None:
+    """Why a point that solves the equilibrium within bounds is not optimal to
+    ``OPTIMALITY_RTOL`` (its KKT conditions miss it), else None."""
+    if setup.objective is Objective.MIN_MAX_NORMALIZED_FORCE:
+        kkt = _kkt_residual(setup, posture, forces, dual, lower_dual, upper_dual)
+        worst = max(kkt.stationarity, kkt.dual_infeasibility, kkt.complementarity)
+        if worst > OPTIMALITY_RTOL:
+            return f"its KKT residual is {worst:.3g} (tolerance {OPTIMALITY_RTOL:g})"
+        return None
+    gap = setup.duality_gap(forces, dual, posture)
+    if not gap <= OPTIMALITY_RTOL:
+        return (f"its duality gap is {gap:.3g} of the objective (tolerance {OPTIMALITY_RTOL:g}): "
+                "it is not the optimum")
+    return None
+
+
 _CVXPY_STATUS = {
     cp.OPTIMAL_INACCURATE: Status.INACCURATE,
     cp.INFEASIBLE_INACCURATE: Status.INACCURATE,
@@ -1013,6 +1176,54 @@ _CVXPY_STATUS = {
     cp.SOLVER_ERROR: Status.SOLVER_ERROR,
     _UNVERIFIED: Status.INACCURATE,
 }
+
+
+_highs_banner_silenced = False
+
+
+def _silence_highs_banner() -> None:
+    """Lets HiGHS print its start-up banner into /dev/null, once per process.
+
+    highspy prints "Running HiGHS ..." to the C-level stdout when the process builds its first
+    ``Highs`` object, before any option can turn output off, and cvxpy builds one on every
+    solve; the banner would then land in the middle of a caller's output (``limbsim solve
+    --json`` would not be JSON). This builds that first object with file descriptor 1 pointed
+    at /dev/null (C's buffers flushed before it is restored); later objects print nothing, and
+    cvxpy's own ``verbose=False`` keeps the solves quiet.
+    """
+    global _highs_banner_silenced
+    if _highs_banner_silenced:
+        return
+    _highs_banner_silenced = True
+    try:
+        import highspy
+    except ImportError:  # cvxpy then cannot offer HIGHS either
+        return
+    import ctypes
+    import os
+    import sys
+
+    try:
+        libc_fflush = ctypes.CDLL(None).fflush
+    except (OSError, AttributeError):  # no C library to flush (e.g. Windows): flush nothing
+        libc_fflush = None
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:  # no stdout at all: the banner goes nowhere anyway
+        highspy.Highs()
+        return
+    try:
+        with open(os.devnull, "w", encoding="utf-8") as null:
+            os.dup2(null.fileno(), 1)
+            try:
+                highspy.Highs()
+            finally:
+                if libc_fflush is not None:
+                    libc_fflush(None)
+                os.dup2(saved, 1)
+    finally:
+        os.close(saved)
 
 
 class ForceSharingProblem:
@@ -1079,6 +1290,8 @@ class ForceSharingProblem:
                 f"{', '.join(cp.installed_solvers())}."
             )
         self._solver = solver_name
+        if solver_name == "HIGHS":
+            _silence_highs_banner()
         self._polish = bool(polish)
         self._solver_options = dict(solver_options or {})
         self._fallback_options = tuple({**self._solver_options, **fallback}
@@ -1271,6 +1484,15 @@ class ForceSharingProblem:
                 forces, dual, lower_dual, upper_dual, polish_note = self._read_optimum(posture)
                 flaw = _unverified_optimum(setup, posture, forces)
                 if flaw is None:
+                    # Within the bounds exactly (an interior point may sit ~1e-8 Fmax outside:
+                    # never a negative force), then equilibrium and optimality checked again.
+                    forces = np.clip(forces, posture.lower, posture.upper)
+                    flaw = (_unverified_optimum(setup, posture, forces)
+                            or _short_of_optimal(setup, posture, forces, dual, lower_dual, upper_dual))
+                if flaw is None:
+                    if setup.beyond_largest_load(posture, forces):
+                        return setup.failure_result(posture, Status.INFEASIBLE, "", solver=self._solver,
+                                                    iterations=0, started=started)
                     break
                 # Seen with Clarabel on Σσ³ at loads just beyond what can be held: "optimal"
                 # with forces far outside their bounds. Such a point is not a solution.
@@ -1395,35 +1617,41 @@ class ForceSharingProblem:
         posture = setup.posture(
             moment_arms_m, result.required_torque_Nm, active_force_N, passive_force_N, None, None
         )
-        forces = result.forces_N
-        lower, upper = result.lower_bound_N, result.upper_bound_N
-        lam_lo, lam_up = result.lower_bound_dual, result.upper_bound_dual
-        pushed = posture.moment_arms.T @ result.dual_Nm + lam_lo - lam_up
-        primal = float(np.max(np.abs(posture.moment_arms @ forces - posture.torque)))
-        violation = float(max(np.max(lower - forces), np.max(forces - upper), 0.0))
-        if setup.objective is Objective.MIN_MAX_NORMALIZED_FORCE:
-            ratio = forces / setup.fmax
-            nu = pushed * setup.fmax
-            stationarity = float(max(abs(np.sum(nu) - 1.0), np.max(-nu), 0.0))
-            per_newton = 1.0 / setup.fmax  # gradient scale of max(F / Fmax) per muscle
-            epigraph = float(np.max(np.maximum(nu, 0.0) * (np.max(ratio) - ratio)))
-        else:
-            gradient = setup.gradient(forces, posture)
-            scale = max(float(np.max(np.abs(gradient))), float(np.max(np.abs(posture.moment_arms.T @ result.dual_Nm))))
-            scale = scale if scale > 0.0 else 1.0
-            stationarity = float(np.max(np.abs(gradient - pushed))) / scale
-            per_newton = np.full_like(forces, scale)
-            epigraph = 0.0
-        dual_infeasibility = float(max(np.max(-lam_lo / per_newton), np.max(-lam_up / per_newton), 0.0))
-        slack_scale = per_newton * setup.fmax
-        complementarity = float(
-            max(
-                np.max(np.abs(lam_lo * (forces - lower)) / slack_scale),
-                np.max(np.abs(lam_up * (upper - forces)) / slack_scale),
-                epigraph,
-            )
+        posture = dataclasses.replace(posture, lower=result.lower_bound_N, upper=result.upper_bound_N)
+        return _kkt_residual(setup, posture, result.forces_N, result.dual_Nm, result.lower_bound_dual,
+                             result.upper_bound_dual)
+
+
+def _kkt_residual(setup: Formulation, posture: _Posture, forces: np.ndarray, dual: np.ndarray,
+                  lam_lo: np.ndarray, lam_up: np.ndarray) -> KKTResidual:
+    """The KKT residuals of :meth:`ForceSharingProblem.kkt_residual` for given multipliers."""
+    lower, upper = posture.lower, posture.upper
+    pushed = posture.moment_arms.T @ dual + lam_lo - lam_up
+    primal = float(np.max(np.abs(posture.moment_arms @ forces - posture.torque)))
+    violation = float(max(np.max(lower - forces), np.max(forces - upper), 0.0))
+    if setup.objective is Objective.MIN_MAX_NORMALIZED_FORCE:
+        ratio = forces / setup.fmax
+        nu = pushed * setup.fmax
+        stationarity = float(max(abs(np.sum(nu) - 1.0), np.max(-nu), 0.0))
+        per_newton = 1.0 / setup.fmax  # gradient scale of max(F / Fmax) per muscle
+        epigraph = float(np.max(np.maximum(nu, 0.0) * (np.max(ratio) - ratio)))
+    else:
+        gradient = setup.gradient(forces, posture)
+        scale = max(float(np.max(np.abs(gradient))), float(np.max(np.abs(posture.moment_arms.T @ dual))))
+        scale = scale if scale > 0.0 else 1.0
+        stationarity = float(np.max(np.abs(gradient - pushed))) / scale
+        per_newton = np.full_like(forces, scale)
+        epigraph = 0.0
+    dual_infeasibility = float(max(np.max(-lam_lo / per_newton), np.max(-lam_up / per_newton), 0.0))
+    slack_scale = per_newton * setup.fmax
+    complementarity = float(
+        max(
+            np.max(np.abs(lam_lo * (forces - lower)) / slack_scale),
+            np.max(np.abs(lam_up * (upper - forces)) / slack_scale),
+            epigraph,
         )
-        return KKTResidual(primal, violation, stationarity, dual_infeasibility, complementarity)
+    )
+    return KKTResidual(primal, violation, stationarity, dual_infeasibility, complementarity)
 
 
 # --------------------------------------------------------------------------- SLSQP reference
