@@ -240,9 +240,13 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
     checks = validate_all()
     if args.json:
-        out = {v: [{"muscle": c.muscle, "joint": c.joint, "rmse_m": c.rmse_m,
-                    "max_abs_error_m": c.max_abs_error_m, "max_jump_m": c.max_jump_m,
-                    "n_points": c.n_points} for c in cs] for v, cs in checks.items()}
+        # A muscle that does not cross a joint has no moment arm to compare there: its
+        # round-off "RMSE" (~1e-17 m) is reported as null beside crosses_joint = false.
+        out = {v: [{"muscle": c.muscle, "joint": c.joint, "crosses_joint": c.crosses_joint,
+                    "rmse_m": c.rmse_m if c.crosses_joint else None,
+                    "max_abs_error_m": c.max_abs_error_m if c.crosses_joint else None,
+                    "max_jump_m": c.max_jump_m, "n_points": c.n_points}
+                   for c in cs] for v, cs in checks.items()}
         _print_json(out)
         return EXIT_OK
     print("Moment arms against the MoBL-ARMS reference curves (supinated forearm); RMSE over the "

@@ -182,6 +182,17 @@ def test_validate_json_parses(capsys) -> None:
     assert any(v is not None for v in rmse)
 
 
+def test_validate_json_has_no_rmse_where_a_muscle_does_not_cross(capsys) -> None:
+    """BIClong crosses no wrist: its wrist row says so and carries no round-off 'RMSE'."""
+    code, out, _ = _run(capsys, "validate", "--json")
+    assert code == EXIT_OK
+    rows = {(c["muscle"], c["joint"]): c for c in _strict_json(out)["anatomical"]}
+    assert rows[("BIClong", "wrist")]["crosses_joint"] is False
+    assert rows[("BIClong", "wrist")]["rmse_m"] is None
+    assert rows[("BIClong", "elbow")]["crosses_joint"] is True
+    assert rows[("BIClong", "elbow")]["rmse_m"] > 0
+
+
 # -- batch ---------------------------------------------------------------------------------
 
 
