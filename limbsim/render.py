@@ -112,6 +112,10 @@ __all__ = [
     "SagittalCamera",
     "Style",
     "camera_projection",
+    "check_image_path",
+    "check_image_size",
+    "draw_colour_bar",
+    "draw_label",
     "main",
     "muscle_colours",
     "render_flexion_video",
@@ -425,6 +429,36 @@ def _gl_max_size_px(backend: str) -> int | None:
         context.free()
     _GL_MAX_SIZE_PX[backend] = limit
     return limit
+
+
+def _check_size_type(width: object, height: object) -> None:
+    for name, v in (("width", width), ("height", height)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 16:
+            raise ValueError(f"Image {name} {v!r} must be an integer of at least 16 pixels.")
+
+
+def check_image_size(width: int, height: int, backend: str) -> tuple[int, int]:
+    """``(width, height)`` as ints once an image of that size can be rendered with ``backend``.
+
+    Args:
+        width, height: image size, pixels (integers of at least 16).
+        backend: the OpenGL backend in use (from :func:`select_backend`).
+
+    Raises:
+        ValueError: a size that is not an integer of at least 16 pixels, or larger than this
+            OpenGL's largest framebuffer (the message gives the limit).
+    """
+    _check_size_type(width, height)
+    w, h = int(width), int(height)
+    limit = _gl_max_size_px(backend)
+    if limit is not None and max(w, h) > limit:
+        raise ValueError(f"An image of {w} x {h} pixels is larger than "
+                         f"the {backend} OpenGL here can render: at most {limit} "
+                         f"pixels a side (GL_MAX_RENDERBUFFER_SIZE / GL_MAX_VIEWPORT_DIMS). "
+                         f"Give --width and --height of at most {limit} (width= and height= "
+                         f"in Python); limbsim sets MuJoCo's <visual><global offwidth "
+                         f"offheight> to the image size itself.")
+    return w, h
 
 
 def _no_backend_error(tried: dict[str, str]) -> RenderError:
@@ -778,6 +812,21 @@ def _draw_text(image: np.ndarray, text: str, row: int, col: int, *, scale: int,
         region[mask[:r1 - r0, :c1 - c0]] = rgb
 
 
+def draw_colour_bar(image: np.ndarray, colours: MuscleColours) -> None:
+    """Draw the colour bar of ``colours`` into an (H, W, 3) uint8 image in place, at its left
+    edge, sized for the image (keep ``COLOUR_BAR_STRIP_PX`` at 800 px free there); nothing when
+    ``colours`` has no ``color_by``."""
+    _draw_colour_bar(image, colours, min(image.shape[:2]) / REFERENCE_SIZE_PX)
+
+
+def draw_label(image: np.ndarray, text: str) -> None:
+    """Write ``text`` (upper-cased; letters, digits and ``.-+:/%()=,``) at the top right of an
+    (H, W, 3) uint8 image in place, sized for the image (keep ``LABEL_STRIP_PX`` free there)."""
+    scale = min(image.shape[:2]) / REFERENCE_SIZE_PX
+    _draw_text(image, text, round(12 * scale), image.shape[1] - round(12 * scale),
+               scale=max(1, round(2 * scale)), right=True)
+
+
 def _draw_colour_bar(image: np.ndarray, colours: MuscleColours, scale: float) -> None:
     """Vertical colour bar at the left edge (a region the limb cannot reach), high at the top."""
     if colours.color_by is None or colours.value_range is None:
@@ -841,22 +890,13 @@ class PostureRenderer:
 
     def __init__(self, model: LimbModel, *, width: int = 800, height: int = 800,
                  backend: str | None = None, camera: SagittalCamera | None = None) -> None:
-        for name, v in (("width", width), ("height", height)):
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 16:
-                raise ValueError(f"Image {name} {v!r} must be an integer of at least 16 pixels.")
+        _check_size_type(width, height)
         self.backend = select_backend(backend)
         import mujoco
 
         self.model = model
-        self.width, self.height = int(width), int(height)
+        self.width, self.height = check_image_size(width, height, self.backend)
         limit = _gl_max_size_px(self.backend)
-        if limit is not None and max(self.width, self.height) > limit:
-            raise ValueError(f"An image of {self.width} x {self.height} pixels is larger than "
-                             f"the {self.backend} OpenGL here can render: at most {limit} "
-                             f"pixels a side (GL_MAX_RENDERBUFFER_SIZE / GL_MAX_VIEWPORT_DIMS). "
-                             f"Give --width and --height of at most {limit} (width= and height= "
-                             f"in Python); limbsim sets MuJoCo's <visual><global offwidth "
-                             f"offheight> to the image size itself.")
         self._fixed_camera = camera
         self.camera = camera or SagittalCamera.for_model(model)
         m = copy.deepcopy(model.mj_model)  # a private copy: its visual settings are changed
@@ -1182,6 +1222,16 @@ def _check_output_path(path: str | os.PathLike[str], *, suffixes: Sequence[str] 
     return p
 
 
+def check_image_path(path: str | os.PathLike[str]) -> Path:
+    """``path`` as a Path once :func:`save_image` can write it: a ``.png``, ``.jpg`` or
+    ``.jpeg`` file name in an existing folder (check it before rendering).
+
+    Raises:
+        ValueError: an empty name, a folder, another extension or a missing folder.
+    """
+    return _check_output_path(path, suffixes=tuple(IMAGE_FORMATS), what="image file")
+
+
 def save_image(image: np.ndarray, path: str | Path) -> Path:
     """Write an (H, W, 3) uint8 image in the format its extension names (:data:`IMAGE_FORMATS`:
     ``.png``, or ``.jpg``/``.jpeg`` at quality 95), with Pillow through mediapy.
@@ -1198,7 +1248,7 @@ def save_image(image: np.ndarray, path: str | Path) -> Path:
     if a.ndim != 3 or a.shape[2] != 3 or a.dtype != np.uint8:
         raise ValueError(f"An image to save needs shape (H, W, 3) and dtype uint8; got shape "
                          f"{a.shape} and dtype {a.dtype}.")
-    path = _check_output_path(path, suffixes=tuple(IMAGE_FORMATS), what="image file")
+    path = check_image_path(path)
     fmt = IMAGE_FORMATS[path.suffix.lower()]
     options = {"quality": JPEG_QUALITY} if fmt == "JPEG" else {}
     with _atomic_output(path) as tmp:

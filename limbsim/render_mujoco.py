@@ -1,0 +1,555 @@
+"""Offscreen images of any MuJoCo musculoskeletal model in MuJoCo's own geometry, muscles by activation.
+
+Where :mod:`limbsim.render` draws the paper's arm as lines, this module draws any
+:class:`~limbsim.musculoskeletal.MusculoskeletalModel` (an MJCF, an ``MjSpec``, MyoSuite's
+``"myoelbow"`` or ``"myoarm"``) the way MuJoCo's own visualiser does: its meshes and geoms with
+MuJoCo's lighting, and each muscle's spatial tendon along its computed path, coloured by the
+muscle's activation::
+
+    import numpy as np
+    from limbsim.musculoskeletal import load_musculoskeletal
+    from limbsim.render_mujoco import MusculoskeletalRenderer, render_posture_image
+
+    model = load_musculoskeletal("myoelbow")
+    posture = {"r_elbow_flex": np.pi / 2}                    # named coordinates, rad
+    with MusculoskeletalRenderer(model, width=800, height=800) as r:
+        image = r.render(posture, activations=np.linspace(0, 1, 6))   # (800, 800, 3) uint8
+    render_posture_image(model, posture, np.linspace(0, 1, 6), "renders/myoelbow.png")
+
+**What is drawn.** The model's geoms in the groups MuJoCo shows by default (0, 1 and 2), with
+their meshes, materials and colours, and its spatial tendons. Geoms of the world body (floors,
+furniture, a room: MyoSuite's scene) are left out, as are sites, and the skybox, shadows,
+reflections and fog are off; the background is white. The tendon of each muscle on a spatial
+tendon takes its activation's colour on the fixed 0-1 scale
+(:data:`limbsim.render.ACTIVATION_RANGE`) with the colour map of the paper-arm renders
+(:func:`limbsim.render.muscle_colours`: gray at 0, orange, red at 1), drawn at least
+``TENDON_RADIUS_PX`` thick, and a colour bar at the left says so; without activations the
+tendons keep the model's own colours and no bar is drawn. A muscle whose activation is NaN (not
+solved) stays gray. Muscles on fixed tendons or joints have no path, so MuJoCo draws nothing for
+them. Each :class:`~limbsim.musculoskeletal_statics.SiteLoad` in ``loads`` is a dark arrow of a
+fixed length in pixels from its site along the force.
+
+**Camera.** Orthographic, fixed by the model and posture alone (no randomness, no state), so
+the same call gives the same bytes. :class:`MujocoView` gives its direction: by default
+azimuth 0 and elevation 0 (MuJoCo's free-camera angles), looking along +X with Z up -- for
+MyoSuite's models, whose right arm lies at -X and faces -Y, a view of the right side with the
+front (ventral, -Y) to the right of the image, like the paper-arm renders. The camera is fitted
+to the geometry of :class:`Framing` ``BALANCED`` (default: the bodies the balanced coordinates
+move, and the body each balanced joint hangs from, i.e. the limb the muscles hold) or ``MODEL``
+(every body and muscle path), so that it fills the image inside a free border, clear of the
+colour bar's strip at the left and the label's at the top; other geometry may run out of the
+frame. :meth:`MusculoskeletalRenderer.project` maps world points to pixels of the latest image.
+
+**Backend and size.** As :mod:`limbsim.render`: :func:`limbsim.render.select_backend` chooses
+EGL or OSMesa (``MUJOCO_GL``), :func:`limbsim.render.check_image_size` refuses a size the OpenGL
+cannot hold, the offscreen framebuffer is set to the image size in a private copy of the model,
+and :func:`limbsim.render.save_image` writes PNG or JPEG.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import enum
+import logging
+import math
+import os
+import weakref
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from limbsim import render
+from limbsim.musculoskeletal import MusculoskeletalModel
+from limbsim.musculoskeletal_statics import SiteLoad
+
+__all__ = [
+    "Framing",
+    "MujocoView",
+    "MusculoskeletalRenderer",
+    "render_musculoskeletal",
+    "render_posture_image",
+]
+
+logger = logging.getLogger(__name__)
+
+TENDON_RADIUS_PX = 1.5  # at 800 px: thinner tendons of the model are widened to this
+TENDON_EMISSION = 0.35  # the tendons' own glow, so that their colour reads as on the bar
+LOAD_LENGTH_PX = 70.0  # at 800 px: the load arrow's length
+LOAD_RADIUS_PX = 2.5  # at 800 px
+LOAD_RGB = (0.12, 0.12, 0.12)
+DEPTH_MARGIN_M = 0.5  # the camera sits this far in front of the nearest geometry, the
+# background this far behind the farthest (orthographic: only the order matters)
+HIDDEN_GROUP = 5  # a geom group MuJoCo does not show by default: the world body's geoms go there
+DEFAULT_GEOM_GROUPS = (0, 1, 2)  # the groups MuJoCo's visualiser shows by default
+
+
+class Framing(enum.Enum):
+    """What the camera is fitted to."""
+
+    BALANCED = "balanced"  # the bodies the balanced coordinates move, and those they hang from
+    MODEL = "model"  # every body (but the world's) and every muscle path
+
+
+@dataclasses.dataclass(frozen=True)
+class MujocoView:
+    """The direction the orthographic camera looks, as MuJoCo's free camera gives it.
+
+    Attributes:
+        azimuth_rad: rotation about +Z; 0 looks along +X, pi/2 along +Y.
+        elevation_rad: above the horizontal; negative looks down, within (-pi/2, pi/2).
+    """
+
+    azimuth_rad: float = 0.0
+    elevation_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("azimuth_rad", "elevation_rad"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
+                    or not math.isfinite(value):
+                raise ValueError(f"View {name} {value!r} must be a finite number of radians.")
+        if not abs(self.elevation_rad) < math.pi / 2 - 1e-6:
+            raise ValueError(f"View elevation {self.elevation_rad!r} rad must lie strictly "
+                             f"between -pi/2 and pi/2 (a camera looking straight up or down has "
+                             f"no 'up' in the image).")
+
+    def axes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(forward, right, up) unit vectors in the world: the camera looks along forward, the
+        image's columns grow along right and its rows against up."""
+        ca, sa = math.cos(self.azimuth_rad), math.sin(self.azimuth_rad)
+        ce, se = math.cos(self.elevation_rad), math.sin(self.elevation_rad)
+        forward = np.array([ce * ca, ce * sa, se])
+        right = np.cross(forward, [0.0, 0.0, 1.0])
+        right /= np.linalg.norm(right)
+        return forward, right, np.cross(right, forward)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Camera:
+    """A fitted orthographic camera: the world point at the image centre and the scale."""
+
+    lookat_m: np.ndarray  # (3,)
+    pixels_per_m: float
+    distance_m: float
+
+
+def _parse_framing(value: Framing | str) -> Framing:
+    if isinstance(value, Framing):
+        return value
+    try:
+        return Framing(str(value).lower())
+    except ValueError:
+        raise ValueError(f"Unknown framing {value!r}; choose one of "
+                         f"{', '.join(repr(f.value) for f in Framing)}.") from None
+
+
+def _moved_bodies(model: MusculoskeletalModel) -> set[int]:
+    """Bodies the balanced coordinates move (with their followers), and those they hang from."""
+    m = model.mj_model
+    driven = set(model.balanced)
+    for coupling in model.couplings:  # drivers come before followers
+        if coupling.driver in driven:
+            driven.add(coupling.follower)
+    joint_bodies = {int(m.jnt_bodyid[model.coordinate(n).joint_id]) for n in driven}
+    moved: set[int] = set()
+    for b in range(1, m.nbody):  # a parent's id is smaller than its children's
+        if b in joint_bodies or int(m.body_parentid[b]) in moved:
+            moved.add(b)
+    hung_from = {int(m.body_parentid[int(m.jnt_bodyid[model.coordinate(n).joint_id])])
+                 for n in model.balanced}
+    return (moved | hung_from) - {0}
+
+
+class MusculoskeletalRenderer:
+    """Offscreen renderer of one musculoskeletal model in MuJoCo's own geometry; a context manager.
+
+    Args:
+        model: from :func:`limbsim.musculoskeletal.load_musculoskeletal`.
+        width, height: image size, pixels (at least 16).
+        backend: ``"egl"``, ``"osmesa"``, ``"glfw"`` or None (see
+            :func:`limbsim.render.select_backend`).
+        view: the camera's direction (default: along +X, Z up).
+        framing: what the camera is fitted to, :class:`Framing` or its value.
+
+    Raises:
+        RenderError: no OpenGL backend works (the message says what to install).
+        ValueError: a bad size, backend, view or framing, or a size larger than this OpenGL's
+            largest framebuffer (the message gives the limit).
+
+    Use it in a ``with`` block, or call :meth:`close`: MuJoCo's renderer holds an OpenGL context.
+    """
+
+    def __init__(self, model: MusculoskeletalModel, *, width: int = 800, height: int = 800,
+                 backend: str | None = None, view: MujocoView | None = None,
+                 framing: Framing | str = Framing.BALANCED) -> None:
+        if not isinstance(model, MusculoskeletalModel):
+            raise ValueError(f"MusculoskeletalRenderer needs a MusculoskeletalModel from "
+                             f"limbsim.musculoskeletal.load_musculoskeletal; got "
+                             f"{type(model).__name__}. The paper's arm renders with "
+                             f"limbsim.render.PostureRenderer.")
+        self.framing = _parse_framing(framing)
+        self.view = view if view is not None else MujocoView()
+        if not isinstance(self.view, MujocoView):
+            raise ValueError(f"view must be a MujocoView; got {type(view).__name__}.")
+        self.backend = render.select_backend(backend)
+        self.width, self.height = render.check_image_size(width, height, self.backend)
+        self.model = model
+        m = copy.deepcopy(model.mj_model)  # private: its visual settings and groups change
+        m.vis.global_.offwidth = max(int(m.vis.global_.offwidth), self.width)
+        m.vis.global_.offheight = max(int(m.vis.global_.offheight), self.height)
+        m.geom_group[m.geom_bodyid == 0] = HIDDEN_GROUP  # the world's scenery
+        self._m, self._d = m, mujoco.MjData(m)
+        self._option = mujoco.MjvOption()
+        self._option.geomgroup[:] = 0
+        self._option.geomgroup[list(DEFAULT_GEOM_GROUPS)] = 1
+        self._option.sitegroup[:] = 0
+        self._scale = min(self.width, self.height) / render.REFERENCE_SIZE_PX
+        self._own_width = m.tendon_width.copy()
+        self._tendon_of: list[int] = []  # per muscle: its spatial tendon, or -1
+        for mu in model.muscles:
+            t = -1
+            if mu.transmission == "tendon":
+                t = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, mu.target)
+                if t >= 0 and m.tendon_num[t] > 0 and \
+                        m.wrap_type[m.tendon_adr[t]] == mujoco.mjtWrap.mjWRAP_JOINT:
+                    t = -1  # a fixed tendon: no path to draw
+            self._tendon_of.append(int(t))
+        shown = np.isin(m.geom_group, DEFAULT_GEOM_GROUPS) & (m.geom_bodyid != 0) \
+            & (m.geom_type != mujoco.mjtGeom.mjGEOM_PLANE)
+        framed_bodies = (set(range(1, m.nbody)) if self.framing is Framing.MODEL
+                         else _moved_bodies(model))
+        self._shown_geoms = np.flatnonzero(shown)
+        self._framed_geoms = np.array([g for g in self._shown_geoms
+                                       if int(m.geom_bodyid[g]) in framed_bodies], dtype=int)
+        if self._framed_geoms.size == 0:
+            self._framed_geoms = self._shown_geoms
+        self.camera: _Camera | None = None
+        try:
+            self._renderer = mujoco.Renderer(m, self.height, self.width,
+                                             max_geom=m.ngeom + 2 * m.nwrap + m.ntendon + 64)
+        except Exception as e:  # GL errors come as RuntimeError, ImportError, OSError, GLError
+            raise render.RenderError(f"MuJoCo could not create a {self.width} x {self.height} "
+                                     f"offscreen OpenGL context with the {self.backend} backend: "
+                                     f"{type(e).__name__}: {e}. {render.INSTALL_HINT}") from None
+        self._close = weakref.finalize(self, self._renderer.close)
+        for flag in ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_SKYBOX", "mjRND_FOG",
+                     "mjRND_HAZE"):
+            self._renderer.scene.flags[getattr(mujoco.mjtRndFlag, flag)] = 0
+        logger.info("MusculoskeletalRenderer %dx%d with the %s backend", self.width,
+                    self.height, self.backend)
+
+    def __enter__(self) -> "MusculoskeletalRenderer":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Free the OpenGL context (safe to call twice)."""
+        self._close()
+
+    @property
+    def closed(self) -> bool:
+        return not self._close.alive
+
+    # -- input ----------------------------------------------------------------------------
+
+    def qpos(self, posture: Mapping[str, float] | Sequence[float] | np.ndarray | None) -> np.ndarray:
+        """(nq,) ``qpos`` of a posture: named coordinates (rad or m; the rest at the model's
+        default, followers through their couplings), a full (nq,) ``qpos``, or None (the
+        model's default).
+
+        Raises:
+            ValueError: as :meth:`MusculoskeletalModel.qpos`, or a ``qpos`` of the wrong length
+                or not finite.
+        """
+        if posture is None or isinstance(posture, Mapping):
+            return self.model.qpos(posture)
+        if isinstance(posture, str):
+            raise ValueError(f"A posture is a mapping of coordinate names to values or a (nq,) "
+                             f"qpos; got the string {posture!r}.")
+        nq = self.model.mj_model.nq
+        try:
+            q = np.array(posture, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"A posture is a mapping of coordinate names to values (rad or m) or "
+                             f"a ({nq},) qpos; got {posture!r}.") from None
+        if q.shape != (nq,):
+            raise ValueError(f"A qpos posture needs shape ({nq},) (the model's nq); got shape "
+                             f"{q.shape}. Give named coordinates, e.g. "
+                             f"{{{self.model.coordinate_names[0]!r}: 0.5}}, to set only some.")
+        if not np.all(np.isfinite(q)):
+            raise ValueError(f"qpos has non-finite entries at {np.flatnonzero(~np.isfinite(q)).tolist()}.")
+        return q
+
+    def _loads(self, loads: Sequence[SiteLoad]) -> list[tuple[int, np.ndarray]]:
+        if isinstance(loads, SiteLoad):
+            loads = [loads]
+        out = []
+        for load in loads:
+            if not isinstance(load, SiteLoad):
+                raise ValueError(f"loads must be SiteLoad(site, force_N) items; got {load!r}.")
+            force = np.array(load.force_N)
+            norm = float(np.linalg.norm(force))
+            if norm > 0.0:  # a zero force has no direction and no arrow
+                out.append((self.model.site_id(load.site), force / norm))
+        return out
+
+    # -- camera ---------------------------------------------------------------------------
+
+    def _geom_points(self, geoms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World points bounding ``geoms`` in the current posture, and a radius around each:
+        mesh vertices (radius 0), else the geom's centre with its bounding radius."""
+        m, d = self._m, self._d
+        points, radii = [], []
+        for g in geoms:
+            mesh = int(m.geom_dataid[g]) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH else -1
+            if mesh >= 0:
+                adr, num = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
+                verts = m.mesh_vert[adr:adr + num]
+                points.append(d.geom_xpos[g] + verts @ d.geom_xmat[g].reshape(3, 3).T)
+                radii.append(np.zeros(num))
+            else:
+                points.append(d.geom_xpos[g][None])
+                radii.append([float(m.geom_rbound[g])])
+        return np.concatenate(points), np.concatenate(radii)
+
+    def _tendon_points(self) -> np.ndarray:
+        d = self._d
+        xpos = d.wrap_xpos.reshape(-1, 3)
+        rows = [xpos[int(d.ten_wrapadr[t]):int(d.ten_wrapadr[t]) + int(d.ten_wrapnum[t])]
+                for t in self._tendon_of if t >= 0]
+        return np.concatenate(rows) if rows else np.zeros((0, 3))
+
+    def _fit(self, loads: list[tuple[int, np.ndarray]], *, colour_bar: bool,
+             label: bool) -> _Camera:
+        """The camera framing this posture's framed geometry as large as the image allows."""
+        forward, right, up = self.view.axes()
+        points, radii = self._geom_points(self._framed_geoms)
+        if self.framing is Framing.MODEL:
+            tendons = self._tendon_points()
+            points, radii = np.concatenate([points, tendons]), np.r_[radii, np.zeros(len(tendons))]
+        s, t = points @ right, points @ up
+        lo_s, hi_s = float(np.min(s - radii)), float(np.max(s + radii))
+        lo_t, hi_t = float(np.min(t - radii)), float(np.max(t + radii))
+        margin = render.FIT_MARGIN_PX * self._scale
+        left = margin + (render.COLOUR_BAR_STRIP_PX * self._scale if colour_bar else 0.0)
+        top = margin + (render.LABEL_STRIP_PX * self._scale if label else 0.0)
+        avail_w, avail_h = self.width - left - margin, self.height - top - margin
+        arrow_px = LOAD_LENGTH_PX * self._scale
+        if avail_w <= 2 * arrow_px or avail_h <= 2 * arrow_px:
+            raise ValueError(f"An image of {self.width} x {self.height} pixels is too small to "
+                             f"frame the model beside its margins; give a larger image.")
+        # The load arrows extend a fixed number of pixels beyond their sites: keep room for them.
+        pad = {"l": 0.0, "r": 0.0, "b": 0.0, "t": 0.0}
+        for site, direction in loads:
+            ds, dt = float(direction @ right) * arrow_px, float(direction @ up) * arrow_px
+            pad["r"], pad["l"] = max(pad["r"], ds), max(pad["l"], -ds)
+            pad["t"], pad["b"] = max(pad["t"], dt), max(pad["b"], -dt)
+        ppm = min((avail_w - pad["l"] - pad["r"]) / max(hi_s - lo_s, 1e-9),
+                  (avail_h - pad["t"] - pad["b"]) / max(hi_t - lo_t, 1e-9))
+        # image-centre coordinates (s, t) so that the framed box sits centred in the free area
+        used_w = (hi_s - lo_s) * ppm + pad["l"] + pad["r"]
+        used_h = (hi_t - lo_t) * ppm + pad["t"] + pad["b"]
+        col_lo = left + 0.5 * (avail_w - used_w) + pad["l"]  # pixel column of lo_s
+        row_hi = top + 0.5 * (avail_h - used_h) + pad["t"]  # pixel row of hi_t
+        centre_s = lo_s + (0.5 * self.width - col_lo) / ppm
+        centre_t = hi_t - (0.5 * self.height - row_hi) / ppm
+        every, every_r = self._geom_points(self._shown_geoms)
+        depth = every @ forward
+        mid_depth = float(np.median(depth))
+        lookat = centre_s * right + centre_t * up + mid_depth * forward
+        front = mid_depth - float(np.min(depth - every_r))
+        return _Camera(lookat, float(ppm), front + DEPTH_MARGIN_M)
+
+    def project(self, points_m: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
+        """(..., 2) ``(column, row)`` pixels of world points in the latest image: the pixel of a
+        point is ``image[round(row), round(column)]`` (orthographic: depth does not matter).
+
+        Raises:
+            RuntimeError: nothing has been rendered yet.
+        """
+        if self.camera is None:
+            raise RuntimeError("project() needs a rendered image first: call render().")
+        p = np.asarray(points_m, dtype=float)
+        if p.shape[-1:] != (3,):
+            raise ValueError(f"Points to project need shape (..., 3) (world X, Y, Z in m); got "
+                             f"{p.shape}.")
+        _, right, up = self.view.axes()
+        rel = p - self.camera.lookat_m
+        col = 0.5 * self.width + (rel @ right) * self.camera.pixels_per_m - 0.5
+        row = 0.5 * self.height - (rel @ up) * self.camera.pixels_per_m - 0.5
+        return np.stack([col, row], axis=-1)
+
+    # -- drawing --------------------------------------------------------------------------
+
+    def render(self, posture: Mapping[str, float] | Sequence[float] | np.ndarray | None = None,
+               activations: np.ndarray | Sequence[float] | None = None, *,
+               loads: Sequence[SiteLoad] = (), label: str | None = None,
+               colour_bar: bool = True) -> np.ndarray:
+        """Draw one posture.
+
+        Args:
+            posture: named coordinates ``{name: value}`` (rad or m; the rest at the model's
+                default), a full (nq,) ``qpos``, or None for the model's default.
+            activations: (K,) one activation per muscle in ``model.muscle_names`` order, on the
+                fixed 0-1 scale (NaN = not solved, drawn gray); None keeps the model's own
+                tendon colours.
+            loads: forces whose arrows are drawn at their sites (fixed length, along the force).
+            label: text at the top right (letters, digits and ``.-+:/%()=,``).
+            colour_bar: draw the activation colour bar at the left (with activations only).
+
+        Returns:
+            (height, width, 3) uint8 RGB image.
+
+        Raises:
+            ValueError: a bad posture, activations of the wrong shape or infinite, an unknown
+                load site (all checked before anything is drawn).
+            RuntimeError: the renderer is closed.
+        """
+        q = self.qpos(posture)
+        colours = None
+        if activations is not None:
+            colours = render.muscle_colours(self.model.muscle_names, activations,
+                                            render.ColorBy.ACTIVATION,
+                                            value_range=render.ACTIVATION_RANGE)
+        arrows = self._loads(loads)
+        if self.closed:
+            raise RuntimeError("This MusculoskeletalRenderer is closed; create a new one to render.")
+        bar = colours is not None and colour_bar
+        m, d = self._m, self._d
+        d.qpos[:] = q
+        d.qvel[:] = 0.0
+        mujoco.mj_forward(m, d)  # kinematics and tendon paths
+        self.camera = cam = self._fit(arrows, colour_bar=bar, label=bool(label))
+        m_per_px = 1.0 / cam.pixels_per_m
+        m.vis.global_.fovy = self.height * m_per_px  # orthographic: the view's height, m
+        m.tendon_width[:] = self._own_width
+        if colours is not None:
+            for t in self._tendon_of:
+                if t >= 0:
+                    m.tendon_width[t] = max(self._own_width[t], TENDON_RADIUS_PX * self._scale * m_per_px)
+        forward, _, _ = self.view.axes()
+        behind = self._backdrop_depth(forward, cam)
+        m.vis.map.zfar = max(float(m.vis.map.zfar),
+                             (cam.distance_m + behind + 1.0) / max(float(m.stat.extent), 1e-9))
+        mv = mujoco.MjvCamera()
+        mv.type = mujoco.mjtCamera.mjCAMERA_FREE
+        mv.lookat[:] = cam.lookat_m
+        mv.azimuth = math.degrees(self.view.azimuth_rad)  # MuJoCo's camera angles are degrees
+        mv.elevation = math.degrees(self.view.elevation_rad)
+        mv.distance = cam.distance_m
+        mv.orthographic = 1
+        self._renderer.update_scene(d, mv, self._option)
+        scene = self._renderer.scene
+        if colours is not None:
+            self._colour_tendons(scene, colours)
+        self._add_backdrop(scene, cam, forward, behind)
+        for site, direction in arrows:
+            self._add_arrow(scene, d.site_xpos[site], direction,
+                            LOAD_LENGTH_PX * self._scale * m_per_px,
+                            LOAD_RADIUS_PX * self._scale * m_per_px)
+        image = self._renderer.render()
+        if bar:
+            render.draw_colour_bar(image, colours)
+        if label:
+            render.draw_label(image, label)
+        return image
+
+    def _backdrop_depth(self, forward: np.ndarray, cam: _Camera) -> float:
+        every, every_r = self._geom_points(self._shown_geoms)
+        far = float(np.max((every - cam.lookat_m) @ forward + every_r))
+        return max(far, 0.0) + DEPTH_MARGIN_M
+
+    def _colour_tendons(self, scene: mujoco.MjvScene, colours: render.MuscleColours) -> None:
+        """Give each muscle's tendon geoms (those MuJoCo added for it) its activation colour."""
+        rgb_of = {t: colours.rgb[k] for k, t in enumerate(self._tendon_of) if t >= 0}
+        tendon = int(mujoco.mjtObj.mjOBJ_TENDON)
+        for i in range(scene.ngeom):
+            g = scene.geoms[i]
+            if int(g.objtype) == tendon and int(g.objid) in rgb_of:
+                g.rgba[:] = (*rgb_of[int(g.objid)], 1.0)
+                g.emission = TENDON_EMISSION
+
+    def _new_geom(self, scene: mujoco.MjvScene) -> mujoco.MjvGeom:
+        if scene.ngeom >= scene.maxgeom:
+            raise RuntimeError(f"The scene holds at most {scene.maxgeom} geoms and the model "
+                               f"needs more (a bug in limbsim.render_mujoco's geom count).")
+        scene.ngeom += 1
+        return scene.geoms[scene.ngeom - 1]
+
+    def _add_backdrop(self, scene: mujoco.MjvScene, cam: _Camera, forward: np.ndarray,
+                      behind: float) -> None:
+        """A white, unlit plate behind everything, facing the camera: the background."""
+        _, right, up = self.view.axes()
+        half = 2.0 * max(self.width, self.height) / cam.pixels_per_m
+        g = self._new_geom(scene)
+        mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_BOX, np.array([half, half, 1e-3]),
+                            cam.lookat_m + behind * forward,
+                            np.column_stack([right, up, forward]).ravel(),
+                            np.array([1.0, 1.0, 1.0, 1.0], dtype=np.float32))
+        g.emission = 1.0  # with MuJoCo's ambient and headlight on top it saturates to white
+        g.specular = 0.0
+        g.reflectance = 0.0
+
+    def _add_arrow(self, scene: mujoco.MjvScene, site_m: np.ndarray, direction: np.ndarray,
+                   length_m: float, radius_m: float) -> None:
+        g = self._new_geom(scene)
+        mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3),
+                            np.eye(3).ravel(), np.array([*LOAD_RGB, 1.0], dtype=np.float32))
+        start = np.asarray(site_m, dtype=float)
+        mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_ARROW, radius_m, start,
+                             start + length_m * direction)
+        g.specular = 0.2
+
+
+def render_musculoskeletal(model: MusculoskeletalModel,
+                           posture: Mapping[str, float] | Sequence[float] | np.ndarray | None = None,
+                           activations: np.ndarray | Sequence[float] | None = None, *,
+                           width: int = 800, height: int = 800, loads: Sequence[SiteLoad] = (),
+                           label: str | None = None, backend: str | None = None,
+                           view: MujocoView | None = None,
+                           framing: Framing | str = Framing.BALANCED) -> np.ndarray:
+    """One image of ``model`` at ``posture`` (see :meth:`MusculoskeletalRenderer.render`).
+
+    Returns:
+        (height, width, 3) uint8 RGB image.
+
+    Raises:
+        RenderError: no OpenGL backend works.
+        ValueError: bad input (see :class:`MusculoskeletalRenderer` and its ``render``).
+    """
+    with MusculoskeletalRenderer(model, width=width, height=height, backend=backend, view=view,
+                                 framing=framing) as r:
+        return r.render(posture, activations, loads=loads, label=label)
+
+
+def render_posture_image(model: MusculoskeletalModel,
+                         posture: Mapping[str, float] | Sequence[float] | np.ndarray | None,
+                         activations: np.ndarray | Sequence[float] | None,
+                         out_path: str | os.PathLike[str], *, width: int = 800,
+                         height: int = 800, loads: Sequence[SiteLoad] = (),
+                         label: str | None = None, backend: str | None = None,
+                         view: MujocoView | None = None,
+                         framing: Framing | str = Framing.BALANCED) -> Path:
+    """Render ``model`` at ``posture`` and write the image (PNG or JPEG by its extension).
+
+    The output path is checked before anything is rendered; the file appears complete or not
+    at all (:func:`limbsim.render.save_image`).
+
+    Returns:
+        The path written.
+
+    Raises:
+        ValueError: a bad output path (extension, missing folder, a folder), or bad input to
+            :func:`render_musculoskeletal`.
+        RenderError: no OpenGL backend works.
+    """
+    path = render.check_image_path(out_path)
+    image = render_musculoskeletal(model, posture, activations, width=width, height=height,
+                                   loads=loads, label=label, backend=backend, view=view,
+                                   framing=framing)
+    return render.save_image(image, path)
