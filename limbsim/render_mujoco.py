@@ -35,8 +35,9 @@ azimuth 0 and elevation 0 (MuJoCo's free-camera angles), looking along +X with Z
 MyoSuite's models, whose right arm lies at -X and faces -Y, a view of the right side with the
 front (ventral, -Y) to the right of the image, like the paper-arm renders. The camera is fitted
 to the geometry of :class:`Framing` ``BALANCED`` (default: the bodies the balanced coordinates
-move, and the body each balanced joint hangs from, i.e. the limb the muscles hold) or ``MODEL``
-(every body and muscle path), so that it fills the image inside a free border, clear of the
+move, the body each balanced joint hangs from -- the limb the muscles hold -- and the paths of
+the muscles attached only to these bodies) or ``MODEL`` (every body and muscle path): the
+vertices of their meshes and the bounding boxes of their other geoms, so that it fills the image inside a free border, clear of the
 colour bar's strip at the left and the label's at the top; other geometry may run out of the
 frame. :meth:`MusculoskeletalRenderer.project` maps world points to pixels of the latest image.
 
@@ -76,20 +77,28 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 TENDON_RADIUS_PX = 1.5  # at 800 px: thinner tendons of the model are widened to this
-TENDON_EMISSION = 0.35  # the tendons' own glow, so that their colour reads as on the bar
-LOAD_LENGTH_PX = 70.0  # at 800 px: the load arrow's length
-LOAD_RADIUS_PX = 2.5  # at 800 px
+TENDON_EMISSION = 0.0  # MuJoCo's lighting alone (a material's glow would wash the colours out)
+LOAD_LENGTH_PX = 90.0  # at 800 px: the load arrow's length
+LOAD_RADIUS_PX = 3.5  # at 800 px
 LOAD_RGB = (0.12, 0.12, 0.12)
+ARROW_DRAWN_FRACTION = 0.5  # MuJoCo 4.0 draws an mjGEOM_ARROW made by mjv_connector over about
+# half the connector's length (measured: 0.48); the connector is made 1 / this long so that
+# the arrow drawn is LOAD_LENGTH_PX (tests/test_render_mujoco.py measures it)
+MIN_FRAME_PX = 16  # the framed model must get at least this many pixels each way
 DEPTH_MARGIN_M = 0.5  # the camera sits this far in front of the nearest geometry, the
 # background this far behind the farthest (orthographic: only the order matters)
 HIDDEN_GROUP = 5  # a geom group MuJoCo does not show by default: the world body's geoms go there
 DEFAULT_GEOM_GROUPS = (0, 1, 2)  # the groups MuJoCo's visualiser shows by default
 
 
+_CORNERS = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+
+
 class Framing(enum.Enum):
     """What the camera is fitted to."""
 
-    BALANCED = "balanced"  # the bodies the balanced coordinates move, and those they hang from
+    BALANCED = "balanced"  # the bodies the balanced coordinates move, those they hang from, and
+    # the muscles attached only to these bodies
     MODEL = "model"  # every body (but the world's) and every muscle path
 
 
@@ -226,6 +235,14 @@ class MusculoskeletalRenderer:
                                        if int(m.geom_bodyid[g]) in framed_bodies], dtype=int)
         if self._framed_geoms.size == 0:
             self._framed_geoms = self._shown_geoms
+        drawn = [t for t in self._tendon_of if t >= 0]
+        if self.framing is Framing.MODEL:
+            self._framed_tendons = drawn
+        else:  # the muscles whose every attachment site lies on a framed body
+            self._framed_tendons = [t for t in drawn if all(
+                int(m.site_bodyid[m.wrap_objid[w]]) in framed_bodies
+                for w in range(m.tendon_adr[t], m.tendon_adr[t] + m.tendon_num[t])
+                if m.wrap_type[w] == mujoco.mjtWrap.mjWRAP_SITE)]
         self.camera: _Camera | None = None
         try:
             self._renderer = mujoco.Renderer(m, self.height, self.width,
@@ -300,57 +317,56 @@ class MusculoskeletalRenderer:
 
     # -- camera ---------------------------------------------------------------------------
 
-    def _geom_points(self, geoms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """World points bounding ``geoms`` in the current posture, and a radius around each:
-        mesh vertices (radius 0), else the geom's centre with its bounding radius."""
+    def _geom_points(self, geoms: np.ndarray) -> np.ndarray:
+        """(N, 3) world points whose box holds ``geoms`` as drawn in the current posture: the
+        vertices of a mesh, else the 8 corners of the geom's bounding box (``geom_aabb``)."""
         m, d = self._m, self._d
-        points, radii = [], []
+        points = []
         for g in geoms:
             mesh = int(m.geom_dataid[g]) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH else -1
             if mesh >= 0:
                 adr, num = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
-                verts = m.mesh_vert[adr:adr + num]
-                points.append(d.geom_xpos[g] + verts @ d.geom_xmat[g].reshape(3, 3).T)
-                radii.append(np.zeros(num))
+                local = m.mesh_vert[adr:adr + num]
             else:
-                points.append(d.geom_xpos[g][None])
-                radii.append([float(m.geom_rbound[g])])
-        return np.concatenate(points), np.concatenate(radii)
+                centre, half = m.geom_aabb[g, :3], m.geom_aabb[g, 3:]
+                local = centre + half * _CORNERS
+            points.append(d.geom_xpos[g] + local @ d.geom_xmat[g].reshape(3, 3).T)
+        return np.concatenate(points) if points else np.zeros((0, 3))
 
-    def _tendon_points(self) -> np.ndarray:
+    def _tendon_points(self, tendons: Sequence[int]) -> np.ndarray:
+        """(N, 3) the path points (sites and wrapping tangent points) of ``tendons`` now."""
         d = self._d
         xpos = d.wrap_xpos.reshape(-1, 3)
         rows = [xpos[int(d.ten_wrapadr[t]):int(d.ten_wrapadr[t]) + int(d.ten_wrapnum[t])]
-                for t in self._tendon_of if t >= 0]
+                for t in tendons]
         return np.concatenate(rows) if rows else np.zeros((0, 3))
 
     def _fit(self, loads: list[tuple[int, np.ndarray]], *, colour_bar: bool,
              label: bool) -> _Camera:
         """The camera framing this posture's framed geometry as large as the image allows."""
         forward, right, up = self.view.axes()
-        points, radii = self._geom_points(self._framed_geoms)
-        if self.framing is Framing.MODEL:
-            tendons = self._tendon_points()
-            points, radii = np.concatenate([points, tendons]), np.r_[radii, np.zeros(len(tendons))]
+        points = np.concatenate([self._geom_points(self._framed_geoms),
+                                 self._tendon_points(self._framed_tendons)])
         s, t = points @ right, points @ up
-        lo_s, hi_s = float(np.min(s - radii)), float(np.max(s + radii))
-        lo_t, hi_t = float(np.min(t - radii)), float(np.max(t + radii))
+        lo_s, hi_s = float(np.min(s)), float(np.max(s))
+        lo_t, hi_t = float(np.min(t)), float(np.max(t))
         margin = render.FIT_MARGIN_PX * self._scale
         left = margin + (render.COLOUR_BAR_STRIP_PX * self._scale if colour_bar else 0.0)
         top = margin + (render.LABEL_STRIP_PX * self._scale if label else 0.0)
         avail_w, avail_h = self.width - left - margin, self.height - top - margin
         arrow_px = LOAD_LENGTH_PX * self._scale
-        if avail_w <= 2 * arrow_px or avail_h <= 2 * arrow_px:
-            raise ValueError(f"An image of {self.width} x {self.height} pixels is too small to "
-                             f"frame the model beside its margins; give a larger image.")
         # The load arrows extend a fixed number of pixels beyond their sites: keep room for them.
         pad = {"l": 0.0, "r": 0.0, "b": 0.0, "t": 0.0}
         for site, direction in loads:
             ds, dt = float(direction @ right) * arrow_px, float(direction @ up) * arrow_px
             pad["r"], pad["l"] = max(pad["r"], ds), max(pad["l"], -ds)
             pad["t"], pad["b"] = max(pad["t"], dt), max(pad["b"], -dt)
-        ppm = min((avail_w - pad["l"] - pad["r"]) / max(hi_s - lo_s, 1e-9),
-                  (avail_h - pad["t"] - pad["b"]) / max(hi_t - lo_t, 1e-9))
+        free_w, free_h = avail_w - pad["l"] - pad["r"], avail_h - pad["t"] - pad["b"]
+        if free_w < MIN_FRAME_PX or free_h < MIN_FRAME_PX:
+            raise ValueError(f"An image of {self.width} x {self.height} pixels is too small to "
+                             f"frame the model beside its margins, colour bar, label and load "
+                             f"arrows; give a larger image (400 x 400 pixels or more).")
+        ppm = min(free_w / max(hi_s - lo_s, 1e-9), free_h / max(hi_t - lo_t, 1e-9))
         # image-centre coordinates (s, t) so that the framed box sits centred in the free area
         used_w = (hi_s - lo_s) * ppm + pad["l"] + pad["r"]
         used_h = (hi_t - lo_t) * ppm + pad["t"] + pad["b"]
@@ -358,11 +374,10 @@ class MusculoskeletalRenderer:
         row_hi = top + 0.5 * (avail_h - used_h) + pad["t"]  # pixel row of hi_t
         centre_s = lo_s + (0.5 * self.width - col_lo) / ppm
         centre_t = hi_t - (0.5 * self.height - row_hi) / ppm
-        every, every_r = self._geom_points(self._shown_geoms)
-        depth = every @ forward
+        depth = self._geom_points(self._shown_geoms) @ forward
         mid_depth = float(np.median(depth))
         lookat = centre_s * right + centre_t * up + mid_depth * forward
-        front = mid_depth - float(np.min(depth - every_r))
+        front = mid_depth - float(np.min(depth))
         return _Camera(lookat, float(ppm), front + DEPTH_MARGIN_M)
 
     def project(self, points_m: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
@@ -450,7 +465,7 @@ class MusculoskeletalRenderer:
         self._add_backdrop(scene, cam, forward, behind)
         for site, direction in arrows:
             self._add_arrow(scene, d.site_xpos[site], direction,
-                            LOAD_LENGTH_PX * self._scale * m_per_px,
+                            LOAD_LENGTH_PX * self._scale * m_per_px / ARROW_DRAWN_FRACTION,
                             LOAD_RADIUS_PX * self._scale * m_per_px)
         image = self._renderer.render()
         if bar:
@@ -460,8 +475,7 @@ class MusculoskeletalRenderer:
         return image
 
     def _backdrop_depth(self, forward: np.ndarray, cam: _Camera) -> float:
-        every, every_r = self._geom_points(self._shown_geoms)
-        far = float(np.max((every - cam.lookat_m) @ forward + every_r))
+        far = float(np.max((self._geom_points(self._shown_geoms) - cam.lookat_m) @ forward))
         return max(far, 0.0) + DEPTH_MARGIN_M
 
     def _colour_tendons(self, scene: mujoco.MjvScene, colours: render.MuscleColours) -> None:
