@@ -5,7 +5,7 @@ elevation 0), elbow flexed 90°, forearm supinated (pro_sup_r = 1.2 rad), 30 N s
 the head of the 3rd metacarpal (a site added with SiteSpec at the origin of the proximal phalanx
 3proxph_r), the seven arm coordinates balanced and the hand's coordinates locked. The
 activations come from static optimisation (sum of squared normalised forces, physiological
-bounds) with MuJoCo's own muscle curves. Run: ``MUJOCO_GL=egl python scripts/render_myoarm_elbow90.py``
+bounds) with MuJoCo's own muscle curves; the view is from the front-right (see VIEW). Run: ``MUJOCO_GL=egl python scripts/render_myoarm_elbow90.py``
 (needs the myo extra).
 """
 
@@ -19,7 +19,7 @@ import numpy as np
 from limbsim.musculoskeletal import SiteSpec, load_musculoskeletal
 from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
 from limbsim.mujoco_muscle import activation_from_force
-from limbsim.render_mujoco import render_posture_image
+from limbsim.render_mujoco import MujocoView, render_posture_image
 from limbsim.sharing import ForceSharingProblem, Objective
 
 HAND_SITE = "mc3_head_r"
@@ -27,6 +27,10 @@ ARM_COORDINATES = ("elv_angle_r", "shoulder_elv_r", "shoulder_rot_r", "elbow_fle
                    "pro_sup_r", "deviation_r", "flexion_r")
 POSTURE = {"shoulder_elv_r": 0.0, "elbow_flexion_r": np.pi / 2, "pro_sup_r": 1.2}
 LOAD = SiteLoad(HAND_SITE, (0.0, 0.0, -30.0))  # N, straight down
+# From the front-right and a little above (the default view is the right side, azimuth 0): the
+# most active muscle, pronator teres, runs across the front of the elbow and hides behind the
+# forearm's bones in a side view.
+VIEW = MujocoView(azimuth_rad=np.radians(25.0), elevation_rad=np.radians(-10.0))
 OUT = Path(__file__).resolve().parent.parent / "renders" / "myoarm_elbow90.png"
 
 
@@ -50,7 +54,7 @@ def main(out: Path = OUT) -> int:
         print(f"not solved: {result.message}", file=sys.stderr)
         return 1
     activations = activation_from_force(statics.curves, result.forces_N)
-    path = render_posture_image(model, POSTURE, activations, out, loads=[LOAD],
+    path = render_posture_image(model, POSTURE, activations, out, loads=[LOAD], view=VIEW,
                                 label="MYOARM ELBOW 90 DEG, 30 N")
     top = np.argsort(activations)[::-1][:5]
     print(f"wrote {path}; most active: "
