@@ -1,4 +1,4 @@
-"""Offscreen images of any MuJoCo musculoskeletal model in MuJoCo's own geometry, muscles by activation.
+"""Offscreen images of any MuJoCo musculoskeletal model in MuJoCo's geometry, tendons by activation.
 
 Where :mod:`limbsim.render` draws the paper's arm as lines, this module draws any
 :class:`~limbsim.musculoskeletal.MusculoskeletalModel` (an MJCF, an ``MjSpec``, MyoSuite's
@@ -37,9 +37,10 @@ front (ventral, -Y) to the right of the image, like the paper-arm renders. The c
 to the geometry of :class:`Framing` ``BALANCED`` (default: the bodies the balanced coordinates
 move, the body each balanced joint hangs from -- the limb the muscles hold -- and the paths of
 the muscles attached only to these bodies) or ``MODEL`` (every body and muscle path): the
-vertices of their meshes and the bounding boxes of their other geoms, so that it fills the image inside a free border, clear of the
-colour bar's strip at the left and the label's at the top; other geometry may run out of the
-frame. :meth:`MusculoskeletalRenderer.project` maps world points to pixels of the latest image.
+vertices of their meshes and the bounding boxes of their other geoms fill the image inside a
+free border, clear of the colour bar's strip at the left and the label's at the top; other
+geometry may run out of the frame. :meth:`MusculoskeletalRenderer.project` maps world points to
+the pixels of the latest image.
 
 **Backend and size.** As :mod:`limbsim.render`: :func:`limbsim.render.select_backend` chooses
 EGL or OSMesa (``MUJOCO_GL``), :func:`limbsim.render.check_image_size` refuses a size the OpenGL
@@ -90,6 +91,9 @@ DEPTH_MARGIN_M = 0.5  # the camera sits this far in front of the nearest geometr
 HIDDEN_GROUP = 5  # a geom group MuJoCo does not show by default: the world body's geoms go there
 DEFAULT_GEOM_GROUPS = (0, 1, 2)  # the groups MuJoCo's visualiser shows by default
 
+
+Posture = Mapping[str, float] | Sequence[float] | np.ndarray | None
+"""Named coordinates ``{name: rad or m}``, a full (nq,) ``qpos``, or None (the default)."""
 
 _CORNERS = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
 
@@ -274,7 +278,7 @@ class MusculoskeletalRenderer:
 
     # -- input ----------------------------------------------------------------------------
 
-    def qpos(self, posture: Mapping[str, float] | Sequence[float] | np.ndarray | None) -> np.ndarray:
+    def qpos(self, posture: Posture) -> np.ndarray:
         """(nq,) ``qpos`` of a posture: named coordinates (rad or m; the rest at the model's
         default, followers through their couplings), a full (nq,) ``qpos``, or None (the
         model's default).
@@ -299,7 +303,8 @@ class MusculoskeletalRenderer:
                              f"{q.shape}. Give named coordinates, e.g. "
                              f"{{{self.model.coordinate_names[0]!r}: 0.5}}, to set only some.")
         if not np.all(np.isfinite(q)):
-            raise ValueError(f"qpos has non-finite entries at {np.flatnonzero(~np.isfinite(q)).tolist()}.")
+            bad = np.flatnonzero(~np.isfinite(q)).tolist()
+            raise ValueError(f"qpos has non-finite entries at indices {bad}; give finite values.")
         return q
 
     def _loads(self, loads: Sequence[SiteLoad]) -> list[tuple[int, np.ndarray]]:
@@ -401,7 +406,7 @@ class MusculoskeletalRenderer:
 
     # -- drawing --------------------------------------------------------------------------
 
-    def render(self, posture: Mapping[str, float] | Sequence[float] | np.ndarray | None = None,
+    def render(self, posture: Posture = None,
                activations: np.ndarray | Sequence[float] | None = None, *,
                loads: Sequence[SiteLoad] = (), label: str | None = None,
                colour_bar: bool = True) -> np.ndarray:
@@ -428,12 +433,18 @@ class MusculoskeletalRenderer:
         q = self.qpos(posture)
         colours = None
         if activations is not None:
+            k = len(self.model.muscles)
+            if np.ndim(activations) != 1 or np.shape(activations) != (k,):
+                raise ValueError(f"activations need shape ({k},), one per muscle in the order of "
+                                 f"model.muscle_names ({', '.join(self.model.muscle_names[:3])}"
+                                 f"{', ...' if k > 3 else ''}); got shape {np.shape(activations)}.")
             colours = render.muscle_colours(self.model.muscle_names, activations,
                                             render.ColorBy.ACTIVATION,
                                             value_range=render.ACTIVATION_RANGE)
         arrows = self._loads(loads)
         if self.closed:
-            raise RuntimeError("This MusculoskeletalRenderer is closed; create a new one to render.")
+            raise RuntimeError("This MusculoskeletalRenderer is closed; create a new one to "
+                               "render.")
         bar = colours is not None and colour_bar
         m, d = self._m, self._d
         d.qpos[:] = q
@@ -443,10 +454,11 @@ class MusculoskeletalRenderer:
         m_per_px = 1.0 / cam.pixels_per_m
         m.vis.global_.fovy = self.height * m_per_px  # orthographic: the view's height, m
         m.tendon_width[:] = self._own_width
-        if colours is not None:
+        if colours is not None:  # every coloured tendon at least TENDON_RADIUS_PX thick
+            least = TENDON_RADIUS_PX * self._scale * m_per_px
             for t in self._tendon_of:
                 if t >= 0:
-                    m.tendon_width[t] = max(self._own_width[t], TENDON_RADIUS_PX * self._scale * m_per_px)
+                    m.tendon_width[t] = max(self._own_width[t], least)
         forward, _, _ = self.view.axes()
         behind = self._backdrop_depth(forward, cam)
         m.vis.map.zfar = max(float(m.vis.map.zfar),
@@ -520,8 +532,7 @@ class MusculoskeletalRenderer:
         g.specular = 0.2
 
 
-def render_musculoskeletal(model: MusculoskeletalModel,
-                           posture: Mapping[str, float] | Sequence[float] | np.ndarray | None = None,
+def render_musculoskeletal(model: MusculoskeletalModel, posture: Posture = None,
                            activations: np.ndarray | Sequence[float] | None = None, *,
                            width: int = 800, height: int = 800, loads: Sequence[SiteLoad] = (),
                            label: str | None = None, backend: str | None = None,
@@ -542,7 +553,7 @@ def render_musculoskeletal(model: MusculoskeletalModel,
 
 
 def render_posture_image(model: MusculoskeletalModel,
-                         posture: Mapping[str, float] | Sequence[float] | np.ndarray | None,
+                         posture: Posture,
                          activations: np.ndarray | Sequence[float] | None,
                          out_path: str | os.PathLike[str], *, width: int = 800,
                          height: int = 800, loads: Sequence[SiteLoad] = (),

@@ -5,8 +5,8 @@ elevation 0), elbow flexed 90°, forearm supinated (pro_sup_r = 1.2 rad), 30 N s
 the head of the 3rd metacarpal (a site added with SiteSpec at the origin of the proximal phalanx
 3proxph_r), the seven arm coordinates balanced and the hand's coordinates locked. The
 activations come from static optimisation (sum of squared normalised forces, physiological
-bounds) with MuJoCo's own muscle curves; the view is from the front-right (see VIEW). Run: ``MUJOCO_GL=egl python scripts/render_myoarm_elbow90.py``
-(needs the myo extra).
+bounds) with MuJoCo's own muscle curves; the view is from the front-right (see VIEW). Run:
+``MUJOCO_GL=egl python scripts/render_myoarm_elbow90.py [OUT.png]`` (needs the myo extra).
 """
 
 from __future__ import annotations
@@ -40,8 +40,8 @@ def main(out: Path = OUT) -> int:
     spec = myo_sim.load_spec("myoarm")
     head = tuple(float(v) for v in spec.body("3proxph_r").pos)
     full = load_musculoskeletal(spec, sites=[SiteSpec(HAND_SITE, "thirdmc_r", head)])
-    model = load_musculoskeletal(full.mj_model,
-                                 locked=[c for c in full.coordinate_names if c not in ARM_COORDINATES])
+    hand = [c for c in full.coordinate_names if c not in ARM_COORDINATES]
+    model = load_musculoskeletal(full.mj_model, locked=hand)
     statics = musculoskeletal_statics(model, POSTURE, loads=[LOAD])
     problem = ForceSharingProblem(
         muscle_names=model.muscle_names, joint_names=model.balanced,

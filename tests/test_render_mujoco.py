@@ -198,7 +198,8 @@ posture = {"shoulder_elv_r": 0.0, "elbow_flexion_r": np.pi / 2, "pro_sup_r": 1.2
 load = SiteLoad("mc3_head_r", (0.0, 0.0, -30.0))
 statics = musculoskeletal_statics(arm, posture, loads=[load])
 problem = ForceSharingProblem(
-    muscle_names=arm.muscle_names, joint_names=arm.balanced, fmax_N=[mu.fmax_N for mu in arm.muscles],
+    muscle_names=arm.muscle_names, joint_names=arm.balanced,
+    fmax_N=[mu.fmax_N for mu in arm.muscles],
     pcsa_m2=np.ones(len(arm.muscles)), objective=Objective.SUM_SQUARED_NORMALIZED_FORCE,
     bounds="physiological")
 result = problem.solve(statics.moment_arms_m, statics.required_torque_Nm,
@@ -308,7 +309,8 @@ def test_without_activations_the_tendons_keep_the_models_colours_and_no_bar(inli
     own = _pixel(images["own"], info["pixels"]["own_flexor_mid"])
     assert own[1] > 120 and own[0] < 60 and own[2] < 60, f"not the model's green: {own}"
     scale = min(HEIGHT, WIDTH) / render.REFERENCE_SIZE_PX
-    bar = (slice(round(75 * scale), round(325 * scale)), slice(round(14 * scale), round(28 * scale)))
+    bar = (slice(round(75 * scale), round(325 * scale)),  # inside the bar's black edge
+           slice(round(14 * scale), round(28 * scale)))
     assert (_chroma(images["flexor_on"][bar]) > COLOUR_CHROMA).mean() > 0.5, "no colour bar"
     assert (images["own"][bar] >= WHITE_LEVEL).all(), "a colour bar without activations"
 
@@ -336,7 +338,7 @@ def test_camera_frames_the_limb_and_leaves_out_the_world_scenery(inline):
     gaps = [drawn[:, 0].min(), HEIGHT - 1 - drawn[:, 0].max(), drawn[:, 1].min(),
             WIDTH - 1 - drawn[:, 1].max()]
     inner = render.FIT_MARGIN_PX * scale
-    assert sorted(gaps)[1] <= inner + FILL_TOL_PX, f"the limb does not fill the frame: gaps {gaps} px"
+    assert sorted(gaps)[1] <= inner + FILL_TOL_PX, f"the limb does not fill the frame: {gaps} px"
 
 
 def test_load_arrow_hangs_from_its_site(inline):
@@ -357,7 +359,8 @@ def test_load_arrow_hangs_from_its_site(inline):
 def test_bad_input_gets_a_clear_error(inline):
     info, _ = inline
     e = info["errors"]
-    assert "need shape (2,)" in e["shape"] and "got shape (3,)" in e["shape"]
+    assert "activations need shape (2,)" in e["shape"] and "got shape (3,)" in e["shape"]
+    assert "flexor, extensor" in e["shape"]
     assert "infinite for flexor" in e["infinite"]
     assert "Unknown coordinate 'elbw'" in e["coordinate"] and "elbow" in e["coordinate"]
     assert "outside the range of 'elbow'" in e["range"]
