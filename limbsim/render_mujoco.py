@@ -346,12 +346,21 @@ class MusculoskeletalRenderer:
                 for t in tendons]
         return np.concatenate(rows) if rows else np.zeros((0, 3))
 
+    def _drawn_points(self) -> np.ndarray:
+        """(N, 3) points bounding everything MuJoCo draws now: geoms and muscle tendons."""
+        return np.concatenate([self._geom_points(self._shown_geoms),
+                               self._tendon_points([t for t in self._tendon_of if t >= 0])])
+
     def _fit(self, loads: list[tuple[int, np.ndarray]], *, colour_bar: bool,
              label: bool) -> _Camera:
         """The camera framing this posture's framed geometry as large as the image allows."""
         forward, right, up = self.view.axes()
         points = np.concatenate([self._geom_points(self._framed_geoms),
                                  self._tendon_points(self._framed_tendons)])
+        if len(points) == 0:
+            raise ValueError(f"{self.model.source} has nothing to frame: no geom outside the "
+                             f"world body in groups {DEFAULT_GEOM_GROUPS} and no spatial muscle "
+                             f"tendon.")
         s, t = points @ right, points @ up
         lo_s, hi_s = float(np.min(s)), float(np.max(s))
         lo_t, hi_t = float(np.min(t)), float(np.max(t))
@@ -379,7 +388,7 @@ class MusculoskeletalRenderer:
         row_hi = top + 0.5 * (avail_h - used_h) + pad["t"]  # pixel row of hi_t
         centre_s = lo_s + (0.5 * self.width - col_lo) / ppm
         centre_t = hi_t - (0.5 * self.height - row_hi) / ppm
-        depth = self._geom_points(self._shown_geoms) @ forward
+        depth = self._drawn_points() @ forward
         mid_depth = float(np.median(depth))
         lookat = centre_s * right + centre_t * up + mid_depth * forward
         front = mid_depth - float(np.min(depth))
@@ -487,7 +496,7 @@ class MusculoskeletalRenderer:
         return image
 
     def _backdrop_depth(self, forward: np.ndarray, cam: _Camera) -> float:
-        far = float(np.max((self._geom_points(self._shown_geoms) - cam.lookat_m) @ forward))
+        far = float(np.max((self._drawn_points() - cam.lookat_m) @ forward))
         return max(far, 0.0) + DEPTH_MARGIN_M
 
     def _colour_tendons(self, scene: mujoco.MjvScene, colours: render.MuscleColours) -> None:

@@ -82,6 +82,7 @@ from limbsim.musculoskeletal_statics import SiteLoad
 from limbsim import render_mujoco as rm
 
 backend, out, xml, posture = sys.argv[1], sys.argv[2], sys.argv[3], json.loads(sys.argv[4])
+backend = None if backend == "auto" else backend
 W, H = int(sys.argv[5]), int(sys.argv[6])
 model = load_musculoskeletal(mujoco.MjSpec.from_string(xml))
 try:
@@ -170,6 +171,7 @@ from limbsim.sharing import ForceSharingProblem, Objective
 from limbsim import render_mujoco as rm
 
 backend, out, W, H = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+backend = None if backend == "auto" else backend
 images, info = {}, {}
 elbow = load_musculoskeletal("myoelbow")
 k = len(elbow.muscles)
@@ -213,7 +215,7 @@ with rm.MusculoskeletalRenderer(arm, width=W, height=H, backend=backend) as r:
     images["arm_off"] = r.render(posture, np.zeros(len(arm.muscles)), loads=[load])
     images["arm_twice"] = r.render(posture, activations, loads=[load])
 np.savez(out, **images)
-print(json.dumps({"backend": backend, **info}))
+print(json.dumps({"backend": r.backend, **info}))
 """
 
 
@@ -222,9 +224,10 @@ def _clean_env() -> dict[str, str]:
 
 
 def _backend() -> str:
-    """The backend to render with: MUJOCO_GL when it names an offscreen one, else EGL."""
+    """The backend to render with: MUJOCO_GL when it names an offscreen one, else "auto" (the
+    first of EGL and OSMesa that works, as limbsim.render.select_backend picks)."""
     chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
-    return chosen if chosen in render.AUTO_BACKENDS else "egl"
+    return chosen if chosen in render.AUTO_BACKENDS else "auto"
 
 
 def _run(script: str, *args: str) -> tuple[dict, dict]:
@@ -235,7 +238,7 @@ def _run(script: str, *args: str) -> tuple[dict, dict]:
     if proc.returncode == EXIT_ENVIRONMENT:
         lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
         message = json.loads(lines[-1])["error"] if lines else proc.stderr.strip()
-        pytest.skip(f"OpenGL backend {backend} is not available here: {message}")
+        pytest.skip(f"No OpenGL backend ({backend}) renders here: {message}")
     assert proc.returncode == 0, f"exit {proc.returncode}\n{proc.stdout}\n{proc.stderr}"
     assert "Exception ignored" not in proc.stderr, proc.stderr  # every renderer closed cleanly
     info = json.loads(proc.stdout.strip().splitlines()[-1])
@@ -276,7 +279,8 @@ def _chroma(image: np.ndarray) -> np.ndarray:
 
 
 def test_images_have_the_requested_size(inline):
-    _, images = inline
+    info, images = inline
+    assert info["backend"] in render.AUTO_BACKENDS  # the backend used is reported
     for name, image in images.items():
         assert image.shape == (HEIGHT, WIDTH, 3), name
         assert image.dtype == np.uint8, name
