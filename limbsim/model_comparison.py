@@ -655,13 +655,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m limbsim.model_comparison", description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=DOC_PATH, help=f"the Markdown file to write (default {DOC_PATH})")
     args = parser.parse_args(argv)
+    if args.out.is_dir():
+        print(f"error: cannot write {args.out}: it is a folder; give a file name.", file=sys.stderr)
+        return 1
     try:
         comparison = compare()
     except MissingExtraError as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 1
-    if args.out.is_dir():
-        print(f"error: cannot write {args.out}: it is a folder; give a file name.", file=sys.stderr)
         return 1
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(render_markdown(comparison), encoding="utf-8")
