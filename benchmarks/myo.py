@@ -3,7 +3,7 @@
 Usage::
 
     python benchmarks/myo.py            # 100-posture batches, writes benchmarks/results_myo.md
-    python benchmarks/myo.py --quick    # 20-posture batches, about a minute, results_myo_quick.md
+    python benchmarks/myo.py --quick    # 20-posture batches, a few seconds, results_myo_quick.md
 
 It needs the myo extra (``pip install -e ".[myo]"``). Everything is measured in one run on the
 same postures, loads and statics, and compared as ratios (these are measurements, not tests):
@@ -86,17 +86,22 @@ def _postures(model, n: int, seed: int = SEED) -> list[dict[str, float]]:
     return out
 
 
-def _problem(model, objective):
-    from limbsim.sharing import Bounds, ForceSharingProblem  # noqa: PLC0415
+def _common(model, objective, keep):
+    """ForceSharingProblem / solve_slsqp keyword arguments for the muscles in ``keep``."""
+    from limbsim.sharing import Bounds  # noqa: PLC0415
 
-    fmax = np.array([mu.fmax_N for mu in model.muscles])
-    common = dict(muscle_names=model.muscle_names, joint_names=model.balanced, fmax_N=fmax,
-                  pcsa_m2=fmax / SPECIFIC_TENSION_PA, objective=objective, bounds=Bounds.PHYSIOLOGICAL)
-    return ForceSharingProblem(**common), common
+    fmax = np.array([mu.fmax_N for mu in model.muscles])[keep]
+    return dict(muscle_names=[n for n, k in zip(model.muscle_names, keep) if k], joint_names=model.balanced,
+                fmax_N=fmax, pcsa_m2=fmax / SPECIFIC_TENSION_PA, objective=objective,
+                bounds=Bounds.PHYSIOLOGICAL)
 
 
 def _contracting(statics):
-    """Muscles with active force at this length; the others are pinned at F_PE (see model_comparison)."""
+    """Muscles with active force at this length, and the torque left for them.
+
+    The others (outside MuJoCo's force-length curve, ``F0 FL = 0``) are pinned at ``F_PE`` and
+    their passive torque moves to the right-hand side, as in ``limbsim.model_comparison``.
+    """
     curves = statics.curves
     keep = curves.active_force_N > 0.0
     fixed = ~keep
@@ -104,13 +109,33 @@ def _contracting(statics):
     return keep, required
 
 
-def _end_to_end(model, loads, postures, objective, method: str):
+def _problems(model, loads, postures, objective):
+    """One ForceSharingProblem per set of contracting muscles met in the postures, built untimed.
+
+    limbsim builds a problem once per muscle set and re-solves it; building it (cvxpy's
+    canonicalisation) is set-up, not part of a posture's solve.
+    """
+    from limbsim.musculoskeletal_statics import musculoskeletal_statics  # noqa: PLC0415
+    from limbsim.sharing import ForceSharingProblem  # noqa: PLC0415
+
+    problems = {}
+    data = model.new_data()
+    for posture in postures:
+        keep, _ = _contracting(musculoskeletal_statics(model, posture, loads=loads, data=data))
+        key = tuple(np.flatnonzero(keep))
+        if key not in problems:
+            problems[key] = ForceSharingProblem(**_common(model, objective, keep))
+    return problems
+
+
+def _end_to_end(model, loads, postures, objective, method: str, problems=None):
     """Solves each posture; returns (seconds per stage, forces (n, K), successes)."""
     from limbsim.mujoco_muscle import activation_from_force  # noqa: PLC0415
     from limbsim.musculoskeletal_statics import musculoskeletal_statics  # noqa: PLC0415
     from limbsim.sharing import solve_slsqp  # noqa: PLC0415
 
-    problem, common = _problem(model, objective)
+    if method == "limbsim" and problems is None:
+        problems = _problems(model, loads, postures, objective)
     data = model.new_data()
     stages = {"statics": 0.0, "sharing": 0.0, "activations": 0.0}
     forces = np.full((len(postures), len(model.muscles)), np.nan)
@@ -122,18 +147,10 @@ def _end_to_end(model, loads, postures, objective, method: str):
         keep, required = _contracting(st)
         curves = dict(active_force_N=st.curves.active_force_N[keep], passive_force_N=st.curves.passive_force_N[keep])
         if method == "limbsim":
-            if keep.all():
-                result = problem.solve(st.moment_arms_m, required, **curves)
-            else:  # a muscle out of its force-length range: a problem without it (rare)
-                sub = {**common, "muscle_names": [n for n, k in zip(model.muscle_names, keep) if k],
-                       "fmax_N": common["fmax_N"][keep], "pcsa_m2": common["pcsa_m2"][keep]}
-                from limbsim.sharing import ForceSharingProblem  # noqa: PLC0415
-                result = ForceSharingProblem(**sub).solve(st.moment_arms_m[:, keep], required, **curves)
+            result = problems[tuple(np.flatnonzero(keep))].solve(st.moment_arms_m[:, keep], required, **curves)
         else:
-            sub = {**common, "muscle_names": [n for n, k in zip(model.muscle_names, keep) if k],
-                   "fmax_N": common["fmax_N"][keep], "pcsa_m2": common["pcsa_m2"][keep]}
-            result = solve_slsqp(st.moment_arms_m[:, keep], required, **sub, **curves, normalized=True,
-                                 ftol=SLSQP_FTOL, maxiter=500)
+            result = solve_slsqp(st.moment_arms_m[:, keep], required, **_common(model, objective, keep), **curves,
+                                 normalized=True, ftol=SLSQP_FTOL, maxiter=500)
         t2 = time.perf_counter()
         if result.success:
             f = st.curves.passive_force_N.copy()
@@ -212,15 +229,16 @@ def run(batch: int, single_repeats: int) -> str:
         for objective in OBJECTIVES:
             # one posture: the median of repeats of the first posture
             per = {}
+            problems = _problems(model, loads, postures, objective)
             for method in ("limbsim", "SLSQP"):
                 times = []
                 for _ in range(single_repeats):
-                    stages, _, _ = _end_to_end(model, loads, postures[:1], objective, method)
+                    stages, _, _ = _end_to_end(model, loads, postures[:1], objective, method, problems)
                     times.append(sum(stages.values()))
                 per[method] = float(np.median(times))
             single_rows.append([name, OBJECTIVE_LABEL[objective], f"{1e3 * per['limbsim']:.2f}",
                                 f"{1e3 * per['SLSQP']:.2f}", f"{per['SLSQP'] / per['limbsim']:.1f}x"])
-            results = {method: _end_to_end(model, loads, postures, objective, method)
+            results = {method: _end_to_end(model, loads, postures, objective, method, problems)
                        for method in ("limbsim", "SLSQP")}
             (ls, lf, lok), (ss, sf, sok) = results["limbsim"], results["SLSQP"]
             both = lok & sok
@@ -231,7 +249,8 @@ def run(batch: int, single_repeats: int) -> str:
             gap = float(np.max((value(sf[both]) - value(lf[both])) / value(lf[both]))) if both.any() else float("nan")
             total_l, total_s = sum(ls.values()), sum(ss.values())
             batch_rows.append([name, OBJECTIVE_LABEL[objective], str(batch), f"{total_l:.2f}", f"{total_s:.2f}",
-                               f"{total_s / total_l:.1f}x", f"{int(lok.sum())}/{int(sok.sum())}", f"{diff:.1e}", f"{gap:.1e}"])
+                               f"{total_s / total_l:.1f}x", f"{int(lok.sum())}/{int(sok.sum())}", f"{diff:.1e}",
+                               f"{gap:.1e}"])
             for method, stages in (("limbsim", ls), ("SLSQP", ss)):
                 total = sum(stages.values())
                 split_rows.append([name, OBJECTIVE_LABEL[objective], method,
@@ -269,16 +288,20 @@ def run(batch: int, single_repeats: int) -> str:
     sharing_share = [float(r[4]) / (float(r[3]) + float(r[4]) + float(r[5])) for r in split_rows if r[2] == "limbsim"]
     arm = stage_times["myoArm"]
     lines += ["## Summary of this run", "",
-              f"- SLSQP's time over limbsim's, end to end: {min(ratios):.1f}x to {max(ratios):.1f}x (below 1: the SLSQP "
+              f"- SLSQP's time over limbsim's, end to end: {min(ratios):.1f}x to {max(ratios):.1f}x "
+              "(below 1: the SLSQP "
               "loop is faster). Largest objective gap "
               f"{max(float(r[8]) for r in batch_rows):.1e}"
               + (": both reach the same optimum." if max(float(r[8]) for r in batch_rows) < 1e-6 else "."),
-              f"- Force sharing is {100 * min(sharing_share):.0f}-{100 * max(sharing_share):.0f} % of limbsim's time per "
+              f"- Force sharing is {100 * min(sharing_share):.0f}-{100 * max(sharing_share):.0f} % of limbsim's "
+              "time per "
               "posture: the `ForceSharingProblem.solve` call (cvxpy's parameter substitution, Clarabel, the active-set "
               "polish and the checks of the result), not MuJoCo.",
-              f"- In myoArm's statics, `mj_tendon` (wrapping {len(models[1][1].muscles)} muscle paths) is "
+              f"- In myoArm's statics, `mj_tendon` (the {models[1][1].mj_model.ntendon} tendon paths and their "
+              f"{models[1][1].mj_model.nwrap} wrap points) is "
               f"{100 * arm['mj_tendon'] / arm['mj_fwdPosition']:.0f} % of `mj_fwdPosition`; MuJoCo's calls "
-              f"(`mj_forward` + `mj_inverse`) are {100 * (arm['mj_forward'] + arm['mj_inverse']) / arm['musculoskeletal_statics']:.0f} % "
+              f"(`mj_forward` + `mj_inverse`) are "
+              f"{100 * (arm['mj_forward'] + arm['mj_inverse']) / arm['musculoskeletal_statics']:.0f} % "
               f"of `musculoskeletal_statics`, and the per-muscle Python loop of `muscle_curves` "
               f"{100 * arm['muscle_curves'] / arm['musculoskeletal_statics']:.0f} %.", ""]
     return "\n".join(lines).rstrip("\n") + "\n"
@@ -286,7 +309,7 @@ def run(batch: int, single_repeats: int) -> str:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="20-posture batches (about a minute)")
+    parser.add_argument("--quick", action="store_true", help="20-posture batches (a few seconds)")
     args = parser.parse_args(argv)
     try:
         import myo_sim  # noqa: F401, PLC0415

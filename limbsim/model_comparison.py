@@ -23,7 +23,7 @@ myoArm's coordinates (:func:`myoarm_posture`):
 
 Balanced: ``elbow_flexion_r``, ``pro_sup_r``, ``deviation_r``, ``flexion_r`` (every coordinate
 between the humerus and the hand). Locked (held by the world): the shoulder's three coordinates
-(the paper's frame holds the shoulder) and the nineteen thumb and finger coordinates (the paper's
+(the paper's frame holds the shoulder) and the twenty thumb and finger coordinates (the paper's
 hand is one rigid segment), at the model's defaults (fingers straight) unless the posture sets
 them. The load acts at ``mc3_head_r``, a site this module adds at the head of the third
 metacarpal (:data:`HAND_SITE`).
@@ -39,6 +39,7 @@ import argparse
 import dataclasses
 import math
 import sys
+import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -50,7 +51,7 @@ from limbsim.closed_loop import BALANCE_TOL_NM, BalanceCheck, check_balance
 from limbsim.mechanics import downward_load
 from limbsim.model import SPECIFIC_TENSION_PA, LimbModel, load_model, segment_to_joint_angles
 from limbsim.mujoco_muscle import activation_from_force
-from limbsim.musculoskeletal import (MissingExtraError, MusculoskeletalModel, SiteSpec,
+from limbsim.musculoskeletal import (MYO_EXTRA_HINT, MissingExtraError, MusculoskeletalModel, SiteSpec,
                                      load_musculoskeletal)
 from limbsim.musculoskeletal_statics import MusculoskeletalStatics, SiteLoad, musculoskeletal_statics
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResult
@@ -92,6 +93,7 @@ DOC_PATH = Path("docs/myoarm_positions.md")
 FORCE_DECIMALS = 1  # N: 0.1 N is far above the solvers' round-off (~1e-9 N)
 LENGTH_DECIMALS = 1  # mm
 TORQUE_DECIMALS = 3  # N·m
+ROUND_OFF_NM = 1e-12  # N·m; residuals below it are round-off (~1e-15 here), which varies with BLAS and CPU
 
 MYOARM_COUNTERPARTS: Mapping[str, str] = {
     "BIClong": "BIClong", "BICshort": "BICshort", "BRA": "BRA", "BRD": "BRD",
@@ -138,10 +140,8 @@ def load_myoarm() -> tuple[MusculoskeletalModel, MusculoskeletalModel, SiteSpec]
     try:
         import myo_sim  # noqa: PLC0415  (optional extra)
     except ImportError:
-        load_musculoskeletal("myoarm")  # raises MissingExtraError with the install hint
-        raise
-    import warnings  # noqa: PLC0415
-
+        raise MissingExtraError(f"The myoArm comparison needs MyoSuite's models (the 'myo-sim' package), "
+                                f"which is not installed; install the myo extra: {MYO_EXTRA_HINT}") from None
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*empty prefix.*")
         spec = myo_sim.load_spec("myoarm")
@@ -319,11 +319,11 @@ def _f(value: float, decimals: int = FORCE_DECIMALS) -> str:
 
 
 def _below(value: float) -> str:
-    """A round-off-sized number as the power of ten it stays below (deterministic text)."""
+    """A small residual as the power of ten it stays below, round-off as ``< 1e-12`` (same text on any machine)."""
     if not math.isfinite(value):
         return "n/a"
-    if value <= 0.0:
-        return "0"
+    if value < ROUND_OFF_NM:
+        return f"< {ROUND_OFF_NM:g}"
     return f"< 1e{math.floor(math.log10(value)) + 1}"
 
 
@@ -502,7 +502,8 @@ def render_markdown(comparison: Comparison) -> str:
         paper_lever = -ps.load_torque_Nm[ps.joint_names.index("elbow")] / LOAD_N
         rows.append([f"P{n}"] + [_f(v, TORQUE_DECIMALS) for v in ts.required_torque_Nm]
                     + [_f(1000 * myo_lever, LENGTH_DECIMALS)]
-                    + [_f(v, TORQUE_DECIMALS) for v in ps.required_torque_Nm] + [_f(1000 * paper_lever, LENGTH_DECIMALS)])
+                    + [_f(v, TORQUE_DECIMALS) for v in ps.required_torque_Nm]
+                    + [_f(1000 * paper_lever, LENGTH_DECIMALS)])
     out += _table(header, rows)
     header = ["position", "model", "term"] + ["elbow", "wrist flexion"]
     rows = []
@@ -526,7 +527,8 @@ def render_markdown(comparison: Comparison) -> str:
             "The activations `(F - F_PE)/(F0·FL)` set on MuJoCo's actuators, the load applied as "
             "`xfrc_applied`, `mj_forward` at rest (`limbsim.closed_loop.check_balance`): the generalised-force "
             f"balance at the balanced coordinates must be at most {BALANCE_TOL_NM:g} N·m. *equilibrium* is "
-            "|A F - τ| of the force sharing. Small numbers are written as the power of ten they stay below.", ""]
+            "|A F - τ| of the force sharing. Small numbers are written as the power of ten they stay below, "
+            f"and round-off as < {ROUND_OFF_NM:g}.", ""]
     rows = []
     for n in positions:
         for lab in labels:
@@ -612,6 +614,8 @@ def _explanation(c: Comparison) -> list[str]:
     stretched = sorted(((float(p1.curves.passive_force_N[k]), myo.muscle_names[k]) for k in range(len(myo.muscles))
                         if p1.moment_arms_m[e, k] > 0), reverse=True)[:3]
     paper_p1 = c.paper_solutions[1]["F02"]
+    forearm_passive = float(sum(p1.curves.passive_force_N[myo.muscle_names.index(a)]
+                                for _, _, _, acts, _ in _rows() for a in acts))
     out.append(
         "- **Passive forces at the straight elbow (P1, P4).** MuJoCo's muscle curves give the stretched elbow "
         f"flexors of myoArm a passive tension ({', '.join(f'{name} {force:.1f} N' for force, name in stretched)} at "
@@ -619,7 +623,7 @@ def _explanation(c: Comparison) -> list[str]:
         f"({p1.muscle_passive_torque_Nm[e]:.3f} N·m at P1) is part of what the muscles' tension supplies. The "
         f"paper arm's Hill curves give its muscles {float(np.sum(paper_p1.hill.passive_force_N)):.1f} N of passive "
         f"force in all at P1 (myoArm's forearm muscles listed above: "
-        f"{float(np.sum([p1.curves.passive_force_N[myo.muscle_names.index(a)] for _, _, _, acts, _ in _rows() for a in acts])):.1f} N); "
+        f"{forearm_passive:.1f} N); "
         "the paper's Table 3 is all zeros there.")
     torques = c.torque_statics[3]
     shoulder = torques.coordinate_names.index("shoulder_elv_r")
@@ -628,7 +632,8 @@ def _explanation(c: Comparison) -> list[str]:
         f"{len(myo.couplings)} coupled joints (clavicle, scapula and a humeral rhythm driven by `shoulder_elv_r`, "
         f"one by `elv_angle_r`); the paper arm has one hinge. Both are held here, so the shoulder torque "
         f"(myoArm `shoulder_elv_r` {torques.required_torque_Nm[shoulder]:.3f} N·m at P3, paper arm "
-        f"{c.paper_solutions[3]['F02'].statics.required_torque_Nm[0]:.3f} N·m) is carried by the world in both, and so "
+        f"{c.paper_solutions[3]['F02'].statics.required_torque_Nm[0]:.3f} N·m) is carried by the world in both, "
+        "and so "
         "are the shoulder torques of the biceps and triceps long heads, which cross it. The shoulder "
         "muscles carry their passive force only (the last row of each force table): their length, and so "
         "that force, follows the shoulder's posture (compare P4 with P1-P3).")
@@ -640,7 +645,8 @@ def _explanation(c: Comparison) -> list[str]:
         f"{len(myo.coordinates) - len(ARM_COORDINATES)} equations that these muscles and the hand's intrinsic "
         "muscles must satisfy.")
     out.append(
-        f"- **Muscles without a counterpart in the paper arm**: {', '.join(a for _, acts in MYOARM_ONLY_ROWS for a in acts)} "
+        "- **Muscles without a counterpart in the paper arm**: "
+        f"{', '.join(a for _, acts in MYOARM_ONLY_ROWS for a in acts)} "
         f"(rows above) and {', '.join(_unmatched(c))}; the last group crosses only the shoulder, thumb or "
         "fingers, all locked, so it carries its passive force or what the wrist asks of it.")
     out.append(

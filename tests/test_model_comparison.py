@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -57,7 +58,8 @@ def test_postures_follow_the_paper_and_the_forearm_is_supinated(comparison):
         posture = comparison.postures[n]
         assert posture["shoulder_elv_r"] == pytest.approx(p.arm_rad)
         # the hand keeps the paper's absolute orientation even where the elbow is clamped
-        assert posture["shoulder_elv_r"] + posture["elbow_flexion_r"] + posture["flexion_r"] == pytest.approx(p.hand_rad)
+        hand = posture["shoulder_elv_r"] + posture["elbow_flexion_r"] + posture["flexion_r"]
+        assert hand == pytest.approx(p.hand_rad)
         assert posture["pro_sup_r"] == mc.SUPINATED_RAD
     assert comparison.notes[2] and not any(comparison.notes[n] for n in (1, 3, 4))
     # supination is negative pro_sup_r: the pronators pull towards larger values, biceps towards smaller
@@ -97,3 +99,11 @@ def test_main_writes_the_document(tmp_path):
     assert mc.main(["--out", str(out)]) == 0
     assert out.read_text(encoding="utf-8") == DOC.read_text(encoding="utf-8")
     assert mc.main(["--out", str(tmp_path)]) == 1
+
+
+def test_without_myo_sim_main_says_what_to_install(monkeypatch, tmp_path, capsys):
+    monkeypatch.setitem(sys.modules, "myo_sim", None)  # import myo_sim raises ImportError
+    assert mc.main(["--out", str(tmp_path / "doc.md")]) == 1
+    err = capsys.readouterr().err
+    assert 'pip install -e ".[myo]"' in err and "Traceback" not in err
+    assert not (tmp_path / "doc.md").exists()
