@@ -93,6 +93,7 @@ DOC_PATH = Path("docs/myoarm_positions.md")
 FORCE_DECIMALS = 1  # N: 0.1 N is far above the solvers' round-off (~1e-9 N)
 LENGTH_DECIMALS = 1  # mm
 TORQUE_DECIMALS = 3  # N·m
+SAME_LENGTH_M = 1e-3  # lengths this close are called the same
 ROUND_OFF_NM = 1e-12  # N·m; residuals below it are round-off (~1e-15 here), which varies with BLAS and CPU
 
 MYOARM_COUNTERPARTS: Mapping[str, str] = {
@@ -562,8 +563,11 @@ def _explanation(c: Comparison) -> list[str]:
         f"- **Where the load acts.** myoArm's forearm (elbow axis to wrist axis) is {1000 * g['myo_forearm_m']:.1f} mm "
         f"and the head of its third metacarpal lies {1000 * g['myo_hand_m']:.1f} mm from the wrist axis; the paper "
         f"arm's forearm is {1000 * g['paper_forearm_m']:.1f} mm and its end of the hand lies "
-        f"{1000 * g['paper_hand_m']:.1f} mm from the wrist: both take MoBL-ARMS's bones, and the paper arm's "
-        f"`{PAPER_LOAD_SITE}` is at the same knuckle. The load's lever arm at the elbow (mm, myoArm against "
+        f"{1000 * g['paper_hand_m']:.1f} mm from the wrist"
+        + (f": both take MoBL-ARMS's bones, and the paper arm's `{PAPER_LOAD_SITE}` is at the same knuckle (within "
+           f"{1000 * max(abs(g['myo_hand_m'] - g['paper_hand_m']), abs(g['myo_forearm_m'] - g['paper_forearm_m'])):.2f} mm)"
+           if abs(g['myo_hand_m'] - g['paper_hand_m']) < SAME_LENGTH_M else "")
+        + f". The load's lever arm at the elbow (mm, myoArm against "
         f"paper arm) is {lever_text}: nearly equal where the postures are, and at P2 "
         f"{'longer' if p2[1] > p2[2] else 'shorter'} in myoArm by {1000 * abs(p2[1] - p2[2]):.1f} mm because its "
         f"elbow stops at {math.degrees(c.postures[2]['elbow_flexion_r']):.0f}° (the forearm "
