@@ -557,6 +557,7 @@ def _explanation(c: Comparison) -> list[str]:
         ps = c.paper_solutions[n]["F02"].statics
         levers.append((n, -ts.load_torque_Nm[ts.coordinate_names.index("elbow_flexion_r")] / LOAD_N,
                        -ps.load_torque_Nm[ps.joint_names.index("elbow")] / LOAD_N))
+    gap = max(abs(g["myo_hand_m"] - g["paper_hand_m"]), abs(g["myo_forearm_m"] - g["paper_forearm_m"]))
     lever_text = ", ".join(f"P{n} {1000 * m:.1f} against {1000 * p:.1f}" for n, m, p in levers)
     p2 = levers[0]
     out.append(
@@ -565,8 +566,7 @@ def _explanation(c: Comparison) -> list[str]:
         f"arm's forearm is {1000 * g['paper_forearm_m']:.1f} mm and its end of the hand lies "
         f"{1000 * g['paper_hand_m']:.1f} mm from the wrist"
         + (f": both take MoBL-ARMS's bones, and the paper arm's `{PAPER_LOAD_SITE}` is at the same knuckle (within "
-           f"{1000 * max(abs(g['myo_hand_m'] - g['paper_hand_m']), abs(g['myo_forearm_m'] - g['paper_forearm_m'])):.2f} mm)"
-           if abs(g['myo_hand_m'] - g['paper_hand_m']) < SAME_LENGTH_M else "")
+           f"{1000 * gap:.2f} mm)" if gap < SAME_LENGTH_M else "")
         + f". The load's lever arm at the elbow (mm, myoArm against "
         f"paper arm) is {lever_text}: nearly equal where the postures are, and at P2 "
         f"{'longer' if p2[1] > p2[2] else 'shorter'} in myoArm by {1000 * abs(p2[1] - p2[2]):.1f} mm because its "
