@@ -1,7 +1,8 @@
 """Regenerate renders/myoarm_elbow90.png: MyoSuite's arm holding 30 N at the hand, elbow 90°.
 
-The posture and load are those of tests/test_musculoskeletal_myo.py: arm hanging (shoulder
-elevation 0), elbow flexed 90°, forearm supinated (pro_sup_r = 1.2 rad), 30 N straight down at
+The load is that of tests/test_musculoskeletal_myo.py; the posture is the paper's position 3: arm hanging (shoulder
+elevation 0), elbow flexed 90°, forearm supinated as in the paper (pro_sup_r = -90°: in myoArm a positive pro_sup_r
+pronates, PT and PQ shorten), 30 N straight down at
 the head of the 3rd metacarpal (a site added with SiteSpec at the origin of the proximal phalanx
 3proxph_r), the seven arm coordinates balanced and the hand's coordinates locked. The
 activations come from static optimisation (sum of squared normalised forces, physiological
@@ -25,11 +26,10 @@ from limbsim.sharing import ForceSharingProblem, Objective
 HAND_SITE = "mc3_head_r"
 ARM_COORDINATES = ("elv_angle_r", "shoulder_elv_r", "shoulder_rot_r", "elbow_flexion_r",
                    "pro_sup_r", "deviation_r", "flexion_r")
-POSTURE = {"shoulder_elv_r": 0.0, "elbow_flexion_r": np.pi / 2, "pro_sup_r": 1.2}
+POSTURE = {"shoulder_elv_r": 0.0, "elbow_flexion_r": np.pi / 2, "pro_sup_r": -np.pi / 2}
 LOAD = SiteLoad(HAND_SITE, (0.0, 0.0, -30.0))  # N, straight down
 # From the front-right and a little above (the default view is the right side, azimuth 0): the
-# most active muscle, pronator teres, runs across the front of the elbow and hides behind the
-# forearm's bones in a side view.
+# elbow flexors run across the front of the elbow and hide behind the bones in a side view.
 VIEW = MujocoView(azimuth_rad=np.radians(25.0), elevation_rad=np.radians(-10.0))
 OUT = Path(__file__).resolve().parent.parent / "renders" / "myoarm_elbow90.png"
 

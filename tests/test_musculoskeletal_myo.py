@@ -21,7 +21,8 @@ FD_TOL_NM = 1e-5  # N·m; gravity torques of up to ~10 N·m
 HAND_SITE = "mc3_head_r"
 ARM_COORDINATES = ("elv_angle_r", "shoulder_elv_r", "shoulder_rot_r", "elbow_flexion_r", "pro_sup_r",
                    "deviation_r", "flexion_r")
-# Arm hanging (shoulder elevation 0), elbow at 90°, forearm supinated towards the range's end.
+# Arm hanging (shoulder elevation 0), elbow at 90°, forearm pronated 1.2 rad (in myoArm a
+# positive pro_sup_r pronates: PT and PQ shorten; docs/myoarm_positions.md uses -90°, supinated).
 ARM_POSTURE = {"shoulder_elv_r": 0.0, "elbow_flexion_r": np.pi / 2, "pro_sup_r": 1.2}
 LOAD = SiteLoad(HAND_SITE, (0.0, 0.0, -30.0))  # 30 N straight down (gravity is along -z)
 
