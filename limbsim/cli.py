@@ -49,29 +49,59 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_BAD_INPUT)
 
 
-def _add_posture_args(p: argparse.ArgumentParser, *, load: bool = True) -> None:
-    p.add_argument("--angles", nargs=3, type=float, metavar=("SH", "EL", "WR"),
-                   default=[0.0, 90.0, 0.0],
-                   help="joint angles shoulder, elbow, wrist in degrees, each relative to its "
-                        "parent segment, positive = flexion (default 0 90 0)")
-    p.add_argument("--segment-angles", action="store_true",
-                   help="read --angles as the paper's absolute segment rotations (arm, forearm, "
-                        "hand) measured from the hanging posture (Table 2)")
-    p.add_argument("--radians", action="store_true", help="--angles are in radians")
-    p.add_argument("--variant", default="anatomical", choices=["anatomical", "paper"],
-                   help="muscle routing (default anatomical)")
-    p.add_argument("--com", default="midpoint", choices=["midpoint", "reference"],
-                   help="segment centres of mass: mid-way (the paper) or the reference model's")
+def _add_posture_args(p: argparse.ArgumentParser, *, load: bool = True, paper: bool = True) -> None:
+    if paper:
+        p.add_argument("--angles", nargs=3, type=float, metavar=("SH", "EL", "WR"),
+                       default=None,
+                       help="joint angles shoulder, elbow, wrist in degrees, each relative to its "
+                            "parent segment, positive = flexion (default 0 90 0)")
+        p.add_argument("--segment-angles", action="store_true",
+                       help="read --angles as the paper's absolute segment rotations (arm, forearm, "
+                            "hand) measured from the hanging posture (Table 2)")
+    p.add_argument("--radians", action="store_true",
+                   help="--angles (or --set values of hinges) are in radians")
+    if paper:
+        p.add_argument("--variant", default="anatomical", choices=["anatomical", "paper"],
+                       help="muscle routing (default anatomical)")
+        p.add_argument("--com", default="midpoint", choices=["midpoint", "reference"],
+                       help="segment centres of mass: mid-way (the paper) or the reference model's")
     if load:
         p.add_argument("--load", type=float, default=30.0, metavar="NEWTONS",
                        help="external load magnitude in N (default 30)")
-        p.add_argument("--load-at", default="hand_end", metavar="SITE",
-                       help="site the load acts at (default hand_end; hand_com is the hand's "
-                            "centre of gravity)")
+        p.add_argument("--load-at", default=None, metavar="SITE",
+                       help="site the load acts at (paper arm: default hand_end; hand_com is the "
+                            "hand's centre of gravity; with --model a site of that model)")
         p.add_argument("--load-dir", nargs=3, type=float, default=[0.0, 0.0, -1.0],
                        metavar=("X", "Y", "Z"),
                        help="load direction in the world frame (default 0 0 -1: straight down)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_model_args(p)
+
+
+PAPER_DEFAULTS = {"angles": [0.0, 90.0, 0.0], "load_at": "hand_end", "bounds": "paper"}
+"""The paper arm's defaults of options that mean something else with ``--model``."""
+
+
+def _add_model_args(p: argparse.ArgumentParser) -> None:
+    """Options for any MuJoCo model (``--model``); see :mod:`limbsim.cli_model`."""
+    g = p.add_argument_group("any MuJoCo model (--model)")
+    g.add_argument("--model", default=None, metavar="MODEL",
+                   help="an MJCF file, myoelbow or myoarm (needs pip install -e \".[myo]\"); "
+                        "without it, the paper's arm")
+    g.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="a coordinate's value, degrees for hinges (radians with --radians), "
+                        "metres for slides; repeat; unnamed ones stay at the model's default")
+    g.add_argument("--lock", nargs="+", action="extend", default=[], metavar="NAME",
+                   help="coordinates held by the world (not balanced by the muscles)")
+    g.add_argument("--add-site", action="append", default=[], metavar="NAME=BODY:X,Y,Z",
+                   help="add a site (e.g. a load point) to BODY at X,Y,Z metres in its frame")
+
+
+def _paper_defaults(args: argparse.Namespace) -> None:
+    """Fill in the paper arm's defaults of options left unset (see PAPER_DEFAULTS)."""
+    for name, value in PAPER_DEFAULTS.items():
+        if getattr(args, name, value) is None:
+            setattr(args, name, list(value) if isinstance(value, list) else value)
 
 
 def _numbers(values: Sequence[float]) -> str:
@@ -151,6 +181,14 @@ def _loads(args: argparse.Namespace, model) -> list:
     return [PointLoad(args.load_at, tuple(args.load * unit))]
 
 
+def _paper_only(args: argparse.Namespace) -> None:
+    """Without --model, the options of a generic model have nothing to act on."""
+    for option, value in (("--set", args.set), ("--lock", args.lock), ("--add-site", args.add_site)):
+        if value:
+            raise ValueError(f"{option} applies to a MuJoCo model given with --model (an MJCF file, "
+                             f"myoelbow or myoarm); the paper's arm takes --angles.")
+
+
 def _vector(values: Sequence[float]) -> str:
     return "(" + ", ".join(f"{_fixed(v, 6):.6g}" for v in values) + ")"
 
@@ -198,6 +236,13 @@ def _joint_dict(names: Sequence[str], values: np.ndarray) -> dict[str, float]:
 def _cmd_statics(args: argparse.Namespace) -> int:
     from limbsim.model import load_model
     from limbsim.mechanics import StaticsSolver
+
+    if args.model is not None:
+        from limbsim.cli_model import statics_any_model
+
+        return statics_any_model(args)
+    _paper_only(args)
+    _paper_defaults(args)
 
     model = load_model(args.variant, centre_of_mass=args.com)
     q = _joint_angles(args, model)
@@ -260,6 +305,16 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     from limbsim.model import load_model
     from limbsim.solve import PostureSolver
 
+    if args.model is not None:
+        from limbsim.cli_model import solve_any_model
+
+        return solve_any_model(args)
+    if args.check:
+        raise ValueError("--check runs MuJoCo's closed-loop check on a MuJoCo model: give --model "
+                         "(an MJCF file, myoelbow or myoarm).")
+    _paper_only(args)
+    _paper_defaults(args)
+
     model = load_model(args.variant, centre_of_mass=args.com)
     q = _joint_angles(args, model)
     loads = _loads(args, model)
@@ -317,6 +372,15 @@ def _cmd_solve(args: argparse.Namespace) -> int:
                 print("the posture cannot be held even without the load", file=sys.stderr)
         return EXIT_CANNOT_HOLD
     return EXIT_SOLVER_FAILED  # a holdable load the solver did not solve: not the user's input
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    if args.model is None:
+        raise ValueError("check runs MuJoCo's closed-loop check on a MuJoCo model: give --model (an "
+                         "MJCF file, myoelbow or myoarm).")
+    from limbsim.cli_model import check_any_model
+
+    return check_any_model(args)
 
 
 ACTIVATION_DIGITS = 4  # decimals printed; "negative" means negative as printed
@@ -412,11 +476,32 @@ def build_parser() -> argparse.ArgumentParser:
                    help="joints the muscles must balance (default elbow wrist; the frame holds "
                         "the shoulder)")
     p.add_argument("--objective", default="F02", help="objective name or alias (default F02)")
-    p.add_argument("--bounds", default="paper", choices=["paper", "physiological"],
-                   help="force bounds: 0..Fmax (paper) or activation in [0, 1] (physiological)")
+    p.add_argument("--bounds", default=None, choices=["paper", "physiological"],
+                   help="force bounds: 0..Fmax (paper, the default for the paper arm) or "
+                        "activation in [0, 1] (physiological, the default with --model)")
     p.add_argument("--solver", default="CLARABEL",
                    help="cvxpy solver (default CLARABEL) or SLSQP (the paper's SciPy solver)")
+    p.add_argument("--check", action="store_true",
+                   help="with --model: exit 4 unless MuJoCo holds the posture with the computed "
+                        "activations (the closed-loop balance is always reported)")
     p.set_defaults(func=_cmd_solve)
+
+    p = sub.add_parser("check", help="solve a MuJoCo model's posture and check it in MuJoCo",
+                       description="Static optimisation on a MuJoCo model (--model), then MuJoCo's "
+                                   "closed-loop check: the activations set on the actuators, the "
+                                   "loads applied, the generalised-force balance at the balanced "
+                                   "coordinates (at most 1e-8 N m) and qacc.",
+                       epilog="example: limbsim check --model myoelbow --set r_elbow_flex=90 "
+                              "--load 0",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    _add_posture_args(p, paper=False)
+    p.add_argument("--balance", nargs="+", default=None, metavar="NAME",
+                   help="coordinates the muscles must balance (default every one not locked)")
+    p.add_argument("--objective", default="F02", help="objective name or alias (default F02)")
+    p.add_argument("--bounds", default=None, choices=["paper", "physiological"],
+                   help="force bounds (default physiological)")
+    p.add_argument("--solver", default="CLARABEL", help="cvxpy solver (default CLARABEL)")
+    p.set_defaults(func=_cmd_check, check=True)
 
     p = sub.add_parser("reproduce", help="the paper's Tables 1, 3, 4 beside its numbers",
                        description="Rerun the paper's cases: Tables 1, 3 and 4 beside the "

@@ -163,7 +163,10 @@ class PostureSolver:
     """Solves many postures of one model with one objective, bounds and balanced joints.
 
     Args:
-        model: the loaded model.
+        model: the loaded model. A :class:`~limbsim.musculoskeletal.MusculoskeletalModel` (any
+            MuJoCo model, ``limbsim.load_model("myoarm")``) gets a
+            :class:`~limbsim.musculoskeletal_solve.MusculoskeletalSolver` instead, whose
+            arguments and defaults (physiological bounds) its docstring gives.
         objective: an :class:`~limbsim.sharing.Objective` or a name/alias (``"F02"``,
             ``"sum_cubed_stress"``...). Default F02, the paper's choice.
         bounds: ``"paper"`` (0 <= F <= Fmax, default) or ``"physiological"``.
@@ -183,6 +186,18 @@ class PostureSolver:
         ValueError: unknown objective, bounds, joints, solver or backend; ``backend="fast"``
             with ``solver="SLSQP"``.
     """
+
+    def __new__(cls, model: Any = None, *args: Any, **kwargs: Any) -> Any:
+        """A :class:`~limbsim.musculoskeletal.MusculoskeletalModel` gets a
+        :class:`~limbsim.musculoskeletal_solve.MusculoskeletalSolver` (the generic engine, with
+        its own defaults: physiological bounds), given exactly the arguments passed here."""
+        from limbsim.musculoskeletal import MusculoskeletalModel  # noqa: PLC0415
+
+        if cls is PostureSolver and isinstance(model, MusculoskeletalModel):
+            from limbsim.musculoskeletal_solve import MusculoskeletalSolver  # noqa: PLC0415
+
+            return MusculoskeletalSolver(model, *args, **kwargs)
+        return super().__new__(cls)
 
     def __init__(self, model: LimbModel, *, objective: Objective | str = Objective.SUM_CUBED_STRESS,
                  bounds: Bounds | str = Bounds.PAPER,

@@ -1,0 +1,494 @@
+"""Static optimisation for any MuJoCo musculoskeletal model: statics, force sharing, MuJoCo's activations.
+
+This module composes :mod:`limbsim.musculoskeletal_statics` (moment arms ``A`` and the torque
+``tau`` the muscles' tension must supply, passive structures on the right-hand side),
+:class:`limbsim.sharing.ForceSharingProblem` (the one force-sharing formulation) and
+:mod:`limbsim.mujoco_muscle` (MuJoCo's own muscle curves: physiological bounds and activations),
+and checks every solution in MuJoCo's own physics (:func:`limbsim.closed_loop.check_balance`).
+It adds no physics and knows no joint, muscle or site name. :class:`limbsim.PostureSolver`
+hands a :class:`~limbsim.musculoskeletal.MusculoskeletalModel` to :class:`MusculoskeletalSolver`::
+
+    import numpy as np
+    import limbsim
+    from limbsim.musculoskeletal import SiteSpec
+
+    arm = limbsim.load_model("myoarm", sites=[SiteSpec("mc3_head_r", "thirdmc_r", (0.0, -0.062, 0.0))])
+    solver = limbsim.PostureSolver(arm, objective="sum_activation_power")
+    sol = solver.solve({"elbow_flexion_r": np.pi / 2}, [limbsim.downward_load(30.0, "mc3_head_r")])
+    sol.activations_by_name()["BIClong"]   # MuJoCo's activation, in [0, 1]
+    sol.closed_loop.max_abs_balance_Nm    # <= 1e-8 N·m: MuJoCo holds the posture
+
+Conventions (all owned upstream and only used here): tension ``F`` [N] positive when pulling,
+the muscle's passive part included, so the physiological bounds are
+``F_PE(L) <= F <= F_PE(L) + F0 FL(L)``; the activation is ``a = (F - F_PE) / (F0 FL)``
+(MuJoCo's ``mju_muscleGain``/``mju_muscleBias`` at zero velocity); ``A F = tau`` at the balanced
+coordinates.
+
+Objectives on a MuJoCo model: Σa² (``SUM_ACTIVATION_POWER``, MuJoCo's curves), F01 ``ΣF²``,
+F03 ``Σ(F/F0)²``, F02 ``Σσ³`` with ``σ = F / PCSA`` and ``PCSA = F0 /`` :data:`SPECIFIC_TENSION_PA`
+(the paper arm's 35 N/cm², :data:`limbsim.model.SPECIFIC_TENSION_PA`; an MJCF holds no PCSA, and
+with one specific tension for every muscle the minimiser does not depend on its value), and
+min-max ``max F/F0``.
+
+Backends: the statics are always :func:`~limbsim.musculoskeletal_statics.musculoskeletal_statics`
+(``FastStatics`` is built for the paper arm's three hinges). ``backend="fast"`` solves F01, F02
+and F03 by the dual Newton method of :class:`limbsim.fast.FastSharing` on the same
+``ForceSharingProblem`` (it falls back to cvxpy on a posture it does not solve); for the other
+objectives it falls back to the cvxpy problem. :attr:`MusculoskeletalSolver.backend_note` and
+every solution's ``backend_note`` say what ran.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from limbsim.closed_loop import ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, BalanceCheck, check_balance
+from limbsim.fast import FAST_OBJECTIVES, FastSharing
+from limbsim.mechanics import BodyMoment, PointLoad
+from limbsim.model import SPECIFIC_TENSION_PA
+from limbsim.musculoskeletal import CoordinateKind, MusculoskeletalModel
+from limbsim.musculoskeletal_statics import MusculoskeletalStatics, SiteLoad, musculoskeletal_statics
+from limbsim.mujoco_muscle import ACTIVATION_TOL, MuscleCurves
+from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResult, Status
+
+__all__ = ["SPECIFIC_TENSION_PA", "MusculoskeletalSolution", "MusculoskeletalBatch",
+           "MusculoskeletalSolver"]
+
+_BACKENDS = ("reference", "fast")
+
+
+def _frozen(value: Any) -> np.ndarray:
+    array = np.array(value, dtype=float)
+    array.setflags(write=False)
+    return array
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class MusculoskeletalSolution:
+    """Muscle forces and MuJoCo activations that hold one loaded posture of a MuJoCo model.
+
+    The fields a :class:`limbsim.PostureSolution` has keep their names and meaning here.
+
+    Attributes:
+        statics: moment arms, torques and the muscles' curves at the posture.
+        sharing: the force-sharing result (forces in N, status, residual, duals, deficit).
+        activations: (K,) ``a = (F - F_PE) / (F0 FL)``; NaN when not solved, or for a muscle
+            with no active force at its length (``FL = 0``) whose force is not its passive force.
+        balanced_joints: (J,) the balanced coordinates (the order of every (J,) array).
+        posture: ``{coordinate: value}`` of every independent coordinate solved [rad or m].
+        loads: the site loads applied.
+        max_load_N: when the load cannot be held, the largest load (N, same direction and sites)
+            that can be; None otherwise.
+        closed_loop: MuJoCo's verdict on the activations (see :mod:`limbsim.closed_loop`), or
+            None when not checked (``closed_loop_note`` says why).
+        closed_loop_note: empty when checked, else why not.
+        backend_note: which statics and which force-sharing solver ran (see the module docstring).
+    """
+
+    statics: MusculoskeletalStatics
+    sharing: SharingResult
+    activations: np.ndarray
+    balanced_joints: tuple[str, ...]
+    posture: Mapping[str, float]
+    loads: tuple[SiteLoad, ...]
+    max_load_N: float | None = None
+    closed_loop: BalanceCheck | None = None
+    closed_loop_note: str = ""
+    backend_note: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "activations", _frozen(self.activations))
+
+    @property
+    def success(self) -> bool:
+        """True when the force sharing solved the posture (``status is Status.OPTIMAL``)."""
+        return self.sharing.success
+
+    @property
+    def status(self) -> Status:
+        return self.sharing.status
+
+    @property
+    def message(self) -> str:
+        return self.sharing.message
+
+    @property
+    def muscle_names(self) -> tuple[str, ...]:
+        return self.statics.muscle_names
+
+    @property
+    def forces_N(self) -> np.ndarray:
+        """(K,) muscle tensions [N] (passive part included)."""
+        return self.sharing.forces_N
+
+    @property
+    def curves(self) -> MuscleCurves:
+        """The muscles' MuJoCo curves at the posture (F0, F0 FL, F_PE)."""
+        return self.statics.curves
+
+    @property
+    def passive_force_N(self) -> np.ndarray:
+        """(K,) each muscle's passive tension ``F_PE`` at its length [N]."""
+        return self.statics.curves.passive_force_N
+
+    @property
+    def residual_Nm(self) -> np.ndarray:
+        """(J,) ``A F - tau`` [N·m]."""
+        return self.sharing.residual_Nm
+
+    @property
+    def required_torque_Nm(self) -> np.ndarray:
+        """(J,) the torque the muscles' tension must supply [N·m or N]."""
+        return self.statics.required_torque_Nm
+
+    @property
+    def deficit_Nm(self) -> np.ndarray | None:
+        """(J,) torque the muscles lack at each coordinate (0 where it can be balanced)."""
+        return self.sharing.deficit_Nm
+
+    @property
+    def short_coordinates(self) -> tuple[str, ...]:
+        """The balanced coordinates where the muscles lack torque (empty when solved)."""
+        deficit = self.sharing.deficit_Nm
+        if self.success or deficit is None:
+            return ()
+        return tuple(n for n, d in zip(self.balanced_joints, deficit) if np.isfinite(d) and d != 0.0)
+
+    def forces_by_name(self) -> dict[str, float]:
+        """Muscle -> tension, N."""
+        return {n: float(f) for n, f in zip(self.muscle_names, self.sharing.forces_N)}
+
+    def activations_by_name(self) -> dict[str, float]:
+        """Muscle -> MuJoCo activation, dimensionless."""
+        return {n: float(a) for n, a in zip(self.muscle_names, self.activations)}
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class MusculoskeletalBatch:
+    """N solved postures of one model (row i is ``solver.solve(postures[i], loads)``).
+
+    Attributes:
+        solutions: (N,) the single-posture solutions.
+        coordinate_names: (Z,) the independent coordinates, the columns of ``postures``.
+        muscle_names: (K,) the muscles, the columns of every (N, K) array.
+        balanced_joints: (J,) the balanced coordinates, the columns of every (N, J) array.
+        postures: (N, Z) every independent coordinate of each posture [rad or m].
+        forces_N: (N, K) tensions [N] (NaN where not solved).
+        activations: (N, K) MuJoCo activations.
+        residual_Nm: (N, J) ``A F - tau``.
+        required_torque_Nm: (N, J).
+        max_load_N: (N,) the largest holdable load where the load could not be held, NaN elsewhere.
+        max_abs_balance_Nm: (N,) MuJoCo's closed-loop balance, NaN where not checked.
+    """
+
+    solutions: tuple[MusculoskeletalSolution, ...]
+    coordinate_names: tuple[str, ...]
+    muscle_names: tuple[str, ...]
+    balanced_joints: tuple[str, ...]
+    postures: np.ndarray
+    forces_N: np.ndarray
+    activations: np.ndarray
+    residual_Nm: np.ndarray
+    required_torque_Nm: np.ndarray
+    max_load_N: np.ndarray
+    max_abs_balance_Nm: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.solutions)
+
+    @property
+    def success(self) -> np.ndarray:
+        """(N,) True where the posture was solved."""
+        return np.array([s.success for s in self.solutions], dtype=bool)
+
+    @property
+    def status(self) -> tuple[Status, ...]:
+        return tuple(s.status for s in self.solutions)
+
+    def solution(self, i: int) -> MusculoskeletalSolution:
+        return self.solutions[int(i)]
+
+
+class MusculoskeletalSolver:
+    """Solves postures of one MuJoCo musculoskeletal model with one objective and bounds.
+
+    ``limbsim.PostureSolver(model, ...)`` returns one of these for a
+    :class:`~limbsim.musculoskeletal.MusculoskeletalModel`.
+
+    Args:
+        model: the loaded model; its balanced set gives the rows.
+        objective: an :class:`~limbsim.sharing.Objective` or name (``"F02"``,
+            ``"sum_activation_power"``...). Default F02.
+        bounds: ``"physiological"`` (default here: ``F_PE <= F <= F_PE + F0 FL``, activations in
+            [0, 1], what MuJoCo can be given) or ``"paper"`` (``0 <= F <= F0``; activations may
+            fall outside [0, 1], and then the closed-loop check is skipped with a note).
+        balanced: coordinates the muscles balance instead of the model's own set.
+        locked: coordinates held by the world instead of the model's own set.
+        activation_exponent: p of Σa^p.
+        solver: a cvxpy solver name (default CLARABEL).
+        backend: ``"reference"`` (default) or ``"fast"`` (see the module docstring).
+        check: run MuJoCo's closed-loop check on every solved posture (default True).
+
+    Raises:
+        ValueError: unknown objective, bounds, backend, solver or coordinates; options that
+            belong to the paper's arm (``hill``, ``slsqp_*``, ``solver="SLSQP"``).
+    """
+
+    def __init__(self, model: MusculoskeletalModel, *, objective: Objective | str = Objective.SUM_CUBED_STRESS,
+                 bounds: Bounds | str = Bounds.PHYSIOLOGICAL, balanced: Sequence[str] | None = None,
+                 locked: Sequence[str] | None = None, activation_exponent: float = 2.0,
+                 solver: str = "CLARABEL", backend: Any = "reference", check: bool = True,
+                 **paper_options: Any) -> None:
+        if paper_options:
+            raise ValueError(
+                f"Option(s) {', '.join(sorted(paper_options))} belong to the paper's arm (its Hill "
+                f"curves and SLSQP); a MuJoCo model uses MuJoCo's own muscle curves and cvxpy.")
+        if str(solver).upper() == "SLSQP":
+            raise ValueError("solver='SLSQP' is the paper arm's reference solver; on a MuJoCo model "
+                             "give a cvxpy solver (default CLARABEL).")
+        if balanced is not None or locked is not None:
+            model = MusculoskeletalModel(
+                model.mj_model, source=model.source,
+                locked=model.locked if locked is None else locked,
+                balanced=balanced)
+        self.model = model
+        self.objective = Objective.parse(objective)
+        self.bounds = Bounds.parse(bounds)
+        self.activation_exponent = float(activation_exponent)
+        self.check = bool(check)
+        name = getattr(backend, "value", backend)
+        if str(name).lower() not in _BACKENDS:
+            raise ValueError(f"Unknown backend {backend!r}; choose one of {', '.join(_BACKENDS)}.")
+        self.backend = str(name).lower()
+        self.balanced = model.balanced
+        fmax = np.array([mu.fmax_N for mu in model.muscles], dtype=float)
+        self.fmax_N = _frozen(fmax)
+        self.pcsa_m2 = _frozen(fmax / SPECIFIC_TENSION_PA)
+        self.problem = ForceSharingProblem(
+            muscle_names=model.muscle_names, joint_names=model.balanced, fmax_N=fmax,
+            pcsa_m2=self.pcsa_m2, objective=self.objective, bounds=self.bounds,
+            activation_exponent=self.activation_exponent, solver=solver)
+        statics_note = ("statics by limbsim.musculoskeletal_statics (FastStatics is built for the "
+                        "paper arm's three hinges)")
+        self.fast_sharing: FastSharing | None = None
+        if self.backend == "fast" and self.objective in FAST_OBJECTIVES:
+            self.fast_sharing = FastSharing(self.problem)
+            self.backend_note = f"fast backend: {statics_note}; force sharing by the dual Newton method."
+        elif self.backend == "fast":
+            self.backend_note = (f"fast backend: {statics_note}; {self.objective.name} has no dual "
+                                 f"Newton solver, so the cvxpy problem solved it (the reference path).")
+        else:
+            self.backend_note = f"reference backend: {statics_note}; force sharing by cvxpy."
+        self._data = model.new_data()
+        self._reduced: dict[tuple[int, ...], ForceSharingProblem] = {}
+        self._check_data = model.new_data()
+
+    # ------------------------------------------------------------------ input
+
+    def posture_mapping(self, posture: Mapping[str, float] | Sequence[float] | np.ndarray | None) -> dict[str, float]:
+        """``{coordinate: value}`` from a mapping or a (Z,) array over the independent coordinates."""
+        names = self.model.coordinate_names
+        if posture is None:
+            return {}
+        if isinstance(posture, Mapping):
+            return {str(k): v for k, v in posture.items()}
+        values = np.asarray(posture, dtype=float)
+        if values.shape != (len(names),):
+            raise ValueError(f"A posture array needs shape ({len(names)},), one value per independent "
+                             f"coordinate ({', '.join(names[:8])}{', ...' if len(names) > 8 else ''}); "
+                             f"got shape {values.shape}. Or give a mapping {{name: value}}.")
+        return dict(zip(names, values.tolist()))
+
+    def site_loads(self, loads: Iterable[Any]) -> tuple[SiteLoad, ...]:
+        """Site loads from :class:`SiteLoad` or :class:`limbsim.PointLoad` items (sites checked)."""
+        out = []
+        for load in loads:
+            if isinstance(load, SiteLoad):
+                item = load
+            elif isinstance(load, PointLoad):
+                item = SiteLoad(load.site, load.force_N)
+            elif isinstance(load, BodyMoment):
+                raise ValueError(f"BodyMoment on {load.body!r} is a load of the paper's arm; on a MuJoCo "
+                                 f"model give forces at sites (SiteLoad or PointLoad).")
+            else:
+                raise TypeError(f"A load is a SiteLoad or PointLoad; got {type(load).__name__}.")
+            self.model.site_id(item.site)  # unknown sites: nearest names suggested
+            out.append(item)
+        return tuple(out)
+
+    # ------------------------------------------------------------------ solving
+
+    def solve(self, posture: Mapping[str, float] | Sequence[float] | np.ndarray | None = None,
+              loads: Iterable[Any] = (), *, check: bool | None = None) -> MusculoskeletalSolution:
+        """Forces and activations holding the posture under the loads, checked in MuJoCo.
+
+        Args:
+            posture: ``{coordinate: value}`` in rad (hinge) or m (slide), unnamed ones at the
+                model's default; or a (Z,) array over ``model.coordinate_names``.
+            loads: forces at sites (:class:`~limbsim.musculoskeletal_statics.SiteLoad` or
+                :class:`limbsim.PointLoad`, world frame, N).
+            check: run the closed-loop check (default: the solver's ``check``).
+
+        Raises:
+            ValueError: unknown or coupled coordinates, values outside a range, unknown sites,
+                and for Σa^p a muscle with no active force at its length.
+        """
+        mapping = self.posture_mapping(posture)
+        site_loads = self.site_loads(loads)
+        st = musculoskeletal_statics(self.model, mapping, loads=site_loads, data=self._data)
+        curves = st.curves
+        total = float(sum(math.sqrt(sum(c * c for c in ld.force_N)) for ld in site_loads))
+        extra: dict[str, Any] = {}
+        if total > 0:  # the torque the muscles must supply per newton of the same loads
+            extra = dict(load_torque_per_newton_Nm=-st.load_torque_Nm / total, load_N=total)
+        silent = curves.active_force_N <= 0
+        if self.objective is Objective.SUM_ACTIVATION_POWER and silent.any():
+            res = self._solve_without(silent, st, extra)
+        else:
+            solver = self.fast_sharing if self.fast_sharing is not None else self.problem
+            res = solver.solve(st.moment_arms_m, st.required_torque_Nm,
+                               active_force_N=curves.active_force_N,
+                               passive_force_N=curves.passive_force_N, **extra)
+        activations = _activations(curves, res)
+        closed, note = None, ""
+        if not (self.check if check is None else check):
+            note = "not checked (check=False)."
+        elif not res.success:
+            note = f"not checked: the force sharing did not solve the posture ({res.status.name})."
+        elif not np.all(np.isfinite(activations)):
+            note = "not checked: some activations are undefined (no active force at the muscle's length)."
+        elif np.any((activations < -ACTIVATION_ROUNDOFF) | (activations > 1.0 + ACTIVATION_ROUNDOFF)):
+            note = ("not checked: activations outside [0, 1] (the paper's bounds 0 <= F <= F0 allow a "
+                    "force below the passive force); MuJoCo cannot be given them: use bounds='physiological'.")
+        else:
+            closed = check_balance(self.model, mapping, activations, loads=site_loads,
+                                   tolerance_Nm=BALANCE_TOL_NM, data=self._check_data)
+        solved = {c.name: float(st.qpos[c.qpos_index]) for c in self.model.coordinates}
+        return MusculoskeletalSolution(
+            statics=st, sharing=res, activations=activations, balanced_joints=self.balanced,
+            posture=solved, loads=site_loads, max_load_N=res.max_load_scale, closed_loop=closed,
+            closed_loop_note=note, backend_note=self.backend_note)
+
+    def _solve_without(self, silent: np.ndarray, st: MusculoskeletalStatics, extra: Mapping[str, Any]
+                       ) -> SharingResult:
+        """Σa^p when some muscles have no active force at their length (MuJoCo's FL = 0).
+
+        Their activation is undefined (``a = (F - F_PE) / 0``) and MuJoCo gives them their
+        passive force whatever the activation: they are held at ``F = F_PE``, their torque moves
+        to the right-hand side, and the others share the rest (a problem built once per set of
+        such muscles). The result is reported over every muscle; the bound multipliers of the
+        held muscles are NaN (they have no bound of their own in that problem).
+        """
+        curves = st.curves
+        key = tuple(np.flatnonzero(silent).tolist())
+        live = ~silent
+        problem = self._reduced.get(key)
+        if problem is None:
+            names = tuple(n for n, s in zip(self.model.muscle_names, silent) if not s)
+            if not names:
+                raise ValueError("No muscle produces active force at its length in this posture "
+                                 "(MuJoCo's FL = 0 for all of them); nothing can be activated.")
+            problem = ForceSharingProblem(
+                muscle_names=names, joint_names=self.balanced, fmax_N=self.fmax_N[live],
+                pcsa_m2=self.pcsa_m2[live], objective=self.objective, bounds=self.bounds,
+                activation_exponent=self.activation_exponent, solver=self.problem.solver)
+            self._reduced[key] = problem
+        arms = st.moment_arms_m
+        held = curves.passive_force_N[silent]
+        tau = st.required_torque_Nm - arms[:, silent] @ held
+        part = problem.solve(arms[:, live], tau, active_force_N=curves.active_force_N[live],
+                             passive_force_N=curves.passive_force_N[live], **extra)
+
+        def full(values: np.ndarray | None, fill: Any) -> np.ndarray | None:
+            if values is None:
+                return None
+            out = np.empty(len(silent))
+            out[live] = values
+            out[silent] = fill
+            return out
+
+        forces = full(part.forces_N, held if part.success else np.nan)
+        held_names = ", ".join(n for n, s in zip(self.model.muscle_names, silent) if s)
+        residual = arms @ forces - st.required_torque_Nm if part.success else part.residual_Nm
+        return dataclasses.replace(
+            part, muscle_names=self.model.muscle_names, forces_N=forces,
+            required_torque_Nm=st.required_torque_Nm, residual_Nm=residual,
+            lower_bound_N=full(part.lower_bound_N, held), upper_bound_N=full(part.upper_bound_N, held),
+            lower_bound_dual=full(part.lower_bound_dual, np.nan),
+            upper_bound_dual=full(part.upper_bound_dual, np.nan),
+            message=part.message + f" {held_names} produce no active force at their length (MuJoCo's "
+                    f"FL = 0) and hold their passive force.")
+
+    def solve_many(self, postures: Sequence[Mapping[str, float]] | np.ndarray, loads: Iterable[Any] = (), *,
+                   check: bool | None = None) -> MusculoskeletalBatch:
+        """N postures with the same loads; row i equals ``solve(postures[i], loads)``.
+
+        Args:
+            postures: a sequence of ``{coordinate: value}`` mappings, or an (N, Z) array over
+                ``model.coordinate_names``.
+            loads: site loads acting on every posture.
+            check: as for :meth:`solve`.
+
+        Raises:
+            ValueError: as :meth:`solve`, naming the first bad row; an empty batch.
+        """
+        if isinstance(postures, np.ndarray):
+            if postures.ndim != 2:
+                raise ValueError(f"A batch of postures as an array needs shape (N, "
+                                 f"{len(self.model.coordinates)}); got shape {postures.shape}.")
+            rows: list[Any] = list(postures)
+        else:
+            rows = list(postures)
+        if not rows:
+            raise ValueError("No postures given; give at least one.")
+        loads = list(loads)
+        solutions = []
+        for i, row in enumerate(rows):
+            try:
+                solutions.append(self.solve(row, loads, check=check))
+            except ValueError as exc:
+                raise ValueError(f"Posture {i}: {exc}") from None
+        names = self.model.coordinate_names
+        k, j = len(self.model.muscles), len(self.balanced)
+
+        def stack(get, width) -> np.ndarray:
+            return _frozen(np.array([get(s) for s in solutions], dtype=float).reshape(len(solutions), width))
+
+        return MusculoskeletalBatch(
+            solutions=tuple(solutions), coordinate_names=names, muscle_names=self.model.muscle_names,
+            balanced_joints=self.balanced,
+            postures=stack(lambda s: [s.posture[n] for n in names], len(names)),
+            forces_N=stack(lambda s: s.forces_N, k), activations=stack(lambda s: s.activations, k),
+            residual_Nm=stack(lambda s: s.residual_Nm, j),
+            required_torque_Nm=stack(lambda s: s.required_torque_Nm, j),
+            max_load_N=_frozen([math.nan if s.max_load_N is None else s.max_load_N for s in solutions]),
+            max_abs_balance_Nm=_frozen([math.nan if s.closed_loop is None else s.closed_loop.max_abs_balance_Nm
+                                        for s in solutions]))
+
+    def __repr__(self) -> str:
+        return (f"MusculoskeletalSolver({self.model!r}, objective={self.objective.value}, "
+                f"bounds={self.bounds.value}, backend={self.backend})")
+
+
+def _activations(curves: MuscleCurves, res: SharingResult) -> np.ndarray:
+    """``(F - F_PE) / (F0 FL)`` where solved; 0 where ``FL = 0`` and ``F = F_PE``; NaN otherwise."""
+    k = len(curves.muscle_names)
+    if not res.success:
+        return np.full(k, np.nan)
+    extra = res.forces_N - curves.passive_force_N
+    active = curves.active_force_N
+    live = active > 0
+    out = np.full(k, np.nan)
+    np.divide(extra, active, out=out, where=live)
+    out[~live & (np.abs(extra) <= ACTIVATION_TOL * curves.fmax_N)] = 0.0
+    return out
+
+
+def coordinate_unit(model: MusculoskeletalModel, name: str) -> str:
+    """``"rad"`` for a hinge, ``"m"`` for a slide."""
+    return "rad" if model.coordinate(name).kind is CoordinateKind.HINGE else "m"
