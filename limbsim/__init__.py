@@ -26,8 +26,25 @@ from limbsim.muscle import HillParameters, HillState, MuscleParameters
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResult, Status
 from limbsim.solve import Backend, PostureBatch, PostureSolution, PostureSolver, solve_posture
 from limbsim.fast import BodyMomentArray, FastSharing, FastStatics, PointLoadArray
+from limbsim.musculoskeletal import (MissingExtraError, ModelLoadError, MusculoskeletalModel, SiteSpec,
+                                     load_musculoskeletal)
+from limbsim.musculoskeletal_statics import SiteLoad
+from limbsim.closed_loop import BalanceCheck, check_balance
+from limbsim.musculoskeletal_solve import (MusculoskeletalBatch, MusculoskeletalSolution,
+                                           MusculoskeletalSolver)
 
 __all__ = [
+    "BalanceCheck",
+    "MissingExtraError",
+    "ModelLoadError",
+    "MusculoskeletalBatch",
+    "MusculoskeletalModel",
+    "MusculoskeletalSolution",
+    "MusculoskeletalSolver",
+    "SiteLoad",
+    "SiteSpec",
+    "check_balance",
+    "load_musculoskeletal",
     "Backend",
     "BodyMoment",
     "BodyMomentArray",

@@ -1,0 +1,294 @@
+"""Static optimisation on any MuJoCo model through the public API: PostureSolver, solve_many, load_model."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+import limbsim
+from limbsim.closed_loop import BALANCE_TOL_NM
+from limbsim.musculoskeletal import ModelLoadError, MusculoskeletalModel, SiteSpec
+from limbsim.musculoskeletal_solve import SPECIFIC_TENSION_PA, MusculoskeletalSolver
+from limbsim.sharing import Bounds, Objective, Status
+
+G = 9.81  # m/s², the inline model's gravity
+ELBOW = 1.0  # rad, the inline model's test posture
+# A forearm (1.5 kg capsule, COM 0.15 m) on an elbow hinge, a hand (0.4 kg sphere, COM 0.05 m
+# beyond the wrist) on a wrist hinge that follows the elbow (wrist = 0.2 elbow), a load site at
+# the hand's centre, two flexors and one extensor on the elbow (moment arm = -gear).
+ARM_XML = """
+<mujoco model="inline arm">
+  <compiler angle="radian"/>
+  <option gravity="0 0 -9.81"/>
+  <worldbody>
+    <body name="forearm">
+      <joint name="elbow" type="hinge" axis="0 -1 0" range="0 2.5" limited="true"/>
+      <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" mass="1.5"/>
+      <body name="hand" pos="0.3 0 0">
+        <joint name="wrist" type="hinge" axis="0 -1 0" range="-1 1" limited="true"/>
+        <geom type="sphere" size="0.03" mass="0.4" pos="0.05 0 0"/>
+        <site name="palm" pos="0.05 0 0"/>
+      </body>
+    </body>
+  </worldbody>
+  <equality>
+    <joint name="wrist_follows_elbow" joint1="wrist" joint2="elbow" polycoef="0 0.2 0 0 0"/>
+  </equality>
+  <actuator>
+    <muscle name="flexor_a" joint="elbow" gear="-0.04" force="400"/>
+    <muscle name="flexor_b" joint="elbow" gear="-0.02" force="300"/>
+    <muscle name="extensor" joint="elbow" gear="0.03" force="500"/>
+  </actuator>
+</mujoco>
+"""
+FLEXOR_ARMS_M = np.array([0.04, 0.02])
+FLEXOR_FMAX_N = np.array([400.0, 300.0])
+LOAD_N = 10.0
+ALL_OBJECTIVES = ("F01", "F02", "F03", "sum_activation_power", "min_max_normalized_force")
+SOLVE_TOL = 1e-9  # relative; the polished optimum of a one-coordinate problem is at round-off
+
+
+def _required_torque(q: float, load_N: float) -> float:
+    """Hand formula: d(potential)/dq of forearm and hand (wrist = 0.2 q) plus the load's torque."""
+    hand_lever = 0.3 * math.cos(q) + 0.05 * 1.2 * math.cos(1.2 * q)  # d(height of the hand COM)/dq
+    return G * (1.5 * 0.15 * math.cos(q) + 0.4 * hand_lever) + load_N * hand_lever
+
+
+@pytest.fixture(scope="module")
+def arm_path(tmp_path_factory):
+    path = tmp_path_factory.mktemp("mjcf") / "arm.xml"
+    path.write_text(ARM_XML)
+    return path
+
+
+@pytest.fixture(scope="module")
+def arm(arm_path):
+    return limbsim.load_model(arm_path)
+
+
+LOAD = limbsim.SiteLoad("palm", (0.0, 0.0, -LOAD_N))
+
+
+def test_load_model_keeps_the_paper_arm_and_loads_any_source(arm_path, arm):
+    assert isinstance(limbsim.load_model(), limbsim.LimbModel)
+    assert isinstance(limbsim.load_model("paper"), limbsim.LimbModel)
+    assert isinstance(arm, MusculoskeletalModel) and arm.coordinate_names == ("elbow",)
+    spec = mujoco.MjSpec.from_string(ARM_XML)
+    from_spec = limbsim.load_model(spec, sites=[SiteSpec("tip", "hand", (0.1, 0.0, 0.0))])
+    assert from_spec.site_id("tip") >= 0
+    from_model = limbsim.load_model(mujoco.MjModel.from_xml_string(ARM_XML))
+    assert from_model.muscle_names == ("flexor_a", "flexor_b", "extensor")
+    with pytest.raises(ValueError, match="apply to a generic MuJoCo model"):
+        limbsim.load_model("paper", locked=["elbow"])
+
+
+def test_load_model_without_muscles_says_so(tmp_path):
+    path = tmp_path / "bare.xml"
+    path.write_text('<mujoco><worldbody><body><joint name="j" type="hinge"/>'
+                    '<geom size="0.1"/></body></worldbody></mujoco>')
+    with pytest.raises(ModelLoadError, match="has no muscle actuators"):
+        limbsim.load_model(path)
+
+
+def test_posture_solver_dispatches_to_the_generic_engine(arm):
+    solver = limbsim.PostureSolver(arm)
+    assert isinstance(solver, MusculoskeletalSolver)
+    assert solver.bounds is Bounds.PHYSIOLOGICAL and solver.objective is Objective.SUM_CUBED_STRESS
+    np.testing.assert_allclose(solver.pcsa_m2, solver.fmax_N / SPECIFIC_TENSION_PA)
+    assert SPECIFIC_TENSION_PA == limbsim.model.SPECIFIC_TENSION_PA
+    assert isinstance(limbsim.PostureSolver(limbsim.load_model()), limbsim.PostureSolver)
+
+
+def test_required_torque_follows_the_coupling_and_the_load(arm):
+    sol = limbsim.PostureSolver(arm, objective="F01").solve({"elbow": ELBOW}, [LOAD])
+    assert sol.required_torque_Nm[0] == pytest.approx(_required_torque(ELBOW, LOAD_N), rel=1e-9)
+
+
+def test_sum_squared_force_matches_the_closed_form(arm):
+    sol = limbsim.PostureSolver(arm, objective="F01", bounds="paper").solve({"elbow": ELBOW}, [LOAD])
+    assert sol.success, sol.message
+    tau = _required_torque(ELBOW, LOAD_N)
+    expected = FLEXOR_ARMS_M * tau / np.sum(FLEXOR_ARMS_M ** 2)  # r_k tau / sum r², extensor idle
+    np.testing.assert_allclose(sol.forces_N[:2], expected, rtol=SOLVE_TOL)
+    assert abs(sol.forces_N[2]) < 1e-9
+    assert sol.forces_by_name()["flexor_a"] == pytest.approx(expected[0], rel=SOLVE_TOL)
+
+
+def test_normalised_force_matches_the_closed_form(arm):
+    sol = limbsim.PostureSolver(arm, objective="F03").solve({"elbow": ELBOW}, [LOAD])
+    tau = _required_torque(ELBOW, LOAD_N)
+    weights = FLEXOR_FMAX_N ** 2 * FLEXOR_ARMS_M  # F_k = F0_k² r_k tau / sum F0² r²
+    np.testing.assert_allclose(sol.forces_N[:2], weights * tau / np.sum(weights * FLEXOR_ARMS_M), rtol=SOLVE_TOL)
+
+
+@pytest.mark.parametrize("objective", ALL_OBJECTIVES)
+def test_every_objective_holds_the_posture_in_mujoco(arm, objective):
+    sol = limbsim.PostureSolver(arm, objective=objective).solve({"elbow": ELBOW}, [LOAD])
+    assert sol.success and sol.status is Status.OPTIMAL, sol.message
+    assert np.all(sol.activations >= -1e-9) and np.all(sol.activations <= 1 + 1e-9)
+    assert np.max(np.abs(sol.residual_Nm)) <= BALANCE_TOL_NM
+    check = sol.closed_loop
+    assert check is not None and check.success, sol.closed_loop_note
+    assert check.max_abs_balance_Nm <= BALANCE_TOL_NM
+    np.testing.assert_allclose(check.tension_N, sol.forces_N, rtol=1e-9, atol=1e-8)
+    assert set(sol.activations_by_name()) == {"flexor_a", "flexor_b", "extensor"}
+
+
+def test_posture_as_an_array_equals_the_mapping_and_point_loads_equal_site_loads(arm):
+    solver = limbsim.PostureSolver(arm, objective="F02")
+    by_name = solver.solve({"elbow": ELBOW}, [LOAD])
+    by_array = solver.solve(np.array([ELBOW]), [limbsim.downward_load(LOAD_N, "palm")])
+    np.testing.assert_array_equal(by_name.forces_N, by_array.forces_N)
+    default = solver.solve()
+    assert default.posture == {"elbow": arm.coordinate("elbow").default}
+    with pytest.raises(ValueError, match=r"shape \(1,\)"):
+        solver.solve(np.array([ELBOW, 0.0]))
+
+
+def test_a_load_that_cannot_be_held_names_the_coordinate_and_the_largest_load(arm):
+    solver = limbsim.PostureSolver(arm, objective="F02", bounds="paper")
+    heavy = solver.solve({"elbow": ELBOW}, [limbsim.SiteLoad("palm", (0.0, 0.0, -1000.0))])
+    assert heavy.status is Status.INFEASIBLE and heavy.short_coordinates == ("elbow",)
+    assert "joint 'elbow' lacks" in heavy.message and heavy.closed_loop is None
+    # Paper bounds: the flexors at F0 give sum F0 r; the load's torque per newton is the lever.
+    per_newton = _required_torque(ELBOW, 1.0) - _required_torque(ELBOW, 0.0)
+    largest = (np.sum(FLEXOR_FMAX_N * FLEXOR_ARMS_M) - _required_torque(ELBOW, 0.0)) / per_newton
+    assert heavy.max_load_N == pytest.approx(largest, rel=1e-6)
+    assert solver.solve({"elbow": ELBOW}, [limbsim.downward_load(0.999 * largest, "palm")]).success
+    assert not solver.solve({"elbow": ELBOW}, [limbsim.downward_load(1.001 * largest, "palm")]).success
+
+
+def test_fast_backend_uses_dual_newton_or_falls_back_with_a_note(arm):
+    reference = limbsim.PostureSolver(arm, objective="F02").solve({"elbow": ELBOW}, [LOAD])
+    fast = limbsim.PostureSolver(arm, objective="F02", backend="fast")
+    assert fast.fast_sharing is not None and "dual Newton" in fast.backend_note
+    sol = fast.solve({"elbow": ELBOW}, [LOAD])
+    np.testing.assert_allclose(sol.forces_N, reference.forces_N, rtol=1e-6, atol=1e-6)
+    assert sol.closed_loop.max_abs_balance_Nm <= BALANCE_TOL_NM
+    other = limbsim.PostureSolver(arm, objective="min_max_normalized_force", backend="fast")
+    assert other.fast_sharing is None and "cvxpy" in other.backend_note
+    assert other.solve({"elbow": ELBOW}, [LOAD]).backend_note == other.backend_note
+
+
+def test_solve_many_equals_a_loop_of_solve(arm):
+    solver = limbsim.PostureSolver(arm, objective="sum_activation_power")
+    postures = np.array([[0.2], [1.0], [2.0]])
+    batch = solver.solve_many(postures, [LOAD])
+    assert len(batch) == 3 and batch.success.all() and batch.coordinate_names == ("elbow",)
+    for i, row in enumerate(postures):
+        single = solver.solve(row, [LOAD])
+        np.testing.assert_array_equal(batch.forces_N[i], single.forces_N)
+        np.testing.assert_array_equal(batch.activations[i], single.activations)
+    assert np.all(batch.max_abs_balance_Nm <= BALANCE_TOL_NM) and np.all(np.isnan(batch.max_load_N))
+    with pytest.raises(ValueError, match="Posture 1: .*outside the range of 'elbow'"):
+        solver.solve_many([{"elbow": 0.5}, {"elbow": 9.0}])
+
+
+def test_bad_input_is_named(arm):
+    solver = limbsim.PostureSolver(arm)
+    with pytest.raises(ValueError, match="driven by 'elbow'.*set 'elbow' instead"):
+        solver.solve({"wrist": 0.1})
+    with pytest.raises(ValueError, match="did you mean 'elbow'"):
+        solver.solve({"elbw": 0.1})
+    with pytest.raises(ValueError, match="Unknown site 'plam'.*'palm'"):
+        solver.solve({"elbow": 1.0}, [limbsim.downward_load(5.0, "plam")])
+    with pytest.raises(ValueError, match="BodyMoment on 'hand' is a load of the paper's arm"):
+        solver.solve({"elbow": 1.0}, [limbsim.BodyMoment("hand", (0.0, 1.0, 0.0))])
+    with pytest.raises(ValueError, match="belong to the paper's arm"):
+        limbsim.PostureSolver(arm, hill=limbsim.HillParameters())
+    with pytest.raises(ValueError, match="SLSQP"):
+        limbsim.PostureSolver(arm, solver="SLSQP")
+    with pytest.raises(ValueError, match="Unknown backend"):
+        limbsim.PostureSolver(arm, backend="gpu")
+
+
+def test_paper_bounds_with_force_below_passive_skip_the_check_with_a_note(arm):
+    # At full flexion the extensor is stretched and pulls passively: under 0 <= F <= F0 the
+    # F01 optimum may take less than that passive force, which no activation gives.
+    solver = limbsim.PostureSolver(arm, objective="F01", bounds="paper")
+    sol = solver.solve({"elbow": 2.5})
+    passive = sol.passive_force_N
+    if np.any(sol.forces_N < passive - 1e-9):
+        assert sol.closed_loop is None and "physiological" in sol.closed_loop_note
+    else:
+        assert sol.closed_loop is not None and sol.closed_loop.success
+    unchecked = solver.solve({"elbow": 1.0}, check=False)
+    assert unchecked.closed_loop is None and "check=False" in unchecked.closed_loop_note
+
+
+# ---------------------------------------------------------------------- MyoSuite (myo extra)
+
+needs_myo = pytest.mark.skipif(
+    importlib.util.find_spec("myo_sim") is None,
+    reason='MyoSuite models need the myo extra: pip install -e ".[myo]" (myo-sim 0.2.3)')
+
+HAND_SITE = "mc3_head_r"
+ARM_COORDINATES = ("elv_angle_r", "shoulder_elv_r", "shoulder_rot_r", "elbow_flexion_r", "pro_sup_r",
+                   "deviation_r", "flexion_r")
+# Arm hanging, elbow at 90°, forearm supinated towards the range's end.
+ARM_POSTURE = {"shoulder_elv_r": 0.0, "elbow_flexion_r": math.pi / 2, "pro_sup_r": 1.2}
+HAND_LOAD = limbsim.downward_load(30.0, HAND_SITE)
+
+
+@pytest.fixture(scope="module")
+def myoelbow():
+    return limbsim.load_model("myoelbow")
+
+
+@needs_myo
+@pytest.mark.parametrize("objective", ["sum_activation_power", "F02"])
+def test_myoelbow_0_to_130_degrees_holds_in_mujoco(myoelbow, objective):
+    solver = limbsim.PostureSolver(myoelbow, objective=objective)
+    high = myoelbow.coordinate("r_elbow_flex").range[1]
+    batch = solver.solve_many([{"r_elbow_flex": min(math.radians(d), high)} for d in range(0, 131, 10)])
+    assert batch.success.all(), [s.message for s in batch.solutions if not s.success]
+    assert np.all(batch.max_abs_balance_Nm <= BALANCE_TOL_NM)
+    assert np.all(batch.activations >= -1e-9) and np.all(batch.activations <= 1 + 1e-9)
+
+
+@pytest.fixture(scope="module")
+def myoarm():
+    # The head of the 3rd metacarpal is the MCP3 joint centre, the origin of the proximal
+    # phalanx 3proxph_r in thirdmc_r's frame: add a site there.
+    import myo_sim
+
+    spec = myo_sim.load_spec("myoarm")
+    head = tuple(float(v) for v in spec.body("3proxph_r").pos)
+    full = limbsim.load_model(spec, sites=[SiteSpec(HAND_SITE, "thirdmc_r", head)])
+    return limbsim.load_model(full.mj_model, balanced=list(ARM_COORDINATES))
+
+
+@needs_myo
+@pytest.mark.parametrize("objective", ["sum_activation_power", "F01", "F02", "F03"])
+def test_myoarm_30_N_at_the_hand_holds_in_mujoco(myoarm, objective):
+    sol = limbsim.PostureSolver(myoarm, objective=objective, bounds="physiological").solve(ARM_POSTURE, [HAND_LOAD])
+    assert sol.success, sol.message
+    assert sol.balanced_joints == ARM_COORDINATES and len(sol.forces_N) == 63
+    assert np.all(sol.activations >= -1e-9) and np.all(sol.activations <= 1 + 1e-9)
+    assert sol.closed_loop is not None and sol.closed_loop.max_abs_balance_Nm <= BALANCE_TOL_NM
+    assert np.all(np.isfinite(sol.closed_loop.qacc))
+    assert sol.posture["elbow_flexion_r"] == pytest.approx(math.pi / 2)
+
+
+@needs_myo
+def test_myoarm_infeasible_load_names_the_short_coordinate_and_the_largest_load(myoarm):
+    solver = limbsim.PostureSolver(myoarm, objective="F02")
+    heavy = solver.solve(ARM_POSTURE, [limbsim.downward_load(3000.0, HAND_SITE)])
+    assert heavy.status is Status.INFEASIBLE and heavy.short_coordinates
+    assert f"joint {heavy.short_coordinates[0]!r} lacks" in heavy.message
+    largest = heavy.max_load_N
+    assert largest is not None and 30.0 < largest < 3000.0
+    assert solver.solve(ARM_POSTURE, [limbsim.downward_load(0.999 * largest, HAND_SITE)]).success
+    assert not solver.solve(ARM_POSTURE, [limbsim.downward_load(1.001 * largest, HAND_SITE)]).success
+
+
+def test_load_model_without_myo_sim_says_what_to_install(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "myo_sim", None)  # import now raises ImportError
+    with pytest.raises(limbsim.MissingExtraError, match=r'pip install -e "\.\[myo\]"'):
+        limbsim.load_model("myoarm")
