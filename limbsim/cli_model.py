@@ -13,12 +13,12 @@ import sys
 import textwrap
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from limbsim.cli import (ACTIVATION_DIGITS, EXIT_CANNOT_HOLD, EXIT_OK, EXIT_SOLVER_FAILED, NOTE_WIDTH,
                          _fixed, _load_direction, _print_json)
-from limbsim.musculoskeletal import CoordinateKind, MusculoskeletalModel, SiteSpec, load_musculoskeletal
+from limbsim.model import load_generic_model
+from limbsim.musculoskeletal import CoordinateKind, MusculoskeletalModel, SiteSpec
 from limbsim.musculoskeletal_statics import SiteLoad
 
 __all__ = ["solve_any_model", "statics_any_model", "check_any_model", "parse_site", "parse_settings"]
@@ -81,20 +81,7 @@ def _load(args: argparse.Namespace) -> MusculoskeletalModel:
                              f"--set NAME=VALUE (degrees for hinges).")
     sites = [parse_site(text) for text in args.add_site]
     balanced = getattr(args, "balance", None)
-    # MuJoCo prints its warnings on stdout, which would break --json: collect them, and show
-    # on stderr all but the one myo_sim's composition of myoArm always raises (the composed
-    # model is compiled in memory, never saved).
-    said: list[str] = []
-    previous = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(said.append)
-    try:
-        model = load_musculoskeletal(args.model, locked=args.lock, balanced=balanced, sites=sites)
-    finally:
-        mujoco.set_mju_user_warning(previous)
-    for text in said:
-        if "empty prefix" not in text:
-            print(f"limbsim {args.command}: MuJoCo warns: {text.strip()}", file=sys.stderr)
-    return model
+    return load_generic_model(args.model, locked=args.lock, balanced=balanced, sites=sites)
 
 
 def _site_id(model: MusculoskeletalModel, site: str) -> int:

@@ -332,6 +332,28 @@ class LimbModel:
         return self.coupling @ q  # hinge-only model: nq == nv and qpos is linear in q
 
 
+def load_generic_model(source: Any, *, locked: Sequence[str] = (), balanced: Sequence[str] | None = None,
+                       sites: Sequence[Any] = ()) -> Any:
+    """:func:`limbsim.musculoskeletal.load_musculoskeletal`, with MuJoCo's warnings logged.
+
+    MuJoCo prints its warnings on stdout (which would break JSON output): while loading they go
+    to limbsim's logger instead, all but the one myo_sim's composition of myoArm always raises
+    (an attached spec with an empty prefix; the model is compiled in memory, never saved).
+    """
+    from limbsim.musculoskeletal import load_musculoskeletal  # noqa: PLC0415 (one-way import)
+
+    said: list[str] = []
+    previous_handler = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(said.append)
+    try:
+        return load_musculoskeletal(source, locked=locked, balanced=balanced, sites=sites)
+    finally:
+        mujoco.set_mju_user_warning(previous_handler)
+        for text in said:
+            if "empty prefix" not in text:
+                logger.warning("MuJoCo warns while loading %s: %s", source, text.strip())
+
+
 def _is_generic_source(source: Any) -> bool:
     """True for a source that is not one of the paper arm's variants."""
     if isinstance(source, (mujoco.MjSpec, mujoco.MjModel)):
@@ -382,12 +404,10 @@ def load_model(variant: Any = Variant.ANATOMICAL, *,
             (``MissingExtraError`` names what to install for MyoSuite's models).
     """
     if _is_generic_source(variant):
-        from limbsim.musculoskeletal import load_musculoskeletal  # noqa: PLC0415 (one-way import)
-
         if path is not None:
             raise ValueError(f"path= loads an MJCF of the paper arm's structure; give the model "
                              f"source {variant!r} alone (or path= alone), not both.")
-        return load_musculoskeletal(variant, locked=locked, balanced=balanced, sites=sites)
+        return load_generic_model(variant, locked=locked, balanced=balanced, sites=sites)
     if locked or balanced is not None or sites:
         raise ValueError("locked=, balanced= and sites= apply to a generic MuJoCo model (an MJCF "
                          "path, MjSpec, MjModel, 'myoelbow' or 'myoarm'); the paper's arm chooses "
