@@ -10,13 +10,16 @@ hands a :class:`~limbsim.musculoskeletal.MusculoskeletalModel` to :class:`Muscul
 
     import numpy as np
     import limbsim
-    from limbsim.musculoskeletal import SiteSpec
 
-    arm = limbsim.load_model("myoarm", sites=[SiteSpec("mc3_head_r", "thirdmc_r", (0.0, -0.062, 0.0))])
+    head = limbsim.SiteSpec("mc3_head_r", "thirdmc_r", (0.00024, -0.02629, 0.001778))
+    arm = limbsim.load_model("myoarm", sites=[head], balanced=["shoulder_elv_r", "elbow_flexion_r"])
     solver = limbsim.PostureSolver(arm, objective="sum_activation_power")
     sol = solver.solve({"elbow_flexion_r": np.pi / 2}, [limbsim.downward_load(30.0, "mc3_head_r")])
-    sol.activations_by_name()["BIClong"]   # MuJoCo's activation, in [0, 1]
+    sol.activations_by_name()["BRA"]       # MuJoCo's activation, in [0, 1]
     sol.closed_loop.max_abs_balance_Nm    # <= 1e-8 N·m: MuJoCo holds the posture
+
+(``mc3_head_r`` is the head of the 3rd metacarpal, where myoArm's proximal phalanx 3proxph_r
+starts in the frame of thirdmc_r; myoArm has no site there.)
 
 Conventions (all owned upstream and only used here): tension ``F`` [N] positive when pulling,
 the muscle's passive part included, so the physiological bounds are
