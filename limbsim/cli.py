@@ -49,6 +49,9 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_BAD_INPUT)
 
 
+PAPER_LOAD_SITE = "hand_end"  # --load-at's default: the paper arm's load point
+
+
 def _add_posture_args(p: argparse.ArgumentParser, *, load: bool = True, paper: bool = True) -> None:
     if paper:
         p.add_argument("--angles", nargs=3, type=float, metavar=("SH", "EL", "WR"),
@@ -68,7 +71,7 @@ def _add_posture_args(p: argparse.ArgumentParser, *, load: bool = True, paper: b
     if load:
         p.add_argument("--load", type=float, default=30.0, metavar="NEWTONS",
                        help="external load magnitude in N (default 30)")
-        p.add_argument("--load-at", default=None, metavar="SITE",
+        p.add_argument("--load-at", default=PAPER_LOAD_SITE, metavar="SITE",
                        help="site the load acts at (paper arm: default hand_end; hand_com is the "
                             "hand's centre of gravity; with --model a site of that model)")
         p.add_argument("--load-dir", nargs=3, type=float, default=[0.0, 0.0, -1.0],
@@ -78,7 +81,7 @@ def _add_posture_args(p: argparse.ArgumentParser, *, load: bool = True, paper: b
     _add_model_args(p)
 
 
-PAPER_DEFAULTS = {"angles": [0.0, 90.0, 0.0], "load_at": "hand_end", "bounds": "paper"}
+PAPER_DEFAULTS = {"angles": [0.0, 90.0, 0.0], "bounds": "paper"}
 """The paper arm's defaults of options that mean something else with ``--model``."""
 
 

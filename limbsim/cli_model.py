@@ -13,9 +13,10 @@ import sys
 import textwrap
 from typing import Any
 
+import mujoco
 import numpy as np
 
-from limbsim.cli import (ACTIVATION_DIGITS, EXIT_CANNOT_HOLD, EXIT_OK, EXIT_SOLVER_FAILED, NOTE_WIDTH,
+from limbsim.cli import (ACTIVATION_DIGITS, EXIT_CANNOT_HOLD, EXIT_OK, EXIT_SOLVER_FAILED, NOTE_WIDTH, PAPER_LOAD_SITE,
                          _fixed, _load_direction, _print_json)
 from limbsim.model import load_generic_model
 from limbsim.musculoskeletal import CoordinateKind, MusculoskeletalModel, SiteSpec
@@ -98,12 +99,12 @@ def _site_loads(args: argparse.Namespace, model: MusculoskeletalModel) -> list[S
         raise ValueError(f"--load {args.load} is not a finite non-negative number of newtons; give the "
                          f"magnitude and set the direction with --load-dir.")
     if args.load == 0:
-        if args.load_at is not None:
-            _site_id(model, args.load_at)
         return []
-    if args.load_at is None:
-        raise ValueError(f"--load {args.load:g} N needs --load-at SITE, a site of {model.source} (add one "
-                         f"with --add-site NAME=BODY:X,Y,Z), or --load 0 for gravity alone.")
+    if args.load_at == PAPER_LOAD_SITE and mujoco.mj_name2id(model.mj_model, mujoco.mjtObj.mjOBJ_SITE,
+                                                          PAPER_LOAD_SITE) < 0:
+        raise ValueError(f"--load {args.load:g} N needs --load-at SITE, a site of {model.source} (the default, "
+                         f"{PAPER_LOAD_SITE}, is the paper arm's; add a site with --add-site "
+                         f"NAME=BODY:X,Y,Z), or --load 0 for gravity alone.")
     _site_id(model, args.load_at)  # unknown: nearest names suggested
     unit = _load_direction(args)
     return [SiteLoad(args.load_at, tuple(args.load * unit))]
