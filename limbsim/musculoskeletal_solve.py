@@ -424,8 +424,8 @@ class MusculoskeletalSolver:
             lower_bound_N=full(part.lower_bound_N, held), upper_bound_N=full(part.upper_bound_N, held),
             lower_bound_dual=full(part.lower_bound_dual, np.nan),
             upper_bound_dual=full(part.upper_bound_dual, np.nan),
-            message=part.message + f" {held_names} produce no active force at their length (MuJoCo's "
-                    f"FL = 0) and hold their passive force.")
+            message=part.message + f" No active force at their length (MuJoCo's FL = 0), so held at "
+                    f"their passive force: {held_names}.")
 
     def solve_many(self, postures: Sequence[Mapping[str, float]] | np.ndarray, loads: Iterable[Any] = (), *,
                    check: bool | None = None) -> MusculoskeletalBatch:

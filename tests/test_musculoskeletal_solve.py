@@ -272,6 +272,12 @@ def test_myoarm_30_N_at_the_hand_holds_in_mujoco(myoarm, objective):
     assert sol.closed_loop is not None and sol.closed_loop.max_abs_balance_Nm <= BALANCE_TOL_NM
     assert np.all(np.isfinite(sol.closed_loop.qacc))
     assert sol.posture["elbow_flexion_r"] == pytest.approx(math.pi / 2)
+    silent = sol.curves.active_force_N <= 0  # MuJoCo's FL = 0 at this length: only F_PE is possible
+    if silent.any():
+        np.testing.assert_allclose(sol.forces_N[silent], sol.passive_force_N[silent], rtol=1e-9, atol=1e-9)
+        assert np.all(sol.activations[silent] == 0.0)
+        if objective == "sum_activation_power":
+            assert "held at their passive force" in sol.message
 
 
 @needs_myo
