@@ -207,16 +207,18 @@ def test_bad_input_is_named(arm):
 
 
 def test_paper_bounds_with_force_below_passive_skip_the_check_with_a_note(arm):
-    # At full flexion the extensor is stretched and pulls passively: under 0 <= F <= F0 the
-    # F01 optimum may take less than that passive force, which no activation gives.
-    solver = limbsim.PostureSolver(arm, objective="F01", bounds="paper")
-    sol = solver.solve({"elbow": 2.5})
-    passive = sol.passive_force_N
-    if np.any(sol.forces_N < passive - 1e-9):
-        assert sol.closed_loop is None and "physiological" in sol.closed_loop_note
-    else:
-        assert sol.closed_loop is not None and sol.closed_loop.success
-    unchecked = solver.solve({"elbow": 1.0}, check=False)
+    # Fully extended, the flexors are stretched and pull passively; a load pushing the hand up
+    # needs extension torque. Under 0 <= F <= F0 the F01 optimum gives the flexors less than
+    # their passive force (no activation does that); physiological bounds keep them at F_PE.
+    push_up = [limbsim.SiteLoad("palm", (0.0, 0.0, 20.0))]
+    paper = limbsim.PostureSolver(arm, objective="F01", bounds="paper").solve({"elbow": 0.0}, push_up)
+    assert paper.success and np.all(paper.passive_force_N[:2] > 0)
+    assert np.all(paper.forces_N[:2] < paper.passive_force_N[:2]) and np.all(paper.activations[:2] < 0)
+    assert paper.closed_loop is None and "bounds='physiological'" in paper.closed_loop_note
+    physiological = limbsim.PostureSolver(arm, objective="F01").solve({"elbow": 0.0}, push_up)
+    np.testing.assert_allclose(physiological.forces_N[:2], physiological.passive_force_N[:2], rtol=1e-9)
+    assert physiological.closed_loop.max_abs_balance_Nm <= BALANCE_TOL_NM
+    unchecked = limbsim.PostureSolver(arm, objective="F01").solve({"elbow": 1.0}, check=False)
     assert unchecked.closed_loop is None and "check=False" in unchecked.closed_loop_note
 
 
