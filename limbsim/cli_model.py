@@ -123,8 +123,9 @@ def _header(args: argparse.Namespace, model: MusculoskeletalModel, typed: dict[s
             for n, v in typed.items()) + "; every other coordinate at the model's default")
     else:
         print("set: nothing; every coordinate at the model's default")
-    if model.locked:
-        print(f"locked (held by the world): {len(model.locked)} coordinates")
+    held = len(model.coordinates) - len(model.balanced)
+    if held:
+        print(f"held by the world: {held} of {len(model.coordinates)} coordinates (locked or not balanced)")
     print(f"balanced by the muscles: {', '.join(model.balanced)}")
     if loads:
         print(f"load: {np.linalg.norm(loads[0].force_N):.6g} N at {loads[0].site}, force "
