@@ -186,13 +186,10 @@ def _loads(args: argparse.Namespace, model) -> list:
 
 def _paper_only(args: argparse.Namespace) -> None:
     """Without --model, the options of a generic model have nothing to act on."""
-    given = [("--set", args.set), ("--lock", args.lock), ("--add-site", args.add_site)]
-    if args.command == "statics":
-        given.append(("--balance", args.balance))
-    for option, value in given:
+    for option, value in (("--set", args.set), ("--lock", args.lock), ("--add-site", args.add_site)):
         if value:
             hint = ("the paper's arm takes --angles" if option == "--set" else
-                    "the paper arm's statics report its three joints")
+                    "the paper's arm has its own three joints")
             raise ValueError(f"{option} applies to a MuJoCo model given with --model (an MJCF file, "
                              f"myoelbow or myoarm); {hint}.")
 
@@ -461,8 +458,6 @@ def build_parser() -> argparse.ArgumentParser:
                        epilog="example: limbsim statics --angles 0 90 0 --load 30 --load-at "
                               "hand_end")
     _add_posture_args(p)
-    p.add_argument("--balance", nargs="+", default=None, metavar="NAME",
-                   help="with --model: the coordinates to report (default every one not locked)")
     p.set_defaults(func=_cmd_statics)
 
     p = sub.add_parser("validate", help="moment arms against the reference model's curves",

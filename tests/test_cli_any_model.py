@@ -173,9 +173,3 @@ def test_myoarm_from_the_command_line_with_an_added_site(capsys):
     code, _, err = _run(capsys, "solve", "--model", "myoarm", "--set", "elbow_flexion=90", "--load", "0")
     assert code == EXIT_BAD_INPUT and "did you mean 'elbow_flexion_r'" in err
 
-
-def test_statics_balance_chooses_the_rows_and_is_refused_without_model(capsys, arm_path, tmp_path):
-    code, out, _ = _run(capsys, "statics", "--model", arm_path, "--balance", "elbow", "--load", "0", "--json")
-    assert code == EXIT_OK and json.loads(out)["balanced_joints"] == ["elbow"]
-    code, _, err = _run(capsys, "statics", "--balance", "elbow")
-    assert code == EXIT_BAD_INPUT and "--balance applies to a MuJoCo model" in err
