@@ -213,6 +213,11 @@ class MusculoskeletalBatch:
     def status(self) -> tuple[Status, ...]:
         return tuple(s.status for s in self.solutions)
 
+    @property
+    def backend_note(self) -> str:
+        """Which statics and force-sharing solver ran (the same for every row)."""
+        return self.solutions[0].backend_note
+
     def solution(self, i: int) -> MusculoskeletalSolution:
         return self.solutions[int(i)]
 

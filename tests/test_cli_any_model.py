@@ -173,3 +173,31 @@ def test_myoarm_from_the_command_line_with_an_added_site(capsys):
     code, _, err = _run(capsys, "solve", "--model", "myoarm", "--set", "elbow_flexion=90", "--load", "0")
     assert code == EXIT_BAD_INPUT and "did you mean 'elbow_flexion_r'" in err
 
+
+
+SLIDE_XML = """
+<mujoco model="slider">
+  <worldbody>
+    <body name="block">
+      <joint name="lift" type="slide" axis="0 0 1" range="-0.1 0.1" limited="true"/>
+      <geom type="box" size="0.05 0.05 0.05" mass="2"/>
+    </body>
+  </worldbody>
+  <actuator>
+    <muscle name="up" joint="lift" gear="-1" force="100"/>
+    <muscle name="down" joint="lift" gear="1" force="100"/>
+  </actuator>
+</mujoco>
+"""
+
+
+def test_a_slide_is_set_in_metres_and_its_muscle_carries_the_weight(capsys, tmp_path):
+    path = tmp_path / "slide.xml"
+    path.write_text(SLIDE_XML)
+    code, out, _ = _run(capsys, "solve", "--model", str(path), "--set", "lift=0.05", "--load", "0", "--json")
+    data = json.loads(out)
+    assert code == EXIT_OK and data["posture"]["lift"] == 0.05  # metres, not degrees
+    assert data["forces_N"]["up"] == pytest.approx(2.0 * 9.81, rel=1e-9)  # m g, MuJoCo's default gravity
+    assert data["closed_loop"]["max_abs_balance_Nm"] <= BALANCE_TOL_NM
+    code, _, err = _run(capsys, "solve", "--model", str(path), "--set", "lift=5", "--load", "0")
+    assert code == EXIT_BAD_INPUT and "5 m is outside the range of 'lift', [-0.1, 0.1] m" in err

@@ -184,6 +184,7 @@ def test_solve_many_equals_a_loop_of_solve(arm):
         np.testing.assert_array_equal(batch.forces_N[i], single.forces_N)
         np.testing.assert_array_equal(batch.activations[i], single.activations)
     assert np.all(batch.max_abs_balance_Nm <= BALANCE_TOL_NM) and np.all(np.isnan(batch.max_load_N))
+    assert batch.backend_note == solver.backend_note and "reference backend" in batch.backend_note
     with pytest.raises(ValueError, match="Posture 1: .*outside the range of 'elbow'"):
         solver.solve_many([{"elbow": 0.5}, {"elbow": 9.0}])
 
