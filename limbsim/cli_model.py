@@ -42,7 +42,8 @@ def parse_site(text: str) -> SiteSpec:
     return SiteSpec(name.strip(), body.strip(), pos)  # type: ignore[arg-type]
 
 
-def parse_settings(model: MusculoskeletalModel, settings: list[str], radians: bool) -> tuple[dict[str, float], dict[str, float]]:
+def parse_settings(model: MusculoskeletalModel, settings: list[str],
+                   radians: bool) -> tuple[dict[str, float], dict[str, float]]:
     """``--set NAME=VALUE`` items as ``(posture in rad/m, values as typed)``, checked against the ranges."""
     posture: dict[str, float] = {}
     typed: dict[str, float] = {}
@@ -114,13 +115,19 @@ def _named(names, values) -> dict[str, float]:
     return {n: float(v) for n, v in zip(names, values)}
 
 
+def _typed_unit(model: MusculoskeletalModel, name: str, radians: bool) -> str:
+    """The unit a --set value was typed in: deg (or rad with --radians) for a hinge, m for a slide."""
+    if model.coordinate(name).kind is CoordinateKind.HINGE:
+        return "rad" if radians else "deg"
+    return "m"
+
+
 def _header(args: argparse.Namespace, model: MusculoskeletalModel, typed: dict[str, float],
             loads: list[SiteLoad]) -> None:
     print(f"model: {model!r}")
     if typed:
-        print("set: " + ", ".join(
-            f"{n} {v:g} {'deg' if model.coordinate(n).kind is CoordinateKind.HINGE and not args.radians else ('rad' if model.coordinate(n).kind is CoordinateKind.HINGE else 'm')}"
-            for n, v in typed.items()) + "; every other coordinate at the model's default")
+        print("set: " + ", ".join(f"{n} {v:g} {_typed_unit(model, n, args.radians)}" for n, v in typed.items())
+              + "; every other coordinate at the model's default")
     else:
         print("set: nothing; every coordinate at the model's default")
     held = len(model.coordinates) - len(model.balanced)

@@ -54,7 +54,7 @@ from limbsim.closed_loop import ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, BalanceChec
 from limbsim.fast import FAST_OBJECTIVES, FastSharing
 from limbsim.mechanics import BodyMoment, PointLoad
 from limbsim.model import SPECIFIC_TENSION_PA
-from limbsim.musculoskeletal import CoordinateKind, MusculoskeletalModel
+from limbsim.musculoskeletal import MusculoskeletalModel
 from limbsim.musculoskeletal_statics import MusculoskeletalStatics, SiteLoad, musculoskeletal_statics
 from limbsim.mujoco_muscle import ACTIVATION_TOL, MuscleCurves
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResult, Status
@@ -496,7 +496,3 @@ def _activations(curves: MuscleCurves, res: SharingResult) -> np.ndarray:
     out[~live & (np.abs(extra) <= ACTIVATION_TOL * curves.fmax_N)] = 0.0
     return out
 
-
-def coordinate_unit(model: MusculoskeletalModel, name: str) -> str:
-    """``"rad"`` for a hinge, ``"m"`` for a slide."""
-    return "rad" if model.coordinate(name).kind is CoordinateKind.HINGE else "m"
