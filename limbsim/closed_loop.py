@@ -30,6 +30,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from limbsim.arrays import frozen_float_array as _frozen
 from limbsim.musculoskeletal import MusculoskeletalModel
 from limbsim.musculoskeletal_statics import SiteLoad
 
@@ -43,12 +44,6 @@ sharing and of MuJoCo's sums is ~1e-12 N·m on models of tens of muscles."""
 ACTIVATION_ROUNDOFF = 1e-9
 """Activations this far outside [0, 1] are accepted and passed to MuJoCo unchanged: a force on its
 physiological bound gives ``a = 1`` only up to round-off of ``(F - F_PE) / (F0 FL)``."""
-
-
-def _frozen(value: Any) -> np.ndarray:
-    array = np.array(value, dtype=float)
-    array.setflags(write=False)
-    return array
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

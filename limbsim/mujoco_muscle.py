@@ -26,6 +26,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from limbsim.arrays import frozen_float_array as _frozen
+
 __all__ = ["GAIN_PARAMETERS", "ACTIVATION_TOL", "MuscleCurves", "muscle_curves",
            "activation_from_force", "force_from_activation"]
 
@@ -34,12 +36,6 @@ GAIN_PARAMETERS = 9
 
 ACTIVATION_TOL = 1e-9
 """Relative to ``F0``: a tension this close to ``F_PE`` where ``FL = 0`` counts as activation 0."""
-
-
-def _frozen(value: Any) -> np.ndarray:
-    array = np.array(value, dtype=float)
-    array.setflags(write=False)
-    return array
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

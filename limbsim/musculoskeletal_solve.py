@@ -50,6 +50,7 @@ from typing import Any
 
 import numpy as np
 
+from limbsim.arrays import frozen_float_array as _frozen
 from limbsim.closed_loop import ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, BalanceCheck, check_balance
 from limbsim.fast import FAST_OBJECTIVES, FastSharing
 from limbsim.mechanics import BodyMoment, PointLoad
@@ -63,12 +64,6 @@ __all__ = ["SPECIFIC_TENSION_PA", "MusculoskeletalSolution", "MusculoskeletalBat
            "MusculoskeletalSolver"]
 
 _BACKENDS = ("reference", "fast")
-
-
-def _frozen(value: Any) -> np.ndarray:
-    array = np.array(value, dtype=float)
-    array.setflags(write=False)
-    return array
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -35,6 +35,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from limbsim.arrays import frozen_float_array as _frozen
 from limbsim.musculoskeletal import MusculoskeletalModel, dense_actuator_moment
 from limbsim.mujoco_muscle import MuscleCurves, muscle_curves
 
@@ -63,12 +64,6 @@ class SiteLoad:
             raise ValueError(f"Force at site {self.site!r} needs 3 finite components (x, y, z) in N in "
                              f"the world frame; got {self.force_N!r}.")
         object.__setattr__(self, "force_N", tuple(float(v) for v in force))
-
-
-def _frozen(value: Any) -> np.ndarray:
-    array = np.array(value, dtype=float)
-    array.setflags(write=False)
-    return array
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -79,6 +79,8 @@ import cvxpy as cp
 import numpy as np
 import scipy.optimize
 
+from limbsim.arrays import frozen_float_array as _frozen_array
+
 __all__ = [
     "Objective",
     "Bounds",
@@ -281,12 +283,6 @@ class Status(enum.Enum):
     INACCURATE = "inaccurate"
     ITERATION_LIMIT = "iteration_limit"
     SOLVER_ERROR = "solver_error"
-
-
-def _frozen_array(value: Any) -> np.ndarray:
-    array = np.array(value, dtype=float)
-    array.setflags(write=False)
-    return array
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
