@@ -1473,7 +1473,8 @@ def _parser(prog: str = "python -m limbsim.render") -> argparse.ArgumentParser:
                     "The camera is fitted to the limb; muscle activations are coloured on a "
                     "fixed 0-1 scale unless --auto-range or --value-range is given.",
         epilog=f"example: {prog} --out elbow90.png --angles 0 90 0 --color-by activation "
-               f"(--backend osmesa to choose OpenGL's backend)")
+               f"(--backend osmesa to choose OpenGL's backend). Any MuJoCo model: {prog} "
+               f"--model MODEL ... (options: {prog} --model myoelbow --help)")
     p.add_argument("--backend", choices=BACKENDS, default=None,
                    help="OpenGL backend (default: MUJOCO_GL, else egl, else osmesa)")
     target = p.add_mutually_exclusive_group(required=True)
@@ -1587,8 +1588,22 @@ def _check_figures_dir(folder: str) -> Path:
     return p
 
 
+def _asks_for_model(argv: Sequence[str]) -> bool:
+    """True when ``argv`` names a model with ``--model`` (before any ``--``)."""
+    for arg in argv:
+        if arg == "--":
+            return False
+        if arg == "--model" or arg.startswith("--model="):
+            return True
+    return False
+
+
 def main(argv: Sequence[str] | None = None, *, prog: str = "python -m limbsim.render") -> int:
     """``python -m limbsim.render`` and ``limbsim render``; returns a :mod:`limbsim.cli` code.
+
+    With ``--model MODEL`` (an MJCF file, ``myoelbow`` or ``myoarm``) the command is
+    :func:`limbsim.render_mujoco.main`: any MuJoCo model in its own geometry, with options of
+    its own (``limbsim render --model myoelbow --help``).
 
     0 written; 1 bad input; 2 the load cannot be held (the image is still written, with gray
     muscles); 3 no OpenGL backend or no ffmpeg (the message says what to install). Inputs are
@@ -1597,6 +1612,11 @@ def main(argv: Sequence[str] | None = None, *, prog: str = "python -m limbsim.re
     from limbsim.cli import EXIT_BAD_INPUT, EXIT_CANNOT_HOLD, EXIT_ENVIRONMENT, EXIT_OK
     from limbsim.model import ModelError, load_model
 
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if _asks_for_model(argv):  # any MuJoCo model: its own options (limbsim.render_mujoco.main)
+        from limbsim.render_mujoco import main as model_main
+
+        return model_main(argv, prog=prog)
     try:
         args = _parser(prog).parse_args(argv)
     except SystemExit as e:
