@@ -606,7 +606,7 @@ def _parser(prog: str) -> "argparse.ArgumentParser":
     from limbsim.cli import _add_posture_args
 
     p = argparse.ArgumentParser(
-        prog=f"{prog} --model MODEL",
+        prog=prog,
         description="Render a posture of any MuJoCo musculoskeletal model (an MJCF file, "
                     "myoelbow or myoarm) in MuJoCo's own geometry (PNG or JPEG). With --color-by "
                     "activation the posture is first solved by static optimisation and each "
@@ -616,6 +616,11 @@ def _parser(prog: str) -> "argparse.ArgumentParser":
         epilog=f"example: {prog} --model myoelbow --set r_elbow_flex=90 --load 0 "
                f"--color-by activation --out myoelbow90.png")
     _add_posture_args(p, paper=False)  # --radians, --load, --load-at, --load-dir, --json, --model...
+    for action in p._actions:  # argparse has no public way to change an added option
+        if action.dest == "model":
+            action.required = True
+            action.help = ("an MJCF file, myoelbow or myoarm (these need pip install -e "
+                           "\".[myo]\"); without --model, limbsim render draws the paper's arm")
     p.add_argument("--balance", nargs="+", default=None, metavar="NAME",
                    help="coordinates the muscles must balance (default every one not locked)")
     p.add_argument("--objective", default="F02",
@@ -624,6 +629,7 @@ def _parser(prog: str) -> "argparse.ArgumentParser":
                    help="force bounds of that solve (default physiological)")
     p.add_argument("--solver", default="CLARABEL", help="cvxpy solver (default CLARABEL)")
     p.add_argument("--color-by", default=None, choices=[c.value for c in render.ColorBy],
+                   metavar=render.ColorBy.ACTIVATION.value,
                    help="activation: solve the posture and colour each muscle's tendon by its "
                         "activation on the 0-1 scale (default: the model's own colours)")
     p.add_argument("--out", required=True, metavar="FILE",
@@ -788,8 +794,9 @@ def main(argv: Sequence[str] | None = None, *, prog: str = "python -m limbsim.re
         print(json.dumps(_json_safe(info), allow_nan=False))  # one line, as the paper render's
     else:
         if info.get("status"):
-            print(f"{info['model']}: {info['objective']}, status {info['status']}; tendons "
-                  f"coloured by activation on the 0-1 scale")
+            shown = ("drawn gray (not solved)" if message else
+                     "coloured by activation on the 0-1 scale")
+            print(f"{info['model']}: {info['objective']}, status {info['status']}; tendons {shown}")
         print(f"wrote {info['out']} with the {info['backend']} backend in "
               f"{info['seconds']:.2f} s")
     return code
