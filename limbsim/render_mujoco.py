@@ -615,7 +615,7 @@ def _parser(prog: str) -> "argparse.ArgumentParser":
                     "held still writes the image, with gray tendons, and exits 2.",
         epilog=f"example: {prog} --model myoelbow --set r_elbow_flex=90 --load 0 "
                f"--color-by activation --out myoelbow90.png")
-    _add_posture_args(p, paper=False)  # --radians, --load, --load-at, --load-dir, --json, --model...
+    _add_posture_args(p, paper=False)  # --radians, --load(-at, -dir), --json, --model, --set...
     for action in p._actions:  # argparse has no public way to change an added option
         if action.dest == "model":
             action.required = True

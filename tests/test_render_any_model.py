@@ -128,7 +128,8 @@ def _warm(image: np.ndarray) -> np.ndarray:
 
 def _limb(image: np.ndarray) -> np.ndarray:
     """The image right of the colour bar's strip: the model alone."""
-    strip = int(np.ceil(render.COLOUR_BAR_STRIP_PX * min(image.shape[:2]) / render.REFERENCE_SIZE_PX))
+    scale = min(image.shape[:2]) / render.REFERENCE_SIZE_PX
+    strip = int(np.ceil(render.COLOUR_BAR_STRIP_PX * scale))
     return image[:, strip:]
 
 
@@ -243,27 +244,35 @@ def test_myoelbow_renders_its_solved_activations(tmp_path):
     assert mediapy.read_image(out).shape == (HEIGHT, WIDTH, 3)
 
 
-def test_myoarm_renders_through_the_one_cli(tmp_path):
+def test_myoarm_on_the_command_line_is_the_scripts_image_byte_for_byte(tmp_path):
+    """The README's command gives the bytes scripts/render_myoarm_elbow90.py writes through
+    render_posture_image (the same solve, view and label), rendered here with one backend."""
     if importlib.util.find_spec("myo_sim") is None:
         pytest.skip(MYO_SKIP)
-    out = tmp_path / "myoarm.png"
+    out, scripted = tmp_path / "cli.png", tmp_path / "script.png"
     arm = ["elv_angle_r", "shoulder_elv_r", "shoulder_rot_r", "elbow_flexion_r", "pro_sup_r",
            "deviation_r", "flexion_r"]
-    info = _info(_render("--model", "myoarm", "--set", "elbow_flexion_r=90", "--set",
-                         "shoulder_elv_r=0", "--set", "pro_sup_r=-90", "--balance", *arm,
+    info = _info(_render("--model", "myoarm", "--set", "shoulder_elv_r=0", "--set",
+                         "elbow_flexion_r=90", "--set", "pro_sup_r=-90", "--balance", *arm,
                          "--add-site", "mc3_head_r=thirdmc_r:0.00024,-0.02629,0.001778",
                          "--load", "30", "--load-at", "mc3_head_r", "--objective", "F03",
                          "--color-by", "activation", "--view-azimuth", "25",
-                         "--view-elevation", "-10", "--out", str(out), "--width", str(WIDTH),
-                         "--height", str(HEIGHT), "--json"))
+                         "--view-elevation", "-10", "--label", "MYOARM ELBOW 90 DEG, 30 N",
+                         "--out", str(out), "--json"))
     assert info["status"] == "OPTIMAL" and info["closed_loop"]["success"]
     assert info["balanced_joints"] == arm
     assert info["posture"]["elbow_flexion_r"] == pytest.approx(np.pi / 2)
+    backend = _backend_args()[1:]
+    script = os.path.join(os.path.dirname(__file__), "..", "scripts", "render_myoarm_elbow90.py")
+    proc = subprocess.run([sys.executable, script, str(scripted)], capture_output=True, text=True,
+                          timeout=SUBPROCESS_TIMEOUT_S,
+                          env=_clean_env(**({"MUJOCO_GL": backend[0]} if backend else {})))
+    assert proc.returncode == 0, proc.stderr
+    assert out.read_bytes() == scripted.read_bytes()
     image = mediapy.read_image(out)
-    assert image.shape == (HEIGHT, WIDTH, 3)
     assert _warm(_limb(image)).sum() >= MIN_COLOUR_PX
     col, row = info["site_pixels"]["mc3_head_r"]
-    assert 0 <= col < WIDTH and 0 <= row < HEIGHT  # the hand is in the frame
+    assert 0 <= col < image.shape[1] and 0 <= row < image.shape[0]  # the hand is in the frame
 
 
 # -- no OpenGL: bad input is refused before any rendering ----------------------------------
@@ -317,7 +326,8 @@ def test_a_folder_is_not_an_output_file(arm_xml, tmp_path, capsys):
 
 def test_an_mjcf_that_does_not_compile_is_bad_input(tmp_path, capsys):
     broken = tmp_path / "broken.xml"
-    broken.write_text("<mujoco><worldbody><body><geom type='nonsense'/></body></worldbody></mujoco>")
+    broken.write_text("<mujoco><worldbody><body><geom type='nonsense'/></body></worldbody>"
+                      "</mujoco>")
     assert cli.main(["render", "--model", str(broken), "--out", str(tmp_path / "x.png")]) \
         == EXIT_BAD_INPUT
     err = capsys.readouterr().err
