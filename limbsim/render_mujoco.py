@@ -46,6 +46,16 @@ the pixels of the latest image.
 EGL or OSMesa (``MUJOCO_GL``), :func:`limbsim.render.check_image_size` refuses a size the OpenGL
 cannot hold, the offscreen framebuffer is set to the image size in a private copy of the model,
 and :func:`limbsim.render.save_image` writes PNG or JPEG.
+
+**Command line.** ``limbsim render --model MODEL`` (:func:`main`; without ``--model`` the
+command is the paper arm's :func:`limbsim.render.main`) takes the posture and load options of
+``limbsim solve --model`` (``--set``, ``--lock``, ``--balance``, ``--add-site``, ``--load``,
+``--load-at``, ``--objective``, ``--bounds``; :mod:`limbsim.cli_model` parses them); with
+``--color-by activation`` it solves the posture with :class:`limbsim.PostureSolver` and colours
+the tendons by the activations, else the model's own colours are kept and nothing is solved.
+``--view-azimuth`` and ``--view-elevation`` are degrees. The output path follows the paper
+render's rules. A load that cannot be held (exit 2) or a solver failure (exit 4) still writes
+the image, with gray tendons; bad input exits 1 before anything is drawn, no OpenGL exits 3.
 """
 
 from __future__ import annotations
