@@ -115,6 +115,7 @@ from __future__ import annotations
 import argparse
 import csv
 import enum
+import hashlib
 import importlib.util
 import io
 import math
@@ -186,28 +187,81 @@ answers about the input under the recorded settings (which a resume checks are u
 ANGLE_COLUMNS = tuple(f"{j}_rad" for j in JOINT_NAMES)  # output angles: joint angles, rad
 REQUIRED_TORQUE_COLUMNS = tuple(f"required_torque_{j}_Nm" for j in JOINT_NAMES)
 LOAD_DIR_COLUMNS = ("load_dir_x", "load_dir_y", "load_dir_z")
-
-TABLE_COLUMNS: tuple[str, ...] = (
-    "posture_id", *ANGLE_COLUMNS, "load_N", "load_site", *LOAD_DIR_COLUMNS, "objective",
-    "muscle", "force_N", "activation", "status", "message", "residual_Nm", "iterations",
-    *REQUIRED_TORQUE_COLUMNS, "objective_value", "max_load_N")
-"""Columns of the long table and the CSV header, in order."""
+BALANCE_COLUMN = "balance_max_abs_Nm"
+"""A generic model's last column: MuJoCo's closed-loop balance of the case, max over the
+balanced coordinates, N·m (NaN where not checked; see :mod:`limbsim.closed_loop`)."""
 
 CASE_KEY = ("posture_id", "load_N", "objective")
 """Columns that identify a case (resume skips cases whose key is in the file)."""
 
 _PER_MUSCLE = ("muscle", "force_N", "activation")
-_CASE_COLUMNS = tuple(c for c in TABLE_COLUMNS if c not in _PER_MUSCLE)
 _INT_COLUMNS = ("posture_id", "iterations")
 _STR_COLUMNS = ("load_site", "objective", "muscle", "status", "message")
-_SCHEMA = {c: ("int64" if c in _INT_COLUMNS else "str" if c in _STR_COLUMNS else "float64")
-           for c in TABLE_COLUMNS}
-_HEADER = ",".join(TABLE_COLUMNS) + "\n"
-_KEY_FIELDS = tuple(TABLE_COLUMNS.index(c) for c in CASE_KEY)
-_MUSCLE_FIELD = TABLE_COLUMNS.index("muscle")
-_INPUT_COLUMNS = (*ANGLE_COLUMNS, "load_site", *LOAD_DIR_COLUMNS)  # a case's input, besides its key
-_INPUT_FIELDS = tuple(TABLE_COLUMNS.index(c) for c in _INPUT_COLUMNS)
-_STATUS_FIELD = TABLE_COLUMNS.index("status")
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """The columns of one batch's long table: the posture columns and the required-torque
+    columns are the model's (the paper arm's three joints, or a generic model's independent
+    coordinates and balanced coordinates); a generic model adds :data:`BALANCE_COLUMN`."""
+
+    coordinate_columns: tuple[str, ...]  # a case's posture, SI: <coordinate>_rad or _m
+    torque_columns: tuple[str, ...]  # required_torque_<balanced>_Nm (or _N for a slide)
+    balance: bool = False
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        return ("posture_id", *self.coordinate_columns, "load_N", "load_site", *LOAD_DIR_COLUMNS,
+                "objective", "muscle", "force_N", "activation", "status", "message",
+                "residual_Nm", "iterations", *self.torque_columns, "objective_value",
+                "max_load_N", *((BALANCE_COLUMN,) if self.balance else ()))
+
+    @property
+    def header(self) -> str:
+        return ",".join(self.columns) + "\n"
+
+    @property
+    def case_columns(self) -> tuple[str, ...]:
+        return tuple(c for c in self.columns if c not in _PER_MUSCLE)
+
+    @property
+    def schema(self) -> dict[str, str]:
+        return {c: ("int64" if c in _INT_COLUMNS else "str" if c in _STR_COLUMNS else "float64")
+                for c in self.columns}
+
+    @property
+    def input_columns(self) -> tuple[str, ...]:
+        """A case's input besides its key (compared on resume)."""
+        return (*self.coordinate_columns, "load_site", *LOAD_DIR_COLUMNS)
+
+    def fields(self, names: Sequence[str]) -> tuple[int, ...]:
+        return tuple(self.columns.index(c) for c in names)
+
+
+_PAPER_LAYOUT = _Layout(ANGLE_COLUMNS, REQUIRED_TORQUE_COLUMNS)
+
+TABLE_COLUMNS: tuple[str, ...] = _PAPER_LAYOUT.columns
+"""Columns of the paper arm's long table and the CSV header, in order (a generic model's table
+has its own coordinates and balanced coordinates in their places, and :data:`BALANCE_COLUMN`
+last)."""
+
+_SCHEMA = _PAPER_LAYOUT.schema
+_HEADER = _PAPER_LAYOUT.header
+
+
+def _layout_from_columns(columns: Sequence[str]) -> _Layout | None:
+    """The layout whose header is ``columns``, or None when it is not a results header."""
+    columns = tuple(columns)
+    if columns == TABLE_COLUMNS:
+        return _PAPER_LAYOUT
+    try:
+        i_load, i_torque = columns.index("load_N"), columns.index("iterations") + 1
+        i_end = columns.index("objective_value")
+    except ValueError:
+        return None
+    layout = _Layout(columns[1:i_load], columns[i_torque:i_end], balance=True)
+    return layout if layout.columns == columns else None
+
 
 DEFAULT_LOAD_N = 30.0  # N, when no load is given: the same default as `limbsim solve`
 DEFAULT_LOAD_SITE = "hand_end"
@@ -417,6 +471,13 @@ def _postures_from_frame(frame: pd.DataFrame, convention: AngleConvention | None
     if conv is AngleConvention.SEGMENT:
         angles = segment_to_joint_angles(angles)
 
+    return _finish_postures(frame, columns, angles, errors)
+
+
+def _finish_postures(frame: pd.DataFrame, columns: Sequence[str], angles: np.ndarray,
+                     errors: list[str | None]) -> _Postures:
+    """The postures with their ids and per-row load fields read from ``frame``."""
+    n = len(frame)
     if "posture_id" in columns:
         ids = np.array([_posture_id(v, f"The postures DataFrame, row {i}, column posture_id")
                         for i, v in enumerate(frame["posture_id"].tolist())], dtype=np.int64)
@@ -487,6 +548,92 @@ def _read_postures(postures: Any, convention: AngleConvention | None) -> _Postur
     return _postures_from_array(postures, convention)
 
 
+# --------------------------------------------------------------------------- a generic model's postures
+
+COORDINATE_UNITS = {"deg": "hinge, degrees", "rad": "hinge, radians", "m": "slide, metres"}
+"""Suffixes of a generic model's posture columns ``<coordinate>_<unit>``."""
+
+
+def _coordinate_columns(columns: Sequence[str], where: str, model: Any
+                        ) -> tuple[list[tuple[str, str, str]], list[str]]:
+    """A generic model's posture columns: ``[(column, coordinate, unit)]`` and the ignored
+    columns; ValueError for an unknown or coupled coordinate, a unit that does not fit its
+    joint (``_deg``/``_rad`` for hinges, ``_m`` for slides) or a coordinate given twice."""
+    from limbsim.musculoskeletal import CoordinateKind  # noqa: PLC0415 (one-way import)
+
+    duplicated = sorted({c for c in columns if list(columns).count(c) > 1})
+    if duplicated:
+        raise ValueError(f"{where} repeats column(s) {', '.join(duplicated)}; each column may "
+                         f"appear once.")
+    present_dir = [c for c in LOAD_DIR_COLUMNS if c in columns]
+    if present_dir and len(present_dir) != len(LOAD_DIR_COLUMNS):
+        raise ValueError(f"{where} has {', '.join(present_dir)} but not all of "
+                         f"{', '.join(LOAD_DIR_COLUMNS)}; give the three components or none.")
+    out: list[tuple[str, str, str]] = []
+    ignored: list[str] = []
+    seen: dict[str, str] = {}
+    for column in columns:
+        if column in OPTIONAL_INPUT_COLUMNS:
+            continue
+        name, _, unit = column.rpartition("_")
+        if not name or unit not in COORDINATE_UNITS:
+            ignored.append(column)
+            continue
+        try:
+            coordinate = model.coordinate(name)
+            model.qpos({name: coordinate.default})  # a coupled or held joint: names why
+        except ValueError as e:
+            raise ValueError(f"{where}, column {column}: {e}") from None
+        hinge = coordinate.kind is CoordinateKind.HINGE
+        if hinge != (unit in ("deg", "rad")):
+            want = "_deg or _rad" if hinge else "_m"
+            raise ValueError(f"{where}, column {column}: {name!r} is a "
+                             f"{'hinge' if hinge else 'slide'} joint; name its column "
+                             f"{name}{want}.")
+        if name in seen:
+            raise ValueError(f"{where} gives coordinate {name!r} twice ({seen[name]} and "
+                             f"{column}); give one column per coordinate.")
+        seen[name] = column
+        out.append((column, name, unit))
+    return out, ignored
+
+
+def _canonical_model_columns(columns: Sequence[str]) -> list[str]:
+    """The optional columns in any case become their lower-case names; coordinate columns keep
+    the model's spelling (MuJoCo's names are case-sensitive)."""
+    known = {c.lower(): c for c in OPTIONAL_INPUT_COLUMNS}
+    return [known.get(str(c).strip().lower(), str(c).strip()) for c in columns]
+
+
+def _note_ignored_model(ignored: Sequence[str], where: str, stacklevel: int) -> None:
+    if ignored:
+        warnings.warn(IgnoredColumnsWarning(
+            f"{where}: ignoring column(s) {', '.join(c or '(unnamed)' for c in ignored)}; with a "
+            f"generic model the batch reads <coordinate>_deg, _rad (hinges) or _m (slides) and "
+            f"optionally {', '.join(OPTIONAL_INPUT_COLUMNS)}."), stacklevel=stacklevel + 1)
+
+
+def _model_postures_from_frame(frame: pd.DataFrame, model: Any) -> _Postures:
+    """A generic model's postures: one value per independent coordinate (rad or m), the model's
+    default where the table names none."""
+    columns = _canonical_model_columns(frame.columns)
+    where = "The postures DataFrame"
+    if len(frame) == 0:
+        raise ValueError(f"The postures DataFrame has no rows (columns: "
+                         f"{', '.join(columns) or 'none'}); give at least one posture.")
+    given, ignored = _coordinate_columns(columns, where, model)
+    _note_ignored_model(ignored, where, stacklevel=3)  # via solve_batch
+    frame = frame.set_axis(columns, axis=1)
+    n = len(frame)
+    errors: list[str | None] = [None] * n
+    names = model.coordinate_names
+    values = np.tile(np.array([c.default for c in model.coordinates], dtype=float), (n, 1))
+    for column, name, unit in given:
+        v = _numeric_column(frame[column], column, errors)
+        values[:, names.index(name)] = np.radians(v) if unit == "deg" else v
+    return _finish_postures(frame, columns, values, errors)
+
+
 _DELIMITERS = {",": "comma", ";": "semicolon", "\t": "tab"}
 
 
@@ -499,8 +646,13 @@ def _header_delimiter(text: str) -> str:
     return best if counts[best] > 0 else ","
 
 
-def read_postures_csv(path: str | os.PathLike[str]) -> pd.DataFrame:
+def read_postures_csv(path: str | os.PathLike[str], *, model: Any = None) -> pd.DataFrame:
     """Read and check a postures CSV file for :func:`solve_batch`.
+
+    With ``model`` (a loaded :class:`~limbsim.musculoskeletal.MusculoskeletalModel`) the
+    posture columns are that model's coordinates instead of the paper arm's angle sets:
+    ``<coordinate>_deg`` or ``<coordinate>_rad`` for a hinge, ``<coordinate>_m`` for a slide
+    (names as the MJCF spells them; unnamed coordinates at the model's default).
 
     The file has a header line and one posture per line. Columns: exactly one angle set
     (``shoulder_deg, elbow_deg, wrist_deg``, ``shoulder_rad, ...``, or the segment angles
@@ -557,10 +709,15 @@ def read_postures_csv(path: str | os.PathLike[str]) -> pd.DataFrame:
         if not fields or all(not f.strip() for f in fields):
             continue  # blank line
         if header is None:
-            header = _canonical_columns(fields)
+            where = f"{name} line {reader.line_num} (the header)"
             try:
-                _, _, names, ignored = _angle_column_set(
-                    header, f"{name} line {reader.line_num} (the header)")
+                if model is None:
+                    header = _canonical_columns(fields)
+                    _, _, names, ignored = _angle_column_set(header, where)
+                else:
+                    header = _canonical_model_columns(fields)
+                    given, ignored = _coordinate_columns(header, where, model)
+                    names = tuple(c for c, _, _ in given)
             except ValueError as e:  # say how the line was split: a wrong separator shows
                 raise ValueError(f"{str(e).rstrip('.')} (fields {separated}).") from None
             continue
@@ -568,7 +725,10 @@ def read_postures_csv(path: str | os.PathLike[str]) -> pd.DataFrame:
     if header is None or not rows:
         raise ValueError(f"{name} has a header ({', '.join(header or [])}) but no postures; add "
                          f"one line per posture.")
-    _note_ignored(ignored, name, names, stacklevel=2)
+    if model is None:
+        _note_ignored(ignored, name, names, stacklevel=2)
+    else:
+        _note_ignored_model(ignored, name, stacklevel=2)
     data: dict[str, list[Any]] = {c: [] for c in header if c not in ignored}
     read = [c not in ignored for c in header]
     for line, fields in rows:
@@ -604,7 +764,7 @@ class _Case(NamedTuple):
 
     index: int  # position in case order
     posture_id: int
-    angles_rad: tuple[float, float, float]  # joint angles
+    angles_rad: tuple[float, ...]  # joint angles, or a generic model's coordinates (rad or m)
     load_N: float
     load_site: str
     load_dir: tuple[float, float, float]  # unit vector
@@ -629,6 +789,7 @@ class _Outcome(NamedTuple):
     max_load_N: float
     forces_N: np.ndarray  # (K,)
     activations: np.ndarray  # (K,)
+    balance_Nm: float = math.nan  # a generic model's closed-loop balance (not in the paper's table)
 
 
 @dataclass(frozen=True)
@@ -642,6 +803,14 @@ class _Settings:
     objectives: tuple[str, ...]
     solver: str
     backend: str = "reference"
+    # a generic MuJoCo model (None: the paper arm): a path or a name workers load themselves,
+    # the coordinates it locks, the sites added to it (name, body, (x, y, z) m), and the SHA-256
+    # of its compiled model, which a worker checks
+    model_source: str | None = None
+    locked: tuple[str, ...] = ()
+    sites: tuple[tuple[str, str, tuple[float, float, float]], ...] = ()
+    model_sha256: str = ""
+    in_memory: bool = False  # an MjSpec, MjModel or loaded model: processes=1 only
 
 
 class _Worker:
@@ -744,7 +913,118 @@ class _Worker:
             activations=np.asarray(sol.activations, dtype=float))
 
 
-_WORKER: _Worker | None = None  # the worker process's solvers (set by _init_worker)
+class _ModelWorker:
+    """A generic MuJoCo model and one MusculoskeletalSolver per objective, built once per
+    process from the recorded source (a worker process loads the file or name itself)."""
+
+    batched = False  # MusculoskeletalSolver solves case by case (its fast backend per case)
+
+    def __init__(self, settings: _Settings, model: Any = None) -> None:
+        if model is None:
+            model = _load_recorded_model(settings)
+            digest = compiled_model_sha256(model)
+            if settings.model_sha256 and digest != settings.model_sha256:
+                raise ValueError(f"{settings.model_source} compiles to another model in this "
+                                 f"worker than in the batch's process (SHA-256 of the compiled "
+                                 f"model {digest[:12]}..., expected "
+                                 f"{settings.model_sha256[:12]}...): it changed during the run.")
+        self.model = model
+        self.coordinates = model.coordinates
+        self.solvers = {name: PostureSolver(model, objective=name, bounds=settings.bounds,
+                                            solver=settings.solver, backend=settings.backend)
+                        for name in settings.objectives}
+        self._nan = np.full(len(model.muscles), math.nan)
+        self._n_balanced = len(model.balanced)
+
+    def _invalid(self, status: str, message: str) -> _Outcome:
+        return _Outcome(status, _one_line(message), math.nan, 0, (math.nan,) * self._n_balanced,
+                        math.nan, math.nan, self._nan, self._nan, math.nan)
+
+    def _loads(self, case: _Case) -> list:
+        from limbsim.musculoskeletal_statics import SiteLoad  # noqa: PLC0415
+
+        load = case.load_N
+        if not (math.isfinite(load) and load >= 0):
+            raise ValueError(f"Load {load!r} N is not a finite non-negative number; give the "
+                             f"magnitude in newtons (the direction goes in load_dir_x/y/z).")
+        direction = np.array(case.load_dir, dtype=float)
+        if _unit_direction(direction) is None:
+            raise ValueError(f"Load direction {direction.tolist()} is not a finite non-zero "
+                             f"vector; give it in the world frame (0, 0, -1 = down).")
+        if load == 0:
+            return []
+        if not case.load_site:
+            raise ValueError(f"Load {load:g} N has no load site; give load_site (a site of "
+                             f"{self.model.source}; add one with sites=).")
+        self.model.site_id(case.load_site)  # unknown: the nearest names suggested
+        return [SiteLoad(case.load_site, tuple(load * direction))]
+
+    def posture(self, case: _Case) -> dict[str, float]:
+        """The case's coordinates that differ from the model's default (the others stay at
+        ``qpos0`` unchecked, as for an unnamed coordinate of ``solve``)."""
+        return {c.name: v for c, v in zip(self.coordinates, case.angles_rad)
+                if not v == c.default}
+
+    def solve(self, case: _Case) -> _Outcome:
+        """Solve one case; any failure becomes an outcome with its status and message."""
+        if case.error is not None:
+            return self._invalid(INVALID_INPUT, case.error)
+        try:
+            loads = self._loads(case)
+            sol = self.solvers[case.objective].solve(self.posture(case), loads)
+        except ValueError as e:
+            return self._invalid(INVALID_INPUT, str(e))
+        except Exception as e:  # noqa: BLE001 -- a solver failure is one failed row, not a crash
+            return self._invalid(_SOLVER_ERROR, f"{type(e).__name__}: {e}")
+        res = sol.sharing
+        return _Outcome(
+            status=res.status.name, message=_one_line(res.message),
+            residual_Nm=float(np.max(np.abs(res.residual_Nm))) if res.success else math.nan,
+            iterations=int(res.iterations),
+            required_torque_Nm=tuple(float(v) for v in sol.required_torque_Nm),
+            objective_value=float(res.objective_value),
+            max_load_N=math.nan if sol.max_load_N is None else float(sol.max_load_N),
+            forces_N=np.asarray(res.forces_N, dtype=float),
+            activations=np.asarray(sol.activations, dtype=float),
+            balance_Nm=(math.nan if sol.closed_loop is None
+                        else float(sol.closed_loop.max_abs_balance_Nm)))
+
+    def solve_chunk(self, cases: list[_Case]) -> list[_Outcome]:
+        return [self.solve(c) for c in cases]
+
+
+def compiled_model_sha256(model: Any) -> str:
+    """SHA-256 of a generic model's compiled ``MjModel`` (MuJoCo's binary ``mjb`` image): the
+    same MJCF, sites and MuJoCo version give the same digest."""
+    import mujoco  # noqa: PLC0415
+
+    buffer = np.zeros(mujoco.mj_sizeModel(model.mj_model), dtype=np.uint8)
+    mujoco.mj_saveModel(model.mj_model, None, buffer)
+    return hashlib.sha256(buffer.tobytes()).hexdigest()
+
+
+def _file_sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _load_recorded_model(settings: _Settings) -> Any:
+    from limbsim.model import load_generic_model  # noqa: PLC0415
+    from limbsim.musculoskeletal import SiteSpec  # noqa: PLC0415
+
+    sites = [SiteSpec(name, body, tuple(pos)) for name, body, pos in settings.sites]
+    return load_generic_model(settings.model_source, locked=settings.locked,
+                              balanced=settings.balanced or None, sites=sites)
+
+
+def _make_worker(settings: _Settings) -> _Worker | _ModelWorker:
+    return _ModelWorker(settings) if settings.model_source is not None else _Worker(settings)
+
+
+_WORKER: _Worker | _ModelWorker | None = None  # the worker process's solvers (set by _init_worker)
 _PARENT_DIED_EXIT = 70  # exit status of a worker whose parent process died (EX_SOFTWARE)
 
 
@@ -776,7 +1056,7 @@ def _init_worker(settings: _Settings) -> None:
     _exit_when_parent_dies()
     # Ctrl-C reaches the whole process group; the parent stops the pool and says what was kept.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _WORKER = _Worker(settings)
+    _WORKER = _make_worker(settings)
 
 
 def _solve_chunk(cases: list[_Case]) -> list[_Outcome]:
@@ -928,13 +1208,14 @@ def _one_line(text: str) -> str:
     return " ".join(text.splitlines()) if ("\n" in text or "\r" in text) else text
 
 
-def _case_text(case: _Case, outcome: _Outcome, muscles: Sequence[str]) -> str:
+def _case_text(case: _Case, outcome: _Outcome, muscles: Sequence[str],
+               layout: _Layout = _PAPER_LAYOUT) -> str:
     """The case's CSV lines, one per muscle, each ending in a newline."""
     head = [str(case.posture_id), *map(_fmt, case.angles_rad), _fmt(case.load_N),
             case.load_site, *map(_fmt, case.load_dir), case.objective]
     tail = [outcome.status, outcome.message, _fmt(outcome.residual_Nm), str(outcome.iterations),
             *map(_fmt, outcome.required_torque_Nm), _fmt(outcome.objective_value),
-            _fmt(outcome.max_load_N)]
+            _fmt(outcome.max_load_N), *((_fmt(outcome.balance_Nm),) if layout.balance else ())]
     buf = io.StringIO()
     csv.writer(buf, lineterminator="\n").writerows(
         [*head, m, _fmt(f), _fmt(a), *tail]
@@ -942,8 +1223,8 @@ def _case_text(case: _Case, outcome: _Outcome, muscles: Sequence[str]) -> str:
     return buf.getvalue()
 
 
-def _table_from_results(results: Sequence[tuple[_Case, _Outcome]], muscles: Sequence[str]
-                        ) -> pd.DataFrame:
+def _table_from_results(results: Sequence[tuple[_Case, _Outcome]], muscles: Sequence[str],
+                        layout: _Layout = _PAPER_LAYOUT) -> pd.DataFrame:
     """The long table of solved cases, built column-wise (no per-row Python objects)."""
     k, n = len(muscles), len(results)
     cases = [c for c, _ in results]
@@ -952,11 +1233,13 @@ def _table_from_results(results: Sequence[tuple[_Case, _Outcome]], muscles: Sequ
     def per_case(values: list, dtype: Any = None) -> np.ndarray:
         return np.repeat(np.array(values, dtype=dtype), k)
 
-    angles = np.array([c.angles_rad for c in cases], dtype=float).reshape(n, 3)
+    z, j_count = len(layout.coordinate_columns), len(layout.torque_columns)
+    angles = np.array([c.angles_rad for c in cases], dtype=float).reshape(n, z)
     dirs = np.array([c.load_dir for c in cases], dtype=float).reshape(n, 3)
-    torques = np.array([o.required_torque_Nm for o in outs], dtype=float).reshape(n, 3)
+    torques = np.array([o.required_torque_Nm for o in outs], dtype=float).reshape(n, j_count)
     cols: dict[str, Any] = {"posture_id": per_case([c.posture_id for c in cases], np.int64)}
-    cols.update({name: np.repeat(angles[:, j], k) for j, name in enumerate(ANGLE_COLUMNS)})
+    cols.update({name: np.repeat(angles[:, j], k)
+                 for j, name in enumerate(layout.coordinate_columns)})
     cols["load_N"] = per_case([c.load_N for c in cases], float)
     cols["load_site"] = per_case([c.load_site for c in cases], object)
     cols.update({name: np.repeat(dirs[:, j], k) for j, name in enumerate(LOAD_DIR_COLUMNS)})
@@ -969,17 +1252,20 @@ def _table_from_results(results: Sequence[tuple[_Case, _Outcome]], muscles: Sequ
     cols["residual_Nm"] = per_case([o.residual_Nm for o in outs], float)
     cols["iterations"] = per_case([o.iterations for o in outs], np.int64)
     cols.update({name: np.repeat(torques[:, j], k)
-                 for j, name in enumerate(REQUIRED_TORQUE_COLUMNS)})
+                 for j, name in enumerate(layout.torque_columns)})
     cols["objective_value"] = per_case([o.objective_value for o in outs], float)
     cols["max_load_N"] = per_case([o.max_load_N for o in outs], float)
-    return pd.DataFrame(cols, columns=list(TABLE_COLUMNS)).astype(_SCHEMA)
+    if layout.balance:
+        cols[BALANCE_COLUMN] = per_case([o.balance_Nm for o in outs], float)
+    return pd.DataFrame(cols, columns=list(layout.columns)).astype(layout.schema)
 
 
 def read_results(path: str | os.PathLike[str]) -> pd.DataFrame:
     """Read a results file written by :func:`solve_batch` (.csv or .parquet) as the long table.
 
     Raises:
-        ValueError: the file is missing or its columns are not :data:`TABLE_COLUMNS`.
+        ValueError: the file is missing or its columns are not :data:`TABLE_COLUMNS` (nor a
+            generic model's: its coordinates in their place and :data:`BALANCE_COLUMN` last).
     """
     p = Path(path)
     if not p.is_file():
@@ -991,15 +1277,19 @@ def read_results(path: str | os.PathLike[str]) -> pd.DataFrame:
     else:
         with open(p, encoding="utf-8", errors="replace") as f:
             columns = tuple(f.readline().rstrip("\r\n").split(","))
-    if columns != TABLE_COLUMNS:
+    layout = _layout_from_columns(columns)
+    if layout is None:
         raise ValueError(f"{str(p)!r} is not a limbsim batch results file: its columns are "
-                         f"{', '.join(columns)[:300]}; expected {', '.join(TABLE_COLUMNS)}.")
+                         f"{', '.join(columns)[:300]}; expected {', '.join(TABLE_COLUMNS)} (or "
+                         f"a generic model's coordinates in their place and {BALANCE_COLUMN} "
+                         f"last).")
+    schema = layout.schema
     if p.suffix != _PARQUET_SUFFIX:
-        floats = [c for c, t in _SCHEMA.items() if t == "float64"]
-        table = pd.read_csv(p, dtype=_SCHEMA, keep_default_na=False,
+        floats = [c for c, t in schema.items() if t == "float64"]
+        table = pd.read_csv(p, dtype=schema, keep_default_na=False,
                             na_values={c: [""] for c in floats}, encoding="utf-8",
                             **_ROUND_TRIP)
-    return table.astype(_SCHEMA)
+    return table.astype(schema)
 
 
 # --------------------------------------------------------------------------- streaming to disk
@@ -1019,7 +1309,8 @@ class _Group(NamedTuple):
 
 
 def _case_inputs(case: _Case) -> tuple[str, ...]:
-    """The case's _INPUT_COLUMNS as the CSV holds them (exact strings)."""
+    """The case's input columns (:attr:`_Layout.input_columns`) as the CSV holds them (exact
+    strings)."""
     return (*map(_fmt, case.angles_rad), case.load_site, *map(_fmt, case.load_dir))
 
 
@@ -1047,9 +1338,11 @@ class _FileSink:
     """
 
     def __init__(self, out: Path, muscles: Sequence[str], resume: bool,
-                 record: BatchRecord) -> None:
+                 record: BatchRecord, layout: _Layout = _PAPER_LAYOUT) -> None:
         self.out = out
         self.muscles = tuple(muscles)
+        self.layout = layout
+        self.header = layout.header
         self.parquet = out.suffix == _PARQUET_SUFFIX
         # Rows stream into <out>.partial.csv; only the finished, complete table ever carries
         # the name ``out`` (it is renamed there at the end), so a killed run leaves no file
@@ -1080,7 +1373,7 @@ class _FileSink:
             write_record(self.record_path, record)
             fd = create_new(self.working, "The working file")
             with os.fdopen(fd, "wb") as f:  # header only
-                f.write(_HEADER.encode())
+                f.write(self.header.encode())
                 f.flush()
                 os.fsync(f.fileno())
         else:
@@ -1108,7 +1401,7 @@ class _FileSink:
                 fd = create_new(self.working, "The working file")
                 if self.parquet:
                     os.close(fd)
-                    _parquet_to_csv(self.out, self.working)
+                    _parquet_to_csv(self.out, self.working, self.layout)
                 else:
                     with open(self.out, "rb") as src, os.fdopen(fd, "wb") as dst:
                         shutil.copyfileobj(src, dst)
@@ -1117,16 +1410,15 @@ class _FileSink:
             self._scan()
         self._fd = open_existing(self.working, os.O_WRONLY | os.O_APPEND, "The working file")
 
-    @staticmethod
-    def _check_header(path: Path) -> None:
+    def _check_header(self, path: Path) -> None:
         with open(path, "rb") as f:
             header = f.readline()
         if header.endswith(b"\n") and header.decode("utf-8", "replace").rstrip(
-                "\r\n") != _HEADER.rstrip("\n"):
+                "\r\n") != self.header.rstrip("\n"):
             raise ValueError(
                 f"{str(path)!r} exists but is not a limbsim batch results file (its header is "
                 f"{header[:200].decode('utf-8', 'replace').strip()!r}; expected "
-                f"{_HEADER.strip()!r}); delete it, choose another path or pass resume=False to "
+                f"{self.header.strip()!r}); delete it, choose another path or pass resume=False to "
                 f"overwrite it.")
 
     def _scan(self) -> None:
@@ -1138,13 +1430,17 @@ class _FileSink:
         truncated, so that appended lines never join a partial one.
         """
         k = len(self.muscles)
+        n_columns = len(self.layout.columns)
+        key_fields = self.layout.fields(CASE_KEY)
+        input_fields = self.layout.fields(self.layout.input_columns)
+        muscle_field, status_field = self.layout.fields(("muscle", "status"))
         fd = open_existing(self.working, os.O_RDWR, "The working file")
         with os.fdopen(fd, "rb+") as f:
             header = f.readline()
             if not header.endswith(b"\n"):  # killed while writing the header: start afresh
                 f.seek(0)
                 f.truncate()
-                f.write(_HEADER.encode())
+                f.write(self.header.encode())
                 f.flush()
                 os.fsync(f.fileno())
                 return
@@ -1169,17 +1465,17 @@ class _FileSink:
                     fields = next(csv.reader([line.decode("utf-8")]))
                 except (UnicodeDecodeError, csv.Error, StopIteration):
                     fields = []
-                if len(fields) != len(TABLE_COLUMNS):
+                if len(fields) != n_columns:
                     close_group()
                     key, broken = None, True
                     offset += len(line)
                     continue
-                line_key = tuple(fields[i] for i in _KEY_FIELDS)
+                line_key = tuple(fields[i] for i in key_fields)
                 if line_key != key:
                     close_group()
                     key, start, rows, broken = line_key, offset, [], False
-                    inputs = tuple(fields[i] for i in _INPUT_FIELDS)
-                rows.append((fields[_MUSCLE_FIELD], fields[_STATUS_FIELD]))
+                    inputs = tuple(fields[i] for i in input_fields)
+                rows.append((fields[muscle_field], fields[status_field]))
                 offset += len(line)
             close_group()
             f.truncate(end_complete)
@@ -1208,7 +1504,7 @@ class _FileSink:
                 n_changed += 1
                 if len(changed) < 3:
                     diff = ", ".join(f"{c} {old or 'nan'} in the file, {new or 'nan'} in the input"
-                                     for c, old, new in zip(_INPUT_COLUMNS, group.inputs,
+                                     for c, old, new in zip(self.layout.input_columns, group.inputs,
                                                             _case_inputs(case)) if old != new)
                     changed.append(f"{_show_key(case.key)}: {diff}")
         shown = self.out if self._copied else self.working
@@ -1238,7 +1534,7 @@ class _FileSink:
 
     def write(self, results: Sequence[tuple[_Case, _Outcome]]) -> None:
         """Append the cases' lines in one write of complete lines, then flush to disk."""
-        texts = [_case_text(c, o, self.muscles).encode() for c, o in results]
+        texts = [_case_text(c, o, self.muscles, self.layout).encode() for c, o in results]
         offset = os.fstat(self._fd).st_size
         data = b"".join(texts)
         written = os.write(self._fd, data)
@@ -1262,7 +1558,7 @@ class _FileSink:
                 # had
                 os.chmod(tmp, stat.S_IMODE(os.stat(self.working).st_mode))
                 with open(self.working, "rb") as src, os.fdopen(fd, "wb") as dst:
-                    dst.write(_HEADER.encode())
+                    dst.write(self.header.encode())
                     for key in keys_in_order:
                         group = self.index.get(key)
                         if group is not None:
@@ -1296,17 +1592,17 @@ class _FileSink:
             self._lock.release()
 
 
-def _parquet_to_csv(parquet: Path, working: Path) -> None:
+def _parquet_to_csv(parquet: Path, working: Path, layout: _Layout = _PAPER_LAYOUT) -> None:
     """Turn a finished Parquet results file back into the (new, empty) working CSV."""
     table = read_results(parquet)
     fd = open_existing(working, os.O_WRONLY | os.O_TRUNC, "The working file")
     with os.fdopen(fd, "wb") as f:
-        f.write(_HEADER.encode())
+        f.write(layout.header.encode())
         buf = io.StringIO()
         writer = csv.writer(buf, lineterminator="\n")
         for row in table.itertuples(index=False):
-            writer.writerow(_fmt(v) if _SCHEMA[c] == "float64" else str(v)
-                            for c, v in zip(TABLE_COLUMNS, row))
+            writer.writerow(_fmt(v) if layout.schema[c] == "float64" else str(v)
+                            for c, v in zip(layout.columns, row))
         f.write(buf.getvalue().encode())
         f.flush()
         os.fsync(f.fileno())
@@ -1389,14 +1685,14 @@ class BatchResult:
         """One row per case: the case columns (everything but muscle, force_N, activation)."""
         table, _ = self._blocks()
         k = len(self.muscle_names)
-        return table.iloc[::k][list(_CASE_COLUMNS)].reset_index(drop=True)
+        return table.iloc[::k][[c for c in table.columns if c not in _PER_MUSCLE]].reset_index(drop=True)
 
     def wide(self) -> pd.DataFrame:
         """One row per case: the case columns, then ``force_N.<muscle>`` and
         ``activation.<muscle>`` for every muscle."""
         table, n = self._blocks()
         k = len(self.muscle_names)
-        out = table.iloc[::k][list(_CASE_COLUMNS)].reset_index(drop=True)
+        out = table.iloc[::k][[c for c in table.columns if c not in _PER_MUSCLE]].reset_index(drop=True)
         forces = table["force_N"].to_numpy().reshape(n, k)
         acts = table["activation"].to_numpy().reshape(n, k)
         extra = {f"force_N.{m}": forces[:, i] for i, m in enumerate(self.muscle_names)}
@@ -1526,15 +1822,122 @@ def _positive_int(value: Any, name: str, allow_none: bool = False) -> int | None
     return int(value)
 
 
+def _model_layout(model: Any) -> _Layout:
+    """A generic model's columns: every independent coordinate (``_rad`` for a hinge, ``_m`` for
+    a slide), the required torque at each balanced coordinate (``_Nm``, or ``_N`` for a slide),
+    and :data:`BALANCE_COLUMN`."""
+    from limbsim.musculoskeletal import CoordinateKind  # noqa: PLC0415
+
+    def hinge(name: str) -> bool:
+        return model.coordinate(name).kind is CoordinateKind.HINGE
+
+    return _Layout(tuple(f"{c.name}_{'rad' if hinge(c.name) else 'm'}" for c in model.coordinates),
+                   tuple(f"required_torque_{n}_{'Nm' if hinge(n) else 'N'}" for n in model.balanced),
+                   balance=True)
+
+
+def _read_model_postures(postures: Any, model: Any) -> _Postures:
+    if isinstance(postures, pd.DataFrame):
+        return _model_postures_from_frame(postures, model)
+    if isinstance(postures, (str, os.PathLike)):
+        raise ValueError(f"postures is a path ({str(postures)!r}); read it first with "
+                         f"read_postures_csv(path, model=model) and pass the DataFrame.")
+    names = model.coordinate_names
+    try:
+        a = np.array(postures, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"postures must be an (N, {len(names)}) array over the model's "
+                         f"coordinates (rad or m) or a DataFrame with <coordinate>_deg/_rad/_m "
+                         f"columns; got a {type(postures).__name__} that is not numeric.") from None
+    if a.ndim != 2 or a.shape[1] != len(names) or a.shape[0] == 0:
+        shown = ", ".join(names[:8]) + (", ..." if len(names) > 8 else "")
+        raise ValueError(f"postures must have shape (N, {len(names)}), one value per independent "
+                         f"coordinate ({shown}) in rad or m, N >= 1; got shape {a.shape}. Or give "
+                         f"a DataFrame naming only the coordinates it sets.")
+    n = a.shape[0]
+    return _Postures(posture_id=np.arange(n, dtype=np.int64), angles_rad=a, errors=(None,) * n,
+                     load_N=None, load_site=None, load_dir=None)
+
+
+def _site_text(site: Any) -> str:
+    return f"{site.name}={site.body}:{','.join(repr(float(v)) for v in site.pos)}"
+
+
+def _prepare_model(model: Any, locked: Sequence[str], sites: Sequence[Any],
+                   balanced: Sequence[str] | None, bounds: Any, objectives: tuple[str, ...],
+                   solver: str, backend: str, n_procs_asked: int | None
+                   ) -> tuple[_Settings, _ModelWorker, dict[str, Any]]:
+    """Load a generic model once here; its settings for workers, its worker, its record."""
+    import mujoco  # noqa: PLC0415
+
+    from limbsim.model import load_generic_model  # noqa: PLC0415
+    from limbsim.musculoskeletal import NAMED_MODELS, MusculoskeletalModel  # noqa: PLC0415
+
+    locked = (locked,) if isinstance(locked, str) else tuple(locked)
+    balanced = (balanced,) if isinstance(balanced, str) else balanced
+    file_sha = None
+    if isinstance(model, MusculoskeletalModel):
+        if locked or sites:
+            raise ValueError("A loaded MusculoskeletalModel has its locked coordinates and sites "
+                             "already; pass locked= and sites= to load_model, or give the model's "
+                             "source (a path or name) to solve_batch.")
+        loaded = model if balanced is None else MusculoskeletalModel(
+            model.mj_model, source=model.source, locked=model.locked, balanced=balanced)
+        source, label, in_memory = None, model.source, True
+    elif isinstance(model, (mujoco.MjSpec, mujoco.MjModel)):
+        loaded = load_generic_model(model, locked=locked, balanced=balanced, sites=sites)
+        source, label, in_memory = None, loaded.source, True
+    elif isinstance(model, (str, os.PathLike)):
+        text = os.fspath(model)
+        if text.lower() in NAMED_MODELS:
+            source = label = text.lower()
+        else:
+            path = Path(text)
+            if not path.is_file():  # load_generic_model says so, naming the known models
+                source = label = text
+            else:
+                source, label = str(path.resolve()), text
+                file_sha = _file_sha256(path)
+        loaded = load_generic_model(source, locked=locked, balanced=balanced, sites=sites)
+        in_memory = False
+    else:
+        raise TypeError(f"model= is an MJCF path, a model name ('myoelbow', 'myoarm'), an "
+                        f"MjSpec, an MjModel or a MusculoskeletalModel; got "
+                        f"{type(model).__name__}.")
+    if in_memory and n_procs_asked is not None and n_procs_asked > 1:
+        raise ValueError(f"processes={n_procs_asked} needs a model the worker processes can load "
+                         f"themselves: {label} lives only in this process (an MjSpec or MjModel "
+                         f"cannot be sent to a spawned worker). Save it as an MJCF file and pass "
+                         f"its path as model=, or use processes=1.")
+    digest = compiled_model_sha256(loaded)
+    site_specs = tuple((s.name, s.body, tuple(float(v) for v in s.pos)) for s in sites)
+    settings = _Settings(variant="", centre_of_mass="",
+                         bounds=Bounds.parse(Bounds.PHYSIOLOGICAL if bounds is None
+                                             else bounds).value,
+                         balanced=loaded.balanced, objectives=objectives, solver=str(solver),
+                         backend=str(backend), model_source=source if source else label,
+                         locked=loaded.locked, sites=site_specs, model_sha256=digest,
+                         in_memory=in_memory)
+    worker = _ModelWorker(settings, loaded)  # validates bounds, solver, backend up front
+    record: dict[str, Any] = {"model": label}
+    if file_sha is not None:
+        record["model_file_sha256"] = file_sha
+    record.update({"compiled_model_sha256": digest, "locked": list(loaded.locked),
+                   "balanced": list(loaded.balanced),
+                   "sites": [_site_text(s) for s in sites], "bounds": settings.bounds,
+                   "solver": settings.solver.upper(), "limbsim_version": __version__})
+    return settings, worker, record
+
+
 def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]], *,
                 loads: float | Sequence[float] | None = None,
                 objectives: Objective | str | Sequence[Objective | str] = ("F02",),
                 variant: Variant | str = Variant.ANATOMICAL,
                 centre_of_mass: CentreOfMass | str = CentreOfMass.MIDPOINT,
-                bounds: Bounds | str = Bounds.PAPER,
-                balanced: Sequence[str] = BALANCED_BY_DEFAULT,
+                bounds: Bounds | str | None = None,
+                balanced: Sequence[str] | None = None,
                 angle_convention: AngleConvention | str | None = None,
-                load_site: str = DEFAULT_LOAD_SITE,
+                load_site: str | None = None,
                 load_direction: Sequence[float] = DEFAULT_LOAD_DIRECTION,
                 solver: str = "CLARABEL",
                 backend: str = "reference",
@@ -1543,7 +1946,10 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
                 out: str | os.PathLike[str] | None = None,
                 resume: bool = True,
                 keep_in_memory: bool = True,
-                progress: bool | None = None) -> BatchResult:
+                progress: bool | None = None,
+                model: Any = None,
+                locked: Sequence[str] = (),
+                sites: Sequence[Any] = ()) -> BatchResult:
     """Solve every posture × load × objective and collect a labelled long table.
 
     See the module docstring for the input columns, the statuses and the file format.
@@ -1608,9 +2014,6 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
     started = time.perf_counter()
     objective_names = _parse_objectives(objectives)
     convention = None if angle_convention is None else AngleConvention.parse(angle_convention)
-    table = _read_postures(postures, convention)
-    per_row = table.load_N is not None
-    load_values = _parse_loads(loads, per_row)
     direction = np.array(load_direction, dtype=float)
     unit_dir = _unit_direction(direction) if direction.shape == (3,) else None
     if unit_dir is None:
@@ -1622,28 +2025,64 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
     if not keep_in_memory and path is None:
         raise ValueError("keep_in_memory=False needs out=... (a file to hold the rows); "
                          "otherwise nothing would be kept.")
-    settings = _Settings(variant=Variant.parse(variant).value,
-                         centre_of_mass=CentreOfMass.parse(centre_of_mass).value,
-                         bounds=Bounds.parse(bounds).value,
-                         balanced=(balanced,) if isinstance(balanced, str) else tuple(balanced),
-                         objectives=objective_names, solver=str(solver),
-                         backend=str(backend))
-    worker = _Worker(settings)  # validates variant, COM, bounds, joints, solver up front
-    worker.model.site_id(load_site)  # raises listing the load sites
+    if model is not None:
+        if angle_convention is not None:
+            raise ValueError("angle_convention is for the paper arm's three angles; a generic "
+                             "model's postures are named by coordinate (<coordinate>_deg, "
+                             "_rad or _m columns).")
+        if Variant.parse(variant) is not Variant.ANATOMICAL or (
+                CentreOfMass.parse(centre_of_mass) is not CentreOfMass.MIDPOINT):
+            raise ValueError("variant= and centre_of_mass= choose the paper arm's routing and "
+                             "centres of mass; with model= leave them unset.")
+        generic = _prepare_model(model, locked, sites, balanced, bounds, objective_names,
+                                 solver, backend, n_procs_asked)
+        settings, worker, record_settings = generic
+        table = _read_model_postures(postures, worker.model)
+        per_row = table.load_N is not None
+        load_values = _parse_loads(loads, per_row)
+        layout = _model_layout(worker.model)
+        if load_site is not None:
+            worker.model.site_id(load_site)  # unknown: the nearest names suggested
+        elif table.load_site is None and any(v > 0 for v in (
+                load_values if load_values is not None else table.load_N.tolist())):
+            raise ValueError(f"The loads act at a site: give load_site= (a site of "
+                             f"{worker.model.source}; add one with sites=[SiteSpec(name, body, "
+                             f"pos)]) or a load_site column, or loads=0 for gravity alone.")
+        site = "" if load_site is None else str(load_site)
+        joints = worker.model.balanced
+    else:
+        if locked or sites:
+            raise ValueError("locked= and sites= apply to a generic MuJoCo model (model=...); "
+                             "the paper arm's batch chooses its joints with balanced=.")
+        table = _read_postures(postures, convention)
+        per_row = table.load_N is not None
+        load_values = _parse_loads(loads, per_row)
+        balanced = BALANCED_BY_DEFAULT if balanced is None else balanced
+        settings = _Settings(variant=Variant.parse(variant).value,
+                             centre_of_mass=CentreOfMass.parse(centre_of_mass).value,
+                             bounds=Bounds.parse(Bounds.PAPER if bounds is None else bounds).value,
+                             balanced=(balanced,) if isinstance(balanced, str) else tuple(balanced),
+                             objectives=objective_names, solver=str(solver),
+                             backend=str(backend))
+        worker = _Worker(settings)  # validates variant, COM, bounds, joints, solver up front
+        site = DEFAULT_LOAD_SITE if load_site is None else str(load_site)
+        worker.model.site_id(site)  # raises listing the load sites
+        layout = _PAPER_LAYOUT
+        record_settings = {"variant": settings.variant,
+                           "centre_of_mass": settings.centre_of_mass,
+                           "bounds": settings.bounds,
+                           "balanced": sorted(set(settings.balanced), key=_joint_order),
+                           "solver": settings.solver.upper(), "limbsim_version": __version__}
+        joints = tuple(JOINT_NAMES)
     muscles = worker.model.muscle_names
-    site = str(load_site)
     dir_t = tuple(float(v) for v in unit_dir)
 
     def all_cases() -> Iterator[_Case]:
         return _iter_cases(table, load_values, objective_names, site, dir_t)
 
     n_total = len(table) * (1 if per_row else len(load_values)) * len(objective_names)
-    record = make_record({"variant": settings.variant, "centre_of_mass": settings.centre_of_mass,
-                          "bounds": settings.bounds,
-                          "balanced": sorted(set(settings.balanced), key=_joint_order),
-                          "solver": settings.solver.upper(), "limbsim_version": __version__},
-                         muscles, settings.backend)
-    sink = _FileSink(path, muscles, resume, record) if path is not None else None
+    record = make_record(record_settings, muscles, settings.backend)
+    sink = _FileSink(path, muscles, resume, record, layout) if path is not None else None
     try:
         done: set[tuple[str, str, str]] = set()
         n_retried = 0
@@ -1654,7 +2093,8 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
         todo = (c for c in all_cases() if c.key not in done)
         n_resumed = len(done)  # check_cases: every case of the file is a case of this batch
         n_todo = n_total - n_resumed
-        n_procs = n_procs_asked or _auto_processes(n_todo, settings.backend)
+        n_procs = n_procs_asked or (1 if settings.in_memory  # cannot be sent to a worker
+                                    else _auto_processes(n_todo, settings.backend))
         cap = MAX_AUTO_CHUNK_FAST if worker.batched else MAX_AUTO_CHUNK
         size = chunk or max(1, min(cap, math.ceil(n_todo / (4 * n_procs))))
         chunks = _chunks(todo, size)
@@ -1680,10 +2120,9 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
             sink.abort()
         raise
 
-    joints = tuple(JOINT_NAMES)
     if sink is None:
         kept.sort(key=lambda r: r[0].index)
-        return BatchResult(table=_table_from_results(kept, muscles), muscle_names=muscles,
+        return BatchResult(table=_table_from_results(kept, muscles, layout), muscle_names=muscles,
                            joint_names=joints, n_cases=len(kept), n_failed=n_failed_new,
                            n_resumed=0, path=None, elapsed_s=time.perf_counter() - started)
     sink.finish(c.key for c in all_cases())
