@@ -28,6 +28,30 @@ point and direction). Names are matched without regard to case; other columns ar
 an :class:`IgnoredColumnsWarning`. :func:`read_postures_csv` reads and checks such a file
 (comma-, semicolon- or tab-separated).
 
+Any MuJoCo model (``model=``: an MJCF path, ``"myoelbow"``/``"myoarm"``, an ``MjSpec``, an
+``MjModel`` or a loaded :class:`~limbsim.musculoskeletal.MusculoskeletalModel`; with ``locked=``,
+``balanced=`` and ``sites=`` as for :func:`limbsim.load_model`). The posture columns are then
+the model's coordinates, ``<coordinate>_deg`` or ``<coordinate>_rad`` for a hinge and
+``<coordinate>_m`` for a slide (names as the MJCF spells them; unnamed coordinates at the
+model's default; an unknown or coupled coordinate is refused with the nearest names or its
+driver), or an (N, Z) array over ``model.coordinate_names`` (rad or m); the optional columns
+are the same. Each case is :meth:`MusculoskeletalSolver.solve
+<limbsim.musculoskeletal_solve.MusculoskeletalSolver.solve>` (physiological bounds by default,
+MuJoCo's activations, the closed-loop check). The table has one ``<coordinate>_rad`` (or
+``_m``) column per independent coordinate in place of the three joint angles, one
+``required_torque_<coordinate>_Nm`` (``_N`` for a slide) per balanced coordinate, and a last
+column :data:`BALANCE_COLUMN`, MuJoCo's closed-loop balance of the case. A value outside a
+joint's range, NaN or an unknown site is that case's ``INVALID_INPUT``; the others go on. The
+settings record names the model, for a file the SHA-256 of its bytes, the SHA-256 of the
+compiled model, the locked and balanced coordinates and the added sites, so that a resume
+against an edited MJCF is refused. Worker processes (``processes > 1``) load the model
+themselves from its recorded path or name (and check that it compiles to the same model); an
+``MjSpec``, ``MjModel`` or loaded model lives only in the calling process, so it needs
+``processes=1`` (``"auto"`` then picks 1; a number above 1 is refused, saying to save the
+model as an MJCF file). limbsim does not serialise it to XML: ``MjSpec.to_xml`` does not
+reproduce every model (MuJoCo warns for specs attached with an empty prefix, as myo_sim
+composes myoArm), and a batch must not silently solve another model.
+
 Cases are enumerated posture-major: for each posture, each load, each objective. A case that
 cannot be solved is a result, not an exception: it keeps its rows with NaN forces and its
 ``status`` says why (:data:`STATUS_VALUES`): ``OPTIMAL`` (solved), ``INFEASIBLE`` (the muscles
@@ -157,6 +181,7 @@ from limbsim.solve import PostureSolver
 
 __all__ = [
     "AngleConvention",
+    "BALANCE_COLUMN",
     "BatchResult",
     "BatchWorkerDied",
     "CASE_KEY",
@@ -165,6 +190,7 @@ __all__ = [
     "STATUS_VALUES",
     "TABLE_COLUMNS",
     "add_batch_command",
+    "compiled_model_sha256",
     "read_postures_csv",
     "read_results",
     "solve_batch",
@@ -1966,11 +1992,14 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
             their canonical names (``Objective.value``).
         variant: ``"anatomical"`` or ``"paper"`` muscle routing.
         centre_of_mass: ``"midpoint"`` or ``"reference"``.
-        bounds: ``"paper"`` (0 <= F <= Fmax) or ``"physiological"``.
-        balanced: joints the muscles balance (default elbow and wrist).
+        bounds: ``"paper"`` (0 <= F <= Fmax) or ``"physiological"``; default paper for the
+            paper arm, physiological with ``model``.
+        balanced: joints the muscles balance (default elbow and wrist; with ``model`` every
+            coordinate not locked).
         angle_convention: for an array, ``"joint"`` (default) or ``"segment"`` angles; for a
             DataFrame the column names decide (leave it None, or give the matching one).
-        load_site: where the ``loads`` act unless a ``load_site`` column says otherwise.
+        load_site: where the ``loads`` act unless a ``load_site`` column says otherwise
+            (default hand_end; with ``model`` required for a non-zero load, no default).
         load_direction: (3,) world-frame direction of the loads unless ``load_dir_*`` columns
             say otherwise (normalised; default straight down).
         solver: cvxpy solver name (default CLARABEL), or SLSQP.
@@ -1996,6 +2025,11 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
             go to disk only, ``BatchResult.table`` is None and its methods read the file).
         progress: a tqdm progress bar on stderr; None shows one when there are more than 200
             cases and stderr is a terminal.
+        model: any MuJoCo musculoskeletal model instead of the paper arm (see the module
+            docstring): an MJCF path, ``"myoelbow"``, ``"myoarm"``, an ``MjSpec`` or ``MjModel``
+            (``processes=1`` only), or a loaded ``MusculoskeletalModel`` (likewise).
+        locked: with ``model``: coordinates held by the world.
+        sites: with ``model``: :class:`~limbsim.musculoskeletal.SiteSpec` load points to add.
 
     Returns:
         The result; ``result.table`` is the long table, ``result.failed()`` the failed cases.
@@ -2151,7 +2185,31 @@ def _processes_arg(text: str) -> int | str:
                                          f"{AUTO_PROCESSES!r}") from None
 
 
-def _kept_text(out: str, variant: str) -> str:
+def _parse_site(text: str) -> Any:
+    from limbsim.cli_model import parse_site  # noqa: PLC0415 (cli_model imports limbsim.cli)
+
+    return parse_site(text)
+
+
+def _cli_model(args: argparse.Namespace) -> Any:
+    """``--model``'s model, loaded once here to read the input's columns (None: the paper
+    arm); the paper arm's options with --model, and --model's options without it, are
+    refused."""
+    if args.model is None:
+        for value, option in ((args.lock, "--lock"), (args.add_site, "--add-site")):
+            if value:
+                raise ValueError(f"{option} is for a generic model; give --model NAME|PATH too.")
+        return None
+    for value, option in ((args.variant, "--variant"), (args.com, "--com")):
+        if value is not None:
+            raise ValueError(f"{option} is for the paper's arm; with --model leave it out.")
+    from limbsim.model import load_generic_model  # noqa: PLC0415
+
+    return load_generic_model(args.model, locked=args.lock, balanced=args.balance,
+                              sites=[_parse_site(t) for t in args.add_site])
+
+
+def _kept_text(out: str, variant: str | None) -> str:
     """What an interrupted batch left for a resume, in one sentence."""
     p = Path(out)
     working = p.with_name(p.name + _PARTIAL_SUFFIX)
@@ -2163,7 +2221,14 @@ def _kept_text(out: str, variant: str) -> str:
             lines = sum(block.count(b"\n") for block in iter(lambda: f.read(1 << 20), b""))
     except OSError:
         return f"The finished cases are kept in {str(working)!r}."
-    n_cases = max(0, lines - 1) // load_model(variant).n_muscles  # one line per muscle
+    record = None
+    try:
+        record = read_record(record_path(p))
+    except ValueError:
+        pass
+    n_muscles = len(record.muscles) if record is not None else load_model(
+        variant or "anatomical").n_muscles
+    n_cases = max(0, lines - 1) // n_muscles  # one line per muscle
     return f"{n_cases} finished case(s) are kept in {str(working)!r}."
 
 
@@ -2173,9 +2238,10 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     resume = "Run the same command again to resume (--no-resume starts over)."
     try:
         _check_out(args.out, input_path=args.input)  # before any work: not the input, no dir
+        model = _cli_model(args)
         with warnings.catch_warnings(record=True) as notes:
             warnings.simplefilter("always", IgnoredColumnsWarning)
-            postures = read_postures_csv(args.input)
+            postures = read_postures_csv(args.input, model=model)
         for note in notes:
             if issubclass(note.category, IgnoredColumnsWarning):
                 print(f"limbsim batch: note: {note.message}", file=sys.stderr)
@@ -2190,12 +2256,21 @@ def _cmd_batch(args: argparse.Namespace) -> int:
                       f"{_serial_estimate_s(n_cases, args.backend):.2g} s of work in one "
                       f"process; starting {args.processes} worker processes takes a few "
                       f"seconds, so --processes 1 (or auto) is faster here.", file=sys.stderr)
-        result = solve_batch(
-            postures, loads=args.load, objectives=objectives,
-            variant=args.variant, centre_of_mass=args.com, bounds=args.bounds,
-            balanced=args.balance or BALANCED_BY_DEFAULT, load_site=args.load_at,
-            solver=args.solver, backend=args.backend, processes=args.processes, out=args.out,
-            resume=not args.no_resume, keep_in_memory=False, progress=args.progress)
+        if model is None:
+            result = solve_batch(
+                postures, loads=args.load, objectives=objectives,
+                variant=args.variant or "anatomical", centre_of_mass=args.com or "midpoint",
+                bounds=args.bounds or "paper", balanced=args.balance or BALANCED_BY_DEFAULT,
+                load_site=args.load_at or DEFAULT_LOAD_SITE, solver=args.solver,
+                backend=args.backend, processes=args.processes, out=args.out,
+                resume=not args.no_resume, keep_in_memory=False, progress=args.progress)
+        else:
+            result = solve_batch(
+                postures, loads=args.load, objectives=objectives, model=args.model,
+                locked=args.lock, sites=[_parse_site(t) for t in args.add_site],
+                bounds=args.bounds, balanced=args.balance, load_site=args.load_at,
+                solver=args.solver, backend=args.backend, processes=args.processes, out=args.out,
+                resume=not args.no_resume, keep_in_memory=False, progress=args.progress)
     except ValueError as e:
         print(f"limbsim batch: error: {e}", file=sys.stderr)
         return _EXIT_BAD_INPUT
@@ -2245,16 +2320,27 @@ def add_batch_command(subparsers: Any) -> argparse.ArgumentParser:
                    help="load magnitude(s) in N at --load-at, straight down (default: the "
                         f"file's load_N column, else {DEFAULT_LOAD_N:g} N as for limbsim solve; "
                         "0 is gravity only)")
-    p.add_argument("--load-at", default=DEFAULT_LOAD_SITE, metavar="SITE",
-                   help="site the loads act at (default hand_end)")
-    p.add_argument("--variant", default="anatomical", choices=["anatomical", "paper"],
-                   help="muscle routing (default anatomical)")
-    p.add_argument("--com", default="midpoint", choices=["midpoint", "reference"],
-                   help="segment centres of mass (default midpoint)")
-    p.add_argument("--bounds", default="paper", choices=["paper", "physiological"],
-                   help="force bounds (default paper: 0..Fmax)")
+    p.add_argument("--load-at", default=None, metavar="SITE",
+                   help="site the loads act at (default hand_end, the paper arm's; with --model "
+                        "a site of that model)")
+    p.add_argument("--model", default=None, metavar="NAME|PATH",
+                   help="any MuJoCo musculoskeletal model instead of the paper arm: an MJCF "
+                        "file, myoelbow or myoarm; input columns <coordinate>_deg, _rad "
+                        "(hinges) or _m (slides), unnamed coordinates at the model's default")
+    p.add_argument("--lock", nargs="+", default=[], metavar="COORDINATE",
+                   help="with --model: coordinates held by the world")
+    p.add_argument("--add-site", action="append", default=[], metavar="NAME=BODY:X,Y,Z",
+                   help="with --model: add a load site to BODY (metres in its frame)")
+    p.add_argument("--variant", default=None, choices=["anatomical", "paper"],
+                   help="muscle routing of the paper arm (default anatomical)")
+    p.add_argument("--com", default=None, choices=["midpoint", "reference"],
+                   help="segment centres of mass of the paper arm (default midpoint)")
+    p.add_argument("--bounds", default=None, choices=["paper", "physiological"],
+                   help="force bounds (default paper: 0..Fmax; with --model physiological, "
+                        "MuJoCo's own curves)")
     p.add_argument("--balance", nargs="+", default=None, metavar="JOINT",
-                   help="joints the muscles balance (default elbow wrist)")
+                   help="joints the muscles balance (default elbow wrist; with --model every "
+                        "coordinate not locked)")
     p.add_argument("--solver", default="CLARABEL", help="cvxpy solver (default CLARABEL)")
     p.add_argument("--backend", default="reference", choices=["reference", "fast"],
                    help="force sharing: cvxpy per case (reference, default) or limbsim's "

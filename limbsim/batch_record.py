@@ -11,6 +11,13 @@ batch aimed at the same file::
                   "limbsim_version": "0.1.0"},
      "muscles": ["DELT1", ...], "backends": ["reference"]}
 
+A generic MuJoCo model (``solve_batch(model=...)``) records instead of the paper arm's variant
+and centre of mass: ``model`` (the path or name given), ``model_file_sha256`` (for a file: the
+SHA-256 of its bytes, so an edited MJCF is refused), ``compiled_model_sha256`` (MuJoCo's binary
+image of the compiled model: also catches an included file, the added sites or another MuJoCo),
+``locked``, ``balanced`` (in column order), ``sites`` (``name=body:x,y,z``), ``bounds``,
+``solver`` and the limbsim version.
+
 Every entry of ``settings`` and the muscle list must be equal for a resume; ``backends`` only
 lists the backends that wrote cases (the ``fast`` backend is tested equal to the ``reference``
 one, so a resume may switch between them). The record is written whole under a temporary name
@@ -36,6 +43,14 @@ _FORMAT = "limbsim batch settings record"
 _FORMAT_VERSION = 1
 
 
+_WHY = {
+    "model_file_sha256": " (the MJCF file was changed)",
+    "compiled_model_sha256": " (the compiled model differs: its MJCF or an included file, the "
+                             "added sites, or MuJoCo's version)",
+}
+"""What a changed digest means, added to its difference."""
+
+
 @dataclass(frozen=True)
 class BatchRecord:
     """The settings a results file was made with.
@@ -57,7 +72,8 @@ class BatchRecord:
         for name in sorted(set(self.settings) | set(wanted.settings)):
             old, new = self.settings.get(name), wanted.settings.get(name)
             if old != new:
-                changed.append(f"{name}: {_show(old)} in the file, {_show(new)} now")
+                changed.append(f"{name}: {_show(old)} in the file, {_show(new)} now"
+                               f"{_WHY.get(name, '')}")
         if tuple(self.muscles) != tuple(wanted.muscles):
             changed.append(f"muscles: {', '.join(self.muscles)} in the file, "
                            f"{', '.join(wanted.muscles)} now")
