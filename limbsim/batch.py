@@ -1404,16 +1404,18 @@ class _FileSink:
                 os.fsync(f.fileno())
         else:
             shown = self.working if has_working else self.out
-            if has_working or not self.parquet:
-                self._check_header(shown)
             old = read_record(self.record_path)
+            # other settings first: they say why the header differs (a generic model's columns
+            # follow its locked and balanced coordinates)
+            changed = old.differences(record) if old is not None else []
+            if (has_working or not self.parquet) and not changed:
+                self._check_header(shown)
             if old is None:
                 raise ValueError(
                     f"{str(shown)!r} has no settings record ({str(self.record_path)!r}), so "
                     f"the settings it was made with are unknown (a file from an earlier limbsim "
                     f"or moved without it); pass resume=False (--no-resume) to recompute it, or "
                     f"choose another out.")
-            changed = old.differences(record)
             if changed:
                 raise ValueError(
                     f"{str(shown)!r} was made with other settings than this batch: "
