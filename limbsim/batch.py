@@ -574,7 +574,7 @@ def _read_postures(postures: Any, convention: AngleConvention | None) -> _Postur
     return _postures_from_array(postures, convention)
 
 
-# --------------------------------------------------------------------------- a generic model's postures
+# --------------------------------------------------------------------- a generic model's postures
 
 COORDINATE_UNITS = {"deg": "hinge, degrees", "rad": "hinge, radians", "m": "slide, metres"}
 """Suffixes of a generic model's posture columns ``<coordinate>_<unit>``."""
@@ -1655,6 +1655,11 @@ def _csv_to_parquet(working: Path, parquet: Path) -> None:
 # --------------------------------------------------------------------------- the result
 
 
+def _case_columns(table: pd.DataFrame) -> list[str]:
+    """The case columns of a long table (everything but muscle, force_N, activation)."""
+    return [c for c in table.columns if c not in _PER_MUSCLE]
+
+
 @dataclass(frozen=True, eq=False)
 class BatchResult:
     """The outcome of :func:`solve_batch`.
@@ -1713,14 +1718,14 @@ class BatchResult:
         """One row per case: the case columns (everything but muscle, force_N, activation)."""
         table, _ = self._blocks()
         k = len(self.muscle_names)
-        return table.iloc[::k][[c for c in table.columns if c not in _PER_MUSCLE]].reset_index(drop=True)
+        return table.iloc[::k][_case_columns(table)].reset_index(drop=True)
 
     def wide(self) -> pd.DataFrame:
         """One row per case: the case columns, then ``force_N.<muscle>`` and
         ``activation.<muscle>`` for every muscle."""
         table, n = self._blocks()
         k = len(self.muscle_names)
-        out = table.iloc[::k][[c for c in table.columns if c not in _PER_MUSCLE]].reset_index(drop=True)
+        out = table.iloc[::k][_case_columns(table)].reset_index(drop=True)
         forces = table["force_N"].to_numpy().reshape(n, k)
         acts = table["activation"].to_numpy().reshape(n, k)
         extra = {f"force_N.{m}": forces[:, i] for i, m in enumerate(self.muscle_names)}
@@ -1860,7 +1865,8 @@ def _model_layout(model: Any) -> _Layout:
         return model.coordinate(name).kind is CoordinateKind.HINGE
 
     return _Layout(tuple(f"{c.name}_{'rad' if hinge(c.name) else 'm'}" for c in model.coordinates),
-                   tuple(f"required_torque_{n}_{'Nm' if hinge(n) else 'N'}" for n in model.balanced),
+                   tuple(f"required_torque_{n}_{'Nm' if hinge(n) else 'N'}"
+                         for n in model.balanced),
                    balance=True)
 
 

@@ -22,7 +22,8 @@ import pandas as pd
 import pytest
 
 import limbsim
-from limbsim.batch import BALANCE_COLUMN, INVALID_INPUT, TABLE_COLUMNS, read_postures_csv, read_results, solve_batch
+from limbsim.batch import (BALANCE_COLUMN, INVALID_INPUT, TABLE_COLUMNS, read_postures_csv,
+                           read_results, solve_batch)
 from limbsim.batch_record import read_record, record_path
 from limbsim.cli import main
 from limbsim.closed_loop import BALANCE_TOL_NM
