@@ -146,6 +146,7 @@ import math
 import multiprocessing
 import multiprocessing.connection
 import os
+import re
 import shutil
 import signal
 import stat
@@ -712,6 +713,10 @@ def read_postures_csv(path: str | os.PathLike[str], *, model: Any = None) -> pd.
     if p.is_dir():
         raise ValueError(f"Postures file {name!r} is a directory; give the path of a CSV file "
                          f"with a header such as 'posture_id,shoulder_deg,elbow_deg,wrist_deg'.")
+    if p.exists() and not p.is_file():  # a device (/dev/null, /dev/zero), a pipe or a socket
+        raise ValueError(f"Postures file {name!r} is not a regular file (a device, pipe or "
+                         f"socket), which could be empty or endless; save the postures to a CSV "
+                         f"file and give its path.")
     if not p.is_file():
         raise ValueError(f"Postures file {name!r} does not exist; give the path of a CSV file "
                          f"with a header such as 'posture_id,shoulder_deg,elbow_deg,wrist_deg'.")
@@ -1296,7 +1301,7 @@ def read_results(path: str | os.PathLike[str]) -> pd.DataFrame:
     p = Path(path)
     if not p.is_file():
         raise ValueError(f"Results file {str(p)!r} does not exist.")
-    if p.suffix == _PARQUET_SUFFIX:
+    if p.suffix.lower() == _PARQUET_SUFFIX:
         _require_pyarrow(p)
         table = pd.read_parquet(p)
         columns = tuple(map(str, table.columns))
@@ -1310,7 +1315,7 @@ def read_results(path: str | os.PathLike[str]) -> pd.DataFrame:
                          f"a generic model's coordinates in their place and {BALANCE_COLUMN} "
                          f"last).")
     schema = layout.schema
-    if p.suffix != _PARQUET_SUFFIX:
+    if p.suffix.lower() != _PARQUET_SUFFIX:
         floats = [c for c, t in schema.items() if t == "float64"]
         table = pd.read_csv(p, dtype=schema, keep_default_na=False,
                             na_values={c: [""] for c in floats}, encoding="utf-8",
@@ -1369,7 +1374,7 @@ class _FileSink:
         self.muscles = tuple(muscles)
         self.layout = layout
         self.header = layout.header
-        self.parquet = out.suffix == _PARQUET_SUFFIX
+        self.parquet = out.suffix.lower() == _PARQUET_SUFFIX
         # Rows stream into <out>.partial.csv; only the finished, complete table ever carries
         # the name ``out`` (it is renamed there at the end), so a killed run leaves no file
         # that looks complete.
@@ -1378,7 +1383,6 @@ class _FileSink:
         self.index: dict[tuple[str, str, str], _Group] = {}
         self._fd: int | None = None
         self._copied = False  # the working file is a copy of ``out`` made by this run
-        self._record_update: BatchRecord | None = None
         self._checked = False  # check_cases passed: the working file now belongs to this batch
         self._lock = OutputLock(out).acquire()
         try:
@@ -1414,16 +1418,14 @@ class _FileSink:
                 raise ValueError(
                     f"{str(shown)!r} has no settings record ({str(self.record_path)!r}), so "
                     f"the settings it was made with are unknown (a file from an earlier limbsim "
-                    f"or moved without it); pass resume=False (--no-resume) to recompute it, or "
+                    f"or moved without it); pass resume=False to recompute it, or "
                     f"choose another out.")
             if changed:
                 raise ValueError(
                     f"{str(shown)!r} was made with other settings than this batch: "
                     f"{'; '.join(changed)}. Resuming would mix the results of both; pass "
-                    f"resume=False (--no-resume) to recompute it with these settings, or choose "
+                    f"resume=False to recompute it with these settings, or choose "
                     f"another out.")
-            merged = old.with_backend(record.backends[0])
-            self._record_update = merged if merged != old else None
             if not has_working:  # resume from a finished (or edited) file
                 self._copied = True
                 fd = create_new(self.working, "The working file")
@@ -1437,6 +1439,32 @@ class _FileSink:
                         os.fsync(dst.fileno())
             self._scan()
         self._fd = open_existing(self.working, os.O_WRONLY | os.O_APPEND, "The working file")
+        self._end = os.fstat(self._fd).st_size  # bytes this run knows the working file holds
+
+    def _check_own(self) -> None:
+        """Refuse to go on when the working file is no longer this run's: the path names
+        another file (replaced or removed by another program) or its size is not what this run
+        wrote (written or cut by another program). The lock keeps other limbsim batches out,
+        but not other programs; without this a batch would rename someone else's rows to
+        ``out`` and report success."""
+        mine = os.fstat(self._fd)
+        try:
+            here = os.stat(self.working, follow_symlinks=False)
+        except FileNotFoundError:
+            here = None
+        if here is None or (here.st_dev, here.st_ino) != (mine.st_dev, mine.st_ino):
+            what = "removed" if here is None else "replaced by another file"
+            raise ValueError(
+                f"The working file {str(self.working)!r} was {what} by another program while "
+                f"this batch wrote it, so the rows this batch wrote there are lost and "
+                f"{str(self.out)!r} was not written; the file now there is left as it is. Find "
+                f"what writes there, then run the batch again.")
+        if mine.st_size != self._end:
+            raise ValueError(
+                f"The working file {str(self.working)!r} holds {mine.st_size} bytes, not the "
+                f"{self._end} this batch wrote: another program wrote to it or cut it while the "
+                f"batch ran, so {str(self.out)!r} was not written; find what writes there, then "
+                f"run the batch again (a resume re-reads the complete cases).")
 
     def _check_header(self, path: Path) -> None:
         with open(path, "rb") as f:
@@ -1542,7 +1570,7 @@ class _FileSink:
                 f"{str(shown)!r} holds {n_changed} case(s) made from other input under the same "
                 f"posture_id, load and objective ({'; '.join(changed)}"
                 f"{'; ...' if n_changed > 3 else ''}): this is another batch, not a "
-                f"continuation. Pass resume=False (--no-resume) to recompute, or choose another "
+                f"continuation. Pass resume=False to recompute, or choose another "
                 f"out.")
         if seen != len(self.index):
             self._checked = False  # refused: nothing of this batch is in the working file
@@ -1553,22 +1581,21 @@ class _FileSink:
                 f"{str(shown)!r} holds {n_extra} case{'s' if n_extra != 1 else ''} this batch "
                 f"does not ask for (e.g. {_show_key(extra)}); a resumed file holds only its "
                 f"batch's cases. "
-                f"Pass resume=False (--no-resume) to recompute this batch alone, or choose "
+                f"Pass resume=False to recompute this batch alone, or choose "
                 f"another out.")
         self.index = {key: g._replace(inputs=None) for key, g in self.index.items()}
-        if self._record_update is not None:
-            write_record(self.record_path, self._record_update)
-            self._record_update = None
 
     def write(self, results: Sequence[tuple[_Case, _Outcome]]) -> None:
         """Append the cases' lines in one write of complete lines, then flush to disk."""
         texts = [_case_text(c, o, self.muscles, self.layout).encode() for c, o in results]
-        offset = os.fstat(self._fd).st_size
+        self._check_own()
+        offset = self._end
         data = b"".join(texts)
         written = os.write(self._fd, data)
         while written < len(data):  # a short write (e.g. a full disk) is finished or raises
             written += os.write(self._fd, data[written:])
         os.fsync(self._fd)
+        self._end = offset + len(data)
         for (case, outcome), text in zip(results, texts):
             # a retried case's new lines replace its old ones (which stay unused in the file)
             self.index[case.key] = _Group(offset, len(text), outcome.status, None)
@@ -1578,14 +1605,23 @@ class _FileSink:
         """Write ``out`` with every indexed case once, in case order (temp file + os.replace),
         remove the working file and release the lock."""
         try:
+            self._check_own()  # the rows about to be renamed to ``out`` are this run's
+            src = open(self.working, "rb")  # noqa: SIM115 (closed below, also on error)
+            mine = os.fstat(self._fd)
             self._close()
             fd, tmp = tempfile.mkstemp(dir=self.working.parent, prefix=self.working.name + ".",
                                        suffix=".tmp")
             try:
+                opened = os.fstat(src.fileno())
+                if (opened.st_dev, opened.st_ino) != (mine.st_dev, mine.st_ino):
+                    raise ValueError(f"The working file {str(self.working)!r} was replaced by "
+                                     f"another program as this batch finished; {str(self.out)!r} "
+                                     f"was not written. Find what writes there, then run the "
+                                     f"batch again.")
                 # mkstemp makes the file private (0600); keep the permissions the results file
                 # had
-                os.chmod(tmp, stat.S_IMODE(os.stat(self.working).st_mode))
-                with open(self.working, "rb") as src, os.fdopen(fd, "wb") as dst:
+                os.chmod(tmp, stat.S_IMODE(opened.st_mode))
+                with src, os.fdopen(fd, "wb") as dst:
                     dst.write(self.header.encode())
                     for key in keys_in_order:
                         group = self.index.get(key)
@@ -1596,6 +1632,7 @@ class _FileSink:
                     os.fsync(dst.fileno())
                 os.replace(tmp, self.working if self.parquet else self.out)
             except BaseException:
+                src.close()
                 Path(tmp).unlink(missing_ok=True)
                 raise
             if self.parquet:
@@ -1820,10 +1857,17 @@ def _check_out(out: str | os.PathLike[str] | None,
     if out is None:
         return None
     p = Path(out)
-    if p.suffix not in (_CSV_SUFFIX, _PARQUET_SUFFIX):
-        raise ValueError(f"out={str(out)!r} must end in {_CSV_SUFFIX} or {_PARQUET_SUFFIX}; "
-                         f"got suffix {p.suffix!r}.")
-    if p.suffix == _PARQUET_SUFFIX:
+    if p.suffix.lower() not in (_CSV_SUFFIX, _PARQUET_SUFFIX):
+        raise ValueError(f"out={str(out)!r} must end in {_CSV_SUFFIX} or {_PARQUET_SUFFIX} (in "
+                         f"any case); got suffix {p.suffix!r}.")
+    if p.name.lower().endswith(_PARTIAL_SUFFIX):
+        # another output's working file: writing there (even with resume=False) would replace
+        # the rows of the batch that streams into it
+        owner = p.with_name(p.name[:-len(_PARTIAL_SUFFIX)])
+        raise ValueError(f"out={str(out)!r} ends in {_PARTIAL_SUFFIX!r}, the name of the working "
+                         f"file a batch streams the rows of {str(owner)!r} into; limbsim does not "
+                         f"write there. Choose a name that does not end in {_PARTIAL_SUFFIX!r}.")
+    if p.suffix.lower() == _PARQUET_SUFFIX:
         _require_pyarrow(p)
     if not p.parent.is_dir():
         raise ValueError(f"The folder of out={str(out)!r} does not exist; create "
@@ -2180,6 +2224,48 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
 
 _EXIT_OK, _EXIT_BAD_INPUT, _EXIT_WORKER_DIED = 0, 1, 4  # limbsim.cli's codes 0, 1 and 4
 _EXIT_INTERRUPTED = 130  # 128 + SIGINT, the shell's convention for Ctrl-C
+_EXIT_TERMINATED = 128 + signal.SIGTERM  # 143, as a process killed by SIGTERM reports
+
+
+class _Terminated(BaseException):
+    """SIGTERM arrived (``kill PID``, a job scheduler, systemd): raised in the main thread so
+    that the batch stops as on Ctrl-C (the working file is kept, the pool shut down) and the
+    command line can say what was kept. A BaseException, like KeyboardInterrupt, so that no
+    ``except Exception`` on the way swallows it."""
+
+
+class _SigtermRaises:
+    """While the command runs, SIGTERM raises :class:`_Terminated` instead of ending the process
+    silently; the previous handler is restored after. Only the main thread can set handlers;
+    elsewhere this does nothing."""
+
+    def __enter__(self) -> None:
+        self._old = None
+        if threading.current_thread() is threading.main_thread():
+            self._old = signal.signal(signal.SIGTERM, self._raise)
+
+    @staticmethod
+    def _raise(signum: int, frame: Any) -> None:
+        raise _Terminated
+
+    def __exit__(self, *exc: object) -> None:
+        if self._old is not None:
+            signal.signal(signal.SIGTERM, self._old)
+
+
+_CLI_OPTIONS = ((re.compile(r"\bresume=False\b"), "--no-resume"),
+                (re.compile(r"\bbackend='([a-z]+)'"), r"--backend \1"),
+                (re.compile(r"\bprocesses=1\b"), "--processes 1"))
+"""The API's parameters as the messages of :func:`solve_batch` name them, and the command
+line's options for them: a ``limbsim batch`` user is told the option to pass."""
+
+
+def _for_cli(message: str) -> str:
+    """A message of :func:`solve_batch` with its parameter names (``resume=False``) replaced by
+    the command line's options (``--no-resume``)."""
+    for pattern, option in _CLI_OPTIONS:
+        message = pattern.sub(option, message)
+    return message
 
 
 def _processes_arg(text: str) -> int | str:
@@ -2242,7 +2328,13 @@ def _kept_text(out: str, variant: str | None) -> str:
 
 def _cmd_batch(args: argparse.Namespace) -> int:
     """``limbsim batch``: 0 when done (even with failed cases), 1 on bad input, 4 when a worker
-    process died, 130 on Ctrl-C (no traceback; the message says what was kept)."""
+    process died, 130 on Ctrl-C and 143 on SIGTERM (no traceback; the message says what was
+    kept)."""
+    with _SigtermRaises():
+        return _run_batch_command(args)
+
+
+def _run_batch_command(args: argparse.Namespace) -> int:
     resume = "Run the same command again to resume (--no-resume starts over)."
     try:
         _check_out(args.out, input_path=args.input)  # before any work: not the input, no dir
@@ -2280,12 +2372,16 @@ def _cmd_batch(args: argparse.Namespace) -> int:
                 solver=args.solver, backend=args.backend, processes=args.processes, out=args.out,
                 resume=not args.no_resume, keep_in_memory=False, progress=args.progress)
     except ValueError as e:
-        print(f"limbsim batch: error: {e}", file=sys.stderr)
+        print(f"limbsim batch: error: {_for_cli(str(e))}", file=sys.stderr)
         return _EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print(f"limbsim batch: interrupted. {_kept_text(args.out, args.variant)} {resume}",
               file=sys.stderr)
         return _EXIT_INTERRUPTED
+    except _Terminated:
+        print(f"limbsim batch: terminated (SIGTERM). {_kept_text(args.out, args.variant)} "
+              f"{resume}", file=sys.stderr)
+        return _EXIT_TERMINATED
     except BatchWorkerDied:
         print(f"limbsim batch: error: a worker process stopped abruptly (killed by a signal, "
               f"out of memory, or a crash in native code). {_kept_text(args.out, args.variant)} "
@@ -2299,8 +2395,8 @@ def add_batch_command(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``limbsim batch`` on an argparse subparsers object; returns its parser.
 
     Its handler (``args.func``) returns 0 when the batch is done, even with failed cases (a
-    line ``N cases, M failed`` goes to stderr), 1 on bad input, 4 when a worker process died
-    and 130 on Ctrl-C (the finished cases are kept; the same command resumes).
+    line ``N cases, M failed`` goes to stderr), 1 on bad input, 4 when a worker process died,
+    130 on Ctrl-C and 143 on SIGTERM (the finished cases are kept; the same command resumes).
     """
     p = subparsers.add_parser(
         "batch", help="solve many postures from a CSV file into a results table",
@@ -2314,8 +2410,11 @@ def add_batch_command(subparsers: Any) -> argparse.ArgumentParser:
                f"{', '.join(OPTIONAL_INPUT_COLUMNS)}; separated by commas, semicolons or tabs; "
                "posture_id: integers in the int64 range, kept exactly\n"
                "exit codes: 0 done (failed cases are recorded in their rows), 1 bad input, "
-               "4 a worker process died, 130 interrupted (Ctrl-C; the finished cases are kept "
-               "and the same command resumes)",
+               "4 a worker process died, 130 interrupted (Ctrl-C) or 143 terminated (SIGTERM; "
+               "in both the finished cases are kept and the same command resumes)\n"
+               "a resume continues only the same batch: the same settings, input and --backend "
+               "(the two backends agree within 1e-6, so a file is resumed under the backend "
+               "that wrote it)",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--input", required=True, metavar="POSTURES.CSV",
                    help="postures file, one posture per line (see read_postures_csv)")

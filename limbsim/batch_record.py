@@ -18,9 +18,12 @@ image of the compiled model: also catches an included file, the added sites or a
 ``locked``, ``balanced`` (in column order), ``sites`` (``name=body:x,y,z``), ``bounds``,
 ``solver`` and the limbsim version.
 
-Every entry of ``settings`` and the muscle list must be equal for a resume; ``backends`` only
-lists the backends that wrote cases (the ``fast`` backend is tested equal to the ``reference``
-one, so a resume may switch between them). The record is written whole under a temporary name
+Every entry of ``settings``, the muscle list and the backend must be equal for a resume.
+``backends`` lists the backend that wrote the cases (a list, so that a file written by an
+earlier limbsim, which let a resume switch backends, names both and is not resumed): the
+``fast`` backend agrees with the ``reference`` one only within its stated tolerance (1e-6), so
+a file resumed under the other backend would be neither backend's table, nor byte-identical to
+an uninterrupted run. The record is written whole under a temporary name
 and renamed, never through a symbolic link.
 """
 
@@ -58,7 +61,7 @@ class BatchRecord:
     Attributes:
         settings: name -> value (str, or list of str), every one of which must match on resume.
         muscles: (K,) muscle names of the model, the order within each case.
-        backends: the backends that wrote cases (informative; not compared).
+        backends: the backends that wrote cases (one, for a file of this limbsim; compared).
     """
 
     settings: Mapping[str, Any]
@@ -74,16 +77,16 @@ class BatchRecord:
             if old != new:
                 changed.append(f"{name}: {_show(old)} in the file, {_show(new)} now"
                                f"{_WHY.get(name, '')}")
+        if tuple(self.backends) != tuple(wanted.backends):
+            hint = (f"resume with backend={self.backends[0]!r}" if len(self.backends) == 1
+                    else "the file mixes them already")
+            changed.append(f"backend: {_show_backends(self.backends)} in the file, "
+                           f"{_show_backends(wanted.backends)} now (the backends agree only "
+                           f"within 1e-6, so the table would be neither's; {hint})")
         if tuple(self.muscles) != tuple(wanted.muscles):
             changed.append(f"muscles: {', '.join(self.muscles)} in the file, "
                            f"{', '.join(wanted.muscles)} now")
         return changed
-
-    def with_backend(self, backend: str) -> BatchRecord:
-        """This record with ``backend`` among the backends that wrote cases."""
-        if backend in self.backends:
-            return self
-        return BatchRecord(self.settings, self.muscles, (*self.backends, backend))
 
     def to_text(self) -> str:
         return json.dumps({"format": _FORMAT, "format_version": _FORMAT_VERSION,
@@ -97,6 +100,10 @@ def _show(value: Any) -> str:
     if isinstance(value, (list, tuple)):
         return "(" + ", ".join(map(str, value)) + ")"
     return repr(value)
+
+
+def _show_backends(backends: Sequence[str]) -> str:
+    return " and ".join(map(repr, backends)) or "nothing"
 
 
 def _plain(value: Any) -> Any:
@@ -134,7 +141,7 @@ def read_record(path: Path) -> BatchRecord | None:
     except (ValueError, KeyError, TypeError, AttributeError, UnicodeDecodeError):
         raise ValueError(f"{str(path)!r} is not a limbsim batch settings record (format "
                          f"{_FORMAT!r} version {_FORMAT_VERSION}), so the settings of its results "
-                         f"file are unknown; pass resume=False (--no-resume) to recompute, or "
+                         f"file are unknown; pass resume=False to recompute, or "
                          f"choose another out.") from None
 
 

@@ -128,11 +128,21 @@ def _holder_text() -> str:
     }) + "\n"
 
 
+def _show_started(started: str) -> str:
+    """The holder's start time, recorded as ISO 8601 UTC (``2026-12-15T13:37:29Z``), as a
+    reader writes it: ``2026-12-15 13:37:29 UTC`` (anything else is shown as recorded)."""
+    try:
+        return time.strftime("%Y-%m-%d %H:%M:%S UTC", time.strptime(started,
+                                                                    "%Y-%m-%dT%H:%M:%SZ"))
+    except (TypeError, ValueError):
+        return str(started)
+
+
 def _describe_holder(text: str) -> str:
     try:
         info = json.loads(text)
-        return (f"pid {info['pid']} on host {info['host']}, started {info['started']} UTC, "
-                f"command {info['command']!r}")
+        return (f"pid {info['pid']} on host {info['host']}, started "
+                f"{_show_started(info['started'])}, command {info['command']!r}")
     except (ValueError, KeyError, TypeError):
         return "a run that has not yet written its name"
 
