@@ -95,9 +95,10 @@ interrupted-and-resumed batch is byte-identical to an uninterrupted one.
 
 A resume continues the same batch or refuses. Beside ``out`` the settings record
 ``<out>.settings.json`` (:mod:`limbsim.batch_record`) names what the rows were made with:
-variant, centre of mass, bounds, balanced joints, solver, limbsim version and the muscles (and,
-for information, the backends that wrote cases: the fast backend is tested equal to the
-reference one, so a resume may switch). With ``resume=True`` (default) an existing working file
+variant, centre of mass, bounds, balanced joints, solver, limbsim version, the muscles and the
+backend (the fast backend agrees with the reference one only within 1e-6, so a resume under
+the other backend is refused: the table would be neither backend's, and not byte-identical to
+an uninterrupted run). With ``resume=True`` (default) an existing working file
 (or else an existing ``out``) is resumed only when its record equals this batch's settings, every
 case in it is a case of this batch, and each was made from the same input (the angles, load site
 and direction it records); otherwise ``ValueError`` names what changed (``limbsim batch`` exits
@@ -116,7 +117,12 @@ host, start time and command of the first (the lock dies with its process). No f
 through a symbolic link: ``out``, the working file, the record or the lock being a link is
 refused, and new files are created with ``O_EXCL | O_NOFOLLOW``. ``out`` (and those files) being
 a directory, or, for ``limbsim batch``, the ``--input`` file, is refused before any case is
-solved.
+solved, and so is an ``out`` whose name ends in ``.partial.csv`` (another output's working
+file; the suffix is matched in any case, as ``.csv`` and ``.parquet`` are). The lock keeps
+other batches out, not other programs: before each append and before renaming the result to
+``out`` a batch checks that the working file is still the one it created (same inode, the size
+it wrote) and otherwise stops with ``ValueError`` instead of reporting success over rows that
+are not its own.
 
 With ``keep_in_memory=False`` no row is held in memory, only the postures and an index of about
 0.5 kB per case (measured peak Python allocations: 1.3 MB for 500 cases, 2.0 MB for 2000), so
