@@ -8,7 +8,8 @@ comparison; ``limbsim reproduce`` is its command line. ``docs/reproduction.md`` 
 
 Every file is the same from run to run and whatever the number of BLAS threads: an SLSQP run
 that did not converge takes a different number of iterations each time (SciPy's SLSQP calls
-BLAS), so a count is given only for a solve that returned a solution ("n/a" otherwise), and the
+BLAS), so a count is given only for a solve that returned forces ("n/a" otherwise; an SLSQP
+run that stopped early short of the optimum returns its forces, reported INACCURATE), and the
 CSV values are rounded to :data:`CSV_DECIMALS` decimals (converged SLSQP runs differ in the
 last ~12 digits with the thread count).
 
@@ -37,7 +38,7 @@ import numpy as np
 from limbsim import paper
 from limbsim.mechanics import downward_load
 from limbsim.model import LimbModel, Variant, load_model, segment_to_joint_angles
-from limbsim.sharing import Objective
+from limbsim.sharing import Objective, Status
 from limbsim.solve import PostureSolution, PostureSolver
 
 __all__ = ["Table1Case", "Table4Curve", "reproduce", "table1", "table3", "table4",
@@ -114,6 +115,9 @@ class Table4Curve:
         activations: (10,) Eq. 13 activations of the biceps long head.
         normalized: (10,) activations divided by the 5 kg one (Eq. 14).
         statuses: (10,) solver status names.
+        above_optimum_pct: (10,) for the SLSQP curve, how far its objective lies above the
+            converged F03's at each load [% of it] (NaN where either returned no forces); None
+            for the cvxpy curves.
     """
 
     label: str
@@ -121,6 +125,7 @@ class Table4Curve:
     activations: np.ndarray
     normalized: np.ndarray
     statuses: tuple[str, ...]
+    above_optimum_pct: np.ndarray | None = None
 
 
 def table4(model: LimbModel) -> list[Table4Curve]:
@@ -131,15 +136,19 @@ def table4(model: LimbModel) -> list[Table4Curve]:
     runs.append(("F03 (SLSQP, ftol 1e-6)", PostureSolver(model, objective="F03",
                                                          solver="SLSQP")))
     k = model.muscle_index(BICEPS)
+    solutions: dict[str, list[PostureSolution]] = {}
     for label, solver in runs:
-        acts, statuses = [], []
-        for kg in loads_kg:
-            sol = solver.solve(q, [downward_load(kg * paper.GRAVITY_M_PER_S2,
-                                                 TABLE_4_LOAD_SITE)])
-            acts.append(sol.activations[k] if sol.success else math.nan)
-            statuses.append(sol.status.name)
-        acts_a = np.array(acts)
-        curves.append(Table4Curve(label, loads_kg, acts_a, acts_a / acts_a[-1], tuple(statuses)))
+        solutions[label] = [solver.solve(q, [downward_load(kg * paper.GRAVITY_M_PER_S2,
+                                                           TABLE_4_LOAD_SITE)])
+                            for kg in loads_kg]
+        acts_a = np.array([_returned_activation(sol, k) for sol in solutions[label]])
+        above = None
+        if label.startswith("F03 (SLSQP"):
+            above = np.array([_above_optimum_pct(sol, best)
+                              if _returned(sol) and best.success else math.nan
+                              for sol, best in zip(solutions[label], solutions["F03"])])
+        curves.append(Table4Curve(label, loads_kg, acts_a, acts_a / acts_a[-1],
+                                  tuple(sol.status.name for sol in solutions[label]), above))
     return curves
 
 
@@ -184,21 +193,50 @@ def _write_text_atomically(path: Path, text: str) -> None:
         tmp.write_text(text, encoding="utf-8")
 
 
+def _stopped_early(sol: PostureSolution) -> bool:
+    """True for a solve that returned forces short of the optimum (SLSQP's early stop:
+    INACCURATE with its forces kept), which the tables show for what they explain."""
+    return sol.status is Status.INACCURATE and bool(np.all(np.isfinite(sol.forces_N)))
+
+
+def _returned(sol: PostureSolution) -> bool:
+    """True when the solver returned forces: an optimum or an early stop."""
+    return sol.success or _stopped_early(sol)
+
+
+def _returned_activation(sol: PostureSolution, k: int) -> float:
+    """Eq. 13 activation of muscle ``k`` from the forces the solver returned (NaN if none)."""
+    if sol.success:
+        return float(sol.activations[k])
+    if not _stopped_early(sol) or not sol.hill.active_force_N[k] > 0.0:
+        return math.nan
+    return float((sol.forces_N[k] - sol.hill.passive_force_N[k]) / sol.hill.active_force_N[k])
+
+
 def _force(sol: PostureSolution, strings: Sequence[str]) -> float:
-    if not sol.success:
+    if not _returned(sol):
         return math.nan
     return sol.forces_by_group({"g": strings})["g"]
 
 
 def _iterations(sol: PostureSolution) -> int | str:
-    """The solver's iteration count if it returned a solution, else :data:`NOT_CONVERGED`: a
+    """The solver's iteration count if it returned forces, else :data:`NOT_CONVERGED`: a
     failed SLSQP run stops after a different number of iterations from run to run."""
-    return sol.sharing.iterations if sol.success else NOT_CONVERGED
+    return sol.sharing.iterations if _returned(sol) else NOT_CONVERGED
 
 
-def _status_note(sol: PostureSolution) -> str:
+def _above_optimum_pct(sol: PostureSolution, optimum: PostureSolution) -> float:
+    """How far, in % of the optimum's objective, ``sol``'s objective lies above it."""
+    best = optimum.sharing.objective_value
+    return 100.0 * (sol.sharing.objective_value - best) / best
+
+
+def _status_note(sol: PostureSolution, optimum: PostureSolution | None = None) -> str:
+    """The status for a table cell; an early stop says how far above ``optimum`` it ended."""
     if sol.success:
         return "optimal"
+    if _stopped_early(sol) and optimum is not None and optimum.success:
+        return f"inaccurate: stopped {_above_optimum_pct(sol, optimum):.1f} % above the optimum"
     note = sol.status.name.lower()
     if sol.max_load_N is not None:
         note += f"; holds at most {sol.max_load_N:.1f} N"
@@ -207,26 +245,65 @@ def _status_note(sol: PostureSolution) -> str:
     return note
 
 
+def _curve_status(curve: Table4Curve) -> str:
+    """A Table 4 cell: the curve's statuses by load, with how far above the optimum SLSQP's
+    early stops ended (see :func:`_status_note`)."""
+    names = sorted(set(curve.statuses), key=curve.statuses.index)
+    if names == [Status.OPTIMAL.name]:
+        return "optimal"
+    parts = []
+    for name in names:
+        loads = [f"{kg:.1f}" for kg, st in zip(curve.loads_kg, curve.statuses) if st == name]
+        text = f"{name.lower()} at {_and_list(loads)} kg"
+        early = _early_range(curve) if name == Status.INACCURATE.name else None
+        if early is not None:
+            text = f"inaccurate: stopped {early} above the optimum at {_and_list(loads)} kg"
+        parts.append(text)
+    return "; ".join(parts)
+
+
 def _and_list(items: Sequence[str]) -> str:
     items = list(items)
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
 
+def _no_forces(curve: Table4Curve) -> list[int]:
+    """Indices of the loads the curve's solver returned no forces for (its line's gaps)."""
+    return [i for i, v in enumerate(curve.normalized) if math.isnan(v)]
+
+
+def _early_range(curve: Table4Curve) -> str | None:
+    """``"10.2-19.8 %"``: how far above the optimum the curve's early stops ended, or None."""
+    if curve.above_optimum_pct is None:
+        return None
+    early = [float(p) for p, st in zip(curve.above_optimum_pct, curve.statuses)
+             if st == Status.INACCURATE.name and math.isfinite(p)]
+    if not early:
+        return None
+    lo, hi = min(early), max(early)
+    return f"{lo:.1f} %" if f"{lo:.1f}" == f"{hi:.1f}" else f"{lo:.1f}-{hi:.1f} %"
+
+
 def table4_plot_notes(curves: Sequence[Table4Curve]) -> list[str]:
     """The notes printed on the Table 4 plot: for each curve with loads its solver returned no
-    solution for, which loads and why its line has a gap there."""
+    forces for, which loads and why its line has a gap there; for SLSQP's early stops, that its
+    points are not optima (INACCURATE) and how far above the optimum they ended."""
     notes = []
     for c in curves:
-        failed = [i for i, st in enumerate(c.statuses) if st != "OPTIMAL"]
-        if not failed:
+        failed = _no_forces(c)
+        early = _early_range(c)
+        if not failed and early is None:
             continue
-        loads = _and_list([f"{c.loads_kg[i]:.1f}" for i in failed])
-        statuses = _and_list(sorted({c.statuses[i].lower() for i in failed}))
-        early = ("\nwhere it returned one, SLSQP stopped early (absolute ftol on F in N),"
-                 "\noff the converged F03" if "SLSQP" in c.label and c.label.startswith("F03")
-                 else "")
-        notes.append(f"limbsim {c.label}: no solution at {loads} kg ({statuses}),\n"
-                     f"hence the gap in its line (thin red lines);{early}; see comparison.md")
+        parts = []
+        if failed:
+            loads = _and_list([f"{c.loads_kg[i]:.1f}" for i in failed])
+            statuses = _and_list(sorted({c.statuses[i].lower() for i in failed}))
+            parts.append(f"no solution at {loads} kg ({statuses}),\n"
+                         f"hence the gap in its line (thin red lines)")
+        if early is not None:
+            parts.append(f"where it returned forces, SLSQP stopped early (absolute ftol\n"
+                         f"on F in N): inaccurate, {early} above the converged F03")
+        notes.append(f"limbsim {c.label}: " + ";\n".join(parts) + "; see comparison.md")
     return notes
 
 
@@ -253,9 +330,8 @@ def _plot_table4(path: Path, curves: dict[str, list[Table4Curve]]) -> None:
                     label=f"limbsim {c.label}")
         else:
             ax.plot(c.loads_kg, values, ":", color="C3", lw=2, label=f"limbsim {c.label}")
-            for kg, st in zip(c.loads_kg, c.statuses):  # where the dotted line breaks
-                if st != "OPTIMAL":
-                    ax.axvline(kg, color="C3", lw=0.8, alpha=0.35)
+            for i in _no_forces(c):  # where the dotted line breaks
+                ax.axvline(c.loads_kg[i], color="C3", lw=0.8, alpha=0.35)
     notes = table4_plot_notes(curves["anatomical"])
     if notes:
         ax.text(0.98, 0.03, "\n".join(notes), transform=ax.transAxes, ha="right", va="bottom",
@@ -344,7 +420,8 @@ def reproduce(out_dir: str | Path = "out", *, render: bool = True,
         for c in t1_cases[v]:
             rows.append([v, c.objective, _force(c.clarabel, [BICEPS]), c.paper_biceps_N,
                          _iterations(c.clarabel), _iterations(c.slsqp_default),
-                         _force(c.slsqp_default, [BICEPS]), _status_note(c.slsqp_default),
+                         _force(c.slsqp_default, [BICEPS]),
+                         _status_note(c.slsqp_default, c.clarabel),
                          _iterations(c.slsqp_tight),
                          _force(c.slsqp_tight, [BICEPS]), c.paper_iterations,
                          _status_note(c.clarabel)])
@@ -401,6 +478,8 @@ def reproduce(out_dir: str | Path = "out", *, render: bool = True,
                  for o in PAPER_OBJECTIVES}
     rows.append(["mean |diff|", ""] + [mad[c.label] for c in curves["anatomical"]]
                 + [mad_paper[o] for o in PAPER_OBJECTIVES] + [""] * 6)
+    rows.append(["status", ""] + [_curve_status(c) for c in curves["anatomical"]]
+                + [""] * (len(header) - 2 - len(curves["anatomical"])))
     sections.append(_write(out, "table4", header, rows,
                            "Table 4: normalised biceps activation, position 3, load at the "
                            "hand's centre of gravity"))
@@ -527,7 +606,8 @@ def _comparison(models: dict[str, LimbModel], curves: dict[str, list[Table4Curve
              "Anatomy: MoBL-ARMS (Holzbaur et al. 2005; Saul et al. 2015). Forces in N. "
              "*published* marks the paper's numbers; *anatomical* and *paper* are limbsim's two "
              "muscle routings (`--variant`). Iterations as the solvers report them, for solves "
-             "that returned a solution (n/a otherwise: a failed SLSQP run stops after a "
+             "that returned forces (an optimum, or an SLSQP run that stopped early short of it, "
+             "reported inaccurate; n/a otherwise: a failed SLSQP run stops after a "
              "different number of iterations from run to run and with the number of BLAS "
              "threads).", ""]
     lines += sections
@@ -608,7 +688,19 @@ def _comparison(models: dict[str, LimbModel], curves: dict[str, list[Table4Curve
         it_default, it_clar = _iterations(t1.slsqp_default), _iterations(t1.clarabel)
         b_default = _force(t1.slsqp_default, [BICEPS])
         b_tight = _force(t1.clarabel, [BICEPS])
-        failed = [i for i, st in enumerate(slsqp.statuses) if st != "OPTIMAL"]
+        failed = _no_forces(slsqp)
+        early = _early_range(slsqp)
+        stopped = ""
+        if early is not None:
+            stopped = (f" Where it returned forces SciPy reports success, but limbsim checks "
+                       f"the point's duality gap against `OPTIMALITY_RTOL` and reports it "
+                       f"inaccurate (`limbsim solve --solver SLSQP` exits 4 on it): its "
+                       f"objective is {early} above the converged F03's (Table 4's status "
+                       f"row); the curve shows the forces SLSQP returned.")
+        t1_note = ""
+        if _stopped_early(t1.slsqp_default) and t1.clarabel.success:
+            t1_note = (f" (inaccurate, {_above_optimum_pct(t1.slsqp_default, t1.clarabel):.1f} % "
+                       f"above the optimum)")
         gap = ""
         if failed:
             gap = (f" ({_and_list([f'{slsqp.loads_kg[i]:.1f}' for i in failed])} kg: "
@@ -622,8 +714,9 @@ def _comparison(models: dict[str, LimbModel], curves: dict[str, list[Table4Curve
             f"with its default ftol = 1e-6, the paper's solver, works on F in newtons with an "
             f"objective of order 0.1-1, so its absolute tolerance is met early: its curve "
             f"deviates from a straight line by up to {_deviation_text(_linearity(slsqp))}, and "
-            f"{len(failed)} of its 10 loads returned no solution at all{gap}. In Table 1 the "
-            f"early stop costs SLSQP {it_default} iterations against {it_clar} for Clarabel and "
+            f"{len(failed)} of its 10 loads returned no solution at all{gap}.{stopped} In Table 1 "
+            f"the early stop{t1_note} costs SLSQP {it_default} iterations against {it_clar} for "
+            f"Clarabel and "
             f"gives the biceps {b_default:.1f} N instead of {b_tight:.1f} N. The paper's F03 "
             f"column is not affine either (deviation {_paper_f03_nonlinearity():.3f} from a "
             f"straight line), and its Table 1 gives F03 20 iterations against 4 and 2 and a "

@@ -273,7 +273,9 @@ class Status(enum.Enum):
       equilibrium within ``INFEASIBILITY_TOL_NM``.
     * ``INFEASIBLE``: the muscles cannot hold the load within their bounds (see ``deficit_Nm``).
     * ``INACCURATE``: the solver stopped near a solution without reaching its tolerances
-      (cvxpy's ``*_INACCURATE``); treated as a failure.
+      (cvxpy's ``*_INACCURATE``), or SLSQP called a point converged that misses
+      ``OPTIMALITY_RTOL`` (its forces are then kept; the message says how far above the
+      optimum it may be); treated as a failure.
     * ``ITERATION_LIMIT``: the iteration limit was reached.
     * ``SOLVER_ERROR``: the solver failed for another reason (the message says which).
     """
@@ -290,7 +292,9 @@ class SharingResult:
     """Muscle forces for one posture and load, with the evidence that they solve the problem.
 
     Shapes use ``K`` muscles and ``J`` joints. Arrays are read-only copies. When the solve did not
-    succeed, ``forces_N``, ``residual_Nm``, the duals and ``objective_value`` are NaN.
+    succeed, ``forces_N``, ``residual_Nm``, the duals and ``objective_value`` are NaN, except for
+    an SLSQP run that stopped early (``INACCURATE`` from :func:`solve_slsqp`), which keeps the
+    point SLSQP returned so that it can be compared with the optimum.
 
     Attributes:
         muscle_names: (K,) muscle names, the order of every (K,) array.
@@ -1690,7 +1694,8 @@ def solve_slsqp(
     * ΣF² (~1e5 N², Hessian 2 I) converges in 3-12 iterations to the optimum.
     * Σ(F/Fmax)² (~0.1) has a Hessian ``2 / Fmax²`` ~ 1e-6..1e-3 per N², far from the identity
       that SLSQP's quasi-Newton model starts from, so its steps change the objective by little and
-      it stops early *while reporting success*: 1 % to 150 % above the optimum. A tighter
+      it stops early *while SciPy reports success*: 1 % to 150 % above the optimum. Such a point
+      is reported ``INACCURATE`` (see Returns). A tighter
       ``ftol`` runs into the iteration limit instead. ``SUM_ACTIVATION_POWER`` behaves alike
       (1 % to 110 %). The cause is the variable scaling together with the absolute tolerance,
       not the tolerance alone: normalised, the same default ``ftol`` reaches the optimum.
@@ -1717,9 +1722,15 @@ def solve_slsqp(
         normalized: solve in ``F / Fmax`` with the scaled objective (see above).
 
     Returns:
-        A result with ``solver="SLSQP"``, ``iterations = nit``, status ``OPTIMAL`` when SciPy
-        reports success (SciPy's message is kept), ``ITERATION_LIMIT`` or ``SOLVER_ERROR``
-        otherwise, or ``INFEASIBLE`` when an LP confirms that the load cannot be held.
+        A result with ``solver="SLSQP"``, ``iterations = nit`` and status ``OPTIMAL`` when SciPy
+        reports success and the point is optimal to ``OPTIMALITY_RTOL`` (checked like a cvxpy
+        "optimal": the duality gap of the forces and SciPy's equality multipliers; SciPy's
+        message is kept). ``INACCURATE`` when SciPy reports success but the point misses that
+        tolerance (SLSQP stopped early on its absolute ``ftol``): the forces, duals and
+        objective value are those SLSQP returned, and the message gives the duality gap and the
+        bound it implies on how far above the optimum the objective is. ``ITERATION_LIMIT`` or
+        ``SOLVER_ERROR`` when SciPy reports failure, or ``INFEASIBLE`` when an LP confirms that
+        the load cannot be held.
 
     Raises:
         ValueError: invalid inputs (as for the cvxpy path), ``MIN_MAX_NORMALIZED_FORCE``, or
@@ -1785,14 +1796,26 @@ def solve_slsqp(
     else:  # older SciPy: least-squares multiplier estimate from stationarity
         dual = np.linalg.lstsq(posture.moment_arms.T, gradient, rcond=None)[0]
     reduced = gradient - posture.moment_arms.T @ dual
+    lower_dual, upper_dual = np.maximum(reduced, 0.0), np.maximum(-reduced, 0.0)
+    # SciPy's "success" means the objective changed by less than the absolute ftol: held to
+    # OPTIMALITY_RTOL like a cvxpy "optimal" (a point short of it keeps its forces, INACCURATE).
+    shortfall = _short_of_optimal(setup, posture, forces, dual, lower_dual, upper_dual)
+    status, message = Status.OPTIMAL, f"SLSQP: {solution.message}."
+    if shortfall is not None:
+        status = Status.INACCURATE
+        message = (f"SLSQP stopped early ({solution.message.rstrip('.')}, after {iterations} "
+                   f"iterations), but {shortfall}; "
+                   f"{_above_optimum_text(setup.duality_gap(forces, dual, posture))} above the "
+                   f"optimum. Its forces are kept; for the optimum use a cvxpy solver or "
+                   f"normalized=True with ftol=1e-12.")
     return SharingResult(
         muscle_names=setup.muscle_names,
         joint_names=setup.joint_names,
         forces_N=forces,
         objective=setup.objective,
         objective_value=setup.value(forces, posture),
-        status=Status.OPTIMAL,
-        message=f"SLSQP: {solution.message}.",
+        status=status,
+        message=message,
         solver="SLSQP",
         iterations=iterations,
         required_torque_Nm=posture.torque,
@@ -1802,6 +1825,24 @@ def solve_slsqp(
         deficit_Nm=np.zeros(len(setup.joint_names)),
         lower_bound_N=posture.lower,
         upper_bound_N=posture.upper,
-        lower_bound_dual=np.maximum(reduced, 0.0),
-        upper_bound_dual=np.maximum(-reduced, 0.0),
+        lower_bound_dual=lower_dual,
+        upper_bound_dual=upper_dual,
     )
+
+
+def _above_optimum_bound(relative_gap: float) -> float:
+    """How far above the optimum, relative to it, a point of relative duality gap
+    ``relative_gap`` (``(f(F) - g(y)) / f(F)``, :meth:`Formulation.duality_gap`) may be at most:
+    ``g(y) <= f*``, so ``(f(F) - f*) / f* <= gap / (1 - gap)``; infinite when ``gap >= 1``
+    (the dual bound is then not positive and says nothing relative)."""
+    if not relative_gap < 1.0:
+        return math.inf
+    return max(relative_gap, 0.0) / (1.0 - relative_gap)
+
+
+def _above_optimum_text(relative_gap: float) -> str:
+    """``"at most 18.5 %"`` (see :func:`_above_optimum_bound`), or an unbounded phrase."""
+    bound = _above_optimum_bound(relative_gap)
+    if not math.isfinite(bound):
+        return "its objective has no finite bound relative to the optimum: it may be far"
+    return f"its objective is at most {100.0 * bound:.3g} %"

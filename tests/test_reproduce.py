@@ -86,7 +86,9 @@ def test_a_solve_without_a_solution_reports_no_iteration_count(here) -> None:
     checked = 0
     for row in rows:
         for iterations, status in pairs:
-            if row[status] != "optimal":
+            if row[status].startswith("inaccurate: stopped"):  # SLSQP's early stop: forces
+                assert int(row[iterations]) > 0
+            elif row[status] != "optimal":
                 assert row[iterations] == "n/a", (row["routing"], row["objective"], iterations)
                 checked += 1
             else:

@@ -339,7 +339,8 @@ def test_cvxpy_agrees_with_slsqp(limb, objective, bounds):
 
 def test_slsqp_default_ftol_stops_early_on_normalized_force(limb):
     # The paper's formulation (forces in N) with SciPy's default ftol = 1e-6 on Σ(F/Fmax)²:
-    # SLSQP reports success but stops well above the optimum. Normalising the unknowns
+    # SLSQP reports success but stops well above the optimum, so the result is INACCURATE (its
+    # duality gap misses OPTIMALITY_RTOL) with the forces SLSQP returned. Normalising the unknowns
     # (F / Fmax) with the same default ftol reaches the optimum: the cause is the variable
     # scaling (Hessian 2/Fmax² ~ 1e-6 per N² against the identity SLSQP starts from) combined with
     # the absolute tolerance. Observed over 40 random postures: 1 % to 150 % above the optimum.
@@ -350,7 +351,8 @@ def test_slsqp_default_ftol_stops_early_on_normalized_force(limb):
     common = dict(muscle_names=MUSCLES, joint_names=JOINTS, fmax_N=limb.fmax, pcsa_m2=limb.pcsa,
                   objective=objective)
     paper_like = solve_slsqp(posture.moment_arms, posture.torque, **common)
-    assert paper_like.success, paper_like.message
+    assert paper_like.status is Status.INACCURATE, paper_like.message
+    assert "stopped early" in paper_like.message
     assert paper_like.objective_value > 1.02 * optimum.objective_value
     assert np.max(np.abs(paper_like.forces_N - optimum.forces_N)) > 1.0  # N
     normalized = solve_slsqp(posture.moment_arms, posture.torque, normalized=True, **common)
