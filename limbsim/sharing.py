@@ -1806,8 +1806,8 @@ def solve_slsqp(
         message = (f"SLSQP stopped early ({solution.message.rstrip('.')}, after {iterations} "
                    f"iterations), but {shortfall}; "
                    f"{_above_optimum_text(setup.duality_gap(forces, dual, posture))} above the "
-                   f"optimum. Its forces are kept; for the optimum use a cvxpy solver or "
-                   f"normalized=True with ftol=1e-12.")
+                   f"optimum. Its forces are kept; for the optimum use a cvxpy solver (CLARABEL, "
+                   f"the default) or SLSQP on the scaled problem (normalized=True, ftol=1e-12).")
     return SharingResult(
         muscle_names=setup.muscle_names,
         joint_names=setup.joint_names,

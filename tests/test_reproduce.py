@@ -183,6 +183,17 @@ def test_table_4_plot_notes_name_the_loads_slsqp_did_not_solve() -> None:
     assert "3.0 and 3.5 kg" in notes[0] and "iteration_limit" in notes[0] and "gap" in notes[0]
 
 
+def test_table_4_plot_notes_call_slsqp_early_stops_inaccurate_not_gaps() -> None:
+    loads = np.arange(1, 11) * 0.5
+    statuses = tuple("INACCURATE" if kg < 3.0 else "OPTIMAL" for kg in loads)
+    above = np.where([s == "INACCURATE" for s in statuses], loads * 10.0, 0.0)
+    curve = Table4Curve("F03 (SLSQP, ftol 1e-6)", loads, loads / 5.0, loads / 5.0, statuses, above)
+    notes = table4_plot_notes([curve])
+    assert len(notes) == 1
+    assert "inaccurate" in notes[0] and "5.0-25.0 %" in notes[0]
+    assert "no solution" not in notes[0]  # its forces are plotted: no gap
+
+
 def test_the_comparison_names_the_gap_on_the_plot() -> None:
     text = (DOCS / "reproduction.md").read_text(encoding="utf-8")
     f03 = next(ln for ln in text.splitlines() if "F03 and SLSQP's stopping rule" in ln)
