@@ -86,7 +86,9 @@ def test_a_solve_without_a_solution_reports_no_iteration_count(here) -> None:
     checked = 0
     for row in rows:
         for iterations, status in pairs:
-            if row[status] != "optimal":
+            if row[status].startswith("inaccurate: stopped"):  # SLSQP's early stop: forces
+                assert int(row[iterations]) > 0
+            elif row[status] != "optimal":
                 assert row[iterations] == "n/a", (row["routing"], row["objective"], iterations)
                 checked += 1
             else:
@@ -179,6 +181,17 @@ def test_table_4_plot_notes_name_the_loads_slsqp_did_not_solve() -> None:
     notes = table4_plot_notes([solved, curve])
     assert len(notes) == 1
     assert "3.0 and 3.5 kg" in notes[0] and "iteration_limit" in notes[0] and "gap" in notes[0]
+
+
+def test_table_4_plot_notes_call_slsqp_early_stops_inaccurate_not_gaps() -> None:
+    loads = np.arange(1, 11) * 0.5
+    statuses = tuple("INACCURATE" if kg < 3.0 else "OPTIMAL" for kg in loads)
+    above = np.where([s == "INACCURATE" for s in statuses], loads * 10.0, 0.0)
+    curve = Table4Curve("F03 (SLSQP, ftol 1e-6)", loads, loads / 5.0, loads / 5.0, statuses, above)
+    notes = table4_plot_notes([curve])
+    assert len(notes) == 1
+    assert "inaccurate" in notes[0] and "5.0-25.0 %" in notes[0]
+    assert "no solution" not in notes[0]  # its forces are plotted: no gap
 
 
 def test_the_comparison_names_the_gap_on_the_plot() -> None:
