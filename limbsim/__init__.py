@@ -5,6 +5,10 @@ with MoBL-ARMS anatomy, MuJoCo statics and cvxpy force sharing. See the README f
 conventions; :mod:`limbsim.mechanics` owns the signs.
 """
 
+from limbsim import interrupt as _interrupt  # first: Ctrl-C while importing the rest
+
+_interrupt.guard_startup()
+
 from limbsim.mechanics import (
     BodyMoment,
     PointLoad,

@@ -23,9 +23,11 @@ import errno
 import json
 import math
 import os
+import re
 import sys
 import textwrap
-from typing import Sequence
+import time
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -40,8 +42,19 @@ EXIT_SOLVER_FAILED = 4
 COMPACT_ABOVE = 1e6  # numbers in messages this large are written in exponent notation
 
 
+NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+"""A negative number as typed: ``-1``, ``-1.``, ``-.5``, ``-1e0``, ``-2.5E-3``."""
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse that exits with EXIT_BAD_INPUT (not 2, which means 'cannot hold') on bad usage."""
+    """argparse that exits with EXIT_BAD_INPUT (not 2, which means 'cannot hold') on bad usage,
+    and reads every negative number as a value: argparse's own pattern misses ``-1e0`` and
+    ``-1.``, which it then takes for unknown options (``--load-dir 0 0 -1e0``: "expected 3
+    arguments")."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBER  # argparse has no public setting
 
     def error(self, message: str) -> None:  # noqa: D401
         self.print_usage(sys.stderr)
@@ -198,14 +211,20 @@ def _vector(values: Sequence[float]) -> str:
     return "(" + ", ".join(f"{_fixed(v, 6):.6g}" for v in values) + ")"
 
 
-def _echo_posture_and_load(args: argparse.Namespace, joint_names: Sequence[str],
-                           angles_rad: np.ndarray) -> None:
-    """Print the posture (deg and rad) and the load that were solved, as the program read them."""
+def _echo_posture(args: argparse.Namespace, joint_names: Sequence[str],
+                  angles_rad: np.ndarray) -> None:
+    """Print the posture (deg and rad) as the program read it from ``--angles``."""
     print("posture (joint angles): " + ", ".join(f"{n} {math.degrees(v):.6g} deg ({v:.6g} rad)"
                                                  for n, v in zip(joint_names, angles_rad)))
     if args.segment_angles:
         unit = "rad" if args.radians else "deg"
         print(f"  from --segment-angles {_numbers(args.angles)} {unit} (arm, forearm, hand)")
+
+
+def _echo_posture_and_load(args: argparse.Namespace, joint_names: Sequence[str],
+                           angles_rad: np.ndarray) -> None:
+    """Print the posture (deg and rad) and the load that were solved, as the program read them."""
+    _echo_posture(args, joint_names, angles_rad)
     if args.load == 0:
         print("load: none (--load 0): gravity only")
     else:
@@ -314,6 +333,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     from limbsim.model import load_model
     from limbsim.solve import PostureSolver
 
+    _check_solver_objective(args)
     if args.model is not None:
         from limbsim.cli_model import solve_any_model
 
@@ -367,7 +387,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         _echo_posture_and_load(args, st.joint_names, st.angles_rad)
         print(res.message)
         if res.success:
-            print(f"objective value {res.objective_value:.6g} {res.objective.units}; residual "
+            print(f"objective value {res.objective_value:.6g}{_unit_suffix(res.objective.units)}; "
+                  f"residual "
                   f"{np.max(np.abs(res.residual_Nm)):.2e} N m")
             _print_forces(sol, args.bounds)
     if res.success:
@@ -382,6 +403,30 @@ def _cmd_solve(args: argparse.Namespace) -> int:
                 print("the posture cannot be held even without the load", file=sys.stderr)
         return EXIT_CANNOT_HOLD
     return EXIT_SOLVER_FAILED  # a holdable load the solver did not solve: not the user's input
+
+
+DIMENSIONLESS = ("1", "", "-")  # objective units that mean "no unit"
+
+
+def _unit_suffix(units: str) -> str:
+    """`` N^2`` after a value, nothing for a dimensionless one (not ``0.148 1``)."""
+    return "" if units.strip() in DIMENSIONLESS else f" {units}"
+
+
+def _check_solver_objective(args: argparse.Namespace) -> None:
+    """SLSQP (the paper's solver) takes the smooth objectives only: say which solver to use."""
+    from limbsim.sharing import Objective
+
+    if str(args.solver).strip().upper() != "SLSQP":
+        return
+    try:
+        objective = Objective.parse(args.objective)
+    except ValueError:
+        return  # the solver's own check names the objectives
+    if objective is Objective.MIN_MAX_NORMALIZED_FORCE:
+        raise ValueError(f"--solver SLSQP solves the smooth objectives only (F01, F02, F03, "
+                         f"sum_activation_power); --objective {args.objective} is non-smooth: "
+                         f"use --solver CLARABEL (the default) or another cvxpy solver.")
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
@@ -424,19 +469,54 @@ def _print_forces(sol, bounds: str) -> None:
         print(textwrap.fill(note, width=NOTE_WIDTH))
 
 
+def _check_output_folder(name: str, option: str):
+    """An output folder as render and batch check it: a name, not a file, its parent existing."""
+    from pathlib import Path
+
+    if not str(name).strip():
+        raise ValueError(f"The {option} folder name is empty; give a folder such as out.")
+    folder = Path(name)
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"{option} {name!r} is a file, not a folder; give a folder (it is "
+                         f"created if missing).")
+    if not folder.parent.is_dir():
+        raise ValueError(f"The parent folder of {option} {name!r} does not exist; create "
+                         f"{str(folder.parent)!r} first.")
+    return folder
+
+
+def _written_since(started: float, folders: Sequence) -> str:
+    """What an interrupted command left on disk: the files in ``folders`` (the first is the
+    base the names are given from) changed since ``started`` (seconds since the epoch)."""
+    base = folders[0]
+    written = sorted({p for folder in folders if folder.is_dir() for p in folder.rglob("*")
+                      if p.is_file() and p.stat().st_mtime >= started - 1.0})
+    if not written:
+        return "nothing was written."
+    names = [str(p.relative_to(base)) if p.is_relative_to(base) else str(p) for p in written]
+    shown = ", ".join(names[:16]) + (f" and {len(names) - 16} more" if len(names) > 16 else "")
+    return (f"wrote {len(names)} file(s) in {str(base)!r} before it: {shown}; rerun to "
+            f"complete the rest.")
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from limbsim.render import RenderError
     from limbsim.reproduce import RENDERS_SUBDIR, reproduce
 
-    out = Path(args.out)
+    out = _check_output_folder(args.out, "--out")
+    if args.renders is not None:
+        _check_output_folder(args.renders, "--renders")
     renders = None if args.no_render else Path(args.renders or out / RENDERS_SUBDIR)
     wrote = f"wrote {out}/table1.*, table3.*, table4.*, table4.png, comparison.md"
+    started = time.time()
     try:
         reproduce(out, render=renders is not None, renders_dir=renders,
                   progress=lambda line: print(f"limbsim reproduce: {line}", file=sys.stderr,
                                               flush=True))
+    except KeyboardInterrupt:  # main() prints it; say what is already on disk
+        raise KeyboardInterrupt(_written_since(started, [out] + ([renders] if renders else [])))
     except RenderError as e:  # the tables came first: they are complete, only images are missing
         print(f"\n{wrote}; no images or video (no renderer, see the message on stderr)")
         print(f"limbsim reproduce: error: {e}\nThe tables, plot and comparison are complete in "
@@ -626,6 +706,30 @@ def _os_error_text(e: OSError, args: argparse.Namespace) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    command = "limbsim" + (f" {argv[0]}" if argv and not argv[0].startswith("-") else "")
+    return run_interruptible(command, lambda: _main(argv))
+
+
+def run_interruptible(command: str, run: Callable[[], int]) -> int:
+    """``run()``'s exit code; on Ctrl-C anywhere in it (imports, solving, rendering, writing) one
+    line on stderr and :data:`limbsim.interrupt.EXIT_INTERRUPTED`, never a traceback. A
+    ``KeyboardInterrupt`` whose argument is a sentence (what was written) adds it to the line."""
+    from limbsim.interrupt import EXIT_INTERRUPTED, end_startup_guard, interrupted_message
+
+    end_startup_guard()  # from here on a Ctrl-C is a KeyboardInterrupt, caught below
+    try:
+        return run()
+    except KeyboardInterrupt as e:
+        detail = e.args[0] if e.args and isinstance(e.args[0], str) else ""
+        try:
+            sys.stdout.flush()
+        except (OSError, ValueError):
+            pass
+        print(interrupted_message(command, detail), file=sys.stderr, flush=True)
+        return EXIT_INTERRUPTED
+
+
+def _main(argv: list[str]) -> int:
     if argv[:1] == ["render"]:  # its own parser (limbsim.render.main) reads the rest
         from limbsim.render import main as render_main
 

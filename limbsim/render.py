@@ -308,12 +308,18 @@ def _bind_backend(backend: str) -> None:
     try:
         cls = importlib.import_module(f"mujoco.{backend}").GLContext
     except (ImportError, AttributeError, OSError, RuntimeError) as e:
-        raise RenderError(f"MuJoCo's {backend} backend failed to load: {type(e).__name__}: {e}. "
+        raise RenderError(f"MuJoCo's {backend} backend failed to load: {error_sentence(e)}. "
                           f"{INSTALL_HINT}") from None
     for target in (_gl_context_module(), sys.modules.get("mujoco"),
                    sys.modules.get("mujoco.gl_context")):
         if target is not None:
             setattr(target, "GLContext", cls)
+
+
+def error_sentence(e: BaseException) -> str:
+    """``Type: message`` without the message's own final full stop, for a sentence that goes on
+    (PyOpenGL's "... before calling." would otherwise read "before calling.. Install")."""
+    return f"{type(e).__name__}: {str(e).rstrip(' .')}"
 
 
 def select_backend(preferred: str | None = None) -> str:
@@ -331,6 +337,16 @@ def select_backend(preferred: str | None = None) -> str:
         RenderError: no backend can work here (the message lists each one tried, why it failed
             and what to install), or mujoco already uses a different backend in this process.
     """
+    backend = _select_backend(preferred)
+    if backend == "osmesa":  # also when MUJOCO_GL=osmesa chose it: MuJoCo's OSMesa GLContext,
+        # made without libOSMesa, fails half-built and its __del__ prints "Exception ignored"
+        reason = _probe_library(backend)
+        if reason is not None:
+            raise _no_backend_error({backend: reason})
+    return backend
+
+
+def _select_backend(preferred: str | None) -> str:
     if preferred is not None:
         preferred = str(preferred).strip().lower()
         if preferred not in BACKENDS:
@@ -930,7 +946,7 @@ class PostureRenderer:
                                   f"multisampling) and OpenGL allows at most {limit} pixels a "
                                   f"side: give a smaller --width and --height.") from None
             raise RenderError(f"MuJoCo could not create an offscreen OpenGL context with the "
-                              f"{self.backend} backend: {type(e).__name__}: {e}. "
+                              f"{self.backend} backend: {error_sentence(e)}. "
                               f"{INSTALL_HINT}") from None
         self._close = weakref.finalize(self, self._renderer.close)  # also at interpreter exit
         scene = self._renderer.scene
@@ -1467,7 +1483,9 @@ def render_paper_figures(out_dir: str | Path, *, model: LimbModel | None = None,
 
 
 def _parser(prog: str = "python -m limbsim.render") -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    from limbsim.cli import _Parser  # reads -1e0 and -1. as numbers, as every limbsim command
+
+    p = _Parser(
         prog=prog,
         description="Render a posture offscreen (PNG or JPEG), or the paper's figures and video. "
                     "The camera is fitted to the limb; muscle activations are coloured on a "
@@ -1515,22 +1533,19 @@ def _parser(prog: str = "python -m limbsim.render") -> argparse.ArgumentParser:
                    help="image height in pixels (default 800; at least 16)")
     p.add_argument("--no-video", action="store_true", help="with --figures: skip the MP4 video")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(command="render")  # named in the warnings limbsim.cli prints
     return p
 
 
 def _render_one(args: argparse.Namespace, model: LimbModel) -> tuple[dict[str, Any], str]:
     """Render the posture of ``args`` to ``args.out``; returns (JSON info, unsolved message)."""
+    from limbsim.cli import _joint_angles
     from limbsim.mechanics import downward_load
-    from limbsim.model import segment_to_joint_angles
     from limbsim.solve import PostureSolver
 
     out = _check_output_path(args.out, suffixes=tuple(IMAGE_FORMATS), what="--out image")
     value_range = _value_range(args)
-    angles = np.array(args.angles, dtype=float)
-    if not np.all(np.isfinite(angles)):
-        raise ValueError(f"--angles {args.angles} must be finite numbers.")
-    q = angles if args.radians else np.radians(angles)
-    q = model.check_joint_angles(segment_to_joint_angles(q) if args.segment_angles else q)
+    q = model.check_joint_angles(_joint_angles(args, model))  # warns of radians read as degrees
     model.site_id(args.load_at)
     if not (math.isfinite(args.load) and args.load >= 0):
         raise ValueError(f"--load {args.load} is not a finite non-negative number of newtons.")
@@ -1656,10 +1671,17 @@ def main(argv: Sequence[str] | None = None, *, prog: str = "python -m limbsim.re
     if args.json:
         print(json.dumps(info))
     else:
+        if args.out is not None:  # the posture drawn, as read from --angles (deg and rad)
+            from limbsim.cli import _echo_posture
+            from limbsim.model import JOINT_NAMES
+
+            _echo_posture(args, JOINT_NAMES, np.array(info["joint_angles_rad"]))
         print(f"wrote {args.out or args.figures} with the {info['backend']} backend in "
               f"{info['seconds']:.2f} s")
     return EXIT_CANNOT_HOLD if message else EXIT_OK
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from limbsim.cli import run_interruptible
+
+    raise SystemExit(run_interruptible("python -m limbsim.render", main))

@@ -264,7 +264,7 @@ class MusculoskeletalRenderer:
         except Exception as e:  # GL errors come as RuntimeError, ImportError, OSError, GLError
             raise render.RenderError(f"MuJoCo could not create a {self.width} x {self.height} "
                                      f"offscreen OpenGL context with the {self.backend} backend: "
-                                     f"{type(e).__name__}: {e}. {render.INSTALL_HINT}") from None
+                                     f"{render.error_sentence(e)}. {render.INSTALL_HINT}") from None
         self._close = weakref.finalize(self, self._renderer.close)
         for flag in ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_SKYBOX", "mjRND_FOG",
                      "mjRND_HAZE"):
@@ -613,9 +613,9 @@ PAPER_RENDER_OPTIONS = (("angles", "--angles"), ("segment_angles", "--segment-an
 def _parser(prog: str) -> "argparse.ArgumentParser":
     import argparse
 
-    from limbsim.cli import _add_posture_args
+    from limbsim.cli import _Parser, _add_posture_args
 
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog=prog,
         description="Render a posture of any MuJoCo musculoskeletal model (an MJCF file, "
                     "myoelbow or myoarm) in MuJoCo's own geometry (PNG or JPEG). With --color-by "
