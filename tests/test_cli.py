@@ -315,7 +315,7 @@ def test_reproduce_into_a_file_exits_1(capsys, tmp_path) -> None:
     code, _, err = _run(capsys, "reproduce", "--out", str(blocker), "--no-render")
     assert code == EXIT_BAD_INPUT
     line = _one_error_line(err, "reproduce")
-    assert str(blocker) in line and "cannot read or write" in line
+    assert str(blocker) in line and "is a file, not a folder" in line
 
 
 # -- in a fresh interpreter ----------------------------------------------------------------
@@ -347,7 +347,7 @@ def test_console_script_shows_no_traceback_for_bad_input(tmp_path) -> None:
         (["batch", "--input", str(tmp_path / "missing.csv"), "--out",
           str(tmp_path / "r.csv")], EXIT_BAD_INPUT, "does not exist"),
         (["reproduce", "--out", str(not_a_folder), "--no-render"], EXIT_BAD_INPUT,
-         "cannot read or write"),
+         "is a file, not a folder"),
         (["solve", "--load", "1000"], EXIT_CANNOT_HOLD, "largest load"),
     ]
     for argv, code, words in cases:
