@@ -11,6 +11,8 @@ Exit codes (the same for every command):
   to install.
 - 4: the solver did not solve a load that the muscles can hold (a numerical failure, not bad
   input); the message gives the solver's status.
+- 130: interrupted by Ctrl-C, at any moment from the imports at startup on (see
+  :mod:`limbsim.interrupt`); one line on stderr, never a traceback.
 
 Angles on the command line are in degrees (``--radians`` to give radians); everything printed
 or written is in SI units with the unit in the name (``angles_rad``, ``forces_N``).
@@ -533,7 +535,7 @@ def build_parser() -> argparse.ArgumentParser:
                                  "static posture of the upper limb.",
                      epilog="Exit codes: 0 done, 1 bad input, 2 load cannot be held, "
                             "3 environment lacks a renderer backend, 4 the solver failed on a "
-                            "load that can be held.",
+                            "load that can be held, 130 interrupted (Ctrl-C).",
                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
