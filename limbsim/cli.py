@@ -57,8 +57,20 @@ class _Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = NEGATIVE_NUMBER  # argparse has no public setting
+        self._argv: list[str] = []
+
+    def parse_known_args(self, args=None, namespace=None):
+        self._argv = list(sys.argv[1:] if args is None else args)
+        return super().parse_known_args(args, namespace)
 
     def error(self, message: str) -> None:  # noqa: D401
+        wanted = re.match(r"argument (--[\w-]+)(?:/\S+)?: expected (\d+) arguments", message)
+        given = [i for i, a in enumerate(self._argv) if wanted and a.startswith(wanted[1] + "=")]
+        if given:  # --angles=-1e1 90 0: argparse takes one value after "="
+            option, count, i = wanted[1], int(wanted[2]), given[0]
+            typed = [self._argv[i].split("=", 1)[1], *self._argv[i + 1:i + count]]
+            message += (f" ({option}=VALUE gives one value: write {option} and its {count} "
+                        f"values with spaces, e.g. {option} {' '.join(typed)})")
         self.print_usage(sys.stderr)
         print(f"{self.prog}: error: {message}", file=sys.stderr)
         raise SystemExit(EXIT_BAD_INPUT)

@@ -185,6 +185,12 @@ def test_render_reads_negative_exponent_angles(tmp_path) -> None:
     assert args.angles == [-10.0, 90.0, -5.0]
 
 
+def test_option_equals_form_with_three_values_says_how_to_write_it(capsys) -> None:
+    code, _, err = _run(capsys, "statics", "--angles=-1e1", "90", "0")
+    assert code == EXIT_BAD_INPUT
+    assert "--angles=VALUE gives one value" in err and "--angles -1e1 90 0" in err
+
+
 def test_an_unknown_option_is_still_refused(capsys) -> None:
     code, _, err = _run(capsys, "statics", "--angles", "-x1", "90", "0")
     assert code == EXIT_BAD_INPUT
