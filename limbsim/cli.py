@@ -615,7 +615,8 @@ def build_parser() -> argparse.ArgumentParser:
                        epilog="example: limbsim reproduce --out out")
     p.add_argument("--out", default="out",
                    help="folder for tables, plot and comparison, and for the images and video "
-                        "in OUT/renders unless --renders is given (default out)")
+                        "in OUT/renders unless --renders is given (default out; created if "
+                        "missing, its parent folder must exist)")
     images = p.add_mutually_exclusive_group()
     images.add_argument("--renders", default=None, metavar="DIR",
                         help="folder for the images and video instead of OUT/renders "
