@@ -483,8 +483,9 @@ def _print_forces(sol, bounds: str) -> None:
         print(textwrap.fill(note, width=NOTE_WIDTH))
 
 
-def _check_output_folder(name: str, option: str):
-    """An output folder as render and batch check it: a name, not a file, its parent existing."""
+def _check_output_folder(name: str, option: str, created_first=None):
+    """An output folder as render and batch check it: a name, not a file, its parent existing
+    (or being ``created_first``, a folder this command creates before this one)."""
     from pathlib import Path
 
     if not str(name).strip():
@@ -493,7 +494,8 @@ def _check_output_folder(name: str, option: str):
     if folder.exists() and not folder.is_dir():
         raise ValueError(f"{option} {name!r} is a file, not a folder; give a folder (it is "
                          f"created if missing).")
-    if not folder.parent.is_dir():
+    made_first = created_first is not None and folder.parent.resolve() == Path(created_first).resolve()
+    if not folder.parent.is_dir() and not made_first:
         raise ValueError(f"The parent folder of {option} {name!r} does not exist; create "
                          f"{str(folder.parent)!r} first.")
     return folder
@@ -521,7 +523,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     out = _check_output_folder(args.out, "--out")
     if args.renders is not None:
-        _check_output_folder(args.renders, "--renders")
+        _check_output_folder(args.renders, "--renders", created_first=out)  # out is made first
     renders = None if args.no_render else Path(args.renders or out / RENDERS_SUBDIR)
     wrote = f"wrote {out}/table1.*, table3.*, table4.*, table4.png, comparison.md"
     started = time.time()

@@ -280,3 +280,33 @@ def test_render_in_radians_neither_warns_nor_misreads(tmp_path) -> None:
     if proc.returncode == EXIT_ENVIRONMENT:
         pytest.skip(f"EGL is not available here: {proc.stderr.strip()}")
     assert "elbow 90.0002 deg (1.5708 rad)" in proc.stdout, proc.stdout
+
+
+def test_reproduce_accepts_renders_inside_the_out_it_creates(tmp_path, monkeypatch) -> None:
+    """``--out X --renders X/renders`` with X not yet there: X is created first, so the check of
+    --renders' parent must not refuse it (it did, after the folder checks were added)."""
+    from limbsim import cli
+
+    out = tmp_path / "new"
+    cli._check_output_folder(str(out / "renders"), "--renders", created_first=str(out))
+    with pytest.raises(ValueError, match="does not exist"):
+        cli._check_output_folder(str(tmp_path / "other" / "renders"), "--renders",
+                                 created_first=str(out))
+
+
+def test_reproduce_command_passes_renders_inside_a_new_out(tmp_path, monkeypatch) -> None:
+    """The command line end to end (the reproduction itself replaced by a recorder)."""
+    import limbsim.reproduce
+    from limbsim import cli
+
+    seen = {}
+
+    def record(out, **kwargs):
+        seen.update(out=Path(out), **kwargs)
+        return Path(out) / "comparison.md"
+
+    monkeypatch.setattr(limbsim.reproduce, "reproduce", record)
+    out = tmp_path / "fresh"
+    code = cli.main(["reproduce", "--out", str(out), "--renders", str(out / "renders")])
+    assert code == 0, code
+    assert seen["renders_dir"] == out / "renders"
