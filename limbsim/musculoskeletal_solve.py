@@ -217,6 +217,55 @@ class MusculoskeletalBatch:
         return self.solutions[int(i)]
 
 
+
+RESTORE_MAX_CHANGE_N = 1e-3
+"""Largest change of any force [N] the equilibrium restoration may make (it corrects solver
+round-off of ~1e-8 N·m, i.e. micro-newtons; anything larger is not round-off)."""
+
+RESTORE_PASSES = 8
+"""Least-squares passes of the restoration; each leaves out the muscles the last one pushed past a
+bound (near the largest holdable load many muscles sit at their upper bound)."""
+
+
+def _restore_equilibrium(st: MusculoskeletalStatics, res: SharingResult) -> SharingResult | None:
+    """The least-norm change of the forces off their bounds that makes ``A F = tau`` exact.
+
+    Clarabel's power cones (Σσ³) may stop with a residual of ~1e-8 N·m on models of many muscles,
+    which MuJoCo's balance then shows. Moving only the muscles strictly inside their bounds, by
+    ``dF = -pinv(A_f) r``, restores equilibrium without touching an active bound; the
+    forces move by micro-newtons, far below the force tolerance of the optimum. Returns None when that is not possible (no free
+    muscle, a bound crossed, or a change larger than :data:`RESTORE_MAX_CHANGE_N`)."""
+    forces = np.asarray(res.forces_N, dtype=float)
+    lower, upper = res.lower_bound_N, res.upper_bound_N
+    if lower is None or upper is None or not np.all(np.isfinite(forces)):
+        return None
+    margin = 1e-9 * np.maximum(1.0, np.abs(upper))
+    free = (forces > lower + margin) & (forces < upper - margin)
+    residual = st.moment_arms_m @ forces - st.required_torque_Nm
+    for _ in range(RESTORE_PASSES):  # a muscle the change would push past a bound stays put
+        if not free.any():
+            return None
+        try:  # least squares: rows no free muscle crosses stay as they are (and fail the recheck)
+            change = np.linalg.lstsq(st.moment_arms_m[:, free], -residual, rcond=None)[0]
+        except np.linalg.LinAlgError:
+            return None
+        if not np.all(np.isfinite(change)) or np.max(np.abs(change), initial=0.0) > RESTORE_MAX_CHANGE_N:
+            return None
+        new = forces.copy()
+        new[free] += change
+        crossed = (new < lower) | (new > upper)
+        if not crossed.any():
+            break
+        free &= ~crossed
+    else:
+        return None
+    return dataclasses.replace(
+        res, forces_N=new, residual_Nm=st.moment_arms_m @ new - st.required_torque_Nm,
+        message=(f"{res.message} Equilibrium restored to round-off by a least-norm change of "
+                 f"at most {np.max(np.abs(change), initial=0.0):.2g} N on the muscles off their "
+                 f"bounds (the solver stopped {np.max(np.abs(residual)):.2g} N·m from it)."))
+
+
 class MusculoskeletalSolver:
     """Solves postures of one MuJoCo musculoskeletal model with one objective and bounds.
 
@@ -357,6 +406,11 @@ class MusculoskeletalSolver:
             res = solver.solve(st.moment_arms_m, st.required_torque_Nm,
                                active_force_N=curves.active_force_N,
                                passive_force_N=curves.passive_force_N, **extra)
+        if res.status is Status.INFEASIBLE and len(self.balanced) > 1:
+            res = dataclasses.replace(res, message=(
+                f"{res.message} The muscles balance {len(self.balanced)} coordinates here; the "
+                f"world holds the rest: name fewer with balanced= or locked= (on the command "
+                f"line --balance or --lock) if some of them are held in the task."))
         activations = _activations(curves, res)
         closed, note = None, ""
         if not (self.check if check is None else check):
@@ -371,6 +425,22 @@ class MusculoskeletalSolver:
         else:
             closed = check_balance(self.model, mapping, activations, loads=site_loads,
                                    tolerance_Nm=BALANCE_TOL_NM, data=self._check_data)
+            if not closed.success:
+                restored = _restore_equilibrium(st, res)
+                if restored is not None:
+                    trial = _activations(curves, restored)
+                    check_again = check_balance(self.model, mapping, trial, loads=site_loads,
+                                                tolerance_Nm=BALANCE_TOL_NM, data=self._check_data)
+                    if check_again.success:
+                        res, activations, closed = restored, trial, check_again
+            if not closed.success:
+                # The promise of a solved posture is that MuJoCo holds it to BALANCE_TOL_NM; a
+                # point the force sharing accepted but MuJoCo does not hold is not a success.
+                res = dataclasses.replace(res, status=Status.INACCURATE, message=(
+                    f"{res.message} But MuJoCo does not hold the posture with these activations: "
+                    f"largest imbalance {closed.max_abs_balance_Nm:.3g} N·m, above the "
+                    f"{BALANCE_TOL_NM:g} N·m allowed; the forces are kept, not an answer. Another "
+                    f"objective (sum_activation_power, F01, F03) or a nearby posture may solve."))
         solved = {c.name: float(st.qpos[c.qpos_index]) for c in self.model.coordinates}
         return MusculoskeletalSolution(
             statics=st, sharing=res, activations=activations, balanced_joints=self.balanced,

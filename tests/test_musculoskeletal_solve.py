@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import math
 
@@ -318,3 +319,43 @@ def test_readme_myoarm_example_prints_what_the_readme_says():
     with contextlib.redirect_stdout(out):
         exec(compile(match.group(1), "README.md", "exec"), {})
     assert out.getvalue().split() == match.group(2).split()
+
+
+def test_a_point_mujoco_does_not_hold_is_not_reported_optimal(arm, monkeypatch):
+    """The closed-loop check is the verdict: an accepted force-sharing point whose activations
+    MuJoCo does not hold to BALANCE_TOL_NM is INACCURATE (forces kept), never OPTIMAL."""
+    import limbsim.musculoskeletal_solve as engine
+
+    solver = limbsim.PostureSolver(arm, objective="F01")
+    assert solver.solve({"elbow": ELBOW}, [LOAD]).status is limbsim.Status.OPTIMAL
+    real = engine.check_balance
+
+    def off_balance(*args, **kwargs):
+        check = real(*args, **kwargs)
+        return dataclasses.replace(check, balance_Nm=check.balance_Nm + 3 * check.tolerance_Nm)
+
+    monkeypatch.setattr(engine, "check_balance", off_balance)
+    sol = solver.solve({"elbow": ELBOW}, [LOAD])
+    assert sol.status is limbsim.Status.INACCURATE and not sol.success
+    assert "MuJoCo does not hold the posture" in sol.message
+    assert np.all(np.isfinite(sol.forces_N))
+
+
+@needs_myo
+def test_myoarm_f02_point_short_of_the_balance_is_inaccurate(myoarm):
+    """Review case: Σσ³ on myoArm where Clarabel's point left 2.3e-8 N·m (polish not verified)
+    and was reported OPTIMAL: success must mean MuJoCo holds the posture (here after the
+    least-norm equilibrium restoration, a change of micro-newtons); F03 there holds."""
+    arm = myoarm
+    posture = {"shoulder_rot_r": math.radians(114.6), "elbow_flexion_r": math.radians(57.0)}
+    load = [limbsim.downward_load(10.0, HAND_SITE)]
+    sol = limbsim.PostureSolver(arm, objective="F02").solve(posture, load)
+    assert sol.closed_loop is not None
+    assert sol.success == sol.closed_loop.success
+    if not sol.closed_loop.success:
+        assert sol.status is limbsim.Status.INACCURATE
+        assert "MuJoCo does not hold the posture" in sol.message
+    assert sol.success, sol.message  # seen here: restored from 2.3e-8 to ~1e-15 N·m
+    assert np.max(np.abs(sol.residual_Nm)) <= BALANCE_TOL_NM
+    held = limbsim.PostureSolver(arm, objective="F03").solve(posture, load)
+    assert held.status is limbsim.Status.OPTIMAL and held.closed_loop.success
