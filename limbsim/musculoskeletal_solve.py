@@ -48,6 +48,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from limbsim.arrays import frozen_float_array as _frozen
@@ -266,6 +267,35 @@ def _restore_equilibrium(st: MusculoskeletalStatics, res: SharingResult) -> Shar
                  f"bounds (the solver stopped {np.max(np.abs(residual)):.2g} N·m from it)."))
 
 
+
+ENGAGED_LIMIT_TOL_NM = 1e-9
+"""A limit constraint adding more than this at a balanced coordinate [N·m] is reported."""
+
+
+def _engaged_limits(model: MusculoskeletalModel, data: Any, st: MusculoskeletalStatics) -> str:
+    """A sentence naming the limits MuJoCo engages at the posture (tendons outside their range,
+    e.g. a ligament without stiffness), whose forces static optimisation does not count; empty
+    when none adds more than :data:`ENGAGED_LIMIT_TOL_NM`. ``data`` holds the posture's state."""
+    torque = np.asarray(st.constraint_torque_Nm, dtype=float)
+    if not torque.size or np.max(np.abs(torque)) <= ENGAGED_LIMIT_TOL_NM:
+        return ""
+    m = model.mj_model
+    names = []
+    for t in range(m.ntendon):
+        if m.tendon_limited[t]:
+            low, high = m.tendon_range[t]
+            length = float(data.ten_length[t])
+            if length < low or length > high:
+                label = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_TENDON, t) or f"tendon {t}"
+                names.append(f"{label} at {length:.4g} m outside [{low:.4g}, {high:.4g}] m")
+    worst = int(np.argmax(np.abs(torque)))
+    where = "; ".join(names) if names else "a joint or tendon limit"
+    return (f"At this posture MuJoCo engages limits ({where}) that would add "
+            f"{torque[worst]:.3g} N·m at {st.coordinate_names[worst]!r}; static optimisation and "
+            f"the closed-loop balance do not count limit forces, so MuJoCo's simulation would not "
+            f"stay at this answer: move the posture inside the limits.")
+
+
 class MusculoskeletalSolver:
     """Solves postures of one MuJoCo musculoskeletal model with one objective and bounds.
 
@@ -411,6 +441,9 @@ class MusculoskeletalSolver:
                 f"{res.message} The muscles balance {len(self.balanced)} coordinates here; the "
                 f"world holds the rest: name fewer with balanced= or locked= (on the command "
                 f"line --balance or --lock) if some of them are held in the task."))
+        engaged = _engaged_limits(self.model, self._data, st)
+        if engaged:
+            res = dataclasses.replace(res, message=f"{res.message} {engaged}")
         activations = _activations(curves, res)
         closed, note = None, ""
         if not (self.check if check is None else check):

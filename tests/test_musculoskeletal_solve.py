@@ -359,3 +359,21 @@ def test_myoarm_f02_point_short_of_the_balance_is_inaccurate(myoarm):
     assert np.max(np.abs(sol.residual_Nm)) <= BALANCE_TOL_NM
     held = limbsim.PostureSolver(arm, objective="F03").solve(posture, load)
     assert held.status is limbsim.Status.OPTIMAL and held.closed_loop.success
+
+
+def test_an_engaged_ligament_limit_is_named_not_silently_left_out(tmp_path):
+    """Review case: a fixed tendon with a range and no stiffness (a ligament) outside its range
+    makes MuJoCo push back through a limit constraint that neither static optimisation nor the
+    balance counts: the answer must say so, naming the tendon; inside the range it says nothing."""
+    xml = ARM_XML.replace("</equality>", """</equality>
+  <tendon>
+    <fixed name="capsule" limited="true" range="-0.5 0.5"><joint joint="elbow" coef="1"/></fixed>
+  </tendon>""")
+    path = tmp_path / "ligament.xml"
+    path.write_text(xml)
+    model = limbsim.load_model(path)
+    solver = limbsim.PostureSolver(model, objective="F01")
+    outside = solver.solve({"elbow": 1.0}, [LOAD])  # tendon length 1.0 > 0.5
+    assert "engages limits" in outside.message and "capsule" in outside.message
+    inside = solver.solve({"elbow": 0.3}, [LOAD])
+    assert "engages limits" not in inside.message
