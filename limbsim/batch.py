@@ -814,6 +814,19 @@ class _Case(NamedTuple):
         return str(self.posture_id), _fmt(self.load_N), self.objective
 
 
+def _checked_load(case: _Case) -> tuple[float, np.ndarray]:
+    """A case's load magnitude [N] and direction, checked (finite, non-negative, non-zero)."""
+    load = case.load_N
+    if not (math.isfinite(load) and load >= 0):
+        raise ValueError(f"Load {load!r} N is not a finite non-negative number; give the "
+                         f"magnitude in newtons (the direction goes in load_dir_x/y/z).")
+    direction = np.array(case.load_dir, dtype=float)
+    if _unit_direction(direction) is None:
+        raise ValueError(f"Load direction {direction.tolist()} is not a finite non-zero "
+                         f"vector; give it in the world frame (0, 0, -1 = down).")
+    return load, direction
+
+
 class _Outcome(NamedTuple):
     """The result of one case (picklable, returned by worker processes)."""
 
@@ -869,14 +882,7 @@ class _Worker:
                         math.nan, self._nan, self._nan)
 
     def _loads(self, case: _Case) -> list:
-        load = case.load_N
-        if not (math.isfinite(load) and load >= 0):
-            raise ValueError(f"Load {load!r} N is not a finite non-negative number; give the "
-                             f"magnitude in newtons (the direction goes in load_dir_x/y/z).")
-        direction = np.array(case.load_dir, dtype=float)
-        if _unit_direction(direction) is None:
-            raise ValueError(f"Load direction {direction.tolist()} is not a finite non-zero "
-                             f"vector; give it in the world frame (0, 0, -1 = down).")
+        load, direction = _checked_load(case)
         if not case.load_site:
             raise ValueError(f"No load site given; load sites are "
                              f"{', '.join(self.model.load_sites)}.")
@@ -980,14 +986,7 @@ class _ModelWorker:
     def _loads(self, case: _Case) -> list:
         from limbsim.musculoskeletal_statics import SiteLoad  # noqa: PLC0415
 
-        load = case.load_N
-        if not (math.isfinite(load) and load >= 0):
-            raise ValueError(f"Load {load!r} N is not a finite non-negative number; give the "
-                             f"magnitude in newtons (the direction goes in load_dir_x/y/z).")
-        direction = np.array(case.load_dir, dtype=float)
-        if _unit_direction(direction) is None:
-            raise ValueError(f"Load direction {direction.tolist()} is not a finite non-zero "
-                             f"vector; give it in the world frame (0, 0, -1 = down).")
+        load, direction = _checked_load(case)
         if load == 0:
             return []
         if not case.load_site:

@@ -60,6 +60,7 @@ from limbsim.musculoskeletal import MusculoskeletalModel
 from limbsim.musculoskeletal_statics import MusculoskeletalStatics, SiteLoad, musculoskeletal_statics
 from limbsim.mujoco_muscle import ACTIVATION_TOL, MuscleCurves
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResult, Status
+from limbsim.solve import SolvedPosture
 
 __all__ = ["SPECIFIC_TENSION_PA", "MusculoskeletalSolution", "MusculoskeletalBatch",
            "MusculoskeletalSolver"]
@@ -68,7 +69,7 @@ _BACKENDS = ("reference", "fast")
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class MusculoskeletalSolution:
+class MusculoskeletalSolution(SolvedPosture):
     """Muscle forces and MuJoCo activations that hold one loaded posture of a MuJoCo model.
 
     The fields a :class:`limbsim.PostureSolution` has keep their names and meaning here.
@@ -104,28 +105,6 @@ class MusculoskeletalSolution:
         object.__setattr__(self, "activations", _frozen(self.activations))
 
     @property
-    def success(self) -> bool:
-        """True when the force sharing solved the posture (``status is Status.OPTIMAL``)."""
-        return self.sharing.success
-
-    @property
-    def status(self) -> Status:
-        return self.sharing.status
-
-    @property
-    def message(self) -> str:
-        return self.sharing.message
-
-    @property
-    def muscle_names(self) -> tuple[str, ...]:
-        return self.statics.muscle_names
-
-    @property
-    def forces_N(self) -> np.ndarray:
-        """(K,) muscle tensions [N] (passive part included)."""
-        return self.sharing.forces_N
-
-    @property
     def curves(self) -> MuscleCurves:
         """The muscles' MuJoCo curves at the posture (F0, F0 FL, F_PE)."""
         return self.statics.curves
@@ -157,14 +136,6 @@ class MusculoskeletalSolution:
         if self.success or deficit is None:
             return ()
         return tuple(n for n, d in zip(self.balanced_joints, deficit) if np.isfinite(d) and d != 0.0)
-
-    def forces_by_name(self) -> dict[str, float]:
-        """Muscle -> tension, N."""
-        return {n: float(f) for n, f in zip(self.muscle_names, self.sharing.forces_N)}
-
-    def activations_by_name(self) -> dict[str, float]:
-        """Muscle -> MuJoCo activation, dimensionless."""
-        return {n: float(a) for n, a in zip(self.muscle_names, self.activations)}
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -85,7 +85,7 @@ import time
 import weakref
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Iterator, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Self, Sequence
 
 import numpy as np
 
@@ -879,7 +879,28 @@ def _draw_colour_bar(image: np.ndarray, colours: MuscleColours, scale: float) ->
 # ------------------------------------------------------------------------------------------
 
 
-class PostureRenderer:
+class ClosingRenderer:
+    """A renderer as a context manager: ``close()`` (or leaving the ``with`` block) frees its
+    OpenGL context once. Subclasses set ``self._close``, a :class:`weakref.finalize` that frees it."""
+
+    _close: Any
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Free the OpenGL context (safe to call twice)."""
+        self._close()
+
+    @property
+    def closed(self) -> bool:
+        return not self._close.alive
+
+
+class PostureRenderer(ClosingRenderer):
     """Offscreen renderer of postures of one model; a context manager.
 
     Args:
@@ -956,20 +977,6 @@ class PostureRenderer:
         self._emission = 1.0 - self._unlit_ambient()
         logger.info("PostureRenderer %dx%d with the %s backend", self.width, self.height,
                     self.backend)
-
-    def __enter__(self) -> "PostureRenderer":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def close(self) -> None:
-        """Free the OpenGL context (safe to call twice)."""
-        self._close()
-
-    @property
-    def closed(self) -> bool:
-        return not self._close.alive
 
     def _use_camera(self, camera: SagittalCamera) -> None:
         """Point MuJoCo's camera, its frustum and the pixel-sized widths at ``camera``'s view."""

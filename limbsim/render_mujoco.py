@@ -186,7 +186,7 @@ def _moved_bodies(model: MusculoskeletalModel) -> set[int]:
     return (moved | hung_from) - {0}
 
 
-class MusculoskeletalRenderer:
+class MusculoskeletalRenderer(render.ClosingRenderer):
     """Offscreen renderer of one musculoskeletal model in MuJoCo's own geometry; a context manager.
 
     Args:
@@ -271,20 +271,6 @@ class MusculoskeletalRenderer:
             self._renderer.scene.flags[getattr(mujoco.mjtRndFlag, flag)] = 0
         logger.info("MusculoskeletalRenderer %dx%d with the %s backend", self.width,
                     self.height, self.backend)
-
-    def __enter__(self) -> "MusculoskeletalRenderer":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def close(self) -> None:
-        """Free the OpenGL context (safe to call twice)."""
-        self._close()
-
-    @property
-    def closed(self) -> bool:
-        return not self._close.alive
 
     # -- input ----------------------------------------------------------------------------
 

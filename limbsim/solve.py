@@ -85,8 +85,47 @@ class Backend(enum.Enum):
                              f"{', '.join(v.value for v in cls)}.") from None
 
 
+class SolvedPosture:
+    """What every solved posture reads out of its ``statics``, ``sharing`` and ``activations``:
+    the trio ``success``/``status``/``message``, the muscle names and forces, by name."""
+
+    statics: Any
+    sharing: SharingResult
+    activations: np.ndarray
+
+    @property
+    def success(self) -> bool:
+        """True when the posture was solved (``status is Status.OPTIMAL``)."""
+        return self.sharing.success
+
+    @property
+    def status(self) -> Status:
+        return self.sharing.status
+
+    @property
+    def message(self) -> str:
+        return self.sharing.message
+
+    @property
+    def muscle_names(self) -> tuple[str, ...]:
+        return self.statics.muscle_names
+
+    @property
+    def forces_N(self) -> np.ndarray:
+        """(K,) muscle tensions [N]."""
+        return self.sharing.forces_N
+
+    def forces_by_name(self) -> dict[str, float]:
+        """Muscle (string) -> tension, N."""
+        return {n: float(f) for n, f in zip(self.muscle_names, self.sharing.forces_N)}
+
+    def activations_by_name(self) -> dict[str, float]:
+        """Muscle (string) -> activation, dimensionless."""
+        return {n: float(a) for n, a in zip(self.muscle_names, self.activations)}
+
+
 @dataclass(frozen=True, eq=False)
-class PostureSolution:
+class PostureSolution(SolvedPosture):
     """Muscle forces and activations that hold one loaded posture.
 
     Attributes:
@@ -115,33 +154,6 @@ class PostureSolution:
     max_load_N: float | None = None
     slack_muscles: tuple[str, ...] = ()
 
-    @property
-    def success(self) -> bool:
-        return self.sharing.success
-
-    @property
-    def status(self) -> Status:
-        return self.sharing.status
-
-    @property
-    def message(self) -> str:
-        return self.sharing.message
-
-    @property
-    def muscle_names(self) -> tuple[str, ...]:
-        return self.statics.muscle_names
-
-    @property
-    def forces_N(self) -> np.ndarray:
-        return self.sharing.forces_N
-
-    def forces_by_name(self) -> dict[str, float]:
-        """Muscle string -> force, N."""
-        return {n: float(f) for n, f in zip(self.muscle_names, self.sharing.forces_N)}
-
-    def activations_by_name(self) -> dict[str, float]:
-        """Muscle string -> activation (Eq. 13), dimensionless."""
-        return {n: float(a) for n, a in zip(self.muscle_names, self.activations)}
 
     def forces_by_muscle(self) -> dict[str, float]:
         """Anatomical muscle -> sum of its strings' forces, N (see :func:`limbsim.model.muscle_groups`:
