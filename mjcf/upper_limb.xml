@@ -38,27 +38,27 @@
     <numeric name="reference_com_arm" data="0.0181 0.0127 -0.1401"/>
     <numeric name="reference_com_forearm" data="0.014 -0.0263 -0.1129"/>
     <numeric name="reference_com_hand" data="0.0069078 -0.001329 -0.041984"/>
-    <numeric name="tendon_slack_length_BIClong" data="0.270447"/>
-    <numeric name="tendon_slack_length_BICshort" data="0.192101"/>
-    <numeric name="tendon_slack_length_BRA" data="0.053304"/>
-    <numeric name="tendon_slack_length_BRD" data="0.131439"/>
-    <numeric name="tendon_slack_length_TRIlong" data="0.143080"/>
-    <numeric name="tendon_slack_length_TRIlat" data="0.098080"/>
-    <numeric name="tendon_slack_length_TRImed" data="0.090881"/>
-    <numeric name="tendon_slack_length_ANC" data="0.017636"/>
-    <numeric name="tendon_slack_length_PT" data="0.099705"/>
-    <numeric name="tendon_slack_length_ECRL" data="0.241943"/>
-    <numeric name="tendon_slack_length_ECRB" data="0.220296"/>
-    <numeric name="tendon_slack_length_EDCL" data="0.319048"/>
-    <numeric name="tendon_slack_length_EDCR" data="0.350389"/>
-    <numeric name="tendon_slack_length_EDCM" data="0.352189"/>
-    <numeric name="tendon_slack_length_EDCI" data="0.352096"/>
-    <numeric name="tendon_slack_length_ECU" data="0.226334"/>
-    <numeric name="tendon_slack_length_FCU" data="0.266662"/>
-    <numeric name="tendon_slack_length_FCR" data="0.245829"/>
+    <numeric name="tendon_slack_length_BIClong" data="0.270656"/>
+    <numeric name="tendon_slack_length_BICshort" data="0.192310"/>
+    <numeric name="tendon_slack_length_BRA" data="0.053465"/>
+    <numeric name="tendon_slack_length_BRD" data="0.133045"/>
+    <numeric name="tendon_slack_length_TRIlong" data="0.143011"/>
+    <numeric name="tendon_slack_length_TRIlat" data="0.098011"/>
+    <numeric name="tendon_slack_length_TRImed" data="0.090812"/>
+    <numeric name="tendon_slack_length_ANC" data="0.018011"/>
+    <numeric name="tendon_slack_length_PT" data="0.098047"/>
+    <numeric name="tendon_slack_length_ECRL" data="0.243749"/>
+    <numeric name="tendon_slack_length_ECRB" data="0.222293"/>
+    <numeric name="tendon_slack_length_EDCL" data="0.321373"/>
+    <numeric name="tendon_slack_length_EDCR" data="0.352666"/>
+    <numeric name="tendon_slack_length_EDCM" data="0.354978"/>
+    <numeric name="tendon_slack_length_EDCI" data="0.354418"/>
+    <numeric name="tendon_slack_length_ECU" data="0.228544"/>
+    <numeric name="tendon_slack_length_FCU" data="0.264959"/>
+    <numeric name="tendon_slack_length_FCR" data="0.244166"/>
     <numeric name="tendon_slack_length_FPL" data="0.197124"/>
-    <numeric name="tendon_slack_length_FDSL" data="0.337784"/>
-    <numeric name="tendon_slack_length_FDSR" data="0.327577"/>
+    <numeric name="tendon_slack_length_FDSL" data="0.336098"/>
+    <numeric name="tendon_slack_length_FDSR" data="0.325955"/>
     <numeric name="tendon_slack_length_FDSM" data="0.293470"/>
     <numeric name="tendon_slack_length_FDSI" data="0.273782"/>
   </custom>
@@ -161,7 +161,7 @@
         <site name="FDSR_p0" pos="0.00479 0.03731 -0.2788" class="path"/>
         <body name="forearm" pos="0.00611 0.0123 -0.2904">
           <inertial pos="0.004365 -0.03143 -0.12576" mass="1.3389" diaginertia="0.00827148 0.00827148 0.000827148"/>
-          <joint name="elbow" range="0 2.61799387799"/>
+          <joint name="elbow" axis="0.0494 -0.998108 0.0366" range="0 2.61799387799"/>
           <geom name="forearm_bone" class="bone" fromto="0 0 0 0.00873 -0.06286 -0.25152"/>
           <site name="elbow_centre" class="joint_site"/>
           <site name="forearm_com" pos="0.004365 -0.03143 -0.12576"/>
@@ -555,27 +555,27 @@
     </spatial>
   </tendon>
   <actuator>
-    <muscle name="BIClong" tendon="BIClong" force="525.1" lengthrange="0.329170 0.436754"/>
-    <muscle name="BICshort" tendon="BICshort" force="316.8" lengthrange="0.266060 0.410836"/>
-    <muscle name="BRA" tendon="BRA" force="1177.37" lengthrange="0.098722 0.145715"/>
-    <muscle name="BRD" tendon="BRD" force="276" lengthrange="0.200664 0.334681"/>
-    <muscle name="TRIlong" tendon="TRIlong" force="771.8" lengthrange="0.251111 0.377985"/>
-    <muscle name="TRIlat" tendon="TRIlat" force="717.5" lengthrange="0.166610 0.221246"/>
-    <muscle name="TRImed" tendon="TRImed" force="717.5" lengthrange="0.154238 0.208874"/>
-    <muscle name="ANC" tendon="ANC" force="283.2" lengthrange="0.021505 0.051474"/>
-    <muscle name="PT" tendon="PT" force="557.2" lengthrange="0.143365 0.172243"/>
-    <muscle name="ECRL" tendon="ECRL" force="337.3" lengthrange="0.270476 0.343551"/>
-    <muscle name="ECRB" tendon="ECRB" force="252.5" lengthrange="0.261549 0.302387"/>
-    <muscle name="EDCL" tendon="EDCL" force="39.4" lengthrange="0.379231 0.412925"/>
-    <muscle name="EDCR" tendon="EDCR" force="109.2" lengthrange="0.393211 0.438848"/>
-    <muscle name="EDCM" tendon="EDCM" force="94.4" lengthrange="0.406734 0.453405"/>
-    <muscle name="EDCI" tendon="EDCI" force="48.8" lengthrange="0.402799 0.445169"/>
-    <muscle name="ECU" tendon="ECU" force="192.9" lengthrange="0.286523 0.305164"/>
-    <muscle name="FCU" tendon="FCU" force="479.8" lengthrange="0.269023 0.332998"/>
-    <muscle name="FCR" tendon="FCR" force="407.9" lengthrange="0.275322 0.336683"/>
+    <muscle name="BIClong" tendon="BIClong" force="525.1" lengthrange="0.327931 0.436754"/>
+    <muscle name="BICshort" tendon="BICshort" force="316.8" lengthrange="0.264820 0.410836"/>
+    <muscle name="BRA" tendon="BRA" force="1177.37" lengthrange="0.098973 0.145715"/>
+    <muscle name="BRD" tendon="BRD" force="276" lengthrange="0.201301 0.334681"/>
+    <muscle name="TRIlong" tendon="TRIlong" force="771.8" lengthrange="0.251111 0.377911"/>
+    <muscle name="TRIlat" tendon="TRIlat" force="717.5" lengthrange="0.166610 0.221172"/>
+    <muscle name="TRImed" tendon="TRImed" force="717.5" lengthrange="0.154238 0.208799"/>
+    <muscle name="ANC" tendon="ANC" force="283.2" lengthrange="0.021505 0.052924"/>
+    <muscle name="PT" tendon="PT" force="557.2" lengthrange="0.141119 0.172243"/>
+    <muscle name="ECRL" tendon="ECRL" force="337.3" lengthrange="0.272822 0.343551"/>
+    <muscle name="ECRB" tendon="ECRB" force="252.5" lengthrange="0.263861 0.302387"/>
+    <muscle name="EDCL" tendon="EDCL" force="39.4" lengthrange="0.379231 0.415498"/>
+    <muscle name="EDCR" tendon="EDCR" force="109.2" lengthrange="0.393211 0.441596"/>
+    <muscle name="EDCM" tendon="EDCM" force="94.4" lengthrange="0.406734 0.456352"/>
+    <muscle name="EDCI" tendon="EDCI" force="48.8" lengthrange="0.402799 0.447867"/>
+    <muscle name="ECU" tendon="ECU" force="192.9" lengthrange="0.286523 0.308246"/>
+    <muscle name="FCU" tendon="FCU" force="479.8" lengthrange="0.266719 0.332998"/>
+    <muscle name="FCR" tendon="FCR" force="407.9" lengthrange="0.273107 0.336683"/>
     <muscle name="FPL" tendon="FPL" force="201" lengthrange="0.236570 0.273282"/>
-    <muscle name="FDSL" tendon="FDSL" force="75.3" lengthrange="0.341222 0.410375"/>
-    <muscle name="FDSR" tendon="FDSR" force="171.2" lengthrange="0.357747 0.422298"/>
+    <muscle name="FDSL" tendon="FDSL" force="75.3" lengthrange="0.338925 0.410375"/>
+    <muscle name="FDSR" tendon="FDSR" force="171.2" lengthrange="0.355589 0.422298"/>
     <muscle name="FDSM" tendon="FDSM" force="258.8" lengthrange="0.345076 0.385992"/>
     <muscle name="FDSI" tendon="FDSI" force="162.5" lengthrange="0.337928 0.378508"/>
   </actuator>

@@ -178,7 +178,7 @@
         <site name="FDSR_p0" pos="0.00479 0.03731 -0.2788" class="path"/>
         <body name="forearm" pos="0.0061 0.0123 -0.2904">
           <inertial pos="0.0092 -0.0225 -0.12675" mass="1.3389" diaginertia="0.00818985 0.00818985 0.000818985"/>
-          <joint name="elbow" range="0 2.61799387799"/>
+          <joint name="elbow" axis="0.0494 -0.998108 0.0366" range="0 2.61799387799"/>
           <geom name="forearm_bone" class="bone" fromto="0 0 0 0.0184 -0.045 -0.2535"/>
           <site name="elbow_centre" class="joint_site"/>
           <site name="forearm_com" pos="0.0092 -0.0225 -0.12675"/>
@@ -585,27 +585,27 @@
     </spatial>
   </tendon>
   <actuator>
-    <muscle name="BIClong" tendon="BIClong" force="525.1" lengthrange="0.320978 0.439890"/>
-    <muscle name="BICshort" tendon="BICshort" force="316.8" lengthrange="0.261115 0.417606"/>
-    <muscle name="BRA" tendon="BRA" force="1177.37" lengthrange="0.098715 0.145715"/>
-    <muscle name="BRD" tendon="BRD" force="276" lengthrange="0.171288 0.332155"/>
-    <muscle name="TRIlong" tendon="TRIlong" force="771.8" lengthrange="0.261816 0.383343"/>
-    <muscle name="TRIlat" tendon="TRIlat" force="717.5" lengthrange="0.166610 0.221227"/>
-    <muscle name="TRImed" tendon="TRImed" force="717.5" lengthrange="0.154238 0.208855"/>
-    <muscle name="ANC" tendon="ANC" force="283.2" lengthrange="0.021505 0.051460"/>
-    <muscle name="PT" tendon="PT" force="557.2" lengthrange="0.129208 0.158091"/>
-    <muscle name="ECRL" tendon="ECRL" force="337.3" lengthrange="0.251853 0.359360"/>
-    <muscle name="ECRB" tendon="ECRB" force="252.5" lengthrange="0.264630 0.297444"/>
-    <muscle name="EDCL" tendon="EDCL" force="39.4" lengthrange="0.375577 0.418268"/>
-    <muscle name="EDCR" tendon="EDCR" force="109.2" lengthrange="0.398214 0.433454"/>
-    <muscle name="EDCM" tendon="EDCM" force="94.4" lengthrange="0.422957 0.434546"/>
-    <muscle name="EDCI" tendon="EDCI" force="48.8" lengthrange="0.415137 0.427608"/>
-    <muscle name="ECU" tendon="ECU" force="192.9" lengthrange="0.266200 0.327699"/>
-    <muscle name="FCU" tendon="FCU" force="479.8" lengthrange="0.274680 0.327921"/>
-    <muscle name="FCR" tendon="FCR" force="407.9" lengthrange="0.280133 0.315450"/>
+    <muscle name="BIClong" tendon="BIClong" force="525.1" lengthrange="0.320929 0.439890"/>
+    <muscle name="BICshort" tendon="BICshort" force="316.8" lengthrange="0.261067 0.417606"/>
+    <muscle name="BRA" tendon="BRA" force="1177.37" lengthrange="0.098965 0.145715"/>
+    <muscle name="BRD" tendon="BRD" force="276" lengthrange="0.172252 0.332155"/>
+    <muscle name="TRIlong" tendon="TRIlong" force="771.8" lengthrange="0.261816 0.383269"/>
+    <muscle name="TRIlat" tendon="TRIlat" force="717.5" lengthrange="0.166610 0.221152"/>
+    <muscle name="TRImed" tendon="TRImed" force="717.5" lengthrange="0.154238 0.208780"/>
+    <muscle name="ANC" tendon="ANC" force="283.2" lengthrange="0.021505 0.052909"/>
+    <muscle name="PT" tendon="PT" force="557.2" lengthrange="0.126963 0.158091"/>
+    <muscle name="ECRL" tendon="ECRL" force="337.3" lengthrange="0.253820 0.359360"/>
+    <muscle name="ECRB" tendon="ECRB" force="252.5" lengthrange="0.266719 0.298841"/>
+    <muscle name="EDCL" tendon="EDCL" force="39.4" lengthrange="0.376624 0.420647"/>
+    <muscle name="EDCR" tendon="EDCR" force="109.2" lengthrange="0.398214 0.435957"/>
+    <muscle name="EDCM" tendon="EDCM" force="94.4" lengthrange="0.422957 0.437199"/>
+    <muscle name="EDCI" tendon="EDCI" force="48.8" lengthrange="0.415619 0.430060"/>
+    <muscle name="ECU" tendon="ECU" force="192.9" lengthrange="0.266200 0.330781"/>
+    <muscle name="FCU" tendon="FCU" force="479.8" lengthrange="0.272241 0.327921"/>
+    <muscle name="FCR" tendon="FCR" force="407.9" lengthrange="0.277888 0.315450"/>
     <muscle name="FPL" tendon="FPL" force="201" lengthrange="0.231094 0.277228"/>
-    <muscle name="FDSL" tendon="FDSL" force="75.3" lengthrange="0.350710 0.388325"/>
-    <muscle name="FDSR" tendon="FDSR" force="171.2" lengthrange="0.366079 0.399956"/>
+    <muscle name="FDSL" tendon="FDSL" force="75.3" lengthrange="0.348281 0.388325"/>
+    <muscle name="FDSR" tendon="FDSR" force="171.2" lengthrange="0.363816 0.399956"/>
     <muscle name="FDSM" tendon="FDSM" force="258.8" lengthrange="0.347681 0.368139"/>
     <muscle name="FDSI" tendon="FDSI" force="162.5" lengthrange="0.337649 0.362020"/>
   </actuator>

@@ -26,8 +26,8 @@ frames of limbsim's MJCF, and writes them to ``limbsim/paper_arm/data/``:
 - ``reference_moment_arms.csv``: the reference model's moment arms and lengths over the elbow,
   wrist and shoulder sweeps (supinated forearm).
 
-- ``wrist_axes.csv`` (only with ``--osim``): the flexion axes of the radiocarpal and midcarpal
-  joints in both poses.
+- ``joint_axes.csv`` (only with ``--osim``): the flexion axes of the elbow (humerus -> ulna)
+  and of the radiocarpal and midcarpal joints, in both poses.
 - ``shoulder_girdle.csv`` (only with ``--osim``): the reference model's shoulder-girdle chain
   (sternoclavicular, unrotscap, acromioclavicular and unrothum joints), each rotation's axis and
   the joint's location in limbsim's frame (X ventral, Y medial, Z cranial; metres from the GH
@@ -173,16 +173,18 @@ def _write_girdle(osim: Path) -> None:
     print(f"wrote {path.relative_to(ROOT)} ({len(rows)} rows)")
 
 
-def _write_wrist_axes(osim: Path, paths: dict, wraps: list[dict[str, str]],
+def _write_joint_axes(osim: Path, paths: dict, wraps: list[dict[str, str]],
                       all_poses: list[dict[str, str]]) -> None:
-    """wrist_axes.csv: the flexion axes of the radiocarpal joint (radius -> proximal_row) and of
-    the midcarpal joint (wrist_hand: proximal_row -> hand) in limbsim's frame, per pose: each
-    axis of the source file turned from its body's frame by the rigid fit of that body."""
+    """joint_axes.csv: the flexion axes of the elbow (humerus -> ulna), of the radiocarpal joint
+    (radius -> proximal_row) and of the midcarpal joint (wrist_hand: proximal_row -> hand) in
+    limbsim's frame, per pose: each axis of the source file turned from its parent body's frame
+    by the rigid fit of that body (the humerus's is the same in both forearm poses)."""
     import xml.etree.ElementTree as ET
 
     root = ET.parse(osim).getroot()
     joints = {j.get("name"): j for j in root.iter("CustomJoint")}
-    wanted = (("radiocarpal", "flexion", "radius"), ("wrist_hand", "wrist_hand_r3", "proximal_row"))
+    wanted = (("elbow", "elbow_flexion", "humerus"), ("radiocarpal", "flexion", "radius"),
+              ("wrist_hand", "wrist_hand_r3", "proximal_row"))
     rows = []
     for pose_name in POSES:
         fits = _body_fits(paths, wraps, [r for r in all_poses if r["pose"] == pose_name])
@@ -197,11 +199,12 @@ def _write_wrist_axes(osim: Path, paths: dict, wraps: list[dict[str, str]],
                         if (ta.find("coordinates").text or "") == coordinate)
             direction = fits[body][0] @ (axis / np.linalg.norm(axis))
             rows.append([pose_name, joint, coordinate, *[f"{v:.6f}" for v in direction]])
-    path = OUT / "wrist_axes.csv"
+    path = OUT / "joint_axes.csv"
     with path.open("w", newline="") as f:
-        f.write(f"# wrist_axes.csv: written by scripts/import_reference.py from {CITATION}, file "
+        f.write(f"# joint_axes.csv: written by scripts/import_reference.py from {CITATION}, file "
                 f"MOBL_ARMS.osim (SHA-256 {OSIM_SHA256}); each joint's flexion axis, positive = "
-                f"palmar flexion, in limbsim's segment frames (X ventral, Y medial, Z cranial)\n")
+                f"elbow flexion or palmar flexion, in limbsim's segment frames (X ventral, "
+                f"Y medial, Z cranial)\n")
         w = csv.writer(f, lineterminator="\n")
         w.writerow(["pose", "joint", "coordinate", "axis_x", "axis_y", "axis_z"])
         w.writerows(rows)
@@ -342,7 +345,7 @@ def main(argv: list[str] | None = None) -> int:
                      r["ma_wrist_m"]])
     if osim is not None:
         _write_girdle(osim)
-        _write_wrist_axes(osim, paths, wraps, all_poses)
+        _write_joint_axes(osim, paths, wraps, all_poses)
     _write("reference_moment_arms.csv",
            ["sweep", "angle_deg", "elbow_deg", "wrist_deg", "shoulder_deg", "muscle",
             "mtu_length_m", "ma_shoulder_m", "ma_elbow_m", "ma_wrist_m"], rows)

@@ -393,22 +393,31 @@ def _zaxis_quat(axis: np.ndarray) -> np.ndarray:
     return q / np.linalg.norm(q)
 
 
-def _wrist_axes(pose: str) -> tuple[str, str]:
-    """The ``axis`` attributes of the radiocarpal and midcarpal hinges.
+def _joint_axes(pose: str) -> tuple[str, str, str]:
+    """The ``axis`` attributes of the elbow, radiocarpal and midcarpal hinges.
 
-    Supinated forearm: the reference model's own flexion axes of its radiocarpal and midcarpal
-    joints (``wrist_axes.csv``; 12° and 8° off mediolateral, their half-and-half sum 1.8° off),
-    so that the wrist moment arms are the reference's definition, ``-dL/d(flexion)``. Neutral
-    forearm: there the reference's flexion axis points forward (palm to the body), and the
-    planar model keeps its wrist hinges mediolateral (the default ``0 -1 0``): the hand's
-    motion in the sagittal plane is then radial-ulnar deviation, which the paper's sagittal
-    model means by a hand rotation with the palm to the body.
+    Elbow: the reference model's elbow flexion axis in the humerus (``joint_axes.csv``,
+    (0.0494, -0.9981, 0.0366): 3.5° off mediolateral, tilted forward-up at its lateral end), in
+    both forearm poses, so that elbow moment arms are the reference's definition,
+    ``-dL/d(elbow_flexion)`` about that axis. About the mediolateral axis instead, every
+    string that passes the elbow far from its centre along the axis has a moment arm off by
+    0.05-0.04 of its lateral or medial offset: 1.5-1.9 mm for the extensors from the lateral
+    epicondyle (31 mm lateral), up to 3.4 mm for the flexors from the medial one.
+
+    Wrist, supinated forearm: the reference model's own flexion axes of its radiocarpal and
+    midcarpal joints (12° and 8° off mediolateral, their half-and-half sum 1.8° off), so that the
+    wrist moment arms are the reference's definition, ``-dL/d(flexion)``. Neutral forearm: there
+    the reference's flexion axis points forward (palm to the body), and the planar model keeps
+    its wrist hinges mediolateral (the default ``0 -1 0``): the hand's motion in the sagittal
+    plane is then radial-ulnar deviation, which the paper's sagittal model means by a hand
+    rotation with the palm to the body.
     """
-    if pose != "supinated":
-        return "", ""
     axes = {r["joint"]: [float(r[k]) for k in ("axis_x", "axis_y", "axis_z")]
-            for r in read_table("wrist_axes.csv") if r["pose"] == pose}
-    return (f' axis="{_fmt(axes["radiocarpal"])}"', f' axis="{_fmt(axes["wrist_hand"])}"')
+            for r in read_table("joint_axes.csv") if r["pose"] == pose}
+    elbow = f' axis="{_fmt(axes["elbow"])}"'
+    if pose != "supinated":
+        return elbow, "", ""
+    return (elbow, f' axis="{_fmt(axes["radiocarpal"])}"', f' axis="{_fmt(axes["wrist_hand"])}"')
 
 
 class _GirdleChain:
@@ -621,6 +630,8 @@ def build_mjcf(variant: str = "anatomical", *, forearm: str = "supinated",
     wrist_helper = helper_body("wrist", i2 + "  ", w) + "\n" if "wrist" in helpers else ""
     couplings = [(f"{j}_bisector", j, 0.5) for j in helpers]
     i3 = i2 + "    "
+    # the paper's hinges are all mediolateral; the anatomical elbow turns about the reference's
+    elbow_axis = _joint_axes(geo.pose)[0] if variant == "anatomical" else ""
     if two_hinge_wrist:
         # the proximal carpal row turns through half the wrist angle about the radiocarpal
         # centre; the hand, its child, through the other half about the midcarpal centre: its
@@ -629,7 +640,7 @@ def build_mjcf(variant: str = "anatomical", *, forearm: str = "supinated",
         # the forearm (the reference's 50/50 split, on one sagittal axis)
         couplings = [("wrist_bisector", "wrist", 0.5), ("wrist_midcarpal", "wrist", -0.5)]
         lo, hi = JOINT_RANGES["wrist"]
-        rc_axis, mc_axis = _wrist_axes(geo.pose)
+        _, rc_axis, mc_axis = _joint_axes(geo.pose)
         row_sites = "\n".join(i3 + x for x in sites["proximal_row"])
         row_wraps = "\n".join(i3 + x for x in carpal_xml)
         hand_open = (
@@ -759,7 +770,7 @@ def build_mjcf(variant: str = "anatomical", *, forearm: str = "supinated",
 {segment_sites("arm", i2)}
 {elbow_helper}        <body name="forearm" pos="{_fmt(e)}">
           {body_inertial("forearm")}
-          <joint name="elbow" range="{rng['elbow']}"/>
+          <joint name="elbow"{elbow_axis} range="{rng['elbow']}"/>
           <geom name="forearm_bone" class="bone" fromto="0 0 0 {_fmt(w)}"/>
           <site name="elbow_centre" class="joint_site"/>
           <site name="forearm_com" pos="{_fmt(0.5 * w)}"/>
