@@ -11,8 +11,9 @@
       initial posture (arm hanging, forearm supinated: palm forward).
     shoulder, elbow, wrist: hinges about -Y, so a positive angle is flexion (arm and forearm
       forward and up, palmar flexion of the hand). Each angle is relative to the parent segment.
-      The anatomical wrist with the forearm supinated turns about the reference's radiocarpal and
-      midcarpal flexion axes instead, within 12 deg of -Y.
+      The anatomical elbow turns about the reference's elbow flexion axis instead, 3.5 deg off -Y,
+      and the anatomical wrist with the forearm supinated about the reference's radiocarpal and
+      midcarpal flexion axes, within 12 deg of -Y.
   Anatomy: joint centres, masses, muscle strings, via points, wrapping surfaces and Fmax from the
     MoBL-ARMS model, 50th-percentile male (Holzbaur, Murray, Delp 2005, Ann Biomed Eng 33:829-840;
     Saul et al. 2015, Comput Methods Biomech Biomed Engin 18:1445-1458). Its terms of use are
@@ -47,16 +48,16 @@
     <numeric name="tendon_slack_length_TRImed" data="0.090812"/>
     <numeric name="tendon_slack_length_ANC" data="0.018011"/>
     <numeric name="tendon_slack_length_PT" data="0.098047"/>
-    <numeric name="tendon_slack_length_ECRL" data="0.243749"/>
+    <numeric name="tendon_slack_length_ECRL" data="0.243789"/>
     <numeric name="tendon_slack_length_ECRB" data="0.222293"/>
     <numeric name="tendon_slack_length_EDCL" data="0.321373"/>
     <numeric name="tendon_slack_length_EDCR" data="0.352666"/>
     <numeric name="tendon_slack_length_EDCM" data="0.354978"/>
     <numeric name="tendon_slack_length_EDCI" data="0.354418"/>
     <numeric name="tendon_slack_length_ECU" data="0.228544"/>
-    <numeric name="tendon_slack_length_FCU" data="0.264959"/>
+    <numeric name="tendon_slack_length_FCU" data="0.264954"/>
     <numeric name="tendon_slack_length_FCR" data="0.244166"/>
-    <numeric name="tendon_slack_length_FPL" data="0.197124"/>
+    <numeric name="tendon_slack_length_FPL" data="0.196720"/>
     <numeric name="tendon_slack_length_FDSL" data="0.336098"/>
     <numeric name="tendon_slack_length_FDSR" data="0.325955"/>
     <numeric name="tendon_slack_length_FDSM" data="0.293470"/>

@@ -11,8 +11,9 @@
       initial posture (arm hanging, forearm neutral: palm to the body).
     shoulder, elbow, wrist: hinges about -Y, so a positive angle is flexion (arm and forearm
       forward and up, palmar flexion of the hand). Each angle is relative to the parent segment.
-      The anatomical wrist with the forearm supinated turns about the reference's radiocarpal and
-      midcarpal flexion axes instead, within 12 deg of -Y.
+      The anatomical elbow turns about the reference's elbow flexion axis instead, 3.5 deg off -Y,
+      and the anatomical wrist with the forearm supinated about the reference's radiocarpal and
+      midcarpal flexion axes, within 12 deg of -Y.
   Anatomy: joint centres, masses, muscle strings, via points, wrapping surfaces and Fmax from the
     MoBL-ARMS model, 50th-percentile male (Holzbaur, Murray, Delp 2005, Ann Biomed Eng 33:829-840;
     Saul et al. 2015, Comput Methods Biomech Biomed Engin 18:1445-1458). Its terms of use are

@@ -11,8 +11,9 @@
       initial posture (arm hanging, forearm supinated: palm forward).
     shoulder, elbow, wrist: hinges about -Y, so a positive angle is flexion (arm and forearm
       forward and up, palmar flexion of the hand). Each angle is relative to the parent segment.
-      The anatomical wrist with the forearm supinated turns about the reference's radiocarpal and
-      midcarpal flexion axes instead, within 12 deg of -Y.
+      The anatomical elbow turns about the reference's elbow flexion axis instead, 3.5 deg off -Y,
+      and the anatomical wrist with the forearm supinated about the reference's radiocarpal and
+      midcarpal flexion axes, within 12 deg of -Y.
   Anatomy: joint centres, masses, muscle strings, via points, wrapping surfaces and Fmax from the
     MoBL-ARMS model, 50th-percentile male (Holzbaur, Murray, Delp 2005, Ann Biomed Eng 33:829-840;
     Saul et al. 2015, Comput Methods Biomech Biomed Engin 18:1445-1458). Its terms of use are
@@ -47,16 +48,16 @@
     <numeric name="tendon_slack_length_TRImed" data="0.077321"/>
     <numeric name="tendon_slack_length_ANC" data="0.024678"/>
     <numeric name="tendon_slack_length_PT" data="0.099452"/>
-    <numeric name="tendon_slack_length_ECRL" data="0.261407"/>
+    <numeric name="tendon_slack_length_ECRL" data="0.263745"/>
     <numeric name="tendon_slack_length_ECRB" data="0.216276"/>
     <numeric name="tendon_slack_length_EDCL" data="0.273486"/>
     <numeric name="tendon_slack_length_EDCR" data="0.289603"/>
     <numeric name="tendon_slack_length_EDCM" data="0.276196"/>
     <numeric name="tendon_slack_length_EDCI" data="0.287053"/>
     <numeric name="tendon_slack_length_ECU" data="0.219232"/>
-    <numeric name="tendon_slack_length_FCU" data="0.272934"/>
+    <numeric name="tendon_slack_length_FCU" data="0.274125"/>
     <numeric name="tendon_slack_length_FCR" data="0.251101"/>
-    <numeric name="tendon_slack_length_FPL" data="0.186313"/>
+    <numeric name="tendon_slack_length_FPL" data="0.188298"/>
     <numeric name="tendon_slack_length_FDSL" data="0.320621"/>
     <numeric name="tendon_slack_length_FDSR" data="0.303786"/>
     <numeric name="tendon_slack_length_FDSM" data="0.259944"/>

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import math
 import os
 import shutil
@@ -156,8 +157,10 @@ def test_unholdable_load_exits_2_with_the_largest_load(capsys) -> None:
 
     code, out, err = _run(capsys, "solve", "--load", "1000")
     assert code == EXIT_CANNOT_HOLD
-    assert f"largest load this posture can hold along the given direction: " \
-           f"{data['max_load_N']:.3f} N" in err
+    said = re.search(r"largest load this posture can hold along the given direction: "
+                     r"(\d+\.\d{3}) N", err)
+    assert said, err  # printed to the millinewton; the JSON run's value rounds to within 1 mN
+    assert float(said.group(1)) == pytest.approx(data["max_load_N"], abs=1e-3)
 
 
 def test_posture_that_cannot_hold_its_own_weight_exits_2(capsys) -> None:

@@ -198,8 +198,8 @@ def test_a_motor_is_said_to_be_no_muscle_actuator(tmp_path, actuator) -> None:
 
 
 def test_an_unlimited_hinge_takes_any_angle_of_one_full_turn(tmp_path) -> None:
-    path = _edited(tmp_path, '<joint name="elbow" range="0 2.61799387799"/>',
-                   '<joint name="elbow" limited="false"/>')
+    path = _edited(tmp_path, r'(<joint name="elbow"[^>]*?) range="0 2.61799387799"/>',
+                   r'\1 limited="false"/>', regex=True)
     model = load_model(path=path)
     shipped = load_model()
     np.testing.assert_array_equal(model.joint_ranges_rad[1], [-math.pi, math.pi])

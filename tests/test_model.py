@@ -318,12 +318,12 @@ def test_reference_com_changes_gravity_by_the_moved_weights(q) -> None:
     change = compute_statics(ref, q).gravity_torque_Nm - compute_statics(mid, q).gravity_torque_Nm
     np.testing.assert_allclose(change, expected, rtol=0, atol=TORQUE_ATOL_NM)
     assert np.max(np.abs(change)) > 0.01  # N·m: the option makes a visible difference
-    # the arm and forearm turn about -Y: their part is the planar formula
+    # the arm turns about -Y: its part is the planar formula (the anatomical forearm turns
+    # about the reference's oblique elbow axis, which the general formula above covers)
     segment_angles = joint_to_segment_angles(q)
-    for k, s in enumerate(("arm", "forearm")):
-        delta = geo[s]["reference"] - geo[s]["midpoint"]
-        assert (_rot_minus_y(segment_angles[k]) @ delta)[0] == pytest.approx(
-            (d.xmat[mid.body_id(s)].reshape(3, 3) @ delta)[0], abs=1e-12)
+    delta = geo["arm"]["reference"] - geo["arm"]["midpoint"]
+    assert (_rot_minus_y(segment_angles[0]) @ delta)[0] == pytest.approx(
+        (d.xmat[mid.body_id("arm")].reshape(3, 3) @ delta)[0], abs=1e-12)
 
 
 # --- validation of angles -------------------------------------------------------------------

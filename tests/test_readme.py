@@ -28,12 +28,11 @@ def test_api_example_runs_and_prints_the_numbers_in_its_comments() -> None:
     lines = out.getvalue().splitlines()
     assert lines[0].startswith("OPTIMAL")
     # the comments quote the biceps force, activation and moment arm to the digits shown
-    force = float(lines[1].split()[0])
-    activation = float(lines[2])
-    arm = float(lines[3].split()[0])
-    assert force == pytest.approx(72.5, abs=0.05)
-    assert activation == pytest.approx(0.149, abs=0.0005)
-    assert arm == pytest.approx(0.0404, abs=0.00005)
+    printed = [float(lines[1].split()[0]), float(lines[2]), float(lines[3].split()[0])]
+    quoted = re.findall(r"# (\d+\.(\d+))", block)[-3:]  # the last three comments' numbers
+    assert len(quoted) == 3, quoted
+    for value, (text, decimals) in zip(printed, quoted):
+        assert value == pytest.approx(float(text), abs=0.5 * 10.0 ** -len(decimals)), text
 
 
 def test_batch_example_runs(tmp_path, monkeypatch) -> None:

@@ -227,7 +227,8 @@ def test_validation_says_so_where_a_muscle_does_not_cross_the_joint(checks) -> N
     assert rows["wrist"]["BIClong"][0] == "does not cross"
     assert float(rows["shoulder"]["BIClong"][0]) > 0.0
     for sweep_rows in rows.values():  # no zero RMSE that reads like a perfect match
-        assert all(r[0] != "0.0" for r in sweep_rows.values())
+        assert all(float(r[0]) > 0.0 for r in sweep_rows.values()
+                   if r[0] not in ("does not cross", "no reference data"))
 
 
 def test_committed_validation_equals_a_fresh_run(checks) -> None:

@@ -19,11 +19,7 @@ from limbsim.paper_arm.data import read_table
 from limbsim.paper_arm.validation import GIRDLE_KEY, target_checks, validate_all
 
 # (muscle, joint, quantity) of the targets the model does not meet (docs/validation.md).
-NOT_YET_MET = {("FPL", "wrist", "error at 0"), ("FPL", "wrist", "rmse"),
-               ("PT", "elbow", "largest error"), ("ECRL", "elbow", "sign"),
-               ("ECRL", "elbow", "largest error"), ("EDCL", "elbow", "sign"),
-               ("EDCR", "elbow", "sign"), ("FCU", "elbow", "largest error"),
-               ("FDSR", "elbow", "largest error")}
+NOT_YET_MET = {("ECRL", "elbow", "largest error")}
 NEUTRAL_AT_90_TOL_M = 1.5e-3  # the neutral forearm's elbow moment arms at 90° (main muscles)
 MAIN = ("BIClong", "BICshort", "BRA", "BRD", "TRIlong", "TRIlat", "TRImed")
 
@@ -74,7 +70,7 @@ def test_a_muscle_that_does_not_cross_says_so(checks) -> None:
     table = validation.format_validation({"anatomical": checks["anatomical"]})
     elbow = table.split("*wrist sweep")[0]
     assert "| FDSM | does not cross |" in elbow and "| BRA | does not cross |" not in elbow
-    assert "| 0.0 |" not in table.split("*shoulder sweep")[0]
+    assert "| 0.00 |" not in table.split("*shoulder sweep")[0]  # no RMSE 0 that reads as a match
 
 
 def test_largest_error_is_where_the_table_says(checks) -> None:
@@ -96,3 +92,44 @@ def test_neutral_forearm_matches_the_references_neutral_moment_arms_at_elbow_90(
     supinated = limbsim.compute_statics(limbsim.load_model(), [0.0, math.pi / 2, 0.0])
     # forearm rotation matters: the supinated biceps is several mm shorter-armed here
     assert st.moment_arm("BIClong", "elbow") - supinated.moment_arm("BIClong", "elbow") > 3e-3
+
+
+# --- the elbow axis -----------------------------------------------------------------------
+
+def test_the_elbow_axis_is_the_references_and_makes_the_epicondyle_muscles_match(checks) -> None:
+    """About the reference's own elbow axis (3.5° off mediolateral) the strings from the lateral
+    epicondyle have the reference's elbow moment arms to 0.05 mm over the whole sweep; about the
+    mediolateral axis (the paper variant's) they were 1.5-1.9 mm off."""
+    axis = next([float(r[k]) for k in ("axis_x", "axis_y", "axis_z")]
+                for r in read_table("joint_axes.csv") if r["joint"] == "elbow")
+    model = limbsim.load_model()
+    m = model.mj_model
+    elbow = m.joint("elbow").id
+    np.testing.assert_allclose(m.jnt_axis[elbow], np.array(axis) / np.linalg.norm(axis),
+                               atol=1e-6)
+    paper = limbsim.load_model("paper").mj_model
+    np.testing.assert_array_equal(paper.jnt_axis[paper.joint("elbow").id], [0.0, -1.0, 0.0])
+    index = {(c.muscle, c.joint): c for c in checks["anatomical"]}
+    for muscle in ("ECRB", "EDCL", "EDCR", "EDCI", "ECU", "ANC", "TRIlat"):
+        assert index[(muscle, "elbow")].max_abs_error_m < 5e-5, muscle
+
+
+# --- points the reference gets wrong itself ------------------------------------------------
+
+def test_the_fpl_target_at_zero_is_on_the_slope_of_the_lengths(checks) -> None:
+    """FPL's reference point at wrist 0 is left out (its moment arm is not its length's slope);
+    the target there compares the two lengths' slopes over -10..10°, and the model's slope is
+    the mean of its own moment arms over that span (its moment arm is -dL/dq)."""
+    fpl = {(c.muscle, c.joint): c for c in checks["anatomical"]}[("FPL", "wrist")]
+    assert fpl.at_angle(0.0) is None and fpl.slope_at_zero_m is not None
+    mine, ref = fpl.slope_at_zero_m
+    target = next(t for t in _targets(checks, "anatomical")
+                  if t.muscle == "FPL" and t.quantity.startswith("error at 0"))
+    assert target.value_m == pytest.approx(abs(mine - ref))
+    st = limbsim.compute_statics(limbsim.load_model(), [[0.0, math.pi / 2, w] for w in
+                                                        np.radians(np.linspace(-10, 10, 41))])
+    arms = np.array([st[i].moment_arm("FPL", "wrist") for i in range(len(st))])
+    assert mine == pytest.approx(np.trapezoid(arms, dx=math.radians(0.5)) / math.radians(20),
+                                 abs=2e-5)
+    table = validation.format_targets(_targets(checks, "anatomical"))
+    assert "error at 0, from lengths" in table and "moving" in table  # the note says why

@@ -115,8 +115,9 @@ ELBOW_WRAP = {
 # The brachialis cylinder replaces the reference model's two conditional via points (BRA-P2 on
 # the humerus, BRA-P3 on the ulna, active for elbow flexion 0-46.6 deg). Axis and centre from the
 # Elbow_BIC_BRD surface it lies under; radius fitted to the reference brachialis moment-arm curve
-# over elbow flexion 0-130 deg (scan 9-20 mm: RMSE 3.0 mm at 9 mm, 0.48 mm at 15.5 mm, 2.8 mm at
-# 20 mm; `limbsim validate` prints the current value).
+# over elbow flexion 0-130 deg about the reference's elbow axis (scan 9-20 mm: RMSE 3.0 mm at
+# 9 mm, 0.60 at 15, 0.51 at 15.5, 0.57 at 16, 2.8 mm at 20 mm; the same optimum as about the
+# mediolateral axis before; `limbsim validate` prints the current value).
 BRA_WRAP_RADIUS_M = 0.0155
 # Anatomical variant, wrist: how each wrist-crossing string passes the carpus, after the
 # reference model's own wrap objects (wraps.csv). "tangents": the reference wraps it through a
@@ -354,13 +355,13 @@ def _ellipsoid_tip_wraps(geo: _Geometry) -> list[tuple[str, str, np.ndarray, np.
       the ellipsoid's axis with the radius of its cross-section (geometric mean of the two
       semi-axes there) at the axial position of the midpoint of the tangent points.
 
-    Against the reference curves (elbow sweep, RMSE / largest error, mm), the sphere beats the
-    cross-section cylinder for the flexors (PT 1.4/3.4 against 1.6/3.1, FCR 1.0/1.8 against
-    1.3/2.2, FDSL 1.3/2.6 against 2.3/5.3, FDSR 1.4/3.4 against 1.8/3.3) and the cylinder beats
-    it for ECRL (1.9/5.8 against 2.8/8.6). FCU would be a little nearer with the sphere too
-    (1.7/4.7 against 1.8/4.9), but its string snaps over the sphere at 4.9° of elbow flexion
-    (a 9 mm jump in length, i.e. a moment-arm jump), so it takes the cylinder, over which it
-    runs smoothly (``tests/test_mechanics.py`` checks every length for such jumps).
+    Against the reference curves (elbow sweep about the reference's elbow axis, RMSE / largest
+    error, mm), the sphere beats the cross-section cylinder for the flexors (PT 0.6/1.9 against
+    0.9/2.3, FCR 0.2/0.5 against 0.4/0.9, FDSL 0.5/1.2 against 1.6/4.1, FDSR 0.7/1.9 against
+    1.2/3.2). ECRL over the sphere is about as near (1.2/3.4 against 1.3/3.2) but snaps over it
+    (a 9.8 mm jump of its moment arm between samples 0.5° apart), and so would FCU (0.3/0.9
+    against 0.6/1.3, with a 1.8 mm jump): both take the cylinder, over which they run smoothly
+    (``tests/test_mechanics.py`` checks every length for such jumps).
     """
     w = geo.wraps["Elbow_PT_ECRL"]
     centre = np.array([float(w["x_m"]), float(w["y_m"]), float(w["z_m"])])
@@ -701,8 +702,9 @@ def build_mjcf(variant: str = "anatomical", *, forearm: str = "supinated",
       initial posture (arm hanging, forearm {forearm}: {PALM[forearm]}).
     shoulder, elbow, wrist: hinges about -Y, so a positive angle is flexion (arm and forearm
       forward and up, palmar flexion of the hand). Each angle is relative to the parent segment.
-      The anatomical wrist with the forearm supinated turns about the reference's radiocarpal and
-      midcarpal flexion axes instead, within 12 deg of -Y.
+      The anatomical elbow turns about the reference's elbow flexion axis instead, 3.5 deg off -Y,
+      and the anatomical wrist with the forearm supinated about the reference's radiocarpal and
+      midcarpal flexion axes, within 12 deg of -Y.
   Anatomy: joint centres, masses, muscle strings, via points, wrapping surfaces and Fmax from the
     MoBL-ARMS model, 50th-percentile male (Holzbaur, Murray, Delp 2005, Ann Biomed Eng 33:829-840;
     Saul et al. 2015, Comput Methods Biomech Biomed Engin 18:1445-1458). Its terms of use are

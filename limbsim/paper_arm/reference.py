@@ -10,23 +10,45 @@ points are not a smooth path's and are left out of every comparison and fit:
   (its wrapping torus switches branch).
 - EDCM at wrist 0 (the whole elbow sweep and the wrist sweep's 0 deg point): the source's EDCM
   length there is 87 mm longer than at wrist -10 and +10 deg (a wrapping failure at exactly 0).
+- Every point next to a step where the source's moment arm is not the slope of its own length
+  (:func:`inconsistent_steps`): over each step between neighbouring sweep points, the mean
+  moment arm the length gives, ``-(L2 - L1) / (q2 - q1)``, and the mean of the two moment arms
+  the source reports, ``(r1 + r2) / 2``, must agree within :data:`CONSISTENCY_LIMIT_M` (3 mm,
+  the largest error the model is allowed; on every other step they agree within 2.6 mm, the
+  largest next to the failing steps, and on most within 0.3 mm: the trapezoid rule's own
+  error on curved moment arms). Four curves fail it (:data:`INCONSISTENT` lists the steps):
+
+  - ECRL and FCU, elbow 0-10 deg: both wrap the source's Elbow_PT_ECRL ellipsoid at full
+    extension, where its path changes wrap branch (ECRL's moment arm jumps from -2.2 to +4.3
+    mm and back to 3.3, FCU's dips from 7.9 to 2.2 and back to 7.0, while their lengths change
+    by 8.6 and 4.2 mm per rad more than those moment arms give);
+  - FPL, wrist -10..70 deg: the source's FPL-P5 is a MovingPathPoint on the hand driven by wrist
+    flexion; its length grows with flexion by up to 11.8 mm per rad more than its reported
+    moment arm gives, which matches the slide of that point (moving_points.csv): the reported
+    moment arm leaves out the point's own motion, and the two cannot both be one path's;
+  - TRIlong, shoulder 45-60 deg: its path jumps over a wrap object (11.8 mm per rad).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from limbsim.paper_arm.data import read_table
 
-__all__ = ["ReferencePoint", "reference_points", "SWEEPS"]
+__all__ = ["CONSISTENCY_LIMIT_M", "InconsistentStep", "ReferencePoint", "SWEEPS",
+           "inconsistent_steps", "reference_points"]
 
 # sweep name in the table -> (joint swept, moment-arm column, joint index)
 SWEEPS = {"shoulder_elv": ("shoulder", "ma_shoulder_m", 0),
           "elbow_flexion": ("elbow", "ma_elbow_m", 1),
           "flexion": ("wrist", "ma_wrist_m", 2)}
 ELBOW_MAX_DEG = 130.0
+CONSISTENCY_LIMIT_M = 3e-3
+"""Largest disagreement allowed between a step's mean moment arm from the source's lengths and
+the mean of its reported moment arms (the largest moment-arm error the model is allowed)."""
 
 
 @dataclass(frozen=True)
@@ -60,8 +82,68 @@ def _usable(muscle: str, joint: str, angle: float, wrist_deg: float) -> bool:
     return True
 
 
-def reference_points(*, usable_only: bool = True) -> list[ReferencePoint]:
-    """The reference curves, one point per muscle and posture."""
+@dataclass(frozen=True)
+class InconsistentStep:
+    """A step of a sweep where the source's moment arm is not the slope of its own length.
+
+    Attributes:
+        muscle: muscle string.
+        joint: the joint swept.
+        from_deg, to_deg: the step's two sweep angles.
+        from_length_m: ``-(L2 - L1) / (q2 - q1)``, the step's mean moment arm from the
+            source's muscle-tendon lengths, m.
+        reported_m: ``(r1 + r2) / 2``, the mean of the two moment arms the source reports, m.
+    """
+
+    muscle: str
+    joint: str
+    from_deg: float
+    to_deg: float
+    from_length_m: float
+    reported_m: float
+
+
+def _steps(points: list[ReferencePoint]) -> list[tuple[ReferencePoint, ReferencePoint]]:
+    """Neighbouring points of each muscle's sweep curve, in angle order."""
+    curves: dict[tuple[str, str], list[ReferencePoint]] = {}
+    for p in points:
+        curves.setdefault((p.muscle, p.joint), []).append(p)
+    out = []
+    for curve in curves.values():
+        curve.sort(key=lambda p: p.angle_deg)
+        out.extend(zip(curve[:-1], curve[1:]))
+    return out
+
+
+def inconsistent_steps(points: list[ReferencePoint] | None = None) -> list[InconsistentStep]:
+    """The steps of the source's sweeps (its usable points by default) over which the mean
+    moment arm its lengths give and the mean of its reported moment arms differ by more than
+    :data:`CONSISTENCY_LIMIT_M`; a muscle that does not cross the swept joint is skipped."""
+    if points is None:
+        points = reference_points(usable_only=True, consistent_only=False)
+    out = []
+    for a, b in _steps(points):
+        j = ("shoulder", "elbow", "wrist").index(a.joint)
+        step = math.radians(b.angle_deg - a.angle_deg)
+        from_length = -(b.mtu_length_m - a.mtu_length_m) / step
+        reported = 0.5 * (a.moment_arms_m[j] + b.moment_arms_m[j])
+        if abs(from_length - reported) > CONSISTENCY_LIMIT_M:
+            out.append(InconsistentStep(a.muscle, a.joint, a.angle_deg, b.angle_deg,
+                                        from_length, reported))
+    return out
+
+
+def reference_points(*, usable_only: bool = True,
+                     consistent_only: bool | None = None) -> list[ReferencePoint]:
+    """The reference curves, one point per muscle and posture.
+
+    Args:
+        usable_only: leave out the points listed in this module's docstring.
+        consistent_only: leave out the points next to an :func:`inconsistent_steps` step
+            (default: as ``usable_only``).
+    """
+    if consistent_only is None:
+        consistent_only = usable_only
     out = []
     for r in read_table("reference_moment_arms.csv"):
         joint, _column, _j = SWEEPS[r["sweep"]]
@@ -75,4 +157,8 @@ def reference_points(*, usable_only: bool = True) -> list[ReferencePoint]:
             muscle=r["muscle"], mtu_length_m=float(r["mtu_length_m"]),
             moment_arms_m=np.array([float(r["ma_shoulder_m"]), float(r["ma_elbow_m"]),
                                     float(r["ma_wrist_m"])])))
+    if consistent_only:
+        bad = {(s.muscle, s.joint, angle) for s in inconsistent_steps(out)
+               for angle in (s.from_deg, s.to_deg)}
+        out = [p for p in out if (p.muscle, p.joint, p.angle_deg) not in bad]
     return out

@@ -817,7 +817,9 @@ def _issue12_lines(model: LimbModel, t1: list[Table1Case],
     from limbsim.statics import compute_statics
     from limbsim.paper_arm.reference import reference_points
 
-    ref = {(p.muscle, p.joint, p.angle_deg): p.moment_arms_m for p in reference_points()}
+    ref = {(p.muscle, p.joint, p.angle_deg): p.moment_arms_m
+           for p in reference_points(consistent_only=False)}
+    kept = {(p.muscle, p.joint, p.angle_deg) for p in reference_points()}
     load = [downward_load(30.0, TABLE_LOAD_SITE)]
     st3 = compute_statics(model, _joint_angles(3), load)
     st4 = compute_statics(model, _joint_angles(4), load)
@@ -837,12 +839,18 @@ def _issue12_lines(model: LimbModel, t1: list[Table1Case],
     for k, n in enumerate(paper.TABLE_2_POSITIONS):
         r += [PREVIOUS_BICSHORT_N[k], _force(t3[n], ["BICshort"])]
     rows.append(r)
+    def reference(m: str, joint: str) -> str:
+        value = mm(ref[(m, joint, 0.0)][("shoulder", "elbow", "wrist").index(joint)])
+        if (m, joint, 0.0) in kept:
+            return f"reference {value}"
+        return f"reference {value}, not the slope of its own length there: left out"
+
     elbow0 = ", ".join(
-        f"{m} {PREVIOUS_ELBOW_0_MM[m]:+.1f} → {mm(st4.moment_arm(m, 'elbow'))} (reference "
-        f"{mm(ref[(m, 'elbow', 0.0)][1])})" for m in PREVIOUS_ELBOW_0_MM)
+        f"{m} {PREVIOUS_ELBOW_0_MM[m]:+.1f} → {mm(st4.moment_arm(m, 'elbow'))} "
+        f"({reference(m, 'elbow')})" for m in PREVIOUS_ELBOW_0_MM)
     wrist0 = ", ".join(
-        f"{m} {PREVIOUS_WRIST_0_MM[m]:+.1f} → {mm(st_w.moment_arm(m, 'wrist'))} (reference "
-        f"{mm(ref[(m, 'wrist', 0.0)][2])})" for m in PREVIOUS_WRIST_0_MM)
+        f"{m} {PREVIOUS_WRIST_0_MM[m]:+.1f} → {mm(st_w.moment_arm(m, 'wrist'))} "
+        f"({reference(m, 'wrist')})" for m in PREVIOUS_WRIST_0_MM)
     f02 = c4.get("F02")
     return [
         "", f"## What changed with the anatomical fidelity work (issue 12), against {PREVIOUS_COMMIT}", "",
@@ -862,6 +870,16 @@ def _issue12_lines(model: LimbModel, t1: list[Table1Case],
         f"and FPL its carpal ellipsoids (as cylinders); wrist moment arms at wrist 0, mm, before → now: {wrist0}. With the smaller "
         f"wrist torque and moment arms nearer the reference's, the wrist flexors' forces change "
         f"(Table 3 rows 12-15).",
+        f"- **Elbow axis.** The elbow turns about the reference's own flexion axis, "
+        f"(0.049, -0.998, 0.037) in the arm's frame, 3.5° off mediolateral, where it turned "
+        f"about the mediolateral axis. About the mediolateral axis every string that passes the "
+        f"elbow far from its centre along the axis had a moment arm off by about 0.05 of that "
+        f"offset: 1.5-1.9 mm for the extensors from the lateral epicondyle (EDC crossed zero "
+        f"10° early), up to 3.4 mm for the flexors from the medial one. About the reference's "
+        f"axis the biceps, triceps, anconeus and the forearm extensors match the reference "
+        f"curves to 0.01 mm. The forearm now swings a little out of the sagittal plane as the "
+        f"elbow flexes, as the reference's does (the end of the hand moves 3 cm medially over the "
+        f"elbow's range); `limbsim.ik.ArmIK` solves for it.",
         f"- **Elbow routing near full extension.** PT, FCR and FDS, from the medial "
         f"epicondyle, wrap the osculating sphere of the tip of the reference's Elbow_PT_ECRL "
         f"ellipsoid, FCU and ECRL a cylinder of its cross-section where they touch it, where "

@@ -23,11 +23,12 @@ import numpy as np
 
 from limbsim.mechanics import StaticsSolver
 from limbsim.paper_arm.model import LimbModel, Variant, load_model
-from limbsim.paper_arm.reference import reference_points
+from limbsim.paper_arm.reference import (CONSISTENCY_LIMIT_M, InconsistentStep, inconsistent_steps,
+                                         reference_points)
 
-__all__ = ["MAIN_ELBOW_MUSCLES", "MomentArmCheck", "TargetCheck", "format_targets",
-           "format_validation", "target_checks", "validate_all", "validate_moment_arms",
-           "validation_report"]
+__all__ = ["MAIN_ELBOW_MUSCLES", "MomentArmCheck", "StepCheck", "TargetCheck", "format_steps",
+           "format_targets", "format_validation", "step_checks", "target_checks", "validate_all",
+           "validate_moment_arms", "validation_report"]
 
 MAIN_ELBOW_MUSCLES = ("BIClong", "BICshort", "BRA", "BRD", "TRIlong", "TRIlat", "TRImed")
 JOINTS = ("shoulder", "elbow", "wrist")
@@ -56,6 +57,11 @@ class MomentArmCheck:
         angles_deg: (n_points,) sweep angles.
         model_crosses: the model's moment arm about ``joint`` exceeds :data:`CROSSING_TOL_M`
             somewhere on the fine grid over the joint range.
+        slope_at_zero_m: where the reference's point at the reference posture is left out because
+            its moment arm is not the slope of its own length there
+            (:func:`~limbsim.paper_arm.reference.inconsistent_steps`), the mean moment arm over
+            the two steps next to it from the lengths, ``-(L(+s) - L(-s)) / 2s``, as
+            (model, reference), m; None otherwise.
     """
 
     variant: str
@@ -69,6 +75,7 @@ class MomentArmCheck:
     reference_m: np.ndarray
     angles_deg: np.ndarray
     model_crosses: bool = True
+    slope_at_zero_m: tuple[float, float] | None = None
 
     @property
     def worst_angle_deg(self) -> float:
@@ -109,6 +116,8 @@ def validate_moment_arms(model: LimbModel | None = None) -> list[MomentArmCheck]
     model = model or load_model()
     solver = StaticsSolver(model)
     points = reference_points()
+    every = reference_points(consistent_only=False)
+    kept = {(p.muscle, p.joint, p.angle_deg) for p in points}
     checks = []
     for j, joint in enumerate(JOINTS):
         sweep = [p for p in points if p.joint == joint]
@@ -129,17 +138,86 @@ def validate_moment_arms(model: LimbModel | None = None) -> list[MomentArmCheck]
             mod_a = np.array([arms[p.angle_deg][k] for p in mine])
             ref_a = np.array([p.moment_arms_m[j] for p in mine])
             err = mod_a - ref_a
+            slope = _slope_at_zero(solver, [p for p in every if p.joint == joint
+                                            and p.muscle == muscle], kept, k)
             checks.append(MomentArmCheck(
                 variant=model.variant.value, muscle=muscle, joint=joint,
                 rmse_m=float(np.sqrt(np.mean(err ** 2))) if len(err) else float("nan"),
                 max_abs_error_m=float(np.abs(err).max()) if len(err) else float("nan"),
                 n_points=len(err), max_jump_m=float(jumps[k]), model_m=mod_a, reference_m=ref_a,
-                angles_deg=np.array([p.angle_deg for p in mine]), model_crosses=bool(spans[k])))
+                angles_deg=np.array([p.angle_deg for p in mine]), model_crosses=bool(spans[k]),
+                slope_at_zero_m=slope))
     return checks
 
 
+def _slope_at_zero(solver: StaticsSolver, curve: list, kept: set, k: int
+                   ) -> tuple[float, float] | None:
+    """(model, reference) mean moment arm from the lengths over the steps on both sides of the
+    reference posture, when the reference's own point there was left out as inconsistent."""
+    at = {p.angle_deg: p for p in curve}
+    zero = at.get(REFERENCE_ANGLE_DEG)
+    if zero is None or (zero.muscle, zero.joint, zero.angle_deg) in kept:
+        return None
+    angles = sorted(at)
+    i = angles.index(REFERENCE_ANGLE_DEG)
+    if i == 0 or i == len(angles) - 1:
+        return None
+    a, b = at[angles[i - 1]], at[angles[i + 1]]
+    span = np.radians(b.angle_deg - a.angle_deg)
+    model = -(solver.compute(b.joint_angles_rad).mtu_length_m[k]
+              - solver.compute(a.joint_angles_rad).mtu_length_m[k]) / span
+    return float(model), float(-(b.mtu_length_m - a.mtu_length_m) / span)
+
+
+@dataclass(frozen=True)
+class StepCheck:
+    """A step of a reference sweep where the reference's moment arm is not the slope of its own
+    length (:func:`~limbsim.paper_arm.reference.inconsistent_steps`), with the model's.
+
+    Attributes:
+        step: the reference's step: its mean moment arm from its lengths and from its reported
+            moment arms.
+        model_m: the model's mean moment arm over the step from its own lengths,
+            ``-(L2 - L1) / (q2 - q1)``, m.
+    """
+
+    step: InconsistentStep
+    model_m: float
+
+
+def step_checks(model: LimbModel | None = None) -> list[StepCheck]:
+    """Every :func:`~limbsim.paper_arm.reference.inconsistent_steps` step with the model's mean
+    moment arm over it."""
+    model = model or load_model()
+    solver = StaticsSolver(model)
+    points = reference_points(consistent_only=False)
+    at = {(p.muscle, p.joint, p.angle_deg): p for p in points}
+    out = []
+    for step in inconsistent_steps(points):
+        a, b = at[(step.muscle, step.joint, step.from_deg)], at[(step.muscle, step.joint,
+                                                                 step.to_deg)]
+        k = model.muscle_index(step.muscle)
+        length = [solver.compute(p.joint_angles_rad).mtu_length_m[k] for p in (a, b)]
+        out.append(StepCheck(step, float(-(length[1] - length[0])
+                                         / np.radians(step.to_deg - step.from_deg))))
+    return out
+
+
+def format_steps(checks: list[StepCheck]) -> str:
+    """A Markdown table of the steps where the reference disagrees with itself, with the
+    model's mean moment arm over each."""
+    lines = ["| muscle | joint | step [°] | reference from its lengths [mm] | reference, mean of "
+             "its moment arms [mm] | model from its lengths [mm] |",
+             "|---|---|---|---:|---:|---:|"]
+    for c in checks:
+        s = c.step
+        lines.append(f"| {s.muscle} | {s.joint} | {s.from_deg:g} to {s.to_deg:g} | "
+                     f"{_mm(s.from_length_m)} | {_mm(s.reported_m)} | {_mm(c.model_m)} |")
+    return "\n".join(lines)
+
+
 def _mm(value_m: float) -> str:
-    return f"{1e3 * value_m:.1f}"
+    return f"{1e3 * value_m:.2f}"
 
 
 def _sweep_table(checks: list[MomentArmCheck], joint: str) -> list[str]:
@@ -221,8 +299,11 @@ def target_checks(checks: list[MomentArmCheck], *, shoulder: bool = False) -> li
     2 mm RMSE; every elbow-crossing muscle of the reference's sign (where the reference's moment
     arm is not negligible) with its largest error within 3 mm, and PT, FCU, FCR, ECRL within
     2 mm RMSE; with ``shoulder`` (the moving shoulder girdle) BIC and TRIlong within 3 mm RMSE
-    over the shoulder sweep. A muscle without a reference point at wrist 0 (EDCM: the
-    reference's own path fails there) is checked on RMSE only."""
+    over the shoulder sweep. A muscle whose reference point at wrist 0 is left out because the
+    reference's moment arm there is not the slope of its length (FPL) is checked at 0 on the
+    mean moment arm from the lengths over the steps next to 0, model against reference; one
+    without a reference point there for another reason (EDCM: the reference's own path fails
+    there) on RMSE only."""
     index = {(c.muscle, c.joint): c for c in checks}
     out = []
     for m in WRIST_TARGET_MUSCLES:
@@ -230,6 +311,10 @@ def target_checks(checks: list[MomentArmCheck], *, shoulder: bool = False) -> li
         at = c.at_angle(REFERENCE_ANGLE_DEG)
         if at is not None:
             out.append(TargetCheck(m, "wrist", "error at 0", abs(at[0] - at[1]), WRIST_AT_ZERO_M))
+        elif c.slope_at_zero_m is not None:
+            mine, ref = c.slope_at_zero_m
+            out.append(TargetCheck(m, "wrist", "error at 0, from lengths", abs(mine - ref),
+                                   WRIST_AT_ZERO_M))
         out.append(TargetCheck(m, "wrist", "rmse", c.rmse_m, WRIST_RMSE_M))
     for c in checks:
         if c.joint != "elbow" or not c.crosses_joint or not c.n_points:
@@ -250,18 +335,32 @@ def target_checks(checks: list[MomentArmCheck], *, shoulder: bool = False) -> li
 # (printed under the targets table only for targets that are not met).
 UNMET_REASONS = {
     "FPL": "the reference's FPL-P5 is a moving path point that slides on the hand as the wrist "
-           "flexes (moving_points.csv), which MuJoCo cannot model; on the proximal carpal row it "
-           "comes nearest (on the hand: 7.9 mm RMSE).",
+           "flexes (moving_points.csv); a MuJoCo site cannot slide on its body. On the proximal "
+           "carpal row, which turns through half the wrist angle, it comes nearest.",
     "PT": "largest error at full extension: the reference's Elbow_PT_ECRL ellipsoid, which "
-          "MuJoCo cannot model, is stood for by one sphere or cylinder per string.",
-    "FCU": "as PT; the reference's own FCU curve dips at 10° (2.2 mm between 7.9 and 7.0).",
+          "MuJoCo cannot wrap (only spheres and cylinders), is stood for by one sphere or "
+          "cylinder per string.",
+    "FCU": "as PT.",
     "FDSR": "as PT.",
-    "ECRL": "at full extension the reference's ECRL is a weak extensor (-2.2 mm) and limbsim's a "
-            "weak flexor: its cylinder for the Elbow_PT_ECRL ellipsoid holds it in front of the "
-            "elbow axis there; without it the error is 10 mm.",
-    "EDCL": "the reference crosses zero near 80-90° and the signs differ at one point where its "
-            "moment arm is 1-2 mm.",
-    "EDCR": "as EDCL.",
+    "FCR": "as PT.",
+    "FDSL": "as PT.",
+    "ECRL": "largest error at 40-60°, where the reference's ECRL still wraps the lateral end of its "
+            "Elbow_PT_ECRL ellipsoid and leaves it near 65°: the cylinder that stands for that "
+            "end (the ellipsoid's cross-section there) holds the string 2.4-3.2 mm nearer the "
+            "elbow axis (a cylinder of the cross-section's largest radius would come within "
+            "2.9 mm, but nothing in the reference singles that radius out; a sphere snaps over "
+            "by 10 mm).",
+}
+# What a reader must know about a target even when it is met (printed under the table).
+TARGET_NOTES = {
+    "FPL": "FPL at the wrist is compared on -70..-20° only. From -10° on, the reference's "
+           "reported moment arm is not the slope of its own length (the reference's moving "
+           "FPL-P5 point: its reported moment arm leaves out the point's slide), and those "
+           "points are left out (`limbsim.paper_arm.reference`); at 0° the model is checked "
+           "against the slope of the reference's length instead. The table \"Where the "
+           "reference disagrees with itself\" below shows that beyond 20° of flexion the "
+           "reference's length grows up to 9 mm per rad faster than the model's: the slide of "
+           "FPL-P5, which a fixed site cannot follow.",
 }
 
 
@@ -282,6 +381,9 @@ def format_targets(targets: list[TargetCheck]) -> str:
     if unmet:
         lines += ["", "Not met, and why:", ""]
         lines += [f"- {m}: {UNMET_REASONS.get(m, 'not analysed yet.')}" for m in unmet]
+    noted = [m for m in dict.fromkeys(t.muscle for t in targets) if m in TARGET_NOTES]
+    if noted:
+        lines += ["", "Notes:", ""] + [f"- {TARGET_NOTES[m]}" for m in noted]
     return "\n".join(lines)
 
 
@@ -300,12 +402,23 @@ def validation_report(checks_by_variant: dict[str, list[MomentArmCheck]]) -> str
         f"where the reference's is at least {1e3 * NEGLIGIBLE_M:g} mm). \"does not cross\": "
         "the muscle does not span the swept joint, in the model nor in the reference; it has no "
         "moment arm there to compare. Points the reference itself gets wrong are left out "
-        "(`limbsim.paper_arm.reference`: elbow 140°, ECRL at wrist -70..-30°, EDCM at wrist 0).", ""]
+        "(`limbsim.paper_arm.reference`: elbow 140°, ECRL at wrist -70..-30°, EDCM at wrist 0, "
+        "and every point next to a step over which the reference's moment arm is not the slope "
+        f"of its own length within {1e3 * CONSISTENCY_LIMIT_M:g} mm; the table \"Where the "
+        "reference disagrees with itself\" lists those steps).", ""]
     for variant, checks in checks_by_variant.items():
         if variant.startswith("anatomical"):
             lines += [f"## Targets: {variant}", "",
                       format_targets(target_checks(checks, shoulder="girdle" in variant)), ""]
-    lines += ["## Moment arms", "", format_validation(checks_by_variant), ""]
+    lines += ["## Where the reference disagrees with itself", "",
+              "The steps of the reference sweeps over which its mean moment arm from its own "
+              "muscle-tendon lengths, -(L2 - L1) / (q2 - q1), and the mean of the two moment arms "
+              f"it reports differ by more than {1e3 * CONSISTENCY_LIMIT_M:g} mm (the points next "
+              "to them are left out above), with the model's mean moment arm over each step from "
+              "its own lengths (the anatomical model with the moving shoulder girdle, whose elbow "
+              "and wrist are the fixed frame's).", "",
+              format_steps(step_checks(load_model(Variant.ANATOMICAL, shoulder_girdle=True))),
+              "", "## Moment arms", "", format_validation(checks_by_variant), ""]
     return "\n".join(lines)
 
 

@@ -1,0 +1,87 @@
+"""Which points of the MoBL-ARMS reference curves are used (limbsim.paper_arm.reference).
+
+The consistency rule first on made-up curves whose answer is known, then on the shipped table.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from limbsim.paper_arm import reference
+from limbsim.paper_arm.reference import (CONSISTENCY_LIMIT_M, ReferencePoint, inconsistent_steps,
+                                         reference_points)
+
+
+def _curve(arms_m, angles_deg, *, length_offset_m=None, muscle="X", joint="elbow"):
+    """Points of one elbow sweep whose lengths integrate ``arms_m`` exactly (L' = -r, r linear
+    between points), with an optional error added to the lengths."""
+    angles = np.radians(angles_deg)
+    lengths = [0.3]
+    for k in range(1, len(angles)):
+        lengths.append(lengths[-1] - (angles[k] - angles[k - 1]) * (arms_m[k] + arms_m[k - 1]) / 2)
+    lengths = np.array(lengths) + (0.0 if length_offset_m is None else length_offset_m)
+    j = ("shoulder", "elbow", "wrist").index(joint)
+    out = []
+    for a, q, L, r in zip(angles_deg, angles, lengths, arms_m):
+        arms = np.zeros(3)
+        arms[j] = r
+        pose = np.zeros(3)
+        pose[j] = q
+        out.append(ReferencePoint(joint, float(a), pose, muscle, float(L), arms))
+    return out
+
+
+def test_a_curve_whose_lengths_integrate_its_moment_arms_has_no_inconsistent_step() -> None:
+    arms = 0.02 + 0.01 * np.sin(np.radians(np.arange(0, 140, 10)))
+    assert inconsistent_steps(_curve(arms, np.arange(0, 140, 10))) == []
+
+
+def test_a_moment_arm_off_by_more_than_the_limit_flags_its_two_steps() -> None:
+    angles = np.arange(0, 140, 10)
+    arms = np.full(len(angles), 0.02)
+    lengths_from = _curve(arms, angles)
+    bad = arms.copy()
+    bad[5] += 2.2 * CONSISTENCY_LIMIT_M  # each step's mean moves by 1.1 x the limit
+    points = [ReferencePoint(p.joint, p.angle_deg, p.joint_angles_rad, p.muscle, p.mtu_length_m,
+                             np.array([0.0, r, 0.0])) for p, r in zip(lengths_from, bad)]
+    steps = inconsistent_steps(points)
+    assert [(s.from_deg, s.to_deg) for s in steps] == [(40.0, 50.0), (50.0, 60.0)]
+    assert steps[0].from_length_m == pytest.approx(0.02)
+    assert steps[0].reported_m == pytest.approx(0.02 + 1.1 * CONSISTENCY_LIMIT_M)
+    # just inside the limit: nothing is flagged
+    bad[5] = 0.02 + 1.8 * CONSISTENCY_LIMIT_M
+    points = [ReferencePoint(p.joint, p.angle_deg, p.joint_angles_rad, p.muscle, p.mtu_length_m,
+                             np.array([0.0, r, 0.0])) for p, r in zip(lengths_from, bad)]
+    assert inconsistent_steps(points) == []
+
+
+def test_the_shipped_curves_fail_it_exactly_where_the_module_says() -> None:
+    steps = {(s.muscle, s.joint, s.from_deg) for s in inconsistent_steps()}
+    expected = ({("ECRL", "elbow", 0.0), ("FCU", "elbow", 0.0), ("TRIlong", "shoulder", 45.0)}
+                | {("FPL", "wrist", float(a)) for a in range(-10, 70, 10)})
+    assert steps == expected
+    # FPL's lengths grow faster than its moment arms say, the more so the more flexed
+    fpl = [s for s in inconsistent_steps() if s.muscle == "FPL"]
+    gaps = [s.from_length_m - s.reported_m for s in fpl]
+    assert all(g > CONSISTENCY_LIMIT_M for g in gaps) and gaps[-1] == max(gaps)
+    for s in inconsistent_steps():  # named in the module's docstring
+        assert s.muscle in reference.__doc__
+
+
+def test_points_next_to_an_inconsistent_step_are_left_out_and_no_others() -> None:
+    every = reference_points(consistent_only=False)
+    kept = reference_points()
+    dropped = {(p.muscle, p.joint, p.angle_deg) for p in every} - {
+        (p.muscle, p.joint, p.angle_deg) for p in kept}
+    expected = set()
+    for s in inconsistent_steps():
+        expected |= {(s.muscle, s.joint, s.from_deg), (s.muscle, s.joint, s.to_deg)}
+    assert dropped == expected
+    assert ("FPL", "wrist", -20.0) not in dropped and ("FPL", "wrist", 0.0) in dropped
+    assert len(every) - len(kept) == len(expected)
+    # the raw table still has every point
+    assert len(reference_points(usable_only=False)) > len(every)
+    assert math.isclose(CONSISTENCY_LIMIT_M, 3e-3)
