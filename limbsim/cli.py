@@ -328,10 +328,12 @@ def _cmd_statics(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from limbsim.paper_arm.validation import (format_targets, format_validation, target_checks,
-                                              validate_all)
+    from limbsim.paper_arm.model import Variant, load_model
+    from limbsim.paper_arm.validation import (format_steps, format_targets, format_validation,
+                                              step_checks, target_checks, validate_all)
 
     checks = validate_all()
+    steps = step_checks(load_model(Variant.ANATOMICAL, shoulder_girdle=True))
     if args.json:
         # A muscle that does not cross a joint has no moment arm to compare there: its
         # round-off "RMSE" (~1e-17 m) is reported as null beside crosses_joint = false.
@@ -351,6 +353,12 @@ def _cmd_validate(args: argparse.Namespace) -> int:
                                "value": t.value_m, "limit": t.limit_m, "met": t.met}
                               for t in target_checks(cs, shoulder="girdle" in v)]
                           for v, cs in checks.items() if v.startswith("anatomical")}
+        # the reference's own steps where its moment arm is not the slope of its length
+        out["reference_inconsistent_steps"] = [
+            {"muscle": c.step.muscle, "joint": c.step.joint, "from_deg": c.step.from_deg,
+             "to_deg": c.step.to_deg, "reference_from_lengths_m": c.step.from_length_m,
+             "reference_reported_m": c.step.reported_m, "model_from_lengths_m": c.model_m}
+            for c in steps]
         _print_json(out)
         return EXIT_OK
     print("Moment arms against the MoBL-ARMS reference curves (supinated forearm), mm: RMSE and "
@@ -362,6 +370,10 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         if variant.startswith("anatomical"):
             print(f"\nTargets ({variant}):\n")
             print(format_targets(target_checks(cs, shoulder="girdle" in variant)))
+    print("\nWhere the reference disagrees with itself (its mean moment arm over a step from its "
+          "lengths against the mean of its reported moment arms; those points are left out "
+          "above), with the model's from its lengths, mm:\n")
+    print(format_steps(steps))
     return EXIT_OK
 
 

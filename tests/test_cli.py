@@ -179,8 +179,14 @@ def test_validate_json_parses(capsys) -> None:
     code, out, _ = _run(capsys, "validate", "--json")
     assert code == EXIT_OK
     data = _strict_json(out)
-    assert set(data) == {"anatomical", "anatomical, moving shoulder girdle", "paper", "targets"}
+    assert set(data) == {"anatomical", "anatomical, moving shoulder girdle", "paper", "targets",
+                         "reference_inconsistent_steps"}
     assert set(data["targets"]) == {"anatomical", "anatomical, moving shoulder girdle"}
+    steps = data["reference_inconsistent_steps"]
+    assert {(s["muscle"], s["joint"]) for s in steps} == {
+        ("ECRL", "elbow"), ("FCU", "elbow"), ("FPL", "wrist"), ("TRIlong", "shoulder")}
+    assert all(abs(s["reference_from_lengths_m"] - s["reference_reported_m"]) > 3e-3
+               for s in steps)
     assert all(isinstance(t["met"], bool) for t in data["targets"]["anatomical"])
     rmse = [c["rmse_m"] for c in data["anatomical"]]
     assert all(v is None or v >= 0 for v in rmse)  # None: no reference curve (NaN in Python)
