@@ -178,7 +178,8 @@ def test_paper_variant_equals_the_old_planar_closed_form():
     for wrist in (-1.0, 0.0, 0.6, 1.3):
         t = _grid_targets(ik, wrist, 25)
         q, _, _ = ik.solve_planar(t, wrist)
-        old, cos2 = _old_planar_closed_form(ik, t, wrist)
+        with np.errstate(invalid="ignore"):
+            old, cos2 = _old_planar_closed_form(ik, t, wrist)
         well = np.abs(cos2) < 0.999  # acos is exact to ~1e-14 rad here
         assert well.sum() > 200
         np.testing.assert_allclose(_wrapped(q[well][..., :2] - old[well]), 0.0, atol=1e-12)
@@ -312,11 +313,17 @@ def test_dls_round_trip_paper_arm(model):
 
 def test_dls_unreachable_and_fixed_coordinates(model, ik):
     shoulder = ik.shoulder_m
-    reach = max(ik.reach_m(w)[1] for w in np.linspace(*model.joint_ranges_rad[2], 301))
+    import scipy.optimize
+
     target = np.array([shoulder[0] + 1.0, ik.plane_y_m, shoulder[2]])
+    # the nearest point of the whole workspace (any wrist angle): the closed form's distance
+    # to the nearest point at each wrist angle, minimised over the wrist
+    fit = scipy.optimize.minimize_scalar(lambda w: ik.solve(target, wrist_rad=w)[0].miss_m,
+                                         bounds=tuple(model.joint_ranges_rad[2]),
+                                         method="bounded", options={"xatol": 1e-6})
     s = solve_ik_dls(model, "hand_end", target)
     assert s.status is IKStatus.UNREACHABLE
-    assert 1.0 - reach - 1e-9 <= s.miss_m <= 1.0 - reach + 1e-3  # DLS slows at full extension
+    assert fit.fun - 1e-7 <= s.miss_m <= fit.fun + 1e-3  # DLS slows at full extension
     assert "misses the target" in s.message
     # only the elbow free: the wrist and the shoulder stay where they were fixed
     q = np.array([0.4, 1.1, 0.3])
@@ -385,6 +392,9 @@ def test_dls_with_orientation_paper_arm(model):
                             0.0, abs_tol=1e-5)
     # a frame turned about X (the hinges turn about Y only) cannot be reached: the angle is
     # missed by the turn, and the quaternion form is accepted too
+    # (the paper variant: the anatomical elbow's axis is 3.5 deg off Y and reaches a little of
+    # such a turn)
+    model = limbsim.load_model("paper")
     target, frame = _site_frame(model, [0.5, 1.0, 0.2])
     turn = np.array([[1, 0, 0], [0, math.cos(0.3), -math.sin(0.3)],
                      [0, math.sin(0.3), math.cos(0.3)]])
