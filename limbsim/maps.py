@@ -1,9 +1,12 @@
 """Ergonomic maps of the reach workspace: strength and effort over a grid of hand positions.
 
-The grid lies in the plane the paper's arm moves in (the hinges turn about parallel Y axes, so
-the end site stays at ``y = ArmIK.plane_y_m``, parallel to the sagittal plane through the
-shoulder and a few cm from it); it is square, centred on the shoulder, ``step_m`` apart, and
-covers the farthest reach unless ``x_m``/``z_m`` are given. For each cell:
+The cells are (x, z) targets of the end site, world frame: a square grid centred on the
+shoulder, ``step_m`` apart, covering the farthest reach unless ``x_m``/``z_m`` are given. The
+site's ``y`` is not chosen: it is where the arm puts the hand for that (x, z). In the paper
+variant every hinge turns about -Y and that is one plane per wrist angle (``ArmIK.plane_y_at``);
+the anatomical elbow turns about the reference's own axis, 3.5 deg off mediolateral, so the
+hand's ``y`` changes with the elbow angle (by cm). Each cell records it: ``site_y_m``, the y of
+the posture used. For each cell:
 
 1. **Postures** (:class:`limbsim.ik.ArmIK`, closed form): for each preferred wrist angle in
    ``wrist_rad`` (default only 0, the neutral wrist) both elbow branches; the candidates are
@@ -291,7 +294,8 @@ def _solve_cells(settings: MapSettings, x: np.ndarray, z: np.ndarray) -> dict[st
     out = {"status": status, "miss_m": np.asarray(miss, dtype=float),
            "n_postures": ok.sum(axis=1).astype(np.int8),
            "shoulder_rad": np.full(n, np.nan), "elbow_rad": np.full(n, np.nan),
-           "wrist_rad": np.full(n, np.nan), "branch": np.zeros(n, dtype=np.int8)}
+           "wrist_rad": np.full(n, np.nan), "branch": np.zeros(n, dtype=np.int8),
+           "site_y_m": np.full(n, np.nan)}
     if settings.kind == "strength":
         out["strength_N"] = np.full(n, np.nan)
         out["limiting_joint"] = np.full(n, -1, dtype=np.int8)
@@ -338,6 +342,7 @@ def _solve_cells(settings: MapSettings, x: np.ndarray, z: np.ndarray) -> dict[st
     for k, name in enumerate(("shoulder_rad", "elbow_rad", "wrist_rad")):
         out[name][chosen] = postures[r, k]
     out["branch"][chosen] = branch[chosen, best[chosen]]
+    out["site_y_m"][chosen] = ik.forward(postures[r])[:, 1]  # where the arm puts the site
     if settings.kind == "strength":
         out["strength_N"][chosen] = largest[r]
         sh = shares[r]
@@ -603,6 +608,8 @@ _VARIABLES = {
     "shoulder_rad": ("rad", "shoulder angle of the posture used"),
     "elbow_rad": ("rad", "elbow angle of the posture used"),
     "wrist_rad": ("rad", "wrist angle of the posture used"),
+    "site_y_m": ("m", "site position, Y (world frame) in the posture used: where the arm puts "
+                      "the site for the cell's (x, z)"),
     "branch": ("1", "elbow branch of the posture used (+1 larger elbow angle, -1 its mirror, "
                     "0 none)"),
     "strength_N": ("N", "largest load along the direction that the muscles can hold"),
@@ -673,7 +680,7 @@ def _dataset(settings: MapSettings, x_axis: np.ndarray, z_axis: np.ndarray,
         "wrist_candidates_rad": np.array(settings.wrist_rad), "objective": settings.objective,
         "bounds": settings.bounds, "balanced_joints": " ".join(settings.balanced),
         "variant": settings.variant, "centre_of_mass": settings.centre_of_mass,
-        "plane_y_m": ik.plane_y_m, "shoulder_m": np.array(ik.shoulder_m, dtype=float),
+        "shoulder_m": np.array(ik.shoulder_m, dtype=float),
         "step_m": step, "limbsim_version": limbsim.__version__,
         "posture_choice": ("strongest candidate" if settings.kind == "strength" else
                            "candidate of least objective value among those holding the load")

@@ -77,7 +77,7 @@ def test_posture_used_puts_the_site_in_the_cell(strength):
         p = _site(model, _posture(strength, iz, ix))
         assert p[0] == pytest.approx(float(strength.x[ix]), abs=1e-9)
         assert p[2] == pytest.approx(float(strength.z[iz]), abs=1e-9)
-        assert p[1] == pytest.approx(strength.attrs["plane_y_m"], abs=1e-12)
+        assert p[1] == pytest.approx(float(strength.site_y_m.values[iz, ix]), abs=1e-12)
 
 
 def test_strength_cells_equal_single_solves(strength):
