@@ -2,17 +2,44 @@
 
 Two methods, one result type (:class:`IKSolution`):
 
-- :class:`ArmIK`, closed form for the paper's arm (:class:`~limbsim.paper_arm.model.LimbModel`):
-  shoulder and elbow hinges about parallel axes normal to the sagittal plane, so for a given
-  wrist angle the end site moves in a plane parallel to the sagittal plane (its ``y`` is fixed
-  by the anatomy and the wrist angle: the anatomical wrist turns about the reference's oblique
-  radiocarpal and midcarpal axes). The geometry (joint centres, the site as the wrist puts it)
-  is read from MuJoCo's kinematics. For a target ``(x, z)`` the
-  wrist angle comes from a preferred wrist angle or from a hand orientation (the hand's segment
-  angle, the paper's convention); the shoulder and elbow are then a two-link problem with two
-  solutions, the *elbow branches*: ``+1`` has the larger elbow angle (the elbow bent in
-  flexion), ``-1`` its mirror image about the shoulder-to-target line (for this arm a
-  hyperextended elbow, outside the elbow's range 0..150 deg, for nearly every target).
+- :class:`ArmIK`, closed form for the paper's arm (:class:`~limbsim.paper_arm.model.LimbModel`,
+  every variant): the shoulder turns the arm about world -Y; the elbow turns the forearm about
+  any fixed axis of the arm (read from MuJoCo at posture 0: in the anatomical variants the
+  MoBL-ARMS elbow flexion axis, 3.5 deg off mediolateral; in the paper variant -Y); the wrist
+  about any axes (the anatomical wrist turns about the reference's oblique radiocarpal and
+  midcarpal axes). The geometry is read from MuJoCo's model and evaluated by the same chain of
+  body offsets and hinges ``mj_kinematics`` uses (vectorised; equal to MuJoCo to ~1e-15 m).
+
+  *Method.* The shoulder's turn about Y keeps the site's ``y`` and its (x, z) distance from the
+  shoulder centre, so for a target ``(x, z)`` and a wrist angle ``w`` the elbow angle ``e``
+  solves one scalar equation, ``|P_xz v(e, w)| = |t_xz - s_xz|``, with
+  ``v(e, w) = (elbow - shoulder) + Rot(elbow axis, e) c(w)`` the site relative to the shoulder
+  at shoulder 0 (``c(w)``: elbow -> site at elbow 0, Rodrigues' formula for ``Rot``). Over a
+  turn of the elbow that distance has one farthest and one nearest value (checked when the IK
+  is built), and between them one root on each arc: the two *elbow branches*, found by Newton
+  with a bisection fallback to ~1e-14 rad. ``+1`` is the arc from the farthest reach in
+  flexion (the elbow bent), ``-1`` the other (for this arm a hyperextended elbow, outside the
+  elbow's range 0..150 deg, for nearly every target). The shoulder angle is then the angle
+  from ``P_xz v`` to the target. With an elbow about -Y this is the two-link law of cosines
+  (equal to it to ~1e-12 rad). With the shoulder girdle (``shoulder_girdle=True``) the
+  shoulder centre moves with the shoulder angle: a few passes of that solution, each at the
+  centre where the last shoulder angle put it, then Newton on (shoulder, elbow) per branch;
+  within a few mm of full reach its two postures can lie on one arc, and a branch then finds
+  one of them only.
+
+  *The site's y.* With an elbow about -Y (the paper variant) the site moves in one plane
+  parallel to the sagittal plane per wrist angle (:meth:`ArmIK.plane_y_at`). With the oblique
+  elbow it does not: the ``y`` depends on the elbow angle (by up to a few cm over its range),
+  so the two branches for one (x, z) put the hand at different ``y``.
+  :meth:`ArmIK.solve_planar` solves (x, z) targets and the caller reads the ``y`` the arm puts
+  the site at from the posture (``forward(q)[..., 1]``; the maps record it per cell).
+  :meth:`ArmIK.solve` takes a 3-D target: a branch whose posture puts the site at another
+  ``y`` is ``UNREACHABLE`` (its posture kept), and ``miss_m`` is the distance from the target
+  to the nearest point the site reaches at that wrist angle (or hand orientation), over every
+  shoulder and elbow angle (a grid, then least squares).
+  The wrist angle comes from a preferred wrist angle or from a hand orientation (the hand's
+  segment angle ``shoulder + elbow + wrist``, the paper's convention; seeded by the wrist
+  centre's two-link problem, then Newton on (shoulder, elbow) with the wrist following).
 - :func:`solve_ik_dls`, damped least squares on MuJoCo's site Jacobian (``mj_jacSite``), for any
   model with a named end site and a set of free coordinates: the paper's arm or a
   :class:`~limbsim.musculoskeletal.MusculoskeletalModel` (``limbsim.load_model("myoarm")``);
@@ -40,11 +67,10 @@ import mujoco  # noqa: E402  (after limbsim.paper_arm.model, which imports it sa
 
 __all__ = ["ArmIK", "IKSolution", "IKStatus", "solve_ik_dls"]
 
-_HAND_ANGLE_PASSES = 50  # fixed-point passes of the hand-orientation mode with an oblique wrist
-
 REACH_TOLERANCE_M = 1e-9
-"""Closed form: a target this close outside the annulus the two links sweep counts as on its
-edge (round-off of ``acos`` at full extension)."""
+"""Closed form: a target this close outside the annulus the site sweeps in (x, z) counts as on
+its edge (round-off at full extension); with the shoulder girdle, the largest planar residual
+of a posture counted as reaching the target."""
 
 
 class IKStatus(enum.Enum):
@@ -58,7 +84,8 @@ class IKStatus(enum.Enum):
     names it); ``joint_angles_rad`` holds that posture."""
     UNREACHABLE = "unreachable"
     """No posture reaches it; ``miss_m`` is the distance from the target to the nearest point
-    reached (closed form: of the annulus the links sweep; DLS: of the last iterate)."""
+    reached (closed form: the nearest point the site reaches at that wrist angle or hand
+    orientation, any shoulder and elbow angle; DLS: of the last iterate)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,8 +98,8 @@ class IKSolution:
         coordinate_names: names of the angles in ``joint_angles_rad``.
         joint_angles_rad: the posture (rad; NaN where ``UNREACHABLE`` in closed form).
         reached_m: (3,) where the posture puts the site (NaN when there is no posture).
-        miss_m: distance from ``reached_m`` (or, closed form unreachable, the annulus) to the
-            target, m.
+        miss_m: distance from ``reached_m`` (or, closed form unreachable, the nearest point
+            the site reaches) to the target, m.
         branch: closed form: the elbow branch, ``+1`` (larger elbow angle) or ``-1``; DLS: 0.
         iterations: DLS iterations (0 in closed form).
         message: what happened, in a sentence.
@@ -516,7 +543,7 @@ class ArmIK:
             return q, np.zeros(2, dtype=bool), float(miss[0])
         x = seed[0, :, :2].copy()  # (2, 2)
         h = 1e-6
-        for _ in range(60):
+        for _ in range(_NEWTON_STEPS):
             def res(z):
                 w = phi - z[..., 0] - z[..., 1]
                 p = self.forward(np.stack([z[..., 0], z[..., 1], w], axis=-1))
@@ -524,8 +551,13 @@ class ArmIK:
             f = res(x)
             jac = np.stack([(res(x + h * np.eye(2)[i]) - res(x - h * np.eye(2)[i])) / (2 * h)
                             for i in range(2)], axis=-1)  # (2 branches, 2 res, 2 vars)
-            step = np.linalg.solve(jac, -f[..., None])[..., 0]
+            det = np.linalg.det(jac)
+            safe = np.abs(det) > 1e-14
+            jac = np.where(safe[..., None, None], jac, np.eye(2))
+            step = np.where(safe[..., None], np.linalg.solve(jac, -f[..., None])[..., 0], 0.0)
+            step = np.clip(step, -0.2, 0.2)
             x = x + step
+            x[:, 0] = _wrap_into(x[:, 0], self.ranges_rad[0, 0] - 1e-9)  # girdle: not periodic
             if np.all(np.abs(step) <= _STEP_TOLERANCE_RAD):
                 break
         ok = np.all(np.abs(res(x)) <= REACH_TOLERANCE_M, axis=-1)
@@ -536,7 +568,7 @@ class ArmIK:
         q[:, 2] = _wrap_into(phi - x[:, 0] - x[:, 1], lo[2] - tol)
         q = np.where(ok[:, None], q, np.nan)
         in_range = np.all((q >= lo - tol) & (q <= hi + tol), axis=-1) & ok
-        return q, in_range, float(miss[0]) if ok.any() else max(float(miss[0]), 0.0)
+        return q, in_range, float(miss[0])
 
     def _nearest_m(self, target: np.ndarray, wrist_of) -> float:
         """Distance from ``target`` (3,) to the nearest point the site reaches (every shoulder and
