@@ -183,6 +183,10 @@ def test_paper_variant_equals_the_old_planar_closed_form():
         well = np.abs(cos2) < 0.999  # acos is exact to ~1e-14 rad here
         assert well.sum() > 200
         np.testing.assert_allclose(_wrapped(q[well][..., :2] - old[well]), 0.0, atol=1e-12)
+        # the annulus: |l1 - l2| .. l1 + l2
+        l1 = np.hypot(*ik.segments_m[0])
+        l2 = np.hypot(*ik._site_from_elbow(np.asarray(wrist))[[0, 2]])
+        np.testing.assert_allclose(ik.reach_m(wrist), (abs(l1 - l2), l1 + l2), atol=1e-12)
 
 
 def test_both_branches_for_a_bent_elbow(variant):
