@@ -377,26 +377,40 @@ class ArmIK:
         shoulder in the plane (``r`` within the reach), each the root of |P_xz v(e)|^2 = r^2 on
         its arc between the farthest and the nearest reach, by Newton with a bisection
         fallback."""
-        e_far, _, e_near, _, _ = extremes
+        e_far, far, e_near, nearest, _ = extremes
         near = e_far + np.mod(e_near - e_far, 2.0 * math.pi)
+        # start: the law of cosines of links (far + near) / 2 and (far - near) / 2 (exact for an
+        # elbow about -Y); a target at the farthest or nearest reach is at the arc's end
+        l1, l2 = 0.5 * (far + nearest), 0.5 * (far - nearest)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            bend = np.arccos(np.clip((r ** 2 - l1[:, None] ** 2 - l2[:, None] ** 2)
+                                     / (2.0 * l1[:, None] * l2[:, None]), -1.0, 1.0))
+        bend = np.nan_to_num(bend, nan=0.5 * math.pi)
         out = np.empty((len(r), 2))
         for k, (lo, hi, sign) in enumerate(((e_far, near, 1.0),
                                             (near, e_far + 2.0 * math.pi, -1.0))):
             lo, hi = lo.copy(), hi.copy()
-            x = 0.5 * (lo + hi)
+            x = np.clip(e_far + bend[:, k] if k == 0 else e_far + 2.0 * math.pi - bend[:, k],
+                        lo, hi)
+            edge = (r[:, k] >= far) | (r[:, k] <= nearest)
+            x = np.where(r[:, k] >= far, np.where(k == 0, lo, hi), x)
+            x = np.where(r[:, k] <= nearest, np.where(k == 0, hi, lo), x)
+            active = np.flatnonzero(~edge)  # rows still moving: the others are done
+            target2 = r[:, k] ** 2
             for _ in range(_ROOT_ITERATIONS):
-                rho2, d1, _ = self._radius2(x, c)
-                g, dg = sign * (rho2 - r[:, k] ** 2), sign * d1  # decreasing along the arc
-                lo = np.where(g > 0, x, lo)
-                hi = np.where(g > 0, hi, x)
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    newton = x - g / dg
-                inside = np.isfinite(newton) & (newton > lo) & (newton < hi)
-                new = np.where(inside, newton, 0.5 * (lo + hi))
-                done = np.all(np.abs(new - x) <= _STEP_TOLERANCE_RAD)
-                x = new
-                if done:
+                if active.size == 0:
                     break
+                xa, la, ha = x[active], lo[active], hi[active]
+                rho2, d1, _ = self._radius2(xa, c[active])
+                g, dg = sign * (rho2 - target2[active]), sign * d1  # decreasing along the arc
+                la = np.where(g > 0, xa, la)
+                ha = np.where(g > 0, ha, xa)
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    newton = xa - g / dg
+                inside = np.isfinite(newton) & (newton >= la) & (newton <= ha)
+                new = np.where(inside, newton, 0.5 * (la + ha))
+                x[active], lo[active], hi[active] = new, la, ha
+                active = active[np.abs(new - xa) > _STEP_TOLERANCE_RAD]
             out[:, k] = x
         return out
 
@@ -462,7 +476,8 @@ class ArmIK:
     def _planar(self, t: np.ndarray, c: np.ndarray, wrist: np.ndarray):
         """:meth:`solve_planar` for elbow->point vectors ``c`` (N, 3) at posture 0."""
         n = len(t)
-        ext = self._extremes(c)
+        unique, inverse = np.unique(c, axis=0, return_inverse=True)  # often one wrist angle
+        ext = tuple(x[inverse.reshape(-1)] for x in self._extremes(unique))
         far, near = ext[1], ext[3]
         shoulder = np.repeat(self._shoulder_centre(np.zeros(n))[:, None, :], 2, axis=1)
         s = np.zeros((n, 2))
