@@ -448,3 +448,46 @@ def test_full_extension_is_on_the_edge_of_the_elbow_range(model, ik):
     for s in (plus, minus):
         if s.status is IKStatus.REACHED:
             np.testing.assert_allclose(s.joint_angles_rad, q, atol=1e-6)
+
+
+def _model_with(tmp_path, old, new):
+    """The default model's MJCF with one attribute edited (limbsim.load_model(path=...))."""
+    from pathlib import Path
+
+    src = (Path(limbsim.__file__).resolve().parents[1] / "mjcf" / "upper_limb.xml").read_text()
+    assert old in src
+    path = tmp_path / "edited.xml"
+    path.write_text(src.replace(old, new))
+    return limbsim.load_model(path=path)
+
+
+ELBOW = 'joint name="elbow" axis="0.0494 -0.998108 0.0366"'
+
+
+@pytest.mark.parametrize("tilt_deg", [20.0, 45.0, 70.0])
+def test_any_elbow_axis_tilted_from_the_shoulders(tmp_path, tilt_deg):
+    """The elbow about an axis tilted far from the shoulder's (in the x-y plane): every posture
+    is found again and the round trip holds."""
+    a = math.radians(tilt_deg)
+    model = _model_with(tmp_path, ELBOW,
+                        f'joint name="elbow" axis="{math.sin(a):.9f} {-math.cos(a):.9f} 0"')
+    ik = ArmIK(model)
+    np.testing.assert_allclose(ik.elbow_axis, [math.sin(a), -math.cos(a), 0.0], atol=1e-8)
+    qs = _random_postures(model, 200, 8)
+    t = np.array([_site_position(model, q) for q in qs])
+    q, _, _ = ik.solve_planar(t[:, [0, 2]], qs[:, 2])
+    assert (np.abs(_wrapped(q - qs[:, None, :])) < 1e-8).all(axis=-1).any(axis=1).all()
+    found = np.isfinite(q).all(axis=-1)
+    np.testing.assert_allclose(ik.forward(q[found])[:, [0, 2]],
+                               np.broadcast_to(t[:, None, [0, 2]], q.shape[:2] + (2,))[found],
+                               atol=1e-9)
+
+
+def test_axes_the_closed_form_cannot_take_are_refused(tmp_path):
+    model = _model_with(tmp_path, ELBOW, 'joint name="elbow" axis="1 0 0"')
+    with pytest.raises(ValueError, match="more than one maximum over the elbow angle"):
+        ArmIK(model)
+    model = _model_with(tmp_path, '<joint name="shoulder" range',
+                        '<joint name="shoulder" axis="1 0 0" range')
+    with pytest.raises(ValueError, match="needs the shoulder about -Y"):
+        ArmIK(model)
