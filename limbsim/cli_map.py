@@ -21,8 +21,8 @@ def add_map_command(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``limbsim map`` on an argparse subparsers object; returns its parser."""
     p = subparsers.add_parser(
         "map", help="strength or effort over a grid of hand positions (netCDF + PNG)",
-        description="A map over a grid of positions of the end site in the arm's plane (parallel "
-                    "to the sagittal plane through the shoulder): 'strength' is the largest load "
+        description="A map over a grid of (x, z) positions of the end site (its y is where the "
+                    "arm puts it, recorded per cell as site_y_m): 'strength' is the largest load "
                     "along --direction that the muscles can hold and which joint limits it; "
                     "'effort' is, for --load N, the objective value, the largest and mean "
                     "activation and the posture of least effort. Writes OUT/<kind>.nc and "
