@@ -48,7 +48,7 @@
     <numeric name="tendon_slack_length_TRImed" data="0.090812"/>
     <numeric name="tendon_slack_length_ANC" data="0.018011"/>
     <numeric name="tendon_slack_length_PT" data="0.098047"/>
-    <numeric name="tendon_slack_length_ECRL" data="0.243789"/>
+    <numeric name="tendon_slack_length_ECRL" data="0.243866"/>
     <numeric name="tendon_slack_length_ECRB" data="0.222293"/>
     <numeric name="tendon_slack_length_EDCL" data="0.321373"/>
     <numeric name="tendon_slack_length_EDCR" data="0.352666"/>
@@ -123,8 +123,8 @@
           <site name="Elbow_PT_ECRL_FDSL_side" pos="0.0283061 0.0286221 -0.29073" class="side"/>
           <geom name="Elbow_PT_ECRL_FDSR_wrap" class="wrap" type="sphere" size="0.0128571" pos="0.005449 0.0286221 -0.29073"/>
           <site name="Elbow_PT_ECRL_FDSR_side" pos="0.0283061 0.0286221 -0.29073" class="side"/>
-          <geom name="Elbow_PT_ECRL_ECRL_wrap" class="wrap" type="cylinder" size="0.0100641 0.05" pos="0.003 0.0069 -0.2872" quat="0.76138 0.644224 -0.0726312 0"/>
-          <site name="Elbow_PT_ECRL_ECRL_side" pos="0.0230641 0.0069 -0.2872" class="side"/>
+          <geom name="Elbow_PT_ECRL_ECRL_wrap" class="wrap" type="cylinder" size="0.0115 0.05" pos="0.003 0.0069 -0.2872" quat="0.76138 0.644224 -0.0726312 0"/>
+          <site name="Elbow_PT_ECRL_ECRL_side" pos="0.0245 0.0069 -0.2872" class="side"/>
         <site name="BIClong_p2" pos="0.02131 -0.01028 0.01793" class="path"/>
         <site name="BIClong_p3" pos="0.02378 -0.01201 -0.00511" class="path"/>
         <site name="BIClong_p4" pos="0.01345 -0.00136 -0.02827" class="path"/>
@@ -565,7 +565,7 @@
     <muscle name="TRImed" tendon="TRImed" force="717.5" lengthrange="0.154238 0.208799"/>
     <muscle name="ANC" tendon="ANC" force="283.2" lengthrange="0.021505 0.052924"/>
     <muscle name="PT" tendon="PT" force="557.2" lengthrange="0.141119 0.172243"/>
-    <muscle name="ECRL" tendon="ECRL" force="337.3" lengthrange="0.272822 0.343551"/>
+    <muscle name="ECRL" tendon="ECRL" force="337.3" lengthrange="0.272822 0.344784"/>
     <muscle name="ECRB" tendon="ECRB" force="252.5" lengthrange="0.263861 0.302387"/>
     <muscle name="EDCL" tendon="EDCL" force="39.4" lengthrange="0.379231 0.415498"/>
     <muscle name="EDCR" tendon="EDCR" force="109.2" lengthrange="0.393211 0.441596"/>

@@ -48,7 +48,7 @@
     <numeric name="tendon_slack_length_TRImed" data="0.090798"/>
     <numeric name="tendon_slack_length_ANC" data="0.018005"/>
     <numeric name="tendon_slack_length_PT" data="0.098061"/>
-    <numeric name="tendon_slack_length_ECRL" data="0.244950"/>
+    <numeric name="tendon_slack_length_ECRL" data="0.242475"/>
     <numeric name="tendon_slack_length_ECRB" data="0.222243"/>
     <numeric name="tendon_slack_length_EDCL" data="0.321392"/>
     <numeric name="tendon_slack_length_EDCR" data="0.352854"/>
@@ -123,8 +123,8 @@
           <site name="Elbow_PT_ECRL_FDSL_side" pos="0.0283061 0.0286221 -0.29073" class="side"/>
           <geom name="Elbow_PT_ECRL_FDSR_wrap" class="wrap" type="sphere" size="0.0128571" pos="0.005449 0.0286221 -0.29073"/>
           <site name="Elbow_PT_ECRL_FDSR_side" pos="0.0283061 0.0286221 -0.29073" class="side"/>
-          <geom name="Elbow_PT_ECRL_ECRL_wrap" class="wrap" type="cylinder" size="0.0148499 0.05" pos="0.003 0.0069 -0.2872" quat="0.76138 0.644224 -0.0726312 0"/>
-          <site name="Elbow_PT_ECRL_ECRL_side" pos="0.0278499 0.0069 -0.2872" class="side"/>
+          <geom name="Elbow_PT_ECRL_ECRL_wrap" class="wrap" type="cylinder" size="0.0115 0.05" pos="0.003 0.0069 -0.2872" quat="0.76138 0.644224 -0.0726312 0"/>
+          <site name="Elbow_PT_ECRL_ECRL_side" pos="0.0245 0.0069 -0.2872" class="side"/>
         <site name="BIClong_p2" pos="0.02131 -0.01028 0.01793" class="path"/>
         <site name="BIClong_p3" pos="0.02378 -0.01201 -0.00511" class="path"/>
         <site name="BIClong_p4" pos="0.01345 -0.00136 -0.02827" class="path"/>
@@ -565,7 +565,7 @@
     <muscle name="TRImed" tendon="TRImed" force="717.5" lengthrange="0.154238 0.208780"/>
     <muscle name="ANC" tendon="ANC" force="283.2" lengthrange="0.021505 0.052909"/>
     <muscle name="PT" tendon="PT" force="557.2" lengthrange="0.126963 0.158091"/>
-    <muscle name="ECRL" tendon="ECRL" force="337.3" lengthrange="0.253820 0.359360"/>
+    <muscle name="ECRL" tendon="ECRL" force="337.3" lengthrange="0.253820 0.356885"/>
     <muscle name="ECRB" tendon="ECRB" force="252.5" lengthrange="0.266719 0.298841"/>
     <muscle name="EDCL" tendon="EDCL" force="39.4" lengthrange="0.376624 0.420647"/>
     <muscle name="EDCR" tendon="EDCR" force="109.2" lengthrange="0.398214 0.435957"/>

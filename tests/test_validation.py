@@ -19,7 +19,7 @@ from limbsim.paper_arm.data import read_table
 from limbsim.paper_arm.validation import GIRDLE_KEY, target_checks, validate_all
 
 # (muscle, joint, quantity) of the targets the model does not meet (docs/validation.md).
-NOT_YET_MET = {("ECRL", "elbow", "largest error")}
+NOT_YET_MET: set[tuple[str, str, str]] = set()
 NEUTRAL_AT_90_TOL_M = 1.5e-3  # the neutral forearm's elbow moment arms at 90° (main muscles)
 MAIN = ("BIClong", "BICshort", "BRA", "BRD", "TRIlong", "TRIlat", "TRImed")
 
@@ -133,3 +133,38 @@ def test_the_fpl_target_at_zero_is_on_the_slope_of_the_lengths(checks) -> None:
                                  abs=2e-5)
     table = validation.format_targets(_targets(checks, "anatomical"))
     assert "error at 0, from lengths" in table and "moving" in table  # the note says why
+
+
+def test_ecrls_fitted_cylinder_lies_inside_the_ellipsoids_cross_section() -> None:
+    """ECRL's stand-in for the lateral end of the Elbow_PT_ECRL ellipsoid has a radius fitted to
+    the reference curve; the fit stays between the two semi-axes of the ellipsoid's
+    cross-section where the reference path touches it, and it is the RMSE minimum: 0.5 mm more
+    or less is worse."""
+    from limbsim.paper_arm import mjcf_writer as writer
+
+    geo = writer._Geometry("supinated")
+    w = geo.wraps["Elbow_PT_ECRL"]
+    centre = np.array([float(w[k]) for k in ("x_m", "y_m", "z_m")])
+    axis = np.array([float(w[k]) for k in ("axis_x", "axis_y", "axis_z")])
+    axis /= np.linalg.norm(axis)
+    a, b, c = (float(v) for v in w["radii_m"].split())
+    tangents = [np.array([float(t[k]) for k in ("x_m", "y_m", "z_m")])
+                for t in geo.tangents["ECRL"] if t["source_body"] == "humerus"]
+    s = float((np.mean(tangents, axis=0) - centre) @ axis)
+    shrink = math.sqrt(1.0 - (s / c) ** 2)
+    assert a * shrink < writer.ECRL_WRAP_RADIUS_M < b * shrink
+    cylinder = next(x for x in writer._ellipsoid_tip_wraps(geo) if x[0] == "Elbow_PT_ECRL_ECRL")
+    assert cylinder[1] == "cylinder" and cylinder[4] == writer.ECRL_WRAP_RADIUS_M
+
+
+@pytest.mark.parametrize("delta_m", [-5e-4, 5e-4])
+def test_ecrls_radius_is_a_least_squares_minimum(tmp_path, delta_m, checks, monkeypatch) -> None:
+    from limbsim.paper_arm import mjcf_writer as writer
+
+    here = {(c.muscle, c.joint): c for c in checks["anatomical"]}[("ECRL", "elbow")]
+    monkeypatch.setattr(writer, "ECRL_WRAP_RADIUS_M", writer.ECRL_WRAP_RADIUS_M + delta_m)
+    path = tmp_path / "ecrl.xml"
+    path.write_text(writer.build_mjcf("anatomical"))
+    other = {(c.muscle, c.joint): c for c in
+             validation.validate_moment_arms(limbsim.load_model(path=path))}[("ECRL", "elbow")]
+    assert other.rmse_m > here.rmse_m

@@ -140,6 +140,13 @@ FOREARM_POSES = ("supinated", "neutral")
 PALM = {"supinated": "palm forward", "neutral": "palm to the body"}
 WRAP_CYLINDER_HALF_LENGTH_M = 0.05
 ELLIPSOID_SIDE_CYLINDER = ("ECRL", "FCU")  # see _ellipsoid_tip_wraps
+# ECRL's cylinder for the lateral end of the Elbow_PT_ECRL ellipsoid: there the ellipsoid's
+# cross-section is an ellipse of semi-axes 8.6 and 11.9 mm, which no circle matches; the radius
+# within that range is fitted, as BRA's, to the reference ECRL moment-arm curve over elbow
+# flexion 0-130 deg (its consistent points), by RMSE (scan 9-13.4 mm, 0.1 mm near the minimum:
+# RMSE / largest error 1.57/3.53 mm at 9 mm, 1.31/3.24 at the cross-section's geometric mean
+# 10.1 mm, 1.06/2.47-2.66 over the flat minimum 11.4-11.6 mm, 1.43/4.32 at 13.4 mm).
+ECRL_WRAP_RADIUS_M = 0.0115
 
 @dataclass(frozen=True)
 class _Point:
@@ -351,14 +358,17 @@ def _ellipsoid_tip_wraps(geo: _Geometry) -> list[tuple[str, str, np.ndarray, np.
       principal radii of curvature a^2/c and b^2/c), centred on the axis c - ab/c from the
       centre;
     - ECRL runs along the side of its lateral end (tangent points 27-34 mm out), and FCU (see
-      below): a cylinder on
-      the ellipsoid's axis with the radius of its cross-section (geometric mean of the two
-      semi-axes there) at the axial position of the midpoint of the tangent points.
+      below): a cylinder on the ellipsoid's axis with, for FCU, the radius of its cross-section
+      (geometric mean of the two semi-axes there) at the axial position of the midpoint of the
+      tangent points; for ECRL a radius between that cross-section's two semi-axes fitted to
+      the reference ECRL curve (:data:`ECRL_WRAP_RADIUS_M`: with the geometric mean its largest
+      error is 3.2 mm at 50°, where the reference string still rides the wider side of the
+      ellipse).
 
     Against the reference curves (elbow sweep about the reference's elbow axis, RMSE / largest
     error, mm), the sphere beats the cross-section cylinder for the flexors (PT 0.6/1.9 against
     0.9/2.3, FCR 0.2/0.5 against 0.4/0.9, FDSL 0.5/1.2 against 1.6/4.1, FDSR 0.7/1.9 against
-    1.2/3.2). ECRL over the sphere is about as near (1.2/3.4 against 1.3/3.2) but snaps over it
+    1.2/3.2). ECRL over the sphere (1.2/3.4; 1.1/2.5 over its fitted cylinder) snaps over it
     (a 9.8 mm jump of its moment arm between samples 0.5° apart), and so would FCU (0.3/0.9
     against 0.6/1.3, with a 1.8 mm jump): both take the cylinder, over which they run smoothly
     (``tests/test_mechanics.py`` checks every length for such jumps).
@@ -376,7 +386,8 @@ def _ellipsoid_tip_wraps(geo: _Geometry) -> list[tuple[str, str, np.ndarray, np.
                     for t in geo.tangents.get(muscle, []) if t["source_body"] == "humerus"]
         s = float((np.mean(tangents, axis=0) - centre) @ axis)
         if muscle in ELLIPSOID_SIDE_CYLINDER:
-            radius = math.sqrt(a * b) * math.sqrt(max(0.0, 1.0 - (s / c) ** 2))
+            radius = (ECRL_WRAP_RADIUS_M if muscle == "ECRL" else
+                      math.sqrt(a * b) * math.sqrt(max(0.0, 1.0 - (s / c) ** 2)))
             out.append((wrap, "cylinder", centre, axis, radius, +1))
         else:
             rho = a * b / c

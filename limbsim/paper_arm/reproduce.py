@@ -882,7 +882,8 @@ def _issue12_lines(model: LimbModel, t1: list[Table1Case],
         f"elbow's range); `limbsim.ik.ArmIK` solves for it.",
         f"- **Elbow routing near full extension.** PT, FCR and FDS, from the medial "
         f"epicondyle, wrap the osculating sphere of the tip of the reference's Elbow_PT_ECRL "
-        f"ellipsoid, FCU and ECRL a cylinder of its cross-section where they touch it, where "
+        f"ellipsoid, FCU and ECRL a cylinder on its axis where they touch it (FCU's of the "
+        f"cross-section there, ECRL's radius fitted to the reference ECRL curve), where "
         f"before one 21 mm cylinder never touched them and ECRL wrapped nothing. Elbow moment arms at elbow 0 (position 4 has the elbow "
         f"straight), mm, before → now: {elbow0}. At position 4 PT, FCU, FCR and FDS now flex "
         f"the elbow as the reference's do (FCU no longer extends it), with moment arms still "

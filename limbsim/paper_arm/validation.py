@@ -344,12 +344,8 @@ UNMET_REASONS = {
     "FDSR": "as PT.",
     "FCR": "as PT.",
     "FDSL": "as PT.",
-    "ECRL": "largest error at 40-60°, where the reference's ECRL still wraps the lateral end of its "
-            "Elbow_PT_ECRL ellipsoid and leaves it near 65°: the cylinder that stands for that "
-            "end (the ellipsoid's cross-section there) holds the string 2.4-3.2 mm nearer the "
-            "elbow axis (a cylinder of the cross-section's largest radius would come within "
-            "2.9 mm, but nothing in the reference singles that radius out; a sphere snaps over "
-            "by 10 mm).",
+    "ECRL": "as PT; its cylinder's radius is fitted to the reference ECRL curve "
+            "(limbsim.paper_arm.mjcf_writer.ECRL_WRAP_RADIUS_M).",
 }
 # What a reader must know about a target even when it is met (printed under the table).
 TARGET_NOTES = {
