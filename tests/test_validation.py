@@ -19,7 +19,7 @@ from limbsim.paper_arm.data import read_table
 from limbsim.paper_arm.validation import GIRDLE_KEY, target_checks, validate_all
 
 # (muscle, joint, quantity) of the targets the model does not meet (docs/validation.md).
-NOT_YET_MET: set[tuple[str, str, str]] = set()
+NOT_YET_MET = {("FPL", "wrist", "rmse from lengths, all points")}
 NEUTRAL_AT_90_TOL_M = 1.5e-3  # the neutral forearm's elbow moment arms at 90° (main muscles)
 MAIN = ("BIClong", "BICshort", "BRA", "BRD", "TRIlong", "TRIlat", "TRImed")
 
@@ -168,3 +168,24 @@ def test_ecrls_radius_is_a_least_squares_minimum(tmp_path, delta_m, checks, monk
     other = {(c.muscle, c.joint): c for c in
              validation.validate_moment_arms(limbsim.load_model(path=path))}[("ECRL", "elbow")]
     assert other.rmse_m > here.rmse_m
+
+
+def test_fpl_is_checked_by_its_lengths_over_the_whole_sweep(checks) -> None:
+    """FPL's lengths against the reference's, step by step over -70..70° (its left-out points
+    included): the RMSE of the two mean moment arms from the lengths, recomputed here."""
+    from limbsim.paper_arm.reference import reference_points
+
+    fpl = {(c.muscle, c.joint): c for c in checks["anatomical"]}[("FPL", "wrist")]
+    curve = sorted((p for p in reference_points(consistent_only=False)
+                    if p.muscle == "FPL" and p.joint == "wrist"), key=lambda p: p.angle_deg)
+    assert len(curve) == 15
+    model = limbsim.load_model()
+    st = limbsim.compute_statics(model, np.array([p.joint_angles_rad for p in curve]))
+    mine = st.mtu_length_m[:, model.muscle_index("FPL")]
+    ref = np.array([p.mtu_length_m for p in curve])
+    step = math.radians(10.0)
+    err = (-np.diff(mine) + np.diff(ref)) / step
+    assert fpl.length_slope_rmse_m == pytest.approx(float(np.sqrt(np.mean(err ** 2))), rel=1e-9)
+    target = next(t for t in _targets(checks, "anatomical")
+                  if t.muscle == "FPL" and t.quantity == "rmse from lengths, all points")
+    assert target.value_m == fpl.length_slope_rmse_m and not target.met

@@ -62,6 +62,10 @@ class MomentArmCheck:
             (:func:`~limbsim.paper_arm.reference.inconsistent_steps`), the mean moment arm over
             the two steps next to it from the lengths, ``-(L(+s) - L(-s)) / 2s``, as
             (model, reference), m; None otherwise.
+        length_slope_rmse_m: over every step of the sweep, inconsistent ones included, the RMSE
+            of the model's mean moment arm from its lengths against the reference's from its
+            lengths, ``-(L2 - L1) / (q2 - q1)``: the two paths compared by their lengths alone
+            (NaN with fewer than two points).
     """
 
     variant: str
@@ -76,6 +80,7 @@ class MomentArmCheck:
     angles_deg: np.ndarray
     model_crosses: bool = True
     slope_at_zero_m: tuple[float, float] | None = None
+    length_slope_rmse_m: float = float("nan")
 
     @property
     def worst_angle_deg(self) -> float:
@@ -138,16 +143,29 @@ def validate_moment_arms(model: LimbModel | None = None) -> list[MomentArmCheck]
             mod_a = np.array([arms[p.angle_deg][k] for p in mine])
             ref_a = np.array([p.moment_arms_m[j] for p in mine])
             err = mod_a - ref_a
-            slope = _slope_at_zero(solver, [p for p in every if p.joint == joint
-                                            and p.muscle == muscle], kept, k)
+            curve = [p for p in every if p.joint == joint and p.muscle == muscle]
+            slope = _slope_at_zero(solver, curve, kept, k)
             checks.append(MomentArmCheck(
                 variant=model.variant.value, muscle=muscle, joint=joint,
                 rmse_m=float(np.sqrt(np.mean(err ** 2))) if len(err) else float("nan"),
                 max_abs_error_m=float(np.abs(err).max()) if len(err) else float("nan"),
                 n_points=len(err), max_jump_m=float(jumps[k]), model_m=mod_a, reference_m=ref_a,
                 angles_deg=np.array([p.angle_deg for p in mine]), model_crosses=bool(spans[k]),
-                slope_at_zero_m=slope))
+                slope_at_zero_m=slope, length_slope_rmse_m=_length_slope_rmse(solver, curve, k)))
     return checks
+
+
+def _length_slope_rmse(solver: StaticsSolver, curve: list, k: int) -> float:
+    """RMSE over the curve's steps of the model's mean moment arm from its lengths against the
+    reference's from its lengths, m."""
+    curve = sorted(curve, key=lambda p: p.angle_deg)
+    if len(curve) < 2:
+        return float("nan")
+    step = np.radians(np.diff([p.angle_deg for p in curve]))
+    mine = np.array([solver.compute(p.joint_angles_rad).mtu_length_m[k] for p in curve])
+    ref = np.array([p.mtu_length_m for p in curve])
+    err = -np.diff(mine) / step + np.diff(ref) / step
+    return float(np.sqrt(np.mean(err ** 2)))
 
 
 def _slope_at_zero(solver: StaticsSolver, curve: list, kept: set, k: int
@@ -286,6 +304,10 @@ class TargetCheck:
 WRIST_TARGET_MUSCLES = ("FCR", "FCU", "ECRL", "ECRB", "ECU", "EDCL", "EDCR", "EDCM", "EDCI",
                         "FDSL", "FDSR", "FDSM", "FDSI", "FPL")
 WRIST_AT_ZERO_M = 1.5e-3
+LENGTH_TARGET_MUSCLES = ("FPL",)
+"""Wrist muscles also checked on their lengths over the whole sweep: FPL's reported moment arm
+leaves out its moving point's slide (limbsim.paper_arm.reference), so there the reference's
+path is its length, and the points left out must still match by length."""
 WRIST_RMSE_M = 2e-3
 ELBOW_LARGEST_M = 3e-3
 ELBOW_RMSE_MUSCLES = ("PT", "FCU", "FCR", "ECRL")
@@ -316,6 +338,9 @@ def target_checks(checks: list[MomentArmCheck], *, shoulder: bool = False) -> li
             out.append(TargetCheck(m, "wrist", "error at 0, from lengths", abs(mine - ref),
                                    WRIST_AT_ZERO_M))
         out.append(TargetCheck(m, "wrist", "rmse", c.rmse_m, WRIST_RMSE_M))
+        if m in LENGTH_TARGET_MUSCLES:
+            out.append(TargetCheck(m, "wrist", "rmse from lengths, all points",
+                                   c.length_slope_rmse_m, WRIST_RMSE_M))
     for c in checks:
         if c.joint != "elbow" or not c.crosses_joint or not c.n_points:
             continue
@@ -349,14 +374,14 @@ UNMET_REASONS = {
 }
 # What a reader must know about a target even when it is met (printed under the table).
 TARGET_NOTES = {
-    "FPL": "FPL at the wrist is compared on -70..-20° only. From -10° on, the reference's "
-           "reported moment arm is not the slope of its own length (the reference's moving "
-           "FPL-P5 point: its reported moment arm leaves out the point's slide), and those "
-           "points are left out (`limbsim.paper_arm.reference`); at 0° the model is checked "
-           "against the slope of the reference's length instead. The table \"Where the "
-           "reference disagrees with itself\" below shows that beyond 20° of flexion the "
-           "reference's length grows up to 9 mm per rad faster than the model's: the slide of "
-           "FPL-P5, which a fixed site cannot follow.",
+    "FPL": "FPL's reported moment arm at the wrist is compared on -70..-20° only: from -10° on it "
+           "is not the slope of the reference's own length (its moving FPL-P5 point: the "
+           "reported moment arm leaves out the point's slide), and those points are left out "
+           "(`limbsim.paper_arm.reference`); at 0° the model is checked against the slope of "
+           "the reference's length instead. Over the whole sweep FPL is also checked by its "
+           "lengths alone (\"rmse from lengths, all points\"), which is where the slide shows: "
+           "beyond 20° of flexion the reference's length grows up to 9 mm per rad faster than "
+           "the model's (the table \"Where the reference disagrees with itself\" below).",
 }
 
 
