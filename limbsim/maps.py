@@ -730,8 +730,11 @@ def strength_map(step_m: float = 0.02, *, direction: Any = (0.0, 0.0, -1.0),
                          balanced=balanced, variant=variant, centre_of_mass=centre_of_mass)
     if abs(settings.direction[0]) < 1e-12 and abs(settings.direction[2]) < 1e-12:
         raise ValueError(f"Load direction {list(direction)} lies along Y, across the arm's "
-                         f"plane: it has no torque about the hinges, so there is no largest "
-                         f"load; give a direction with an x or z component, e.g. (0, 0, -1).")
+                         f"plane: the shoulder (and the paper variant's elbow and wrist) turn "
+                         f"about Y and the anatomical elbow and wrist only a few degrees off "
+                         f"it, so the load has no or almost no torque about the hinges and no "
+                         f"meaningful largest load; give a direction with an x or z component, "
+                         f"e.g. (0, 0, -1).")
     model = _engine_here(settings)[0]
     x_axis, z_axis = map_grid(step_m, site=site, wrist_rad=settings.wrist_rad, x_m=x_m, z_m=z_m,
                               model=model)
