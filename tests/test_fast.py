@@ -33,6 +33,10 @@ FORCE_ATOL_OBSERVED_N = 1e-6  # tighter check of the same: both sides are at rou
 DEFICIT_ATOL_NM = 1e-9  # the same deficit LP (HiGHS) on the same numbers: identical in practice
 MAX_LOAD_RTOL = 1e-9  # the same load LP
 BATCH_VS_SINGLE_N = 1e-9  # N; two implementations of one iteration: they differ by round-off
+BATCH_VS_SINGLE_RTOL = 1e-9  # the same, relative: 1e-5 below the largest holdable load the
+# optimum is nearly flat along some forces (shoulder -60, elbow 0, wrist 5 deg, F01: batch and
+# single differ by 2.1e-8 N on a 337 N force, 6e-11 relative, with the same 15 iterations, both
+# balanced to 1e-11 N·m and their objectives 7e-15 apart)
 KKT_PRIMAL_TOL_NM = 1e-9  # N·m; converged at 1e-12 of the muscles' capacity (~1e-10 N·m)
 KKT_RELATIVE_TOL = 1e-12  # stationarity, dual feasibility, complementarity hold by construction
 ACTIVATION_ATOL = 1e-6  # activations = (F - F_PE) / F_CE: force error / F_CE (>= ~1 N)
@@ -291,7 +295,8 @@ def test_batch_equals_loop_of_singles(model, cases, objective):
                               load_N=load[i])
         row = batch.result(i)
         assert row.status is single.status and row.solver == single.solver
-        np.testing.assert_allclose(row.forces_N, single.forces_N, rtol=0, atol=BATCH_VS_SINGLE_N)
+        np.testing.assert_allclose(row.forces_N, single.forces_N, rtol=BATCH_VS_SINGLE_RTOL,
+                                   atol=BATCH_VS_SINGLE_N)
         np.testing.assert_allclose(row.deficit_Nm, single.deficit_Nm, rtol=0, atol=1e-12)
 
 
