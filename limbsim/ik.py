@@ -2,7 +2,7 @@
 
 Two methods, one result type (:class:`IKSolution`):
 
-- :class:`ArmIK`, closed form for the paper's arm (:class:`~limbsim.paper_arm.model.LimbModel`,
+- :class:`ArmIK`, the geometric solution for the paper's arm (:class:`~limbsim.paper_arm.model.LimbModel`,
   every variant): the shoulder turns the arm about world -Y; the elbow turns the forearm about
   any fixed axis of the arm (read from MuJoCo at posture 0: in the anatomical variants the
   MoBL-ARMS elbow flexion axis, 3.5 deg off mediolateral; in the paper variant -Y); the wrist
@@ -77,15 +77,18 @@ class IKStatus(enum.Enum):
     """How a target was reached."""
 
     REACHED = "reached"
-    """The posture puts the site at the target (closed form: exactly; DLS: within the tolerance)
+    """The posture puts the site at the target (ArmIK: to round-off; DLS: within the tolerance)
     with every joint inside its range."""
     OUT_OF_RANGE = "out_of_range"
     """The geometry reaches the target, but only with a joint outside its range (the message
     names it); ``joint_angles_rad`` holds that posture."""
     UNREACHABLE = "unreachable"
-    """No posture reaches it; ``miss_m`` is the distance from the target to the nearest point
-    reached (closed form: the nearest point the site reaches at that wrist angle or hand
-    orientation, any shoulder and elbow angle; DLS: of the last iterate)."""
+    """This result does not reach the target: no posture reaches it, or (ArmIK, oblique elbow)
+    this branch reaches the target's (x, z) with the site at another ``y`` (its posture is
+    kept). ``miss_m`` is the distance from the target to the nearest point reached (ArmIK: the
+    nearest point the site reaches at that wrist angle or hand orientation, over every shoulder
+    and elbow angle, so 0 when the other branch reaches the target; DLS: of the last
+    iterate)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,12 +99,14 @@ class IKSolution:
         status: see :class:`IKStatus`.
         target_m: (3,) the target, world frame.
         coordinate_names: names of the angles in ``joint_angles_rad``.
-        joint_angles_rad: the posture (rad; NaN where ``UNREACHABLE`` in closed form).
-        reached_m: (3,) where the posture puts the site (NaN when there is no posture).
-        miss_m: distance from ``reached_m`` (or, closed form unreachable, the nearest point
-            the site reaches) to the target, m.
-        branch: closed form: the elbow branch, ``+1`` (larger elbow angle) or ``-1``; DLS: 0.
-        iterations: DLS iterations (0 in closed form).
+        joint_angles_rad: the posture (rad; ArmIK: NaN where no posture reaches the target's
+            (x, z); a branch that reaches it with the site at another ``y`` keeps its posture).
+        reached_m: (3,) where the posture puts the site (ArmIK: NaN for every ``UNREACHABLE``
+            result).
+        miss_m: distance from ``reached_m`` (or, ArmIK unreachable, the nearest point the site
+            reaches) to the target, m.
+        branch: ArmIK: the elbow branch, ``+1`` (larger elbow angle) or ``-1``; DLS: 0.
+        iterations: DLS iterations (0 for ArmIK).
         message: what happened, in a sentence.
         miss_rad: DLS with a target orientation: the angle between the site's frame and it
             (0 otherwise).
@@ -125,9 +130,9 @@ class IKSolution:
 
 
 def _rot(angle: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Rotate planar (x, z) vectors ``v`` (..., 2) by ``angle`` (...) about the model's hinge
-    axis -Y: in the (x, z) plane a counter-clockwise rotation (flexion moves a hanging segment
-    forward, +X, and up)."""
+    """Rotate planar (x, z) vectors ``v`` (..., 2) by ``angle`` (...) about -Y (the shoulder's
+    axis, and the paper variant's elbow): in the (x, z) plane a counter-clockwise rotation
+    (flexion moves a hanging segment forward, +X, and up)."""
     c, s = np.cos(angle), np.sin(angle)
     return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
 
@@ -164,7 +169,7 @@ class _BodyChain:
             for j in range(int(m.body_jntadr[b]), int(m.body_jntadr[b] + m.body_jntnum[b])):
                 if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE:
                     raise ValueError(f"Joint {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)!r} "
-                                     f"is not a hinge; the closed form needs a chain of hinges. "
+                                     f"is not a hinge; ArmIK needs a chain of hinges. "
                                      f"Use limbsim.ik.solve_ik_dls for this model.")
                 adr = int(m.jnt_qposadr[j])
                 joints.append((j, m.jnt_pos[j].copy(), m.jnt_axis[j].copy(), adr,
@@ -227,7 +232,7 @@ class ArmIK:
 
     def __init__(self, model: LimbModel, site: str = "hand_end") -> None:
         if not isinstance(model, LimbModel):
-            raise TypeError(f"ArmIK is the closed form of the paper's arm (a LimbModel); got "
+            raise TypeError(f"ArmIK is the geometric solution for the paper's arm (a LimbModel); got "
                             f"{type(model).__name__}. Use limbsim.ik.solve_ik_dls for any model.")
         self.model = model
         m = model.mj_model
@@ -242,7 +247,7 @@ class ArmIK:
         axis = d.xaxis[ids[0]].copy()
         if not np.allclose(axis, [0.0, -1.0, 0.0], atol=1e-9):
             raise ValueError(f"Joint {self.joint_names[0]!r} turns about {axis.tolist()} in the "
-                             f"world frame; the closed form needs the shoulder about -Y (the "
+                             f"world frame; ArmIK needs the shoulder about -Y (the "
                              f"paper's arm). Use limbsim.ik.solve_ik_dls for this model.")
         centres = [d.xanchor[j].copy() for j in ids]
         body = int(m.site_bodyid[sid])
@@ -258,7 +263,7 @@ class ArmIK:
         else:
             raise ValueError(f"Site {site!r} is on body "
                              f"{mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, body)!r}; the "
-                             f"closed form places a site on the hand or the forearm (e.g. "
+                             f"ArmIK places a site on the hand or the forearm (e.g. "
                              f"'hand_end', 'wrist_centre').")
         self._chain = _BodyChain(m, body)
         self._site_local = m.site_pos[sid].copy()
@@ -287,7 +292,7 @@ class ArmIK:
             turned = _axis_rotation(np.array([0.0, -1.0, 0.0]), s) @ rot0
             if not np.allclose(d.xmat[arm].reshape(3, 3), turned, atol=1e-9):
                 raise ValueError(f"At shoulder {s:.3f} rad the arm's frame is not the one at "
-                                 f"posture 0 turned about -Y; the closed form needs that. Use "
+                                 f"posture 0 turned about -Y; ArmIK needs that. Use "
                                  f"limbsim.ik.solve_ik_dls for this model.")
             moved.append(float(np.max(np.abs(d.xanchor[ids[0]] - centres[0]))))
         self._fixed_shoulder = max(moved) <= 1e-12
@@ -297,7 +302,7 @@ class ArmIK:
             if self._extremes(self._site_from_elbow(np.array([w])))[4][0] > 1:
                 raise ValueError(f"With the elbow about {self.elbow_axis.tolist()} the site's "
                                  f"distance from the shoulder has more than one maximum over the "
-                                 f"elbow angle (wrist {w:.3f} rad); the closed form needs one. "
+                                 f"elbow angle (wrist {w:.3f} rad); ArmIK needs one. "
                                  f"Use limbsim.ik.solve_ik_dls for this model.")
 
     # ------------------------------------------------------------------ geometry
@@ -455,7 +460,7 @@ class ArmIK:
 
     def solve_planar(self, target_xz: Any, wrist_rad: Any
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Vectorised closed form for planar targets and given wrist angles.
+        """Vectorised geometric solution for planar targets and given wrist angles.
 
         The site reaches the (x, z) target; its ``y`` is where the arm puts it
         (``forward(q)[..., 1]``: with an oblique elbow it differs between the branches).

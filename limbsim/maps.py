@@ -8,7 +8,7 @@ the anatomical elbow turns about the reference's own axis, 3.5 deg off mediolate
 hand's ``y`` changes with the elbow angle (by cm). Each cell records it: ``site_y_m``, the y of
 the posture used. For each cell:
 
-1. **Postures** (:class:`limbsim.ik.ArmIK`, closed form): for each preferred wrist angle in
+1. **Postures** (:class:`limbsim.ik.ArmIK`, geometric): for each preferred wrist angle in
    ``wrist_rad`` (default only 0, the neutral wrist) both elbow branches; the candidates are
    those with every joint inside its range. A cell no candidate reaches is ``UNREACHABLE``.
 2. **Strength**: for every candidate, the largest load along ``direction`` that the muscles

@@ -36,7 +36,8 @@ if TYPE_CHECKING:
 
 __all__ = ["BodyMoment", "PointLoad", "Statics", "StaticsSolver",
            "body_moment_torque", "dense_tendon_jacobian", "downward_load",
-           "gravity_torque", "joint_rows", "moment_arm_matrix", "point_load_torque"]
+           "gravity_torque", "joint_rows", "mean_moment_arm", "moment_arm_matrix",
+           "point_load_torque"]
 
 
 
@@ -299,6 +300,14 @@ def dense_tendon_jacobian(m: mujoco.MjModel, d: mujoco.MjData,
         out = np.zeros((m.ntendon, m.nv))
     mujoco.mju_sparse2dense(out, d.ten_J, m.ten_J_rownnz, m.ten_J_rowadr, m.ten_J_colind)
     return out
+
+
+def mean_moment_arm(length_from_m: Any, length_to_m: Any, angle_from_rad: Any,
+                    angle_to_rad: Any) -> Any:
+    """The mean moment arm over a step of a joint angle from the muscle-tendon lengths at its
+    two ends, ``-(L2 - L1) / (q2 - q1)`` (m; this module's sign: positive flexes)."""
+    return -(np.asarray(length_to_m) - np.asarray(length_from_m)) / (
+        np.asarray(angle_to_rad) - np.asarray(angle_from_rad))
 
 
 def moment_arm_matrix(m: mujoco.MjModel, d: mujoco.MjData, coupling: np.ndarray) -> np.ndarray:

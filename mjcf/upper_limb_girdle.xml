@@ -48,16 +48,16 @@
     <numeric name="tendon_slack_length_TRImed" data="0.090812"/>
     <numeric name="tendon_slack_length_ANC" data="0.018011"/>
     <numeric name="tendon_slack_length_PT" data="0.098047"/>
-    <numeric name="tendon_slack_length_ECRL" data="0.243866"/>
+    <numeric name="tendon_slack_length_ECRL" data="0.243912"/>
     <numeric name="tendon_slack_length_ECRB" data="0.222293"/>
     <numeric name="tendon_slack_length_EDCL" data="0.321373"/>
     <numeric name="tendon_slack_length_EDCR" data="0.352666"/>
     <numeric name="tendon_slack_length_EDCM" data="0.354978"/>
     <numeric name="tendon_slack_length_EDCI" data="0.354418"/>
     <numeric name="tendon_slack_length_ECU" data="0.228544"/>
-    <numeric name="tendon_slack_length_FCU" data="0.264954"/>
+    <numeric name="tendon_slack_length_FCU" data="0.264959"/>
     <numeric name="tendon_slack_length_FCR" data="0.244166"/>
-    <numeric name="tendon_slack_length_FPL" data="0.196720"/>
+    <numeric name="tendon_slack_length_FPL" data="0.197124"/>
     <numeric name="tendon_slack_length_FDSL" data="0.336098"/>
     <numeric name="tendon_slack_length_FDSR" data="0.325955"/>
     <numeric name="tendon_slack_length_FDSM" data="0.293470"/>

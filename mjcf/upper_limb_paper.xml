@@ -48,16 +48,16 @@
     <numeric name="tendon_slack_length_TRImed" data="0.077321"/>
     <numeric name="tendon_slack_length_ANC" data="0.024678"/>
     <numeric name="tendon_slack_length_PT" data="0.099452"/>
-    <numeric name="tendon_slack_length_ECRL" data="0.263745"/>
+    <numeric name="tendon_slack_length_ECRL" data="0.261407"/>
     <numeric name="tendon_slack_length_ECRB" data="0.216276"/>
     <numeric name="tendon_slack_length_EDCL" data="0.273486"/>
     <numeric name="tendon_slack_length_EDCR" data="0.289603"/>
     <numeric name="tendon_slack_length_EDCM" data="0.276196"/>
     <numeric name="tendon_slack_length_EDCI" data="0.287053"/>
     <numeric name="tendon_slack_length_ECU" data="0.219232"/>
-    <numeric name="tendon_slack_length_FCU" data="0.274125"/>
+    <numeric name="tendon_slack_length_FCU" data="0.272934"/>
     <numeric name="tendon_slack_length_FCR" data="0.251101"/>
-    <numeric name="tendon_slack_length_FPL" data="0.188298"/>
+    <numeric name="tendon_slack_length_FPL" data="0.186313"/>
     <numeric name="tendon_slack_length_FDSL" data="0.320621"/>
     <numeric name="tendon_slack_length_FDSR" data="0.303786"/>
     <numeric name="tendon_slack_length_FDSM" data="0.259944"/>

@@ -23,6 +23,7 @@ import pytest
 
 from limbsim.batch import read_results
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_CANNOT_HOLD, EXIT_ENVIRONMENT, EXIT_OK, main
+from limbsim.paper_arm.reference import CONSISTENCY_LIMIT_M
 from limbsim.render import INSTALL_HINT
 
 SUBPROCESS_TIMEOUT_S = 180  # a fresh interpreter imports cvxpy and MuJoCo (~2 s) first
@@ -185,8 +186,8 @@ def test_validate_json_parses(capsys) -> None:
     steps = data["reference_inconsistent_steps"]
     assert {(s["muscle"], s["joint"]) for s in steps} == {
         ("ECRL", "elbow"), ("FCU", "elbow"), ("FPL", "wrist"), ("TRIlong", "shoulder")}
-    assert all(abs(s["reference_from_lengths_m"] - s["reference_reported_m"]) > 3e-3
-               for s in steps)
+    assert all(abs(s["reference_from_lengths_m"] - s["reference_reported_m"])
+               > CONSISTENCY_LIMIT_M for s in steps)
     assert all(isinstance(t["met"], bool) for t in data["targets"]["anatomical"])
     rmse = [c["rmse_m"] for c in data["anatomical"]]
     assert all(v is None or v >= 0 for v in rmse)  # None: no reference curve (NaN in Python)

@@ -19,7 +19,8 @@ from limbsim.paper_arm.data import read_table
 from limbsim.paper_arm.validation import GIRDLE_KEY, target_checks, validate_all
 
 # (muscle, joint, quantity) of the targets the model does not meet (docs/validation.md).
-NOT_YET_MET = {("FPL", "wrist", "rmse from lengths, all points")}
+NOT_YET_MET = {("FPL", "wrist", "rmse from lengths, all points"),
+               ("ECRL", "elbow", "sign from lengths, left-out steps")}
 NEUTRAL_AT_90_TOL_M = 1.5e-3  # the neutral forearm's elbow moment arms at 90° (main muscles)
 MAIN = ("BIClong", "BICshort", "BRA", "BRD", "TRIlong", "TRIlat", "TRImed")
 
@@ -52,7 +53,7 @@ def test_the_report_marks_what_is_not_met(checks, key) -> None:
 
 def test_the_moving_girdle_meets_the_shoulder_targets_and_the_fixed_frame_does_not(checks):
     """BIC and TRIlong over the shoulder sweep: within 3 mm RMSE with the girdle moving as the
-    reference moves it; with the paper's fixed frame they are 8-12 mm off."""
+    reference moves it; with the paper's fixed frame they are 8-14 mm off."""
     for key, within in ((GIRDLE_KEY, True), ("anatomical", False)):
         index = {(c.muscle, c.joint): c for c in checks[key]}
         for m in validation.SHOULDER_RMSE_MUSCLES:

@@ -17,7 +17,8 @@ forearm neutral)
     get one surface each of the ellipsoid's shape where they touch it
     (:func:`_ellipsoid_tip_wraps`).
 
-    The wrist is the reference's: two hinges on one sagittal axis, the proximal carpal row
+    The elbow turns about the reference's own flexion axis, 3.5° off mediolateral
+    (:func:`_joint_axes`). The wrist is the reference's: two hinges, the proximal carpal row
     (``proximal_row``) turning through half the wrist angle about the radiocarpal centre and
     the hand through the other half about the midcarpal centre (the reference splits wrist
     flexion 50/50 between its radiocarpal and midcarpal joints). Points of the reference's
@@ -413,8 +414,9 @@ def _joint_axes(pose: str) -> tuple[str, str, str]:
     both forearm poses, so that elbow moment arms are the reference's definition,
     ``-dL/d(elbow_flexion)`` about that axis. About the mediolateral axis instead, every
     string that passes the elbow far from its centre along the axis has a moment arm off by
-    0.05-0.04 of its lateral or medial offset: 1.5-1.9 mm for the extensors from the lateral
-    epicondyle (31 mm lateral), up to 3.4 mm for the flexors from the medial one.
+    about 0.05 (the axis's forward component) of its lateral or medial offset: 1.5-1.9 mm for
+    the extensors from the lateral epicondyle (31 mm lateral), up to 3.4 mm for the flexors
+    from the medial one.
 
     Wrist, supinated forearm: the reference model's own flexion axes of its radiocarpal and
     midcarpal joints (12° and 8° off mediolateral, their half-and-half sum 1.8° off), so that the
@@ -643,13 +645,15 @@ def build_mjcf(variant: str = "anatomical", *, forearm: str = "supinated",
     couplings = [(f"{j}_bisector", j, 0.5) for j in helpers]
     i3 = i2 + "    "
     # the paper's hinges are all mediolateral; the anatomical elbow turns about the reference's
+    # own elbow flexion axis (_joint_axes)
     elbow_axis = _joint_axes(geo.pose)[0] if variant == "anatomical" else ""
     if two_hinge_wrist:
         # the proximal carpal row turns through half the wrist angle about the radiocarpal
         # centre; the hand, its child, through the other half about the midcarpal centre: its
         # "wrist" hinge turns the whole angle and "wrist_midcarpal", about the same axis and
         # centre, takes half of it back, so that qpos["wrist"] is the hand's flexion against
-        # the forearm (the reference's 50/50 split, on one sagittal axis)
+        # the forearm (the reference's 50/50 split; with the forearm supinated about the reference's
+        # radiocarpal and midcarpal axes, see _joint_axes)
         couplings = [("wrist_bisector", "wrist", 0.5), ("wrist_midcarpal", "wrist", -0.5)]
         lo, hi = JOINT_RANGES["wrist"]
         _, rc_axis, mc_axis = _joint_axes(geo.pose)
@@ -825,8 +829,9 @@ def _fit_tendon_slack(xml: str, geo: _Geometry) -> dict[str, float]:
     nearly constant amount. To keep the source's fibre lengths (and so its operating range on
     the force-length curve), the tendon slack length is shifted by the mean difference between
     this model's muscle-tendon length and the source's over the usable points of the elbow and
-    wrist sweeps (:mod:`limbsim.paper_arm.reference`; the shoulder sweep is left out because the source's
-    shoulder girdle moves there and this model's frame does not):
+    wrist sweeps (:mod:`limbsim.paper_arm.reference`; the points whose reported moment arm is not
+    the slope of the length are kept here: the lengths are what is used; the shoulder sweep is
+    left out because the source's shoulder girdle moves there and this model's frame does not):
     ``l_slack = l_slack_source + mean(L_model - L_source)``. The reference curves are the
     supinated forearm's; the neutral-forearm file takes the one neutral reference length, at
     the reference posture (all joints at 0).
@@ -845,7 +850,7 @@ def _fit_tendon_slack(xml: str, geo: _Geometry) -> dict[str, float]:
             at_zero[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, mus["name"])])
             - float(mus["mtu_length_neutral_m"]) for mus in geo.muscles}
     diffs: dict[str, list[float]] = {}
-    for p in reference_points():
+    for p in reference_points(consistent_only=False):
         if p.joint == "shoulder":
             continue
         tid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, p.muscle)

@@ -12,10 +12,11 @@ Postures come in two conventions, both in radians:
   Table 2. ``segment = cumsum(joint)``; e.g. the paper's position 3, segment angles
   ``(0, pi/2, pi/2)``, is joint angles ``(0, pi/2, 0)``: forearm and hand horizontal.
 
-The paper's hinges are all mediolateral. The anatomical model's elbow and wrist turn about the
-reference model's own axes instead (the elbow 3.5° off mediolateral, the two wrist hinges 12° and
-8°): there an angle is the rotation about that axis, and the forearm and hand leave the sagittal
-plane by those few degrees as they turn.
+The paper's hinges are all mediolateral. The anatomical model's elbow turns about the reference
+model's own axis instead (3.5° off mediolateral), and with the forearm supinated so do its two
+wrist hinges (12° and 8° off; with the forearm neutral they stay mediolateral): there an angle is
+the rotation about that axis, and the forearm and hand leave the sagittal plane by those few
+degrees as they turn.
 
 Bisector joints (``<joint>_bisector`` in the MJCF) carry the paper's special points and always
 sit at half their joint's angle; other helper hinges follow a joint at the fraction their joint

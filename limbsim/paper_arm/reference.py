@@ -16,7 +16,7 @@ points are not a smooth path's and are left out of every comparison and fit:
   the source reports, ``(r1 + r2) / 2``, must agree within :data:`CONSISTENCY_LIMIT_M` (3 mm,
   the largest error the model is allowed; on every other step they agree within 2.6 mm, the
   largest next to the failing steps, and on most within 0.3 mm: the trapezoid rule's own
-  error on curved moment arms). Four curves fail it (:data:`INCONSISTENT` lists the steps):
+  error on curved moment arms). Four curves fail it (:func:`inconsistent_steps` lists the steps):
 
   - ECRL and FCU, elbow 0-10 deg: both wrap the source's Elbow_PT_ECRL ellipsoid at full
     extension, where its path changes wrap branch (ECRL's moment arm jumps from -2.2 to +4.3
@@ -36,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from limbsim.mechanics import mean_moment_arm
 from limbsim.paper_arm.data import read_table
 
 __all__ = ["CONSISTENCY_LIMIT_M", "InconsistentStep", "ReferencePoint", "SWEEPS",
@@ -124,8 +125,8 @@ def inconsistent_steps(points: list[ReferencePoint] | None = None) -> list[Incon
     out = []
     for a, b in _steps(points):
         j = ("shoulder", "elbow", "wrist").index(a.joint)
-        step = math.radians(b.angle_deg - a.angle_deg)
-        from_length = -(b.mtu_length_m - a.mtu_length_m) / step
+        from_length = float(mean_moment_arm(a.mtu_length_m, b.mtu_length_m,
+                                            math.radians(a.angle_deg), math.radians(b.angle_deg)))
         reported = 0.5 * (a.moment_arms_m[j] + b.moment_arms_m[j])
         if abs(from_length - reported) > CONSISTENCY_LIMIT_M:
             out.append(InconsistentStep(a.muscle, a.joint, a.angle_deg, b.angle_deg,

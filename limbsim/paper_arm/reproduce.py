@@ -621,6 +621,9 @@ PREVIOUS_WRIST_TORQUE_NM = 2.643  # required at the wrist, 30 N at the end of th
 PREVIOUS_ELBOW_0_MM = {"PT": 0.8, "FCU": -2.4, "FCR": 2.7, "FDSR": 0.1, "ECRL": -12.2}
 PREVIOUS_WRIST_0_MM = {"FCU": 17.7, "FCR": 17.3, "ECRL": -12.5, "FPL": 11.7, "FDSR": 14.7}
 PREVIOUS_TABLE_4_F02_AT_05 = 0.272
+# elbow moment arms (mm) at elbow 90 deg before the elbow turned about the reference's axis
+# (docs/reproduction.md of commit bb896db)
+PREVIOUS_ARMS_AT_90_MM = {"BIClong": 40.4, "BRA": 22.8, "BRD": 65.5}
 # passive force (paper's Eq. 11) of PT at position 1 (elbow straight), N; docs/myoarm_positions.md
 # bounds the paper arm's forces below by it
 PREVIOUS_PT_PASSIVE_P1_N = 121.5
@@ -876,8 +879,8 @@ def _issue12_lines(model: LimbModel, t1: list[Table1Case],
         f"elbow far from its centre along the axis had a moment arm off by about 0.05 of that "
         f"offset: 1.5-1.9 mm for the extensors from the lateral epicondyle (EDC crossed zero "
         f"10° early), up to 3.4 mm for the flexors from the medial one. About the reference's "
-        f"axis the biceps, triceps, anconeus and the forearm extensors match the reference "
-        f"curves to 0.01 mm. The forearm now swings a little out of the sagittal plane as the "
+        f"axis the biceps, triceps, anconeus, ECRB, EDC and ECU match the reference curves to "
+        f"0.01 mm. The forearm now swings a little out of the sagittal plane as the "
         f"elbow flexes, as the reference's does (the end of the hand moves 3 cm medially over the "
         f"elbow's range); `limbsim.ik.ArmIK` solves for it.",
         f"- **Elbow routing near full extension.** PT, FCR and FDS, from the medial "
@@ -886,14 +889,18 @@ def _issue12_lines(model: LimbModel, t1: list[Table1Case],
         f"cross-section there, ECRL's radius fitted to the reference ECRL curve), where "
         f"before one 21 mm cylinder never touched them and ECRL wrapped nothing. Elbow moment arms at elbow 0 (position 4 has the elbow "
         f"straight), mm, before → now: {elbow0}. At position 4 PT, FCU, FCR and FDS now flex "
-        f"the elbow as the reference's do (FCU no longer extends it), with moment arms still "
-        f"short of the reference's, and ECRL, a weak extensor there in the reference, now a "
-        f"weak flexor: they take load off the biceps and brachialis (rows 1, 5 and 7-15, "
+        f"the elbow as the reference's do (FCU no longer extends it), PT, FCR and FDS with "
+        f"moment arms still short of the reference's, and ECRL, an extensor there in the "
+        f"reference (by its reported moment arm and by its lengths), a weak flexor: they take load off the biceps and brachialis (rows 1, 5 and 7-15, "
         f"column P4).",
         f"- **Table 1.** Biceps LH, N, before → now: "
         + ", ".join(f"{o} {PREVIOUS_TABLE_1_N[o]:.3f} → {t1_now[o]:.3f}" for o in PAPER_OBJECTIVES)
-        + ": at position 3 the elbow moment arms are as before; the wrist changes move force "
-          "between the wrist flexors, which cross the elbow too. Solver iteration counts and "
+        + ": at position 3 the elbow axis moved the main elbow moment arms a little (mm, "
+          "before the axis → now: "
+        + ", ".join(f"{n} {PREVIOUS_ARMS_AT_90_MM[n]:.1f} → {_moment_arms_at_90(model)[n] * 1e3:.1f}"
+                    for n in PREVIOUS_ARMS_AT_90_MM)
+        + ") and the wrist changes move force between the wrist flexors, which cross the elbow "
+          "too. Solver iteration counts and "
           "SLSQP's early stops follow the new problem numbers (Table 1).",
         f"- **Table 4.** The normalised F02 activation at 0.5 kg is "
         f"{PREVIOUS_TABLE_4_F02_AT_05:.3f} → "

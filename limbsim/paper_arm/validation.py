@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from limbsim.mechanics import StaticsSolver
+from limbsim.mechanics import StaticsSolver, mean_moment_arm
 from limbsim.paper_arm.model import LimbModel, Variant, load_model
 from limbsim.paper_arm.reference import (CONSISTENCY_LIMIT_M, InconsistentStep, inconsistent_steps,
                                          reference_points)
@@ -66,6 +66,13 @@ class MomentArmCheck:
             of the model's mean moment arm from its lengths against the reference's from its
             lengths, ``-(L2 - L1) / (q2 - q1)``: the two paths compared by their lengths alone
             (NaN with fewer than two points).
+        left_out_steps_m: the sweep's steps where the reference's moment arm is not the slope of
+            its length (:func:`~limbsim.paper_arm.reference.inconsistent_steps`; their points are
+            left out of the comparison above), each as (from deg, to deg, model's mean moment
+            arm from its lengths, reference's from its lengths), m.
+
+    The sign check of :attr:`sign_mismatch_deg` covers the kept points; on the left-out steps
+    :attr:`left_out_sign_mismatch_deg` compares the two lengths' slopes.
     """
 
     variant: str
@@ -81,6 +88,7 @@ class MomentArmCheck:
     model_crosses: bool = True
     slope_at_zero_m: tuple[float, float] | None = None
     length_slope_rmse_m: float = float("nan")
+    left_out_steps_m: tuple[tuple[float, float, float, float], ...] = ()
 
     @property
     def worst_angle_deg(self) -> float:
@@ -107,6 +115,14 @@ class MomentArmCheck:
         return tuple(float(a) for a in self.angles_deg[bad])
 
     @property
+    def left_out_sign_mismatch_deg(self) -> tuple[tuple[float, float], ...]:
+        """Left-out steps (from, to deg) where the model's mean moment arm from its lengths has
+        the other sign than the reference's from its lengths, counting steps where the
+        reference's is at least :data:`NEGLIGIBLE_M`."""
+        return tuple((a, b) for a, b, mine, ref in self.left_out_steps_m
+                     if abs(ref) >= NEGLIGIBLE_M and np.sign(mine) != np.sign(ref))
+
+    @property
     def crosses_joint(self) -> bool:
         """False when neither the model nor the reference gives the muscle a moment arm about the
         joint: it does not cross it (the reference's arms, where there are any, are all below
@@ -123,6 +139,7 @@ def validate_moment_arms(model: LimbModel | None = None) -> list[MomentArmCheck]
     points = reference_points()
     every = reference_points(consistent_only=False)
     kept = {(p.muscle, p.joint, p.angle_deg) for p in points}
+    steps = inconsistent_steps(every)
     checks = []
     for j, joint in enumerate(JOINTS):
         sweep = [p for p in points if p.joint == joint]
@@ -145,26 +162,39 @@ def validate_moment_arms(model: LimbModel | None = None) -> list[MomentArmCheck]
             err = mod_a - ref_a
             curve = [p for p in every if p.joint == joint and p.muscle == muscle]
             slope = _slope_at_zero(solver, curve, kept, k)
+            slopes = _slopes(solver, curve, k)
+            flagged = {(st.from_deg, st.to_deg) for st in steps
+                       if st.muscle == muscle and st.joint == joint}
             checks.append(MomentArmCheck(
                 variant=model.variant.value, muscle=muscle, joint=joint,
                 rmse_m=float(np.sqrt(np.mean(err ** 2))) if len(err) else float("nan"),
                 max_abs_error_m=float(np.abs(err).max()) if len(err) else float("nan"),
                 n_points=len(err), max_jump_m=float(jumps[k]), model_m=mod_a, reference_m=ref_a,
                 angles_deg=np.array([p.angle_deg for p in mine]), model_crosses=bool(spans[k]),
-                slope_at_zero_m=slope, length_slope_rmse_m=_length_slope_rmse(solver, curve, k)))
+                slope_at_zero_m=slope, length_slope_rmse_m=_length_slope_rmse(slopes),
+                left_out_steps_m=tuple(x for x in slopes if x[:2] in flagged)))
     return checks
 
 
-def _length_slope_rmse(solver: StaticsSolver, curve: list, k: int) -> float:
-    """RMSE over the curve's steps of the model's mean moment arm from its lengths against the
-    reference's from its lengths, m."""
+def _slopes(solver: StaticsSolver, curve: list, k: int) -> list[tuple[float, float, float, float]]:
+    """(from deg, to deg, model, reference) mean moment arm from the lengths over each step of
+    the curve, m."""
     curve = sorted(curve, key=lambda p: p.angle_deg)
-    if len(curve) < 2:
+    length = [float(solver.compute(p.joint_angles_rad).mtu_length_m[k]) for p in curve]
+    out = []
+    for i, (a, b) in enumerate(zip(curve[:-1], curve[1:])):
+        qa, qb = np.radians(a.angle_deg), np.radians(b.angle_deg)
+        out.append((a.angle_deg, b.angle_deg, float(mean_moment_arm(length[i], length[i + 1], qa, qb)),
+                    float(mean_moment_arm(a.mtu_length_m, b.mtu_length_m, qa, qb))))
+    return out
+
+
+def _length_slope_rmse(slopes: list[tuple[float, float, float, float]]) -> float:
+    """RMSE over the steps of the model's mean moment arm from its lengths against the
+    reference's from its lengths, m (NaN without a step)."""
+    if not slopes:
         return float("nan")
-    step = np.radians(np.diff([p.angle_deg for p in curve]))
-    mine = np.array([solver.compute(p.joint_angles_rad).mtu_length_m[k] for p in curve])
-    ref = np.array([p.mtu_length_m for p in curve])
-    err = -np.diff(mine) / step + np.diff(ref) / step
+    err = np.array([mine - ref for _a, _b, mine, ref in slopes])
     return float(np.sqrt(np.mean(err ** 2)))
 
 
@@ -181,10 +211,10 @@ def _slope_at_zero(solver: StaticsSolver, curve: list, kept: set, k: int
     if i == 0 or i == len(angles) - 1:
         return None
     a, b = at[angles[i - 1]], at[angles[i + 1]]
-    span = np.radians(b.angle_deg - a.angle_deg)
-    model = -(solver.compute(b.joint_angles_rad).mtu_length_m[k]
-              - solver.compute(a.joint_angles_rad).mtu_length_m[k]) / span
-    return float(model), float(-(b.mtu_length_m - a.mtu_length_m) / span)
+    qa, qb = np.radians(a.angle_deg), np.radians(b.angle_deg)
+    model = mean_moment_arm(solver.compute(a.joint_angles_rad).mtu_length_m[k],
+                            solver.compute(b.joint_angles_rad).mtu_length_m[k], qa, qb)
+    return float(model), float(mean_moment_arm(a.mtu_length_m, b.mtu_length_m, qa, qb))
 
 
 @dataclass(frozen=True)
@@ -284,9 +314,12 @@ class TargetCheck:
 
     Attributes:
         muscle, joint: what is checked.
-        quantity: ``"rmse"``, ``"error at 0"``, ``"largest error"`` or ``"sign"``.
-        value_m: the measured value (m; for ``"sign"`` the number of points of the other sign).
-        limit_m: the target (m; 0 for ``"sign"``).
+        quantity: ``"rmse"``, ``"error at 0"``, ``"error at 0, from lengths"``,
+            ``"rmse from lengths, all points"``, ``"largest error"``, ``"sign"`` or
+            ``"sign from lengths, left-out steps"``.
+        value_m: the measured value (m; for the signs the number of points or steps of the
+            other sign).
+        limit_m: the target (m; 0 for the signs).
         met: value within the target.
     """
 
@@ -323,9 +356,11 @@ def target_checks(checks: list[MomentArmCheck], *, shoulder: bool = False) -> li
     2 mm RMSE; with ``shoulder`` (the moving shoulder girdle) BIC and TRIlong within 3 mm RMSE
     over the shoulder sweep. A muscle whose reference point at wrist 0 is left out because the
     reference's moment arm there is not the slope of its length (FPL) is checked at 0 on the
-    mean moment arm from the lengths over the steps next to 0, model against reference; one
+    mean moment arm from the lengths over the steps next to 0, model against reference, and
+    (:data:`LENGTH_TARGET_MUSCLES`) by its lengths over the whole sweep within 2 mm RMSE; one
     without a reference point there for another reason (EDCM: the reference's own path fails
-    there) on RMSE only."""
+    there) on RMSE only. An elbow muscle with left-out steps is checked there by the sign of
+    its lengths' slope (:attr:`MomentArmCheck.left_out_sign_mismatch_deg`)."""
     index = {(c.muscle, c.joint): c for c in checks}
     out = []
     for m in WRIST_TARGET_MUSCLES:
@@ -345,6 +380,9 @@ def target_checks(checks: list[MomentArmCheck], *, shoulder: bool = False) -> li
         if c.joint != "elbow" or not c.crosses_joint or not c.n_points:
             continue
         out.append(TargetCheck(c.muscle, "elbow", "sign", float(len(c.sign_mismatch_deg)), 0.0))
+        if c.left_out_steps_m:
+            out.append(TargetCheck(c.muscle, "elbow", "sign from lengths, left-out steps",
+                                   float(len(c.left_out_sign_mismatch_deg)), 0.0))
         out.append(TargetCheck(c.muscle, "elbow", "largest error", c.max_abs_error_m,
                                ELBOW_LARGEST_M))
         if c.muscle in ELBOW_RMSE_MUSCLES:
@@ -369,8 +407,14 @@ UNMET_REASONS = {
     "FDSR": "as PT.",
     "FCR": "as PT.",
     "FDSL": "as PT.",
-    "ECRL": "as PT; its cylinder's radius is fitted to the reference ECRL curve "
-            "(limbsim.paper_arm.mjcf_writer.ECRL_WRAP_RADIUS_M).",
+    "ECRL": "over elbow 0-10° the reference's ECRL extends the elbow by its lengths (mean moment "
+            "arm -7.5 mm; its reported moment arm is -2.2 mm at 0°) and limbsim's flexes it "
+            "(+4.1 mm): the reference's wrap around the lateral end of its Elbow_PT_ECRL "
+            "ellipsoid changes branch there (its reported moment arm jumps -2.2, +4.3, +3.3 mm at "
+            "0, 10, 20°), which no MuJoCo sphere or cylinder follows. The cylinder standing for "
+            "that end keeps the string in front of the elbow axis whatever its radius between "
+            "the cross-section's semi-axes: +1.4 mm over 0-10° at 8.6 mm, +4.1 mm at the fitted "
+            "11.5 mm (limbsim.paper_arm.mjcf_writer.ECRL_WRAP_RADIUS_M).",
 }
 # What a reader must know about a target even when it is met (printed under the table).
 TARGET_NOTES = {
@@ -392,6 +436,8 @@ def format_targets(targets: list[TargetCheck]) -> str:
     for t in targets:
         if t.quantity == "sign":
             measured, limit = f"{t.value_m:g} points", "0 points"
+        elif t.quantity.startswith("sign"):
+            measured, limit = f"{t.value_m:g} steps", "0 steps"
         else:
             measured, limit = f"{1e3 * t.value_m:.2f} mm", f"{1e3 * t.limit_m:.1f} mm"
         lines.append(f"| {t.muscle} | {t.joint} | {t.quantity} | {measured} | {limit} | "
@@ -410,7 +456,8 @@ def format_targets(targets: list[TargetCheck]) -> str:
 
 def validation_report(checks_by_variant: dict[str, list[MomentArmCheck]]) -> str:
     """The whole Markdown document ``docs/validation.md``: what is compared, the targets of
-    the anatomical model and the tables of :func:`format_validation`."""
+    the anatomical model, the reference's inconsistent steps beside the model's
+    (:func:`format_steps`) and the tables of :func:`format_validation`."""
     lines = [
         "# Moment-arm validation", "",
         "Written by `python -m limbsim.paper_arm.validation` (the tables are those `limbsim validate` "
