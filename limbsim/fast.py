@@ -278,6 +278,46 @@ def _moment_arm_operator(m: mujoco.MjModel, coupling: np.ndarray) -> np.ndarray:
     return operator
 
 
+def _follower_entries(m: mujoco.MjModel, followers) -> tuple[np.ndarray, ...]:
+    """(entries, tendons, followers) of the stored ``ten_J`` entries on the dof of a polynomial
+    follower (:class:`~limbsim.paper_arm.model.PolynomialFollower`): their moment-arm terms
+    ``-ten_J[t, dof] * slope(q)`` vary with the posture, so the constant operator leaves them
+    out and :func:`_follower_terms` adds them."""
+    nnz = int(m.ten_J_rownnz.sum())
+    values = np.zeros(nnz)
+    dense = np.zeros((m.ntendon, m.nv))
+    dofs = {f.dof_index: i for i, f in enumerate(followers)}
+    out = []
+    for e in range(nnz):
+        values[:] = 0.0
+        values[e] = 1.0
+        mujoco.mju_sparse2dense(dense, values, m.ten_J_rownnz, m.ten_J_rowadr, m.ten_J_colind)
+        (tendon,), (dof,) = np.nonzero(dense)
+        if dof in dofs:
+            out.append((e, tendon, dofs[dof]))
+    arr = np.array(out, dtype=np.intp).reshape(-1, 3)
+    return arr[:, 0], arr[:, 1], arr[:, 2]
+
+
+def _follower_terms(followers, entries: tuple[np.ndarray, ...], q: np.ndarray,
+                    ten_J: np.ndarray | None, arms: np.ndarray | None,
+                    generalised: list[np.ndarray], torques: list[np.ndarray]) -> None:
+    """Add the polynomial followers' chain-rule terms at joint angles q (N, 3): to the moment
+    arms (N, 3 K) from the ``ten_J`` values (N, nnz) when given, and to each torque (N, 3) from
+    its generalised force (N, nv)."""
+    if not followers:
+        return
+    slope = np.stack([f.slope(q[:, f.joint_index]) for f in followers], axis=1)  # (N, F)
+    if arms is not None:
+        k = arms.shape[1] // 3
+        e, t, fi = entries
+        joint = np.array([followers[i].joint_index for i in fi], dtype=np.intp)
+        np.subtract.at(arms, (slice(None), joint * k + t), ten_J[:, e] * slope[:, fi])
+    for force, torque in zip(generalised, torques):
+        for i, f in enumerate(followers):
+            torque[:, f.joint_index] += force[:, f.dof_index] * slope[:, i]
+
+
 def _sparse_columns(operator: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(columns, M) entry indices and weights of each column of a sparse operator, padded
     with weight 0: ``values @ operator == Σ_m values[:, index[:, m]] * weight[:, m]``.
@@ -374,6 +414,15 @@ class FastStatics:
         self._xaxis = self._batch.bind("xaxis")
         self._coupling = np.array(model.coupling, dtype=float)
         self._operator = _moment_arm_operator(reduced, self._coupling)  # (nnz, 3 K)
+        self._followers = tuple(getattr(model, "followers", ()))
+        self._follower_entries = _follower_entries(reduced, self._followers)
+        # compute_one's plain-Python form of the same: per follower (qpos address, joint, dof,
+        # c0..c4, [(moment-arm index, ten_J entry), ...])
+        entries = list(zip(*(a.tolist() for a in self._follower_entries)))
+        self._follower_one = [
+            (f.qpos_index, f.joint_index, f.dof_index, *map(float, f.coefficients),
+             [(f.joint_index * reduced.ntendon + t, e) for e, t, i in entries if i == n])
+            for n, f in enumerate(self._followers)]
         self._gather = _sparse_columns(self._operator)
         self._moves = _descends(m)
         self._dof_joint = np.array([int(np.flatnonzero(m.jnt_dofadr == v)[0])
@@ -397,8 +446,8 @@ class FastStatics:
         fast = self.compute(probe).gravity_torque_Nm
         d = mujoco.MjData(m)
         for q, g in zip(probe, fast):
-            d.qpos[:] = self._coupling @ q
-            ref = gravity_torque(m, d, self._coupling)  # mj_inverse at rest
+            d.qpos[:] = self.model.qpos_of(q)
+            ref = gravity_torque(m, d, self.model.coupling_at(q))  # mj_inverse at rest
             if np.max(np.abs(ref - g)) > GRAVITY_CHECK_TOL_NM:
                 raise ValueError(
                     f"The model has generalised forces at rest other than gravity (mj_inverse "
@@ -460,15 +509,19 @@ class FastStatics:
             stop = min(start + size, n)
             c = stop - start
             ids = None if c == size else np.arange(c)
-            self._qpos[:c] = q[start:stop] @ self._coupling.T
+            self._qpos[:c] = model.qpos_of(q[start:stop])
             self._batch.forward(ids=ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
             np.add(self._ten_length[:c], self._length_offset, out=lengths[start:stop])
             _apply_columns(self._ten_J[:c], self._gather, arms[start:stop])
             np.matmul(self._qfrc_bias[:c], self._coupling, out=gravity[start:stop])
+            _follower_terms(self._followers, self._follower_entries, q[start:stop],
+                            self._ten_J[:c], arms[start:stop], [self._qfrc_bias[:c]],
+                            [gravity[start:stop]])
             if point_items or moment_items:
                 self._load_chunk(point_items, moment_items, start, stop, load_q[start:stop])
         np.negative(gravity, out=gravity)
         load = load_q @ self._coupling
+        _follower_terms(self._followers, self._follower_entries, q, None, None, [load_q], [load])
         total = np.zeros(n)
         for _, force in point_items:
             total += _magnitudes(force)
@@ -480,7 +533,7 @@ class FastStatics:
             mtu_length_m=lengths, moment_arms_m=arms.reshape(n, 3, k),
             gravity_torque_Nm=gravity, load_torque_Nm=load,
             required_torque_Nm=-(gravity + load), load_torque_per_newton_Nm=per_newton,
-            load_N=total, qpos=q @ self._coupling.T)
+            load_N=total, qpos=model.qpos_of(q))
 
     def compute_one(self, joint_angles_rad: Sequence[float] | np.ndarray,
                     loads: Iterable[PointLoad | BodyMoment] = ()) -> Statics:
@@ -496,10 +549,27 @@ class FastStatics:
         model, full = self.model, self._m
         q = model.check_joint_angles(joint_angles_rad)
         m, d, view = self.statics_model.mj_model, self._data, self._one
-        view["qpos"][:] = self._coupling @ q
+        qpos = view["qpos"]
+        qpos[:] = self._coupling @ q
+        followers = self._follower_one  # PolynomialFollower.value and .slope, inlined
+        for qi, j, _dof, c0, c1, c2, c3, c4, _entries in followers:
+            x = q[j]
+            qpos[qi] = (((c4 * x + c3) * x + c2) * x + c1) * x + c0
         statics_stages(m, d, view["qfrc_bias"])
-        arms = (view["ten_J"] @ self._operator).reshape(3, -1)
-        gravity = -(view["qfrc_bias"] @ self._coupling)
+        arms = view["ten_J"] @ self._operator
+        gravity = view["qfrc_bias"] @ self._coupling
+        slopes = []
+        if followers:  # the chain rule through the polynomial followers (a few scalars)
+            ten_J, bias = view["ten_J"], view["qfrc_bias"]
+            for _qi, j, dof, _c0, c1, c2, c3, c4, entries in followers:
+                x = q[j]
+                slope = ((4.0 * c4 * x + 3.0 * c3) * x + 2.0 * c2) * x + c1
+                slopes.append(slope)
+                for a, e in entries:
+                    arms[a] -= ten_J[e] * slope
+                gravity[j] += bias[dof] * slope
+        arms = arms.reshape(3, -1)
+        gravity = -gravity
         generalised = np.zeros(self._coupling.shape[0])
         total = 0.0
         jac = self._jac
@@ -522,6 +592,8 @@ class FastStatics:
             else:
                 raise TypeError(f"Loads must be PointLoad or BodyMoment; got {item!r}.")
         load = generalised @ self._coupling
+        for (_qi, j, dof, *_rest), slope in zip(followers, slopes):
+            load[j] += generalised[dof] * slope
         return Statics._made(  # every array below is new, made for this result alone
             joint_names=model.joint_names, muscle_names=model.muscle_names, angles_rad=q,
             mtu_length_m=view["ten_length"] + self._length_offset, moment_arms_m=arms,

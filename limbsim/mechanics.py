@@ -373,8 +373,8 @@ class StaticsSolver:
         the posture are then in the solver's ``MjData``.
         """
         q = self.model.check_joint_angles(joint_angles_rad)
-        self._d.qpos[:] = self.model.coupling @ q
-        return gravity_torque(self._m, self._d, self.model.coupling)
+        self._d.qpos[:] = self.model.qpos_of(q)
+        return gravity_torque(self._m, self._d, self.model.coupling_at(q))
 
     def compute(self, joint_angles_rad: Sequence[float] | np.ndarray,
                 loads: Iterable[PointLoad | BodyMoment] = ()) -> Statics:
@@ -382,7 +382,7 @@ class StaticsSolver:
         model, m, d = self.model, self._m, self._d
         gravity = self.set_posture(joint_angles_rad)
         q = np.array(joint_angles_rad, dtype=float)
-        C = model.coupling
+        C = model.coupling_at(q)
         lengths = d.ten_length.copy()
         R = -(dense_tendon_jacobian(m, d, self._ten_J) @ C).T  # (3, K), chain rule via C
         load = np.zeros(3)

@@ -275,7 +275,7 @@ def _check(model: LimbModel, reduced: mujoco.MjModel) -> np.ndarray:
     offset = None
     for q in probe_postures(model):
         for m, d in ((full, d_full), (reduced, d_red)):
-            d.qpos[:] = model.coupling @ q
+            d.qpos[:] = model.qpos_of(q)
             statics_stages(m, d, d.qfrc_bias)
         gap = d_full.ten_length - d_red.ten_length
         if offset is None:

@@ -57,7 +57,7 @@
     <numeric name="tendon_slack_length_ECU" data="0.228544"/>
     <numeric name="tendon_slack_length_FCU" data="0.264959"/>
     <numeric name="tendon_slack_length_FCR" data="0.244166"/>
-    <numeric name="tendon_slack_length_FPL" data="0.197124"/>
+    <numeric name="tendon_slack_length_FPL" data="0.197042"/>
     <numeric name="tendon_slack_length_FDSL" data="0.336098"/>
     <numeric name="tendon_slack_length_FDSR" data="0.325955"/>
     <numeric name="tendon_slack_length_FDSM" data="0.293470"/>
@@ -235,7 +235,6 @@
             <site name="FCU_FCU_ring2" pos="0.01692 0.01089 -0.01501" class="path"/>
             <site name="FCR_FCR_ring1" pos="0.01854 -0.0046 -0.00141" class="path"/>
             <site name="FCR_FCR_ring2" pos="0.01845 -0.00472 -0.00181" class="path"/>
-            <site name="FPL_p4" pos="0.01386 -0.02301 -0.00203" class="path"/>
             <body name="hand" pos="-0.00025 -0.00553 -0.01474">
               <inertial pos="5e-05 -0.00098 -0.02549" mass="0.582" diaginertia="0.000341061 0.000341061 3.41061e-05"/>
               <joint name="wrist" axis="0.073264 -0.989697 0.123013" range="-1.2217304764 1.3962634016"/>
@@ -310,6 +309,11 @@
               <site name="FDSI_p6" pos="0.02978 -0.03524 -0.08067" class="path"/>
               <site name="FDSI_p7" pos="0.03847 -0.03503 -0.07975" class="path"/>
               <site name="FDSI_p8" pos="0.04055 -0.03482 -0.07839" class="path"/>
+              <body name="FPL_p4_slider" pos="0.0141118 -0.0174787 0.0127116">
+                <inertial pos="0 0 0" mass="1e-06" diaginertia="1e-10 1e-10 1e-10"/>
+                <joint name="FPL_p4_slide" class="bisector" type="slide" axis="0.580715 0.199214 -0.789357" range="-0.00154461 0.0109648"/>
+                <site name="FPL_p4" class="path"/>
+              </body>
             </body>
           </body>
         </body>
@@ -319,6 +323,7 @@
   <equality>
     <joint name="wrist_bisector" joint1="wrist_bisector" joint2="wrist" polycoef="0 0.5 0 0 0" solref="0.004 1"/>
     <joint name="wrist_midcarpal" joint1="wrist_midcarpal" joint2="wrist" polycoef="0 -0.5 0 0 0" solref="0.004 1"/>
+    <joint name="FPL_p4_slide" joint1="FPL_p4_slide" joint2="wrist" polycoef="0 0.00504175497612 0.00434821356269 -0.000563649966878 -0.000820260619485" solref="0.004 1"/>
   </equality>
   <tendon>
     <spatial name="BIClong" class="muscle">
@@ -574,7 +579,7 @@
     <muscle name="ECU" tendon="ECU" force="192.9" lengthrange="0.286523 0.308246"/>
     <muscle name="FCU" tendon="FCU" force="479.8" lengthrange="0.266719 0.332998"/>
     <muscle name="FCR" tendon="FCR" force="407.9" lengthrange="0.273107 0.336683"/>
-    <muscle name="FPL" tendon="FPL" force="201" lengthrange="0.236570 0.273282"/>
+    <muscle name="FPL" tendon="FPL" force="201" lengthrange="0.233191 0.274599"/>
     <muscle name="FDSL" tendon="FDSL" force="75.3" lengthrange="0.338925 0.410375"/>
     <muscle name="FDSR" tendon="FDSR" force="171.2" lengthrange="0.355589 0.422298"/>
     <muscle name="FDSM" tendon="FDSM" force="258.8" lengthrange="0.345076 0.385992"/>

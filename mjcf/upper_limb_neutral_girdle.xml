@@ -339,16 +339,16 @@
   <equality>
     <joint name="wrist_bisector" joint1="wrist_bisector" joint2="wrist" polycoef="0 0.5 0 0 0" solref="0.004 1"/>
     <joint name="wrist_midcarpal" joint1="wrist_midcarpal" joint2="wrist" polycoef="0 -0.5 0 0 0" solref="0.004 1"/>
-    <joint name="girdle_sternoclavicular_r2" joint1="girdle_sternoclavicular_r2" joint2="shoulder" polycoef="0 -0.242001 0 0 0" solref="0.004 1"/>
-    <joint name="girdle_sternoclavicular_r3" joint1="girdle_sternoclavicular_r3" joint2="shoulder" polycoef="0 0.1025 0 0 0" solref="0.004 1"/>
-    <joint name="girdle_unrotscap_r3" joint1="girdle_unrotscap_r3" joint2="shoulder" polycoef="0 -0.1025 0 0 0" solref="0.004 1"/>
-    <joint name="girdle_unrotscap_r2" joint1="girdle_unrotscap_r2" joint2="shoulder" polycoef="0 0.242001 0 0 0" solref="0.004 1"/>
-    <joint name="girdle_acromioclavicular_r2" joint1="girdle_acromioclavicular_r2" joint2="shoulder" polycoef="0 -0.0490002 0 0 0" solref="0.004 1"/>
-    <joint name="girdle_acromioclavicular_r3" joint1="girdle_acromioclavicular_r3" joint2="shoulder" polycoef="0 0.396002 0 0 0" solref="0.004 1"/>
-    <joint name="girdle_acromioclavicular_r1" joint1="girdle_acromioclavicular_r1" joint2="shoulder" polycoef="0 0.178 0 0 0" solref="0.004 1"/>
-    <joint name="girdle_unrothum_r1" joint1="girdle_unrothum_r1" joint2="shoulder" polycoef="0 -0.178 0 0 0" solref="0.004 1"/>
-    <joint name="girdle_unrothum_r3" joint1="girdle_unrothum_r3" joint2="shoulder" polycoef="0 -0.396002 0 0 0" solref="0.004 1"/>
-    <joint name="girdle_unrothum_r2" joint1="girdle_unrothum_r2" joint2="shoulder" polycoef="0 0.0490002 0 0 0" solref="0.004 1"/>
+    <joint name="girdle_sternoclavicular_r2" joint1="girdle_sternoclavicular_r2" joint2="shoulder" polycoef="0 -0.24200054 0 0 0" solref="0.004 1"/>
+    <joint name="girdle_sternoclavicular_r3" joint1="girdle_sternoclavicular_r3" joint2="shoulder" polycoef="0 0.10250001 0 0 0" solref="0.004 1"/>
+    <joint name="girdle_unrotscap_r3" joint1="girdle_unrotscap_r3" joint2="shoulder" polycoef="0 -0.10250001 0 0 0" solref="0.004 1"/>
+    <joint name="girdle_unrotscap_r2" joint1="girdle_unrotscap_r2" joint2="shoulder" polycoef="0 0.24200054 0 0 0" solref="0.004 1"/>
+    <joint name="girdle_acromioclavicular_r2" joint1="girdle_acromioclavicular_r2" joint2="shoulder" polycoef="0 -0.049000187 0 0 0" solref="0.004 1"/>
+    <joint name="girdle_acromioclavicular_r3" joint1="girdle_acromioclavicular_r3" joint2="shoulder" polycoef="0 0.39600228 0 0 0" solref="0.004 1"/>
+    <joint name="girdle_acromioclavicular_r1" joint1="girdle_acromioclavicular_r1" joint2="shoulder" polycoef="0 0.1780003 0 0 0" solref="0.004 1"/>
+    <joint name="girdle_unrothum_r1" joint1="girdle_unrothum_r1" joint2="shoulder" polycoef="0 -0.1780003 0 0 0" solref="0.004 1"/>
+    <joint name="girdle_unrothum_r3" joint1="girdle_unrothum_r3" joint2="shoulder" polycoef="0 -0.39600228 0 0 0" solref="0.004 1"/>
+    <joint name="girdle_unrothum_r2" joint1="girdle_unrothum_r2" joint2="shoulder" polycoef="0 0.049000187 0 0 0" solref="0.004 1"/>
   </equality>
   <tendon>
     <spatial name="BIClong" class="muscle">

@@ -21,6 +21,8 @@ frames of limbsim's MJCF, and writes them to ``limbsim/paper_arm/data/``:
 - ``wrap_objects.csv``: every wrap object of every string in both poses: centre, local x and z
   axes in limbsim's segment frames (from a rigid fit of each source body's points, exact to
   1e-5 m), dimensions, quadrant and the path points it applies to.
+- ``moving_points.csv``: the source's samples of its moving path points on the hand that wrist
+  flexion drives (FPL-P5), in the hand segment frame, per pose.
 - ``segments.csv``: joint centres (radiocarpal and midcarpal), hand end point, masses and
   centres of mass, per pose.
 - ``reference_moment_arms.csv``: the reference model's moment arms and lengths over the elbow,
@@ -334,6 +336,23 @@ def main(argv: list[str] | None = None) -> int:
                 com = rot @ (rot_n.T @ (np.array(com) - shift_n)) + shift
             rows.append([pose_name, seg, distal[seg], j["X"], j["Y"], j["Z"], mass,
                          *[f"{v:.5g}" for v in com]])
+    # Moving path points of the hand driven by wrist flexion (FPL-P5): the source's samples of
+    # its location over the driving coordinate, carried from the hand body's frame into
+    # limbsim's hand segment frame (origin at the radiocarpal centre) by the body's rigid fit.
+    moving = []
+    for pose_name in POSES:
+        fit = _body_fits(paths, wraps, [r for r in all_poses if r["pose"] == pose_name])
+        for r in _read(ref / "moving_points.csv"):
+            if r["body"] != "hand" or r["coordinate"] != "flexion":
+                continue
+            rot, shift = fit["hand"]
+            xyz = rot @ np.array([float(r[k]) for k in "xyz"]) + shift
+            moving.append([pose_name, r["name"], r["index"], r["point_name"], r["coordinate"],
+                         f"{math.radians(float(r['value_deg'])):.12g}",
+                         *[f"{v:.6g}" for v in xyz]])
+    _write("moving_points.csv",
+           ["pose", "muscle", "index", "point_name", "coordinate", "value_rad", "x_m", "y_m",
+            "z_m"], moving)
     _write("segments.csv",
            ["pose", "segment", "distal_point", "distal_x_m", "distal_y_m", "distal_z_m",
             "mass_kg", "reference_com_x_m", "reference_com_y_m", "reference_com_z_m"], rows)

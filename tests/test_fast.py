@@ -112,7 +112,9 @@ def test_fast_statics_equal_statics_solver_over_a_grid(model):
                                        atol=STATICS_TOL, err_msg=f"{name} at posture {i}")
         a, b, c = got.paper_system(model.default_balanced)
         ra, rb, rc = ref.paper_system(model.default_balanced)
-        np.testing.assert_array_equal(a, ra)
+        # bit-identical, but for a moment arm through a polynomial follower (FPL's slide), whose
+        # chain-rule term the two sum in another order (~1e-18 m)
+        np.testing.assert_allclose(a, ra, rtol=0, atol=STATICS_TOL)
 
 
 def test_compute_one_equals_statics_solver_and_the_batch(model):
@@ -155,7 +157,7 @@ def test_mj_rne_gravity_equals_mj_inverse(model):
     q = grid(model, (4, 4, 4))
     bias = FastStatics(model).compute(q).gravity_torque_Nm
     for i, angles in enumerate(q):
-        d.qpos[:] = model.coupling @ angles
+        d.qpos[:] = model.qpos_of(angles)
         d.qvel[:] = 0.0
         d.qacc[:] = 0.0
         mujoco.mj_inverse(m, d)
@@ -164,7 +166,7 @@ def test_mj_rne_gravity_equals_mj_inverse(model):
         mujoco.mj_comPos(m, d)
         mujoco.mj_rne(m, d, 0, rne)
         np.testing.assert_allclose(rne, inverse, rtol=0, atol=GRAVITY_TOL_NM)
-        np.testing.assert_allclose(bias[i], -(model.coupling.T @ inverse), rtol=0,
+        np.testing.assert_allclose(bias[i], -(model.coupling_at(angles).T @ inverse), rtol=0,
                                    atol=GRAVITY_TOL_NM)
 
 

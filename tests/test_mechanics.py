@@ -459,7 +459,7 @@ def _posture_grid(model: LimbModel, n: int = GRID_PER_JOINT) -> list[np.ndarray]
 def _lengths(model: LimbModel, d: mujoco.MjData, q: np.ndarray) -> np.ndarray:
     """Tendon lengths (K,) m with the bisectors at half angle; no range check (FD steps out)."""
     m = model.mj_model
-    d.qpos[:] = model.coupling @ q
+    d.qpos[:] = model.qpos_of(q)
     mujoco.mj_kinematics(m, d)
     mujoco.mj_comPos(m, d)
     mujoco.mj_tendon(m, d)
@@ -572,9 +572,9 @@ def test_low_level_moment_arms_equal_the_solver(model: LimbModel) -> None:
     st_ = StaticsSolver(model).compute(q)  # the engine's mj_inverse path, on the full model
     m = model.mj_model
     d = mujoco.MjData(m)
-    d.qpos[:] = model.coupling @ q
+    d.qpos[:] = model.qpos_of(q)
     mujoco.mj_forward(m, d)
-    np.testing.assert_array_equal(moment_arm_matrix(m, d, model.coupling), st_.moment_arms_m)
+    np.testing.assert_array_equal(moment_arm_matrix(m, d, model.coupling_at(q)), st_.moment_arms_m)
     np.testing.assert_array_equal(d.ten_length, st_.mtu_length_m)
     assert st_.moment_arms_m.shape == (3, model.n_muscles)
 
@@ -602,7 +602,8 @@ def _hand_kinematics(m: mujoco.MjModel, qpos: np.ndarray
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """World origin (nbody, 3) and rotation (nbody, 3, 3) of every body, and world axis and
     anchor (njnt, 3) of every hinge, from body_pos and the hinges' rotations in order about
-    their body-fixed axes, without MuJoCo's kinematics. Joint centres are body origins."""
+    their body-fixed axes (a slide moves its body along its axis), without MuJoCo's
+    kinematics. Joint centres are body origins."""
     assert np.allclose(m.body_quat, [1.0, 0.0, 0.0, 0.0])  # frames parallel to the world
     assert np.allclose(m.jnt_pos, 0.0)
     pos = np.zeros((m.nbody, 3))
@@ -616,7 +617,10 @@ def _hand_kinematics(m: mujoco.MjModel, qpos: np.ndarray
         for j in range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b]):
             a = m.jnt_axis[j] / np.linalg.norm(m.jnt_axis[j])
             axes[j], anchors[j] = r @ a, pos[b]
-            r = r @ _axis_rotation(a, qpos[m.jnt_qposadr[j]])
+            if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE:  # FPL's slide moves its body
+                pos[b] = pos[b] + r @ a * qpos[m.jnt_qposadr[j]]
+            else:
+                r = r @ _axis_rotation(a, qpos[m.jnt_qposadr[j]])
         rot[b] = r
     return pos, rot, axes, anchors
 
@@ -638,17 +642,21 @@ def _joint_body(model: LimbModel, joint: str) -> int:
 
 
 def _hand_gravity(model: LimbModel, q) -> np.ndarray:
-    """tau = C^T tau_dof, tau_dof[j] = sum over every body moved by hinge j of
-    ((x_COM - anchor_j) x m g) . axis_j (the helpers' 1e-6 kg included)."""
+    """tau = C(q)^T tau_dof, tau_dof[j] = sum over every body moved by hinge j of
+    ((x_COM - anchor_j) x m g) . axis_j, by slide j of m g . axis_j (the helpers' 1e-6 kg
+    included)."""
     m = model.mj_model
-    pos, rot, axes, anchors = _hand_kinematics(m, model.coupling @ np.asarray(q, dtype=float))
+    pos, rot, axes, anchors = _hand_kinematics(m, model.qpos_of(np.asarray(q, dtype=float)))
     com = pos + np.einsum("bij,bj->bi", rot, m.body_ipos)
     per_dof = np.zeros(m.nv)
     for j in range(m.njnt):
         for b in _subtree(m, m.jnt_bodyid[j]):
             weight = np.array([0.0, 0.0, -G * m.body_mass[b]])
-            per_dof[m.jnt_dofadr[j]] += np.cross(com[b] - anchors[j], weight) @ axes[j]
-    return model.coupling.T @ per_dof
+            if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE:  # FPL's slide: force . axis
+                per_dof[m.jnt_dofadr[j]] += weight @ axes[j]
+            else:
+                per_dof[m.jnt_dofadr[j]] += np.cross(com[b] - anchors[j], weight) @ axes[j]
+    return model.coupling_at(np.asarray(q, dtype=float)).T @ per_dof
 
 
 REAL_POSTURES = [(0.0, 0.0, 0.0), (0.0, math.pi / 2, 0.0), (math.pi / 2, 0.0, 0.0),
@@ -690,7 +698,10 @@ def test_hanging_posture_torques_are_only_those_of_the_small_offsets(model: Limb
     shoulder = pos[_joint_body(model, "shoulder")]
     hand = model.body_id("hand")
     hand_end = pos[hand] + rot[hand] @ m.site_pos[model.site_id("hand_end")]
-    points = np.vstack([com[2:], pos[2:], hand_end])  # COMs, joint centres, load point
+    # COMs, joint centres, load point (not the 1e-6 kg slider that carries FPL's moving point
+    # at the carpal tunnel, a path point rather than a segment)
+    kept = [b for b in range(2, m.nbody) if not m.body(b).name.endswith("_slider")]
+    points = np.vstack([com[kept], pos[kept], hand_end])
     assert np.all(np.abs(points[:, 0] - shoulder[0]) < HANGING_MAX_OFFSET_M)
     load_n = 30.0
     st_ = compute_statics(model, [0.0, 0.0, 0.0], [downward_load(load_n)])
@@ -707,7 +718,7 @@ def _site_expected_torque(model: LimbModel, q, site: str, force: np.ndarray) -> 
     """((p_site - p_joint_k) x f) . axis for every generalised dof, summed through the coupling:
     a site on a bisector body turns at half its joint's rate."""
     m = model.mj_model
-    qpos = model.coupling @ np.asarray(q, dtype=float)
+    qpos = model.qpos_of(np.asarray(q, dtype=float))
     pos, rot, axes, anchors = _hand_kinematics(m, qpos)
     sid = model.site_id(site)
     b = m.site_bodyid[sid]
@@ -716,7 +727,7 @@ def _site_expected_torque(model: LimbModel, q, site: str, force: np.ndarray) -> 
     for jid in range(m.njnt):
         if b in _subtree(m, m.jnt_bodyid[jid]):
             per_dof[m.jnt_dofadr[jid]] = np.cross(p - anchors[jid], force) @ axes[jid]
-    return model.coupling.T @ per_dof
+    return model.coupling_at(np.asarray(q, dtype=float)).T @ per_dof
 
 
 LOAD_CASES = [("hand_end", (0.0, 0.0, -30.0)), ("hand_com", (15.0, 4.0, -10.0)),
@@ -745,7 +756,7 @@ def test_load_on_a_special_point_counts_half_about_its_joint() -> None:
     # the 0.5 is real: about the elbow the point's full lever arm would give twice the torque
     m = model.mj_model
     d = mujoco.MjData(m)
-    d.qpos[:] = model.coupling @ np.array(q)
+    d.qpos[:] = model.qpos_of(np.array(q))
     mujoco.mj_forward(m, d)
     lever = d.site_xpos[model.site_id("BIClong_elbow_special")] - d.site_xpos[
         model.site_id("elbow_centre")]
@@ -763,11 +774,11 @@ def test_real_body_moment(model: LimbModel, body: str, expected) -> None:
     moment = np.array([0.5, -2.0, 0.1])
     st_ = compute_statics(model, q, [BodyMoment(body, tuple(moment))])
     m = model.mj_model
-    _pos, _rot, axes, _anchors = _hand_kinematics(m, model.coupling @ np.array(q))
+    _pos, _rot, axes, _anchors = _hand_kinematics(m, model.qpos_of(np.array(q)))
     b = model.body_id(body)
     per_dof = np.array([axes[j] @ moment if b in _subtree(m, m.jnt_bodyid[j]) else 0.0
                         for j in range(m.njnt)])[np.argsort(m.jnt_dofadr)]
-    np.testing.assert_allclose(st_.load_torque_Nm, model.coupling.T @ per_dof, rtol=0,
+    np.testing.assert_allclose(st_.load_torque_Nm, model.coupling_at(np.array(q)).T @ per_dof, rtol=0,
                                atol=TORQUE_ATOL_NM)
     np.testing.assert_allclose(st_.load_torque_Nm, 2.0 * np.array(expected), rtol=0,
                                atol=0.15)  # N·m: the wrist axes are within 12° of -Y
@@ -794,7 +805,7 @@ def test_site_position_is_the_hand_kinematics(model: LimbModel) -> None:
     solver = StaticsSolver(model)
     solver.compute(q)
     m = model.mj_model
-    pos, rot, _axes, _anchors = _hand_kinematics(m, model.coupling @ q)
+    pos, rot, _axes, _anchors = _hand_kinematics(m, model.qpos_of(q))
     sid = model.site_id("hand_end")
     b = m.site_bodyid[sid]
     np.testing.assert_allclose(solver.site_position("hand_end"), pos[b] + rot[b] @ m.site_pos[sid],

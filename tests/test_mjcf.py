@@ -155,7 +155,7 @@ def test_anatomical_wrist_is_two_hinges_split_half_and_half(forearm: str) -> Non
                                atol=WRITTEN_DIGITS_ATOL_M)
     coef = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, m.eq_obj1id[e]):
             (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, m.eq_obj2id[e]), m.eq_data[e, :5].tolist())
-            for e in range(m.neq)}
+            for e in range(m.neq) if m.jnt_type[m.eq_obj1id[e]] == mujoco.mjtJoint.mjJNT_HINGE}
     assert coef == {"wrist_bisector": ("wrist", [0.0, 0.5, 0.0, 0.0, 0.0]),
                     "wrist_midcarpal": ("wrist", [0.0, -0.5, 0.0, 0.0, 0.0])}
     d = mujoco.MjData(m)

@@ -178,8 +178,9 @@ def test_coupling_maps_joint_rates_to_every_hinge(model: LimbModel) -> None:
     for hinge, (joint, fraction) in helpers.items():
         hid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, hinge)
         expected[m.jnt_dofadr[hid], JOINT_NAMES.index(joint)] = fraction
-    np.testing.assert_array_equal(model.coupling, expected)
-    assert model.coupling.shape == (m.nv, 3) and m.nq == m.nv == 3 + len(helpers)
+    np.testing.assert_array_equal(model.coupling, expected)  # FPL's slide row: 0 (a follower)
+    assert model.coupling.shape == (m.nv, 3)
+    assert m.nq == m.nv == 3 + len(helpers) + len(model.followers)
 
 
 def test_qpos_puts_each_helper_at_its_fraction_of_its_joint(model: LimbModel) -> None:
@@ -189,9 +190,10 @@ def test_qpos_puts_each_helper_at_its_fraction_of_its_joint(model: LimbModel) ->
     assert qpos.shape == (m.nq,)
     for k, joint in enumerate(JOINT_NAMES):
         assert qpos[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, joint)]] == q[k]
-    for e in range(m.neq):
+    for e in range(m.neq):  # each helper at its joint equality's polynomial of its joint
         follower, driver = m.jnt_qposadr[m.eq_obj1id[e]], m.jnt_qposadr[m.eq_obj2id[e]]
-        assert qpos[follower] == m.eq_data[e, 1] * qpos[driver]
+        assert qpos[follower] == pytest.approx(
+            np.polynomial.polynomial.polyval(qpos[driver], m.eq_data[e, :5]), abs=1e-15)
 
 
 def test_a_coupling_to_a_non_joint_is_a_model_error(tmp_path: Path) -> None:
@@ -314,7 +316,7 @@ def test_reference_com_changes_gravity_by_the_moved_weights(q) -> None:
                 a = m.body_parentid[a]
             if a == m.jnt_bodyid[j]:  # hinge j moves segment s
                 per_dof[m.jnt_dofadr[j]] += np.cross(shift, weight) @ d.xaxis[j]
-    expected = mid.coupling.T @ per_dof
+    expected = mid.coupling_at(np.array(q)).T @ per_dof
     change = compute_statics(ref, q).gravity_torque_Nm - compute_statics(mid, q).gravity_torque_Nm
     np.testing.assert_allclose(change, expected, rtol=0, atol=TORQUE_ATOL_NM)
     assert np.max(np.abs(change)) > 0.01  # N·m: the option makes a visible difference
@@ -451,11 +453,12 @@ def test_file_with_an_extra_hinge_is_a_model_error(tmp_path: Path) -> None:
         load_model(path=path)
 
 
-def test_file_with_a_slide_joint_is_a_model_error(tmp_path: Path) -> None:
+def test_file_with_an_unlinked_slide_joint_is_a_model_error(tmp_path: Path) -> None:
     path = _edited_copy(tmp_path, "anatomical", '<joint name="wrist" ',
                         '<joint name="slide" type="slide" axis="0 0 1" range="-1 1"/>\n'
                         '<joint name="wrist" ')
-    with pytest.raises(ModelError, match=r"joints other than hinges"):
+    with pytest.raises(ModelError, match=r"joints slide that are neither shoulder, elbow, wrist "
+                                          r"nor their helpers"):
         load_model(path=path)
 
 

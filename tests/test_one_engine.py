@@ -36,9 +36,10 @@ def test_discovery_finds_the_paper_arms_joints_muscles_and_bisector_couplings(bo
     paper_arm, generic = both
     assert tuple(c.name for c in generic.coordinates) == JOINTS
     assert generic.muscle_names == tuple(paper_arm.muscle_names)
-    # the bisectors, and the anatomical wrist's midcarpal helper (its second hinge)
+    # the bisectors, the anatomical wrist's midcarpal helper (its second hinge) and the slide
+    # of FPL's moving path point (a polynomial of the wrist)
     assert {c.follower for c in generic.couplings} <= ({f"{j}_bisector" for j in JOINTS}
-                                                       | {"wrist_midcarpal"})
+                                                       | {"wrist_midcarpal", "FPL_p4_slide"})
     assert "wrist_bisector" in {c.follower for c in generic.couplings}
 
 

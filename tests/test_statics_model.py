@@ -43,7 +43,7 @@ def assert_equal_to_full(model, sm, postures):
     full, red = model.mj_model, sm.mj_model
     d_full, d_red = mujoco.MjData(full), mujoco.MjData(red)
     for q in postures:
-        qpos = model.coupling @ q
+        qpos = model.qpos_of(q)
         length, jac, bias = at_rest(full, d_full, qpos)
         length_r, jac_r, bias_r = at_rest(red, d_red, qpos)
         np.testing.assert_allclose(length_r + sm.length_offset_m, length, rtol=0,

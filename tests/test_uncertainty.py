@@ -87,7 +87,8 @@ def test_masses_and_centres_of_mass_reach_mujoco_gravity() -> None:
         MODEL, dataclasses.replace(SampleValues.nominal(MODEL.n_muscles),
                                    segment_mass_scale=np.array([1.0, 1.0, 2.0])))
     heavy = FastStatics(heavy_model, statics=heavy_statics).compute(q).gravity_torque_Nm[0, 2]
-    assert heavy == pytest.approx(2 * base, rel=1e-9)
+    # (the 1e-6 kg helper bodies, the carpal row and FPL's slider, keep their weight: 1e-7)
+    assert heavy == pytest.approx(2 * base, rel=1e-6)
     ref = limbsim.mechanics.StaticsSolver(heavy_model).compute(q[0]).gravity_torque_Nm[2]  # mj_inverse
     assert heavy == pytest.approx(ref, rel=1e-9)
     moved_model, moved_statics = perturbed_model(

@@ -19,8 +19,7 @@ from limbsim.paper_arm.data import read_table
 from limbsim.paper_arm.validation import GIRDLE_KEY, target_checks, validate_all
 
 # (muscle, joint, quantity) of the targets the model does not meet (docs/validation.md).
-NOT_YET_MET = {("FPL", "wrist", "rmse from lengths, all points"),
-               ("ECRL", "elbow", "sign from lengths, left-out steps")}
+NOT_YET_MET = {("ECRL", "elbow", "sign from lengths, left-out steps")}
 NEUTRAL_AT_90_TOL_M = 1.5e-3  # the neutral forearm's elbow moment arms at 90° (main muscles)
 MAIN = ("BIClong", "BICshort", "BRA", "BRD", "TRIlong", "TRIlat", "TRImed")
 
@@ -189,4 +188,4 @@ def test_fpl_is_checked_by_its_lengths_over_the_whole_sweep(checks) -> None:
     assert fpl.length_slope_rmse_m == pytest.approx(float(np.sqrt(np.mean(err ** 2))), rel=1e-9)
     target = next(t for t in _targets(checks, "anatomical")
                   if t.muscle == "FPL" and t.quantity == "rmse from lengths, all points")
-    assert target.value_m == fpl.length_slope_rmse_m and not target.met
+    assert target.value_m == fpl.length_slope_rmse_m and target.met

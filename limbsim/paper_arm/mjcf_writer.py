@@ -26,7 +26,10 @@ forearm neutral)
     is the midcarpal centre. Strings the reference threads through a torus on the carpal row
     (a ring MuJoCo cannot model) pass via points at the reference path's tangent points on
     it; the finger flexors and FPL pass a cylinder standing for the reference's carpal
-    ellipsoid (:data:`WRIST_ROUTE`). The reference's finger wrap cylinders lie between points
+    ellipsoid (:data:`WRIST_ROUTE`). FPL-P5, the reference's moving path point, rides a slide
+    joint of the hand that follows the wrist through a joint-equality quartic through the
+    reference's samples (forearm supinated; :func:`_moving_point`); with the forearm neutral it
+    sits on the carpal row. The reference's finger wrap cylinders lie between points
     fixed on the hand: they change a path's length by a constant only (taken up by the fitted
     tendon slack length) and are left out.
 
@@ -176,6 +179,14 @@ class _Geometry:
         for r in read_table("path_tangents.csv"):
             if r["pose"] == pose:
                 self.tangents.setdefault(r["muscle"], []).append(r)
+        # (muscle, index) -> (driving angles rad, (n, 3) locations in the hand segment frame)
+        self.moving: dict[tuple[str, str], tuple[np.ndarray, np.ndarray]] = {}
+        for r in read_table("moving_points.csv"):
+            if r["pose"] == pose:
+                q, xyz = self.moving.get((r["muscle"], r["index"]), (np.zeros(0), np.zeros((0, 3))))
+                self.moving[(r["muscle"], r["index"])] = (
+                    np.append(q, float(r["value_rad"])),
+                    np.vstack([xyz, [float(r[k]) for k in ("x_m", "y_m", "z_m")]]))
         self.points: dict[str, list[dict[str, str]]] = {}
         for r in read_table("attachments.csv"):
             if r["pose"] == pose:
@@ -263,14 +274,46 @@ def _point_segment(geo: _Geometry, p: dict[str, str]) -> tuple[str, tuple[float,
     xyz = np.array([float(p[k]) for k in ("x_m", "y_m", "z_m")])
     if p["segment"] != "hand":
         return p["segment"], tuple(xyz)
-    if p["source_body"] == "proximal_row" or p["source_type"] == "MovingPathPoint":
+    if p["source_type"] == "MovingPathPoint" and (p["muscle"], p["index"]) in geo.moving \
+            and geo.pose == "supinated":
         # FPL-P5, the reference's one moving point at the wrist, slides on the hand as the wrist
-        # flexes (moving_points.csv), so that the tendon stays palmar of the carpus; a fixed
-        # point on the hand lets it cross behind the wrist axis in flexion (moment arm -9 mm
-        # at 70 deg against the reference's +12). On the proximal carpal row, which turns
-        # through half the wrist angle, it stays palmar.
+        # flexes (moving_points.csv), so that the tendon stays palmar of the carpus: here it
+        # sits on a slider body of the hand whose slide joint follows the wrist through the
+        # quartic that interpolates the reference's samples (:func:`_moving_point`).
+        return "hand_slider", tuple(_moving_point(geo, p)[0] - geo.midcarpal)
+    if p["source_body"] == "proximal_row" or p["source_type"] == "MovingPathPoint":
+        # With the forearm neutral the model's wrist hinge is not the reference's flexion (see
+        # _joint_axes), so FPL-P5 is fixed where it comes nearest: a fixed point on the hand
+        # lets the tendon cross behind the wrist axis in flexion; on the proximal carpal row,
+        # which turns through half the wrist angle, it stays palmar.
         return "proximal_row", tuple(xyz)
     return "hand", tuple(xyz - geo.midcarpal)
+
+
+def _moving_point(geo: _Geometry, p: dict[str, str]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(location at wrist 0 in the hand segment frame, unit direction of its slide, (5,)
+    coefficients c0..c4 of its displacement along it in the wrist angle) of a moving path point.
+
+    The reference's samples of FPL-P5 over -90..90 deg lie on one straight line of the hand (its
+    three spline functions are proportional: 5e-7 m off the line's best fit), so one slide
+    joint carries it; the displacement is the quartic through the five samples (OpenSim
+    interpolates them with a cubic spline)."""
+    q, xyz = geo.moving[(p["muscle"], p["index"])]
+    if len(q) != 5:
+        raise ValueError(f"Moving point {p['muscle']} {p['index']}: {len(q)} samples, 5 needed.")
+    at_zero = xyz[int(np.argmin(np.abs(q)))]
+    offsets = xyz - at_zero
+    direction = np.linalg.svd(offsets)[2][0]
+    along = offsets @ direction
+    if along[np.argmax(np.abs(along))] < 0:
+        direction, along = -direction, -along  # positive displacement in flexion
+    off_line = float(np.max(np.linalg.norm(offsets - np.outer(along, direction), axis=1)))
+    if off_line > 1e-5:
+        raise ValueError(f"Moving point {p['muscle']} {p['index']} leaves a straight line by "
+                         f"{off_line:.2g} m; one slide joint cannot carry it.")
+    coefficients = np.polyfit(q, along, 4)[::-1]
+    coefficients[0] = 0.0  # along is 0 at q = 0 by construction
+    return at_zero, direction, coefficients
 
 
 def _anatomical_route(geo: _Geometry, muscle: dict[str, str]) -> tuple[list, list[str]]:
@@ -285,7 +328,7 @@ def _anatomical_route(geo: _Geometry, muscle: dict[str, str]) -> tuple[list, lis
             crossing = (route[-1].segment, segment)
             if crossing == ("arm", "forearm") and name in ELBOW_WRAP:
                 route.append(("wrap", ELBOW_WRAP[name]))
-            if crossing[0] == "forearm" and segment in ("proximal_row", "hand"):
+            if crossing[0] == "forearm" and segment in ("proximal_row", "hand", "hand_slider"):
                 items, why = _wrist_items(geo, name)
                 route.extend(items)
                 notes.extend(why)
@@ -543,7 +586,8 @@ def build_mjcf(variant: str = "anatomical", *, forearm: str = "supinated",
                       if isinstance(p, _Point) and p.segment.endswith("_bisector")},
                      key=JOINTS.index)
     sites: dict[str, list[str]] = {s: [] for s in ("frame", "arm", "forearm", "proximal_row",
-                                                   "hand")}
+                                                   "hand", "hand_slider")}
+    sliders = []  # (site name, position in the hand body, slide direction, coefficients c0..c4)
     sites.update({f"{j}_bisector": [] for j in helpers})
     tendon_xml = []
     used_wraps = set()
@@ -554,7 +598,13 @@ def build_mjcf(variant: str = "anatomical", *, forearm: str = "supinated",
         for p in route:
             if isinstance(p, _Point):
                 site = f"{name}_{p.name}"
-                sites[p.segment].append(f'<site name="{site}" pos="{_fmt(p.xyz)}" class="path"/>')
+                if p.segment == "hand_slider":
+                    source = next(x for x in geo.points[name] if f"p{x['index']}" == p.name)
+                    _at, direction, coefficients = _moving_point(geo, source)
+                    sliders.append((site, np.array(p.xyz), direction, coefficients))
+                else:
+                    sites[p.segment].append(f'<site name="{site}" pos="{_fmt(p.xyz)}" '
+                                            f'class="path"/>')
                 items.append(f'<site site="{site}"/>')
             else:
                 wrap, _side = p[1]
@@ -642,7 +692,7 @@ def build_mjcf(variant: str = "anatomical", *, forearm: str = "supinated",
                   if "shoulder" in helpers else "")
     elbow_helper = helper_body("elbow", i2, e) + "\n" if "elbow" in helpers else ""
     wrist_helper = helper_body("wrist", i2 + "  ", w) + "\n" if "wrist" in helpers else ""
-    couplings = [(f"{j}_bisector", j, 0.5) for j in helpers]
+    couplings = [(f"{j}_bisector", j, (0.0, 0.5, 0.0, 0.0, 0.0)) for j in helpers]
     i3 = i2 + "    "
     # the paper's hinges are all mediolateral; the anatomical elbow turns about the reference's
     # own elbow flexion axis (_joint_axes)
@@ -654,7 +704,8 @@ def build_mjcf(variant: str = "anatomical", *, forearm: str = "supinated",
         # centre, takes half of it back, so that qpos["wrist"] is the hand's flexion against
         # the forearm (the reference's 50/50 split; with the forearm supinated about the reference's
         # radiocarpal and midcarpal axes, see _joint_axes)
-        couplings = [("wrist_bisector", "wrist", 0.5), ("wrist_midcarpal", "wrist", -0.5)]
+        couplings = [("wrist_bisector", "wrist", (0.0, 0.5, 0.0, 0.0, 0.0)),
+                     ("wrist_midcarpal", "wrist", (0.0, -0.5, 0.0, 0.0, 0.0))]
         lo, hi = JOINT_RANGES["wrist"]
         _, rc_axis, mc_axis = _joint_axes(geo.pose)
         row_sites = "\n".join(i3 + x for x in sites["proximal_row"])
@@ -691,12 +742,26 @@ def build_mjcf(variant: str = "anatomical", *, forearm: str = "supinated",
     arm_pos, arm_girdle_joints, girdle_close = "", "", ""
     if shoulder_girdle:
         girdle = _GirdleChain()
-        couplings += [(f"girdle_{c}", "shoulder", slope) for c, _axis, slope in girdle.hinges()]
+        couplings += [(f"girdle_{c}", "shoulder", (0.0, slope, 0.0, 0.0, 0.0))
+                      for c, _axis, slope in girdle.hinges()]
         frame_block, arm_pos, arm_girdle_joints, girdle_close = girdle.xml(
             segment_sites("frame", " " * 12), body_inertial)
+    lo, hi = JOINT_RANGES["wrist"]
+    slider_xml = []
+    for site, pos, direction, coefficients in sliders:
+        values = np.polynomial.polynomial.polyval(np.linspace(lo, hi, 281), coefficients)
+        slider_xml += [
+            f'<body name="{site}_slider" pos="{_fmt(pos)}">',
+            f'  <inertial pos="0 0 0" mass="{HELPER_MASS_KG:g}" diaginertia="{HELPER_INERTIA:g} '
+            f'{HELPER_INERTIA:g} {HELPER_INERTIA:g}"/>',
+            f'  <joint name="{site}_slide" class="bisector" type="slide" axis="{_fmt(direction)}" '
+            f'range="{values.min() - 1e-4:.6g} {values.max() + 1e-4:.6g}"/>',
+            f'  <site name="{site}" class="path"/>', '</body>']
+        couplings.append((f"{site}_slide", "wrist", tuple(coefficients)))
+    sites["hand"].extend(slider_xml)
     equalities = "\n".join(
-        f'    <joint name="{f}" joint1="{f}" joint2="{d}" polycoef="0 {c:g} 0 0 0"{stiff}/>'
-        for f, d, c in couplings)
+        f'    <joint name="{f}" joint1="{f}" joint2="{d}" polycoef="{" ".join(f"{v:.12g}" for v in c)}"'
+        f'{stiff}/>' for f, d, c in couplings)
     h_local = h - hand_origin
     wraps = "\n".join(i2 + "  " + x for x in wrap_xml)
     title = {"anatomical": f"anatomical routing ({forearm} forearm): reference via points, "
@@ -871,17 +936,17 @@ def _tendon_length_function(xml: str):
     m = mujoco.MjModel.from_xml_string(xml)
     d = mujoco.MjData(m)
     adr = {j: m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in JOINTS}
-    helper = []  # (qpos address of the follower, of its joint, coefficient)
+    helper = []  # (qpos address of the follower, of its joint, polynomial coefficients c0..c4)
     for e in range(m.neq):
         if m.eq_type[e] == mujoco.mjtEq.mjEQ_JOINT:
             helper.append((m.jnt_qposadr[m.eq_obj1id[e]], m.jnt_qposadr[m.eq_obj2id[e]],
-                           float(m.eq_data[e, 1])))
+                           m.eq_data[e, :5].copy()))
 
     def tendon_lengths(q) -> np.ndarray:
         for j, v in zip(JOINTS, q):
             d.qpos[adr[j]] = v
         for follower, driver, coef in helper:
-            d.qpos[follower] = coef * d.qpos[driver]
+            d.qpos[follower] = np.polynomial.polynomial.polyval(d.qpos[driver], coef)
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
         mujoco.mj_tendon(m, d)

@@ -24,6 +24,9 @@ equality gives (``wrist_midcarpal``: the anatomical wrist's second hinge, see
 :mod:`limbsim.paper_arm.mjcf_writer`). :meth:`LimbModel.qpos` sets them, and
 :attr:`LimbModel.coupling` maps joint-angle rates to all generalised velocities
 (``qvel = coupling @ joint_rates``), so that moment arms and torques are total derivatives.
+Helper slides may follow a joint through a polynomial instead (:class:`PolynomialFollower`: the
+slide that carries FPL's moving path point with the wrist); :meth:`LimbModel.qpos_of` and
+:meth:`LimbModel.coupling_at` include them.
 """
 
 from __future__ import annotations
@@ -80,6 +83,7 @@ __all__ = [
     "BALANCED_BY_DEFAULT",
     "CentreOfMass",
     "Forearm",
+    "PolynomialFollower",
     "JOINT_NAMES",
     "LimbModel",
     "ModelError",
@@ -266,6 +270,37 @@ def _actuator_kind(m: mujoco.MjModel, i: int) -> str:
 
 
 @dataclass(frozen=True)
+class PolynomialFollower:
+    """A helper joint that follows one of the three joints through a polynomial (an MJCF joint
+    equality ``polycoef="c0 c1 c2 c3 c4"``): ``qpos = c0 + c1 q + c2 q^2 + c3 q^3 + c4 q^4``
+    with q the joint's angle (rad). The anatomical model's moving path point of FPL rides on
+    three slide joints of this kind, driven by the wrist.
+
+    Attributes:
+        name: the helper joint.
+        qpos_index, dof_index: its addresses in MuJoCo's qpos and qvel.
+        joint_index: the driving joint (0 shoulder, 1 elbow, 2 wrist).
+        coefficients: (5,) c0..c4 (the follower's units per rad to the power).
+    """
+
+    name: str
+    qpos_index: int
+    dof_index: int
+    joint_index: int
+    coefficients: tuple[float, ...]
+
+    def value(self, angle_rad: Any) -> Any:
+        """qpos at the joint angle (a float or an array; Horner's rule)."""
+        c0, c1, c2, c3, c4 = self.coefficients
+        return (((c4 * angle_rad + c3) * angle_rad + c2) * angle_rad + c1) * angle_rad + c0
+
+    def slope(self, angle_rad: Any) -> Any:
+        """d qpos / d angle at the joint angle (a float or an array)."""
+        _c0, c1, c2, c3, c4 = self.coefficients
+        return ((4.0 * c4 * angle_rad + 3.0 * c3) * angle_rad + 2.0 * c2) * angle_rad + c1
+
+
+@dataclass(frozen=True)
 class LimbModel:
     """A loaded upper-limb model.
 
@@ -282,8 +317,9 @@ class LimbModel:
             orientation can be asked for and angles still mean one posture each).
         muscles: Fmax (from the MJCF actuators), optimal fibre length, tendon slack length,
             pennation and PCSA of every string.
-        coupling: (nv, 3) ``qvel = coupling @ joint_rates``; bisector rows hold 0.5, other
-            helper hinges the fraction of their joint equality (read-only).
+        coupling: (nv, 3) the joints' linear part of ``qvel = J(q) @ joint_rates``; bisector
+            rows hold 0.5, other helper hinges the fraction of their joint equality, the rows of
+            polynomial followers 0 (read-only; :meth:`coupling_at` is the whole ``J(q)``).
         path: the MJCF file.
         forearm: the forearm rotation the file was built for.
         shoulder_girdle: the clavicle and scapula follow shoulder elevation.
@@ -301,6 +337,8 @@ class LimbModel:
     path: Path
     forearm: Forearm = Forearm.SUPINATED
     shoulder_girdle: bool = False
+    followers: tuple[PolynomialFollower, ...] = ()
+    """Helper joints that follow a joint through a polynomial (none in the paper routing)."""
 
     @property
     def n_muscles(self) -> int:
@@ -375,8 +413,27 @@ class LimbModel:
 
     def qpos(self, joint_angles_rad: Sequence[float] | np.ndarray) -> np.ndarray:
         """Full MuJoCo qpos (nq,) for validated joint angles, bisector joints at half angle."""
-        q = self.check_joint_angles(joint_angles_rad)
-        return self.coupling @ q  # hinge-only model: nq == nv and qpos is linear in q
+        return self.qpos_of(self.check_joint_angles(joint_angles_rad))
+
+    def qpos_of(self, joint_angles_rad: np.ndarray) -> np.ndarray:
+        """MuJoCo qpos (..., nq) of joint angles (..., 3) not checked again: the linear part
+        (every joint is a hinge or slide, nq == nv) plus the polynomial followers."""
+        q = np.asarray(joint_angles_rad, dtype=float)
+        out = q @ self.coupling.T
+        for f in self.followers:
+            out[..., f.qpos_index] = f.value(q[..., f.joint_index])
+        return out
+
+    def coupling_at(self, joint_angles_rad: np.ndarray) -> np.ndarray:
+        """(nv, 3) ``qvel = coupling_at(q) @ joint_rates`` at joint angles (3,): :attr:`coupling`
+        with the polynomial followers' slopes; the chain rule of moment arms and torques."""
+        if not self.followers:
+            return self.coupling
+        q = np.asarray(joint_angles_rad, dtype=float)
+        out = np.array(self.coupling)
+        for f in self.followers:
+            out[f.dof_index, f.joint_index] = f.slope(q[f.joint_index])
+        return out
 
 
 def load_model(variant: Variant | str = Variant.ANATOMICAL, *,
@@ -449,9 +506,10 @@ def load_model(variant: Variant | str = Variant.ANATOMICAL, *,
         if jid < 0 or m.jnt_type[jid] != mujoco.mjtJoint.mjJNT_HINGE:
             raise ModelError(f"MJCF file {str(path)!r} has no hinge joint named {j!r}; an "
                              f"upper-limb model needs hinges {', '.join(JOINT_NAMES)}.")
-    if m.nq != m.nv or np.any(m.jnt_type != mujoco.mjtJoint.mjJNT_HINGE):
-        raise ModelError(f"MJCF file {str(path)!r} has joints other than hinges; limbsim's "
-                         f"model has only the three hinges and their bisector hinges.")
+    if m.nq != m.nv or np.any((m.jnt_type != mujoco.mjtJoint.mjJNT_HINGE)
+                              & (m.jnt_type != mujoco.mjtJoint.mjJNT_SLIDE)):
+        raise ModelError(f"MJCF file {str(path)!r} has joints other than hinges and slides; "
+                         f"limbsim's model has only the three hinges and their helper joints.")
 
     coupling = np.zeros((m.nv, 3))
     ranges = np.zeros((3, 2))
@@ -464,26 +522,37 @@ def load_model(variant: Variant | str = Variant.ANATOMICAL, *,
         hid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{j}_bisector")
         if hid >= 0:
             coupling[m.jnt_dofadr[hid], k] = 0.5  # the bisector turns through half the angle
-    for e in range(m.neq):  # helper hinges held at a fixed fraction of a joint's angle
+    followers: list[PolynomialFollower] = []
+    for e in range(m.neq):  # helper joints held at a function of a joint's angle
         if m.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT:
             continue
         follower, driver = int(m.eq_obj1id[e]), int(m.eq_obj2id[e])
         names = (_name(m, mujoco.mjtObj.mjOBJ_JOINT, follower),
                  _name(m, mujoco.mjtObj.mjOBJ_JOINT, driver) if driver >= 0 else "")
         poly = m.eq_data[e, :5]
-        if (names[0] in JOINT_NAMES or names[1] not in JOINT_NAMES or poly[0] != 0.0
-                or np.any(poly[2:] != 0.0)):
+        linear = poly[0] == 0.0 and not np.any(poly[2:] != 0.0)
+        slide = m.jnt_type[follower] == mujoco.mjtJoint.mjJNT_SLIDE
+        if names[0] in JOINT_NAMES or names[1] not in JOINT_NAMES or not (linear or slide):
             raise ModelError(f"MJCF file {str(path)!r} couples joint {names[0]!r} to "
                              f"{names[1] or 'nothing'!r} with polycoef {poly.tolist()}; limbsim "
                              f"takes only helper hinges at a fixed fraction of one of "
-                             f"{', '.join(JOINT_NAMES)} (polycoef=\"0 c 0 0 0\").")
+                             f"{', '.join(JOINT_NAMES)} (polycoef=\"0 c 0 0 0\") and helper "
+                             f"slides that follow one of them through a polynomial.")
         coupling[m.jnt_dofadr[follower]] = 0.0
-        coupling[m.jnt_dofadr[follower], JOINT_NAMES.index(names[1])] = float(poly[1])
+        if slide:
+            followers.append(PolynomialFollower(
+                names[0], int(m.jnt_qposadr[follower]), int(m.jnt_dofadr[follower]),
+                JOINT_NAMES.index(names[1]), tuple(float(v) for v in poly)))
+        else:
+            coupling[m.jnt_dofadr[follower], JOINT_NAMES.index(names[1])] = float(poly[1])
+    follower_dofs = {f.dof_index for f in followers}
     unmapped = [_name(m, mujoco.mjtObj.mjOBJ_JOINT, i) for i in range(m.njnt)
-                if not coupling[m.jnt_dofadr[i]].any()]
+                if not coupling[m.jnt_dofadr[i]].any() and m.jnt_dofadr[i] not in follower_dofs]
     if unmapped:
         raise ModelError(f"MJCF file {str(path)!r} has joints {', '.join(unmapped)} that are "
-                         f"neither {', '.join(JOINT_NAMES)} nor their _bisector helpers.")
+                         f"neither {', '.join(JOINT_NAMES)} nor their helpers (hinges at a "
+                         f"fixed fraction of one of them, slides that follow one of them "
+                         f"through a polynomial, each by a joint equality).")
 
     # statics: no constraint forces (bisectors are set exactly), no contacts
     m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
@@ -553,4 +622,4 @@ def load_model(variant: Variant | str = Variant.ANATOMICAL, *,
     return LimbModel(mj_model=m, variant=variant, centre_of_mass=com, joint_names=JOINT_NAMES,
                      muscle_names=tuple(names), site_names=sites, joint_ranges_rad=ranges,
                      muscles=muscles, coupling=coupling, path=path, forearm=pose,
-                     shoulder_girdle=bool(shoulder_girdle))
+                     shoulder_girdle=bool(shoulder_girdle), followers=tuple(followers))

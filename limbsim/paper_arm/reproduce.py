@@ -664,7 +664,7 @@ def _triceps_geometry(model: LimbModel) -> dict[str, float] | None:
     data = mujoco.MjData(m)
 
     def insertion_ahead_m(elbow: float) -> float:  # world X: ventral
-        data.qpos[:] = model.coupling @ np.array([0.0, elbow, 0.0])
+        data.qpos[:] = model.qpos_of(np.array([0.0, elbow, 0.0]))
         mujoco.mj_kinematics(m, data)
         return float(data.site("TRIlong_insertion").xpos[0] - data.site("elbow_centre").xpos[0])
 
@@ -870,7 +870,9 @@ def _issue12_lines(model: LimbModel, t1: list[Table1Case],
         f"- **Wrist routing.** The two wrist hinges turn about the reference's own radiocarpal "
         f"and midcarpal flexion axes (12° and 8° off mediolateral); the wrist strings pass the "
         f"reference's carpal tori at its tangent points on the carpal row and the finger flexors "
-        f"and FPL its carpal ellipsoids (as cylinders); wrist moment arms at wrist 0, mm, before → now: {wrist0}. With the smaller "
+        f"and FPL its carpal ellipsoids (as cylinders); FPL-P5, the reference's moving path "
+        f"point, slides on the hand with the wrist as the reference's does (a slide joint "
+        f"driven by the wrist); wrist moment arms at wrist 0, mm, before → now: {wrist0}. With the smaller "
         f"wrist torque and moment arms nearer the reference's, the wrist flexors' forces change "
         f"(Table 3 rows 12-15).",
         f"- **Elbow axis.** The elbow turns about the reference's own flexion axis, "

@@ -398,8 +398,8 @@ def target_checks(checks: list[MomentArmCheck], *, shoulder: bool = False) -> li
 # (printed under the targets table only for targets that are not met).
 UNMET_REASONS = {
     "FPL": "the reference's FPL-P5 is a moving path point that slides on the hand as the wrist "
-           "flexes (moving_points.csv); a MuJoCo site cannot slide on its body. On the proximal "
-           "carpal row, which turns through half the wrist angle, it comes nearest.",
+           "flexes (moving_points.csv); limbsim carries it on a slide joint of the hand that "
+           "follows the wrist through the quartic through the reference's samples.",
     "PT": "largest error at full extension: the reference's Elbow_PT_ECRL ellipsoid, which "
           "MuJoCo cannot wrap (only spheres and cylinders), is stood for by one sphere or "
           "cylinder per string.",
@@ -422,10 +422,12 @@ TARGET_NOTES = {
            "is not the slope of the reference's own length (its moving FPL-P5 point: the "
            "reported moment arm leaves out the point's slide), and those points are left out "
            "(`limbsim.paper_arm.reference`); at 0° the model is checked against the slope of "
-           "the reference's length instead. Over the whole sweep FPL is also checked by its "
-           "lengths alone (\"rmse from lengths, all points\"), which is where the slide shows: "
-           "beyond 20° of flexion the reference's length grows up to 9 mm per rad faster than "
-           "the model's (the table \"Where the reference disagrees with itself\" below).",
+           "the reference's length instead, and over the whole sweep by its lengths alone "
+           "(\"rmse from lengths, all points\"). limbsim's FPL-P5 slides as the reference's "
+           "does: on a slide joint of the hand driven by the wrist (a joint-equality quartic "
+           "through the reference's five samples, which lie on one straight line of the hand), "
+           "so its moment arm includes the slide; the table \"Where the reference disagrees "
+           "with itself\" below sets it beside the reference's lengths step by step.",
 }
 
 
