@@ -257,24 +257,32 @@ LoadItem = PointLoad | BodyMoment | PointLoadArray | BodyMomentArray
 # --------------------------------------------------------------------------- statics
 
 
-def _moment_arm_operator(m: mujoco.MjModel, coupling: np.ndarray) -> np.ndarray:
-    """(nnz, 3 K) S with ``moment_arms.reshape(3 K) = ten_J_values @ S``, ``r = -dL/dq``.
+def _entry_layout(m: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    """(tendons, dofs) of each stored ``ten_J`` entry.
 
     The only place that knows how MuJoCo lays out the sparse ``ten_J`` (MuJoCo >= 3.6 stores it
     compressed, its pattern in the model): each stored entry is placed by
     ``mju_sparse2dense`` itself, so the layout is MuJoCo's, not an assumption of ours.
     """
     nnz = int(m.ten_J_rownnz.sum())
-    operator = np.zeros((nnz, 3 * m.ntendon))
+    tendons, dofs = np.zeros(nnz, dtype=np.intp), np.zeros(nnz, dtype=np.intp)
     values = np.zeros(nnz)
     dense = np.zeros((m.ntendon, m.nv))
     for e in range(nnz):
         values[:] = 0.0
         values[e] = 1.0
         mujoco.mju_sparse2dense(dense, values, m.ten_J_rownnz, m.ten_J_rowadr, m.ten_J_colind)
-        (tendon,), (dof,) = np.nonzero(dense)
-        for j in range(3):  # r[j, k] = -sum_v dL_k/dqvel_v coupling[v, j]
-            operator[e, j * m.ntendon + tendon] = -coupling[dof, j]
+        (tendons[e],), (dofs[e],) = np.nonzero(dense)
+    return tendons, dofs
+
+
+def _moment_arm_operator(m: mujoco.MjModel, coupling: np.ndarray) -> np.ndarray:
+    """(nnz, 3 K) S with ``moment_arms.reshape(3 K) = ten_J_values @ S``, ``r = -dL/dq``
+    (the stored entries placed by :func:`_entry_layout`)."""
+    tendons, dofs = _entry_layout(m)
+    operator = np.zeros((len(tendons), 3 * m.ntendon))
+    for j in range(3):  # r[j, k] = -sum_v dL_k/dqvel_v coupling[v, j]
+        operator[np.arange(len(tendons)), j * m.ntendon + tendons] = -coupling[dofs, j]
     return operator
 
 
@@ -283,20 +291,11 @@ def _follower_entries(m: mujoco.MjModel, followers) -> tuple[np.ndarray, ...]:
     follower (:class:`~limbsim.paper_arm.model.PolynomialFollower`): their moment-arm terms
     ``-ten_J[t, dof] * slope(q)`` vary with the posture, so the constant operator leaves them
     out and :func:`_follower_terms` adds them."""
-    nnz = int(m.ten_J_rownnz.sum())
-    values = np.zeros(nnz)
-    dense = np.zeros((m.ntendon, m.nv))
-    dofs = {f.dof_index: i for i, f in enumerate(followers)}
-    out = []
-    for e in range(nnz):
-        values[:] = 0.0
-        values[e] = 1.0
-        mujoco.mju_sparse2dense(dense, values, m.ten_J_rownnz, m.ten_J_rowadr, m.ten_J_colind)
-        (tendon,), (dof,) = np.nonzero(dense)
-        if dof in dofs:
-            out.append((e, tendon, dofs[dof]))
-    arr = np.array(out, dtype=np.intp).reshape(-1, 3)
-    return arr[:, 0], arr[:, 1], arr[:, 2]
+    tendons, dofs = _entry_layout(m)
+    index = {f.dof_index: i for i, f in enumerate(followers)}
+    entries = np.flatnonzero(np.isin(dofs, list(index)))
+    return (entries, tendons[entries],
+            np.array([index[int(v)] for v in dofs[entries]], dtype=np.intp))
 
 
 def _follower_terms(followers, entries: tuple[np.ndarray, ...], q: np.ndarray,

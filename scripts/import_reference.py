@@ -69,10 +69,12 @@ def _read(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
-def _write(name: str, header: list[str], rows: list[list[object]]) -> None:
+def _write(name: str, header: list[str], rows: list[list[object]], source: str = "") -> None:
+    """data/<name>: a comment line naming the source (and ``source``, its details), then the
+    header and the rows."""
     path = OUT / name
     with path.open("w", newline="") as f:
-        f.write(f"# {name}: written by scripts/import_reference.py from {CITATION}\n")
+        f.write(f"# {name}: written by scripts/import_reference.py from {CITATION}{source}\n")
         w = csv.writer(f, lineterminator="\n")
         w.writerow(header)
         w.writerows(rows)
@@ -162,17 +164,12 @@ def _write_girdle(osim: Path) -> None:
             direction = to_out([float(v) for v in axis.find("axis").text.split()])
             rows.append([name, coordinate, *[f"{v:.6g}" for v in location],
                          *[f"{v:.8g}" for v in direction], driver, f"{slope:.8g}"])
-    path = OUT / "shoulder_girdle.csv"
-    with path.open("w", newline="") as f:
-        f.write(f"# shoulder_girdle.csv: written by scripts/import_reference.py from {CITATION}, "
-                f"file MOBL_ARMS.osim (SHA-256 {OSIM_SHA256}); location: the joint's parent "
-                f"frame origin in its parent body (all frames parallel to the thorax's at "
-                f"shoulder elevation 0), rotations in order about body-fixed axes\n")
-        w = csv.writer(f, lineterminator="\n")
-        w.writerow(["joint", "coordinate", "x_m", "y_m", "z_m", "axis_x", "axis_y", "axis_z",
-                    "driver", "slope_rad_per_rad"])
-        w.writerows(rows)
-    print(f"wrote {path.relative_to(ROOT)} ({len(rows)} rows)")
+    _write("shoulder_girdle.csv",
+           ["joint", "coordinate", "x_m", "y_m", "z_m", "axis_x", "axis_y", "axis_z", "driver",
+            "slope_rad_per_rad"], rows,
+           f", file MOBL_ARMS.osim (SHA-256 {OSIM_SHA256}); location: the joint's parent frame "
+           f"origin in its parent body (all frames parallel to the thorax's at shoulder "
+           f"elevation 0), rotations in order about body-fixed axes")
 
 
 def _write_joint_axes(osim: Path, paths: dict, wraps: list[dict[str, str]],
@@ -201,16 +198,10 @@ def _write_joint_axes(osim: Path, paths: dict, wraps: list[dict[str, str]],
                         if (ta.find("coordinates").text or "") == coordinate)
             direction = fits[body][0] @ (axis / np.linalg.norm(axis))
             rows.append([pose_name, joint, coordinate, *[f"{v:.6f}" for v in direction]])
-    path = OUT / "joint_axes.csv"
-    with path.open("w", newline="") as f:
-        f.write(f"# joint_axes.csv: written by scripts/import_reference.py from {CITATION}, file "
-                f"MOBL_ARMS.osim (SHA-256 {OSIM_SHA256}); each joint's flexion axis, positive = "
-                f"elbow flexion or palmar flexion, in limbsim's segment frames (X ventral, "
-                f"Y medial, Z cranial)\n")
-        w = csv.writer(f, lineterminator="\n")
-        w.writerow(["pose", "joint", "coordinate", "axis_x", "axis_y", "axis_z"])
-        w.writerows(rows)
-    print(f"wrote {path.relative_to(ROOT)} ({len(rows)} rows)")
+    _write("joint_axes.csv", ["pose", "joint", "coordinate", "axis_x", "axis_y", "axis_z"], rows,
+           f", file MOBL_ARMS.osim (SHA-256 {OSIM_SHA256}); each joint's flexion axis, "
+           f"positive = elbow flexion or palmar flexion, in limbsim's segment frames (X ventral, "
+           f"Y medial, Z cranial)")
 
 
 def main(argv: list[str] | None = None) -> int:

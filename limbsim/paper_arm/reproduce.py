@@ -855,6 +855,7 @@ def _issue12_lines(model: LimbModel, t1: list[Table1Case],
         f"{m} {PREVIOUS_WRIST_0_MM[m]:+.1f} → {mm(st_w.moment_arm(m, 'wrist'))} "
         f"({reference(m, 'wrist')})" for m in PREVIOUS_WRIST_0_MM)
     f02 = c4.get("F02")
+    arms_90 = _moment_arms_at_90(model)
     return [
         "", f"## What changed with the anatomical fidelity work (issue 12), against {PREVIOUS_COMMIT}", "",
         "Only the anatomical routing changed; the paper routing's numbers are as before (its file "
@@ -899,7 +900,7 @@ def _issue12_lines(model: LimbModel, t1: list[Table1Case],
         + ", ".join(f"{o} {PREVIOUS_TABLE_1_N[o]:.3f} → {t1_now[o]:.3f}" for o in PAPER_OBJECTIVES)
         + ": at position 3 the elbow axis moved the main elbow moment arms a little (mm, "
           "before the axis → now: "
-        + ", ".join(f"{n} {PREVIOUS_ARMS_AT_90_MM[n]:.1f} → {_moment_arms_at_90(model)[n] * 1e3:.1f}"
+        + ", ".join(f"{n} {PREVIOUS_ARMS_AT_90_MM[n]:.1f} → {arms_90[n] * 1e3:.1f}"
                     for n in PREVIOUS_ARMS_AT_90_MM)
         + ") and the wrist changes move force between the wrist flexors, which cross the elbow "
           "too. Solver iteration counts and "

@@ -143,10 +143,13 @@ def validate_moment_arms(model: LimbModel | None = None) -> list[MomentArmCheck]
     checks = []
     for j, joint in enumerate(JOINTS):
         sweep = [p for p in points if p.joint == joint]
-        arms = {}
-        for p in sweep:
-            if p.angle_deg not in arms:
-                arms[p.angle_deg] = solver.compute(p.joint_angles_rad).moment_arms_m[j]
+        # the statics of each posture of the sweep, once: every muscle's point there shares it
+        statics = {}
+        for p in every:
+            if p.joint == joint and p.angle_deg not in statics:
+                statics[p.angle_deg] = solver.compute(p.joint_angles_rad)
+        arms = {a: st.moment_arms_m[j] for a, st in statics.items()}
+        lengths = {a: st.mtu_length_m for a, st in statics.items()}
         fixed = sweep[0].joint_angles_rad.copy()
         lo, hi = model.joint_ranges_rad[j]
         fine = []
@@ -161,8 +164,8 @@ def validate_moment_arms(model: LimbModel | None = None) -> list[MomentArmCheck]
             ref_a = np.array([p.moment_arms_m[j] for p in mine])
             err = mod_a - ref_a
             curve = [p for p in every if p.joint == joint and p.muscle == muscle]
-            slope = _slope_at_zero(solver, curve, kept, k)
-            slopes = _slopes(solver, curve, k)
+            slope = _slope_at_zero(lengths, curve, kept, k)
+            slopes = _slopes(lengths, curve, k)
             flagged = {(st.from_deg, st.to_deg) for st in steps
                        if st.muscle == muscle and st.joint == joint}
             checks.append(MomentArmCheck(
@@ -176,15 +179,16 @@ def validate_moment_arms(model: LimbModel | None = None) -> list[MomentArmCheck]
     return checks
 
 
-def _slopes(solver: StaticsSolver, curve: list, k: int) -> list[tuple[float, float, float, float]]:
+def _slopes(lengths: dict, curve: list, k: int) -> list[tuple[float, float, float, float]]:
     """(from deg, to deg, model, reference) mean moment arm from the lengths over each step of
-    the curve, m."""
+    the curve, m; ``lengths``: sweep angle -> the model's (K,) muscle-tendon lengths there."""
     curve = sorted(curve, key=lambda p: p.angle_deg)
-    length = [float(solver.compute(p.joint_angles_rad).mtu_length_m[k]) for p in curve]
     out = []
-    for i, (a, b) in enumerate(zip(curve[:-1], curve[1:])):
+    for a, b in zip(curve[:-1], curve[1:]):
         qa, qb = np.radians(a.angle_deg), np.radians(b.angle_deg)
-        out.append((a.angle_deg, b.angle_deg, float(mean_moment_arm(length[i], length[i + 1], qa, qb)),
+        out.append((a.angle_deg, b.angle_deg,
+                    float(mean_moment_arm(lengths[a.angle_deg][k], lengths[b.angle_deg][k], qa,
+                                          qb)),
                     float(mean_moment_arm(a.mtu_length_m, b.mtu_length_m, qa, qb))))
     return out
 
@@ -198,7 +202,7 @@ def _length_slope_rmse(slopes: list[tuple[float, float, float, float]]) -> float
     return float(np.sqrt(np.mean(err ** 2)))
 
 
-def _slope_at_zero(solver: StaticsSolver, curve: list, kept: set, k: int
+def _slope_at_zero(lengths: dict, curve: list, kept: set, k: int
                    ) -> tuple[float, float] | None:
     """(model, reference) mean moment arm from the lengths over the steps on both sides of the
     reference posture, when the reference's own point there was left out as inconsistent."""
@@ -212,8 +216,7 @@ def _slope_at_zero(solver: StaticsSolver, curve: list, kept: set, k: int
         return None
     a, b = at[angles[i - 1]], at[angles[i + 1]]
     qa, qb = np.radians(a.angle_deg), np.radians(b.angle_deg)
-    model = mean_moment_arm(solver.compute(a.joint_angles_rad).mtu_length_m[k],
-                            solver.compute(b.joint_angles_rad).mtu_length_m[k], qa, qb)
+    model = mean_moment_arm(lengths[a.angle_deg][k], lengths[b.angle_deg][k], qa, qb)
     return float(model), float(mean_moment_arm(a.mtu_length_m, b.mtu_length_m, qa, qb))
 
 
@@ -246,8 +249,8 @@ def step_checks(model: LimbModel | None = None) -> list[StepCheck]:
                                                                  step.to_deg)]
         k = model.muscle_index(step.muscle)
         length = [solver.compute(p.joint_angles_rad).mtu_length_m[k] for p in (a, b)]
-        out.append(StepCheck(step, float(-(length[1] - length[0])
-                                         / np.radians(step.to_deg - step.from_deg))))
+        out.append(StepCheck(step, float(mean_moment_arm(
+            length[0], length[1], np.radians(step.from_deg), np.radians(step.to_deg)))))
     return out
 
 
