@@ -329,8 +329,10 @@ def _cmd_statics(args: argparse.Namespace) -> int:
 
 def _cmd_validate(args: argparse.Namespace) -> int:
     from limbsim.paper_arm.model import Variant, load_model
+    from limbsim.paper_arm.reference import wrap_method_spread
     from limbsim.paper_arm.validation import (format_steps, format_targets, format_validation,
-                                              step_checks, target_checks, validate_all)
+                                              format_wrap_methods, step_checks, target_checks,
+                                              validate_all)
 
     checks = validate_all()
     steps = step_checks(load_model(Variant.ANATOMICAL, shoulder_girdle=True))
@@ -357,7 +359,11 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         out["reference_inconsistent_steps"] = [
             {"muscle": c.step.muscle, "joint": c.step.joint, "from_deg": c.step.from_deg,
              "to_deg": c.step.to_deg, "reference_from_lengths_m": c.step.from_length_m,
-             "reference_reported_m": c.step.reported_m, "model_from_lengths_m": c.model_m}
+             "reference_reported_m": c.step.reported_m, "model_from_lengths_m": c.model_m,
+             # the mean moment arm from the lengths under each OpenSim wrapping algorithm
+             # (null where wrap_methods.csv does not cover the step)
+             "reference_from_lengths_by_wrap_method_m": wrap_method_spread(
+                 c.step.muscle, c.step.joint, c.step.from_deg, c.step.to_deg)}
             for c in steps]
         _print_json(out)
         return EXIT_OK
@@ -374,6 +380,10 @@ def _cmd_validate(args: argparse.Namespace) -> int:
           "lengths against the mean of its reported moment arms; those points are left out "
           "above), with the model's from its lengths, mm:\n")
     print(format_steps(steps))
+    print("\nThe same steps under each of OpenSim's wrapping algorithms (the reference model "
+          "recomputed, scripts/opensim_reference.py): where they disagree on the sign, the model "
+          "is checked against their spread, mm:\n")
+    print(format_wrap_methods(steps))
     return EXIT_OK
 
 

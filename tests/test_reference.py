@@ -85,3 +85,43 @@ def test_points_next_to_an_inconsistent_step_are_left_out_and_no_others() -> Non
     # the raw table still has every point
     assert len(reference_points(usable_only=False)) > len(every)
     assert math.isclose(CONSISTENCY_LIMIT_M, 3e-3)
+
+
+# --------------------------------------------------------------------- wrapping algorithms
+
+
+def test_the_hybrid_rows_of_the_wrap_method_table_are_the_reference_table() -> None:
+    """wrap_methods.csv was recomputed with OpenSim from the source model itself; under the
+    source's own algorithm (hybrid) it must reproduce the shipped reference rows (6 decimals)."""
+    from limbsim.paper_arm.data import read_table
+
+    table = {(p.muscle, p.angle_deg): p for p in reference_points(usable_only=False)
+             if p.joint == "elbow"}
+    hybrid = [r for r in read_table("wrap_methods.csv") if r["method"] == "hybrid"]
+    assert {r["muscle"] for r in hybrid} == {"PT", "ECRL", "FCU", "FCR", "FDSL", "FDSR"}
+    assert len(hybrid) == 6 * 14
+    for r in hybrid:
+        p = table[(r["muscle"], float(r["elbow_deg"]))]
+        assert abs(float(r["mtu_length_m"]) - p.mtu_length_m) <= 6e-7
+        assert abs(float(r["ma_elbow_m"]) - p.moment_arms_m[1]) <= 6e-7
+    # the other algorithms change the paths (else the table would prove nothing)
+    other = {(r["muscle"], r["method"], r["elbow_deg"]): float(r["mtu_length_m"])
+             for r in read_table("wrap_methods.csv")}
+    assert abs(other[("ECRL", "midpoint", "0")] - other[("ECRL", "hybrid", "0")]) > 5e-4
+
+
+def test_the_wrapping_algorithm_decides_ecrls_sign_at_full_extension_and_no_other() -> None:
+    """Over the left-out elbow steps, ECRL's mean moment arm from the lengths changes sign with
+    OpenSim's wrapping algorithm (hybrid extends, midpoint and axial flex); FCU's does not."""
+    ecrl = reference.wrap_method_spread("ECRL", "elbow", 0.0, 10.0)
+    assert ecrl["hybrid"] < -5e-3 and ecrl["midpoint"] > 0 and ecrl["axial"] > 5e-3
+    fcu = reference.wrap_method_spread("FCU", "elbow", 0.0, 10.0)
+    assert min(fcu.values()) > 5e-3
+    # the hybrid value is the reference table's own step
+    step = next(s for s in inconsistent_steps() if s.muscle == "ECRL" and s.joint == "elbow")
+    assert ecrl["hybrid"] == pytest.approx(step.from_length_m, abs=1e-5)
+    # no data: another joint, another muscle
+    assert reference.wrap_method_spread("ECRL", "wrist", 0.0, 10.0) is None
+    assert reference.wrap_method_spread("BIClong", "elbow", 0.0, 10.0) is None
+    for method in reference.WRAP_METHODS:
+        assert method in reference.__doc__

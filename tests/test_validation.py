@@ -19,7 +19,7 @@ from limbsim.paper_arm.data import read_table
 from limbsim.paper_arm.validation import GIRDLE_KEY, target_checks, validate_all
 
 # (muscle, joint, quantity) of the targets the model does not meet (docs/validation.md).
-NOT_YET_MET = {("ECRL", "elbow", "sign from lengths, left-out steps")}
+NOT_YET_MET: set[tuple[str, str, str]] = set()
 NEUTRAL_AT_90_TOL_M = 1.5e-3  # the neutral forearm's elbow moment arms at 90° (main muscles)
 MAIN = ("BIClong", "BICshort", "BRA", "BRD", "TRIlong", "TRIlat", "TRImed")
 
@@ -189,3 +189,36 @@ def test_fpl_is_checked_by_its_lengths_over_the_whole_sweep(checks) -> None:
     target = next(t for t in _targets(checks, "anatomical")
                   if t.muscle == "FPL" and t.quantity == "rmse from lengths, all points")
     assert target.value_m == fpl.length_slope_rmse_m and target.met
+
+
+def _step_check(mine_m: float, ref_m: float, spread=None) -> "validation.MomentArmCheck":
+    return validation.MomentArmCheck(
+        variant="anatomical", muscle="X", joint="elbow", rmse_m=0.0, max_abs_error_m=0.0,
+        n_points=0, max_jump_m=0.0, model_m=np.zeros(0), reference_m=np.zeros(0),
+        angles_deg=np.zeros(0), left_out_steps_m=((0.0, 10.0, mine_m, ref_m),),
+        wrap_spread_steps_m=() if spread is None else ((0.0, 10.0, *spread),))
+
+
+def test_a_left_out_step_is_judged_by_sign_unless_the_wrapping_algorithm_decides_it() -> None:
+    # no spread: the reference's sign from its lengths
+    assert _step_check(4e-3, -7e-3).left_out_sign_mismatch_deg == ((0.0, 10.0),)
+    assert _step_check(-4e-3, -7e-3).left_out_sign_mismatch_deg == ()
+    assert _step_check(4e-3, -0.5e-3).left_out_sign_mismatch_deg == ()  # negligible reference
+    # where the algorithms disagree on the sign: within their spread, whatever the sign
+    assert _step_check(4e-3, -7e-3, (-7.5e-3, 7.9e-3)).left_out_sign_mismatch_deg == ()
+    assert _step_check(-7e-3, -7e-3, (-7.5e-3, 7.9e-3)).left_out_sign_mismatch_deg == ()
+    assert _step_check(9e-3, -7e-3, (-7.5e-3, 7.9e-3)).left_out_sign_mismatch_deg == (
+        (0.0, 10.0),)
+
+
+def test_ecrl_at_full_extension_lies_within_the_wrapping_algorithms_spread(checks) -> None:
+    """The only left-out step whose sign OpenSim's wrapping algorithm decides is ECRL's over
+    elbow 0-10°; the model's mean moment arm from its lengths there is a flexor's, inside the
+    spread (hybrid's extensor to axial's flexor), and has the other sign than hybrid's."""
+    for key in ("anatomical", GIRDLE_KEY):
+        spread = {(c.muscle, s[:2]): s[2:] for c in checks[key] for s in c.wrap_spread_steps_m}
+        assert set(spread) == {("ECRL", (0.0, 10.0))}
+        ecrl = next(c for c in checks[key] if c.muscle == "ECRL" and c.joint == "elbow")
+        _a, _b, mine, ref = next(s for s in ecrl.left_out_steps_m if s[:2] == (0.0, 10.0))
+        lo, hi = spread[("ECRL", (0.0, 10.0))]
+        assert lo <= mine <= hi and mine > 0 > ref

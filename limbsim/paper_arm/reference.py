@@ -27,6 +27,15 @@ points are not a smooth path's and are left out of every comparison and fit:
     moment arm gives, which matches the slide of that point (moving_points.csv): the reported
     moment arm leaves out the point's own motion, and the two cannot both be one path's;
   - TRIlong, shoulder 45-60 deg: its path jumps over a wrap object (11.8 mm per rad).
+
+Where the source's sign depends on how it wraps, not on its geometry. The source computes its
+paths over wrap objects with one of OpenSim's three wrapping algorithms (``hybrid``, its own
+choice, ``midpoint`` and ``axial``). ``data/wrap_methods.csv`` holds the elbow sweep of every
+string around its ``Elbow_PT_ECRL`` ellipsoid recomputed with OpenSim under each of the three
+(``scripts/opensim_reference.py --wrap-methods``; the hybrid rows are the table's, a test checks
+it). :func:`wrap_method_spread` gives a step's mean moment arm from the lengths under each: where
+they have different signs (ECRL, elbow 0-10 deg: -7.5 mm hybrid, +0.5 midpoint, +7.9 axial), the
+sign of that step is the algorithm's, and a model is judged by lying within their spread.
 """
 
 from __future__ import annotations
@@ -39,8 +48,8 @@ import numpy as np
 from limbsim.mechanics import mean_moment_arm
 from limbsim.paper_arm.data import read_table
 
-__all__ = ["CONSISTENCY_LIMIT_M", "InconsistentStep", "ReferencePoint", "SWEEPS",
-           "inconsistent_steps", "reference_points"]
+__all__ = ["CONSISTENCY_LIMIT_M", "InconsistentStep", "ReferencePoint", "SWEEPS", "WRAP_METHODS",
+           "inconsistent_steps", "reference_points", "wrap_method_spread"]
 
 # sweep name in the table -> (joint swept, moment-arm column, joint index)
 SWEEPS = {"shoulder_elv": ("shoulder", "ma_shoulder_m", 0),
@@ -131,6 +140,34 @@ def inconsistent_steps(points: list[ReferencePoint] | None = None) -> list[Incon
         if abs(from_length - reported) > CONSISTENCY_LIMIT_M:
             out.append(InconsistentStep(a.muscle, a.joint, a.angle_deg, b.angle_deg,
                                         from_length, reported))
+    return out
+
+
+WRAP_METHODS = ("hybrid", "midpoint", "axial")
+"""OpenSim's wrapping algorithms; the source uses ``hybrid``."""
+
+
+def _wrap_method_lengths() -> dict[tuple[str, str, float], float]:
+    """(muscle, method, elbow deg) -> the source's muscle-tendon length, m (``wrap_methods.csv``)."""
+    return {(r["muscle"], r["method"], float(r["elbow_deg"])): float(r["mtu_length_m"])
+            for r in read_table("wrap_methods.csv")}
+
+
+def wrap_method_spread(muscle: str, joint: str, from_deg: float, to_deg: float
+                       ) -> dict[str, float] | None:
+    """The step's mean moment arm from the source's lengths, ``-(L2 - L1) / (q2 - q1)``, under
+    each of :data:`WRAP_METHODS` (method -> m), or None where ``wrap_methods.csv`` has no such
+    step (it holds the elbow sweep of the strings around ``Elbow_PT_ECRL``)."""
+    if joint != "elbow":
+        return None
+    lengths = _wrap_method_lengths()
+    out = {}
+    for method in WRAP_METHODS:
+        ends = [lengths.get((muscle, method, a)) for a in (from_deg, to_deg)]
+        if None in ends:
+            return None
+        out[method] = float(mean_moment_arm(ends[0], ends[1], math.radians(from_deg),
+                                            math.radians(to_deg)))
     return out
 
 

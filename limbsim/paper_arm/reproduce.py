@@ -848,6 +848,9 @@ def _issue12_lines(model: LimbModel, t1: list[Table1Case],
             return f"reference {value}"
         return f"reference {value}, not the slope of its own length there: left out"
 
+    # ECRL's reported elbow moment arm at 0 under OpenSim's other wrapping algorithms, mm
+    ecrl_by_method = {r["method"]: 1e3 * float(r["ma_elbow_m"]) for r in read_table(
+        "wrap_methods.csv") if r["muscle"] == "ECRL" and float(r["elbow_deg"]) == 0.0}
     elbow0 = ", ".join(
         f"{m} {PREVIOUS_ELBOW_0_MM[m]:+.1f} → {mm(st4.moment_arm(m, 'elbow'))} "
         f"({reference(m, 'elbow')})" for m in PREVIOUS_ELBOW_0_MM)
@@ -893,9 +896,13 @@ def _issue12_lines(model: LimbModel, t1: list[Table1Case],
         f"before one 21 mm cylinder never touched them and ECRL wrapped nothing. Elbow moment arms at elbow 0 (position 4 has the elbow "
         f"straight), mm, before → now: {elbow0}. At position 4 PT, FCU, FCR and FDS now flex "
         f"the elbow as the reference's do (FCU no longer extends it), PT, FCR and FDS with "
-        f"moment arms still short of the reference's, and ECRL, an extensor there in the "
-        f"reference (by its reported moment arm and by its lengths), a weak flexor: they take load off the biceps and brachialis (rows 1, 5 and 7-15, "
-        f"column P4).",
+        f"moment arms still short of the reference's, and ECRL a weak flexor: they take load "
+        f"off the biceps and brachialis (rows 1, 5 and 7-15, column P4). ECRL extends the "
+        f"elbow there in the reference only under the reference's own wrapping algorithm "
+        f"(OpenSim's hybrid; its moment arm turns positive at 1.5°); recomputed with OpenSim's "
+        f"midpoint and axial algorithms the same ellipsoid makes it a flexor at 0° too "
+        f"({ecrl_by_method['midpoint']:+.1f} and {ecrl_by_method['axial']:+.1f} mm; "
+        f"docs/validation.md, \"Where the wrapping algorithm decides the sign\").",
         f"- **Table 1.** Biceps LH, N, before → now: "
         + ", ".join(f"{o} {PREVIOUS_TABLE_1_N[o]:.3f} → {t1_now[o]:.3f}" for o in PAPER_OBJECTIVES)
         + ": at position 3 the elbow axis moved the main elbow moment arms a little (mm, "

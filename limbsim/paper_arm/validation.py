@@ -23,8 +23,8 @@ import numpy as np
 
 from limbsim.mechanics import StaticsSolver, mean_moment_arm
 from limbsim.paper_arm.model import LimbModel, Variant, load_model
-from limbsim.paper_arm.reference import (CONSISTENCY_LIMIT_M, InconsistentStep, inconsistent_steps,
-                                         reference_points)
+from limbsim.paper_arm.reference import (CONSISTENCY_LIMIT_M, WRAP_METHODS, InconsistentStep,
+                                         inconsistent_steps, reference_points, wrap_method_spread)
 
 __all__ = ["MAIN_ELBOW_MUSCLES", "MomentArmCheck", "StepCheck", "TargetCheck", "format_steps",
            "format_targets", "format_validation", "step_checks", "target_checks", "validate_all",
@@ -70,9 +70,14 @@ class MomentArmCheck:
             its length (:func:`~limbsim.paper_arm.reference.inconsistent_steps`; their points are
             left out of the comparison above), each as (from deg, to deg, model's mean moment
             arm from its lengths, reference's from its lengths), m.
+        wrap_spread_steps_m: the left-out steps whose sign the source's wrapping algorithm
+            decides (:func:`~limbsim.paper_arm.reference.wrap_method_spread`: its mean moment
+            arm from the lengths has different signs under OpenSim's methods), each as (from
+            deg, to deg, smallest, largest of those), m.
 
     The sign check of :attr:`sign_mismatch_deg` covers the kept points; on the left-out steps
-    :attr:`left_out_sign_mismatch_deg` compares the two lengths' slopes.
+    :attr:`left_out_sign_mismatch_deg` compares the two lengths' slopes, or where the wrapping
+    algorithm decides the sign, the model's slope with the algorithms' spread.
     """
 
     variant: str
@@ -89,6 +94,7 @@ class MomentArmCheck:
     slope_at_zero_m: tuple[float, float] | None = None
     length_slope_rmse_m: float = float("nan")
     left_out_steps_m: tuple[tuple[float, float, float, float], ...] = ()
+    wrap_spread_steps_m: tuple[tuple[float, float, float, float], ...] = ()
 
     @property
     def worst_angle_deg(self) -> float:
@@ -118,9 +124,19 @@ class MomentArmCheck:
     def left_out_sign_mismatch_deg(self) -> tuple[tuple[float, float], ...]:
         """Left-out steps (from, to deg) where the model's mean moment arm from its lengths has
         the other sign than the reference's from its lengths, counting steps where the
-        reference's is at least :data:`NEGLIGIBLE_M`."""
-        return tuple((a, b) for a, b, mine, ref in self.left_out_steps_m
-                     if abs(ref) >= NEGLIGIBLE_M and np.sign(mine) != np.sign(ref))
+        reference's is at least :data:`NEGLIGIBLE_M`; on a step whose sign the wrapping
+        algorithm decides (:attr:`wrap_spread_steps_m`), where the model's lies outside the
+        algorithms' spread."""
+        spread = {(a, b): (lo, hi) for a, b, lo, hi in self.wrap_spread_steps_m}
+        out = []
+        for a, b, mine, ref in self.left_out_steps_m:
+            if (a, b) in spread:
+                lo, hi = spread[(a, b)]
+                if not lo <= mine <= hi:
+                    out.append((a, b))
+            elif abs(ref) >= NEGLIGIBLE_M and np.sign(mine) != np.sign(ref):
+                out.append((a, b))
+        return tuple(out)
 
     @property
     def crosses_joint(self) -> bool:
@@ -168,6 +184,11 @@ def validate_moment_arms(model: LimbModel | None = None) -> list[MomentArmCheck]
             slopes = _slopes(lengths, curve, k)
             flagged = {(st.from_deg, st.to_deg) for st in steps
                        if st.muscle == muscle and st.joint == joint}
+            spreads = []
+            for a, b in sorted(flagged):
+                by_method = wrap_method_spread(muscle, joint, a, b)
+                if by_method and len({np.sign(v) for v in by_method.values()}) > 1:
+                    spreads.append((a, b, min(by_method.values()), max(by_method.values())))
             checks.append(MomentArmCheck(
                 variant=model.variant.value, muscle=muscle, joint=joint,
                 rmse_m=float(np.sqrt(np.mean(err ** 2))) if len(err) else float("nan"),
@@ -175,7 +196,8 @@ def validate_moment_arms(model: LimbModel | None = None) -> list[MomentArmCheck]
                 n_points=len(err), max_jump_m=float(jumps[k]), model_m=mod_a, reference_m=ref_a,
                 angles_deg=np.array([p.angle_deg for p in mine]), model_crosses=bool(spans[k]),
                 slope_at_zero_m=slope, length_slope_rmse_m=_length_slope_rmse(slopes),
-                left_out_steps_m=tuple(x for x in slopes if x[:2] in flagged)))
+                left_out_steps_m=tuple(x for x in slopes if x[:2] in flagged),
+                wrap_spread_steps_m=tuple(spreads)))
     return checks
 
 
@@ -264,6 +286,26 @@ def format_steps(checks: list[StepCheck]) -> str:
         s = c.step
         lines.append(f"| {s.muscle} | {s.joint} | {s.from_deg:g} to {s.to_deg:g} | "
                      f"{_mm(s.from_length_m)} | {_mm(s.reported_m)} | {_mm(c.model_m)} |")
+    return "\n".join(lines)
+
+
+def format_wrap_methods(checks: list[StepCheck]) -> str:
+    """A Markdown table of the inconsistent steps that ``wrap_methods.csv`` covers: the mean
+    moment arm from the source's lengths under each of OpenSim's wrapping algorithms, whether
+    their signs agree, and the model's."""
+    names = {m: f"{m} (the source's)" if m == "hybrid" else m for m in WRAP_METHODS}
+    lines = ["| muscle | joint | step [°] | " + " | ".join(f"{names[m]} [mm]" for m in WRAP_METHODS)
+        + " | signs agree | model [mm] |", "|---|---|---|" + "---:|" * len(WRAP_METHODS)
+        + "---|---:|"]
+    for c in checks:
+        s = c.step
+        by_method = wrap_method_spread(s.muscle, s.joint, s.from_deg, s.to_deg)
+        if by_method is None:
+            continue
+        agree = len({np.sign(v) for v in by_method.values()}) == 1
+        lines.append(f"| {s.muscle} | {s.joint} | {s.from_deg:g} to {s.to_deg:g} | "
+                     + " | ".join(_mm(by_method[m]) for m in WRAP_METHODS)
+                     + f" | {'yes' if agree else '**no**'} | {_mm(c.model_m)} |")
     return "\n".join(lines)
 
 
@@ -410,17 +452,26 @@ UNMET_REASONS = {
     "FDSR": "as PT.",
     "FCR": "as PT.",
     "FDSL": "as PT.",
-    "ECRL": "over elbow 0-10° the reference's ECRL extends the elbow by its lengths (mean moment "
-            "arm -7.5 mm; its reported moment arm is -2.2 mm at 0°) and limbsim's flexes it "
-            "(+4.1 mm): the reference's wrap around the lateral end of its Elbow_PT_ECRL "
-            "ellipsoid changes branch there (its reported moment arm jumps -2.2, +4.3, +3.3 mm at "
-            "0, 10, 20°), which no MuJoCo sphere or cylinder follows. The cylinder standing for "
-            "that end keeps the string in front of the elbow axis whatever its radius between "
-            "the cross-section's semi-axes: +1.4 mm over 0-10° at 8.6 mm, +4.1 mm at the fitted "
-            "11.5 mm (limbsim.paper_arm.mjcf_writer.ECRL_WRAP_RADIUS_M).",
+    "ECRL": "over elbow 0-10° (a left-out step) the model's mean moment arm from its lengths lies "
+            "outside the spread of the reference's wrapping algorithms there (see \"Where the "
+            "wrapping algorithm decides the sign\").",
 }
 # What a reader must know about a target even when it is met (printed under the table).
 TARGET_NOTES = {
+    "ECRL": "ECRL over elbow 0-10°: the reference's sign there is its wrapping algorithm's, not "
+            "its geometry's. Recomputed with OpenSim on the reference model itself "
+            "(`scripts/opensim_reference.py`), ECRL's path around the lateral end of the "
+            "Elbow_PT_ECRL ellipsoid extends the elbow over that step only under the file's own "
+            "algorithm, hybrid (mean moment arm from its lengths -7.5 mm; reported -2.2 mm at "
+            "0°, +4.3 at 10°), whose length slope at 0° (-30.8 mm) is 28.6 mm from the moment "
+            "arm it reports; under OpenSim's midpoint and axial algorithms the same ellipsoid "
+            "gives a flexor (+0.5 and +7.9 mm from the lengths; +0.7 and +4.9 mm reported at "
+            "0°). The target on that step is therefore the model's mean moment arm from its "
+            "lengths within the three algorithms' spread (limbsim +4.1 mm; its moment arm at 0° "
+            "is +3.5 mm). Under the hybrid algorithm alone the model has the other sign over "
+            "0-10°: MuJoCo wraps spheres and cylinders only, and the cylinder that stands for "
+            "that end of the ellipsoid keeps ECRL in front of the elbow axis (a sphere at the "
+            "tip either does the same or sends it over the tip, -17 to -19 mm).",
     "FPL": "FPL's reported moment arm at the wrist is compared on -70..-20° only: from -10° on it "
            "is not the slope of the reference's own length (its moving FPL-P5 point: the "
            "reported moment arm leaves out the point's slide), and those points are left out "
@@ -483,6 +534,7 @@ def validation_report(checks_by_variant: dict[str, list[MomentArmCheck]]) -> str
         if variant.startswith("anatomical"):
             lines += [f"## Targets: {variant}", "",
                       format_targets(target_checks(checks, shoulder="girdle" in variant)), ""]
+    steps = step_checks(load_model(Variant.ANATOMICAL, shoulder_girdle=True))
     lines += ["## Where the reference disagrees with itself", "",
               "The steps of the reference sweeps over which its mean moment arm from its own "
               "muscle-tendon lengths, -(L2 - L1) / (q2 - q1), and the mean of the two moment arms "
@@ -490,8 +542,16 @@ def validation_report(checks_by_variant: dict[str, list[MomentArmCheck]]) -> str
               "to them are left out above), with the model's mean moment arm over each step from "
               "its own lengths (the anatomical model with the moving shoulder girdle, whose elbow "
               "and wrist are the fixed frame's).", "",
-              format_steps(step_checks(load_model(Variant.ANATOMICAL, shoulder_girdle=True))),
-              "", "## Moment arms", "", format_validation(checks_by_variant), ""]
+              format_steps(steps), "",
+              "## Where the wrapping algorithm decides the sign", "",
+              "The source computes its paths over wrap objects with OpenSim's hybrid algorithm. "
+              "Recomputed with OpenSim under each of its three algorithms "
+              "(`scripts/opensim_reference.py --wrap-methods`, shipped as "
+              "`limbsim/paper_arm/data/wrap_methods.csv`), the strings around the Elbow_PT_ECRL "
+              "ellipsoid give these mean moment arms from their lengths over the left-out steps "
+              "above. Where the algorithms disagree on the sign, the sign is the algorithm's, "
+              "not the geometry's, and the model is checked against their spread instead.", "",
+              format_wrap_methods(steps), "", "## Moment arms", "", format_validation(checks_by_variant), ""]
     return "\n".join(lines)
 
 
