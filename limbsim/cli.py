@@ -329,10 +329,11 @@ def _cmd_statics(args: argparse.Namespace) -> int:
 
 def _cmd_validate(args: argparse.Namespace) -> int:
     from limbsim.paper_arm.model import Variant, load_model
-    from limbsim.paper_arm.reference import wrap_method_spread
-    from limbsim.paper_arm.validation import (format_steps, format_targets, format_validation,
-                                              format_wrap_methods, step_checks, target_checks,
-                                              validate_all)
+    from limbsim.paper_arm.reference import (sign_depends_on_wrap_method,
+                                             step_moment_arms_by_wrap_method)
+    from limbsim.paper_arm.validation import (NEGLIGIBLE_M, format_steps, format_targets,
+                                              format_validation, format_wrap_methods,
+                                              step_checks, target_checks, validate_all)
 
     checks = validate_all()
     steps = step_checks(load_model(Variant.ANATOMICAL, shoulder_girdle=True))
@@ -355,16 +356,19 @@ def _cmd_validate(args: argparse.Namespace) -> int:
                                "value": t.value_m, "limit": t.limit_m, "met": t.met}
                               for t in target_checks(cs, shoulder="girdle" in v)]
                           for v, cs in checks.items() if v.startswith("anatomical")}
-        # the reference's own steps where its moment arm is not the slope of its length
-        out["reference_inconsistent_steps"] = [
-            {"muscle": c.step.muscle, "joint": c.step.joint, "from_deg": c.step.from_deg,
-             "to_deg": c.step.to_deg, "reference_from_lengths_m": c.step.from_length_m,
-             "reference_reported_m": c.step.reported_m, "model_from_lengths_m": c.model_m,
-             # the mean moment arm from the lengths under each OpenSim wrapping algorithm
-             # (null where wrap_methods.csv does not cover the step)
-             "reference_from_lengths_by_wrap_method_m": wrap_method_spread(
-                 c.step.muscle, c.step.joint, c.step.from_deg, c.step.to_deg)}
-            for c in steps]
+        # the reference's own steps where its moment arm is not the slope of its length, with
+        # its mean moment arm from the lengths under each OpenSim wrapping algorithm (null
+        # where wrap_methods.csv does not cover the step)
+        def step_row(c):
+            s = c.step
+            by_method = step_moment_arms_by_wrap_method(s.muscle, s.joint, s.from_deg, s.to_deg)
+            return {"muscle": s.muscle, "joint": s.joint, "from_deg": s.from_deg,
+                    "to_deg": s.to_deg, "reference_from_lengths_m": s.from_length_m,
+                    "reference_reported_m": s.reported_m, "model_from_lengths_m": c.model_m,
+                    "reference_from_lengths_by_wrap_method_m": by_method,
+                    "sign_depends_on_wrap_method": sign_depends_on_wrap_method(
+                        by_method, NEGLIGIBLE_M)}
+        out["reference_inconsistent_steps"] = [step_row(c) for c in steps]
         _print_json(out)
         return EXIT_OK
     print("Moment arms against the MoBL-ARMS reference curves (supinated forearm), mm: RMSE and "
@@ -381,8 +385,8 @@ def _cmd_validate(args: argparse.Namespace) -> int:
           "above), with the model's from its lengths, mm:\n")
     print(format_steps(steps))
     print("\nThe same steps under each of OpenSim's wrapping algorithms (the reference model "
-          "recomputed, scripts/opensim_reference.py): where they disagree on the sign, the model "
-          "is checked against their spread, mm:\n")
+          "recomputed, scripts/opensim_reference.py): where the sign depends on the algorithm, "
+          "the model is also checked against their spread, mm:\n")
     print(format_wrap_methods(steps))
     return EXIT_OK
 

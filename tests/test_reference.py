@@ -110,18 +110,19 @@ def test_the_hybrid_rows_of_the_wrap_method_table_are_the_reference_table() -> N
     assert abs(other[("ECRL", "midpoint", "0")] - other[("ECRL", "hybrid", "0")]) > 5e-4
 
 
-def test_the_wrapping_algorithm_decides_ecrls_sign_at_full_extension_and_no_other() -> None:
+def test_ecrls_sign_at_full_extension_depends_on_the_wrapping_algorithm_and_fcus_not() -> None:
     """Over the left-out elbow steps, ECRL's mean moment arm from the lengths changes sign with
-    OpenSim's wrapping algorithm (hybrid extends, midpoint and axial flex); FCU's does not."""
-    ecrl = reference.wrap_method_spread("ECRL", "elbow", 0.0, 10.0)
-    assert ecrl["hybrid"] < -5e-3 and ecrl["midpoint"] > 0 and ecrl["axial"] > 5e-3
-    fcu = reference.wrap_method_spread("FCU", "elbow", 0.0, 10.0)
-    assert min(fcu.values()) > 5e-3
+    OpenSim's wrapping algorithm (hybrid extends, midpoint negligible, axial flexes); FCU's
+    does not."""
+    ecrl = reference.step_moment_arms_by_wrap_method("ECRL", "elbow", 0.0, 10.0)
+    assert ecrl["hybrid"] < -5e-3 and abs(ecrl["midpoint"]) < 1e-3 and ecrl["axial"] > 5e-3
+    assert reference.sign_depends_on_wrap_method(ecrl, 1e-3)
+    fcu = reference.step_moment_arms_by_wrap_method("FCU", "elbow", 0.0, 10.0)
+    assert min(fcu.values()) > 5e-3 and not reference.sign_depends_on_wrap_method(fcu, 1e-3)
     # the hybrid value is the reference table's own step
     step = next(s for s in inconsistent_steps() if s.muscle == "ECRL" and s.joint == "elbow")
     assert ecrl["hybrid"] == pytest.approx(step.from_length_m, abs=1e-5)
     # no data: another joint, another muscle
-    assert reference.wrap_method_spread("ECRL", "wrist", 0.0, 10.0) is None
-    assert reference.wrap_method_spread("BIClong", "elbow", 0.0, 10.0) is None
-    for method in reference.WRAP_METHODS:
-        assert method in reference.__doc__
+    assert reference.step_moment_arms_by_wrap_method("ECRL", "wrist", 0.0, 10.0) is None
+    assert reference.step_moment_arms_by_wrap_method("BIClong", "elbow", 0.0, 10.0) is None
+    assert reference.wrap_method_point("ECRL", "axial", 0.0)[1] > 4e-3

@@ -19,7 +19,7 @@ from limbsim.paper_arm.data import read_table
 from limbsim.paper_arm.validation import GIRDLE_KEY, target_checks, validate_all
 
 # (muscle, joint, quantity) of the targets the model does not meet (docs/validation.md).
-NOT_YET_MET: set[tuple[str, str, str]] = set()
+NOT_YET_MET = {("ECRL", "elbow", "sign from lengths, left-out steps")}
 NEUTRAL_AT_90_TOL_M = 1.5e-3  # the neutral forearm's elbow moment arms at 90° (main muscles)
 MAIN = ("BIClong", "BICshort", "BRA", "BRD", "TRIlong", "TRIlat", "TRImed")
 
@@ -199,22 +199,36 @@ def _step_check(mine_m: float, ref_m: float, spread=None) -> "validation.MomentA
         wrap_spread_steps_m=() if spread is None else ((0.0, 10.0, *spread),))
 
 
-def test_a_left_out_step_is_judged_by_sign_unless_the_wrapping_algorithm_decides_it() -> None:
-    # no spread: the reference's sign from its lengths
+def test_a_left_out_step_keeps_its_sign_check_and_is_also_judged_by_the_spread() -> None:
+    # the sign of the reference's lengths' slope, always
     assert _step_check(4e-3, -7e-3).left_out_sign_mismatch_deg == ((0.0, 10.0),)
     assert _step_check(-4e-3, -7e-3).left_out_sign_mismatch_deg == ()
     assert _step_check(4e-3, -0.5e-3).left_out_sign_mismatch_deg == ()  # negligible reference
-    # where the algorithms disagree on the sign: within their spread, whatever the sign
-    assert _step_check(4e-3, -7e-3, (-7.5e-3, 7.9e-3)).left_out_sign_mismatch_deg == ()
-    assert _step_check(-7e-3, -7e-3, (-7.5e-3, 7.9e-3)).left_out_sign_mismatch_deg == ()
-    assert _step_check(9e-3, -7e-3, (-7.5e-3, 7.9e-3)).left_out_sign_mismatch_deg == (
+    assert _step_check(4e-3, -7e-3, (-7.5e-3, 7.9e-3)).left_out_sign_mismatch_deg == (
         (0.0, 10.0),)
+    # where the sign depends on the wrapping algorithm: within the algorithms' spread
+    assert _step_check(4e-3, -7e-3, (-7.5e-3, 7.9e-3)).outside_wrap_spread_deg == ()
+    assert _step_check(-7e-3, -7e-3, (-7.5e-3, 7.9e-3)).outside_wrap_spread_deg == ()
+    assert _step_check(9e-3, -7e-3, (-7.5e-3, 7.9e-3)).outside_wrap_spread_deg == ((0.0, 10.0),)
+    assert _step_check(9e-3, -7e-3).outside_wrap_spread_deg == ()
 
 
-def test_ecrl_at_full_extension_lies_within_the_wrapping_algorithms_spread(checks) -> None:
-    """The only left-out step whose sign OpenSim's wrapping algorithm decides is ECRL's over
-    elbow 0-10°; the model's mean moment arm from its lengths there is a flexor's, inside the
-    spread (hybrid's extensor to axial's flexor), and has the other sign than hybrid's."""
+def test_the_sign_depends_on_the_algorithm_only_beyond_a_negligible_size() -> None:
+    from limbsim.paper_arm.reference import sign_depends_on_wrap_method as depends
+
+    neg = validation.NEGLIGIBLE_M
+    assert depends({"hybrid": -7.5e-3, "midpoint": 0.5e-3, "axial": 7.9e-3}, neg)
+    assert not depends({"hybrid": -7.5e-3, "midpoint": 0.5e-3, "axial": 0.9e-3}, neg)
+    assert not depends({"hybrid": -0.2e-3, "midpoint": 3e-3, "axial": 7.9e-3}, neg)
+    assert not depends({"hybrid": 0.0, "midpoint": 0.0, "axial": 0.0}, neg)
+    assert not depends(None, neg)
+
+
+def test_ecrl_at_full_extension_has_the_other_sign_but_lies_within_the_spread(checks) -> None:
+    """The only left-out step whose sign depends on OpenSim's wrapping algorithm is ECRL's
+    over elbow 0-10°; the model's mean moment arm from its lengths there is a flexor's, the other
+    sign than the reference's own algorithm's (the unmet target), inside the algorithms'
+    spread (the target beside it, met)."""
     for key in ("anatomical", GIRDLE_KEY):
         spread = {(c.muscle, s[:2]): s[2:] for c in checks[key] for s in c.wrap_spread_steps_m}
         assert set(spread) == {("ECRL", (0.0, 10.0))}
@@ -222,3 +236,7 @@ def test_ecrl_at_full_extension_lies_within_the_wrapping_algorithms_spread(check
         _a, _b, mine, ref = next(s for s in ecrl.left_out_steps_m if s[:2] == (0.0, 10.0))
         lo, hi = spread[("ECRL", (0.0, 10.0))]
         assert lo <= mine <= hi and mine > 0 > ref
+        targets = {(t.muscle, t.quantity): t for t in _targets(checks, key)}
+        assert targets[("ECRL", validation.WRAP_SPREAD_QUANTITY)].met
+        assert not targets[("ECRL", "sign from lengths, left-out steps")].met
+        assert sum(q == validation.WRAP_SPREAD_QUANTITY for _m, q in targets) == 1

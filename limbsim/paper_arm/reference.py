@@ -28,18 +28,20 @@ points are not a smooth path's and are left out of every comparison and fit:
     moment arm leaves out the point's own motion, and the two cannot both be one path's;
   - TRIlong, shoulder 45-60 deg: its path jumps over a wrap object (11.8 mm per rad).
 
-Where the source's sign depends on how it wraps, not on its geometry. The source computes its
-paths over wrap objects with one of OpenSim's three wrapping algorithms (``hybrid``, its own
-choice, ``midpoint`` and ``axial``). ``data/wrap_methods.csv`` holds the elbow sweep of every
-string around its ``Elbow_PT_ECRL`` ellipsoid recomputed with OpenSim under each of the three
+Where the source's sign depends on how it wraps. The source computes its paths over wrap objects
+with ``hybrid``, one of OpenSim's three wrapping algorithms (the others: ``midpoint`` and
+``axial``). ``data/wrap_methods.csv`` holds the elbow sweep of every string around its
+``Elbow_PT_ECRL`` ellipsoid recomputed with OpenSim under each of the three
 (``scripts/opensim_reference.py --wrap-methods``; the hybrid rows are the table's, a test checks
-it). :func:`wrap_method_spread` gives a step's mean moment arm from the lengths under each: where
-they have different signs (ECRL, elbow 0-10 deg: -7.5 mm hybrid, +0.5 midpoint, +7.9 axial), the
-sign of that step is the algorithm's, and a model is judged by lying within their spread.
+it). :func:`step_moment_arms_by_wrap_method` gives a step's mean moment arm from the lengths
+under each, and :func:`sign_depends_on_wrap_method` says whether they have different signs
+beyond a negligible size. ECRL over elbow 0-10 deg is the one such step: -7.5 mm under hybrid
+(an extensor), +0.5 mm under midpoint (negligible), +7.9 mm under axial (a flexor).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -49,7 +51,8 @@ from limbsim.mechanics import mean_moment_arm
 from limbsim.paper_arm.data import read_table
 
 __all__ = ["CONSISTENCY_LIMIT_M", "InconsistentStep", "ReferencePoint", "SWEEPS", "WRAP_METHODS",
-           "inconsistent_steps", "reference_points", "wrap_method_spread"]
+           "inconsistent_steps", "reference_points", "sign_depends_on_wrap_method",
+           "step_moment_arms_by_wrap_method", "wrap_method_point"]
 
 # sweep name in the table -> (joint swept, moment-arm column, joint index)
 SWEEPS = {"shoulder_elv": ("shoulder", "ma_shoulder_m", 0),
@@ -147,28 +150,45 @@ WRAP_METHODS = ("hybrid", "midpoint", "axial")
 """OpenSim's wrapping algorithms; the source uses ``hybrid``."""
 
 
-def _wrap_method_lengths() -> dict[tuple[str, str, float], float]:
-    """(muscle, method, elbow deg) -> the source's muscle-tendon length, m (``wrap_methods.csv``)."""
-    return {(r["muscle"], r["method"], float(r["elbow_deg"])): float(r["mtu_length_m"])
+@functools.cache
+def _wrap_method_table() -> dict[tuple[str, str, float], tuple[float, float]]:
+    """(muscle, method, elbow deg) -> (muscle-tendon length, elbow moment arm), m
+    (``wrap_methods.csv``)."""
+    return {(r["muscle"], r["method"], float(r["elbow_deg"])):
+            (float(r["mtu_length_m"]), float(r["ma_elbow_m"]))
             for r in read_table("wrap_methods.csv")}
 
 
-def wrap_method_spread(muscle: str, joint: str, from_deg: float, to_deg: float
-                       ) -> dict[str, float] | None:
+def wrap_method_point(muscle: str, method: str, elbow_deg: float) -> tuple[float, float] | None:
+    """(muscle-tendon length, reported elbow moment arm), m, of ``muscle`` at ``elbow_deg`` of
+    the elbow sweep under OpenSim's wrapping algorithm ``method``; None where
+    ``wrap_methods.csv`` has no such point."""
+    return _wrap_method_table().get((muscle, method, float(elbow_deg)))
+
+
+def step_moment_arms_by_wrap_method(muscle: str, joint: str, from_deg: float, to_deg: float
+                                    ) -> dict[str, float] | None:
     """The step's mean moment arm from the source's lengths, ``-(L2 - L1) / (q2 - q1)``, under
     each of :data:`WRAP_METHODS` (method -> m), or None where ``wrap_methods.csv`` has no such
     step (it holds the elbow sweep of the strings around ``Elbow_PT_ECRL``)."""
     if joint != "elbow":
         return None
-    lengths = _wrap_method_lengths()
     out = {}
     for method in WRAP_METHODS:
-        ends = [lengths.get((muscle, method, a)) for a in (from_deg, to_deg)]
+        ends = [wrap_method_point(muscle, method, a) for a in (from_deg, to_deg)]
         if None in ends:
             return None
-        out[method] = float(mean_moment_arm(ends[0], ends[1], math.radians(from_deg),
+        out[method] = float(mean_moment_arm(ends[0][0], ends[1][0], math.radians(from_deg),
                                             math.radians(to_deg)))
     return out
+
+
+def sign_depends_on_wrap_method(by_method: dict[str, float] | None, negligible_m: float) -> bool:
+    """Whether the algorithms give moment arms of both signs, each at least ``negligible_m``
+    in size (one at most ``-negligible_m``, another at least ``+negligible_m``)."""
+    if not by_method:
+        return False
+    return min(by_method.values()) <= -negligible_m and max(by_method.values()) >= negligible_m
 
 
 def reference_points(*, usable_only: bool = True,

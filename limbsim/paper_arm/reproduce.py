@@ -38,6 +38,7 @@ import numpy as np
 from limbsim.paper_arm import paper
 from limbsim.mechanics import downward_load
 from limbsim.paper_arm.data import read_table
+from limbsim.paper_arm.reference import WRAP_METHODS, wrap_method_point
 from limbsim.paper_arm.model import (Forearm, LimbModel, Variant, load_model,
                                     segment_to_joint_angles)
 from limbsim.sharing import Objective, Status
@@ -848,9 +849,8 @@ def _issue12_lines(model: LimbModel, t1: list[Table1Case],
             return f"reference {value}"
         return f"reference {value}, not the slope of its own length there: left out"
 
-    # ECRL's reported elbow moment arm at 0 under OpenSim's other wrapping algorithms, mm
-    ecrl_by_method = {r["method"]: 1e3 * float(r["ma_elbow_m"]) for r in read_table(
-        "wrap_methods.csv") if r["muscle"] == "ECRL" and float(r["elbow_deg"]) == 0.0}
+    # ECRL's reported elbow moment arm at 0 under each of OpenSim's wrapping algorithms, mm
+    ecrl_by_method = {w: 1e3 * wrap_method_point("ECRL", w, 0.0)[1] for w in WRAP_METHODS}
     elbow0 = ", ".join(
         f"{m} {PREVIOUS_ELBOW_0_MM[m]:+.1f} → {mm(st4.moment_arm(m, 'elbow'))} "
         f"({reference(m, 'elbow')})" for m in PREVIOUS_ELBOW_0_MM)
@@ -897,12 +897,14 @@ def _issue12_lines(model: LimbModel, t1: list[Table1Case],
         f"straight), mm, before → now: {elbow0}. At position 4 PT, FCU, FCR and FDS now flex "
         f"the elbow as the reference's do (FCU no longer extends it), PT, FCR and FDS with "
         f"moment arms still short of the reference's, and ECRL a weak flexor: they take load "
-        f"off the biceps and brachialis (rows 1, 5 and 7-15, column P4). ECRL extends the "
-        f"elbow there in the reference only under the reference's own wrapping algorithm "
-        f"(OpenSim's hybrid; its moment arm turns positive at 1.5°); recomputed with OpenSim's "
-        f"midpoint and axial algorithms the same ellipsoid makes it a flexor at 0° too "
-        f"({ecrl_by_method['midpoint']:+.1f} and {ecrl_by_method['axial']:+.1f} mm; "
-        f"docs/validation.md, \"Where the wrapping algorithm decides the sign\").",
+        f"off the biceps and brachialis (rows 1, 5 and 7-15, column P4). In the reference ECRL "
+        f"extends the elbow there ({ecrl_by_method['hybrid']:+.1f} mm at 0°, limbsim "
+        f"{mm(st4.moment_arm('ECRL', 'elbow'))}); that sign depends on OpenSim's wrapping "
+        f"algorithm: recomputed with OpenSim's midpoint and axial algorithms instead of the "
+        f"file's hybrid, the same ellipsoid gives {ecrl_by_method['midpoint']:+.1f} mm "
+        f"(negligible) and {ecrl_by_method['axial']:+.1f} mm (a flexor) at 0° "
+        f"(docs/validation.md, \"Where the sign depends on the wrapping algorithm\"; limbsim "
+        f"does not meet the reference's sign there).",
         f"- **Table 1.** Biceps LH, N, before → now: "
         + ", ".join(f"{o} {PREVIOUS_TABLE_1_N[o]:.3f} → {t1_now[o]:.3f}" for o in PAPER_OBJECTIVES)
         + ": at position 3 the elbow axis moved the main elbow moment arms a little (mm, "

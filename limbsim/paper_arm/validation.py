@@ -24,7 +24,9 @@ import numpy as np
 from limbsim.mechanics import StaticsSolver, mean_moment_arm
 from limbsim.paper_arm.model import LimbModel, Variant, load_model
 from limbsim.paper_arm.reference import (CONSISTENCY_LIMIT_M, WRAP_METHODS, InconsistentStep,
-                                         inconsistent_steps, reference_points, wrap_method_spread)
+                                         inconsistent_steps, reference_points,
+                                         sign_depends_on_wrap_method,
+                                         step_moment_arms_by_wrap_method)
 
 __all__ = ["MAIN_ELBOW_MUSCLES", "MomentArmCheck", "StepCheck", "TargetCheck", "format_steps",
            "format_targets", "format_validation", "step_checks", "target_checks", "validate_all",
@@ -70,14 +72,16 @@ class MomentArmCheck:
             its length (:func:`~limbsim.paper_arm.reference.inconsistent_steps`; their points are
             left out of the comparison above), each as (from deg, to deg, model's mean moment
             arm from its lengths, reference's from its lengths), m.
-        wrap_spread_steps_m: the left-out steps whose sign the source's wrapping algorithm
-            decides (:func:`~limbsim.paper_arm.reference.wrap_method_spread`: its mean moment
-            arm from the lengths has different signs under OpenSim's methods), each as (from
-            deg, to deg, smallest, largest of those), m.
+        wrap_spread_steps_m: the left-out steps whose sign depends on OpenSim's wrapping
+            algorithm (:func:`~limbsim.paper_arm.reference.sign_depends_on_wrap_method`: the
+            reference's mean moment arm from its lengths has both signs among the algorithms,
+            beyond :data:`NEGLIGIBLE_M`), each as (from deg, to deg, smallest, largest of
+            those), m.
 
     The sign check of :attr:`sign_mismatch_deg` covers the kept points; on the left-out steps
-    :attr:`left_out_sign_mismatch_deg` compares the two lengths' slopes, or where the wrapping
-    algorithm decides the sign, the model's slope with the algorithms' spread.
+    :attr:`left_out_sign_mismatch_deg` compares the two lengths' slopes (the reference's under
+    its own algorithm), and :attr:`outside_wrap_spread_deg` the model's slope with the
+    algorithms' spread where the sign depends on the algorithm.
     """
 
     variant: str
@@ -124,19 +128,17 @@ class MomentArmCheck:
     def left_out_sign_mismatch_deg(self) -> tuple[tuple[float, float], ...]:
         """Left-out steps (from, to deg) where the model's mean moment arm from its lengths has
         the other sign than the reference's from its lengths, counting steps where the
-        reference's is at least :data:`NEGLIGIBLE_M`; on a step whose sign the wrapping
-        algorithm decides (:attr:`wrap_spread_steps_m`), where the model's lies outside the
-        algorithms' spread."""
-        spread = {(a, b): (lo, hi) for a, b, lo, hi in self.wrap_spread_steps_m}
-        out = []
-        for a, b, mine, ref in self.left_out_steps_m:
-            if (a, b) in spread:
-                lo, hi = spread[(a, b)]
-                if not lo <= mine <= hi:
-                    out.append((a, b))
-            elif abs(ref) >= NEGLIGIBLE_M and np.sign(mine) != np.sign(ref):
-                out.append((a, b))
-        return tuple(out)
+        reference's is at least :data:`NEGLIGIBLE_M`."""
+        return tuple((a, b) for a, b, mine, ref in self.left_out_steps_m
+                     if abs(ref) >= NEGLIGIBLE_M and np.sign(mine) != np.sign(ref))
+
+    @property
+    def outside_wrap_spread_deg(self) -> tuple[tuple[float, float], ...]:
+        """Steps of :attr:`wrap_spread_steps_m` (from, to deg) where the model's mean moment arm
+        from its lengths lies outside the spread of OpenSim's wrapping algorithms."""
+        mine = {(a, b): m for a, b, m, _ref in self.left_out_steps_m}
+        return tuple((a, b) for a, b, lo, hi in self.wrap_spread_steps_m
+                     if not lo <= mine[(a, b)] <= hi)
 
     @property
     def crosses_joint(self) -> bool:
@@ -186,8 +188,8 @@ def validate_moment_arms(model: LimbModel | None = None) -> list[MomentArmCheck]
                        if st.muscle == muscle and st.joint == joint}
             spreads = []
             for a, b in sorted(flagged):
-                by_method = wrap_method_spread(muscle, joint, a, b)
-                if by_method and len({np.sign(v) for v in by_method.values()}) > 1:
+                by_method = step_moment_arms_by_wrap_method(muscle, joint, a, b)
+                if sign_depends_on_wrap_method(by_method, NEGLIGIBLE_M):
                     spreads.append((a, b, min(by_method.values()), max(by_method.values())))
             checks.append(MomentArmCheck(
                 variant=model.variant.value, muscle=muscle, joint=joint,
@@ -294,18 +296,19 @@ def format_wrap_methods(checks: list[StepCheck]) -> str:
     moment arm from the source's lengths under each of OpenSim's wrapping algorithms, whether
     their signs agree, and the model's."""
     names = {m: f"{m} (the source's)" if m == "hybrid" else m for m in WRAP_METHODS}
-    lines = ["| muscle | joint | step [°] | " + " | ".join(f"{names[m]} [mm]" for m in WRAP_METHODS)
-        + " | signs agree | model [mm] |", "|---|---|---|" + "---:|" * len(WRAP_METHODS)
-        + "---|---:|"]
+    head = (["muscle", "joint", "step [°]"] + [f"{names[m]} [mm]" for m in WRAP_METHODS]
+            + ["sign depends on the algorithm", "model [mm]"])
+    lines = ["| " + " | ".join(head) + " |",
+             "|---|---|---|" + "---:|" * len(WRAP_METHODS) + "---|---:|"]
     for c in checks:
         s = c.step
-        by_method = wrap_method_spread(s.muscle, s.joint, s.from_deg, s.to_deg)
+        by_method = step_moment_arms_by_wrap_method(s.muscle, s.joint, s.from_deg, s.to_deg)
         if by_method is None:
             continue
-        agree = len({np.sign(v) for v in by_method.values()}) == 1
+        depends = sign_depends_on_wrap_method(by_method, NEGLIGIBLE_M)
         lines.append(f"| {s.muscle} | {s.joint} | {s.from_deg:g} to {s.to_deg:g} | "
                      + " | ".join(_mm(by_method[m]) for m in WRAP_METHODS)
-                     + f" | {'yes' if agree else '**no**'} | {_mm(c.model_m)} |")
+                     + f" | {'yes' if depends else 'no'} | {_mm(c.model_m)} |")
     return "\n".join(lines)
 
 
@@ -394,6 +397,11 @@ SHOULDER_RMSE_MUSCLES = ("BIClong", "BICshort", "TRIlong")
 SHOULDER_RMSE_M = 3e-3
 
 
+WRAP_SPREAD_QUANTITY = "within the wrapping algorithms' spread, left-out steps"
+"""The target added beside the sign on a left-out step whose sign depends on OpenSim's wrapping
+algorithm (:attr:`MomentArmCheck.outside_wrap_spread_deg`); it does not replace the sign."""
+
+
 def target_checks(checks: list[MomentArmCheck], *, shoulder: bool = False) -> list[TargetCheck]:
     """The targets of issue 12 on one model's checks: wrist muscles within 1.5 mm at wrist 0 and
     2 mm RMSE; every elbow-crossing muscle of the reference's sign (where the reference's moment
@@ -405,7 +413,9 @@ def target_checks(checks: list[MomentArmCheck], *, shoulder: bool = False) -> li
     (:data:`LENGTH_TARGET_MUSCLES`) by its lengths over the whole sweep within 2 mm RMSE; one
     without a reference point there for another reason (EDCM: the reference's own path fails
     there) on RMSE only. An elbow muscle with left-out steps is checked there by the sign of
-    its lengths' slope (:attr:`MomentArmCheck.left_out_sign_mismatch_deg`)."""
+    its lengths' slope (:attr:`MomentArmCheck.left_out_sign_mismatch_deg`), and where that sign
+    depends on OpenSim's wrapping algorithm, also by lying within the algorithms' spread
+    (:data:`WRAP_SPREAD_QUANTITY`)."""
     index = {(c.muscle, c.joint): c for c in checks}
     out = []
     for m in WRIST_TARGET_MUSCLES:
@@ -428,6 +438,9 @@ def target_checks(checks: list[MomentArmCheck], *, shoulder: bool = False) -> li
         if c.left_out_steps_m:
             out.append(TargetCheck(c.muscle, "elbow", "sign from lengths, left-out steps",
                                    float(len(c.left_out_sign_mismatch_deg)), 0.0))
+        if c.wrap_spread_steps_m:
+            out.append(TargetCheck(c.muscle, "elbow", WRAP_SPREAD_QUANTITY,
+                                   float(len(c.outside_wrap_spread_deg)), 0.0))
         out.append(TargetCheck(c.muscle, "elbow", "largest error", c.max_abs_error_m,
                                ELBOW_LARGEST_M))
         if c.muscle in ELBOW_RMSE_MUSCLES:
@@ -452,26 +465,23 @@ UNMET_REASONS = {
     "FDSR": "as PT.",
     "FCR": "as PT.",
     "FDSL": "as PT.",
-    "ECRL": "over elbow 0-10° (a left-out step) the model's mean moment arm from its lengths lies "
-            "outside the spread of the reference's wrapping algorithms there (see \"Where the "
-            "wrapping algorithm decides the sign\").",
+    "ECRL": "over elbow 0-10° (a left-out step) the reference's ECRL extends the elbow (mean "
+            "moment arm from its lengths -7.5 mm; reported -2.2 mm at 0°, +4.3 mm at 10°) and "
+            "limbsim's flexes it (+4.1 mm from its lengths; +3.5 mm at 0°). That sign depends on "
+            "OpenSim's wrapping algorithm: recomputed with OpenSim on the reference model "
+            "(`scripts/opensim_reference.py --wrap-methods`), the same ellipsoid gives an "
+            "extensor under hybrid, the file's own algorithm, a negligible moment arm under "
+            "midpoint (+0.5 mm from the lengths, +0.7 mm reported at 0°) and a flexor under "
+            "axial (+7.9 and +4.9 mm); limbsim's lies within that spread (the target below it "
+            "in the table). Under hybrid, the reference's length slope at 1° (-24.9 mm) is 24 "
+            "mm from the moment arm it reports there (-0.6 mm). MuJoCo wraps spheres and "
+            "cylinders only; the cylinder that stands for the lateral end of the Elbow_PT_ECRL "
+            "ellipsoid keeps ECRL in front of the elbow axis for any radius between the "
+            "cross-section's semi-axes (+1.4 mm over 0-10° at 8.6 mm, +4.1 mm at the fitted "
+            "11.5 mm, limbsim.paper_arm.mjcf_writer.ECRL_WRAP_RADIUS_M).",
 }
 # What a reader must know about a target even when it is met (printed under the table).
 TARGET_NOTES = {
-    "ECRL": "ECRL over elbow 0-10°: the reference's sign there is its wrapping algorithm's, not "
-            "its geometry's. Recomputed with OpenSim on the reference model itself "
-            "(`scripts/opensim_reference.py`), ECRL's path around the lateral end of the "
-            "Elbow_PT_ECRL ellipsoid extends the elbow over that step only under the file's own "
-            "algorithm, hybrid (mean moment arm from its lengths -7.5 mm; reported -2.2 mm at "
-            "0°, +4.3 at 10°), whose length slope at 0° (-30.8 mm) is 28.6 mm from the moment "
-            "arm it reports; under OpenSim's midpoint and axial algorithms the same ellipsoid "
-            "gives a flexor (+0.5 and +7.9 mm from the lengths; +0.7 and +4.9 mm reported at "
-            "0°). The target on that step is therefore the model's mean moment arm from its "
-            "lengths within the three algorithms' spread (limbsim +4.1 mm; its moment arm at 0° "
-            "is +3.5 mm). Under the hybrid algorithm alone the model has the other sign over "
-            "0-10°: MuJoCo wraps spheres and cylinders only, and the cylinder that stands for "
-            "that end of the ellipsoid keeps ECRL in front of the elbow axis (a sphere at the "
-            "tip either does the same or sends it over the tip, -17 to -19 mm).",
     "FPL": "FPL's reported moment arm at the wrist is compared on -70..-20° only: from -10° on it "
            "is not the slope of the reference's own length (its moving FPL-P5 point: the "
            "reported moment arm leaves out the point's slide), and those points are left out "
@@ -492,7 +502,7 @@ def format_targets(targets: list[TargetCheck]) -> str:
     for t in targets:
         if t.quantity == "sign":
             measured, limit = f"{t.value_m:g} points", "0 points"
-        elif t.quantity.startswith("sign"):
+        elif t.quantity.startswith("sign") or t.quantity == WRAP_SPREAD_QUANTITY:
             measured, limit = f"{t.value_m:g} steps", "0 steps"
         else:
             measured, limit = f"{1e3 * t.value_m:.2f} mm", f"{1e3 * t.limit_m:.1f} mm"
@@ -543,14 +553,15 @@ def validation_report(checks_by_variant: dict[str, list[MomentArmCheck]]) -> str
               "its own lengths (the anatomical model with the moving shoulder girdle, whose elbow "
               "and wrist are the fixed frame's).", "",
               format_steps(steps), "",
-              "## Where the wrapping algorithm decides the sign", "",
-              "The source computes its paths over wrap objects with OpenSim's hybrid algorithm. "
-              "Recomputed with OpenSim under each of its three algorithms "
+              "## Where the sign depends on the wrapping algorithm", "",
+              "The source computes its paths over wrap objects with hybrid, one of OpenSim's "
+              "three wrapping algorithms. Recomputed with OpenSim under each of the three "
               "(`scripts/opensim_reference.py --wrap-methods`, shipped as "
               "`limbsim/paper_arm/data/wrap_methods.csv`), the strings around the Elbow_PT_ECRL "
               "ellipsoid give these mean moment arms from their lengths over the left-out steps "
-              "above. Where the algorithms disagree on the sign, the sign is the algorithm's, "
-              "not the geometry's, and the model is checked against their spread instead.", "",
+              "above. Where the algorithms give both signs (each at least "
+              f"{1e3 * NEGLIGIBLE_M:g} mm in size), the model is also checked against their "
+              "spread; the sign under the source's own algorithm stays a target.", "",
               format_wrap_methods(steps), "", "## Moment arms", "", format_validation(checks_by_variant), ""]
     return "\n".join(lines)
 
