@@ -329,8 +329,7 @@ def _cmd_statics(args: argparse.Namespace) -> int:
 
 def _cmd_validate(args: argparse.Namespace) -> int:
     from limbsim.paper_arm.model import Variant, load_model
-    from limbsim.paper_arm.reference import (sign_depends_on_wrap_method,
-                                             step_moment_arms_by_wrap_method)
+    from limbsim.paper_arm.reference import sign_depends_on_wrap_method
     from limbsim.paper_arm.validation import (NEGLIGIBLE_M, format_steps, format_targets,
                                               format_validation, format_wrap_methods,
                                               step_checks, target_checks, validate_all)
@@ -361,7 +360,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         # where wrap_methods.csv does not cover the step)
         def step_row(c):
             s = c.step
-            by_method = step_moment_arms_by_wrap_method(s.muscle, s.joint, s.from_deg, s.to_deg)
+            by_method = s.from_length_by_wrap_method_m
             return {"muscle": s.muscle, "joint": s.joint, "from_deg": s.from_deg,
                     "to_deg": s.to_deg, "reference_from_lengths_m": s.from_length_m,
                     "reference_reported_m": s.reported_m, "model_from_lengths_m": c.model_m,

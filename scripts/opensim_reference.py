@@ -80,6 +80,8 @@ SWEEPS = {"elbow_flexion": (0.0, 140.0, {"wrist_deg": 0.0, "shoulder_deg": 0.0})
           "shoulder_elv": (0.0, 90.0, {"elbow_deg": 90.0, "wrist_deg": 0.0})}
 FIXED_DEG = {"elv_angle": 90.0, "shoulder_rot": 0.0, "pro_sup": -90.0, "deviation": 0.0}
 ECRL_WRAP = "Elbow_PT_ECRL"
+WRAP_METHODS = ("hybrid", "midpoint", "axial")  # OpenSim's PathWrap methods; the file uses hybrid
+ELBOW_GRID_DEG = tuple(float(a) for a in range(0, 131, 10))  # the table's elbow sweep, to 130
 # Model.assemble's accuracy for the probes (the file's is 1e-9). At 1e-9 the solved coupled
 # coordinates move by ~1e-7 m of length between poses, 0.1 mm in a slope over 0.1 deg; at 1e-12
 # the muscles that do not cross the shoulder have a length slope of 0 over the shoulder sweep.
@@ -296,13 +298,19 @@ def consistency(arm: Arm, out: Path, grid_deg: float, fd_step_deg: float,
               f"({rep * 1e3:.3f}, {sl * 1e3:.3f}; {dl * 1e3:+.4f})")
 
 
+def _path_wraps(arm: Arm, muscle: str, wrap_object: str) -> list:
+    """The PathWraps of ``muscle``'s path around ``wrap_object``."""
+    wraps = arm.path(muscle).getWrapSet()
+    return [wraps.get(i) for i in range(wraps.getSize())
+            if wraps.get(i).getWrapObjectName() == wrap_object]
+
+
 def wrap_study(arm: Arm, fd_step_deg: float) -> None:
-    """ECRL over the elbow sweep: the Elbow_PT_ECRL wrap's state, then its three methods."""
+    """ECRL over the elbow sweep: the Elbow_PT_ECRL wrap's state, then its three methods (it
+    leaves the wrap on the last method: :func:`main` runs it last)."""
     base = Posture(0.0, 0.0, 0.0)
     path = arm.path("ECRL")
-    wraps = path.getWrapSet()
-    wrap = next(wraps.get(i) for i in range(wraps.getSize())
-                if wraps.get(i).getWrapObjectName() == ECRL_WRAP)
+    wrap = _path_wraps(arm, "ECRL", ECRL_WRAP)[0]
     print(f"ECRL {ECRL_WRAP}: method {wrap.getMethodName()}, quadrant "
           f"{wrap.getWrapObject().get_quadrant()}")
     print("elbow_deg  wrap_active  tangent points in the humerus frame [m]  length [m]  "
@@ -320,7 +328,7 @@ def wrap_study(arm: Arm, fd_step_deg: float) -> None:
         print(f"{a:5.1f}  {bool(tangents)!s:5s}  {' '.join(tangents) or '-':90s} "
               f"{arm.length('ECRL'):.7f} {arm.moment_arm('ECRL', 'elbow_flexion') * 1e3:8.4f}")
     h = math.radians(fd_step_deg)
-    for method in ("hybrid", "midpoint", "axial"):
+    for method in WRAP_METHODS:
         wrap.set_method(method)  # the PathWrap's `method` property; initSystem applies it
         arm.initialise()
         print(f"method {wrap.getMethodName()}: elbow_deg, length [m], reported MA [mm], "
@@ -332,19 +340,6 @@ def wrap_study(arm: Arm, fd_step_deg: float) -> None:
             print(f"  {a:5.1f} {arm.length('ECRL'):.7f} "
                   f"{arm.moment_arm('ECRL', 'elbow_flexion') * 1e3:8.3f} "
                   f"{-(hi - lo) / (2 * h) * 1e3:8.3f}")
-    wrap.set_method("hybrid")
-    arm.initialise()
-
-
-WRAP_METHODS = ("hybrid", "midpoint", "axial")  # OpenSim's PathWrap methods; the file uses hybrid
-ELBOW_GRID_DEG = tuple(float(a) for a in range(0, 131, 10))  # the table's elbow sweep, to 130
-
-
-def _path_wraps(arm: Arm, muscle: str, wrap_object: str) -> list:
-    """The PathWraps of ``muscle``'s path around ``wrap_object``."""
-    wraps = arm.path(muscle).getWrapSet()
-    return [wraps.get(i) for i in range(wraps.getSize())
-            if wraps.get(i).getWrapObjectName() == wrap_object]
 
 
 def wrap_methods(arm: Arm, out: Path) -> None:
@@ -361,10 +356,6 @@ def wrap_methods(arm: Arm, out: Path) -> None:
                 arm.pose(Posture(angle, 0.0, 0.0))
                 rows.append([muscle, method, f"{angle:g}", f"{arm.length(muscle):.7f}",
                              f"{arm.moment_arm(muscle, 'elbow_flexion'):.7f}"])
-    for muscle in muscles:
-        for wrap in _path_wraps(arm, muscle, ECRL_WRAP):
-            wrap.set_method("hybrid")
-    arm.initialise()
     with out.open("w", newline="") as f:
         f.write("# wrap_methods.csv: written by scripts/opensim_reference.py --wrap-methods from "
                 "MoBL-ARMS (Holzbaur et al. 2005 Ann Biomed Eng 33:829; Saul et al. 2015 Comput "

@@ -158,19 +158,6 @@ def test_an_out_written_without_executor_is_not_taken_over(tmp_path: Path) -> No
             _batch(executor=pool, out=out)
 
 
-@pytest.fixture(scope="module")
-def dask_executor():
-    distributed = pytest.importorskip("distributed")
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                       host="127.0.0.1", dashboard_address=None)
-    client = distributed.Client(cluster)
-    try:
-        yield client.get_executor()
-    finally:
-        client.close()
-        cluster.close()
-
-
 def test_a_dask_local_cluster_writes_the_parts_and_equals_one_process(
         dask_executor, tmp_path: Path, one_process) -> None:
     table, text = one_process

@@ -243,19 +243,6 @@ def read_results_of_parts(folder: Path) -> pd.DataFrame:
 # --------------------------------------------------------------------------- Dask
 
 
-@pytest.fixture(scope="module")
-def dask_executor():
-    distributed = pytest.importorskip("distributed")
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                       host="127.0.0.1", dashboard_address=None)
-    client = distributed.Client(cluster)
-    try:
-        yield client.get_executor()
-    finally:
-        client.close()
-        cluster.close()
-
-
 def test_solve_batch_on_a_dask_local_cluster_equals_one_process(dask_executor) -> None:
     assert executors.executor_width(dask_executor) == 2
     _same_batch(_batch(executor=dask_executor, chunk_size=3).table, ONE_PROCESS)

@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -106,6 +106,9 @@ class InconsistentStep:
         from_length_m: ``-(L2 - L1) / (q2 - q1)``, the step's mean moment arm from the
             source's muscle-tendon lengths, m.
         reported_m: ``(r1 + r2) / 2``, the mean of the two moment arms the source reports, m.
+        from_length_by_wrap_method_m: ``from_length_m`` under each of OpenSim's
+            :data:`WRAP_METHODS` (:func:`step_moment_arms_by_wrap_method`), or None where
+            ``wrap_methods.csv`` does not cover the step.
     """
 
     muscle: str
@@ -114,6 +117,8 @@ class InconsistentStep:
     to_deg: float
     from_length_m: float
     reported_m: float
+    from_length_by_wrap_method_m: dict[str, float] | None = field(
+        default=None, hash=False, compare=False)
 
 
 def _steps(points: list[ReferencePoint]) -> list[tuple[ReferencePoint, ReferencePoint]]:
@@ -141,8 +146,9 @@ def inconsistent_steps(points: list[ReferencePoint] | None = None) -> list[Incon
                                             math.radians(a.angle_deg), math.radians(b.angle_deg)))
         reported = 0.5 * (a.moment_arms_m[j] + b.moment_arms_m[j])
         if abs(from_length - reported) > CONSISTENCY_LIMIT_M:
-            out.append(InconsistentStep(a.muscle, a.joint, a.angle_deg, b.angle_deg,
-                                        from_length, reported))
+            out.append(InconsistentStep(
+                a.muscle, a.joint, a.angle_deg, b.angle_deg, from_length, reported,
+                step_moment_arms_by_wrap_method(a.muscle, a.joint, a.angle_deg, b.angle_deg)))
     return out
 
 

@@ -25,11 +25,11 @@ from limbsim.mechanics import StaticsSolver, mean_moment_arm
 from limbsim.paper_arm.model import LimbModel, Variant, load_model
 from limbsim.paper_arm.reference import (CONSISTENCY_LIMIT_M, WRAP_METHODS, InconsistentStep,
                                          inconsistent_steps, reference_points,
-                                         sign_depends_on_wrap_method,
-                                         step_moment_arms_by_wrap_method)
+                                         sign_depends_on_wrap_method)
 
-__all__ = ["MAIN_ELBOW_MUSCLES", "MomentArmCheck", "StepCheck", "TargetCheck", "format_steps",
-           "format_targets", "format_validation", "step_checks", "target_checks", "validate_all",
+__all__ = ["MAIN_ELBOW_MUSCLES", "MomentArmCheck", "StepCheck", "TargetCheck",
+           "WRAP_SPREAD_QUANTITY", "format_steps", "format_targets", "format_validation",
+           "format_wrap_methods", "step_checks", "target_checks", "validate_all",
            "validate_moment_arms", "validation_report"]
 
 MAIN_ELBOW_MUSCLES = ("BIClong", "BICshort", "BRA", "BRD", "TRIlong", "TRIlat", "TRImed")
@@ -184,13 +184,12 @@ def validate_moment_arms(model: LimbModel | None = None) -> list[MomentArmCheck]
             curve = [p for p in every if p.joint == joint and p.muscle == muscle]
             slope = _slope_at_zero(lengths, curve, kept, k)
             slopes = _slopes(lengths, curve, k)
-            flagged = {(st.from_deg, st.to_deg) for st in steps
-                       if st.muscle == muscle and st.joint == joint}
-            spreads = []
-            for a, b in sorted(flagged):
-                by_method = step_moment_arms_by_wrap_method(muscle, joint, a, b)
-                if sign_depends_on_wrap_method(by_method, NEGLIGIBLE_M):
-                    spreads.append((a, b, min(by_method.values()), max(by_method.values())))
+            mine_steps = [st for st in steps if st.muscle == muscle and st.joint == joint]
+            flagged = {(st.from_deg, st.to_deg) for st in mine_steps}
+            spreads = [(st.from_deg, st.to_deg, min(st.from_length_by_wrap_method_m.values()),
+                        max(st.from_length_by_wrap_method_m.values())) for st in mine_steps
+                       if sign_depends_on_wrap_method(st.from_length_by_wrap_method_m,
+                                                      NEGLIGIBLE_M)]
             checks.append(MomentArmCheck(
                 variant=model.variant.value, muscle=muscle, joint=joint,
                 rmse_m=float(np.sqrt(np.mean(err ** 2))) if len(err) else float("nan"),
@@ -294,7 +293,7 @@ def format_steps(checks: list[StepCheck]) -> str:
 def format_wrap_methods(checks: list[StepCheck]) -> str:
     """A Markdown table of the inconsistent steps that ``wrap_methods.csv`` covers: the mean
     moment arm from the source's lengths under each of OpenSim's wrapping algorithms, whether
-    their signs agree, and the model's."""
+    the sign depends on the algorithm, and the model's."""
     names = {m: f"{m} (the source's)" if m == "hybrid" else m for m in WRAP_METHODS}
     head = (["muscle", "joint", "step [°]"] + [f"{names[m]} [mm]" for m in WRAP_METHODS]
             + ["sign depends on the algorithm", "model [mm]"])
@@ -302,7 +301,7 @@ def format_wrap_methods(checks: list[StepCheck]) -> str:
              "|---|---|---|" + "---:|" * len(WRAP_METHODS) + "---|---:|"]
     for c in checks:
         s = c.step
-        by_method = step_moment_arms_by_wrap_method(s.muscle, s.joint, s.from_deg, s.to_deg)
+        by_method = s.from_length_by_wrap_method_m
         if by_method is None:
             continue
         depends = sign_depends_on_wrap_method(by_method, NEGLIGIBLE_M)
@@ -562,7 +561,8 @@ def validation_report(checks_by_variant: dict[str, list[MomentArmCheck]]) -> str
               "above. Where the algorithms give both signs (each at least "
               f"{1e3 * NEGLIGIBLE_M:g} mm in size), the model is also checked against their "
               "spread; the sign under the source's own algorithm stays a target.", "",
-              format_wrap_methods(steps), "", "## Moment arms", "", format_validation(checks_by_variant), ""]
+              format_wrap_methods(steps), "",
+              "## Moment arms", "", format_validation(checks_by_variant), ""]
     return "\n".join(lines)
 
 
