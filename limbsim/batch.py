@@ -1369,10 +1369,12 @@ def read_results(path: str | os.PathLike[str]) -> pd.DataFrame:
 # --------------------------------------------------------------------------- streaming to disk
 
 
-def _require_pyarrow(path: Path) -> None:
+def _require_pyarrow(path: Path, message: str | None = None) -> None:
+    """Refuse Parquet at ``path`` without pyarrow (``message``: the refusal's own text)."""
     if importlib.util.find_spec("pyarrow") is None:
-        raise ValueError(f"Writing or reading {str(path)!r} needs pyarrow for Parquet, which is "
-                         f"not installed; `pip install pyarrow`, or give a .csv path.")
+        raise ValueError(message or f"Writing or reading {str(path)!r} needs pyarrow for Parquet, "
+                                    f"which is not installed; `pip install pyarrow`, or give a "
+                                    f".csv path.")
 
 
 class _Group(NamedTuple):
@@ -2324,11 +2326,10 @@ def _solve_in_parts(path: Path, executor: Executor, settings: _Settings,
     is left), so a rerun finds the same chunks."""
     from limbsim.batch_parts import solve_in_parts  # noqa: PLC0415
 
-    if importlib.util.find_spec("pyarrow") is None:
-        raise ValueError(f"executor= with out={str(path)!r} has each worker write its chunk to "
-                         f"a Parquet part file, which needs pyarrow (not installed): `pip "
-                         f"install -e \".[dask]\"` (or pyarrow), or leave out= unset to get "
-                         f"the rows back in this process.")
+    _require_pyarrow(path, f"executor= with out={str(path)!r} has each worker write its chunk "
+                           f"to a Parquet part file, which needs pyarrow (not installed): `pip "
+                           f"install -e \".[dask]\"` (or pyarrow), or leave out= unset to get "
+                           f"the rows back in this process.")
     n_procs = n_procs_asked if n_procs_asked else executor_width(executor)
     cap = MAX_AUTO_CHUNK_FAST if batched else MAX_AUTO_CHUNK
     size = chunk or max(1, min(cap, math.ceil(n_total / (4 * n_procs))))

@@ -328,14 +328,14 @@ def _cmd_statics(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from limbsim.paper_arm.model import Variant, load_model
     from limbsim.paper_arm.reference import sign_depends_on_wrap_method
-    from limbsim.paper_arm.validation import (NEGLIGIBLE_M, format_steps, format_targets,
-                                              format_validation, format_wrap_methods,
-                                              step_checks, target_checks, validate_all)
+    from limbsim.paper_arm.validation import (GIRDLE_KEY, NEGLIGIBLE_M, format_steps,
+                                              format_targets, format_validation,
+                                              format_wrap_methods, step_checks, target_checks,
+                                              validate_all)
 
     checks = validate_all()
-    steps = step_checks(load_model(Variant.ANATOMICAL, shoulder_girdle=True))
+    steps = step_checks(checks[GIRDLE_KEY])
     if args.json:
         # A muscle that does not cross a joint has no moment arm to compare there: its
         # round-off "RMSE" (~1e-17 m) is reported as null beside crosses_joint = false.

@@ -276,22 +276,25 @@ def _entry_layout(m: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     return tendons, dofs
 
 
-def _moment_arm_operator(m: mujoco.MjModel, coupling: np.ndarray) -> np.ndarray:
+def _moment_arm_operator(layout: tuple[np.ndarray, np.ndarray], ntendon: int,
+                         coupling: np.ndarray) -> np.ndarray:
     """(nnz, 3 K) S with ``moment_arms.reshape(3 K) = ten_J_values @ S``, ``r = -dL/dq``
-    (the stored entries placed by :func:`_entry_layout`)."""
-    tendons, dofs = _entry_layout(m)
-    operator = np.zeros((len(tendons), 3 * m.ntendon))
+    (``layout``: the stored entries placed by :func:`_entry_layout`)."""
+    tendons, dofs = layout
+    operator = np.zeros((len(tendons), 3 * ntendon))
     for j in range(3):  # r[j, k] = -sum_v dL_k/dqvel_v coupling[v, j]
-        operator[np.arange(len(tendons)), j * m.ntendon + tendons] = -coupling[dofs, j]
+        operator[np.arange(len(tendons)), j * ntendon + tendons] = -coupling[dofs, j]
     return operator
 
 
-def _follower_entries(m: mujoco.MjModel, followers) -> tuple[np.ndarray, ...]:
-    """(entries, tendons, followers) of the stored ``ten_J`` entries on the dof of a polynomial
-    follower (:class:`~limbsim.paper_arm.model.PolynomialFollower`): their moment-arm terms
+def _follower_entries(layout: tuple[np.ndarray, np.ndarray], followers
+                      ) -> tuple[np.ndarray, ...]:
+    """(entries, tendons, followers) of the stored ``ten_J`` entries (``layout``:
+    :func:`_entry_layout`) on the dof of a polynomial follower
+    (:class:`~limbsim.paper_arm.model.PolynomialFollower`): their moment-arm terms
     ``-ten_J[t, dof] * slope(q)`` vary with the posture, so the constant operator leaves them
     out and :func:`_follower_terms` adds them."""
-    tendons, dofs = _entry_layout(m)
+    tendons, dofs = layout
     index = {f.dof_index: i for i, f in enumerate(followers)}
     entries = np.flatnonzero(np.isin(dofs, list(index)))
     return (entries, tendons[entries],
@@ -412,9 +415,10 @@ class FastStatics:
         self._xanchor = self._batch.bind("xanchor")
         self._xaxis = self._batch.bind("xaxis")
         self._coupling = np.array(model.coupling, dtype=float)
-        self._operator = _moment_arm_operator(reduced, self._coupling)  # (nnz, 3 K)
-        self._followers = tuple(getattr(model, "followers", ()))
-        self._follower_entries = _follower_entries(reduced, self._followers)
+        layout = _entry_layout(reduced)
+        self._operator = _moment_arm_operator(layout, reduced.ntendon, self._coupling)  # (nnz, 3 K)
+        self._followers = tuple(model.followers)
+        self._follower_entries = _follower_entries(layout, self._followers)
         # compute_one's plain-Python form of the same: per follower (qpos address, joint, dof,
         # c0..c4, [(moment-arm index, ten_J entry), ...])
         entries = list(zip(*(a.tolist() for a in self._follower_entries)))

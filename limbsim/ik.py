@@ -61,7 +61,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from limbsim.paper_arm.model import LimbModel
+from limbsim.paper_arm.model import ANGLE_TOLERANCE_RAD, LimbModel
 
 import mujoco  # noqa: E402  (after limbsim.paper_arm.model, which imports it safely)
 
@@ -268,7 +268,6 @@ class ArmIK:
         self._chain = _BodyChain(m, body)
         self._site_local = m.site_pos[sid].copy()
         self._ids = ids
-        self._coupling = np.asarray(model.coupling, dtype=float)
         xz = lambda v: np.array([v[0], v[2]])  # noqa: E731
         self.shoulder_m = centres[0]
         self.elbow_axis = d.xaxis[ids[1]].copy()
@@ -308,8 +307,8 @@ class ArmIK:
     # ------------------------------------------------------------------ geometry
 
     def _qpos(self, q: np.ndarray) -> np.ndarray:
-        """(N, nq) qpos of postures (N, 3) (the model's linear coupling, unchecked)."""
-        return q @ self._coupling.T
+        """(N, nq) qpos of postures (N, 3), unchecked."""
+        return self.model.qpos_of(q)
 
     def _site_from_elbow(self, wrist: np.ndarray) -> np.ndarray:
         """(..., 3) the vector elbow centre -> site with shoulder and elbow at 0 and the wrist at
@@ -495,7 +494,8 @@ class ArmIK:
             e = self._elbow_roots(np.clip(r, near[:, None], far[:, None]), c, ext)
             v = self._upper_m + self._turned(e, c[:, None, :])[0]
             s = _wrap_into(np.arctan2(rel[..., 1], rel[..., 0]) - np.arctan2(v[..., 2], v[..., 0]),
-                           self.ranges_rad[0, 0] - 1e-9)  # the girdle is not 2 pi periodic
+                           # the girdle is not 2 pi periodic
+                           self.ranges_rad[0, 0] - ANGLE_TOLERANCE_RAD)
             if not self._fixed_shoulder:
                 shoulder = self._shoulder_centre(s)
         outside = np.maximum(np.maximum(r - far[:, None], near[:, None] - r), 0.0)
@@ -505,7 +505,7 @@ class ArmIK:
             reach = residual <= REACH_TOLERANCE_M
             outside = np.where(reach, 0.0, np.maximum(outside, residual))
         miss = np.where(reach.any(axis=1), 0.0, np.min(outside, axis=1))
-        tol = 1e-9  # an angle this far outside its range counts as on its edge (round-off)
+        tol = ANGLE_TOLERANCE_RAD  # an angle this far outside its range is on its edge
         lo, hi = self.ranges_rad[:, 0], self.ranges_rad[:, 1]
         q = np.empty((n, 2, 3))
         q[..., 0] = _wrap_into(s, lo[0] - tol)
@@ -543,7 +543,7 @@ class ArmIK:
             jac = np.where(safe[..., None, None], jac, np.eye(2))
             step = np.where(safe[..., None], np.linalg.solve(jac, -f[..., None])[..., 0], 0.0)
             step = np.clip(step, -0.2, 0.2)
-            s = _wrap_into(s + step[..., 0], self.ranges_rad[0, 0] - 1e-9)
+            s = _wrap_into(s + step[..., 0], self.ranges_rad[0, 0] - ANGLE_TOLERANCE_RAD)
             e = np.clip(e + step[..., 1], arcs[0], arcs[1])
             if np.all(np.abs(step) <= _STEP_TOLERANCE_RAD):
                 break
@@ -577,11 +577,12 @@ class ArmIK:
             step = np.where(safe[..., None], np.linalg.solve(jac, -f[..., None])[..., 0], 0.0)
             step = np.clip(step, -0.2, 0.2)
             x = x + step
-            x[:, 0] = _wrap_into(x[:, 0], self.ranges_rad[0, 0] - 1e-9)  # girdle: not periodic
+            # the girdle is not 2 pi periodic
+            x[:, 0] = _wrap_into(x[:, 0], self.ranges_rad[0, 0] - ANGLE_TOLERANCE_RAD)
             if np.all(np.abs(step) <= _STEP_TOLERANCE_RAD):
                 break
         ok = np.all(np.abs(res(x)) <= REACH_TOLERANCE_M, axis=-1)
-        tol = 1e-9
+        tol = ANGLE_TOLERANCE_RAD  # an angle this far outside its range is on its edge
         lo, hi = self.ranges_rad[:, 0], self.ranges_rad[:, 1]
         q[:, 0] = _wrap_into(x[:, 0], lo[0] - tol)
         q[:, 1] = _wrap_into(x[:, 1], lo[1] - tol)
@@ -659,7 +660,7 @@ class ArmIK:
             finite = bool(np.all(np.isfinite(qk)))
             reached = self.forward(qk) if finite else np.full(3, np.nan)
             dy = float(target[1] - reached[1]) if finite else math.nan
-            if not finite or abs(dy) > 1e-9:
+            if not finite or abs(dy) > REACH_TOLERANCE_M:
                 if nearest is None:
                     nearest = self._nearest_m(target, wrist_of)
                 where = (f"{planar_miss:.4g} m outside the annulus the site sweeps in (x, z)"
@@ -673,7 +674,7 @@ class ArmIK:
                 continue
             lo, hi = self.ranges_rad.T
             bad = [(n, v, a, b) for n, v, a, b in zip(self.joint_names, qk, lo, hi)
-                   if not (a - 1e-9 <= v <= b + 1e-9)]
+                   if not (a - ANGLE_TOLERANCE_RAD <= v <= b + ANGLE_TOLERANCE_RAD)]
             if bad:
                 text = "; ".join(f"{n} {math.degrees(v):.2f} deg outside "
                                  f"[{math.degrees(a):.1f}, {math.degrees(b):.1f}] deg"
@@ -736,19 +737,23 @@ class _Chain:
         if not self.names:
             raise ValueError("No free coordinates to move; name at least one.")
 
+    def _joint_angles(self, z: np.ndarray) -> np.ndarray:
+        """A LimbModel's (3,) joint angles with the free ones at ``z``."""
+        q = self.base.copy()
+        q[self.cols] = z
+        return q
+
     def qpos(self, z: np.ndarray) -> np.ndarray:
         if self._limb:
-            q = self.base.copy()
-            q[self.cols] = z
-            return self.model.qpos(q)
+            return self.model.qpos(self._joint_angles(z))
         posture = dict(self.fixed)
         posture.update({n: float(v) for n, v in zip(self.names, z)})
         return self.model.qpos(posture)
 
-    def jacobian_map(self, qpos: np.ndarray) -> np.ndarray:
-        """(nv, Z) dqvel/dz at ``qpos``."""
-        if self._limb:
-            return np.asarray(self.model.coupling)[:, self.cols]
+    def jacobian_map(self, qpos: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """(nv, Z) dqvel/dz at ``qpos``, the qpos of the free coordinates ``z``."""
+        if self._limb:  # with the slopes of the model's polynomial followers
+            return self.model.coupling_at(self._joint_angles(z))[:, self.cols]
         full = self.model.coordinate_jacobian(qpos)
         idx = [self.model.coordinate_names.index(n) for n in self.names]
         return full[:, idx]
@@ -872,7 +877,8 @@ def solve_ik_dls(model: Any, site: str, target_m: Sequence[float], *,
         return IKSolution(IKStatus.REACHED, target, names, z, p, err, 0, it,
                           f"Site {site!r} reaches the target within {err:.3g} m{turned} after "
                           f"{it} iterations.", miss_rad=angle)
-    at_limit = [n for n, v, a, b in zip(names, z, lo, hi) if v <= a + 1e-9 or v >= b - 1e-9]
+    at_limit = [n for n, v, a, b in zip(names, z, lo, hi)
+                if v <= a + ANGLE_TOLERANCE_RAD or v >= b - ANGLE_TOLERANCE_RAD]
     limits = f"; at the end of its range: {', '.join(at_limit)}" if at_limit else ""
     return IKSolution(IKStatus.UNREACHABLE, target, names, z, p, err, 0, it,
                       f"Site {site!r} misses the target {target.tolist()} m by {err:.4g} m"
@@ -970,7 +976,7 @@ def _dls_descent(m, d, chain: _Chain, sid: int, target: np.ndarray, goal: np.nda
             break
         mujoco.mj_jacSite(m, d, jacp, jacr, sid)
         jac = jacp if jacr is None else np.vstack([jacp, weight * jacr])
-        jac = jac @ chain.jacobian_map(d.qpos)
+        jac = jac @ chain.jacobian_map(d.qpos, z)
         step = jac.T @ np.linalg.solve(jac @ jac.T + lam ** 2 * np.eye(len(e)), e)
         big = float(np.max(np.abs(step))) if step.size else 0.0
         if big > max_step_rad:

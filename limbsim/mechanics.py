@@ -310,9 +310,11 @@ def mean_moment_arm(length_from_m: Any, length_to_m: Any, angle_from_rad: Any,
         np.asarray(angle_to_rad) - np.asarray(angle_from_rad))
 
 
-def moment_arm_matrix(m: mujoco.MjModel, d: mujoco.MjData, coupling: np.ndarray) -> np.ndarray:
-    """Moment arms (ncoord, ntendon) m, ``r = -dL/dq`` with ``qvel = coupling @ qdot``."""
-    return -(dense_tendon_jacobian(m, d) @ coupling).T
+def moment_arm_matrix(m: mujoco.MjModel, d: mujoco.MjData, coupling: np.ndarray,
+                      ten_J: np.ndarray | None = None) -> np.ndarray:
+    """Moment arms (ncoord, ntendon) m, ``r = -dL/dq`` with ``qvel = coupling @ qdot``
+    (``ten_J``: an optional (ntendon, nv) buffer for the dense tendon Jacobian)."""
+    return -(dense_tendon_jacobian(m, d, ten_J) @ coupling).T
 
 
 def gravity_torque(m: mujoco.MjModel, d: mujoco.MjData, coupling: np.ndarray) -> np.ndarray:
@@ -372,19 +374,23 @@ class StaticsSolver:
         Returns the gravity torque (3,) N·m; tendon lengths, ``ten_J`` and site positions of
         the posture are then in the solver's ``MjData``.
         """
+        return self._pose(joint_angles_rad)[2]
+
+    def _pose(self, joint_angles_rad: Sequence[float] | np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`set_posture`, returning (checked angles, ``coupling_at`` them, gravity)."""
         q = self.model.check_joint_angles(joint_angles_rad)
         self._d.qpos[:] = self.model.qpos_of(q)
-        return gravity_torque(self._m, self._d, self.model.coupling_at(q))
+        coupling = self.model.coupling_at(q)
+        return q, coupling, gravity_torque(self._m, self._d, coupling)
 
     def compute(self, joint_angles_rad: Sequence[float] | np.ndarray,
                 loads: Iterable[PointLoad | BodyMoment] = ()) -> Statics:
         """Statics of one posture. See the module docstring for signs."""
         model, m, d = self.model, self._m, self._d
-        gravity = self.set_posture(joint_angles_rad)
-        q = np.array(joint_angles_rad, dtype=float)
-        C = model.coupling_at(q)
+        q, C, gravity = self._pose(joint_angles_rad)
         lengths = d.ten_length.copy()
-        R = -(dense_tendon_jacobian(m, d, self._ten_J) @ C).T  # (3, K), chain rule via C
+        R = moment_arm_matrix(m, d, C, self._ten_J)  # (3, K), chain rule via C
         load = np.zeros(3)
         per_newton = np.zeros(3)
         total = 0.0

@@ -45,6 +45,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from limbsim.joint_equality import POLYCOEF_COUNT, polycoef_slope, polycoef_value
+
 __all__ = [
     "NAMED_MODELS",
     "MYO_EXTRA_HINT",
@@ -71,8 +73,6 @@ NAMED_MODELS: Mapping[str, str] = {
 MYO_EXTRA_HINT = 'pip install -e ".[myo]"  (or: pip install "myo-sim==0.2.3")'
 """How to install MyoSuite's models (the ``myo`` extra of limbsim)."""
 
-POLYCOEF_COUNT = 5
-"""Coefficients of a joint equality's polynomial in ``eq_data`` (c0..c4)."""
 
 
 class ModelLoadError(ValueError):
@@ -156,16 +156,13 @@ class Coupling:
     def follower_value(self, driver_value: float) -> float:
         """The follower's value [rad or m] for a driver value [rad or m]."""
         x = driver_value - self.driver_default if self.driver is not None else 0.0
-        c = self.polycoef
-        return self.follower_default + c[0] + x * (c[1] + x * (c[2] + x * (c[3] + x * c[4])))
+        return self.follower_default + polycoef_value(self.polycoef, x)
 
     def derivative(self, driver_value: float) -> float:
         """``d q_follower / d q_driver`` at a driver value (0 without a driver)."""
         if self.driver is None:
             return 0.0
-        x = driver_value - self.driver_default
-        c = self.polycoef
-        return c[1] + x * (2.0 * c[2] + x * (3.0 * c[3] + x * 4.0 * c[4]))
+        return polycoef_slope(self.polycoef, driver_value - self.driver_default)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -43,7 +43,6 @@ tests/test_sensitivity.py.
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -137,7 +136,7 @@ def _gravity_per_kg(model: LimbModel, q: np.ndarray, rows: list[int]) -> np.ndar
     mujoco.mj_comPos(m, d)
     jacp = np.zeros((3, m.nv))
     out = []
-    coupling = np.asarray(model.coupling_at(np.asarray(q, dtype=float)), dtype=float)
+    coupling = model.coupling_at(np.asarray(q, dtype=float))
     for seg in SEGMENTS:
         body = model.body_id(seg)
         mujoco.mj_jacBodyCom(m, d, jacp, None, body)

@@ -104,12 +104,26 @@ def test_fast_statics_carry_the_slide_too(model) -> None:
             np.testing.assert_allclose(got.qpos, model.qpos(q[i]), atol=0)
 
 
-def test_a_hinge_driven_through_a_polynomial_is_refused(tmp_path, model) -> None:
+def _edited_model_is_refused(tmp_path, model, old: str, new: str, match: str) -> None:
+    """The model's MJCF file with ``old`` replaced by ``new`` fails to load with ``match``."""
     text = model.path.read_text()
-    edited = text.replace('joint1="wrist_midcarpal" joint2="wrist" polycoef="0 -0.5 0 0 0"',
-                          'joint1="wrist_midcarpal" joint2="wrist" polycoef="0 -0.5 0.1 0 0"')
+    edited = text.replace(old, new)
     assert edited != text
-    path = tmp_path / "bad.xml"
+    path = tmp_path / "edited.xml"
     path.write_text(edited)
-    with pytest.raises(ModelError, match="polycoef"):
+    with pytest.raises(ModelError, match=match):
         load_model(path=path)
+
+
+def test_a_hinge_driven_through_a_polynomial_is_refused(tmp_path, model) -> None:
+    _edited_model_is_refused(
+        tmp_path, model, 'joint1="wrist_midcarpal" joint2="wrist" polycoef="0 -0.5 0 0 0"',
+        'joint1="wrist_midcarpal" joint2="wrist" polycoef="0 -0.5 0.1 0 0"', "polycoef")
+
+
+def test_a_follower_whose_reference_position_is_not_zero_is_refused(tmp_path, model) -> None:
+    """MuJoCo's joint-equality polynomial is relative to the joints' qpos0; limbsim's maps
+    (qpos_of, coupling_at) start at 0, so a slide with another ref would be read wrongly."""
+    _edited_model_is_refused(
+        tmp_path, model, '<joint name="FPL_p4_slide" class="bisector" type="slide"',
+        '<joint name="FPL_p4_slide" class="bisector" type="slide" ref="0.002"', "qpos0")

@@ -61,6 +61,7 @@ from pathlib import Path
 
 import numpy as np
 
+from limbsim.joint_equality import POLYCOEF_COUNT
 from limbsim.paper_arm.data import read_table
 
 __all__ = ["VARIANTS", "build_mjcf", "main"]
@@ -99,6 +100,8 @@ RADIUS_OF_GYRATION = {"arm": 0.322, "forearm": 0.303, "hand": 0.297}
 # (about 1e-5 N) enters the gravity torques of the joints above exactly, at ~1e-6 N·m.
 HELPER_MASS_KG = 1e-6
 HELPER_INERTIA = 1e-10  # kg m^2
+HELPER_INERTIAL = (f'<inertial pos="0 0 0" mass="{HELPER_MASS_KG:g}" '
+                   f'diaginertia="{HELPER_INERTIA:g} {HELPER_INERTIA:g} {HELPER_INERTIA:g}"/>')
 # Rotor inertia on the bisector hinges: keeps the joint-space inertia matrix well conditioned in
 # simulation (the viewer) without adding mass; statics does not see it.
 HELPER_ARMATURE = 1e-4  # kg m^2
@@ -522,8 +525,7 @@ class _GirdleChain:
                            f'axis="{_fmt(axis)}" range="{a:.12g} {b:.12g}"/>')
             return "\n".join(out)
 
-        helper = (f'<inertial pos="0 0 0" mass="{HELPER_MASS_KG:g}" diaginertia="{HELPER_INERTIA:g} '
-                  f'{HELPER_INERTIA:g} {HELPER_INERTIA:g}"/>')
+        helper = HELPER_INERTIAL
         ac = self.location["sternoclavicular"] + self.location["unrotscap"]
         opening = (
             f'      <site name="thorax_origin" pos="{_fmt(-self.gh)}" class="joint_site"/>\n'
@@ -673,8 +675,7 @@ def build_mjcf(variant: str = "anatomical", *, forearm: str = "supinated",
         lo, hi = JOINT_RANGES[joint]
         body_sites = "\n".join(indent + "  " + s for s in sites[f"{joint}_bisector"])
         return (f'{indent}<body name="{joint}_bisector" pos="{_fmt(pos)}">\n'
-                f'{indent}  <inertial pos="0 0 0" mass="{HELPER_MASS_KG:g}" '
-                f'diaginertia="{HELPER_INERTIA:g} {HELPER_INERTIA:g} {HELPER_INERTIA:g}"/>\n'
+                f'{indent}  {HELPER_INERTIAL}\n'
                 f'{indent}  <joint name="{joint}_bisector" class="bisector" '
                 f'range="{lo / 2:.12g} {hi / 2:.12g}"/>\n'
                 f'{body_sites}\n{indent}</body>')
@@ -712,8 +713,7 @@ def build_mjcf(variant: str = "anatomical", *, forearm: str = "supinated",
         row_wraps = "\n".join(i3 + x for x in carpal_xml)
         hand_open = (
             f'{i2}  <body name="proximal_row" pos="{_fmt(w)}">\n'
-            f'{i3}<inertial pos="0 0 0" mass="{HELPER_MASS_KG:g}" diaginertia="{HELPER_INERTIA:g} '
-            f'{HELPER_INERTIA:g} {HELPER_INERTIA:g}"/>\n'
+            f'{i3}{HELPER_INERTIAL}\n'
             f'{i3}<joint name="wrist_bisector" class="bisector"{rc_axis} '
             f'range="{lo / 2:.12g} {hi / 2:.12g}"/>\n'
             f'{i3}<site name="wrist_centre" class="joint_site"/>\n'
@@ -752,8 +752,7 @@ def build_mjcf(variant: str = "anatomical", *, forearm: str = "supinated",
         values = np.polynomial.polynomial.polyval(np.linspace(lo, hi, 281), coefficients)
         slider_xml += [
             f'<body name="{site}_slider" pos="{_fmt(pos)}">',
-            f'  <inertial pos="0 0 0" mass="{HELPER_MASS_KG:g}" diaginertia="{HELPER_INERTIA:g} '
-            f'{HELPER_INERTIA:g} {HELPER_INERTIA:g}"/>',
+            f'  {HELPER_INERTIAL}',
             f'  <joint name="{site}_slide" class="bisector" type="slide" axis="{_fmt(direction)}" '
             f'range="{values.min() - 1e-4:.6g} {values.max() + 1e-4:.6g}"/>',
             f'  <site name="{site}" class="path"/>', '</body>']
@@ -940,7 +939,7 @@ def _tendon_length_function(xml: str):
     for e in range(m.neq):
         if m.eq_type[e] == mujoco.mjtEq.mjEQ_JOINT:
             helper.append((m.jnt_qposadr[m.eq_obj1id[e]], m.jnt_qposadr[m.eq_obj2id[e]],
-                           m.eq_data[e, :5].copy()))
+                           m.eq_data[e, :POLYCOEF_COUNT].copy()))
 
     def tendon_lengths(q) -> np.ndarray:
         for j, v in zip(JOINTS, q):

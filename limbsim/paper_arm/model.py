@@ -44,6 +44,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from limbsim.joint_equality import POLYCOEF_COUNT, polycoef_slope, polycoef_value
 from limbsim.paper_arm.data import read_table
 from limbsim.paper_arm.hill import MuscleParameters
 
@@ -273,8 +274,9 @@ def _actuator_kind(m: mujoco.MjModel, i: int) -> str:
 class PolynomialFollower:
     """A helper joint that follows one of the three joints through a polynomial (an MJCF joint
     equality ``polycoef="c0 c1 c2 c3 c4"``): ``qpos = c0 + c1 q + c2 q^2 + c3 q^3 + c4 q^4``
-    with q the joint's angle (rad). The anatomical model's moving path point of FPL rides on
-    three slide joints of this kind, driven by the wrist.
+    with q the joint's angle (rad; :mod:`limbsim.joint_equality`, with both joints' ``qpos0``
+    at 0, which :func:`load_model` checks). The anatomical model's moving path point of FPL rides
+    on one slide joint of this kind, driven by the wrist.
 
     Attributes:
         name: the helper joint.
@@ -290,14 +292,12 @@ class PolynomialFollower:
     coefficients: tuple[float, ...]
 
     def value(self, angle_rad: Any) -> Any:
-        """qpos at the joint angle (a float or an array; Horner's rule)."""
-        c0, c1, c2, c3, c4 = self.coefficients
-        return (((c4 * angle_rad + c3) * angle_rad + c2) * angle_rad + c1) * angle_rad + c0
+        """qpos at the joint angle (a float or an array)."""
+        return polycoef_value(self.coefficients, angle_rad)
 
     def slope(self, angle_rad: Any) -> Any:
         """d qpos / d angle at the joint angle (a float or an array)."""
-        _c0, c1, c2, c3, c4 = self.coefficients
-        return ((4.0 * c4 * angle_rad + 3.0 * c3) * angle_rad + 2.0 * c2) * angle_rad + c1
+        return polycoef_slope(self.coefficients, angle_rad)
 
 
 @dataclass(frozen=True)
@@ -529,7 +529,7 @@ def load_model(variant: Variant | str = Variant.ANATOMICAL, *,
         follower, driver = int(m.eq_obj1id[e]), int(m.eq_obj2id[e])
         names = (_name(m, mujoco.mjtObj.mjOBJ_JOINT, follower),
                  _name(m, mujoco.mjtObj.mjOBJ_JOINT, driver) if driver >= 0 else "")
-        poly = m.eq_data[e, :5]
+        poly = m.eq_data[e, :POLYCOEF_COUNT]
         linear = poly[0] == 0.0 and not np.any(poly[2:] != 0.0)
         slide = m.jnt_type[follower] == mujoco.mjtJoint.mjJNT_SLIDE
         if names[0] in JOINT_NAMES or names[1] not in JOINT_NAMES or not (linear or slide):
@@ -538,6 +538,12 @@ def load_model(variant: Variant | str = Variant.ANATOMICAL, *,
                              f"takes only helper hinges at a fixed fraction of one of "
                              f"{', '.join(JOINT_NAMES)} (polycoef=\"0 c 0 0 0\") and helper "
                              f"slides that follow one of them through a polynomial.")
+        rest = [float(m.qpos0[m.jnt_qposadr[j]]) for j in (follower, driver)]
+        if any(rest):  # MuJoCo's polynomial is relative to qpos0; limbsim's maps start at 0
+            raise ModelError(f"MJCF file {str(path)!r} couples joint {names[0]!r} to "
+                             f"{names[1]!r} with reference positions (qpos0) {rest}; limbsim "
+                             f"takes joint equalities between joints whose qpos0 is 0 (set "
+                             f"their ref to 0).")
         coupling[m.jnt_dofadr[follower]] = 0.0
         if slide:
             followers.append(PolynomialFollower(

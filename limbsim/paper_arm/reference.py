@@ -49,10 +49,11 @@ import numpy as np
 
 from limbsim.mechanics import mean_moment_arm
 from limbsim.paper_arm.data import read_table
+from limbsim.paper_arm.model import JOINT_NAMES
 
 __all__ = ["CONSISTENCY_LIMIT_M", "InconsistentStep", "ReferencePoint", "SWEEPS", "WRAP_METHODS",
-           "inconsistent_steps", "reference_points", "sign_depends_on_wrap_method",
-           "step_moment_arms_by_wrap_method", "wrap_method_point"]
+           "inconsistent_steps", "neighbouring_steps", "reference_points",
+           "sign_depends_on_wrap_method", "step_moment_arms_by_wrap_method", "wrap_method_point"]
 
 # sweep name in the table -> (joint swept, moment-arm column, joint index)
 SWEEPS = {"shoulder_elv": ("shoulder", "ma_shoulder_m", 0),
@@ -121,7 +122,8 @@ class InconsistentStep:
         default=None, hash=False, compare=False)
 
 
-def _steps(points: list[ReferencePoint]) -> list[tuple[ReferencePoint, ReferencePoint]]:
+def neighbouring_steps(points: list[ReferencePoint]
+                       ) -> list[tuple[ReferencePoint, ReferencePoint]]:
     """Neighbouring points of each muscle's sweep curve, in angle order."""
     curves: dict[tuple[str, str], list[ReferencePoint]] = {}
     for p in points:
@@ -140,8 +142,8 @@ def inconsistent_steps(points: list[ReferencePoint] | None = None) -> list[Incon
     if points is None:
         points = reference_points(usable_only=True, consistent_only=False)
     out = []
-    for a, b in _steps(points):
-        j = ("shoulder", "elbow", "wrist").index(a.joint)
+    for a, b in neighbouring_steps(points):
+        j = JOINT_NAMES.index(a.joint)
         from_length = float(mean_moment_arm(a.mtu_length_m, b.mtu_length_m,
                                             math.radians(a.angle_deg), math.radians(b.angle_deg)))
         reported = 0.5 * (a.moment_arms_m[j] + b.moment_arms_m[j])

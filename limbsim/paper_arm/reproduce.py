@@ -39,7 +39,7 @@ from limbsim.paper_arm import paper
 from limbsim.mechanics import downward_load
 from limbsim.paper_arm.data import read_table
 from limbsim.paper_arm.reference import WRAP_METHODS, wrap_method_point
-from limbsim.paper_arm.model import (Forearm, LimbModel, Variant, load_model,
+from limbsim.paper_arm.model import (JOINT_NAMES, Forearm, LimbModel, Variant, load_model,
                                     segment_to_joint_angles)
 from limbsim.sharing import Objective, Status
 from limbsim.solve import PostureSolution, PostureSolver
@@ -844,7 +844,7 @@ def _issue12_lines(model: LimbModel, t1: list[Table1Case],
         r += [PREVIOUS_BICSHORT_N[k], _force(t3[n], ["BICshort"])]
     rows.append(r)
     def reference(m: str, joint: str) -> str:
-        value = mm(ref[(m, joint, 0.0)][("shoulder", "elbow", "wrist").index(joint)])
+        value = mm(ref[(m, joint, 0.0)][JOINT_NAMES.index(joint)])
         if (m, joint, 0.0) in kept:
             return f"reference {value}"
         return f"reference {value}, not the slope of its own length there: left out"

@@ -22,9 +22,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from limbsim.mechanics import StaticsSolver, mean_moment_arm
-from limbsim.paper_arm.model import LimbModel, Variant, load_model
+from limbsim.paper_arm.model import JOINT_NAMES, LimbModel, Variant, load_model
 from limbsim.paper_arm.reference import (CONSISTENCY_LIMIT_M, WRAP_METHODS, InconsistentStep,
-                                         inconsistent_steps, reference_points,
+                                         inconsistent_steps, neighbouring_steps,
+                                         reference_points,
                                          sign_depends_on_wrap_method)
 
 __all__ = ["MAIN_ELBOW_MUSCLES", "MomentArmCheck", "StepCheck", "TargetCheck",
@@ -33,7 +34,7 @@ __all__ = ["MAIN_ELBOW_MUSCLES", "MomentArmCheck", "StepCheck", "TargetCheck",
            "validate_moment_arms", "validation_report"]
 
 MAIN_ELBOW_MUSCLES = ("BIClong", "BICshort", "BRA", "BRD", "TRIlong", "TRIlat", "TRImed")
-JOINTS = ("shoulder", "elbow", "wrist")
+JOINTS = JOINT_NAMES
 JUMP_GRID_STEP_DEG = 0.5
 NEGLIGIBLE_M = 1e-3  # |moment arm| below 1 mm: "negligible" (the reference's NOTES.md roles)
 REFERENCE_ANGLE_DEG = 0.0  # the reference posture of every sweep: the swept joint at 0
@@ -205,9 +206,8 @@ def validate_moment_arms(model: LimbModel | None = None) -> list[MomentArmCheck]
 def _slopes(lengths: dict, curve: list, k: int) -> list[tuple[float, float, float, float]]:
     """(from deg, to deg, model, reference) mean moment arm from the lengths over each step of
     the curve, m; ``lengths``: sweep angle -> the model's (K,) muscle-tendon lengths there."""
-    curve = sorted(curve, key=lambda p: p.angle_deg)
     out = []
-    for a, b in zip(curve[:-1], curve[1:]):
+    for a, b in neighbouring_steps(curve):
         qa, qb = np.radians(a.angle_deg), np.radians(b.angle_deg)
         out.append((a.angle_deg, b.angle_deg,
                     float(mean_moment_arm(lengths[a.angle_deg][k], lengths[b.angle_deg][k], qa,
@@ -259,22 +259,14 @@ class StepCheck:
     model_m: float
 
 
-def step_checks(model: LimbModel | None = None) -> list[StepCheck]:
+def step_checks(checks: list[MomentArmCheck]) -> list[StepCheck]:
     """Every :func:`~limbsim.paper_arm.reference.inconsistent_steps` step with the model's mean
-    moment arm over it."""
-    model = model or load_model()
-    solver = StaticsSolver(model)
-    points = reference_points(consistent_only=False)
-    at = {(p.muscle, p.joint, p.angle_deg): p for p in points}
-    out = []
-    for step in inconsistent_steps(points):
-        a, b = at[(step.muscle, step.joint, step.from_deg)], at[(step.muscle, step.joint,
-                                                                 step.to_deg)]
-        k = model.muscle_index(step.muscle)
-        length = [solver.compute(p.joint_angles_rad).mtu_length_m[k] for p in (a, b)]
-        out.append(StepCheck(step, float(mean_moment_arm(
-            length[0], length[1], np.radians(step.from_deg), np.radians(step.to_deg)))))
-    return out
+    moment arm over it from its lengths, read from one model's checks
+    (:attr:`MomentArmCheck.left_out_steps_m`, where :func:`validate_moment_arms` computed it)."""
+    model_m = {(c.muscle, c.joint, a, b): mine for c in checks
+               for a, b, mine, _ref in c.left_out_steps_m}
+    return [StepCheck(step, model_m[(step.muscle, step.joint, step.from_deg, step.to_deg)])
+            for step in inconsistent_steps()]
 
 
 def format_steps(checks: list[StepCheck]) -> str:
@@ -389,7 +381,7 @@ LENGTH_TARGET_MUSCLES = ("FPL",)
 leaves out its moving point's slide (limbsim.paper_arm.reference), so there the reference's
 path is its length, and the points left out must still match by length."""
 WRIST_RMSE_M = 2e-3
-ELBOW_LARGEST_M = 3e-3
+ELBOW_LARGEST_M = CONSISTENCY_LIMIT_M  # issue 12's 3 mm; the reference's consistency rule uses it
 ELBOW_RMSE_MUSCLES = ("PT", "FCU", "FCR", "ECRL")
 ELBOW_RMSE_M = 2e-3
 SHOULDER_RMSE_MUSCLES = ("BIClong", "BICshort", "TRIlong")
@@ -543,7 +535,7 @@ def validation_report(checks_by_variant: dict[str, list[MomentArmCheck]]) -> str
         if variant.startswith("anatomical"):
             lines += [f"## Targets: {variant}", "",
                       format_targets(target_checks(checks, shoulder="girdle" in variant)), ""]
-    steps = step_checks(load_model(Variant.ANATOMICAL, shoulder_girdle=True))
+    steps = step_checks(checks_by_variant[GIRDLE_KEY])
     lines += ["## Where the reference disagrees with itself", "",
               "The steps of the reference sweeps over which its mean moment arm from its own "
               "muscle-tendon lengths, -(L2 - L1) / (q2 - q1), and the mean of the two moment arms "
