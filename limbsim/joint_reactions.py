@@ -1,0 +1,542 @@
+"""Joint reactions: the force and moment each body's parent exerts on it through the joint.
+
+**Definition and sign convention (owned here).** For every connection of the kinematic tree (a
+body with at least one joint, and its parent body), the *reaction* is the wrench the parent exerts
+on the child through the joint's own structure (articular surfaces, capsule, ligaments that the
+model does not route as tendons, and MuJoCo's joint-level forces: joint springs and dampers,
+armature, joint-equality and limit constraints). It is what holds the child's whole subtree ``S``
+in Newton-Euler balance with everything else acting on it::
+
+    (F, M_p) = sum over bodies b in S of [ m_b a_b - m_b g - f_load,b - f_muscle,b ]   (forces)
+                                      and [ moments of the same, about the point p ]
+    with the inertial moment  I_b alpha_b + omega_b x I_b omega_b  at each body's centre of mass.
+
+* ``F`` (N) and ``M`` (N·m) are reported **about the child's joint anchor** ``p`` (MuJoCo's
+  ``xanchor`` of the child body's first joint), in the **child body's frame** (``force_N``,
+  ``moment_Nm``: components along the child body's axes, MuJoCo's ``xmat``) and in the **world
+  frame** (``force_world_N``, ``moment_world_Nm``). The force on the parent is ``-F`` (Newton's
+  third law). With gravity only (a limb hanging), ``F`` points up: the parent holds the child up.
+* ``a_b``, ``alpha_b``, ``omega_b``: the centre of mass's acceleration and the body's angular
+  acceleration and velocity from ``qpos``, ``qvel``, ``qacc`` (zero for statics), through MuJoCo's
+  Jacobians and their time derivatives (``mj_jac``, ``mj_jacDot``); ``I_b`` is the body's inertia
+  about its centre of mass in the world frame. Gravity is ``opt.gravity`` (none when disabled),
+  less the bodies' ``gravcomp`` fraction.
+* Muscles act **along their paths**: a tension ``T`` pulls each path point towards its neighbours
+  along the path's straight segments, at the via points (sites) and at the two tangent points of
+  every wrapping geom MuJoCo reports (``d.wrap_obj``, ``d.wrap_xpos``, ``d.ten_wrapadr``,
+  ``d.ten_wrapnum``). A point belongs to its site's body or to its wrapping geom's body, so a
+  wrapping body receives the sum of the two segment pulls at its tangent points (the pressure of
+  the wrapped arc, on a frictionless surface, adds no moment). Segments whose ends lie on one body
+  cancel. A pulley divides the branches after it by its divisor. The sum of these point forces
+  does exactly the generalised work ``-ten_J^T T`` (tested).
+* Muscle forces are tensions: **positive pulling**, as everywhere in limbsim, given per actuator
+  (the muscle's actuator force with MuJoCo's sign flipped: MuJoCo's ``d.actuator_force`` is
+  *negative* when a muscle pulls, see :func:`tension_from_actuator_force`); the tendon carries
+  ``gear x`` that tension. Unactuated tendons carry their own spring and damper force (tension
+  ``-(f_spring + f_damper)``), the same along their paths.
+* External loads (:class:`ExternalWrench`, or limbsim's ``PointLoad``/``SiteLoad`` and
+  ``BodyMoment``) are forces at a site or a point of a body and pure moments on a body, in the
+  world frame.
+
+**Bodies with several joints.** A reaction is reported **per connection** (per body with joints,
+to its parent), not per joint: the wrench is one physical quantity whatever the number of hinges
+that make up the connection. Its name joins the body's joint names with ``+`` in the model's
+order (``"deviation_r+flexion_r"`` for myoArm's radiocarpal joint; ``"elbow"`` for a single
+hinge); :meth:`JointReactions.index` accepts the connection's name, any one of its joints or the
+child body's name. MuJoCo models that chain several one-hinge (phantom) bodies for one anatomical
+joint, like myoArm's shoulder (``scapula_r -> scapphant_r -> humphant_r -> humphant1_r ->
+humerus_r``), get one reaction per link of that chain; they differ only by what acts on the
+phantom bodies in between (1 g each in myoArm, no muscle attachment). Joint-equality couplings
+(myoArm's shoulder girdle, the paper arm's wrist bisector) are joint-level constraints and so part
+of each coupled connection's reaction. Bodies welded to their parent (no joint) are not reported:
+their wrenches count in their parent's subtree.
+
+**The free axis.** The component of a reaction along a joint's own axis through its own anchor
+(:meth:`JointReactions.along_axis`: a hinge's moment, a slide's force) is the generalised force
+the joint structure transmits along its free motion. When the muscles supply exactly the torque a
+joint needs, it is ~0 (tested), and it equals the joint spring, damper and armature torque and the
+coupling's constraint torque otherwise. At a body with several joints whose anchors differ, the
+moment about the connection's anchor and about another joint's anchor differ by ``(p - p') x F``.
+
+Example::
+
+    import numpy as np
+    import limbsim
+    from limbsim.joint_reactions import joint_reactions
+
+    model = limbsim.load_model()
+    loads = [limbsim.downward_load(30.0)]
+    sol = limbsim.PostureSolver(model).solve([0.0, np.pi / 2, 0.0], loads)
+    r = joint_reactions(model, sol.statics.qpos, sol.forces_N, loads=loads)
+    r.force_world_N[r.index("elbow")]       # N, what the arm exerts on the forearm
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from limbsim.arrays import frozen_float_array
+
+__all__ = ["ExternalWrench", "JointReactions", "body_wrenches", "joint_reactions",
+           "solution_reactions", "tension_from_actuator_force"]
+
+MIN_SEGMENT_M = 1e-12
+"""m: a path segment shorter than this has no direction and carries no force (MuJoCo's own
+tendon Jacobian skips such segments too)."""
+
+_SITE, _PULLEY = -1, -2  # d.wrap_obj's codes for a site point and a pulley (>= 0: a geom id)
+
+
+@dataclass(frozen=True)
+class ExternalWrench:
+    """An external force and moment on the model, in the world frame.
+
+    Give ``site`` (the force acts at the site), or ``body`` with ``point_m`` (the force acts at
+    that point, in the body's frame; default its origin).
+
+    Attributes:
+        force_N: (3,) or (T, 3) world-frame force, N (T: one per frame of a batch).
+        moment_Nm: (3,) or (T, 3) world-frame pure moment, N·m.
+        site: a site of the model, or None.
+        body: a body of the model, or None.
+        point_m: (3,) the point of application in the body's frame, m.
+    """
+
+    force_N: Any = (0.0, 0.0, 0.0)
+    moment_Nm: Any = (0.0, 0.0, 0.0)
+    site: str | None = None
+    body: str | None = None
+    point_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if (self.site is None) == (self.body is None):
+            raise ValueError(f"An ExternalWrench acts at a site or on a body; give exactly one of "
+                             f"site= and body= (got site={self.site!r}, body={self.body!r}).")
+        for name in ("force_N", "moment_Nm"):
+            value = np.array(getattr(self, name), dtype=float)
+            if value.shape[-1:] != (3,) or value.ndim > 2 or not np.all(np.isfinite(value)):
+                raise ValueError(f"ExternalWrench {name} needs 3 finite world-frame components "
+                                 f"(or (T, 3) over frames); got {getattr(self, name)!r}.")
+            object.__setattr__(self, name, frozen_float_array(value))
+        point = np.array(self.point_m, dtype=float)
+        if point.shape != (3,) or not np.all(np.isfinite(point)):
+            raise ValueError(f"ExternalWrench point_m needs 3 finite numbers (m, body frame); got "
+                             f"{self.point_m!r}.")
+        object.__setattr__(self, "point_m", tuple(float(v) for v in point))
+
+
+@dataclass(frozen=True, eq=False)
+class JointReactions:
+    """The reaction at every connection of the tree (see the module docstring for the signs).
+
+    Shapes: ``...`` is ``(T,)`` for T frames, empty for one; ``J`` connections.
+
+    Attributes:
+        names: (J,) the connections, named by their joints (``"+"`` between several).
+        joints: (J,) each connection's joint names, in the model's order.
+        child_bodies, parent_bodies: (J,) the bodies each connection joins.
+        force_N, moment_Nm: (..., J, 3) the reaction on the child (N; N·m about the anchor),
+            in the child body's frame.
+        force_world_N, moment_world_Nm: (..., J, 3) the same in the world frame.
+        anchor_world_m: (..., J, 3) the anchor the moments are taken about (world, m).
+        child_rotation: (..., J, 3, 3) the child body's orientation (world <- child: columns are
+            its axes in the world frame), so ``force_world_N = child_rotation @ force_N``.
+        joint_axis_world: (..., A, 3) the axis of every joint in :attr:`all_joints` (world).
+        joint_anchor_world_m: (..., A, 3) the anchor of every joint in :attr:`all_joints`.
+        all_joints: (A,) every joint of every connection, in the model's order.
+    """
+
+    names: tuple[str, ...]
+    joints: tuple[tuple[str, ...], ...]
+    child_bodies: tuple[str, ...]
+    parent_bodies: tuple[str, ...]
+    force_N: np.ndarray
+    moment_Nm: np.ndarray
+    force_world_N: np.ndarray
+    moment_world_Nm: np.ndarray
+    anchor_world_m: np.ndarray
+    child_rotation: np.ndarray
+    joint_axis_world: np.ndarray
+    joint_anchor_world_m: np.ndarray
+    all_joints: tuple[str, ...]
+    _joint_kinds: tuple[int, ...] = ()
+
+    units = {"force_N": "N", "moment_Nm": "N·m", "force_world_N": "N", "moment_world_Nm": "N·m",
+             "anchor_world_m": "m"}
+
+    def index(self, name: str) -> int:
+        """The row of a connection given by its name, one of its joints or its child body."""
+        for i, (n, js, b) in enumerate(zip(self.names, self.joints, self.child_bodies)):
+            if name == n or name == b or name in js:
+                return i
+        raise KeyError(f"No joint reaction named {name!r}; the connections are "
+                       f"{', '.join(self.names)} (a joint's or the child body's name also works).")
+
+    def along_axis(self, joint: str) -> np.ndarray:
+        """(...) the reaction along ``joint``'s free motion: for a hinge the moment (N·m) about
+        its axis through its own anchor; for a slide the force (N) along its axis."""
+        if joint not in self.all_joints:
+            raise KeyError(f"No joint {joint!r} in the reactions; the joints are "
+                           f"{', '.join(self.all_joints)}.")
+        a = self.all_joints.index(joint)
+        kind = self._joint_kinds[a]
+        if kind not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
+            raise ValueError(f"Joint {joint!r} is a ball or free joint: it has no single axis; "
+                             f"read moment_world_Nm or force_world_N of its connection.")
+        i = next(k for k, js in enumerate(self.joints) if joint in js)
+        axis = self.joint_axis_world[..., a, :]
+        force = self.force_world_N[..., i, :]
+        if kind == mujoco.mjtJoint.mjJNT_SLIDE:
+            return np.sum(axis * force, axis=-1)
+        moment = (self.moment_world_Nm[..., i, :]
+                  + np.cross(self.anchor_world_m[..., i, :] - self.joint_anchor_world_m[..., a, :],
+                             force))
+        return np.sum(axis * moment, axis=-1)
+
+
+def tension_from_actuator_force(actuator_force: Any) -> np.ndarray:
+    """Tension (N, positive pulling) from MuJoCo's ``d.actuator_force``, negative when pulling."""
+    return -np.asarray(actuator_force, dtype=float)
+
+
+class _Tree:
+    """A model's connections, muscle-to-tendon map and path bookkeeping, built once per call."""
+
+    def __init__(self, m: mujoco.MjModel, muscles: Sequence[str] | None,
+                 actuator_ids: Sequence[int] | None) -> None:
+        self.m = m
+        name = lambda kind, i: mujoco.mj_id2name(m, kind, i) or f"{kind.name[6:].lower()}{i}"  # noqa: E731
+        self.body_names = tuple(name(mujoco.mjtObj.mjOBJ_BODY, b) for b in range(m.nbody))
+        self.child = [b for b in range(1, m.nbody) if m.body_jntnum[b] > 0]
+        self.joints = [tuple(range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b]))
+                       for b in self.child]
+        self.joint_names = [tuple(name(mujoco.mjtObj.mjOBJ_JOINT, j) for j in js)
+                            for js in self.joints]
+        if actuator_ids is None:
+            if muscles is None:
+                actuator_ids = [i for i in range(m.nu)
+                                if m.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_TENDON]
+            else:
+                actuator_ids = []
+                for n in muscles:
+                    i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, n)
+                    if i < 0:
+                        raise ValueError(f"Unknown muscle (actuator) {n!r}; the model's actuators "
+                                         f"are {', '.join(m.actuator(k).name for k in range(m.nu))}.")
+                    actuator_ids.append(i)
+        self.actuators = np.array(actuator_ids, dtype=int)
+        for i in self.actuators:
+            if m.actuator_trntype[i] != mujoco.mjtTrn.mjTRN_TENDON:
+                raise ValueError(f"Actuator {m.actuator(i).name!r} does not pull on a tendon "
+                                 f"(transmission {mujoco.mjtTrn(m.actuator_trntype[i]).name}); "
+                                 f"joint reactions take muscles acting along tendon paths.")
+            if m.tendon_adr[m.actuator_trnid[i, 0]] < 0 or m.wrap_type[
+                    m.tendon_adr[m.actuator_trnid[i, 0]]] == mujoco.mjtWrap.mjWRAP_JOINT:
+                raise ValueError(f"Muscle {m.actuator(i).name!r} drives a fixed (joint) tendon, "
+                                 f"which has no path in space; give a model whose muscles are "
+                                 f"spatial tendons.")
+        self.tendons = m.actuator_trnid[self.actuators, 0]
+        self.gears = m.actuator_gear[self.actuators, 0]
+        actuated = set(int(t) for t in self.tendons)
+        self.passive_tendons = [t for t in range(m.ntendon) if t not in actuated
+                                and (m.tendon_stiffness[t] != 0 or m.tendon_damping[t] != 0)]
+        # the sites of each tendon's path, in order (d.wrap_obj says -1 for every site)
+        self.path_sites = [[int(m.wrap_objid[j]) for j in range(m.tendon_adr[t],
+                                                                m.tendon_adr[t] + m.tendon_num[t])
+                            if m.wrap_type[j] == mujoco.mjtWrap.mjWRAP_SITE]
+                           for t in range(m.ntendon)]
+        self.pulley_divisors = [[float(m.wrap_prm[j]) for j in range(m.tendon_adr[t],
+                                                                     m.tendon_adr[t] + m.tendon_num[t])
+                                 if m.wrap_type[j] == mujoco.mjtWrap.mjWRAP_PULLEY]
+                                for t in range(m.ntendon)]
+        self.gravity_scale = 1.0 - np.asarray(m.body_gravcomp, dtype=float)
+
+
+def _add(wrench: np.ndarray, body: int, point: np.ndarray, force: np.ndarray) -> None:
+    """Adds a force at a world point to ``wrench[body]`` = (force, moment about the origin)."""
+    wrench[body, :3] += force
+    wrench[body, 3:] += np.cross(point, force)
+
+
+def _path_wrenches(tree: _Tree, d: mujoco.MjData, tension: np.ndarray) -> np.ndarray:
+    """(nbody, 6) the tendons' forces on each body (force, moment about the world origin)."""
+    m = tree.m
+    out = np.zeros((m.nbody, 6))
+    obj = d.wrap_obj.reshape(-1)
+    xpos = d.wrap_xpos.reshape(-1, 3)
+    for t in np.flatnonzero(tension):
+        adr, num = int(d.ten_wrapadr[t]), int(d.ten_wrapnum[t])
+        sites = iter(tree.path_sites[t])
+        divisors = iter(tree.pulley_divisors[t])
+        scale = 1.0
+        prev_point = prev_body = None
+        for k in range(adr, adr + num):
+            code = int(obj[k])
+            if code == _PULLEY:  # a new branch: its tension is divided
+                scale = 1.0 / next(divisors)
+                prev_point = prev_body = None
+                continue
+            body = int(m.site_bodyid[next(sites)]) if code == _SITE else int(m.geom_bodyid[code])
+            point = xpos[k]
+            if prev_point is not None and body != prev_body:
+                segment = point - prev_point
+                length = float(np.linalg.norm(segment))
+                if length > MIN_SEGMENT_M:
+                    pull = tension[t] * scale * segment / length
+                    _add(out, prev_body, prev_point, pull)
+                    _add(out, body, point, -pull)
+            prev_point, prev_body = point, body
+    return out
+
+
+def _tendon_tensions(tree: _Tree, d: mujoco.MjData, forces: np.ndarray) -> np.ndarray:
+    """(ntendon,) tension of every tendon: muscles' ``gear x F`` plus unactuated springs and
+    dampers (MuJoCo's tendon passive force, with its sign flipped to a tension)."""
+    m = tree.m
+    tension = np.zeros(m.ntendon)
+    np.add.at(tension, tree.tendons, tree.gears * forces)
+    springs = not m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SPRING
+    dampers = not m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_DAMPER
+    for t in tree.passive_tendons:
+        length, f = d.ten_length[t], 0.0
+        low, high = m.tendon_lengthspring[t]
+        if springs and length > high:
+            f -= m.tendon_stiffness[t] * (length - high)
+        elif springs and length < low:
+            f -= m.tendon_stiffness[t] * (length - low)
+        if dampers:
+            f -= m.tendon_damping[t] * d.ten_velocity[t]
+        tension[t] = -f
+    return tension
+
+
+def _load_wrenches(m: mujoco.MjModel, d: mujoco.MjData, loads: Sequence[Any], frame: int
+                   ) -> np.ndarray:
+    """(nbody, 6) the external loads on each body (force, moment about the world origin)."""
+    out = np.zeros((m.nbody, 6))
+    for load in loads:
+        site = getattr(load, "site", None)
+        force = np.asarray(getattr(load, "force_N", np.zeros(3)), dtype=float)
+        moment = np.asarray(getattr(load, "moment_Nm", np.zeros(3)), dtype=float)
+        force = force[frame] if force.ndim == 2 else force
+        moment = moment[frame] if moment.ndim == 2 else moment
+        if site is not None:
+            i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, site)
+            if i < 0:
+                raise ValueError(f"Unknown load site {site!r}; the model's sites are "
+                                 f"{', '.join(m.site(k).name for k in range(m.nsite))}.")
+            body, point = int(m.site_bodyid[i]), d.site_xpos[i]
+        else:
+            name = load.body
+            body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+            if body < 0:
+                raise ValueError(f"Unknown load body {name!r}; the model's bodies are "
+                                 f"{', '.join(m.body(k).name for k in range(m.nbody))}.")
+            offset = np.asarray(getattr(load, "point_m", np.zeros(3)), dtype=float)
+            point = d.xpos[body] + d.xmat[body].reshape(3, 3) @ offset
+        _add(out, body, point, force)
+        out[body, 3:] += moment
+    return out
+
+
+def _inertial_wrenches(tree: _Tree, d: mujoco.MjData, moving: bool) -> np.ndarray:
+    """(nbody, 6) each body's rate of change of momentum less its weight: ``m a - m g`` and
+    ``I alpha + omega x I omega`` at its centre of mass (moment taken about the world origin)."""
+    m = tree.m
+    out = np.zeros((m.nbody, 6))
+    gravity = (np.zeros(3) if m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY
+               else np.asarray(m.opt.gravity, dtype=float))
+    jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    djacp, djacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    for b in range(1, m.nbody):
+        mass, com = float(m.body_mass[b]), d.xipos[b]
+        force = -mass * tree.gravity_scale[b] * gravity
+        moment = np.zeros(3)
+        if moving:
+            mujoco.mj_jac(m, d, jacp, jacr, com, b)
+            mujoco.mj_jacDot(m, d, djacp, djacr, com, b)
+            accel = jacp @ d.qacc + djacp @ d.qvel
+            omega = jacr @ d.qvel
+            alpha = jacr @ d.qacc + djacr @ d.qvel
+            rot = d.ximat[b].reshape(3, 3)
+            inertia = rot @ np.diag(m.body_inertia[b]) @ rot.T
+            force = force + mass * accel
+            moment = inertia @ alpha + np.cross(omega, inertia @ omega)
+        out[b, :3] = force
+        out[b, 3:] = np.cross(com, force) + moment
+    return out
+
+
+def body_wrenches(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
+                  qvel: Any = None, qacc: Any = None, loads: Sequence[Any] = (),
+                  muscles: Sequence[str] | None = None) -> dict[str, np.ndarray]:
+    """Each body's wrenches by source, for one frame: what :func:`joint_reactions` sums.
+
+    Returns ``{"inertial", "muscle", "load"}`` -> (nbody, 6) world frame (force N, moment N·m
+    about the world origin): ``inertial`` is ``m a - m g`` (and its moment) of each body, the
+    others the forces acting on it. A body is in balance when ``muscle + load + reactions =
+    inertial``. Arguments as :func:`joint_reactions` (one frame).
+    """
+    m, d, tree = _prepare(model, muscles)
+    q, v, a, f = _frames(m, qpos, qvel, qacc, muscle_forces_N, len(tree.actuators))
+    if q.shape[0] != 1:
+        raise ValueError(f"body_wrenches takes one frame; got {q.shape[0]} (call it per frame).")
+    moving = _set_state(m, d, q[0], v[0], a[0])
+    return {"inertial": _inertial_wrenches(tree, d, moving),
+            "muscle": _path_wrenches(tree, d, _tendon_tensions(tree, d, f[0])),
+            "load": _load_wrenches(m, d, loads, 0)}
+
+
+def _prepare(model: Any, muscles: Sequence[str] | None):
+    m = model if isinstance(model, mujoco.MjModel) else getattr(model, "mj_model", None)
+    if not isinstance(m, mujoco.MjModel):
+        raise TypeError(f"joint_reactions takes a mujoco.MjModel or a limbsim model (with "
+                        f"mj_model); got {type(model).__name__}.")
+    actuator_ids = None
+    if muscles is None and m is not model:
+        muscles = tuple(model.muscle_names)
+        ids = getattr(model, "muscle_actuator_ids", None)
+        actuator_ids = None if ids is None else [int(i) for i in ids]
+    return m, mujoco.MjData(m), _Tree(m, muscles, actuator_ids)
+
+
+def _frames(m: mujoco.MjModel, qpos: Any, qvel: Any, qacc: Any, forces: Any, k: int):
+    """Inputs as (T, n) arrays; an MjData gives its qpos, qvel and qacc."""
+    if isinstance(qpos, mujoco.MjData):
+        data = qpos
+        qpos = np.array(data.qpos)
+        qvel = np.array(data.qvel) if qvel is None else qvel
+        qacc = np.array(data.qacc) if qacc is None else qacc
+
+    def rows(value: Any, n: int, what: str, frames: int | None) -> np.ndarray:
+        if value is None:
+            return np.zeros((frames or 1, n))
+        array = np.array(value, dtype=float)
+        if array.ndim == 1:
+            array = array[None]
+        if array.ndim != 2 or array.shape[1] != n or (frames is not None
+                                                      and array.shape[0] not in (1, frames)):
+            want = f"({n},) or ({frames or 'T'}, {n})"
+            raise ValueError(f"{what} needs shape {want}; got {np.shape(value)}.")
+        if not np.all(np.isfinite(array)):
+            raise ValueError(f"{what} has non-finite values; give finite numbers.")
+        return array if frames is None or array.shape[0] == frames else np.repeat(array, frames, 0)
+
+    q = rows(qpos, m.nq, "qpos", None)
+    t = q.shape[0]
+    return (q, rows(qvel, m.nv, "qvel", t), rows(qacc, m.nv, "qacc", t),
+            rows(forces, k, f"Muscle forces (N, over the {k} muscles)", t))
+
+
+def _set_state(m: mujoco.MjModel, d: mujoco.MjData, q: np.ndarray, v: np.ndarray,
+               a: np.ndarray) -> bool:
+    """Positions, path points and (when moving) velocities of one frame; True when moving."""
+    d.qpos[:], d.qvel[:], d.qacc[:] = q, v, a
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_comPos(m, d)
+    mujoco.mj_tendon(m, d)
+    moving = bool(np.any(v) or np.any(a))
+    if moving:  # body velocities, cdof_dot (for mj_jacDot) and tendon velocities (dampers)
+        mujoco.mj_fwdVelocity(m, d)
+    return moving
+
+
+def joint_reactions(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
+                    qvel: Any = None, qacc: Any = None, loads: Sequence[Any] = (),
+                    muscles: Sequence[str] | None = None) -> JointReactions:
+    """The reaction at every connection, for one frame or T (module docstring: signs, frames).
+
+    Args:
+        model: a ``mujoco.MjModel``, or a limbsim model (``limbsim.load_model(...)``).
+        qpos: (nq,) or (T, nq) MuJoCo configuration, or an ``MjData`` (its qpos, qvel, qacc).
+        muscle_forces_N: (K,) or (T, K) tensions (N, positive pulling) over ``muscles``; None:
+            no muscle force.
+        qvel, qacc: (nv,) or (T, nv); None: zero (statics).
+        loads: :class:`ExternalWrench`, or objects with ``site`` and ``force_N`` (limbsim's
+            ``PointLoad``, ``SiteLoad``) or ``body`` and ``moment_Nm`` (``BodyMoment``).
+        muscles: the actuators the forces are over (default: a limbsim model's ``muscle_names``;
+            for an ``MjModel`` every actuator on a tendon, in actuator order).
+
+    Returns:
+        :class:`JointReactions` (arrays (J, 3) for one frame, (T, J, 3) for T).
+
+    Raises:
+        ValueError: wrong shapes, non-finite values, unknown names, a muscle that is not on a
+            spatial tendon.
+    """
+    m, d, tree = _prepare(model, muscles)
+    q, v, a, f = _frames(m, qpos, qvel, qacc, muscle_forces_N, len(tree.actuators))
+    batch = not (np.ndim(qpos) == 1 or isinstance(qpos, mujoco.MjData))
+    all_joints = [j for js in tree.joints for j in js]
+    n, nj = len(tree.child), len(all_joints)
+    out = {k: np.zeros((q.shape[0], n, 3)) for k in ("fw", "mw", "anchor")}
+    rot = np.zeros((q.shape[0], n, 3, 3))
+    axes, anchors = np.zeros((q.shape[0], nj, 3)), np.zeros((q.shape[0], nj, 3))
+    parent = m.body_parentid
+    for i in range(q.shape[0]):
+        moving = _set_state(m, d, q[i], v[i], a[i])
+        own = (_inertial_wrenches(tree, d, moving)
+               - _path_wrenches(tree, d, _tendon_tensions(tree, d, f[i]))
+               - _load_wrenches(m, d, loads, i))
+        for b in range(m.nbody - 1, 0, -1):  # MuJoCo orders parents before children
+            own[parent[b]] += own[b]
+        for c, (b, js) in enumerate(zip(tree.child, tree.joints)):
+            p = d.xanchor[js[0]]
+            out["fw"][i, c] = own[b, :3]
+            out["mw"][i, c] = own[b, 3:] - np.cross(p, own[b, :3])
+            out["anchor"][i, c] = p
+            rot[i, c] = d.xmat[b].reshape(3, 3)
+        axes[i] = d.xaxis[all_joints]
+        anchors[i] = d.xanchor[all_joints]
+    force = np.einsum("tcji,tcj->tci", rot, out["fw"])  # child frame: R^T f
+    moment = np.einsum("tcji,tcj->tci", rot, out["mw"])
+    pick = (lambda x: x) if batch else (lambda x: x[0])
+    names = tuple(tree.joint_names)
+    return JointReactions(
+        names=tuple("+".join(js) for js in names), joints=names,
+        child_bodies=tuple(tree.body_names[b] for b in tree.child),
+        parent_bodies=tuple(tree.body_names[parent[b]] for b in tree.child),
+        force_N=frozen_float_array(pick(force)), moment_Nm=frozen_float_array(pick(moment)),
+        force_world_N=frozen_float_array(pick(out["fw"])),
+        moment_world_Nm=frozen_float_array(pick(out["mw"])),
+        anchor_world_m=frozen_float_array(pick(out["anchor"])),
+        child_rotation=frozen_float_array(pick(rot)),
+        joint_axis_world=frozen_float_array(pick(axes)),
+        joint_anchor_world_m=frozen_float_array(pick(anchors)),
+        all_joints=tuple(j for js in names for j in js),
+        _joint_kinds=tuple(int(m.jnt_type[j]) for j in all_joints))
+
+
+def solution_reactions(model: Any, solution: Any, loads: Sequence[Any] | None = None
+                       ) -> JointReactions:
+    """The joint reactions of a solved posture (statics: qvel = qacc = 0).
+
+    Args:
+        model: the limbsim model the solution was solved for.
+        solution: a :class:`limbsim.PostureSolution` or
+            :class:`limbsim.MusculoskeletalSolution` (its ``statics.qpos`` and ``forces_N``).
+        loads: the loads the posture was solved with; default the solution's own ``loads``
+            (a MusculoskeletalSolution keeps them; a PostureSolution does not: give them).
+
+    Raises:
+        ValueError: the solution was not solved (its forces are NaN), or it has no loads
+            recorded and none were given.
+    """
+    if not solution.success:
+        raise ValueError(f"The posture was not solved ({solution.status.name}: "
+                         f"{solution.message}); it has no muscle forces to compute reactions from.")
+    if loads is None:
+        loads = getattr(solution, "loads", None)
+        if loads is None:
+            raise ValueError("This solution does not record its loads; pass the loads it was "
+                             "solved with (loads=[...], or loads=[] for none).")
+    qpos = solution.statics.qpos
+    if qpos is None:
+        qpos = model.qpos(solution.statics.angles_rad)
+    return joint_reactions(model, qpos, solution.forces_N, loads=loads,
+                           muscles=solution.muscle_names)
