@@ -146,6 +146,7 @@ class JointReactions:
         anchor_world_m: (..., J, 3) the anchor the moments are taken about (world, m).
         child_rotation: (..., J, 3, 3) the child body's orientation (world <- child: columns are
             its axes in the world frame), so ``force_world_N = child_rotation @ force_N``.
+        parent_rotation: (..., J, 3, 3) the parent body's orientation, the same way.
         joint_axis_world: (..., A, 3) the axis of every joint in :attr:`all_joints` (world).
         joint_anchor_world_m: (..., A, 3) the anchor of every joint in :attr:`all_joints`.
         all_joints: (A,) every joint of every connection, in the model's order.
@@ -161,6 +162,7 @@ class JointReactions:
     moment_world_Nm: np.ndarray
     anchor_world_m: np.ndarray
     child_rotation: np.ndarray
+    parent_rotation: np.ndarray
     joint_axis_world: np.ndarray
     joint_anchor_world_m: np.ndarray
     all_joints: tuple[str, ...]
@@ -476,6 +478,7 @@ def joint_reactions(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
     n, nj = len(tree.child), len(all_joints)
     out = {k: np.zeros((q.shape[0], n, 3)) for k in ("fw", "mw", "anchor")}
     rot = np.zeros((q.shape[0], n, 3, 3))
+    parent_rot = np.zeros((q.shape[0], n, 3, 3))
     axes, anchors = np.zeros((q.shape[0], nj, 3)), np.zeros((q.shape[0], nj, 3))
     parent = m.body_parentid
     for i in range(q.shape[0]):
@@ -491,6 +494,7 @@ def joint_reactions(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
             out["mw"][i, c] = own[b, 3:] - np.cross(p, own[b, :3])
             out["anchor"][i, c] = p
             rot[i, c] = d.xmat[b].reshape(3, 3)
+            parent_rot[i, c] = d.xmat[parent[b]].reshape(3, 3)
         axes[i] = d.xaxis[all_joints]
         anchors[i] = d.xanchor[all_joints]
     force = np.einsum("tcji,tcj->tci", rot, out["fw"])  # child frame: R^T f
@@ -506,6 +510,7 @@ def joint_reactions(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
         moment_world_Nm=frozen_float_array(pick(out["mw"])),
         anchor_world_m=frozen_float_array(pick(out["anchor"])),
         child_rotation=frozen_float_array(pick(rot)),
+        parent_rotation=frozen_float_array(pick(parent_rot)),
         joint_axis_world=frozen_float_array(pick(axes)),
         joint_anchor_world_m=frozen_float_array(pick(anchors)),
         all_joints=tuple(j for js in names for j in js),
