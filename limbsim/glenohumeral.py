@@ -96,6 +96,20 @@ class GlenohumeralStability:
         """(...) :attr:`angle_rad` in degrees (for reports)."""
         return np.degrees(self.angle_rad)
 
+    def to_json(self) -> dict[str, Any]:
+        """JSON-ready keys (degrees at this edge; the force in the glenoid body's frame)."""
+        return {
+            "glenohumeral_connection": self.connection,
+            "glenohumeral_glenoid_body": self.glenoid_body,
+            "glenohumeral_normal": self.normal.tolist(),
+            "glenohumeral_force_N": self.force_N.tolist(),
+            "glenohumeral_angle_deg": self.angle_deg.tolist(),
+            "glenohumeral_compression_N": self.compression_N.tolist(),
+            "glenohumeral_shear_N": self.shear_N.tolist(),
+            "glenohumeral_cone_half_angle_deg": math.degrees(self.half_angle_rad),
+            "glenohumeral_inside_cone": self.inside_cone.tolist(),
+        }
+
 
 def _body(m: mujoco.MjModel, name: str) -> int:
     i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
@@ -190,4 +204,10 @@ def glenohumeral_stability(model: Any, reactions: JointReactions, *,
         connection=reactions.names[i], glenoid_body=glenoid_body, normal=frozen_float_array(n),
         force_N=frozen_float_array(force), angle_rad=frozen_float_array(angle),
         compression_N=frozen_float_array(compression), shear_N=frozen_float_array(shear),
-        half_angle_rad=float(half_angle_rad), inside_cone=np.array(inside, dtype=bool))
+        half_angle_rad=float(half_angle_rad), inside_cone=_frozen_bool(inside))
+
+
+def _frozen_bool(value: Any) -> np.ndarray:
+    array = np.array(value, dtype=bool)
+    array.setflags(write=False)
+    return array

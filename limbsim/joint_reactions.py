@@ -179,6 +179,20 @@ class JointReactions:
         raise KeyError(f"No joint reaction named {name!r}; the connections are "
                        f"{', '.join(self.names)} (a joint's or the child body's name also works).")
 
+    def to_json(self) -> dict[str, Any]:
+        """The reactions as JSON-ready keys (the layout proposed for ``solve --json``): arrays
+        as nested lists over (joint, xyz), or (time, joint, xyz) for frames, joints in
+        ``joint_reaction_joints`` order."""
+        return {
+            "joint_reaction_joints": list(self.names),
+            "joint_reaction_bodies": [[p, c] for p, c in zip(self.parent_bodies, self.child_bodies)],
+            "joint_reaction_force_N": self.force_N.tolist(),
+            "joint_reaction_moment_Nm": self.moment_Nm.tolist(),
+            "joint_reaction_force_world_N": self.force_world_N.tolist(),
+            "joint_reaction_moment_world_Nm": self.moment_world_Nm.tolist(),
+            "joint_reaction_anchor_world_m": self.anchor_world_m.tolist(),
+        }
+
     def along_axis(self, joint: str) -> np.ndarray:
         """(...) the reaction along ``joint``'s free motion: for a hinge the moment (N·m) about
         its axis through its own anchor; for a slide the force (N) along its axis."""
@@ -212,7 +226,9 @@ class _Tree:
     def __init__(self, m: mujoco.MjModel, muscles: Sequence[str] | None,
                  actuator_ids: Sequence[int] | None) -> None:
         self.m = m
-        name = lambda kind, i: mujoco.mj_id2name(m, kind, i) or f"{kind.name[6:].lower()}{i}"  # noqa: E731
+        def name(kind: mujoco.mjtObj, i: int) -> str:  # MuJoCo allows unnamed bodies, joints
+            return mujoco.mj_id2name(m, kind, i) or f"{kind.name[6:].lower()}{i}"
+
         self.body_names = tuple(name(mujoco.mjtObj.mjOBJ_BODY, b) for b in range(m.nbody))
         self.child = [b for b in range(1, m.nbody) if m.body_jntnum[b] > 0]
         self.joints = [tuple(range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b]))

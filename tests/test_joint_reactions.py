@@ -4,6 +4,7 @@ motion, and the glenoid's angle on myoArm."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import mujoco
@@ -451,3 +452,17 @@ def test_glenohumeral_over_frames(myoarm_case):
     assert g.angle_rad.shape == (2,) and g.force_N.shape == (2, 3)
     one = glenohumeral_stability(model, solution_reactions(model, sol))
     assert math.isclose(g.angle_rad[0], one.angle_rad, abs_tol=1e-12)
+
+
+def test_json_layout_round_trips(myoarm_case):
+    model, sol, _ = myoarm_case
+    r = solution_reactions(model, sol)
+    layout = json.loads(json.dumps(r.to_json()))
+    i = layout["joint_reaction_joints"].index("elbow_flexion_r")
+    assert layout["joint_reaction_bodies"][i] == ["humerus_r", "ulna_r"]
+    np.testing.assert_array_equal(layout["joint_reaction_force_N"][i], r.force_N[i])
+    np.testing.assert_array_equal(layout["joint_reaction_moment_world_Nm"][i], r.moment_world_Nm[i])
+    g = glenohumeral_stability(model, r)
+    gh = json.loads(json.dumps(g.to_json()))
+    assert gh["glenohumeral_inside_cone"] == bool(g.inside_cone)
+    assert math.isclose(gh["glenohumeral_angle_deg"], math.degrees(g.angle_rad))
