@@ -87,6 +87,7 @@ RUN_BY = {
         "test_motion_example_runs_on_arm26",
     "sagittal = force_polytope(": "test_capability_example_prints_what_the_page_says",
     "limbsim capability --angles 0 90 0": "test_capability_command_prints_what_the_page_says",
+    "r = solution_reactions(arm, sol)": "test_joint_reactions_example_prints_what_the_page_says",
 }
 # a text that occurs in exactly one example -> why no test here runs it
 NOT_RUN = {
@@ -410,3 +411,10 @@ def test_capability_command_prints_what_the_page_says(tmp_path) -> None:
     e = example("limbsim capability --angles 0 90 0")
     assert e.page == ROOT / "docs" / "capability.md" and e.output is not None
     assert_prints(_run_bash(e.code, tmp_path), e.output)
+
+
+def test_joint_reactions_example_prints_what_the_page_says() -> None:
+    _needs_myo()
+    e = example("r = solution_reactions(arm, sol)")
+    assert e.page == ROOT / "docs" / "joint_reactions.md" and e.output is not None
+    assert_prints(_exec(e.code, e.page), e.output)
