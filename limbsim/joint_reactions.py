@@ -73,6 +73,7 @@ Example::
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -490,6 +491,12 @@ def joint_reactions(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
     m, d, tree = _prepare(model, muscles)
     q, v, a, f = _frames(m, qpos, qvel, qacc, muscle_forces_N, len(tree.actuators))
     batch = not (np.ndim(qpos) == 1 or isinstance(qpos, mujoco.MjData))
+    for load in loads:
+        for field in ("force_N", "moment_Nm"):
+            value = np.asarray(getattr(load, field, np.zeros(3)), dtype=float)
+            if value.ndim == 2 and value.shape[0] != q.shape[0]:
+                raise ValueError(f"A load's {field} has {value.shape[0]} frames where the state "
+                                 f"has {q.shape[0]}; give one (3,) value or one per frame.")
     all_joints = [j for js in tree.joints for j in js]
     n, nj = len(tree.child), len(all_joints)
     out = {k: np.zeros((q.shape[0], n, 3)) for k in ("fw", "mw", "anchor")}
@@ -535,29 +542,72 @@ def joint_reactions(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
 
 def solution_reactions(model: Any, solution: Any, loads: Sequence[Any] | None = None
                        ) -> JointReactions:
-    """The joint reactions of a solved posture (statics: qvel = qacc = 0).
+    """The joint reactions of a solved posture, or of a batch of them (statics: qvel = qacc = 0).
 
     Args:
         model: the limbsim model the solution was solved for.
         solution: a :class:`limbsim.PostureSolution` or
-            :class:`limbsim.MusculoskeletalSolution` (its ``statics.qpos`` and ``forces_N``).
+            :class:`limbsim.MusculoskeletalSolution` (its ``statics.qpos``, or the model's
+            ``qpos`` of its angles, and ``forces_N``); or a :class:`limbsim.PostureBatch` or
+            :class:`limbsim.MusculoskeletalBatch`, giving (N, J, 3) arrays whose rows that were
+            not solved are NaN (the others are kept).
         loads: the loads the posture was solved with; default the solution's own ``loads``
             (a MusculoskeletalSolution keeps them; a PostureSolution does not: give them).
 
     Raises:
-        ValueError: the solution was not solved (its forces are NaN), or it has no loads
+        ValueError: the posture (every posture of a batch) was not solved, or it has no loads
             recorded and none were given.
     """
+    if hasattr(solution, "solution") and hasattr(solution, "__len__"):
+        return _batch_reactions(model, solution, loads)
     if not solution.success:
         raise ValueError(f"The posture was not solved ({solution.status.name}: "
                          f"{solution.message}); it has no muscle forces to compute reactions from.")
-    if loads is None:
-        loads = getattr(solution, "loads", None)
-        if loads is None:
-            raise ValueError("This solution does not record its loads; pass the loads it was "
-                             "solved with (loads=[...], or loads=[] for none).")
+    return joint_reactions(model, _qpos(model, solution), solution.forces_N,
+                           loads=_solution_loads(solution, loads), muscles=solution.muscle_names)
+
+
+def _qpos(model: Any, solution: Any) -> np.ndarray:
     qpos = solution.statics.qpos
-    if qpos is None:
-        qpos = model.qpos(solution.statics.angles_rad)
-    return joint_reactions(model, qpos, solution.forces_N, loads=loads,
-                           muscles=solution.muscle_names)
+    return model.qpos(solution.statics.angles_rad) if qpos is None else qpos
+
+
+def _solution_loads(solution: Any, loads: Sequence[Any] | None) -> Sequence[Any]:
+    if loads is not None:
+        return loads
+    recorded = getattr(solution, "loads", None)
+    if recorded is None:
+        raise ValueError("This solution does not record its loads; pass the loads it was "
+                         "solved with (loads=[...], or loads=[] for none).")
+    return recorded
+
+
+_ROW_FIELDS = ("force_N", "moment_Nm", "force_world_N", "moment_world_Nm", "anchor_world_m",
+               "child_rotation", "parent_rotation", "joint_axis_world", "joint_anchor_world_m")
+
+
+def _batch_reactions(model: Any, batch: Any, loads: Sequence[Any] | None) -> JointReactions:
+    """Rows of a solved batch: one call over the solved rows, NaN in the others."""
+    rows = [batch.solution(i) for i in range(len(batch))]
+    solved = [i for i, row in enumerate(rows) if row.success]
+    if not solved:
+        why = rows[0].message if rows else "an empty batch"
+        raise ValueError(f"None of the {len(rows)} postures was solved ({why}); there are no "
+                         f"muscle forces to compute reactions from.")
+    if loads is None:
+        each = [tuple(_solution_loads(rows[i], None)) for i in solved]
+        if any(e != each[0] for e in each):
+            raise ValueError("The batch's postures were solved with different loads; compute "
+                             "their reactions one by one (solution_reactions(model, "
+                             "batch.solution(i))).")
+        loads = each[0]
+    found = joint_reactions(model, np.stack([_qpos(model, rows[i]) for i in solved]),
+                            np.stack([rows[i].forces_N for i in solved]), loads=loads,
+                            muscles=rows[solved[0]].muscle_names)
+    filled = {}
+    for name in _ROW_FIELDS:
+        value = getattr(found, name)
+        full = np.full((len(rows),) + value.shape[1:], np.nan)
+        full[solved] = value
+        filled[name] = frozen_float_array(full)
+    return dataclasses.replace(found, **filled)

@@ -371,6 +371,9 @@ def test_bad_input_is_named(hinge_arm, paper_arm_case):
         joint_reactions(hinge_arm, [np.nan])
     with pytest.raises(ValueError, match="Unknown load site 'nowhere'"):
         joint_reactions(hinge_arm, [0.0], loads=[ExternalWrench((0, 0, 1), site="nowhere")])
+    with pytest.raises(ValueError, match="has 2 frames where the state has 3"):
+        joint_reactions(hinge_arm, [[0.0], [0.1], [0.2]],
+                        loads=[ExternalWrench(np.zeros((2, 3)), site="hand")])
     with pytest.raises(ValueError, match="exactly one of"):
         ExternalWrench((0, 0, 1))
     with pytest.raises(ValueError, match="Unknown muscle"):
@@ -466,3 +469,19 @@ def test_json_layout_round_trips(myoarm_case):
     gh = json.loads(json.dumps(g.to_json()))
     assert gh["glenohumeral_inside_cone"] == bool(g.inside_cone)
     assert math.isclose(gh["glenohumeral_angle_deg"], math.degrees(g.angle_rad))
+
+
+def test_a_batch_keeps_its_solved_rows(paper_arm_case):
+    """Row i of a batch's reactions is the reaction of its posture i; an unsolved row is NaN."""
+    model, _, _ = paper_arm_case
+    loads = [limbsim.downward_load(500.0)]  # held at the third posture only
+    batch = limbsim.PostureSolver(model).solve(np.radians([[0, 90, 0], [0, 20, 0], [60, 120, 0]]),
+                                               loads)
+    assert list(batch.success) == [False, False, True]
+    r = solution_reactions(model, batch, loads)
+    assert r.force_N.shape == (3, len(r.names), 3)
+    assert np.isnan(r.force_N[:2]).all()
+    one = solution_reactions(model, batch.solution(2), loads)
+    np.testing.assert_allclose(r.force_world_N[2], one.force_world_N, rtol=0, atol=ROUND_OFF_N)
+    with pytest.raises(ValueError, match="was not solved"):
+        solution_reactions(model, batch.solution(0), loads)
