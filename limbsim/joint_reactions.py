@@ -273,6 +273,8 @@ class _Tree:
                                                                      m.tendon_adr[t] + m.tendon_num[t])
                                  if m.wrap_type[j] == mujoco.mjtWrap.mjWRAP_PULLEY]
                                 for t in range(m.ntendon)]
+        self.pulley_tendons = [t for t in range(m.ntendon) if self.pulley_divisors[t]]
+        self.site_ids = np.array([s for sites in self.path_sites for s in sites], dtype=int)
         self.gravity_scale = 1.0 - np.asarray(m.body_gravcomp, dtype=float)
 
 
@@ -282,34 +284,50 @@ def _add(wrench: np.ndarray, body: int, point: np.ndarray, force: np.ndarray) ->
     wrench[body, 3:] += np.cross(point, force)
 
 
-def _path_wrenches(tree: _Tree, d: mujoco.MjData, tension: np.ndarray) -> np.ndarray:
-    """(nbody, 6) the tendons' forces on each body (force, moment about the world origin)."""
+def _path_points(tree: _Tree, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                         np.ndarray]:
+    """Every tendon's path points of this frame: (P, 3) world positions, (P,) bodies (-1 at a
+    pulley), (P,) tendons, (P,) the tension scale of each point's branch (1 / pulley divisor)."""
     m = tree.m
-    out = np.zeros((m.nbody, 6))
-    obj = d.wrap_obj.reshape(-1)
-    xpos = d.wrap_xpos.reshape(-1, 3)
-    for t in np.flatnonzero(tension):
+    count = int(d.ten_wrapadr[-1] + d.ten_wrapnum[-1]) if m.ntendon else 0
+    obj = d.wrap_obj.reshape(-1)[:count]
+    tendon = np.repeat(np.arange(m.ntendon), d.ten_wrapnum)
+    body = np.full(count, -1)
+    sites = obj == _SITE
+    if np.count_nonzero(sites) != tree.site_ids.size:
+        raise RuntimeError("MuJoCo reported a different number of site points on the tendon "
+                           "paths than the model's paths have sites; this MuJoCo version's "
+                           "d.wrap_obj layout is not the one limbsim.joint_reactions reads.")
+    body[sites] = m.site_bodyid[tree.site_ids]
+    geoms = obj >= 0
+    body[geoms] = m.geom_bodyid[obj[geoms]]
+    scale = np.ones(count)
+    for t in tree.pulley_tendons:  # a pulley starts a branch carrying tension / divisor
         adr, num = int(d.ten_wrapadr[t]), int(d.ten_wrapnum[t])
-        sites = iter(tree.path_sites[t])
-        divisors = iter(tree.pulley_divisors[t])
-        scale = 1.0
-        prev_point = prev_body = None
-        for k in range(adr, adr + num):
-            code = int(obj[k])
-            if code == _PULLEY:  # a new branch: its tension is divided
-                scale = 1.0 / next(divisors)
-                prev_point = prev_body = None
-                continue
-            body = int(m.site_bodyid[next(sites)]) if code == _SITE else int(m.geom_bodyid[code])
-            point = xpos[k]
-            if prev_point is not None and body != prev_body:
-                segment = point - prev_point
-                length = float(np.linalg.norm(segment))
-                if length > MIN_SEGMENT_M:
-                    pull = tension[t] * scale * segment / length
-                    _add(out, prev_body, prev_point, pull)
-                    _add(out, body, point, -pull)
-            prev_point, prev_body = point, body
+        branch = np.cumsum(obj[adr:adr + num] == _PULLEY)
+        divisors = np.concatenate([[1.0], tree.pulley_divisors[t]])
+        scale[adr:adr + num] = 1.0 / divisors[branch]
+    return d.wrap_xpos.reshape(-1, 3)[:count], body, tendon, scale
+
+
+def _path_wrenches(tree: _Tree, d: mujoco.MjData, tension: np.ndarray) -> np.ndarray:
+    """(nbody, 6) the tendons' forces on each body (force, moment about the world origin): along
+    each straight segment between consecutive path points on different bodies, the tension pulls
+    each end towards the other."""
+    out = np.zeros((tree.m.nbody, 6))
+    points, body, tendon, scale = _path_points(tree, d)
+    if points.shape[0] < 2:
+        return out
+    a, b = np.arange(points.shape[0] - 1), np.arange(1, points.shape[0])
+    segment = points[b] - points[a]
+    length = np.linalg.norm(segment, axis=1)
+    keep = ((tendon[a] == tendon[b]) & (body[a] >= 0) & (body[b] >= 0) & (body[a] != body[b])
+            & (length > MIN_SEGMENT_M) & (tension[tendon[a]] != 0))
+    a, b, segment, length = a[keep], b[keep], segment[keep], length[keep]
+    pull = (tension[tendon[a]] * scale[a] / length)[:, None] * segment  # on the first end
+    for ends, force in ((a, pull), (b, -pull)):
+        np.add.at(out[:, :3], body[ends], force)
+        np.add.at(out[:, 3:], body[ends], np.cross(points[ends], force))
     return out
 
 
@@ -372,22 +390,24 @@ def _inertial_wrenches(tree: _Tree, d: mujoco.MjData, moving: bool) -> np.ndarra
                else np.asarray(m.opt.gravity, dtype=float))
     jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
     djacp, djacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    minus_weight = -(np.asarray(m.body_mass) * tree.gravity_scale)[:, None] * gravity  # -m g
+    minus_weight[0] = 0.0  # the world
+    out[:, :3] = minus_weight
+    out[:, 3:] = np.cross(d.xipos, minus_weight)
+    if not moving:
+        return out
     for b in range(1, m.nbody):
-        mass, com = float(m.body_mass[b]), d.xipos[b]
-        force = -mass * tree.gravity_scale[b] * gravity
-        moment = np.zeros(3)
-        if moving:
-            mujoco.mj_jac(m, d, jacp, jacr, com, b)
-            mujoco.mj_jacDot(m, d, djacp, djacr, com, b)
-            accel = jacp @ d.qacc + djacp @ d.qvel
-            omega = jacr @ d.qvel
-            alpha = jacr @ d.qacc + djacr @ d.qvel
-            rot = d.ximat[b].reshape(3, 3)
-            inertia = rot @ np.diag(m.body_inertia[b]) @ rot.T
-            force = force + mass * accel
-            moment = inertia @ alpha + np.cross(omega, inertia @ omega)
+        com = d.xipos[b]
+        mujoco.mj_jac(m, d, jacp, jacr, com, b)
+        mujoco.mj_jacDot(m, d, djacp, djacr, com, b)
+        accel = jacp @ d.qacc + djacp @ d.qvel
+        omega = jacr @ d.qvel
+        alpha = jacr @ d.qacc + djacr @ d.qvel
+        rot = d.ximat[b].reshape(3, 3)
+        inertia = rot @ np.diag(m.body_inertia[b]) @ rot.T
+        force = minus_weight[b] + m.body_mass[b] * accel
         out[b, :3] = force
-        out[b, 3:] = np.cross(com, force) + moment
+        out[b, 3:] = np.cross(com, force) + inertia @ alpha + np.cross(omega, inertia @ omega)
     return out
 
 
