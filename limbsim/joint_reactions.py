@@ -32,8 +32,9 @@ in Newton-Euler balance with everything else acting on it::
 * Muscle forces are tensions: **positive pulling**, as everywhere in limbsim, given per actuator
   (the muscle's actuator force with MuJoCo's sign flipped: MuJoCo's ``d.actuator_force`` is
   *negative* when a muscle pulls, see :func:`tension_from_actuator_force`); the tendon carries
-  ``gear x`` that tension. Unactuated tendons carry their own spring and damper force (tension
-  ``-(f_spring + f_damper)``), the same along their paths.
+  ``gear x`` that tension. A tendon's own spring and damper (MuJoCo's ``stiffness``,
+  ``springlength``, ``damping``; a ligament routed as a tendon) add the tension
+  ``-(f_spring + f_damper)`` along the same path.
 * External loads (:class:`ExternalWrench`, or limbsim's ``PointLoad``/``SiteLoad`` and
   ``BodyMoment``) are forces at a site or a point of a body and pure moments on a body, in the
   world frame.
@@ -261,9 +262,8 @@ class _Tree:
                                  f"spatial tendons.")
         self.tendons = m.actuator_trnid[self.actuators, 0]
         self.gears = m.actuator_gear[self.actuators, 0]
-        actuated = set(int(t) for t in self.tendons)
-        self.passive_tendons = [t for t in range(m.ntendon) if t not in actuated
-                                and (m.tendon_stiffness[t] != 0 or m.tendon_damping[t] != 0)]
+        self.passive_tendons = [t for t in range(m.ntendon)
+                                if m.tendon_stiffness[t] != 0 or m.tendon_damping[t] != 0]
         # the sites of each tendon's path, in order (d.wrap_obj says -1 for every site)
         self.path_sites = [[int(m.wrap_objid[j]) for j in range(m.tendon_adr[t],
                                                                 m.tendon_adr[t] + m.tendon_num[t])
@@ -332,8 +332,8 @@ def _path_wrenches(tree: _Tree, d: mujoco.MjData, tension: np.ndarray) -> np.nda
 
 
 def _tendon_tensions(tree: _Tree, d: mujoco.MjData, forces: np.ndarray) -> np.ndarray:
-    """(ntendon,) tension of every tendon: muscles' ``gear x F`` plus unactuated springs and
-    dampers (MuJoCo's tendon passive force, with its sign flipped to a tension)."""
+    """(ntendon,) tension of every tendon: muscles' ``gear x F`` plus the tendons' springs and
+    dampers (MuJoCo's tendon passive force, in ``qfrc_spring``/``qfrc_damper``, sign flipped)."""
     m = tree.m
     tension = np.zeros(m.ntendon)
     np.add.at(tension, tree.tendons, tree.gears * forces)
@@ -348,7 +348,7 @@ def _tendon_tensions(tree: _Tree, d: mujoco.MjData, forces: np.ndarray) -> np.nd
             f -= m.tendon_stiffness[t] * (length - low)
         if dampers:
             f -= m.tendon_damping[t] * d.ten_velocity[t]
-        tension[t] = -f
+        tension[t] -= f
     return tension
 
 

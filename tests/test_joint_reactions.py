@@ -114,6 +114,21 @@ def test_mujoco_reports_a_pulling_muscle_as_negative_force(hinge_arm):
     np.testing.assert_allclose(_generalized(hinge_arm, d, wrench), d.qfrc_actuator, atol=1e-12)
 
 
+def test_a_tendon_spring_and_damper_pull_along_their_path():
+    """A ligament routed as a tendon (stiffness, rest length, damping) pulls along its path with
+    the force MuJoCo puts in qfrc_spring + qfrc_damper."""
+    ligament = ('<tendon><spatial name="ligament" stiffness="300" damping="4" springlength="0.05">'
+                '<site site="origin"/><site site="hand"/></spatial>')
+    m = mujoco.MjModel.from_xml_string(HINGE_ARM.replace("<tendon>", ligament))
+    d = mujoco.MjData(m)
+    d.qpos[0], d.qvel[0] = -0.3, 1.5
+    mujoco.mj_forward(m, d)
+    assert abs(d.qfrc_spring[0]) > 1.0 and abs(d.qfrc_damper[0]) > 0.01
+    wrench = body_wrenches(m, d.qpos, [0.0], qvel=d.qvel, qacc=d.qacc)["muscle"]
+    np.testing.assert_allclose(_generalized(m, d, wrench), d.qfrc_spring + d.qfrc_damper,
+                               atol=1e-12)
+
+
 def _generalized(m: mujoco.MjModel, d: mujoco.MjData, wrench: np.ndarray) -> np.ndarray:
     """(nv,) the generalized force of body wrenches (force, moment about the world origin)."""
     out, jacp, jacr = np.zeros(m.nv), np.zeros((3, m.nv)), np.zeros((3, m.nv))
