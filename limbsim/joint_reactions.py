@@ -94,7 +94,7 @@ tendon Jacobian skips such segments too)."""
 _SITE, _PULLEY = -1, -2  # d.wrap_obj's codes for a site point and a pulley (>= 0: a geom id)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ExternalWrench:
     """An external force and moment on the model, in the world frame.
 
@@ -228,6 +228,7 @@ class _Tree:
     def __init__(self, m: mujoco.MjModel, muscles: Sequence[str] | None,
                  actuator_ids: Sequence[int] | None) -> None:
         self.m = m
+
         def name(kind: mujoco.mjtObj, i: int) -> str:  # MuJoCo allows unnamed bodies, joints
             return mujoco.mj_id2name(m, kind, i) or f"{kind.name[6:].lower()}{i}"
 
@@ -417,8 +418,9 @@ def body_wrenches(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
     """Each body's wrenches by source, for one frame: what :func:`joint_reactions` sums.
 
     Returns ``{"inertial", "muscle", "load"}`` -> (nbody, 6) world frame (force N, moment N·m
-    about the world origin): ``inertial`` is ``m a - m g`` (and its moment) of each body, the
-    others the forces acting on it. A body is in balance when ``muscle + load + reactions =
+    about the world origin): ``inertial`` is ``m a - m g`` (and its moment) of each body,
+    ``muscle`` the pulls of the tendons along their paths (muscles, and tendon springs and
+    dampers), ``load`` the external loads. A body is in balance when ``muscle + load + reactions =
     inertial``. Arguments as :func:`joint_reactions` (one frame).
     """
     m, d, tree = _prepare(model, muscles)
