@@ -30,9 +30,11 @@ et al. 2007, is not modelled).
 only). :func:`glenoid_normal` estimates it from the model's own scapula mesh: the scapula surface
 facing the humeral head is the fossa, so the normal is the unit vector from the centroid of the
 mesh vertices within :data:`FOSSA_BAND_M` of the vertex nearest the glenohumeral centre, to that
-centre. For myoArm's 770-vertex scapula this gives a fossa ~3 cm from the centre, facing
-laterally and anteriorly; the estimate moves by up to ~10° for bands of 5-15 mm, so angles near
-the cone's edge are uncertain by as much. Give ``normal=`` (scapula frame) to use your own.
+centre. For myoArm's 770-vertex scapula this gives a fossa ~3 cm from the centre and the normal
+``(0.40, -0.25, 0.88)`` in ``scapula_r``'s frame (MoBL-ARMS's axes: x anterior, y up, z lateral at
+rest): lateral, anterior and ~15° down, away from the blade. The estimate moves by 11° for a 5 mm
+band and 2° for a 15 mm one (from the default 10 mm), so angles near the cone's edge are
+uncertain by as much. Give ``normal=`` (the glenoid body's frame) to use your own.
 """
 
 from __future__ import annotations

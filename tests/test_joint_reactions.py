@@ -500,3 +500,13 @@ def test_a_batch_keeps_its_solved_rows(paper_arm_case):
     np.testing.assert_allclose(r.force_world_N[2], one.force_world_N, rtol=0, atol=ROUND_OFF_N)
     with pytest.raises(ValueError, match="was not solved"):
         solution_reactions(model, batch.solution(0), loads)
+
+
+def test_glenoid_normal_estimate_moves_as_little_as_the_page_says(myoarm_case):
+    """docs/joint_reactions.md: from the default 10 mm band, the estimate moves by 11° for a 5 mm
+    band and 2° for a 15 mm one."""
+    model, _, _ = myoarm_case
+    normals = [glenoid_normal(model, band_m=band) for band in (0.005, 0.010, 0.015)]
+    for n in normals:
+        angle = math.degrees(math.acos(min(1.0, float(n @ normals[1]))))
+        assert angle <= 12.0
