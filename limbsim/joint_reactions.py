@@ -37,7 +37,8 @@ in Newton-Euler balance with everything else acting on it::
   ``-(f_spring + f_damper)`` along the same path.
 * External loads (:class:`ExternalWrench`, or limbsim's ``PointLoad``/``SiteLoad`` and
   ``BodyMoment``) are forces at a site or a point of a body and pure moments on a body, in the
-  world frame.
+  world frame; a motion's :class:`~limbsim.motion.external_loads.ExternalLoad` is taken in the
+  frames it states and sampled at the frames' ``times``.
 
 **Bodies with several joints.** A reaction is reported **per connection** (per body with joints,
 to its parent), not per joint: the wrench is one physical quantity whatever the number of hinges
@@ -353,32 +354,84 @@ def _tendon_tensions(tree: _Tree, d: mujoco.MjData, forces: np.ndarray) -> np.nd
     return tension
 
 
-def _load_wrenches(m: mujoco.MjModel, d: mujoco.MjData, loads: Sequence[Any], frame: int
-                   ) -> np.ndarray:
-    """(nbody, 6) the external loads on each body (force, moment about the world origin)."""
-    out = np.zeros((m.nbody, 6))
+@dataclass(frozen=True, eq=False)
+class _Load:
+    """One load, checked, over the T frames: (T, 3) force and moment, and the body point."""
+
+    body: int
+    site: int  # -1 for a load on a body
+    force: np.ndarray
+    moment: np.ndarray
+    point: np.ndarray  # (T, 3) the point of a body load, in the body's frame or the world's
+    local_vectors: bool  # force and moment in the site's or body's frame (else the world's)
+    local_point: bool
+
+
+def _checked_loads(m: mujoco.MjModel, loads: Sequence[Any], frames: int,
+                   times: Any) -> list[_Load]:
+    """Every load as a :class:`_Load` over ``frames``; a :class:`limbsim.motion.ExternalLoad`
+    is sampled at ``times`` (its frames as it states them)."""
+    from limbsim.motion.external_loads import ExternalLoad, LoadFrame  # noqa: PLC0415
+
+    out = []
     for load in loads:
-        site = getattr(load, "site", None)
-        force = np.asarray(getattr(load, "force_N", np.zeros(3)), dtype=float)
-        moment = np.asarray(getattr(load, "moment_Nm", np.zeros(3)), dtype=float)
-        force = force[frame] if force.ndim == 2 else force
-        moment = moment[frame] if moment.ndim == 2 else moment
+        site, body_name = getattr(load, "site", None), getattr(load, "body", None)
+        if isinstance(load, ExternalLoad):
+            if load.time is not None and times is None:
+                raise ValueError(f"Load {load.name!r} is given over time; pass times= (s, one "
+                                 f"per frame) to sample it at the frames.")
+            at = np.zeros(frames) if times is None else np.asarray(times, dtype=float)
+            if at.shape != (frames,) or not np.all(np.isfinite(at)):
+                raise ValueError(f"times needs {frames} finite values (s, one per frame); got "
+                                 f"shape {at.shape}.")
+            force, moment, point = load.at(at)
+            local_vectors = load.force_frame is LoadFrame.LOCAL
+            local_point = load.point_frame is LoadFrame.LOCAL
+        else:
+            def series(name: str) -> np.ndarray:
+                value = np.asarray(getattr(load, name, None) if getattr(load, name, None)
+                                   is not None else np.zeros(3), dtype=float)
+                if value.shape not in ((3,), (frames, 3)) or not np.all(np.isfinite(value)):
+                    raise ValueError(f"A load's {name} has shape {value.shape} where the state "
+                                     f"has {frames} frame(s); give one finite (3,) value or one "
+                                     f"per frame.")
+                return np.broadcast_to(value, (frames, 3))
+
+            force, moment, point = series("force_N"), series("moment_Nm"), series("point_m")
+            local_vectors, local_point = False, True
         if site is not None:
             i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, site)
             if i < 0:
                 raise ValueError(f"Unknown load site {site!r}; the model's sites are "
                                  f"{', '.join(m.site(k).name for k in range(m.nsite))}.")
-            body, point = int(m.site_bodyid[i]), d.site_xpos[i]
+            out.append(_Load(int(m.site_bodyid[i]), i, force, moment, point, local_vectors,
+                             local_point))
+            continue
+        b = -1 if body_name is None else mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body_name)
+        if b < 0:
+            raise ValueError(f"Unknown load body {body_name!r}; the model's bodies are "
+                             f"{', '.join(m.body(k).name for k in range(m.nbody))}.")
+        out.append(_Load(b, -1, force, moment, point, local_vectors, local_point))
+    return out
+
+
+def _load_wrenches(m: mujoco.MjModel, d: mujoco.MjData, loads: Sequence[_Load], frame: int
+                   ) -> np.ndarray:
+    """(nbody, 6) the external loads on each body (force, moment about the world origin)."""
+    out = np.zeros((m.nbody, 6))
+    for load in loads:
+        if load.site >= 0:
+            rotation = d.site_xmat[load.site].reshape(3, 3)
+            point = d.site_xpos[load.site]
         else:
-            name = load.body
-            body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
-            if body < 0:
-                raise ValueError(f"Unknown load body {name!r}; the model's bodies are "
-                                 f"{', '.join(m.body(k).name for k in range(m.nbody))}.")
-            offset = np.asarray(getattr(load, "point_m", np.zeros(3)), dtype=float)
-            point = d.xpos[body] + d.xmat[body].reshape(3, 3) @ offset
-        _add(out, body, point, force)
-        out[body, 3:] += moment
+            rotation = d.xmat[load.body].reshape(3, 3)
+            offset = load.point[frame]
+            point = d.xpos[load.body] + rotation @ offset if load.local_point else offset
+        force, moment = load.force[frame], load.moment[frame]
+        if load.local_vectors:
+            force, moment = rotation @ force, rotation @ moment
+        _add(out, load.body, point, force)
+        out[load.body, 3:] += moment
     return out
 
 
@@ -414,7 +467,8 @@ def _inertial_wrenches(tree: _Tree, d: mujoco.MjData, moving: bool) -> np.ndarra
 
 def body_wrenches(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
                   qvel: Any = None, qacc: Any = None, loads: Sequence[Any] = (),
-                  muscles: Sequence[str] | None = None) -> dict[str, np.ndarray]:
+                  muscles: Sequence[str] | None = None, times: Any = None
+                  ) -> dict[str, np.ndarray]:
     """Each body's wrenches by source, for one frame: what :func:`joint_reactions` sums.
 
     Returns ``{"inertial", "muscle", "load"}`` -> (nbody, 6) world frame (force N, moment N·m
@@ -427,10 +481,11 @@ def body_wrenches(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
     q, v, a, f = _frames(m, qpos, qvel, qacc, muscle_forces_N, len(tree.actuators))
     if q.shape[0] != 1:
         raise ValueError(f"body_wrenches takes one frame; got {q.shape[0]} (call it per frame).")
+    checked = _checked_loads(m, loads, 1, None if times is None else np.ravel(times))
     moving = _set_state(m, d, q[0], v[0], a[0])
     return {"inertial": _inertial_wrenches(tree, d, moving),
             "muscle": _path_wrenches(tree, d, _tendon_tensions(tree, d, f[0])),
-            "load": _load_wrenches(m, d, loads, 0)}
+            "load": _load_wrenches(m, d, checked, 0)}
 
 
 def _prepare(model: Any, muscles: Sequence[str] | None):
@@ -489,7 +544,7 @@ def _set_state(m: mujoco.MjModel, d: mujoco.MjData, q: np.ndarray, v: np.ndarray
 
 def joint_reactions(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
                     qvel: Any = None, qacc: Any = None, loads: Sequence[Any] = (),
-                    muscles: Sequence[str] | None = None) -> JointReactions:
+                    muscles: Sequence[str] | None = None, times: Any = None) -> JointReactions:
     """The reaction at every connection, for one frame or T (module docstring: signs, frames).
 
     Args:
@@ -499,9 +554,12 @@ def joint_reactions(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
             no muscle force.
         qvel, qacc: (nv,) or (T, nv); None: zero (statics).
         loads: :class:`ExternalWrench`, or objects with ``site`` and ``force_N`` (limbsim's
-            ``PointLoad``, ``SiteLoad``) or ``body`` and ``moment_Nm`` (``BodyMoment``).
+            ``PointLoad``, ``SiteLoad``) or ``body`` and ``moment_Nm`` (``BodyMoment``), all in
+            the world frame; or :class:`limbsim.motion.external_loads.ExternalLoad` (in the
+            frames it states, sampled at ``times``).
         muscles: the actuators the forces are over (default: a limbsim model's ``muscle_names``;
             for an ``MjModel`` every actuator on a tendon, in actuator order).
+        times: (T,) s of the frames: needed only for loads given over time.
 
     Returns:
         :class:`JointReactions` (arrays (J, 3) for one frame, (T, J, 3) for T).
@@ -513,12 +571,7 @@ def joint_reactions(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
     m, d, tree = _prepare(model, muscles)
     q, v, a, f = _frames(m, qpos, qvel, qacc, muscle_forces_N, len(tree.actuators))
     batch = not (np.ndim(qpos) == 1 or isinstance(qpos, mujoco.MjData))
-    for load in loads:
-        for field in ("force_N", "moment_Nm"):
-            value = np.asarray(getattr(load, field, np.zeros(3)), dtype=float)
-            if value.ndim == 2 and value.shape[0] != q.shape[0]:
-                raise ValueError(f"A load's {field} has {value.shape[0]} frames where the state "
-                                 f"has {q.shape[0]}; give one (3,) value or one per frame.")
+    checked = _checked_loads(m, loads, q.shape[0], times)
     all_joints = [j for js in tree.joints for j in js]
     n, nj = len(tree.child), len(all_joints)
     out = {k: np.zeros((q.shape[0], n, 3)) for k in ("fw", "mw", "anchor")}
@@ -530,7 +583,7 @@ def joint_reactions(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
         moving = _set_state(m, d, q[i], v[i], a[i])
         own = (_inertial_wrenches(tree, d, moving)
                - _path_wrenches(tree, d, _tendon_tensions(tree, d, f[i]))
-               - _load_wrenches(m, d, loads, i))
+               - _load_wrenches(m, d, checked, i))
         for b in range(m.nbody - 1, 0, -1):  # MuJoCo orders parents before children
             own[parent[b]] += own[b]
         for c, (b, js) in enumerate(zip(tree.child, tree.joints)):

@@ -386,7 +386,7 @@ def test_bad_input_is_named(hinge_arm, paper_arm_case):
         joint_reactions(hinge_arm, [np.nan])
     with pytest.raises(ValueError, match="Unknown load site 'nowhere'"):
         joint_reactions(hinge_arm, [0.0], loads=[ExternalWrench((0, 0, 1), site="nowhere")])
-    with pytest.raises(ValueError, match="has 2 frames where the state has 3"):
+    with pytest.raises(ValueError, match=r"shape \(2, 3\) where the state has 3 frame"):
         joint_reactions(hinge_arm, [[0.0], [0.1], [0.2]],
                         loads=[ExternalWrench(np.zeros((2, 3)), site="hand")])
     with pytest.raises(ValueError, match="exactly one of"):
@@ -510,3 +510,26 @@ def test_glenoid_normal_estimate_moves_as_little_as_the_page_says(myoarm_case):
     for n in normals:
         angle = math.degrees(math.acos(min(1.0, float(n @ normals[1]))))
         assert angle <= 12.0
+
+
+def test_a_motion_load_is_sampled_in_its_own_frames(hinge_arm):
+    """limbsim.motion's ExternalLoad over time, in the forearm's frame at a point of it, gives the
+    reactions of the same load turned into the world frame by hand."""
+    from limbsim.motion.external_loads import ExternalLoad, LoadFrame
+
+    times = np.array([0.0, 0.5, 1.0])
+    angles = np.array([-0.3, 0.1, 0.6])
+    local_force = np.array([[0.0, 0.0, 10.0], [5.0, 0.0, 10.0], [0.0, 2.0, -4.0]])
+    load = ExternalLoad(force_N=local_force, body="forearm", point_m=np.array([0.25, 0.0, 0.0]),
+                        moment_Nm=np.array([0.0, 0.3, 0.0]), force_frame=LoadFrame.LOCAL,
+                        time=times, name="push")
+    r = joint_reactions(hinge_arm, angles[:, None], loads=[load], times=times)
+    with pytest.raises(ValueError, match="pass times="):
+        joint_reactions(hinge_arm, angles[:, None], loads=[load])
+    for i, angle in enumerate(angles):
+        rot = _rot_y(angle)
+        world = ExternalWrench(rot @ local_force[i], moment_Nm=rot @ [0.0, 0.3, 0.0],
+                               body="forearm", point_m=(0.25, 0.0, 0.0))
+        one = joint_reactions(hinge_arm, [angle], loads=[world])
+        np.testing.assert_allclose(r.force_world_N[i], one.force_world_N, atol=ROUND_OFF_N)
+        np.testing.assert_allclose(r.moment_world_Nm[i], one.moment_world_Nm, atol=ROUND_OFF_NM)
