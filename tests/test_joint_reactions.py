@@ -4,6 +4,7 @@ motion, and the glenoid's angle on myoArm."""
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 
@@ -533,3 +534,24 @@ def test_a_motion_load_is_sampled_in_its_own_frames(hinge_arm):
         one = joint_reactions(hinge_arm, [angle], loads=[world])
         np.testing.assert_allclose(r.force_world_N[i], one.force_world_N, atol=ROUND_OFF_N)
         np.testing.assert_allclose(r.moment_world_Nm[i], one.moment_world_Nm, atol=ROUND_OFF_NM)
+
+
+def test_free_axis_moments_are_mujocos_inverse_dynamics(case):
+    """With no muscle force and no load, a reaction's component along each joint's free axis is
+    the generalized force that joint transmits: MuJoCo's inverse dynamics of the bodies
+    (mj_inverse without armature, damping and constraints), hinges and slides alike."""
+    model, sol, _ = case
+    m = copy.deepcopy(model.mj_model)
+    m.dof_armature[:] = 0.0  # rotor inertia and damping act at the joint, not through bodies
+    m.dof_damping[:] = 0.0
+    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+    rng = np.random.default_rng(3)
+    qvel, qacc = rng.normal(0.0, 1.0, m.nv), rng.normal(0.0, 5.0, m.nv)
+    d = mujoco.MjData(m)
+    d.qpos[:], d.qvel[:], d.qacc[:] = sol.statics.qpos, qvel, qacc
+    mujoco.mj_inverse(m, d)
+    r = joint_reactions(m, sol.statics.qpos, qvel=qvel, qacc=qacc)
+    along = np.array([r.along_axis(j) for j in r.all_joints])
+    dofs = [m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in r.all_joints]
+    np.testing.assert_allclose(along, d.qfrc_inverse[dofs],
+                               atol=1e-9 * max(1.0, np.abs(d.qfrc_inverse).max()))
