@@ -88,6 +88,8 @@ def run_from_args(args: argparse.Namespace):
 
     if not args.holds:
         raise ValueError("--holds FILE is required: the task's holds file (CSV or JSON).")
+    regions = _pairs(args.joint_region, "--joint-region", False)
+    multipliers = _pairs(args.rest_multiplier, "--rest-multiplier", True)
     model = limbsim.load_model(args.model)
     options = {}
     if args.balance is not None:
@@ -97,8 +99,7 @@ def run_from_args(args: argparse.Namespace):
     solver = limbsim.PostureSolver(model, **options)
     task = read_task(args.holds, model)
     return run_task(model, task, solver=solver,
-                    joint_regions=_pairs(args.joint_region, "--joint-region", False),
-                    rest_multipliers=_pairs(args.rest_multiplier, "--rest-multiplier", True),
+                    joint_regions=regions, rest_multipliers=multipliers,
                     extrapolate=args.extrapolate, sample_interval_s=args.sample_interval)
 
 
