@@ -55,6 +55,7 @@ __all__ = ["Hold", "Rest", "Task", "TaskFileError", "TaskResult", "joint_region"
            "run_task"]
 
 DEFAULT_DIRECTION = (0.0, 0.0, -1.0)  # a load straight down (world -z, MuJoCo's gravity)
+PAPER_ARM_LOAD_SITE = "hand_end"  # the paper arm's load point (limbsim solve's default too)
 _UNIT = {"deg": math.pi / 180.0, "rad": 1.0, "m": 1.0}
 _STEP_COLUMNS = ("kind", "label", "duration_s", "load_N", "load_site", "load_dir_x",
                  "load_dir_y", "load_dir_z")
@@ -131,7 +132,7 @@ def _model_kind(model: Any) -> tuple[tuple[str, ...], dict[str, str], str, Seque
         sites = [model.mj_model.site(i).name for i in range(model.mj_model.nsite)]
         return names, kinds, model.default_load_site, sites
     names = tuple(model.joint_names)  # the paper's arm: three hinges
-    return names, dict.fromkeys(names, "hinge"), "hand_end", tuple(model.site_names)
+    return names, dict.fromkeys(names, "hinge"), PAPER_ARM_LOAD_SITE, tuple(model.site_names)
 
 
 def _number(text: Any, where: str, column: str) -> float | None:

@@ -104,3 +104,15 @@ def test_text_from_a_file_cannot_close_the_script_element():
     text = script_json({"label": "</script><script>alert(1)</script>", "x": [1.0, float("nan")]})
     assert "</" not in text and "<" not in text
     assert json.loads(text) == {"label": "</script><script>alert(1)</script>", "x": [1.0, None]}
+
+
+def test_a_task_dataset_read_back_is_checked(holds, tmp_path):
+    nc = tmp_path / "task.nc"
+    assert _run("task", "--holds", str(holds), "--out", str(nc)) == 0
+    with xr.open_dataset(nc, engine="scipy") as ds:
+        ds = ds.load()
+    with pytest.raises(ReportInputError, match="lacks residual_capacity"):
+        report_html(ds.drop_vars("residual_capacity"))
+    broken = ds.assign(mvc_fraction=("step", ds["mvc_fraction"].values[:, 0]))
+    with pytest.raises(ReportInputError, match=r"mvc_fraction over \('step',\)"):
+        report_html(broken)

@@ -12,9 +12,10 @@ from limbsim.report.page import ReportInputError, html_table, page
 
 __all__ = ["task_data", "task_report_html"]
 
-_NEEDED = ("step_kind", "step_start_s", "step_duration_s", "required_torque_Nm",
-           "max_torque_Nm", "mvc_fraction", "endurance_time_s", "residual_capacity",
-           "target_load_fraction")
+_NEEDED = {"step_kind": ("step",), "step_start_s": ("step",), "step_duration_s": ("step",),
+           "required_torque_Nm": ("step", "joint"), "max_torque_Nm": ("step", "joint"),
+           "mvc_fraction": ("step", "joint"), "endurance_time_s": ("step", "joint"),
+           "residual_capacity": ("time", "joint"), "target_load_fraction": ("time", "joint")}
 
 
 def _text(values) -> list[str]:
@@ -31,6 +32,11 @@ def task_data(ds) -> dict[str, Any]:
     if missing:
         raise ReportInputError(f"The task dataset lacks {', '.join(missing)}; give one written "
                                f"by limbsim task --out (TaskResult.to_dataset()).")
+    wrong = [f"{v} over {ds[v].dims} (expected {dims})" for v, dims in _NEEDED.items()
+             if set(ds[v].dims) != set(dims)]
+    if wrong:
+        raise ReportInputError(f"The task dataset has {'; '.join(wrong)}; give one written by "
+                               f"limbsim task --out (TaskResult.to_dataset()).")
     joints = _text(ds["joint"].values)
     steps = [{"kind": k, "start_s": float(s), "duration_s": float(d)}
              for k, s, d in zip(_text(ds["step_kind"].values), ds["step_start_s"].values,
