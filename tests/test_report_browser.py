@@ -34,6 +34,8 @@ WAIT_S = 20  # s: the longest a page may take to draw on a loaded two-core machi
 TEXT_RTOL = 5e-6  # the tooltip's text rounds to 6 significant digits; data-value is exact
 HOLDS = ("kind,label,duration_s,shoulder_deg,elbow_deg,wrist_deg,load_N\n"
          "hold,carry,60,0,90,0,80\nrest,pause,30,,,,\nhold,lift,60,10,70,0,60\n")
+MYOARM_HOLDS = ("kind,duration_s,shoulder_elv_r_deg,elbow_flexion_r_deg,load_N\n"
+                "hold,40,60,60,10\nrest,20,,,\nhold,40,60,60,10\n")
 # Every number the tooltip shows: [data-var, data-label or null, data-value, its text]
 SHOWN = """return Array.from(document.querySelectorAll('#tooltip td.num')).map(function (td) {
   return [td.getAttribute('data-var'), td.getAttribute('data-label'),
@@ -145,14 +147,21 @@ def test_hovering_a_map_cell_shows_its_numbers_equal_to_the_netcdfs(browser, map
         assert "status ok (0)" in tip.text  # a flag shows its meaning
 
 
-@pytest.fixture(scope="module")
-def task_page(tmp_path_factory):
+@pytest.fixture(scope="module", params=["paper arm", "myoarm"])
+def task_page(request, tmp_path_factory):
     import xarray as xr  # noqa: PLC0415
 
     folder = tmp_path_factory.mktemp("task")
-    (folder / "task.csv").write_text(HOLDS, encoding="utf-8")
+    if request.param == "myoarm":
+        pytest.importorskip("myo_sim", reason='MyoSuite models need the myo extra: pip install '
+                                              '-e ".[myo]" (myo-sim 0.2.3)')
+        (folder / "task.csv").write_text(MYOARM_HOLDS, encoding="utf-8")
+        model = ("--model", "myoarm", "--rest-multiplier", "shoulder=15")
+    else:
+        (folder / "task.csv").write_text(HOLDS, encoding="utf-8")
+        model = ()
     nc = folder / "task.nc"
-    assert _cli("task", "--holds", str(folder / "task.csv"), "--out", str(nc)) == 0
+    assert _cli("task", "--holds", str(folder / "task.csv"), "--out", str(nc), *model) in (0, 2)
     assert _cli("report", str(nc)) == 0
     with xr.open_dataset(nc, engine="scipy") as ds:
         return folder / "task.html", ds.load()

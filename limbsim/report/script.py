@@ -233,10 +233,15 @@ SCRIPT = r"""
     });
     svgEl("rect", {x: left, y: top, width: pw, height: ph, fill: "none", stroke: "#666"}, axis);
     svgText(axis, left + pw / 2, top + ph + 36, "time (s)");
-    function polyline(series, attrs) {
+    // stepped: the value holds from each sample to the next (the target load), so each
+    // sample starts with a vertical segment from the previous value
+    function polyline(series, attrs, stepped) {
       var parts = [], current = [];
       series.forEach(function (v, i) {
         if (v === null) { if (current.length) { parts.push(current); } current = []; return; }
+        if (stepped && current.length) {
+          current.push(xs(t[i]).toFixed(2) + "," + ys(series[i - 1]).toFixed(2));
+        }
         current.push(xs(t[i]).toFixed(2) + "," + ys(v).toFixed(2));
       });
       if (current.length) { parts.push(current); }
@@ -248,7 +253,7 @@ SCRIPT = r"""
     d.joints.forEach(function (joint, j) {
       var c = PALETTE[j % PALETTE.length];
       polyline(d.target[j], {"class": "target", stroke: c, "stroke-dasharray": "4 3",
-                             "stroke-width": 1, "data-joint": joint});
+                             "stroke-width": 1, "data-joint": joint}, true);
       polyline(d.capacity[j], {"class": "capacity", stroke: c, "stroke-width": 2,
                                "data-joint": joint});
       var ly = top + 10 + 18 * j;
