@@ -9,7 +9,10 @@ from limbsim import interrupt as _interrupt  # first: Ctrl-C while importing the
 
 _interrupt.guard_startup()
 
+from limbsim import mujoco_import as _mujoco_import  # noqa: F401  (MuJoCo first, MUJOCO_GL care)
 from limbsim.mechanics import BodyMoment, PointLoad, Statics, downward_load
+from limbsim import model_registry as _model_registry
+from limbsim import paper_arm as _paper_arm  # noqa: F401  (registers the arm and its curves by name)
 from limbsim.paper_arm.model import (
     CentreOfMass,
     Forearm,
@@ -20,7 +23,8 @@ from limbsim.paper_arm.model import (
     segment_to_joint_angles,
 )
 from limbsim.loading import load_model
-from limbsim.paper_arm.hill import HillParameters, HillState, MuscleParameters
+from limbsim.paper_arm.hill import HillParameters, MuscleParameters
+from limbsim.muscle_model import HillState
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResult, Status
 from limbsim.solve import Backend, PostureBatch, PostureSolution, PostureSolver, solve_posture
 from limbsim.fast import BodyMomentArray, PointLoadArray
@@ -32,6 +36,9 @@ from limbsim.statics import StaticsEngine, compute_statics
 from limbsim.paper_arm.curves import CurveChoice
 from limbsim.musculoskeletal_solve import (MusculoskeletalBatch, MusculoskeletalSolution,
                                            MusculoskeletalSolver)
+
+# PostureSolver(model) of any MuJoCo model is the generic engine's solver
+_model_registry.register_posture_solver(MusculoskeletalModel, MusculoskeletalSolver)
 
 __all__ = [
     "BalanceCheck",

@@ -33,6 +33,10 @@ from collections import OrderedDict, deque
 from collections.abc import Callable, Hashable, Iterable, Iterator
 from typing import Any, ContextManager, TypeVar
 
+import limbsim.model_registry as model_registry
+from limbsim.fast import slice_loads
+from limbsim.loading import load_model
+
 __all__ = ["CACHE_SIZE", "SolverSettings", "cached", "check_executor", "executor_died",
            "executor_width", "model_fingerprint", "run_in_order", "solve_many_on"]
 
@@ -198,11 +202,12 @@ class SolverSettings:
     solver: str
     slsqp_ftol: float
     slsqp_normalized: bool
-    hill: Any  # limbsim.paper_arm.hill.HillParameters (frozen)
+    hill: Any  # the curves' parameters (the paper's HillParameters, frozen), or None
     backend: str
-    curves: str  # limbsim.paper_arm.curves.CurveChoice value
+    curves: str  # the name of the solver's muscle curves (limbsim.model_registry)
     forearm: str  # the model's labels, as loaded (the file holds the pose)
     shoulder_girdle: bool
+    solver_type: type  # the solver's class (PostureSolver), rebuilt in the worker
 
     @classmethod
     def of(cls, solver: Any) -> SolverSettings:
@@ -215,14 +220,12 @@ class SolverSettings:
                    activation_exponent=solver.activation_exponent, solver=solver.solver,
                    slsqp_ftol=solver.slsqp_ftol, slsqp_normalized=solver.slsqp_normalized,
                    hill=solver.hill_parameters, backend=solver.backend.value,
-                   curves=solver.curves.value, forearm=model.forearm.value,
-                   shoulder_girdle=model.shoulder_girdle)
+                   curves=model_registry.curve_provider(solver.curves).name,
+                   forearm=model.forearm.value, shoulder_girdle=model.shoulder_girdle,
+                   solver_type=type(solver))
 
     def build(self) -> Any:
         """The solver (ValueError when the model file now loads as another model)."""
-        from limbsim.paper_arm.model import load_model  # noqa: PLC0415
-        from limbsim.solve import PostureSolver  # noqa: PLC0415
-
         model = load_model(self.variant, centre_of_mass=self.centre_of_mass, path=self.path,
                            forearm=self.forearm, shoulder_girdle=self.shoulder_girdle)
         if model_fingerprint(model) != self.model_sha256:
@@ -230,11 +233,11 @@ class SolverSettings:
                              f"solver's model (it was changed in memory after loading, or the "
                              f"file changed): a worker can only rebuild a model from its file. "
                              f"Solve without executor=, or save the model as an MJCF file.")
-        return PostureSolver(model, objective=self.objective, bounds=self.bounds,
+        return self.solver_type(model, objective=self.objective, bounds=self.bounds,
                              balanced=self.balanced,
                              activation_exponent=self.activation_exponent, solver=self.solver,
                              slsqp_ftol=self.slsqp_ftol, slsqp_normalized=self.slsqp_normalized,
-                             hill=self.hill if self.curves == "paper" else None,
+                             hill=self.hill,
                              backend=self.backend, curves=self.curves)
 
 
@@ -248,12 +251,10 @@ def solve_many_on(executor: Any, solver: Any, q: Any, loads: list, chunk_size: i
                   batched: bool) -> Iterator[tuple[int, Any]]:
     """``(start, PostureBatch)`` of each chunk of ``chunk_size`` postures of
     ``solver.solve(q, loads)`` of N postures, solved on ``executor``, in order, a few in flight."""
-    from limbsim.solve import _slice_loads  # noqa: PLC0415 -- the batch's own slicing
-
     check_executor(executor)
     settings = SolverSettings.of(solver)
     starts = range(0, len(q), chunk_size)
-    tasks = ((settings, q[a:a + chunk_size], _slice_loads(loads, a, a + chunk_size), batched)
+    tasks = ((settings, q[a:a + chunk_size], slice_loads(loads, a, a + chunk_size), batched)
              for a in starts)
     solved = run_in_order(executor, _solve_part, tasks, 2 * executor_width(executor))
     for start, (_, future) in zip(starts, solved):

@@ -80,17 +80,18 @@ from typing import Any
 
 import numpy as np
 
-# limbsim.paper_arm.model first: it imports MuJoCo (and copes with a MUJOCO_GL value MuJoCo refuses)
-from limbsim.paper_arm.model import ANGLE_TOLERANCE_RAD, LimbModel
+from limbsim.mujoco_import import mujoco  # first: MuJoCo's safe import (MUJOCO_GL care)
+from limbsim.joint_angle_model import ANGLE_TOLERANCE_RAD
+from limbsim.joint_angle_model import JointAngleModel
 from limbsim.mechanics import (BodyMoment, PointLoad, Statics, gravity_torque)
 from limbsim.sharing import (OPTIMALITY_ATOL, OPTIMALITY_RTOL, Bounds, ForceSharingProblem,
                              Objective, Outcome, SharingBatch, SharingResult, Status,
                              holds_load_either_side)
+from limbsim.sharing import DualNewtonMethod, register_dual_newton
 from limbsim.sharing import _LOAD_HEADROOM  # the reference's own margin (outside_holdable_loads)
 from limbsim.statics_model import StaticsModel, probe_postures, statics_model, statics_stages
-from limbsim import fast_one
+import limbsim.fast_one as fast_one
 
-import mujoco  # noqa: E402  (already imported by limbsim.paper_arm.model)
 import mujoco.batch  # noqa: E402
 
 __all__ = [
@@ -400,7 +401,7 @@ class FastStatics:
     Not thread-safe: use one per thread or process.
     """
 
-    def __init__(self, model: LimbModel, *, chunk_size: int = DEFAULT_CHUNK,
+    def __init__(self, model: JointAngleModel, *, chunk_size: int = DEFAULT_CHUNK,
                  threads: int = 1, statics: StaticsModel | None = None) -> None:
         if not (isinstance(chunk_size, (int, np.integer)) and chunk_size >= 1):
             raise ValueError(f"chunk_size must be a positive integer; got {chunk_size!r}.")
@@ -1441,3 +1442,20 @@ def _objective_values(setup, forces: np.ndarray) -> np.ndarray:
     if setup.objective is Objective.SUM_CUBED_STRESS:
         return np.sum(np.abs(forces / setup.pcsa) ** 3, axis=1)
     return np.sum((forces / setup.fmax) ** 2, axis=1)
+
+
+def slice_loads(loads: list, start: int, stop: int) -> list:
+    """The loads of postures start..stop (per-posture arrays sliced, others as they are)."""
+    out = []
+    for item in loads:
+        if isinstance(item, PointLoadArray):
+            out.append(PointLoadArray(item.site, item.force_N[start:stop]))
+        elif isinstance(item, BodyMomentArray):
+            out.append(BodyMomentArray(item.body, item.moment_Nm[start:stop]))
+        else:
+            out.append(item)
+    return out
+
+
+# ForceSharingProblem(solver=DUAL_NEWTON) builds this module's solver (sharing does not import it)
+register_dual_newton(DualNewtonMethod(FastSharing, FAST_OBJECTIVES, SOLVER_NAME, _CONVERGED_MESSAGE))

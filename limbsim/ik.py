@@ -61,9 +61,9 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from limbsim.paper_arm.model import ANGLE_TOLERANCE_RAD, LimbModel
-
-import mujoco  # noqa: E402  (after limbsim.paper_arm.model, which imports it safely)
+from limbsim.mujoco_import import mujoco  # MuJoCo's safe import (MUJOCO_GL care)
+from limbsim.joint_angle_model import ANGLE_TOLERANCE_RAD
+from limbsim.joint_angle_model import JointAngleModel
 
 __all__ = ["ArmIK", "IKSolution", "IKStatus", "solve_ik_dls"]
 
@@ -230,8 +230,8 @@ class ArmIK:
             the site's distance from the shoulder has more than one maximum over the elbow angle).
     """
 
-    def __init__(self, model: LimbModel, site: str = "hand_end") -> None:
-        if not isinstance(model, LimbModel):
+    def __init__(self, model: JointAngleModel, site: str = "hand_end") -> None:
+        if not isinstance(model, JointAngleModel):
             raise TypeError(f"ArmIK is the geometric solution for the paper's arm (a LimbModel); got "
                             f"{type(model).__name__}. Use limbsim.ik.solve_ik_dls for any model.")
         self.model = model
@@ -700,7 +700,7 @@ class _Chain:
         from limbsim.musculoskeletal import MusculoskeletalModel  # noqa: PLC0415
 
         self.model = model
-        if isinstance(model, LimbModel):
+        if isinstance(model, JointAngleModel):
             names = tuple(model.joint_names)
             chosen = names if coordinates is None else tuple(coordinates)
             for c in chosen:

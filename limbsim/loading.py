@@ -1,12 +1,13 @@
-"""Loading a model: the paper's arm (the default) or any MuJoCo musculoskeletal model.
+"""Loading a model: the paper's arm (the default), a model registered by name, or any MuJoCo model.
 
-:func:`load_model` is the one entry. A variant of the paper's arm (``"anatomical"``, the
-default, or ``"paper"``) goes to the model package :mod:`limbsim.paper_arm.model` and comes
-back a :class:`~limbsim.paper_arm.model.LimbModel`; any other source -- an MJCF file path, an
-``mujoco.MjSpec``, an ``mujoco.MjModel``, or one of the names ``"myoelbow"`` and ``"myoarm"``
-(MyoSuite's models; ``pip install -e ".[myo]"``) -- is read by
-:func:`limbsim.musculoskeletal.load_musculoskeletal`, which knows no joint or muscle name, and
-comes back a :class:`~limbsim.musculoskeletal.MusculoskeletalModel`.
+:func:`load_model` is the one entry. A name is looked up in :mod:`limbsim.model_registry`: the
+paper arm's variants (``"anatomical"``, the default, and ``"paper"``, registered by
+:mod:`limbsim.paper_arm`, which give a :class:`~limbsim.paper_arm.model.LimbModel`), MyoSuite's
+``"myoelbow"`` and ``"myoarm"`` (registered here; ``pip install -e ".[myo]"``), or any source
+registered since. Any other source -- an MJCF file path, an ``mujoco.MjSpec``, an
+``mujoco.MjModel`` -- is read by :func:`limbsim.musculoskeletal.load_musculoskeletal`, which
+knows no joint or muscle name, and comes back a
+:class:`~limbsim.musculoskeletal.MusculoskeletalModel`.
 
 Example::
 
@@ -24,83 +25,89 @@ import os
 from collections.abc import Sequence
 from typing import Any
 
-from limbsim.paper_arm import model as paper_arm_model  # first: it imports MuJoCo (MUJOCO_GL care)
-
-import mujoco  # noqa: E402  (already imported)
+from limbsim.mujoco_import import mujoco  # first: MuJoCo's safe import (MUJOCO_GL care)
+import limbsim.model_registry as model_registry
+from limbsim.named_models import NAMED
 
 __all__ = ["load_generic_model", "load_model"]
 
 logger = logging.getLogger(__name__)
 
-_PAPER_ARM_OPTIONS = ("centre_of_mass", "forearm", "shoulder_girdle", "path")
+GENERIC_OPTIONS = ("locked", "balanced", "sites")
+"""The options of a generic MuJoCo model (an MJCF path, MjSpec, MjModel or a named MuJoCo model)."""
 
 
 def load_model(source: Any = None, *, locked: Sequence[str] = (),
                balanced: Sequence[str] | None = None, sites: Sequence[Any] = (),
-               **paper_arm_options: Any) -> Any:
-    """Load the paper's arm (default), or any MuJoCo musculoskeletal model.
+               **model_options: Any) -> Any:
+    """Load the paper's arm (default), a model registered by name, or any MuJoCo model.
 
     Args:
-        source: None or a variant of the paper's arm (``"anatomical"``, the default, or
-            ``"paper"``); or an MJCF file path, an ``mujoco.MjSpec``, an ``mujoco.MjModel``,
-            ``"myoelbow"`` or ``"myoarm"``.
+        source: None (the default model: the paper's arm, anatomical routing) or the name of a
+            registered model source (:mod:`limbsim.model_registry`: the paper arm's variants
+            ``"anatomical"`` and ``"paper"``, ``"myoelbow"``, ``"myoarm"``, any source
+            registered since), or an enum member whose value is one (``limbsim.Variant.PAPER``);
+            or an MJCF file path, an ``mujoco.MjSpec`` or an ``mujoco.MjModel``.
         locked, balanced, sites: a MuJoCo model's coordinates held by the world, the
             coordinates the muscles balance (default: a named model's own set, e.g. myoArm's
             seven arm coordinates, or every coordinate; less the locked ones), and load sites to
             add (:class:`~limbsim.musculoskeletal.SiteSpec`); see
             :func:`limbsim.musculoskeletal.load_musculoskeletal` and :mod:`limbsim.named_models`.
-        paper_arm_options: the paper arm's ``centre_of_mass``, ``forearm``,
-            ``shoulder_girdle`` and ``path`` (see :func:`limbsim.paper_arm.model.load_model`).
+        model_options: a registered source's own options; the paper arm's are
+            ``centre_of_mass``, ``forearm``, ``shoulder_girdle`` and ``path`` (see
+            :func:`limbsim.paper_arm.model.load_model`).
 
     Returns:
-        A :class:`~limbsim.paper_arm.model.LimbModel` or a
-        :class:`~limbsim.musculoskeletal.MusculoskeletalModel`.
+        The source's model: a :class:`~limbsim.paper_arm.model.LimbModel` for the paper's arm, a
+        :class:`~limbsim.musculoskeletal.MusculoskeletalModel` for any MuJoCo model.
 
     Raises:
         limbsim.paper_arm.model.ModelError: the paper arm's file is missing or malformed.
-        ValueError: an unknown variant or option, or options of one kind of model given to the
+        ValueError: an unknown name or option, or options of one kind of model given to the
             other.
-        TypeError: an option neither kind of model takes.
+        TypeError: an option no kind of model takes.
         limbsim.musculoskeletal.ModelLoadError: a MuJoCo source that cannot be loaded
             (``MissingExtraError`` names what to install for MyoSuite's models).
     """
-    unknown = sorted(set(paper_arm_options) - set(_PAPER_ARM_OPTIONS))
+    default = model_registry.default_model()
+    known = dict.fromkeys(o for name in model_registry.model_names()
+                          for o in model_registry.find_model(name).options
+                          if o not in GENERIC_OPTIONS)
+    unknown = sorted(set(model_options) - set(known))
     if unknown:
-        raise TypeError(f"load_model() got unexpected option(s) {', '.join(unknown)}; the paper "
-                        f"arm takes {', '.join(_PAPER_ARM_OPTIONS)}, any MuJoCo model locked, "
-                        f"balanced and sites.")
-    if source is not None and _is_generic_source(source):
-        given = sorted(k for k, v in paper_arm_options.items() if v is not None)
+        raise TypeError(f"load_model() got unexpected option(s) {', '.join(unknown)}; "
+                        f"{_owner(default, 'the default model')} takes "
+                        f"{', '.join(o for o in default.options if o not in GENERIC_OPTIONS)}, "
+                        f"any MuJoCo model locked, balanced and sites.")
+    generic = dict(locked=locked, balanced=balanced, sites=sites)
+    found = default if source is None else model_registry.find_model(source)
+    if found is None and not _is_generic_source(source):
+        raise model_registry.unknown_model_error(source)
+    takes = set(found.options) if found is not None else set(GENERIC_OPTIONS)
+    given = sorted(k for k, v in model_options.items() if v is not None and k not in takes)
+    if given:
         if "path" in given:
             raise ValueError(f"path= loads an MJCF of the paper arm's structure; give the model "
                              f"source {source!r} alone (or path= alone), not both.")
-        if given:
-            raise ValueError(f"{', '.join(given)} belong to the paper's arm; {source!r} is loaded "
-                             f"as a MuJoCo model as its MJCF says.")
-        return load_generic_model(source, locked=locked, balanced=balanced, sites=sites)
-    if locked or balanced is not None or sites:
+        owners = sorted({_owner(model_registry.find_model(n), "another model")
+                         for n in model_registry.model_names()
+                         if set(given) & set(model_registry.find_model(n).options)})
+        raise ValueError(f"{', '.join(given)} belong to {' or '.join(owners)}; {source!r} is loaded "
+                         f"as a MuJoCo model as its MJCF says.")
+    refused = [k for k in GENERIC_OPTIONS if k not in takes]
+    if refused and (locked or balanced is not None or sites):
         raise ValueError("locked=, balanced= and sites= apply to a generic MuJoCo model (an MJCF "
                          "path, MjSpec, MjModel, 'myoelbow' or 'myoarm'); the paper's arm chooses "
                          "its balanced joints in PostureSolver(balanced=...).")
-    variant = paper_arm_model.Variant.ANATOMICAL if source is None else source
-    try:
-        return paper_arm_model.load_model(variant, **paper_arm_options)
-    except ValueError as exc:
-        hint = _named_model_hint(source)
-        if not hint:
-            raise
-        raise type(exc)(f"{exc}{hint}") from None  # the same kind of error, with the hint
+    if found is None:
+        return load_generic_model(source, **generic)
+    options = {k: v for k, v in model_options.items() if k in takes}
+    options.update({k: v for k, v in generic.items() if k in takes})
+    return found.load(**options)
 
 
-def _named_model_hint(source: Any) -> str:
-    """`` Or did you mean the MuJoCo model 'myoarm'?`` for a string close to a named model."""
-    if not isinstance(source, str):
-        return ""
-    from limbsim.musculoskeletal import NAMED_MODELS  # noqa: PLC0415
-    from limbsim.names import nearest_names  # noqa: PLC0415
-
-    close = nearest_names(source.lower(), NAMED_MODELS)
-    return (f" Or did you mean the MuJoCo model {' or '.join(repr(c) for c in close)}?" if close else "")
+def _owner(source: model_registry.ModelSource | None, otherwise: str) -> str:
+    return source.owner if source is not None and source.owner else otherwise
 
 
 def load_generic_model(source: Any, *, locked: Sequence[str] = (), balanced: Sequence[str] | None = None,
@@ -126,20 +133,23 @@ def load_generic_model(source: Any, *, locked: Sequence[str] = (), balanced: Seq
 
 
 def _is_generic_source(source: Any) -> bool:
-    """True for a source that is not one of the paper arm's variants."""
-    if isinstance(source, (mujoco.MjSpec, mujoco.MjModel)):
-        return True
-    if isinstance(source, paper_arm_model.Variant):
-        return False
-    if isinstance(source, os.PathLike):
+    """True for a source :func:`load_generic_model` reads: an MjSpec, an MjModel, a path, or a
+    string that reads as a file path (any other word is an unknown name)."""
+    if isinstance(source, (mujoco.MjSpec, mujoco.MjModel, os.PathLike)):
         return True
     if isinstance(source, str):
-        if source.lower() in {v.value for v in paper_arm_model.Variant}:
-            return False
-        # a MyoSuite name, or anything that reads as a file path; any other word stays a
-        # (misspelt) variant, so that its error lists the variants
-        from limbsim.musculoskeletal import NAMED_MODELS  # noqa: PLC0415
-
-        return (source.lower() in NAMED_MODELS or source.lower().endswith(".xml")
-                or "/" in source or os.sep in source or os.path.isfile(source))
+        return source.lower().endswith(".xml") or "/" in source or os.sep in source or os.path.isfile(source)
     return False
+
+
+def _named_loader(name: str):
+    """The loader of a named MuJoCo model (MyoSuite's), as the registry calls it."""
+    def load(*, locked: Sequence[str] = (), balanced: Sequence[str] | None = None,
+             sites: Sequence[Any] = ()) -> Any:
+        return load_generic_model(name, locked=locked, balanced=balanced, sites=sites)
+    return load
+
+
+for _name, _named in NAMED.items():
+    model_registry.register_model(_name, _named_loader(_name), options=GENERIC_OPTIONS,
+                                  owner="a MuJoCo model", description=_named.description)

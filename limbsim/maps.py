@@ -192,22 +192,26 @@ def _unit_direction(direction: Any) -> tuple[float, float, float]:
 def _settings(kind: str, *, site: str, direction: Any, load_N: float, wrist_rad: Any,
               objective: Any, bounds: Any, balanced: Sequence[str], variant: Any,
               centre_of_mass: Any) -> MapSettings:
-    from limbsim.paper_arm.model import CentreOfMass, Variant  # noqa: PLC0415
+    from limbsim.loading import load_model  # noqa: PLC0415
     from limbsim.sharing import Bounds, Objective  # noqa: PLC0415
 
     wrist = np.atleast_1d(np.array(wrist_rad, dtype=float))
     if wrist.ndim != 1 or wrist.size == 0 or not np.all(np.isfinite(wrist)):
         raise ValueError(f"wrist_rad must be one or more finite angles (rad); got {wrist_rad!r}.")
     from limbsim.names import checked_names  # noqa: PLC0415
-    from limbsim.paper_arm.model import JOINT_NAMES  # noqa: PLC0415
 
-    balanced = checked_names(balanced, JOINT_NAMES)  # the one check of every entry point
+    # the model the map is of: its variant's and centre of mass's names, checked, and its joints
+    model = load_model(variant, centre_of_mass=centre_of_mass)
+    if not hasattr(model, "variant"):
+        raise ValueError(f"Maps are of the paper's arm; variant {variant!r} loads another model. "
+                         f"Give 'anatomical' or 'paper'.")
+    balanced = checked_names(balanced, model.joint_names)  # the one check of every entry point
     return MapSettings(kind=kind, site=str(site), direction=_unit_direction(direction),
                        load_N=float(load_N), wrist_rad=tuple(float(w) for w in wrist),
                        objective=Objective.parse(objective).value,
                        bounds=Bounds.parse(bounds).value, balanced=balanced,
-                       variant=Variant.parse(variant).value,
-                       centre_of_mass=CentreOfMass.parse(centre_of_mass).value)
+                       variant=model.variant.value,
+                       centre_of_mass=model.centre_of_mass.value)
 
 
 # --------------------------------------------------------------------------- per process

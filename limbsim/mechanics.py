@@ -27,9 +27,8 @@ from typing import TYPE_CHECKING, Any, Iterable, Sequence
 
 import numpy as np
 
-from limbsim.paper_arm.model import LimbModel  # before mujoco: limbsim.paper_arm.model imports it (_import_mujoco)
-
-import mujoco  # noqa: E402  (already imported by limbsim.paper_arm.model)
+from limbsim.mujoco_import import mujoco  # MuJoCo's safe import (MUJOCO_GL care)
+from limbsim.joint_angle_model import JointAngleModel
 
 if TYPE_CHECKING:
     from limbsim.mujoco_muscle import MuscleCurves
@@ -359,7 +358,7 @@ class StaticsSolver:
     Not thread-safe: use one per thread or process.
     """
 
-    def __init__(self, model: LimbModel) -> None:
+    def __init__(self, model: JointAngleModel) -> None:
         self.model = model
         m = model.mj_model
         self._m = m

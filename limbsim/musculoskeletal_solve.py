@@ -55,7 +55,7 @@ from limbsim.arrays import frozen_float_array as _frozen
 from limbsim.closed_loop import ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, BalanceCheck, check_balance
 from limbsim.fast import FAST_OBJECTIVES
 from limbsim.mechanics import BodyMoment, PointLoad, Statics
-from limbsim.paper_arm.model import SPECIFIC_TENSION_PA
+from limbsim.muscle_model import SPECIFIC_TENSION_PA
 from limbsim.musculoskeletal import MusculoskeletalModel
 from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
 from limbsim.mujoco_muscle import ACTIVATION_TOL, MuscleCurves

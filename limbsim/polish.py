@@ -12,12 +12,13 @@ and signs as in :mod:`limbsim.sharing`, which owns them.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 
-if TYPE_CHECKING:  # the formulation and the posture are sharing's; nothing else is needed here
-    from limbsim.sharing import Formulation, _Posture
+# The formulation and the posture are limbsim.sharing's (Formulation, _Posture): sharing imports
+# this module, so they are typed Any here and read by attribute.
+Formulation = _Posture = Any
 
 __all__ = ["POLISH_MAX_ROUNDS", "POLISH_MAX_STEPS", "polish"]
 

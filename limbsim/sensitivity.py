@@ -49,11 +49,12 @@ import numpy as np
 
 from limbsim.largest_load import checked_load, largest_loads
 from limbsim.mechanics import PointLoad
-from limbsim.paper_arm.model import BALANCED_BY_DEFAULT
-from limbsim.paper_arm.hill import HillCurves
-from limbsim.paper_arm.model import LimbModel
+from limbsim.joint_angle_model import JointAngleModel
+import limbsim.model_registry as model_registry
 from limbsim.sharing import Bounds, Objective
 from limbsim.solve import PostureSolver
+
+CURVES = "paper"  # the paper's Hill-type curves (found by name in limbsim.model_registry)
 
 __all__ = ["SEGMENTS", "Sensitivities", "sensitivities"]
 
@@ -123,7 +124,7 @@ class Sensitivities:
         return float(self.d_forces[self.muscle_names.index(muscle), self.parameter(parameter)])
 
 
-def _gravity_per_kg(model: LimbModel, q: np.ndarray, rows: list[int]) -> np.ndarray:
+def _gravity_per_kg(model: JointAngleModel, q: np.ndarray, rows: list[int]) -> np.ndarray:
     """(3 segments, J) d(required torque)/d(segment mass) [N·m/kg]: minus the generalised force
     of 1 kg at each segment's COM (MuJoCo's COM Jacobian), on the balanced joints."""
     import mujoco  # noqa: PLC0415
@@ -144,10 +145,10 @@ def _gravity_per_kg(model: LimbModel, q: np.ndarray, rows: list[int]) -> np.ndar
     return np.array(out)
 
 
-def sensitivities(model: LimbModel, joint_angles_rad: Sequence[float] | np.ndarray,
+def sensitivities(model: JointAngleModel, joint_angles_rad: Sequence[float] | np.ndarray,
                   load_N: float, *, objective: Objective | str = Objective.SUM_CUBED_STRESS,
                   bounds: Bounds | str = Bounds.PAPER,
-                  balanced: Sequence[str] = BALANCED_BY_DEFAULT, load_site: str = "hand_end",
+                  balanced: Sequence[str] | None = None, load_site: str = "hand_end",
                   load_direction: Sequence[float] = (0.0, 0.0, -1.0)) -> Sensitivities:
     """Derivatives of forces, objective value and strength at one posture and load.
 
@@ -157,7 +158,7 @@ def sensitivities(model: LimbModel, joint_angles_rad: Sequence[float] | np.ndarr
         load_N: the load's magnitude, N (>= 0), at ``load_site`` along ``load_direction``.
         objective: F01, F02 or F03 (smooth objectives: the KKT system has a Hessian).
         bounds: ``"paper"`` or ``"physiological"``.
-        balanced: the joints the muscles balance.
+        balanced: the joints the muscles balance (default ``model.default_balanced``).
 
     Raises:
         ValueError: an objective other than F01-F03, bad angles or load, or a load the muscles
@@ -184,7 +185,8 @@ def sensitivities(model: LimbModel, joint_angles_rad: Sequence[float] | np.ndarr
     per_newton = -np.asarray(unit_statics.load_torque_Nm)[rows]  # required torque per N
     tau = np.asarray(res.required_torque_Nm)
     fixed = tau - load * per_newton
-    _, f_ce, f_pe, _ = HillCurves(model.muscles).at(np.asarray(st.mtu_length_m))
+    _, f_ce, f_pe, _ = model_registry.curve_provider(CURVES).build(model, None).at(
+        np.asarray(st.mtu_length_m))
     fmax = np.asarray(model.muscles.fmax_N, dtype=float)
     pcsa = np.asarray(model.muscles.pcsa_m2, dtype=float)
     forces = np.asarray(res.forces_N, dtype=float)

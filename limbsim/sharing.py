@@ -73,7 +73,7 @@ import functools
 import math
 import time
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import cvxpy as cp
@@ -116,6 +116,45 @@ DUAL_NEWTON = "DUAL_NEWTON"
 """``ForceSharingProblem(solver=DUAL_NEWTON)``: limbsim's dual Newton method
 (:class:`limbsim.fast.FastSharing`) for F01-F03, vectorised over postures; the cvxpy problem
 (:data:`REFERENCE_SOLVER`) solves what it does not converge on."""
+
+
+@dataclasses.dataclass(frozen=True)
+class DualNewtonMethod:
+    """The dual Newton method as :mod:`limbsim.fast` registers it (:func:`register_dual_newton`).
+
+    Attributes:
+        build: ``build(problem) -> solver`` of a :class:`ForceSharingProblem`.
+        objectives: the objectives it solves (F01-F03).
+        solver_name: ``SharingResult.solver`` of a posture it solved.
+        converged_message: the message of a posture it solved.
+    """
+
+    build: Callable[[Any], Any]
+    objectives: tuple[Any, ...]
+    solver_name: str
+    converged_message: str
+
+
+_DUAL_NEWTON_METHOD: list[DualNewtonMethod] = []
+
+
+def register_dual_newton(method: DualNewtonMethod) -> None:
+    """Make ``ForceSharingProblem(solver=DUAL_NEWTON)`` use ``method``; :mod:`limbsim.fast`
+    calls it when imported (:mod:`limbsim` imports it), so that this module needs no import of
+    the method that builds on it."""
+    _DUAL_NEWTON_METHOD[:] = [method]
+
+
+def dual_newton_method() -> DualNewtonMethod:
+    """The registered dual Newton method.
+
+    Raises:
+        RuntimeError: none is registered (``import limbsim`` registers limbsim.fast's).
+    """
+    if not _DUAL_NEWTON_METHOD:
+        raise RuntimeError(f"The {DUAL_NEWTON} solver is limbsim.fast's and is not registered; "
+                           f"import limbsim (which imports limbsim.fast) first.")
+    return _DUAL_NEWTON_METHOD[0]
 
 SLSQP = "SLSQP"
 """``ForceSharingProblem(solver=SLSQP)``: SciPy's SLSQP, the paper's solver
@@ -570,14 +609,10 @@ class SharingBatch:
         return _STATUS_ORDER[int(self.status_code[i])]
 
     def message(self, i: int) -> str:
-        from limbsim.fast import _CONVERGED_MESSAGE  # noqa: PLC0415 (the dual Newton's own words)
-
-        return self.messages.get(int(i), _CONVERGED_MESSAGE)
+        return self.messages.get(int(i), dual_newton_method().converged_message)
 
     def solver(self, i: int) -> str:
-        from limbsim.fast import SOLVER_NAME  # noqa: PLC0415
-
-        return self.solvers.get(int(i), SOLVER_NAME)
+        return self.solvers.get(int(i), dual_newton_method().solver_name)
 
     def result(self, i: int) -> SharingResult:
         """Row ``i`` as the :class:`~limbsim.sharing.SharingResult` a single solve returns.
@@ -1493,11 +1528,10 @@ class ForceSharingProblem:
             self._slsqp_options = {**SLSQP_OPTIONS, **dict(solver_options or {})}
             solver_options = None
         if self._method == DUAL_NEWTON:
-            from limbsim.fast import FAST_OBJECTIVES  # noqa: PLC0415 (fast builds on this module)
-
-            if self._setup.objective not in FAST_OBJECTIVES:
+            fast_objectives = dual_newton_method().objectives  # limbsim.fast's, registered
+            if self._setup.objective not in fast_objectives:
                 raise ValueError(
-                    f"The dual Newton solver solves {', '.join(o.name for o in FAST_OBJECTIVES)} "
+                    f"The dual Newton solver solves {', '.join(o.name for o in fast_objectives)} "
                     f"(F01-F03); {self._setup.objective.name} needs a cvxpy solver (default "
                     f"CLARABEL).")
         # the cvxpy problem: the solver itself, or (DUAL_NEWTON, SLSQP) the reference that the
@@ -1518,9 +1552,7 @@ class ForceSharingProblem:
                                        for fallback in FALLBACK_SOLVER_OPTIONS.get(solver_name, ()))
         self._build()
         if self._method == DUAL_NEWTON:
-            from limbsim.fast import FastSharing  # noqa: PLC0415
-
-            self._dual_newton = FastSharing(self)
+            self._dual_newton = dual_newton_method().build(self)
         try:
             # Compiles the DPP chain once (so the first solve is as fast as the others) and
             # checks that the solver accepts this problem class.

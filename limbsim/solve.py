@@ -1,7 +1,8 @@
 """Hold a loaded posture: statics from MuJoCo, force sharing, Hill-type activations.
 
-This module composes :mod:`limbsim.mechanics`, :mod:`limbsim.sharing` and
-:mod:`limbsim.paper_arm.hill`; it adds no physics. A :class:`PostureSolver` builds the force-sharing
+This module composes :mod:`limbsim.mechanics`, :mod:`limbsim.sharing` and the muscle curves
+found by name in :mod:`limbsim.model_registry` (the paper's Hill-type curves by default); it adds
+no physics. A :class:`PostureSolver` builds the force-sharing
 problem once for a model, objective and set of balanced joints, and re-solves it posture by
 posture::
 
@@ -40,14 +41,14 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from limbsim.fast import (DEFAULT_CHUNK, FAST_OBJECTIVES, BodyMomentArray, FastStatics, LoadItem,
-                          PointLoadArray)
+                          PointLoadArray, slice_loads)
 from limbsim.mechanics import BodyMoment, PointLoad, Statics, StaticsSolver
 from limbsim.names import checked_names
 from limbsim.executors import solve_many_on
 from limbsim.statics_model import StaticsModel
-from limbsim.paper_arm.model import LimbModel
-from limbsim.paper_arm.curves import CurveChoice, MuscleCurveSet, muscle_curve_set
-from limbsim.paper_arm.hill import HillCurves, HillParameters, HillState
+from limbsim.joint_angle_model import JointAngleModel
+from limbsim.muscle_model import HillState, MuscleCurveSet
+import limbsim.model_registry as model_registry
 from limbsim.load_interval import LoadInterval, load_interval
 from limbsim.sharing import (DUAL_NEWTON, SLSQP, Bounds, ForceSharingProblem, Objective, SharingBatch, SharingResult, Status)
 from limbsim.sharing import (INTERVAL_SENTENCES, interval_sentence,  # the reference's own
@@ -175,11 +176,10 @@ class PostureSolution(SolvedPosture):
 
 
     def forces_by_muscle(self) -> dict[str, float]:
-        """Anatomical muscle -> sum of its strings' forces, N (see :func:`limbsim.paper_arm.model.muscle_groups`:
-        biceps brachii = BIClong + BICshort, triceps brachii = its three heads, and so on)."""
-        from limbsim.paper_arm.model import muscle_groups
-
-        return self.forces_by_group(muscle_groups(self.muscle_names))
+        """Anatomical muscle -> sum of its strings' forces, N (the groups of the registered muscle
+        table, :func:`limbsim.model_registry.muscle_groups`; the paper arm's: biceps brachii =
+        BIClong + BICshort, triceps brachii = its three heads, and so on)."""
+        return self.forces_by_group(model_registry.muscle_groups(self.muscle_names))
 
     def forces_by_group(self, groups: dict[str, Sequence[str]]) -> dict[str, float]:
         """Sum of the string forces of each named group of strings, N."""
@@ -217,7 +217,8 @@ class PostureSolver:
         curves: the muscle curves that give ``F_CE`` and ``F_PE`` (and so the activations and
             the physiological bounds): ``"paper"`` (Eqs 10-11, default), ``"millard"``
             (Millard 2012 with MoBL-ARMS's parameters) or ``"mujoco"`` (MuJoCo's own); see
-            :mod:`limbsim.paper_arm.curves`.
+            :mod:`limbsim.paper_arm.curves`; any curves registered by name in
+            :mod:`limbsim.model_registry` too.
         backend: ``"reference"`` (default) or ``"fast"``; see :class:`Backend`. The fast backend
             needs a cvxpy solver (not ``"SLSQP"``): its problem is the fast path's reference.
 
@@ -230,22 +231,19 @@ class PostureSolver:
         """A :class:`~limbsim.musculoskeletal.MusculoskeletalModel` gets a
         :class:`~limbsim.musculoskeletal_solve.MusculoskeletalSolver` (the generic engine, with
         its own defaults: physiological bounds), given exactly the arguments passed here."""
-        from limbsim.musculoskeletal import MusculoskeletalModel  # noqa: PLC0415
-
-        if cls is PostureSolver and isinstance(model, MusculoskeletalModel):
-            from limbsim.musculoskeletal_solve import MusculoskeletalSolver  # noqa: PLC0415
-
-            return MusculoskeletalSolver(model, *args, **kwargs)
+        other = model_registry.posture_solver_for(model) if cls is PostureSolver else None
+        if other is not None:  # registered by limbsim for MusculoskeletalModel
+            return other(model, *args, **kwargs)
         return super().__new__(cls)
 
-    def __init__(self, model: LimbModel, *, objective: Objective | str = Objective.SUM_CUBED_STRESS,
+    def __init__(self, model: JointAngleModel, *, objective: Objective | str = Objective.SUM_CUBED_STRESS,
                  bounds: Bounds | str = Bounds.PAPER,
                  balanced: Sequence[str] | None = None,
                  activation_exponent: float = 2.0, solver: str = "CLARABEL",
                  slsqp_ftol: float = 1e-6, slsqp_normalized: bool = False,
-                 hill: HillParameters | None = None,
+                 hill: Any = None,
                  backend: Backend | str = Backend.REFERENCE,
-                 curves: CurveChoice | str = CurveChoice.PAPER) -> None:
+                 curves: Any = "paper") -> None:
         self.model = model
         self.objective = Objective.parse(objective)
         self.bounds = Bounds.parse(bounds)
@@ -256,7 +254,9 @@ class PostureSolver:
         self._rows = [model.joint_names.index(j) for j in self.balanced]
         self._row_index = np.array(self._rows, dtype=np.intp)
         self.activation_exponent = float(activation_exponent)
-        self.hill_parameters = hill or HillParameters()
+        provider = model_registry.curve_provider(curves)
+        # the curves' shape parameters (the paper's Hill parameters; None for curves without)
+        self.hill_parameters = hill or provider.default_parameters
         self.statics_solver = StaticsSolver(model)
         self.solver = str(solver).upper()
         self.slsqp_ftol = float(slsqp_ftol)
@@ -282,9 +282,10 @@ class PostureSolver:
             self.problem = ForceSharingProblem(**self._common, solver=self.solver)
         # the problem's dual Newton solver, whose compiled one-posture path solve() calls directly
         self._fast_sharing = self.problem._dual_newton
-        self.curves = CurveChoice.parse(curves)
-        self._curves: MuscleCurveSet = muscle_curve_set(
-            self.curves, model, hill=self.hill_parameters if self.curves is CurveChoice.PAPER else hill)
+        self.curves = provider.choice
+        self._curve_provider = provider
+        self._curve_parameters = self.hill_parameters if provider.default_parameters is not None else hill
+        self._curves: MuscleCurveSet = provider.build(model, self._curve_parameters)
         # the fast backend's FastStatics by (chunk size, threads), and their statics model
         self._engines: dict[tuple[int, int], FastStatics] = {}
         self._statics: StaticsModel | None = None
@@ -460,10 +461,12 @@ class PostureSolver:
         return _with_largest_load(res, interval, total_N)
 
     def _hill_curves(self) -> MuscleCurveSet:
-        """The chosen curves of the model's muscles (the paper's: with the current
-        ``hill_parameters``)."""
-        if self.curves is CurveChoice.PAPER and self._curves.params is not self.hill_parameters:
-            self._curves = HillCurves(self.model.muscles, self.hill_parameters)
+        """The chosen curves of the model's muscles (curves with parameters, the paper's: with
+        the current ``hill_parameters``)."""
+        if (self._curve_provider.default_parameters is not None
+                and self._curve_parameters is not self.hill_parameters):
+            self._curves = self._curve_provider.build(self.model, self.hill_parameters)
+            self._curve_parameters = self.hill_parameters
         return self._curves
 
     def _engine(self, chunk_size: int, threads: int, whole: bool = False) -> FastStatics | None:
@@ -577,7 +580,7 @@ class PostureSolver:
             chunks = self._fast_chunks(engine, q, loads, threads)
         else:
             chunks = ((a, self._reference_chunk(q[a:a + chunk_size],
-                                                _slice_loads(loads, a, a + chunk_size)))
+                                                slice_loads(loads, a, a + chunk_size)))
                       for a in range(0, len(q), chunk_size))
         try:
             for start, part in chunks:
@@ -674,7 +677,7 @@ class PostureSolver:
         """
         chunk_size = engine.chunk_size
         starts = list(range(0, len(q), chunk_size))
-        pieces = [(q[a:a + chunk_size], _slice_loads(loads, a, a + chunk_size)) for a in starts]
+        pieces = [(q[a:a + chunk_size], slice_loads(loads, a, a + chunk_size)) for a in starts]
         if threads == 1 or len(starts) == 1:
             for start, (qc, lc) in zip(starts, pieces):
                 yield start, self._fast_sharing_stage(*self._fast_statics_stage(engine, qc, lc), lc,
@@ -782,19 +785,6 @@ def _row_load(item: LoadItem, i: int) -> PointLoad | BodyMoment:
     if isinstance(item, BodyMomentArray):
         return BodyMoment(item.body, tuple(item.moment_Nm[i]))
     return item
-
-
-def _slice_loads(loads: list, start: int, stop: int) -> list:
-    """The loads of postures start..stop (per-posture arrays sliced, others as they are)."""
-    out = []
-    for item in loads:
-        if isinstance(item, PointLoadArray):
-            out.append(PointLoadArray(item.site, item.force_N[start:stop]))
-        elif isinstance(item, BodyMomentArray):
-            out.append(BodyMomentArray(item.body, item.moment_Nm[start:stop]))
-        else:
-            out.append(item)
-    return out
 
 
 @dataclass(frozen=True, eq=False)

@@ -40,7 +40,8 @@ from typing import Any
 
 import numpy as np
 
-from limbsim.paper_arm.model import LimbModel  # first: it imports MuJoCo (MUJOCO_GL care)
+from limbsim.mujoco_import import mujoco  # noqa: F401  (first: MuJoCo's safe import, MUJOCO_GL care)
+from limbsim.joint_angle_model import JointAngleModel
 from limbsim.fast import DEFAULT_CHUNK, BodyMomentArray, FastStatics, PointLoadArray
 from limbsim.mechanics import BodyMoment, PointLoad, Statics, StaticsSolver
 from limbsim.musculoskeletal import MusculoskeletalModel
@@ -81,7 +82,7 @@ class StaticsEngine:
         if isinstance(model, MusculoskeletalModel):
             self.path = "generic"
             self._data = model.new_data()
-        elif isinstance(model, LimbModel):
+        elif isinstance(model, JointAngleModel):
             try:
                 self._fast = FastStatics(model, chunk_size=chunk_size, threads=threads)
                 self.path = "batched"

@@ -67,12 +67,14 @@ from limbsim.executors import (cached, check_executor, executor_width, model_fin
                                run_in_order)
 from limbsim.fast import FAST_OBJECTIVES, FastSharing, FastStatics, PointLoadArray
 from limbsim.largest_load import checked_load, largest_loads
+from limbsim.joint_angle_model import JointAngleModel
+from limbsim.loading import load_model
+import limbsim.model_registry as model_registry
 from limbsim.names import checked_names
-from limbsim.paper_arm.model import BALANCED_BY_DEFAULT
-from limbsim.paper_arm.hill import HillCurves
-from limbsim.paper_arm.model import LimbModel, load_model
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, Status
 from limbsim.statics_model import StaticsModel, statics_model
+
+CURVES = "paper"  # the paper's Hill-type curves (found by name in limbsim.model_registry)
 
 __all__ = ["Bands", "DEFAULT_QUANTILES", "MonteCarloResult", "ParameterDistributions", "SEGMENTS",
            "map_bands",
@@ -249,8 +251,8 @@ def _edit_bodies(m: Any, values: SampleValues, vectors: Mapping[str, np.ndarray]
         m.body_ipos[b] += values.com_offset[i] * vectors[seg]
 
 
-def perturbed_model(model: LimbModel, values: SampleValues, *, load_site: str = "hand_end",
-                    statics: StaticsModel | None = None) -> tuple[LimbModel, StaticsModel]:
+def perturbed_model(model: JointAngleModel, values: SampleValues, *, load_site: str = "hand_end",
+                    statics: StaticsModel | None = None) -> tuple[JointAngleModel, StaticsModel]:
     """The paper arm with one parameter set applied (the moment-arm scale excepted: it acts on
     the moment-arm matrix, see :func:`monte_carlo`), and its statics-only model.
 
@@ -327,7 +329,7 @@ def _solve_sample(study: _Study, postures: np.ndarray, row: np.ndarray) -> dict[
     arms = bs.moment_arms_m[:, rows] * values.moment_arm_scale
     fixed = -bs.gravity_torque_Nm[:, rows]
     per_newton = -bs.load_torque_Nm[:, rows]  # the muscles' torque per newton of load
-    _, f_ce, f_pe, _ = HillCurves(sample.muscles).at(bs.mtu_length_m)
+    _, f_ce, f_pe, _ = model_registry.curve_provider(CURVES).build(sample, None).at(bs.mtu_length_m)
     problem = ForceSharingProblem(muscle_names=model.muscle_names, joint_names=study.balanced,
                                   fmax_N=sample.muscles.fmax_N, pcsa_m2=sample.muscles.pcsa_m2,
                                   objective=study.objective, bounds=study.bounds)
@@ -504,7 +506,7 @@ class _quiet_all_nan:
         self._ctx.__exit__(*exc)
 
 
-def _checked_postures(postures: Any, model: LimbModel) -> np.ndarray:
+def _checked_postures(postures: Any, model: JointAngleModel) -> np.ndarray:
     q = np.array(postures, dtype=float)
     if q.ndim != 2 or q.shape[1] != 3 or len(q) == 0:
         raise ValueError(f"postures must be an (N, 3) array of joint angles (shoulder, elbow, "
@@ -515,14 +517,14 @@ def _checked_postures(postures: Any, model: LimbModel) -> np.ndarray:
 class _AngleChecker:
     """The part of FastStatics that checks angles, without building a MuJoCo batch."""
 
-    def __init__(self, model: LimbModel) -> None:
+    def __init__(self, model: JointAngleModel) -> None:
         self.model = model
 
 
-def monte_carlo(model: LimbModel, postures: Any, load_N: float, *, samples: int = 64,
+def monte_carlo(model: JointAngleModel, postures: Any, load_N: float, *, samples: int = 64,
                 seed: int = 0, objective: Objective | str = Objective.SUM_CUBED_STRESS,
                 bounds: Bounds | str = Bounds.PAPER,
-                balanced: Sequence[str] = BALANCED_BY_DEFAULT, load_site: str = "hand_end",
+                balanced: Sequence[str] | None = None, load_site: str = "hand_end",
                 load_direction: Sequence[float] = (0.0, 0.0, -1.0),
                 distributions: ParameterDistributions | None = None,
                 executor: Executor | None = None) -> MonteCarloResult:
@@ -541,7 +543,8 @@ def monte_carlo(model: LimbModel, postures: Any, load_N: float, *, samples: int 
         objective: F01, F02 or F03 (solved by the batched dual Newton of
             :mod:`limbsim.fast`, with its cvxpy fallback).
         bounds: ``"paper"`` or ``"physiological"``.
-        balanced: the joints the muscles balance (default elbow and wrist).
+        balanced: the joints the muscles balance (default ``model.default_balanced``: elbow and
+            wrist).
         distributions: default :class:`ParameterDistributions` (see :data:`SOURCES`).
         executor: any ``concurrent.futures.Executor`` to run the samples on (one task per
             sample); default: this process.
@@ -558,7 +561,7 @@ def monte_carlo(model: LimbModel, postures: Any, load_N: float, *, samples: int 
             changed in memory (with an executor), a distribution refused by
             :class:`ParameterDistributions`.
     """
-    if not isinstance(model, LimbModel):
+    if not isinstance(model, JointAngleModel):
         raise ValueError(f"monte_carlo varies the paper arm's parameters; model must be a "
                          f"LimbModel from limbsim.load_model(); got {type(model).__name__}.")
     q = _checked_postures(postures, model)
@@ -573,6 +576,8 @@ def monte_carlo(model: LimbModel, postures: Any, load_N: float, *, samples: int 
         raise ValueError(f"monte_carlo solves F01, F02 and F03 (the batched solver's); got "
                          f"{objective.name}.")
     bounds = Bounds.parse(bounds)
+    if balanced is None:
+        balanced = model.default_balanced
     named = checked_names(balanced, model.joint_names)  # the one check of every entry point
     balanced = tuple(j for j in model.joint_names if j in named)  # in the model's order
     model.site_id(load_site)  # raises listing the load sites

@@ -87,3 +87,209 @@ def test_exit_codes_are_defined_once() -> None:
     assert (codes.EXIT_OK, codes.EXIT_BAD_INPUT, codes.EXIT_CANNOT_HOLD, codes.EXIT_ENVIRONMENT,
             codes.EXIT_SOLVER_FAILED, codes.EXIT_INTERRUPTED, codes.EXIT_TERMINATED) == (
         0, 1, 2, 3, 4, 130, 143)
+
+
+# --------------------------------------------------------------------------- the import graph
+
+def _module_names() -> dict[str, Path]:
+    """Every module of the package by dotted name (a package by its own name)."""
+    modules = {}
+    for path in PACKAGE.rglob("*.py"):
+        parts = path.relative_to(ROOT).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        modules[name] = path
+    return modules
+
+
+def _import_graph() -> dict[str, set[str]]:
+    """Module -> the package's modules it imports: every ``import`` and ``from`` statement,
+    at module level, inside functions and under ``if TYPE_CHECKING`` alike (``from a import b``
+    imports both ``a`` and, when it is a module, ``a.b``)."""
+    modules = _module_names()
+    graph: dict[str, set[str]] = {name: set() for name in modules}
+    for name, path in modules.items():
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                targets = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
+                    base = ".".join(anchor + ([node.module] if node.module else []))
+                targets = [base] + [f"{base}.{alias.name}" for alias in node.names]
+            else:
+                continue
+            graph[name] |= {t for t in targets if t in modules and t != name}
+    return graph
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan's algorithm)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+# The paper arm's own front ends, being moved into limbsim/cli/ (issue #21) by another change;
+# until then they still import limbsim.paper_arm. Nothing else may.
+_PAPER_ARM_FRONT_ENDS_BEING_MOVED = {"limbsim.batch", "limbsim.render", "limbsim.sagittal_camera"}
+
+
+def _may_import_the_paper_arm(module: str) -> bool:
+    return (module == "limbsim" or module.startswith("limbsim.paper_arm")
+            or module.startswith("limbsim.cli") or module in _PAPER_ARM_FRONT_ENDS_BEING_MOVED)
+
+
+def test_the_graph_sees_every_kind_of_import() -> None:
+    """The checks below read a real graph: lazy, relative and package imports are edges."""
+    graph = _import_graph()
+    assert "limbsim.paper_arm.model" in graph["limbsim.paper_arm"]  # from ... import model
+    assert "limbsim.paper_arm.model" in graph["limbsim.paper_arm.curves"]  # under TYPE_CHECKING
+    assert "limbsim.musculoskeletal" in graph["limbsim.loading"]  # inside a function
+    assert "limbsim.mujoco_import" in graph["limbsim.mechanics"]
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+def test_no_core_module_imports_the_paper_arm() -> None:
+    """The paper's arm is a model package on top of the core: the core finds it by name
+    (limbsim.model_registry), never by import. Only the package itself, the public façade
+    (limbsim/__init__.py, which imports it so that it registers) and the CLI import it."""
+    graph = _import_graph()
+    offenders = {m: sorted(t for t in targets if t.startswith("limbsim.paper_arm"))
+                 for m, targets in graph.items() if not _may_import_the_paper_arm(m)}
+    offenders = {m: t for m, t in offenders.items() if t}
+    assert not offenders, f"core modules import the paper arm: {offenders}"
+    assert "limbsim.paper_arm" in graph["limbsim"]
+
+
+def _outside_the_cycle_check(module: str) -> bool:
+    """The command line, the batch and the renderers (whose own cycle another change is breaking,
+    issue #21) and the paper arm's package, which is not core."""
+    return (module.startswith(("limbsim.cli", "limbsim.batch", "limbsim.render", "limbsim.paper_arm"))
+            or module in {"limbsim.image_annotations", "limbsim.sagittal_camera"})
+
+
+def test_the_core_has_no_import_cycle() -> None:
+    graph = _import_graph()
+    core = {m: {t for t in targets if not _outside_the_cycle_check(t)}
+            for m, targets in graph.items() if not _outside_the_cycle_check(m)}
+    assert "limbsim.solve" in core and "limbsim.sharing" in core
+    assert _cycles(core) == [], "import cycles among core modules"
+
+
+# --------------------------------------------------------------------------- the registry
+
+TINY_MJCF = """
+<mujoco model="tiny">
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="link"><joint name="hinge" type="hinge" axis="0 1 0" range="-1 1"/>
+      <geom size="0.05" mass="1"/><site name="origin" pos="0.05 0 0"/>
+      <site name="tip" pos="0.05 0 -0.2"/>
+    </body>
+  </worldbody>
+  <tendon><spatial name="flexor"><site site="origin"/><site site="tip"/></spatial></tendon>
+  <actuator><muscle name="flexor" tendon="flexor" force="100" lengthrange="0.1 0.6"/></actuator>
+</mujoco>
+"""
+
+
+@pytest.fixture
+def tiny_source():
+    """A model source named ``tiny_test_arm``, registered for the test and forgotten after it."""
+    import mujoco
+
+    from limbsim import model_registry
+    from limbsim.loading import load_generic_model
+
+    calls: list[dict] = []
+
+    def load(**options):
+        calls.append(options)
+        return load_generic_model(mujoco.MjSpec.from_string(TINY_MJCF), **options)
+
+    model_registry.register_model("tiny_test_arm", load, options=("locked", "balanced", "sites"))
+    try:
+        yield calls
+    finally:
+        model_registry.unregister_model("tiny_test_arm")
+
+
+def test_a_registered_model_source_loads_by_name(tiny_source) -> None:
+    from limbsim.musculoskeletal import MusculoskeletalModel
+
+    model = limbsim.load_model("Tiny_Test_Arm", balanced=["hinge"])
+    assert isinstance(model, MusculoskeletalModel)
+    assert model.coordinate_names == ("hinge",) and model.muscle_names == ("flexor",)
+    assert tiny_source == [{"locked": (), "balanced": ["hinge"], "sites": ()}]
+    with pytest.raises(ValueError, match="belong to the paper's arm"):
+        limbsim.load_model("tiny_test_arm", centre_of_mass="reference")
+    with pytest.raises(ValueError, match="did you mean the MuJoCo model 'tiny_test_arm'"):
+        limbsim.load_model("tiny_test_ar")
+    # the defaults are as they were
+    assert limbsim.load_model().variant is limbsim.Variant.ANATOMICAL
+    assert limbsim.load_model(limbsim.Variant.PAPER).variant is limbsim.Variant.PAPER
+
+
+def test_an_unregistered_model_source_is_an_unknown_name(tiny_source) -> None:
+    from limbsim import model_registry
+
+    model_registry.unregister_model("tiny_test_arm")
+    with pytest.raises(ValueError, match=r"Unknown model variant 'tiny_test_arm'; choose one of "
+                                         r"anatomical, paper\.$"):
+        limbsim.load_model("tiny_test_arm")
+
+
+def test_registered_muscle_curves_are_found_by_name() -> None:
+    """PostureSolver(curves=name) builds what the registry holds under the name."""
+    from limbsim import model_registry
+
+    paper = model_registry.curve_provider("paper")
+    built = []
+
+    def build(model, parameters):
+        curves = paper.build(model, None)
+        built.append(curves)
+        return curves
+
+    model_registry.register_curves("tiny_test_curves", build)
+    try:
+        model = limbsim.load_model()
+        solver = limbsim.PostureSolver(model, curves="TINY_TEST_CURVES")
+        assert solver.curves == "tiny_test_curves" and len(built) == 1
+        assert solver.hill_parameters is None  # these curves take no parameters
+        with pytest.raises(ValueError, match="Unknown muscle curves 'nope'; choose one of paper, "
+                                             "millard, mujoco, tiny_test_curves"):
+            limbsim.PostureSolver(model, curves="nope")
+    finally:
+        model_registry.unregister_curves("tiny_test_curves")
+    assert limbsim.PostureSolver(model).curves is limbsim.CurveChoice.PAPER

@@ -64,7 +64,8 @@ import scipy.optimize
 import scipy.spatial
 
 from limbsim.arrays import frozen_float_array
-from limbsim.capability import lp_hull, zonotope
+import limbsim.capability.lp_hull as lp_hull
+import limbsim.capability.zonotope as zonotope
 
 __all__ = ["CapabilityStatus", "ForcePolytope", "force_polytope", "CONTAINS_RTOL", "MERGE_RTOL",
            "RANK_RTOL"]

@@ -24,11 +24,12 @@ Every choice builds a :class:`MuscleCurveSet`: ``at(mtu_length_m)`` gives fibre 
 from __future__ import annotations
 
 import enum
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
+from limbsim.muscle_model import MuscleCurveSet
 from limbsim.paper_arm.hill import HillCurves, HillParameters
 from limbsim.paper_arm.millard import MOBL_ARMS, MillardCurves
 from limbsim.paper_arm.mujoco_curves import MujocoCurves
@@ -63,20 +64,6 @@ class CurveChoice(enum.Enum):
                     return member
         raise ValueError(f"Unknown muscle curves {value!r}; choose one of "
                          f"{', '.join(m.value for m in cls)}.")
-
-
-class MuscleCurveSet(Protocol):
-    """Muscle curves evaluated at MTU lengths (the interface the solvers use)."""
-
-    name: str
-
-    @property
-    def description(self) -> str:
-        """One line naming the curves, for reports."""
-
-    def at(self, mtu_length_m: FloatArray
-           ) -> tuple[FloatArray, FloatArray, FloatArray, npt.NDArray[np.bool_]]:
-        """Fibre length [m], ``F_CE`` [N], ``F_PE`` [N] (..., K) and the slack mask."""
 
 
 def muscle_curve_set(choice: CurveChoice | str, model: LimbModel, *,

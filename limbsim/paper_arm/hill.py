@@ -59,6 +59,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from limbsim.muscle_model import HillState, broadcast_shape, finite_array, first_index
+
 __all__ = [
     "HillParameters",
     "MuscleParameters",
@@ -74,6 +76,9 @@ __all__ = [
 
 FloatArray = npt.NDArray[np.float64]
 ArrayLike = npt.ArrayLike
+
+# the muscle state and the array checks it shares with these curves are the core's
+_first, _finite, _broadcast_shape = first_index, finite_array, broadcast_shape
 
 
 @dataclass(frozen=True)
@@ -210,57 +215,6 @@ class MuscleParameters:
             raise ValueError(
                 f"Unknown muscle {name!r}; the parameters have {', '.join(self.names)}."
             ) from None
-
-
-@dataclass(frozen=True, eq=False)
-class HillState:
-    """Isometric Hill-type state of every muscle string at one or more postures.
-
-    Attributes:
-        names: (K,) muscle string names, the order of the last axis.
-        fibre_length_m: (..., K) fibre length ``l``, m.
-        active_force_N: (..., K) ``F_CE(l) = F_l(l)``, the force at full activation with
-            ``F_v = 1``, N (Eqs 9-10).
-        passive_force_N: (..., K) ``F_PE(l)``, N (Eq 11, slack below ``l_opt``).
-    """
-
-    names: tuple[str, ...]
-    fibre_length_m: FloatArray
-    active_force_N: FloatArray
-    passive_force_N: FloatArray
-
-    def activation(self, force_N: ArrayLike) -> FloatArray:
-        """Activation ``N_a = (F - F_PE) / F_CE`` (Eq 13) for total muscle forces ``force_N``.
-
-        Args:
-            force_N: (..., K) total muscle forces, N, broadcastable to ``fibre_length_m``.
-
-        Returns:
-            (..., K) activations, dimensionless; not clipped (see :func:`activation`).
-
-        Raises:
-            ValueError: If a force is not finite or the shapes do not broadcast.
-        """
-        force = _finite(force_N, "force_N", "N")
-        _broadcast_shape(force=force, fibre_length_m=self.fibre_length_m)
-        return (force - self.passive_force_N) / self.active_force_N
-
-    def force(self, activation_: ArrayLike) -> FloatArray:
-        """Total isometric muscle force ``N_a F_CE + F_PE`` (Eq 8 with ``F_v = 1, F_DE = 0``).
-
-        Args:
-            activation_: (..., K) activations, dimensionless, broadcastable to
-                ``fibre_length_m``.
-
-        Returns:
-            (..., K) total muscle forces, N.
-
-        Raises:
-            ValueError: If an activation is not finite or the shapes do not broadcast.
-        """
-        a = _finite(activation_, "activation", "")
-        _broadcast_shape(activation=a, fibre_length_m=self.fibre_length_m)
-        return a * self.active_force_N + self.passive_force_N
 
 
 def fibre_length(
@@ -543,32 +497,12 @@ class HillCurves:
         return fibre, active, passive, slack
 
 
-def _first(mask: npt.NDArray[np.bool_]) -> tuple[int, ...]:
-    """Index of the first True entry of ``mask``, as a tuple (``()`` for a 0-d mask)."""
-    return tuple(int(i) for i in np.argwhere(mask)[0])
-
-
 def _which(idx: tuple[int, ...], names: Sequence[str] | None) -> str:
     """'Muscle 'BRA' at batch index (2,)' from a full index whose last entry is the muscle."""
     if names is not None and idx and len(names) > idx[-1]:
         batch = f" at batch index {idx[:-1]}" if len(idx) > 1 else ""
         return f"Muscle {names[idx[-1]]!r}{batch}"
     return f"Entry {idx}"
-
-
-def _finite(value: ArrayLike, name: str, unit: str) -> FloatArray:
-    """``value`` as a float64 array, rejecting NaN and infinities with a message naming it."""
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r} is not numeric; pass a float array.") from None
-    if not np.isfinite(array).all():
-        idx = _first(~np.isfinite(array))
-        raise ValueError(
-            f"{name} has the non-finite value {float(array[idx])!r} at index {idx}; every "
-            f"entry must be a finite number{f' in {unit}' if unit else ''}."
-        )
-    return array
 
 
 def _positive(value: ArrayLike, name: str, unit: str) -> FloatArray:
@@ -589,15 +523,3 @@ def _strain(fibre_length_m: ArrayLike, optimal_fibre_length_m: ArrayLike) -> Flo
     lopt = _positive(optimal_fibre_length_m, "optimal_fibre_length_m", "m")
     _broadcast_shape(fibre_length_m=length, optimal_fibre_length_m=lopt)
     return length / lopt - 1.0
-
-
-def _broadcast_shape(**arrays: FloatArray) -> tuple[int, ...]:
-    """Common broadcast shape of ``arrays``, or a ValueError listing every name and shape."""
-    try:
-        return np.broadcast_shapes(*(a.shape for a in arrays.values()))
-    except ValueError:
-        listing = ", ".join(f"{name} {a.shape}" for name, a in arrays.items())
-        raise ValueError(
-            f"Shapes do not broadcast: {listing}. Per-muscle arrays must be (K,) and per-case "
-            "arrays (..., K) with the same K, muscles on the last axis."
-        ) from None

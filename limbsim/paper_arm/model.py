@@ -36,7 +36,6 @@ import functools
 import logging
 import math
 import numbers
-import os
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -44,41 +43,16 @@ from typing import Any, Sequence
 
 import numpy as np
 
+# MuJoCo through the core's safe import (a MUJOCO_GL value MuJoCo refuses is set aside there);
+# REJECTED_MUJOCO_GL stays readable here for the renderers that look for it in this module.
+from limbsim.mujoco_import import REJECTED_MUJOCO_GL, mujoco  # noqa: F401
+from limbsim.joint_angle_model import ANGLE_TOLERANCE_RAD
+from limbsim.muscle_model import SPECIFIC_TENSION_PA
 from limbsim.joint_equality import POLYCOEF_COUNT, polycoef_slope, polycoef_value
 from limbsim.paper_arm.data import read_table
 from limbsim.paper_arm.hill import MuscleParameters
 
 logger = logging.getLogger(__name__)
-
-REJECTED_MUJOCO_GL: str | None = None
-"""The value of ``MUJOCO_GL`` that MuJoCo refused at import, if any (see :func:`_import_mujoco`);
-:mod:`limbsim.render` reports it when asked for a renderer."""
-
-
-def _import_mujoco():
-    """Import MuJoCo even when ``MUJOCO_GL`` holds a value it does not know.
-
-    MuJoCo reads ``MUJOCO_GL`` when it is first imported and raises ``RuntimeError`` on an
-    unknown value (``MUJOCO_GL=osmes``), which would make every limbsim command fail with a
-    traceback although only rendering uses OpenGL. The value is set aside (removed from the
-    environment and kept in :data:`REJECTED_MUJOCO_GL`) and the import retried; the renderer
-    then refuses to start and names the value, so nothing renders with a backend the user did
-    not ask for.
-    """
-    global REJECTED_MUJOCO_GL
-    try:
-        import mujoco
-    except RuntimeError as e:
-        value = os.environ.get("MUJOCO_GL")
-        if value is None or "MUJOCO_GL" not in str(e):
-            raise
-        del os.environ["MUJOCO_GL"]
-        REJECTED_MUJOCO_GL = value
-        import mujoco
-    return mujoco
-
-
-mujoco = _import_mujoco()
 
 __all__ = [
     "BALANCED_BY_DEFAULT",
@@ -112,12 +86,8 @@ POSE_FILES = {("anatomical", "supinated", False): "upper_limb.xml",
 # Index of the peak force in a MuJoCo muscle's gainprm (mjGAIN_MUSCLE: range0, range1, force,
 # scale, lmin, lmax, vmax, fpmax, fvmax).
 MUSCLE_FORCE_PRM = 2
-# Specific tension used to turn Fmax into PCSA (PCSA = Fmax / sigma): 35 N/cm^2, a commonly used
-# value for human muscle, inside the range of reported values reviewed by Buchanan (1995, Med Eng
-# Phys 17:529-536, "Evidence that maximum muscle stress is not a constant"). The minimiser of the
-# paper's sum of cubed stresses does not depend on it (sigma^3 only scales the objective).
-SPECIFIC_TENSION_PA = 35e4
-ANGLE_TOLERANCE_RAD = 1e-9  # angles this close outside a range count as on its edge
+# SPECIFIC_TENSION_PA (Fmax -> PCSA) is the core muscle model's, ANGLE_TOLERANCE_RAD the joint-angle
+# model's (limbsim.muscle_model, limbsim.joint_angle_model); both are re-exported here.
 # The range given to a hinge the MJCF leaves unlimited: one full turn, each orientation once.
 UNLIMITED_HINGE_RANGE_RAD = (-math.pi, math.pi)
 COMPACT_ABOVE = 1e6  # numbers in messages this large are written in exponent notation
