@@ -11,6 +11,7 @@ a model of another kind gets (:func:`register_posture_solver`).
 
 Example (a model source of one's own)::
 
+    import limbsim
     from limbsim import model_registry
     from limbsim.loading import load_generic_model
 
