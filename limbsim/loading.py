@@ -92,8 +92,11 @@ def load_model(source: Any = None, *, locked: Sequence[str] = (),
         owners = sorted({_owner(model_registry.find_model(n), "another model")
                          for n in model_registry.model_names()
                          if set(given) & set(model_registry.find_model(n).options)})
-        raise ValueError(f"{', '.join(given)} belong to {' or '.join(owners)}; {source!r} is loaded "
-                         f"as a MuJoCo model as its MJCF says.")
+        if found is None or set(found.options) <= set(GENERIC_OPTIONS):
+            raise ValueError(f"{', '.join(given)} belong to {' or '.join(owners)}; {source!r} is "
+                             f"loaded as a MuJoCo model as its MJCF says.")
+        raise ValueError(f"{', '.join(given)} belong to {' or '.join(owners)}; {source!r} takes "
+                         f"{', '.join(found.options) or 'no options'}.")
     refused = [k for k in GENERIC_OPTIONS if k not in takes]
     if refused and (locked or balanced is not None or sites):
         raise ValueError("locked=, balanced= and sites= apply to a generic MuJoCo model (an MJCF "

@@ -293,3 +293,25 @@ def test_registered_muscle_curves_are_found_by_name() -> None:
     finally:
         model_registry.unregister_curves("tiny_test_curves")
     assert limbsim.PostureSolver(model).curves is limbsim.CurveChoice.PAPER
+
+
+def test_a_registered_source_gets_its_own_options_only() -> None:
+    from limbsim import model_registry
+
+    model_registry.register_model("tiny_test_scaled", lambda scale=1.0: ("scaled", scale),
+                                  options=("scale",))
+    try:
+        assert limbsim.load_model("tiny_test_scaled", scale=3.0) == ("scaled", 3.0)
+        with pytest.raises(ValueError, match=r"forearm belong to the paper's arm; "
+                                             r"'tiny_test_scaled' takes scale\."):
+            limbsim.load_model("tiny_test_scaled", forearm="neutral")
+        with pytest.raises(ValueError, match="scale belong to another model; 'paper' takes "
+                                             "centre_of_mass, forearm"):
+            limbsim.load_model("paper", scale=2.0)
+        with pytest.raises(ValueError, match="A model source named 'tiny_test_scaled' is "
+                                             "registered already"):
+            model_registry.register_model("tiny_test_scaled", lambda: None)
+    finally:
+        model_registry.unregister_model("tiny_test_scaled")
+    with pytest.raises(TypeError, match="unexpected option.*scale"):
+        limbsim.load_model(scale=2.0)
