@@ -47,7 +47,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def _page(args: argparse.Namespace) -> tuple[str, Path]:
     from limbsim.report import map_report_html, report_html, task_report_html  # noqa: PLC0415
-    from limbsim.report.page import read_dataset  # noqa: PLC0415
+    from limbsim.report.report_file import read_dataset  # noqa: PLC0415
 
     source = args.input
     if source is not None and args.holds is not None:

@@ -13,16 +13,13 @@ from __future__ import annotations
 import html
 import json
 import math
-import os
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from limbsim.report.script import SCRIPT, STYLE
 
-__all__ = ["ReportInputError", "json_ready", "page", "report_html", "script_json",
-           "write_report"]
+__all__ = ["ReportInputError", "html_table", "json_ready", "page", "script_json"]
 
 
 class ReportInputError(ValueError):
@@ -69,65 +66,6 @@ def page(title: str, body: str, data: Any) -> str:
         f"{body}\n<div id=\"tooltip\" role=\"status\" hidden></div>\n"
         f"<script type=\"application/json\" id=\"limbsim-data\">{script_json(data)}</script>\n"
         f"<script>\n{SCRIPT}</script>\n</body>\n</html>\n")
-
-
-def report_html(source: Any) -> str:
-    """The report of a task or a map: an ``xarray.Dataset`` (``TaskResult.to_dataset()``, a map
-    of :mod:`limbsim.maps`), or the path of a netCDF file holding one.
-
-    Raises:
-        ReportInputError: a dataset that is neither (its ``title`` attribute says which).
-    """
-    ds = read_dataset(source) if isinstance(source, (str, os.PathLike)) else source
-    title = str(ds.attrs.get("title", ""))
-    if title == "limbsim task":
-        from limbsim.report.task_page import task_report_html  # noqa: PLC0415
-
-        return task_report_html(ds)
-    if title.startswith("limbsim ") and title.endswith(" map"):
-        from limbsim.report.map_page import map_report_html  # noqa: PLC0415
-
-        return map_report_html(ds)
-    raise ReportInputError(
-        f"The dataset's title is {title!r}; a report is made of a task ('limbsim task', from "
-        f"limbsim task --out FILE.nc) or a map ('limbsim strength map', 'limbsim effort map', "
-        f"from limbsim map).")
-
-
-def read_dataset(path: str | os.PathLike):
-    """A netCDF file read into memory (SciPy's netCDF3 reader, as the maps are written)."""
-    import xarray as xr  # noqa: PLC0415
-
-    path = Path(path)
-    if not path.is_file():
-        raise ReportInputError(f"{str(path)!r} is not a file; give a netCDF written by "
-                               f"limbsim task --out or limbsim map.")
-    try:
-        with xr.open_dataset(path, engine="scipy") as ds:
-            return ds.load()
-    except (ValueError, TypeError, OSError) as e:
-        raise ReportInputError(f"{str(path)!r} cannot be read as netCDF ({e}); give a file "
-                               f"written by limbsim task --out or limbsim map.") from None
-
-
-def write_report(text: str, path: str | os.PathLike, *, overwrite: bool = False) -> Path:
-    """Write the page to ``path``, whole or not at all; an existing file only if ``overwrite``.
-
-    Raises:
-        FileExistsError: ``path`` exists and ``overwrite`` is False.
-        ValueError: ``path`` is a link or a directory (:mod:`limbsim.output_files`).
-    """
-    from limbsim.output_files import refuse_link, replace_whole  # noqa: PLC0415
-
-    path = Path(path)
-    refuse_link(path, "the report")
-    if path.exists() and not overwrite:
-        raise FileExistsError(f"{str(path)!r} exists; limbsim does not overwrite it unless asked "
-                              f"(--overwrite, overwrite=True), or choose another path.")
-    if path.is_dir():
-        raise ValueError(f"{str(path)!r} is a directory; give the report's file name.")
-    replace_whole(path, text.encode("utf-8"), "the report")
-    return path
 
 
 def html_table(columns: list[str], rows: list[list[Any]], *, table_id: str) -> str:
