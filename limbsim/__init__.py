@@ -32,6 +32,7 @@ from limbsim.statics import StaticsEngine, compute_statics
 from limbsim.paper_arm.curves import CurveChoice
 from limbsim.musculoskeletal_solve import (MusculoskeletalBatch, MusculoskeletalSolution,
                                            MusculoskeletalSolver)
+from limbsim.motion.static_optimisation import MotionSolution, solve_motion
 
 __all__ = [
     "BalanceCheck",
@@ -59,6 +60,7 @@ __all__ = [
     "HillState",
     "LimbModel",
     "ModelError",
+    "MotionSolution",
     "MuscleParameters",
     "Objective",
     "PointLoad",
@@ -74,6 +76,7 @@ __all__ = [
     "joint_to_segment_angles",
     "load_model",
     "segment_to_joint_angles",
+    "solve_motion",
     "solve_posture",
 ]
 

@@ -11,6 +11,9 @@ a plain ``mujoco.MjModel`` whose hinge and slide joints are the coordinates a mo
   or over time.
 * :mod:`~limbsim.motion.inverse_dynamics`: ``mj_inverse`` per frame with the loads' ``J^T f``;
   owns the sign convention.
+* :mod:`~limbsim.motion.muscle_velocity`: MuJoCo's muscle curves with force-velocity, over frames.
+* :mod:`~limbsim.motion.frame_sharing`: the dual Newton over frames, warm-started.
+* :mod:`~limbsim.motion.static_optimisation`: :func:`solve_motion` -> :class:`MotionSolution`.
 
 Example::
 
@@ -28,6 +31,8 @@ from limbsim.motion.kinematics import (Kinematics, butterworth_lowpass, compute_
                                        natural_quintic_spline, pad_odd, resample_motion)
 from limbsim.motion.motion_file import (Motion, MotionError, StoTable, make_motion, read_motion,
                                         read_sto, write_motion, write_sto)
+from limbsim.motion.static_optimisation import (PRESETS, MotionSolution, SharingSettings,
+                                                solve_motion)
 
 __all__ = [
     "CoordinateKind",
@@ -39,6 +44,9 @@ __all__ = [
     "ModelCoordinates",
     "Motion",
     "MotionError",
+    "MotionSolution",
+    "PRESETS",
+    "SharingSettings",
     "StoTable",
     "butterworth_lowpass",
     "compute_inverse_dynamics",
@@ -50,6 +58,7 @@ __all__ = [
     "read_motion",
     "read_sto",
     "resample_motion",
+    "solve_motion",
     "write_motion",
     "write_sto",
 ]

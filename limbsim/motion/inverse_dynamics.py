@@ -37,7 +37,7 @@ from __future__ import annotations
 import copy
 import os
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 import mujoco
 import numpy as np
@@ -102,7 +102,9 @@ class InverseDynamics:
 
 def compute_inverse_dynamics(model: mujoco.MjModel, kinematics: Kinematics, *,
                      loads: Sequence[ExternalLoad] = (),
-                     held: Mapping[str, float] | None = None) -> InverseDynamics:
+                     held: Mapping[str, float] | None = None,
+                     _visit: Callable[[int, mujoco.MjModel, mujoco.MjData], None] | None = None
+                     ) -> InverseDynamics:
     """``mj_inverse`` at each frame of ``kinematics``, with external loads (module docstring).
 
     Args:
@@ -111,6 +113,9 @@ def compute_inverse_dynamics(model: mujoco.MjModel, kinematics: Kinematics, *,
             (:func:`~limbsim.motion.kinematics.compute_kinematics`).
         loads: external loads, constant or over time (covering the frames' times).
         held: rad or m at which to hold coordinates the motion does not give (default qpos0).
+        _visit: called as ``_visit(frame, m, d)`` after each frame's ``mj_inverse`` (which also
+            computes the actuators' lengths, velocities and moments): static optimisation
+            (:mod:`limbsim.motion.static_optimisation`) reads the muscles there.
 
     Returns:
         :class:`InverseDynamics`.
@@ -138,6 +143,8 @@ def compute_inverse_dynamics(model: mujoco.MjModel, kinematics: Kinematics, *,
         d.qacc[dofs] = Qdd[f]
         mujoco.mj_inverse(m, d)  # also computes the poses (xpos, xmat, site_xpos) used below
         qfrc[f] = d.qfrc_inverse[dofs]
+        if _visit is not None:
+            _visit(f, m, d)
         for target, force, moment, point in sampled:
             external[f] += _load_generalized_force(m, d, target, force[f], moment[f], point[f])[dofs]
     return InverseDynamics(time=times.copy(), coordinates=coordinates.names,
