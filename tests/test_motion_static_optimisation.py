@@ -302,6 +302,31 @@ def test_the_dataset_is_labelled_with_units() -> None:
     assert float(ds["reserve_optimal_force"].sel(coordinate="elbow")) == 1.0
 
 
+def test_the_inverse_without_a_copy_equals_mj_inverse_with_constraints_disabled() -> None:
+    """compute_inverse_dynamics runs mj_inverse's stages on the model itself (a copy of a model
+    with meshes costs milliseconds): equal to mj_inverse on a copy with DISABLED set, including
+    outside the joint's range and with a muscle's tendon, where constraints would act."""
+    import copy
+
+    from limbsim.motion.inverse_dynamics import DISABLED, _inverse_without_constraints
+    model = _hinge(2, extensor=True)
+    model.dof_damping[:] = 0.3
+    disabled = copy.deepcopy(model)
+    disabled.opt.disableflags |= int(DISABLED)
+    disabled.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_INVDISCRETE)
+    d, d2 = mujoco.MjData(model), mujoco.MjData(disabled)
+    out = np.zeros(model.nv)
+    rng = np.random.default_rng(3)
+    for q, v, a in rng.normal(scale=2.0, size=(20, 3, model.nv)):
+        for data in (d, d2):
+            data.qpos[:], data.qvel[:], data.qacc[:] = q, v, a
+        mujoco.mj_inverse(disabled, d2)
+        _inverse_without_constraints(model, d, out)
+        np.testing.assert_allclose(out, d2.qfrc_inverse, rtol=1e-12, atol=1e-12)
+        np.testing.assert_array_equal(d.actuator_velocity, d2.actuator_velocity)
+        np.testing.assert_array_equal(d.actuator_length, d2.actuator_length)
+
+
 def test_the_top_level_package_exports_solve_motion() -> None:
     assert limbsim.solve_motion is solve_motion and "solve_motion" in limbsim.__all__
 

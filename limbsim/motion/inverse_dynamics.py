@@ -18,8 +18,9 @@
   ``<coordinate>_moment`` / ``_force`` columns :meth:`InverseDynamics.write_sto` writes). A load
   that pushes the way the motion goes lowers ``tau``.
 
-**What is switched off.** ``mj_inverse`` runs on a copy of the model with MuJoCo's constraint
-solver disabled (``mjDSBL_CONSTRAINT``, and so ``mjDSBL_CONTACT``): no contacts; no joint-limit
+**What is switched off.** The inverse is ``mj_inverse`` as it runs with MuJoCo's constraint
+solver disabled (``mjDSBL_CONSTRAINT``, and so ``mjDSBL_CONTACT``; computed by its stages on the
+model itself, :func:`_inverse_without_constraints`, rather than on a copy): no contacts; no joint-limit
 forces (the recorded values were checked against the ranges when read, with a tolerance, and
 OpenSim's inverse dynamics applies no limit force either); no joint friction loss; no equality
 constraints; and the inverse is the continuous-time one (``mjENBL_INVDISCRETE`` cleared), as a
@@ -34,7 +35,6 @@ with zero speed and acceleration: their ``tau`` is the generalized force that ho
 
 from __future__ import annotations
 
-import copy
 import os
 from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
@@ -50,7 +50,8 @@ from limbsim.motion.motion_file import write_sto
 __all__ = ["DISABLED", "InverseDynamics", "compute_inverse_dynamics"]
 
 DISABLED = mujoco.mjtDisableBit.mjDSBL_CONSTRAINT | mujoco.mjtDisableBit.mjDSBL_CONTACT
-"""The ``opt.disableflags`` bits set on the copy of the model that inverse dynamics runs on."""
+"""The ``opt.disableflags`` bits with which ``mj_inverse`` (``mjENBL_INVDISCRETE`` cleared) gives
+what :func:`compute_inverse_dynamics` computes."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,7 +109,7 @@ def compute_inverse_dynamics(model: mujoco.MjModel, kinematics: Kinematics, *,
     """``mj_inverse`` at each frame of ``kinematics``, with external loads (module docstring).
 
     Args:
-        model: the MuJoCo model (not changed; a copy runs with constraints disabled).
+        model: the MuJoCo model (not changed, not copied: read only).
         kinematics: the motion's coordinates, speeds and accelerations
             (:func:`~limbsim.motion.kinematics.compute_kinematics`).
         loads: external loads, constant or over time (covering the frames' times).
@@ -127,9 +128,7 @@ def compute_inverse_dynamics(model: mujoco.MjModel, kinematics: Kinematics, *,
     coordinates = ModelCoordinates(model)
     Q, Qd, Qdd, held_names = coordinates.full_trajectory(
         kinematics.coordinates, kinematics.q, kinematics.qdot, kinematics.qddot, held=held)
-    m = copy.deepcopy(model)
-    m.opt.disableflags |= int(DISABLED)
-    m.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_INVDISCRETE)  # continuous time
+    m = model  # read only: the constraint-free inverse below needs no copy with flags changed
     d = mujoco.MjData(m)
     n = kinematics.n_frames
     times = np.asarray(kinematics.time, dtype=float)
@@ -137,12 +136,13 @@ def compute_inverse_dynamics(model: mujoco.MjModel, kinematics: Kinematics, *,
     qfrc = np.empty((n, len(coordinates)))
     external = np.zeros((n, len(coordinates)))
     dofs = coordinates.dof_address
+    mass_times_qacc = np.zeros(m.nv)
     for f in range(n):
         d.qpos[coordinates.qpos_address] = Q[f]
         d.qvel[dofs] = Qd[f]
         d.qacc[dofs] = Qdd[f]
-        mujoco.mj_inverse(m, d)  # also computes the poses (xpos, xmat, site_xpos) used below
-        qfrc[f] = d.qfrc_inverse[dofs]
+        _inverse_without_constraints(m, d, mass_times_qacc)
+        qfrc[f] = mass_times_qacc[dofs]
         if _visit is not None:
             _visit(f, m, d)
         for target, force, moment, point in sampled:
@@ -161,6 +161,29 @@ class _Target:
     force_frame: LoadFrame
     point_frame: LoadFrame
     name: str
+
+
+def _inverse_without_constraints(m: mujoco.MjModel, d: mujoco.MjData, out: np.ndarray) -> None:
+    """``out = M qacc + qfrc_bias - qfrc_passive``: ``mj_inverse`` with :data:`DISABLED` set and
+    ``mjENBL_INVDISCRETE`` cleared, without copying the model to set them (a copy of a model
+    with meshes costs milliseconds; tested equal to ``mj_inverse`` on such a copy to round-off).
+
+    The position stage without collisions or constraints (kinematics, centres of mass, flexes,
+    tendons, the inertia matrix with armature, transmissions: ``actuator_length`` and
+    ``actuator_moment``), the velocity stage (``actuator_velocity``, passive forces, ``qfrc_bias``
+    from ``mj_rne``), then ``M qacc``.
+    """
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_comPos(m, d)
+    if m.nflex:
+        mujoco.mj_flex(m, d)
+    mujoco.mj_tendon(m, d)
+    mujoco.mj_makeM(m, d)
+    mujoco.mj_transmission(m, d)
+    mujoco.mj_fwdVelocity(m, d)
+    mujoco.mj_mulM(m, d, out, d.qacc)
+    out += d.qfrc_bias
+    out -= d.qfrc_passive
 
 
 def _resolve(m: mujoco.MjModel, load: ExternalLoad) -> _Target:
