@@ -327,6 +327,83 @@ def test_the_inverse_without_a_copy_equals_mj_inverse_with_constraints_disabled(
         np.testing.assert_array_equal(d.actuator_length, d2.actuator_length)
 
 
+COUPLING = 0.5  # the follower turns half as far as its leader
+
+
+def test_a_joint_equality_follower_folds_onto_its_leader() -> None:
+    """A muscle crossing a leader and its follower (q_f = COUPLING q_l): the muscles balance the
+    leader only, with the moment arm and the torque through the chain rule, r_l + c r_f and
+    tau_l + c tau_f, as the inverse dynamics' docstring says."""
+    xml = f"""
+    <mujoco>
+      <compiler angle="radian"/>
+      <worldbody>
+        <body name="upper">
+          <joint name="elbow" type="hinge" axis="0 1 0" range="-1 2"/>
+          <inertial pos="-{ARM} 0 0" mass="{MASS}" diaginertia="0.01 {IYY} 0.01"/>
+          <body name="lower" pos="-{ARM} 0 0">
+            <joint name="wrist" type="hinge" axis="0 1 0" range="-1 2"/>
+            <inertial pos="-0.1 0 0" mass="0.5" diaginertia="0.001 0.002 0.001"/>
+          </body>
+        </body>
+      </worldbody>
+      <equality><joint joint1="wrist" joint2="elbow" polycoef="0 {COUPLING} 0 0 0"/></equality>
+      <tendon><fixed name="t"><joint joint="elbow" coef="{-R}"/><joint joint="wrist" coef="{-R}"/></fixed></tendon>
+      <actuator><muscle name="flexor" tendon="t" force="{F0}" lengthrange="-0.09 0.045"/></actuator>
+    </mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    q, qd, qdd = _swing(T, amplitude=0.4)
+    sol = solve_motion(model, _kinematics(T, q, qd, qdd), like="opensim")
+    assert sol.balanced == ("elbow",) and sol.success.all()
+    e, w = sol.coordinate("elbow"), sol.coordinate("wrist")
+    np.testing.assert_allclose(sol.q[:, w], COUPLING * q, rtol=1e-12)
+    arm = sol.moment_arm_m[:, e, 0] + COUPLING * sol.moment_arm_m[:, w, 0]
+    np.testing.assert_allclose(arm, R * (1 + COUPLING), rtol=1e-12)
+    tau = sol.id_torque[:, e] + COUPLING * sol.id_torque[:, w]
+    expected = tau / (arm * sol.force_per_activation_N[:, 0])
+    np.testing.assert_allclose(sol.activation[:, 0], expected, rtol=SOLVED)
+    with pytest.raises(ValueError, match="'wrist' is driven by a joint equality"):
+        solve_motion(model, _kinematics(T, q, qd, qdd), balanced=["wrist"])
+
+
+def test_the_model_may_be_an_mjcf_path_or_a_musculoskeletal_model(tmp_path: Path) -> None:
+    model = _hinge(2, extensor=True)
+    path = tmp_path / "hinge.xml"
+    mujoco.mj_saveLastXML(str(path), model)
+    q, qd, qdd = _swing(T)
+    kin = _kinematics(T, q, qd, qdd)
+    direct = solve_motion(model, kin, like="opensim")
+    for source in (str(path), limbsim.load_musculoskeletal(str(path))):
+        other = solve_motion(source, kin, like="opensim")
+        np.testing.assert_allclose(other.activation, direct.activation, rtol=1e-9)
+        assert other.muscles == direct.muscles
+
+
+def test_the_numpy_path_without_numba_gives_the_same_answer(tmp_path: Path) -> None:
+    """LIMBSIM_NUMBA=0 runs frame_sharing's loops as Python: same frames, same answer."""
+    import subprocess
+    import sys
+
+    script = (
+        "import numpy as np, sys; sys.path.insert(0, 'tests');"
+        "import test_motion_static_optimisation as t;"
+        "from limbsim.motion import frame_sharing as fs;"
+        "assert not hasattr(fs.solve_frames, 'py_func'), 'numba is in use';"
+        "m = t._hinge(2, extensor=True); q, qd, qdd = t._swing(t.T);"
+        "s = t.solve_motion(m, t._kinematics(t.T, q, qd, qdd), like='opensim', reserves={'elbow': 1.0});"
+        "np.save(sys.argv[1], s.activation)")
+    out = tmp_path / "activation.npy"
+    env = {**__import__("os").environ, "LIMBSIM_NUMBA": "0"}
+    subprocess.run([sys.executable, "-c", script, str(out)], check=True, env=env,
+                   cwd=Path(__file__).resolve().parents[1], timeout=300)
+    python = np.load(out)
+    model = _hinge(2, extensor=True)
+    q, qd, qdd = _swing(T)
+    compiled = solve_motion(model, _kinematics(T, q, qd, qdd), like="opensim",
+                            reserves={"elbow": 1.0})
+    np.testing.assert_allclose(python, compiled.activation, rtol=1e-9)
+
+
 def test_the_top_level_package_exports_solve_motion() -> None:
     assert limbsim.solve_motion is solve_motion and "solve_motion" in limbsim.__all__
 

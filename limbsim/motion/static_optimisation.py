@@ -353,20 +353,20 @@ def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
     arms = np.empty((n, c, k))
     moment = np.zeros((mj.nu, mj.nv))
     dofs = coordinates.dof_address
-    # every actuator a muscle and every dof a coordinate (the usual case): views, not gathers
-    rows = slice(None) if np.array_equal(muscle_ids, np.arange(mj.nu)) else muscle_ids
-    columns = slice(None) if np.array_equal(dofs, np.arange(mj.nv)) else dofs
-    moments = np.empty((n, mj.nu, mj.nv))
+    # every actuator a muscle and every dof a coordinate (the usual case): no gather per frame
+    whole = np.array_equal(muscle_ids, np.arange(mj.nu)) and np.array_equal(dofs, np.arange(mj.nv))
 
     def visit(f: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        lengths[f] = d.actuator_length[rows]
-        velocities[f] = d.actuator_velocity[rows]
+        lengths[f] = d.actuator_length[muscle_ids]
+        velocities[f] = d.actuator_velocity[muscle_ids]
         mujoco.mju_sparse2dense(moment, d.actuator_moment, d.moment_rownnz, d.moment_rowadr,
                                 d.moment_colind)
-        moments[f] = moment
+        if whole:
+            np.negative(moment.T, out=arms[f])  # r = -dL/dq
+        else:
+            arms[f] = -moment[muscle_ids][:, dofs].T
 
     inverse = compute_inverse_dynamics(mj, kin, loads=loads, held=held, _visit=visit)
-    arms[:] = -np.swapaxes(moments[:, rows][:, :, columns], 1, 2)  # r = -dL/dq, (N, C, K)
     t2 = _time.perf_counter()
     solution = _share(settings, params, muscle_names, coordinates, chosen, reserve_map, kin,
                       inverse, lengths, velocities, arms, warm_start)
