@@ -327,8 +327,7 @@ def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
                          force_velocity)
     mj, default_balanced = _mujoco_model(model)
     coordinates = ModelCoordinates(mj)
-    muscle_ids = np.array([a for a in range(mj.nu) if int(mj.actuator_gaintype[a])
-                           == int(mujoco.mjtGain.mjGAIN_MUSCLE)], dtype=int)
+    muscle_ids = np.flatnonzero(np.asarray(mj.actuator_gaintype) == int(mujoco.mjtGain.mjGAIN_MUSCLE))
     if muscle_ids.size == 0:
         raise ValueError("The model has no muscle (no actuator with MuJoCo's muscle gain, "
                          "<muscle> in MJCF); static optimisation shares torque among muscles.")
@@ -547,10 +546,10 @@ def _share(settings: SharingSettings, params: MujocoMuscleParameters, muscle_nam
                                            np.ascontiguousarray(LO), np.ascontiguousarray(HI),
                                            cw, float(p), bool(warm))
         iterations[:] = its
-        for f in range(n):
-            if outcome[f] == CONVERGED:
-                y[f], code[f] = ys[f], _Code.OPTIMAL
-                continue
+        converged = outcome == CONVERGED
+        y[converged] = ys[converged]
+        code[converged] = _Code.OPTIMAL
+        for f in np.flatnonzero(~converged):
             gap = _l1_shortfall(At[f], rhs[f], LO[f], HI[f])
             if gap is not None and np.abs(gap).sum() > INFEASIBILITY_TOL_NM:
                 code[f], short[f] = _Code.INFEASIBLE, gap
@@ -594,16 +593,12 @@ def _share(settings: SharingSettings, params: MujocoMuscleParameters, muscle_nam
         return out
 
     reserve_full = spread(np.where(ok[:, None], reserve_j, np.nan))
-    status = []
-    for f in range(n):
-        if code[f] == _Code.OPTIMAL:
-            status.append(Status.OPTIMAL)
-        elif code[f] == _Code.INFEASIBLE:
-            status.append(Status.INFEASIBLE)
-        else:
-            status.append(Status.SOLVER_ERROR)
-            if not messages[f]:
-                messages[f] = f"Frame {f} (t = {kin.time[f]:.6g} s): no solver converged."
+    by_code = {_Code.OPTIMAL: Status.OPTIMAL, _Code.INFEASIBLE: Status.INFEASIBLE,
+               _Code.FAILED: Status.SOLVER_ERROR}
+    status = [by_code[_Code(int(x))] for x in code] if not ok.all() else [Status.OPTIMAL] * n
+    for f in np.flatnonzero(code == _Code.FAILED):
+        if not messages[f]:
+            messages[f] = f"Frame {f} (t = {kin.time[f]:.6g} s): no solver converged."
     activation[~ok] = np.nan
     force[~ok] = np.nan
     return dict(time=np.asarray(kin.time, dtype=float).copy(), muscles=muscle_names,
