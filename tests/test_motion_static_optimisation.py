@@ -404,6 +404,60 @@ def test_the_numpy_path_without_numba_gives_the_same_answer(tmp_path: Path) -> N
     np.testing.assert_allclose(python, compiled.activation, rtol=1e-9)
 
 
+@pytest.mark.parametrize("objective", ["sum_activation_power", "F02"])
+def test_the_paper_arm_held_still_gives_the_posture_solvers_forces(objective: str) -> None:
+    """A motion that stands still at a posture is a posture: with the paper's curves (F_v = 1)
+    and its followers (the wrist's bisector, midcarpal and FPL slide folded onto the wrist),
+    solve_motion gives limbsim.PostureSolver's forces (measured: 2e-11 N, 2e-8 N for F02)."""
+    from limbsim.motion import make_motion
+    arm = limbsim.load_model()
+    posture = [0.3, 1.2, 0.3]
+    t = np.linspace(0.0, 1.0, 11)
+    motion = make_motion(arm.mj_model, t, np.tile(posture, (t.size, 1)), arm.joint_names)
+    sol = solve_motion(arm, motion, objective=objective)
+    assert sol.settings.curves == "paper" and not sol.settings.force_velocity
+    assert sol.balanced == arm.default_balanced and sol.success.all()
+    reference = limbsim.PostureSolver(arm, objective=objective, bounds="physiological").solve(
+        posture, [])
+    assert reference.success
+    expected = np.array([reference.forces_by_name()[n] for n in sol.muscles])
+    np.testing.assert_allclose(sol.force_N, np.tile(expected, (t.size, 1)), rtol=1e-6, atol=1e-6)
+
+
+def test_the_paper_curves_have_no_force_velocity() -> None:
+    from limbsim.motion import make_motion
+    from limbsim.paper_arm.curves import muscle_curve_set
+    arm = limbsim.load_model()
+    t = np.linspace(0.0, 1.0, 21)
+    q = np.stack([np.full(t.size, 0.2), 0.6 + 0.8 * t, np.zeros(t.size)], axis=1)
+    motion = make_motion(arm.mj_model, t, q, arm.joint_names)
+    sol = solve_motion(arm, motion)
+    assert np.abs(sol.mtu_velocity_m_s).max() > 0.01  # m/s: the muscles do move
+    _, active, passive, _ = muscle_curve_set("paper", arm).at(sol.mtu_length_m)
+    np.testing.assert_allclose(sol.force_per_activation_N, active, rtol=1e-12)
+    np.testing.assert_allclose(sol.passive_force_N, passive, rtol=1e-12)
+    with pytest.raises(ValueError, match="'paper' curves have no force-velocity"):
+        solve_motion(arm, motion, force_velocity=True)
+    with pytest.raises(ValueError, match="belong to the paper arm"):
+        solve_motion(arm.mj_model, motion, curves="paper")
+    mujoco_curves = solve_motion(arm, motion, curves="mujoco")
+    assert mujoco_curves.settings.force_velocity and mujoco_curves.settings.curves == "mujoco"
+
+
+def test_the_quintic_spline_takes_any_number_of_columns() -> None:
+    """natural_quintic_spline gave its end conditions as scalars: three or more columns failed
+    (scipy could not reshape them), so no motion of three coordinates could be differentiated."""
+    from limbsim.motion import natural_quintic_spline
+    t = np.linspace(0.0, 1.0, 25)
+    y = np.stack([np.sin(t), np.cos(2 * t), t ** 3, np.exp(t)], axis=1)
+    together = natural_quintic_spline(t, y)
+    for c in range(y.shape[1]):
+        alone = natural_quintic_spline(t, y[:, c])
+        for nu in (0, 1, 2, 3):
+            np.testing.assert_allclose(together(t, nu)[:, c], alone(t, nu), rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(together(t), y, rtol=1e-12, atol=1e-12)
+
+
 def test_the_top_level_package_exports_solve_motion() -> None:
     assert limbsim.solve_motion is solve_motion and "solve_motion" in limbsim.__all__
 

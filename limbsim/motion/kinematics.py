@@ -221,9 +221,10 @@ def natural_quintic_spline(time: np.ndarray, values: np.ndarray) -> BSpline:
     t = np.asarray(time, dtype=float)
     if t.size < SPLINE_DEGREE + 1:
         raise ValueError(f"{t.size} samples; a quintic spline needs at least {SPLINE_DEGREE + 1}.")
-    natural = [(3, 0.0), (4, 0.0)]
-    return make_interp_spline(t, np.asarray(values, dtype=float), k=SPLINE_DEGREE,
-                              bc_type=(natural, natural), axis=0)
+    y = np.asarray(values, dtype=float)
+    zero = np.zeros(y.shape[1:])  # one 0 per column: a scalar only fits one or two columns
+    natural = [(3, zero), (4, zero)]
+    return make_interp_spline(t, y, k=SPLINE_DEGREE, bc_type=(natural, natural), axis=0)
 
 
 def uniform_grid(start_s: float, stop_s: float, rate_hz: float) -> np.ndarray:

@@ -50,6 +50,7 @@ and the message names the coordinates and the N·m short. The other frames are s
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 import os
@@ -95,6 +96,8 @@ class SharingSettings:
         passive_force: whether a muscle's tension includes its passive force ``F_PE(L)``.
         force_velocity: whether the force per activation includes MuJoCo's ``FV(V)``.
         like: the preset these came from (``None``: limbsim's defaults).
+        curves: the muscle curves: ``"mujoco"`` (the model's own, with force-velocity), or the
+            paper arm's ``"paper"`` / ``"millard"`` sets (no force-velocity: ``F_v = 1``).
     """
 
     objective: Objective = Objective.SUM_ACTIVATION_POWER
@@ -103,6 +106,7 @@ class SharingSettings:
     passive_force: bool = True
     force_velocity: bool = True
     like: str | None = None
+    curves: str = "mujoco"
 
 
 PRESETS: Mapping[str | None, SharingSettings] = {
@@ -134,7 +138,8 @@ class MotionSolution:
         activation: ``(N, K)`` [``activation``, 1] NaN where the frame is not solved.
         force_N: ``(N, K)`` tension [``force``, N], positive pulling, ``passive + activation *
             force_per_activation``.
-        force_per_activation_N: ``(N, K)`` ``F0 FL(L) FV(V)`` [``force_per_activation``, N].
+        force_per_activation_N: ``(N, K)`` ``F0 FL(L) FV(V)`` (MuJoCo's curves; the paper arm's
+            sets: ``F_CE(L)``) [``force_per_activation``, N].
         passive_force_N: ``(N, K)`` the part of ``force_N`` that is passive
             [``passive_force``, N] (0 everywhere with ``passive_force=False``).
         mtu_length_m: ``(N, K)`` [``mtu_length``, m].
@@ -237,7 +242,7 @@ class MotionSolution:
             "activation": tm(self.activation, "1", "muscle activation"),
             "force": tm(self.force_N, "N", "muscle tension (positive pulling)"),
             "force_per_activation": tm(self.force_per_activation_N, "N",
-                                       "F0 FL(L) FV(V): active force at activation 1"),
+                                       "active force at activation 1 (F0 FL FV)"),
             "passive_force": tm(self.passive_force_N, "N", "passive part of the tension"),
             "mtu_length": tm(self.mtu_length_m, "m", "muscle-tendon unit length"),
             "mtu_velocity": tm(self.mtu_velocity_m_s, "m/s",
@@ -278,6 +283,7 @@ class MotionSolution:
             "passive_force": int(self.settings.passive_force),
             "force_velocity": int(self.settings.force_velocity),
             "like": self.settings.like or "limbsim",
+            "curves": self.settings.curves,
             "lowpass_hz": -1.0 if self.lowpass_hz is None else self.lowpass_hz,
         }
         return xr.Dataset(data, coords={"time": ("time", self.time, {"units": "s"}),
@@ -292,7 +298,7 @@ def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
                  balanced: Sequence[str] | None = None, held: Mapping[str, float] | None = None,
                  min_activation: float | None = None, passive_force: bool | None = None,
                  force_velocity: bool | None = None, rate_hz: float | None = None,
-                 warm_start: bool = True) -> MotionSolution:
+                 curves: str | None = None, warm_start: bool = True) -> MotionSolution:
     """Static optimisation over a motion (module docstring).
 
     Args:
@@ -314,6 +320,9 @@ def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
         held: rad or m at which to hold coordinates the motion does not give (default qpos0).
         min_activation, passive_force, force_velocity: override the preset's.
         rate_hz: evaluate the kinematics on a uniform grid at this rate.
+        curves: ``"mujoco"`` (the default for a MuJoCo model: MuJoCo's curves with force-velocity);
+            for the paper arm (:func:`limbsim.load_model`, default ``"paper"``) also ``"paper"``
+            or ``"millard"``, its curve sets without force-velocity (``F_v = 1``).
         warm_start: start each frame's dual Newton from the previous frame's dual.
 
     Returns:
@@ -325,9 +334,13 @@ def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
     """
     settings = _settings(like, objective, activation_exponent, min_activation, passive_force,
                          force_velocity)
-    mj, default_balanced = _mujoco_model(model)
+    mj, default_balanced, muscle_ids, curve_set, curve_name = _model_parts(model, curves)
+    if curve_set is not None:
+        if force_velocity:
+            raise ValueError(f"The {curve_name!r} curves have no force-velocity relation (F_v = "
+                             f"1); drop force_velocity=True or use curves='mujoco'.")
+        settings = dataclasses.replace(settings, force_velocity=False, curves=curve_name)
     coordinates = ModelCoordinates(mj)
-    muscle_ids = np.flatnonzero(np.asarray(mj.actuator_gaintype) == int(mujoco.mjtGain.mjGAIN_MUSCLE))
     if muscle_ids.size == 0:
         raise ValueError("The model has no muscle (no actuator with MuJoCo's muscle gain, "
                          "<muscle> in MJCF); static optimisation shares torque among muscles.")
@@ -368,7 +381,7 @@ def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
     inverse = compute_inverse_dynamics(mj, kin, loads=loads, held=held, _visit=visit)
     t2 = _time.perf_counter()
     solution = _share(settings, params, muscle_names, coordinates, chosen, reserve_map, kin,
-                      inverse, lengths, velocities, arms, warm_start)
+                      inverse, lengths, velocities, arms, warm_start, curve_set)
     t3 = _time.perf_counter()
     timings = {"kinematics": t1 - t0, "inverse_dynamics": t2 - t1, "sharing": t3 - t2}
     return MotionSolution(**solution, reserves=reserve_map, timings=timings,
@@ -401,13 +414,30 @@ def _settings(like: str | None, objective: Objective | str | None, exponent: flo
         like=base.like)
 
 
-def _mujoco_model(model: Any) -> tuple[mujoco.MjModel, Sequence[str] | None]:
-    if isinstance(model, mujoco.MjModel):
-        return model, None
-    from limbsim.musculoskeletal import MusculoskeletalModel, load_musculoskeletal
-    if not isinstance(model, MusculoskeletalModel):
-        model = load_musculoskeletal(model)
-    return model.mj_model, model.balanced
+def _model_parts(model: Any, curves: str | None
+                 ) -> tuple[mujoco.MjModel, Sequence[str] | None, np.ndarray, Any, str]:
+    """``(MjModel, default balanced, muscle actuator ids, curve set or None, curves' name)``."""
+    from limbsim.paper_arm.model import LimbModel
+    if isinstance(model, LimbModel):
+        from limbsim.paper_arm.curves import CurveChoice, muscle_curve_set
+        choice = CurveChoice.parse("paper" if curves is None else curves)
+        mj = model.mj_model
+        ids = np.array([mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_ACTUATOR, n)
+                        for n in model.muscle_names], dtype=int)
+        curve_set = None if choice is CurveChoice.MUJOCO else muscle_curve_set(choice, model)
+        return mj, model.default_balanced, ids, curve_set, choice.value
+    if curves is not None and str(curves).strip().lower() != "mujoco":
+        raise ValueError(f"curves={curves!r}: a MuJoCo model's muscles use MuJoCo's curves "
+                         f"('mujoco'); the 'paper' and 'millard' sets belong to the paper arm "
+                         f"(limbsim.load_model()).")
+    balanced = None
+    if not isinstance(model, mujoco.MjModel):
+        from limbsim.musculoskeletal import MusculoskeletalModel, load_musculoskeletal
+        if not isinstance(model, MusculoskeletalModel):
+            model = load_musculoskeletal(model)
+        model, balanced = model.mj_model, model.balanced
+    ids = np.flatnonzero(np.asarray(model.actuator_gaintype) == int(mujoco.mjtGain.mjGAIN_MUSCLE))
+    return model, balanced, ids, None, "mujoco"
 
 
 def _balanced(names: Sequence[str] | None, independent: Sequence[str],
@@ -484,7 +514,7 @@ def _coupling(coordinates: ModelCoordinates, q: np.ndarray, columns: Sequence[st
 def _share(settings: SharingSettings, params: MujocoMuscleParameters, muscle_names: tuple[str, ...],
            coordinates: ModelCoordinates, balanced: tuple[str, ...], reserves: dict[str, float],
            kin: Kinematics, inverse: InverseDynamics, lengths: np.ndarray, velocities: np.ndarray,
-           arms: np.ndarray, warm: bool) -> dict[str, Any]:
+           arms: np.ndarray, warm: bool, curve_set: Any = None) -> dict[str, Any]:
     n, k = lengths.shape
     c_all = len(coordinates)
     independent = [nm for nm in coordinates.names
@@ -495,9 +525,15 @@ def _share(settings: SharingSettings, params: MujocoMuscleParameters, muscle_nam
     A = np.einsum("ncj,nck->njk", Tb, arms)  # moment arms about the balanced coordinates
     tau = np.einsum("ncj,nc->nj", Tb, inverse.tau)
     j = len(balanced)
-    per_activation = active_force_N(params, lengths,
-                                    velocities if settings.force_velocity else None)
-    passive = passive_force_N(params, lengths) if settings.passive_force else np.zeros((n, k))
+    if curve_set is None:  # MuJoCo's curves
+        per_activation = active_force_N(params, lengths,
+                                        velocities if settings.force_velocity else None)
+        passive = passive_force_N(params, lengths)
+    else:  # the paper arm's sets: F_CE(L), F_PE(L), F_v = 1
+        _, per_activation, passive, _ = curve_set.at(lengths)
+        per_activation, passive = np.asarray(per_activation), np.asarray(passive)
+    if not settings.passive_force:
+        passive = np.zeros((n, k))
     lower_F = passive + settings.min_activation * per_activation
     upper_F = passive + per_activation
     fmax = params.fmax_N
