@@ -200,7 +200,8 @@ def test_without_reserves_a_frame_the_muscles_cannot_hold_is_infeasible_and_the_
     fine = ~over & ~under
     np.testing.assert_allclose(sol.activation[fine, 0], (tau / capacity)[fine], rtol=SOLVED)
     first = int(np.flatnonzero(over)[0])
-    assert "elbow +" in sol.messages[first] and "reserves=" in sol.messages[first]
+    assert "elbow +" in sol.messages[first] and "N·m" in sol.messages[first]
+    assert "reserves=" in sol.messages[first]
 
 
 def test_reserves_take_up_exactly_the_deficit_when_expensive_and_share_like_opensim() -> None:

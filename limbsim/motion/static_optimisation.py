@@ -525,6 +525,7 @@ def _share(settings: SharingSettings, params: MujocoMuscleParameters, muscle_nam
     A = np.einsum("ncj,nck->njk", Tb, arms)  # moment arms about the balanced coordinates
     tau = np.einsum("ncj,nc->nj", Tb, inverse.tau)
     j = len(balanced)
+    units = [coordinates.kind(b).force_unit for b in balanced]
     if curve_set is None:  # MuJoCo's curves
         per_activation = active_force_N(params, lengths,
                                         velocities if settings.force_velocity else None)
@@ -589,7 +590,7 @@ def _share(settings: SharingSettings, params: MujocoMuscleParameters, muscle_nam
             gap = _l1_shortfall(At[f], rhs[f], LO[f], HI[f])
             if gap is not None and np.abs(gap).sum() > INFEASIBILITY_TOL_NM:
                 code[f], short[f] = _Code.INFEASIBLE, gap
-                messages[f] = _short_message(gap, balanced, kin.time[f])
+                messages[f] = _short_message(gap, balanced, kin.time[f], units)
                 solver[f] = "highs"
                 continue
             y[f], code[f], messages[f] = _cvxpy_frame(At[f], rhs[f], LO[f], HI[f], cw, p)
@@ -649,11 +650,15 @@ def _share(settings: SharingSettings, params: MujocoMuscleParameters, muscle_nam
                 solver=tuple(solver), settings=settings)
 
 
-def _short_message(gap: np.ndarray, balanced: Sequence[str], t: float) -> str:
-    parts = [f"{name} {g:+.4g}" for name, g in zip(balanced, gap) if abs(g) > INFEASIBILITY_TOL_NM]
-    return (f"t = {t:.6g} s: the muscles cannot supply the torque within their bounds; short "
-            f"(N·m or N, + = more needed in the coordinate's direction): {', '.join(parts)}. "
-            f"Add reserves (reserves={{coordinate: optimal force}}) to solve such frames.")
+def _short_message(gap: np.ndarray, balanced: Sequence[str], t: float,
+                   units: Sequence[str] | None = None) -> str:
+    units = units or ["N·m"] * len(balanced)
+    parts = [f"{name} {g:+.4g} {u}" for name, g, u in zip(balanced, gap, units)
+             if abs(g) > INFEASIBILITY_TOL_NM]
+    when = f"t = {t:.6g} s" if math.isfinite(t) else "A frame"
+    return (f"{when}: the muscles cannot supply the torque within their bounds; short (+ = more "
+            f"needed in the coordinate's direction): {', '.join(parts)}. Add reserves "
+            f"(reserves={{coordinate: optimal force}}) to solve such frames.")
 
 
 def _l1_shortfall(At: np.ndarray, tau: np.ndarray, lo: np.ndarray, hi: np.ndarray
