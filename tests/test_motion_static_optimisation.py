@@ -478,11 +478,11 @@ def _reference(kind: str):
 
 # Per-muscle tolerances on the activation (RMS, max over the 121 frames), from the measurement in
 # docs/motion.md (as converted, a >= 0 as the reference's OpenSim had it): RMS 1e-4 .. 0.013,
-# max 1.3e-3 .. 0.039. The causes are the converter's muscles, not the solve: with OpenSim's own
-# force per activation (its force / activation columns) the RMS stays 0.008-0.012 on TRIlat,
-# TRImed and BIClong (the shoulder moment arms of the biarticular BIClong and TRIlong differ:
-# OpenSim's forces on MuJoCo's arms miss the shoulder's torque by 0.13 N m RMS, the elbow's by
-# 1e-4). Each bound is the measured value plus a third.
+# max 1.3e-3 .. 0.039. The causes are the converter's muscles, not the solve (measured there with
+# OpenSim 4.6): its force per activation (-18 % .. +29 % from OpenSim's) and BIClong's path
+# (shoulder moment arm 1.66 mm short); with OpenSim's own force per activation and moment arms
+# limbsim's optimum is within 0.0044 of OpenSim 4.6's (its optimizer tolerance). Each bound is
+# the measured value plus a third.
 ARM26_RMS = {"TRIlong": 2e-4, "TRIlat": 0.012, "TRImed": 0.018, "BIClong": 0.014,
              "BICshort": 0.002, "BRA": 0.002}
 ARM26_MAX = {"TRIlong": 2e-3, "TRIlat": 0.032, "TRImed": 0.052, "BIClong": 0.043,
