@@ -258,6 +258,30 @@ def test_an_exponent_other_than_two_matches_its_closed_form() -> None:
     np.testing.assert_allclose(k * a + u, _torque(q, qdd), rtol=1e-9)
 
 
+@pytest.mark.parametrize("p", [2.0, 3.0, 1.5])
+def test_the_cvxpy_fallback_finds_the_dual_newtons_optimum(p: float) -> None:
+    """A frame the dual Newton does not solve goes to cvxpy: both solve the same problem."""
+    from limbsim.motion.frame_sharing import CONVERGED, solve_frames
+    from limbsim.motion.static_optimisation import _cvxpy_frame
+    rng = np.random.default_rng(7)
+    at = rng.normal(size=(2, 7)) * 20.0
+    at[:, -1] = [3.0, 0.0]  # a reserve on the first coordinate: unbounded
+    tau = np.array([4.0, -2.5])
+    lo = np.r_[np.full(6, 0.01), -np.inf]
+    hi = np.r_[np.ones(6), np.inf]
+    c = np.r_[rng.uniform(0.5, 2.0, 6), 1.0]
+    y, _, _, outcome = solve_frames(at[None], tau[None], lo[None], hi[None], c, p, False)
+    assert outcome[0] == CONVERGED
+    z, code, message = _cvxpy_frame(at, tau, lo, hi, c, p)
+    assert code == 0 and message == ""
+    cost = lambda v: float(np.sum(c * np.abs(v) ** p))  # noqa: E731
+    # Clarabel stops at 1e-8 gaps: the objectives agree to ~1e-10 (measured 1.5e-10 at p = 1.5,
+    # where the optimum is flat: y then agree to only 3e-6)
+    assert cost(z) == pytest.approx(cost(y[0]), rel=1e-8)
+    np.testing.assert_allclose(z, y[0], atol=1e-5)
+    np.testing.assert_allclose(at @ z, tau, atol=1e-8)
+
+
 def test_min_max_objective_and_the_posture_objectives_solve() -> None:
     model = _hinge(2, extensor=True)
     q, qd, qdd = _swing(T)
