@@ -12,7 +12,8 @@
    tension; positive where tension increases the coordinate);
 3. **force sharing** per frame: tensions ``F = b + a F_a`` with ``F_a = F0 FL(L) FV(V)`` the force
    per activation (MuJoCo's curves with their force-velocity factor, :mod:`limbsim.motion.
-   muscle_velocity`) and ``b`` the passive force ``F_PE(L)`` or 0, such that
+   muscle_velocity`; on the paper arm its own curve sets, ``curves=``, whose ``F_v = 1``) and
+   ``b`` the passive force ``F_PE(L)`` or 0, such that
    ``sum_k r_jk F_k + R_j u_j = tau_j`` at every balanced coordinate ``j`` (``u_j`` the activation
    of coordinate ``j``'s reserve actuator of optimal force ``R_j``, if any), minimising the
    objective within the bounds ``a_min <= a <= 1``.
