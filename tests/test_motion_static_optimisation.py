@@ -108,6 +108,19 @@ def test_one_muscle_activation_is_torque_over_moment_arm_times_force_per_activat
     assert np.abs(sol.residual).max() < 1e-8
 
 
+def test_a_weight_in_the_hand_adds_its_torque_to_what_the_flexor_lifts() -> None:
+    """5 N downward at the hand site, ARM beside the hinge: 5 ARM cos q more to lift."""
+    from limbsim.motion import ExternalLoad
+    model = _hinge()
+    q, qd, qdd = _swing(T)
+    weight = ExternalLoad(force_N=[0.0, 0.0, -5.0], site="hand")
+    sol = solve_motion(model, _kinematics(T, q, qd, qdd), like="opensim", loads=[weight])
+    assert sol.success.all()
+    tau = _torque(q, qdd) + 5.0 * ARM * np.cos(q)
+    np.testing.assert_allclose(sol.id_torque[:, 0], tau, rtol=1e-9)
+    np.testing.assert_allclose(sol.force_N[:, 0], tau / R, rtol=SOLVED)
+
+
 def test_two_equal_muscles_share_equally_and_the_antagonist_stays_at_its_floor() -> None:
     model = _hinge(2, extensor=True)
     q, qd, qdd = _swing(T)
