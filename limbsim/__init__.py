@@ -36,6 +36,7 @@ from limbsim.statics import StaticsEngine, compute_statics
 from limbsim.paper_arm.curves import CurveChoice
 from limbsim.musculoskeletal_solve import (MusculoskeletalBatch, MusculoskeletalSolution,
                                            MusculoskeletalSolver)
+from limbsim.motion.static_optimisation import MotionSolution, solve_motion
 
 # PostureSolver(model) of any MuJoCo model is the generic engine's solver
 _model_registry.register_posture_solver(MusculoskeletalModel, MusculoskeletalSolver)
@@ -66,6 +67,7 @@ __all__ = [
     "HillState",
     "LimbModel",
     "ModelError",
+    "MotionSolution",
     "MuscleParameters",
     "Objective",
     "PointLoad",
@@ -81,6 +83,7 @@ __all__ = [
     "joint_to_segment_angles",
     "load_model",
     "segment_to_joint_angles",
+    "solve_motion",
     "solve_posture",
 ]
 
