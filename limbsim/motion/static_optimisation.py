@@ -64,6 +64,8 @@ import mujoco
 import numpy as np
 import scipy.optimize
 
+from limbsim.joint_angle_model import JointAngleModel
+from limbsim.model_registry import curve_provider
 from limbsim.motion.coordinates import ModelCoordinates, nearest_names
 from limbsim.motion.external_loads import ExternalLoad
 from limbsim.motion.frame_sharing import CONVERGED, solve_frames
@@ -418,15 +420,13 @@ def _settings(like: str | None, objective: Objective | str | None, exponent: flo
 def _model_parts(model: Any, curves: str | None
                  ) -> tuple[mujoco.MjModel, Sequence[str] | None, np.ndarray, Any, str]:
     """``(MjModel, default balanced, muscle actuator ids, curve set or None, curves' name)``."""
-    from limbsim.paper_arm.model import LimbModel
-    if isinstance(model, LimbModel):
-        from limbsim.paper_arm.curves import CurveChoice, muscle_curve_set
-        choice = CurveChoice.parse("paper" if curves is None else curves)
+    if isinstance(model, JointAngleModel):  # a model package's arm (the paper's): its own curves
+        provider = curve_provider("paper" if curves is None else curves)
         mj = model.mj_model
         ids = np.array([mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_ACTUATOR, n)
                         for n in model.muscle_names], dtype=int)
-        curve_set = None if choice is CurveChoice.MUJOCO else muscle_curve_set(choice, model)
-        return mj, model.default_balanced, ids, curve_set, choice.value
+        curve_set = None if provider.name == "mujoco" else provider.build(model, None)
+        return mj, model.default_balanced, ids, curve_set, provider.name
     if curves is not None and str(curves).strip().lower() != "mujoco":
         raise ValueError(f"curves={curves!r}: a MuJoCo model's muscles use MuJoCo's curves "
                          f"('mujoco'); the 'paper' and 'millard' sets belong to the paper arm "
