@@ -1,0 +1,369 @@
+"""A long motion solved in chunks of frames: checksummed part files, resume, executors, one netCDF.
+
+Filtering and differentiating a recording needs the whole of it (:mod:`limbsim.motion.kinematics`
+pads and filters the record end to end), but each frame's force sharing needs only that frame. So
+:func:`solve_in_chunks` takes the motion's :class:`~limbsim.motion.kinematics.Kinematics` (computed
+once, small: ``N x K`` numbers), cuts its frames into chunks of ``chunk_frames``, and solves each
+chunk with ``solve(model, kinematics_of_the_chunk, **options)``, in this process or on any
+``concurrent.futures.Executor`` (:mod:`limbsim.executors`: a worker loads the model once per
+settings and keeps it). A chunk starts cold (the warm start across frames restarts at each chunk).
+
+**On disk** (``out_dir``): each chunk is one netCDF3 part ``<out>/<name>.parts/part-<k>.nc`` with
+its checksum file ``part-<k>.nc.sha256`` (:mod:`limbsim.part_checksums`), written by the task that
+solved it; ``settings.json`` beside them records what was solved (the model, the solver and its
+options, the frames, a digest of the kinematics). A resumed run trusts a part only when its bytes
+match its checksum, its ``limbsim_motion`` attribute is this run's settings digest and its times
+are exactly its chunk's frames; every other part is solved again, and one
+:class:`~limbsim.part_checksums.DamagedPartWarning` names them. A resume with other settings is
+refused, naming what changed.
+
+**One file.** The parts are then joined into ``<out>/<name>.nc`` without holding more than one
+part in memory: netCDF3 stores the records of its unlimited dimension (``time``) one after the
+other after a header, and every part of a run has the same header but for its record count (the
+same variables, muscles and coordinates); the joined file is that header with the total count,
+then each part's records, copied as bytes. A part whose header differs (a solver that wrote a
+per-chunk attribute, say) makes the join fall back to ``xarray.concat`` in memory. The joined
+file is read back and its times checked against the motion's.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import io
+import json
+import os
+import pickle
+import struct
+import sys
+import warnings
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from limbsim.executors import cached, check_executor, executor_died, executor_width, run_in_order
+from limbsim.motion.kinematics import Kinematics
+from limbsim.motion.motion_outputs import MotionOutputError, check_motion_dataset, netcdf_bytes
+from limbsim.output_files import refuse_link, replace_whole
+from limbsim.part_checksums import DamagedPart, DamagedPartWarning, read_verified, write_verified
+
+__all__ = ["CHUNK_FRAMES", "ChunkedMotion", "MotionChunksError", "part_name", "solve_in_chunks"]
+
+CHUNK_FRAMES = 2000
+"""Frames per chunk by default: a part of myoArm (~60 muscles) is ~8 MB in memory."""
+
+SETTINGS_ATTR = "limbsim_motion"  # the settings digest every part carries
+NUMRECS = slice(4, 8)  # netCDF3: the record count, a big-endian int32 after the magic 'CDF\x0N'
+
+
+class MotionChunksError(RuntimeError):
+    """Some chunks did not finish; the message says how many, the first error, and what is kept."""
+
+
+def part_name(index: int) -> str:
+    return f"part-{index:06d}.nc"
+
+
+@dataclasses.dataclass(frozen=True)
+class ChunkedMotion:
+    """What :func:`solve_in_chunks` did.
+
+    Attributes:
+        path: the joined netCDF file, or None without ``out_dir``.
+        dataset: the solved Dataset when there is no ``out_dir`` (else None: read ``path``).
+        chunks: chunks in all.
+        solved: the chunks solved by this run (the others were resumed from their parts).
+        damaged: what was wrong with each part solved again.
+    """
+
+    path: Path | None
+    dataset: Any
+    chunks: int
+    solved: tuple[int, ...]
+    damaged: tuple[str, ...]
+
+
+def _rows(kin: Kinematics, a: int, b: int) -> Kinematics:
+    return dataclasses.replace(kin, time=kin.time[a:b].copy(), q=kin.q[a:b].copy(),
+                               qdot=kin.qdot[a:b].copy(), qddot=kin.qddot[a:b].copy())
+
+
+def _digest(*parts: bytes) -> str:
+    h = hashlib.sha256()
+    for p in parts:
+        h.update(p)
+    return h.hexdigest()
+
+
+def _kinematics_digest(kin: Kinematics) -> str:
+    return _digest(*(np.ascontiguousarray(a, dtype=np.float64).tobytes()
+                     for a in (kin.time, kin.q, kin.qdot, kin.qddot)),
+                   "\n".join(kin.coordinates).encode())
+
+
+@dataclasses.dataclass(frozen=True)
+class _Settings:
+    """What a chunk task needs besides its frames (picklable; the model is loaded by source)."""
+
+    model: str  # a path or a name, as load_musculoskeletal takes it
+    load: Callable[[str], Any]  # source -> model (module-level, pickled by name)
+    solve: Callable[..., Any]  # (model, kinematics, **options) -> Dataset or .to_dataset()
+    options: tuple[tuple[str, Any], ...]
+    key: str  # the digest recorded in every part
+
+
+def _model(settings: _Settings) -> Any:
+    return cached(("limbsim.motion_chunks", settings.model, settings.load),
+                  lambda: settings.load(settings.model))
+
+
+def _solve_chunk(settings: _Settings, index: int, kin: Kinematics, part_dir: str | None) -> Any:
+    """Solve one chunk; write its part (and return its frame count), or return its Dataset."""
+    result = settings.solve(_model(settings), kin, **dict(settings.options))
+    ds = result.to_dataset() if hasattr(result, "to_dataset") else result
+    check_motion_dataset(ds, f"the solver's dataset of chunk {index}")
+    if not np.array_equal(np.asarray(ds["time"].values, dtype=float), kin.time):
+        raise MotionOutputError(f"the solver returned other times for chunk {index} than its "
+                                f"frames ({ds.sizes['time']} for {kin.n_frames}).")
+    ds = ds.assign_attrs({SETTINGS_ATTR: settings.key})
+    if part_dir is None:
+        return ds
+    write_verified(Path(part_dir) / part_name(index), netcdf_bytes(ds))
+    return int(kin.n_frames)
+
+
+def _open_bytes(data: bytes) -> Any:
+    import xarray as xr  # noqa: PLC0415
+
+    with xr.open_dataset(io.BytesIO(data), engine="scipy") as ds:
+        return ds.load()
+
+
+def _read_part(parts: Path, key: str, index: int, times: np.ndarray) -> tuple[bytes, Any]:
+    """(the part's bytes, its Dataset) once checked: checksum, settings, frames, layout.
+
+    Raises:
+        DamagedPart: the message says why. FileNotFoundError: no part.
+    """
+    name = part_name(index)
+    data = read_verified(parts / name)
+    try:
+        ds = _open_bytes(data)
+        check_motion_dataset(ds, name)
+    except (ValueError, TypeError, OSError) as e:
+        raise DamagedPart(f"{name} matches its checksum but is not a solved motion's part "
+                          f"({type(e).__name__})") from None
+    if ds.attrs.get(SETTINGS_ATTR) != key:
+        raise DamagedPart(f"{name} holds a part of another run (other settings)")
+    if not np.array_equal(np.asarray(ds["time"].values, dtype=float), times):
+        raise DamagedPart(f"{name} holds other frames than chunk {index}")
+    return data, ds
+
+
+def _prepare(out_dir: Path, name: str, record: dict, resume: bool) -> Path:
+    if out_dir.exists() and not out_dir.is_dir():
+        raise MotionOutputError(f"out={str(out_dir)!r} is a file; give a folder for the motion's "
+                                f"files (it is created if missing).")
+    parts = out_dir / f"{name}.parts"
+    refuse_link(parts, "The parts folder")
+    parts.mkdir(parents=True, exist_ok=True)
+    manifest = parts / "settings.json"
+    if not resume:
+        for f in parts.glob("part-*.nc*"):  # the parts and their checksum files
+            f.unlink()
+    elif manifest.exists():
+        try:
+            have = json.loads(manifest.read_text(encoding="utf-8"))
+        except ValueError:
+            have = {}
+        if have != record:
+            changed = sorted(k for k in set(have) | set(record) if have.get(k) != record.get(k))
+            raise MotionOutputError(
+                f"{str(parts)!r} holds the parts of a run with other settings (changed: "
+                f"{', '.join(changed)}); give another out folder, or resume=False (--force) to "
+                f"discard them.")
+    replace_whole(manifest, json.dumps(record, indent=1).encode(), "The settings record")
+    return parts
+
+
+def _join(parts: Path, key: str, starts: Sequence[int], kin: Kinematics, path: Path,
+          overwrite: bool) -> None:
+    """Join the verified parts into ``path`` one at a time (see the module docstring)."""
+    import xarray as xr  # noqa: PLC0415
+
+    n = kin.n_frames
+    bounds = [(a, starts[k + 1] if k + 1 < len(starts) else n) for k, a in enumerate(starts)]
+    first, ds0 = _read_part(parts, key, 0, kin.time[bounds[0][0]:bounds[0][1]])
+    one = len(netcdf_bytes(ds0.isel(time=[0])))
+    record = len(netcdf_bytes(ds0.isel(time=[0, 0]))) - one
+    header = one - record
+    fast = record > 0 and len(first) == header + record * ds0.sizes["time"]
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
+    refuse_link(path, "The netCDF file")
+    if path.exists() and not overwrite:
+        raise MotionOutputError(f"The netCDF file {str(path)!r} exists; pass overwrite=True "
+                                f"(--force) to replace it.")
+    try:
+        if fast:
+            with open(tmp, "xb") as f:
+                f.write(first[:NUMRECS.start] + struct.pack(">i", n) + first[NUMRECS.stop:header])
+                for k, (a, b) in enumerate(bounds):
+                    data = first if k == 0 else _read_part(parts, key, k, kin.time[a:b])[0]
+                    if data[:NUMRECS.start] != first[:NUMRECS.start] or \
+                            data[NUMRECS.stop:header] != first[NUMRECS.stop:header] or \
+                            len(data) != header + record * (b - a):
+                        fast = False
+                        break
+                    f.write(data[header:])
+                f.flush()
+                os.fsync(f.fileno())
+        if not fast:  # headers differ: join in memory
+            tmp.unlink(missing_ok=True)
+            pieces = [ds0] + [_read_part(parts, key, k, kin.time[a:b])[1]
+                              for k, (a, b) in enumerate(bounds) if k > 0]
+            replace_whole(tmp, netcdf_bytes(xr.concat(pieces, dim="time")), "The netCDF file")
+        with xr.open_dataset(tmp, engine="scipy") as joined:
+            if not np.array_equal(np.asarray(joined["time"].values, dtype=float), kin.time):
+                raise MotionOutputError(f"The joined file {str(path)!r} does not read back with "
+                                        f"the motion's {n} times; write it again.")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def solve_in_chunks(model_source: str, kinematics: Kinematics, *, solve: Callable[..., Any],
+                    load: Callable[[str], Any] | None = None, options: dict | None = None,
+                    out_dir: str | os.PathLike | None = None, name: str = "motion",
+                    chunk_frames: int = CHUNK_FRAMES, resume: bool = True,
+                    overwrite: bool = False, executor: Executor | None = None,
+                    progress: bool | None = None) -> ChunkedMotion:
+    """Solve the frames of ``kinematics`` in chunks (see the module docstring).
+
+    Args:
+        model_source: the model as :func:`limbsim.musculoskeletal.load_musculoskeletal` takes
+            it (a path or a name); each worker loads it once.
+        kinematics: the whole motion's filtered coordinates, speeds and accelerations.
+        solve: ``solve(model, kinematics, **options)`` -> the Dataset (or an object with
+            ``to_dataset()``) of those frames; a module-level function (executors pickle it by
+            name).
+        load: ``load(model_source)`` -> the model (default ``load_musculoskeletal``).
+        options: keyword arguments of ``solve`` (picklable; part of the settings).
+        out_dir: the folder of the parts and of ``<name>.nc``; None returns the Dataset.
+        name: the file name's stem.
+        chunk_frames: frames per chunk (>= 1).
+        resume: keep the verified parts of an earlier run of the same settings.
+        overwrite: replace an existing ``<name>.nc``.
+        executor: where the chunks run (default: this process).
+        progress: a progress bar on stderr (None: when stderr is a terminal).
+
+    Returns:
+        :class:`ChunkedMotion`.
+
+    Raises:
+        MotionOutputError: a bad option or output folder, settings that differ from the parts'.
+        MotionChunksError: some chunks failed (the others' parts are kept).
+    """
+    from tqdm import tqdm  # noqa: PLC0415
+
+    if load is None:
+        from limbsim.musculoskeletal import load_musculoskeletal as load  # noqa: PLC0415
+    if isinstance(chunk_frames, bool) or not isinstance(chunk_frames, (int, np.integer)) \
+            or chunk_frames < 1:
+        raise MotionOutputError(f"chunk_frames={chunk_frames!r}; give a whole number of frames "
+                                f">= 1 per chunk.")
+    if executor is not None:
+        check_executor(executor)
+    if not isinstance(name, str) or not name or any(c in name for c in "/\\\0") \
+            or name.startswith("."):
+        raise MotionOutputError(f"name={name!r}; give a plain file name stem such as 'arm26'.")
+    options = dict(options or {})
+    opts = tuple(sorted(options.items()))
+    record = {"model": str(model_source),
+              "solver": f"{getattr(solve, '__module__', '?')}.{getattr(solve, '__qualname__', '?')}",
+              "options": {k: repr(v) if isinstance(v, (int, float, str, bool, type(None)))
+                          else type(v).__name__ for k, v in opts},
+              "options_sha256": _digest(pickle.dumps(opts, protocol=4)),
+              "frames": kinematics.n_frames, "chunk_frames": int(chunk_frames),
+              "kinematics_sha256": _kinematics_digest(kinematics)}
+    key = _digest(json.dumps(record, sort_keys=True).encode())
+    settings = _Settings(model=str(model_source), load=load, solve=solve, options=opts, key=key)
+    n = kinematics.n_frames
+    starts = list(range(0, n, int(chunk_frames)))
+    bounds = [(a, starts[k + 1] if k + 1 < len(starts) else n) for k, a in enumerate(starts)]
+    parts = None
+    done: set[int] = set()
+    damaged: list[str] = []
+    if out_dir is not None:
+        out = Path(out_dir)
+        target = out / f"{name}.nc"
+        if target.exists() and not overwrite:
+            raise MotionOutputError(f"The netCDF file {str(target)!r} exists; pass "
+                                    f"overwrite=True (--force) to replace it, or give another "
+                                    f"out folder.")
+        parts = _prepare(out, name, record, resume)
+        for k, (a, b) in enumerate(bounds):
+            try:
+                _read_part(parts, key, k, kinematics.time[a:b])
+            except FileNotFoundError:
+                continue
+            except DamagedPart as e:
+                damaged.append(str(e))
+                continue
+            done.add(k)
+        if damaged:
+            shown = "; ".join(damaged[:3]) + (f"; and {len(damaged) - 3} more"
+                                              if len(damaged) > 3 else "")
+            warnings.warn(f"in {str(parts)!r}: {shown}; solved again.", DamagedPartWarning,
+                          stacklevel=2)
+    todo = [k for k in range(len(starts)) if k not in done]
+    tasks = ((settings, k, _rows(kinematics, *bounds[k]), None if parts is None else str(parts))
+             for k in todo)
+    show = progress if progress is not None else bool(getattr(sys.stderr, "isatty",
+                                                              lambda: False)())
+    pieces: dict[int, Any] = {}
+    errors: list[str] = []
+    died = False
+    with tqdm(total=len(starts), initial=len(done), disable=not show, unit="chunk",
+              file=sys.stderr, desc=f"limbsim motion {name}", leave=False) as bar:
+        if executor is None:
+            for args in tasks:
+                try:
+                    value = _solve_chunk(*args)
+                except Exception as e:  # noqa: BLE001  as on a worker: the other chunks go on
+                    errors.append(f"chunk {args[1]}: {type(e).__name__}: {e}")
+                    continue
+                if parts is None:
+                    pieces[args[1]] = value
+                bar.update(1)
+        else:
+            for args, future in run_in_order(executor, _solve_chunk, tasks,
+                                             2 * executor_width(executor)):
+                try:
+                    value = future.result()
+                except Exception as e:  # noqa: BLE001  a task's error or a lost worker
+                    errors.append(f"chunk {args[1]}: {type(e).__name__}: {e}")
+                    died = died or executor_died(e)
+                    continue
+                if parts is None:
+                    pieces[args[1]] = value
+                bar.update(1)
+    if errors:
+        kept = (f"the {len(starts) - len(errors)} finished are kept in {str(parts)!r}; run the "
+                f"same command again to solve the rest" if parts is not None
+                else "nothing was kept (no out folder)")
+        raise MotionChunksError(f"{len(errors)} of {len(starts)} chunks did not finish "
+                                f"({errors[0]}); {kept}."
+                                + (" A worker was lost (killed, out of memory)." if died else ""))
+    solved = tuple(todo)
+    if parts is None:
+        import xarray as xr  # noqa: PLC0415
+
+        ds = xr.concat([pieces[k] for k in range(len(starts))], dim="time")
+        return ChunkedMotion(path=None, dataset=ds, chunks=len(starts), solved=solved,
+                             damaged=tuple(damaged))
+    _join(parts, key, starts, kinematics, target, overwrite)
+    return ChunkedMotion(path=target, dataset=None, chunks=len(starts), solved=solved,
+                         damaged=tuple(damaged))
