@@ -50,7 +50,8 @@ from limbsim.motion.motion_outputs import MotionOutputError, check_motion_datase
 from limbsim.output_files import refuse_link, replace_whole
 from limbsim.part_checksums import DamagedPart, DamagedPartWarning, read_verified, write_verified
 
-__all__ = ["CHUNK_FRAMES", "ChunkedMotion", "MotionChunksError", "part_name", "solve_in_chunks"]
+__all__ = ["CHUNK_FRAMES", "ChunkedMotion", "MotionChunksError", "part_name", "solve_in_chunks",
+           "solve_motion_frames"]
 
 CHUNK_FRAMES = 2000
 """Frames per chunk by default: a part of myoArm (~60 muscles) is ~8 MB in memory."""
@@ -84,6 +85,23 @@ class ChunkedMotion:
     chunks: int
     solved: tuple[int, ...]
     damaged: tuple[str, ...]
+
+
+def solve_motion_frames(model: Any, kinematics: Kinematics, *, loads: Sequence[Any] = (),
+                        like: str | None = None,
+                        reserves: Sequence[tuple[str, float]] = ()) -> Any:
+    """The chunk solver of the motion command: :func:`limbsim.solve_motion` on these frames.
+
+    Raises:
+        ImportError: this limbsim has no ``solve_motion``.
+    """
+    import limbsim  # noqa: PLC0415
+
+    solve = getattr(limbsim, "solve_motion", None)
+    if solve is None:
+        raise ImportError("This limbsim has no solve_motion (static optimisation over a motion); "
+                          "update limbsim.")
+    return solve(model, kinematics, loads=list(loads), like=like, reserves=dict(reserves))
 
 
 def _rows(kin: Kinematics, a: int, b: int) -> Kinematics:
@@ -139,7 +157,11 @@ def _open_bytes(data: bytes) -> Any:
     import xarray as xr  # noqa: PLC0415
 
     with xr.open_dataset(io.BytesIO(data), engine="scipy") as ds:
-        return ds.load()
+        loaded = ds.load()
+    for v in loaded.variables.values():  # encoded again as the solver's Dataset was
+        v.encoding = {}
+    loaded.encoding = {}
+    return loaded
 
 
 def _read_part(parts: Path, key: str, index: int, times: np.ndarray) -> tuple[bytes, Any]:
@@ -183,7 +205,7 @@ def _prepare(out_dir: Path, name: str, record: dict, resume: bool) -> Path:
             changed = sorted(k for k in set(have) | set(record) if have.get(k) != record.get(k))
             raise MotionOutputError(
                 f"{str(parts)!r} holds the parts of a run with other settings (changed: "
-                f"{', '.join(changed)}); give another out folder, or resume=False (--force) to "
+                f"{', '.join(changed)}); give another out folder, or resume=False (--no-resume) to "
                 f"discard them.")
     replace_whole(manifest, json.dumps(record, indent=1).encode(), "The settings record")
     return parts

@@ -1,0 +1,227 @@
+"""A solved motion's files (limbsim.motion.motion_outputs) and its chunked runner
+(limbsim.motion.motion_chunks): the netCDF round trip, OpenSim .sto files read back, the plot,
+the video, and parts that are joined, resumed and checked."""
+
+from __future__ import annotations
+
+import warnings
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from limbsim.motion import compute_kinematics, read_motion, read_sto
+from limbsim.motion.motion_chunks import MotionChunksError, part_name, solve_in_chunks
+from limbsim.motion.motion_outputs import (MotionOutputError, plot_motion, read_motion_netcdf,
+                                           render_motion_video, write_motion_netcdf,
+                                           write_motion_sto)
+from limbsim.musculoskeletal import load_musculoskeletal
+from limbsim.part_checksums import DamagedPartWarning
+from tests import motion_fake
+from tests.motion_fake import fake_solve
+
+SHARED = Path(__file__).resolve().parents[1].parent / "shared"
+ARM26 = SHARED / "reference" / "arm26"
+MODEL = ARM26 / "mujoco" / "arm26_cvt3_mj3.xml"
+MOTION = ARM26 / "opensim" / "arm26_InverseKinematics.mot"
+
+
+@pytest.fixture(scope="module")
+def arm26():
+    if not MODEL.is_file():
+        pytest.skip(f"the Arm26 reference is not at {ARM26} (../shared beside the repository)")
+    model = load_musculoskeletal(str(MODEL))
+    kin = compute_kinematics(read_motion(MOTION, model.mj_model), lowpass_hz=6.0)
+    return model, kin
+
+
+@pytest.fixture(scope="module")
+def solved(arm26):
+    model, kin = arm26
+    ds = fake_solve(model, kin)
+    ds["reserve"][:, 1] = np.linspace(0.0, 2.0, kin.n_frames)  # the elbow's reserve acts
+    return ds
+
+
+def test_netcdf_round_trip_equals_the_dataset(solved, tmp_path):
+    path = write_motion_netcdf(solved, tmp_path / "arm26.nc")
+    back = read_motion_netcdf(path)
+    xr.testing.assert_identical(back, solved)
+    assert back["activation"].dims == ("time", "muscle")
+
+
+def test_netcdf_is_not_overwritten_unless_asked(solved, tmp_path):
+    path = write_motion_netcdf(solved, tmp_path / "arm26.nc")
+    before = path.read_bytes()
+    with pytest.raises(MotionOutputError, match="exists; pass overwrite=True"):
+        write_motion_netcdf(solved * 2, path)
+    assert path.read_bytes() == before
+    write_motion_netcdf(solved.assign(activation=solved.activation * 0.5), path, overwrite=True)
+    assert np.allclose(read_motion_netcdf(path).activation, solved.activation * 0.5)
+
+
+def test_a_cut_netcdf_file_is_refused(solved, tmp_path):
+    path = write_motion_netcdf(solved, tmp_path / "arm26.nc")
+    path.write_bytes(path.read_bytes()[:300])
+    with pytest.raises(MotionOutputError, match="not a netCDF3 file"):
+        read_motion_netcdf(path)
+
+
+def test_a_dataset_without_activation_is_refused(solved, tmp_path):
+    with pytest.raises(MotionOutputError, match="no 'activation' variable over"):
+        write_motion_netcdf(solved.drop_vars("activation"), tmp_path / "x.nc")
+
+
+def test_sto_files_read_back_with_opensims_columns(solved, tmp_path):
+    activation, force = write_motion_sto(solved, tmp_path, "arm26")
+    assert (activation.name, force.name) == ("arm26_activation.sto", "arm26_force.sto")
+    muscles = tuple(str(m) for m in solved.muscle.values)
+    a = read_sto(activation)
+    assert a.name == "Static Optimization" and a.in_degrees is False
+    assert a.labels == ("time", *muscles)
+    assert np.array_equal(a.data[:, 0], solved.time.values)
+    assert np.array_equal(a.data[:, 1:], solved.activation.values)
+    f = read_sto(force)
+    # the elbow's reserve acts, the shoulder's never does: one reserve column, OpenSim's name
+    assert f.labels == ("time", *muscles, "r_elbow_flex_reserve")
+    assert np.array_equal(f.data[:, 1:-1], solved.force.values)
+    assert np.array_equal(f.data[:, -1], solved.reserve.values[:, 1])
+
+
+def test_sto_files_are_not_overwritten_unless_asked(solved, tmp_path):
+    write_motion_sto(solved, tmp_path, "arm26")
+    with pytest.raises(MotionOutputError, match="arm26_activation.sto' exists"):
+        write_motion_sto(solved, tmp_path, "arm26")
+    write_motion_sto(solved, tmp_path, "arm26", overwrite=True)
+
+
+def test_plot_is_a_png_and_names_unknown_coordinates(solved, tmp_path):
+    from PIL import Image
+
+    path = plot_motion(solved, tmp_path / "arm26.png")
+    with Image.open(path) as image:
+        assert image.format == "PNG" and image.size[0] > 400
+    with pytest.raises(MotionOutputError, match="Unknown coordinate"):
+        plot_motion(solved, tmp_path / "b.png", coordinates=["knee"])
+    with pytest.raises(MotionOutputError, match="exists"):
+        plot_motion(solved, path)
+
+
+def test_video_of_the_motion(arm26, solved, tmp_path):
+    from limbsim.render import RenderError
+
+    model, _ = arm26
+    try:
+        path = render_motion_video(model, solved, tmp_path / "arm26.mp4", every=30, width=160,
+                                   height=160)
+    except RenderError as e:
+        pytest.skip(f"no OpenGL or ffmpeg here: {e}")
+    assert path.stat().st_size > 1000 and path.read_bytes()[4:8] == b"ftyp"
+
+
+# --- chunks ------------------------------------------------------------------------------------
+
+def test_joined_file_equals_the_frames_solved_at_once(arm26, tmp_path):
+    model, kin = arm26
+    whole = fake_solve(model, kin)
+    result = solve_in_chunks(str(MODEL), kin, solve=fake_solve, out_dir=tmp_path, name="arm26",
+                             chunk_frames=25)
+    assert result.chunks == 5 and result.solved == (0, 1, 2, 3, 4)
+    joined = read_motion_netcdf(result.path)
+    xr.testing.assert_equal(joined, whole)
+    in_memory = solve_in_chunks(str(MODEL), kin, solve=fake_solve, chunk_frames=25).dataset
+    xr.testing.assert_equal(in_memory, whole)
+
+
+def test_chunks_on_an_executor_give_the_same_file(arm26, tmp_path):
+    _, kin = arm26
+    here = solve_in_chunks(str(MODEL), kin, solve=fake_solve, out_dir=tmp_path / "a",
+                           chunk_frames=30)
+    with ThreadPoolExecutor(2) as pool:
+        there = solve_in_chunks(str(MODEL), kin, solve=fake_solve, out_dir=tmp_path / "b",
+                                chunk_frames=30, executor=pool)
+    assert here.path.read_bytes() == there.path.read_bytes()
+
+
+def _run(kin, out, **kw):
+    return solve_in_chunks(str(MODEL), kin, solve=fake_solve, out_dir=out, name="arm26",
+                           chunk_frames=40, overwrite=True, **kw)
+
+
+def test_resume_solves_only_a_deleted_chunk(arm26, tmp_path):
+    _, kin = arm26
+    first = _run(kin, tmp_path)
+    before = first.path.read_bytes()
+    (tmp_path / "arm26.parts" / part_name(1)).unlink()
+    motion_fake.SOLVED.clear()
+    again = _run(kin, tmp_path)
+    assert again.solved == (1,)
+    assert motion_fake.SOLVED == [(float(kin.time[40]), 40)]
+    assert again.path.read_bytes() == before
+
+
+def test_resume_solves_a_corrupted_chunk_again_and_says_so(arm26, tmp_path):
+    _, kin = arm26
+    before = _run(kin, tmp_path).path.read_bytes()
+    part = tmp_path / "arm26.parts" / part_name(2)
+    data = bytearray(part.read_bytes())
+    data[-5] ^= 0xFF  # one value of the last frame
+    part.write_bytes(bytes(data))
+    motion_fake.SOLVED.clear()
+    with pytest.warns(DamagedPartWarning, match="part-000002.nc does not match its checksum"):
+        again = _run(kin, tmp_path)
+    assert again.solved == (2,) and len(motion_fake.SOLVED) == 1
+    assert again.path.read_bytes() == before
+
+
+def test_resume_with_other_settings_is_refused(arm26, tmp_path):
+    _, kin = arm26
+    _run(kin, tmp_path)
+    with pytest.raises(MotionOutputError, match=r"other settings \(changed: options, "
+                                                r"options_sha256\)"):
+        _run(kin, tmp_path, options={"scale": 0.5})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        redone = _run(kin, tmp_path, options={"scale": 0.5}, resume=False)
+    assert redone.solved == (0, 1, 2, 3)
+
+
+def _failing_solve(model, kinematics, **options):
+    if kinematics.time[0] > 0.5:
+        raise RuntimeError("this chunk fails")
+    return fake_solve(model, kinematics, **options)
+
+
+def test_a_failing_chunk_keeps_the_others(arm26, tmp_path):
+    _, kin = arm26
+    with pytest.raises(MotionChunksError, match=r"2 of 4 chunks did not finish .*this chunk "
+                                                r"fails.*the 2 finished are kept"):
+        solve_in_chunks(str(MODEL), kin, solve=_failing_solve, out_dir=tmp_path, name="arm26",
+                        chunk_frames=40)
+    assert sorted(p.name for p in (tmp_path / "arm26.parts").glob("*.nc")) == [
+        part_name(0), part_name(1)]
+    assert not (tmp_path / "arm26.nc").exists()
+
+
+def _labelled_solve(model, kinematics, **options):
+    """A per-frame text whose width differs between chunks: the parts' headers differ."""
+    ds = fake_solve(model, kinematics, **options)
+    return ds.assign(note=("time", ["x" * (1 + int(t * 10)) for t in kinematics.time]))
+
+
+def test_parts_with_different_headers_are_joined_in_memory(arm26, tmp_path):
+    model, kin = arm26
+    result = solve_in_chunks(str(MODEL), kin, solve=_labelled_solve, out_dir=tmp_path,
+                             chunk_frames=40)
+    xr.testing.assert_equal(read_motion_netcdf(result.path), _labelled_solve(model, kin))
+
+
+def test_bad_chunk_options_are_refused(arm26, tmp_path):
+    _, kin = arm26
+    with pytest.raises(MotionOutputError, match="chunk_frames=0; give a whole number"):
+        solve_in_chunks(str(MODEL), kin, solve=fake_solve, chunk_frames=0)
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(MotionOutputError, match="is a file; give a folder"):
+        solve_in_chunks(str(MODEL), kin, solve=fake_solve, out_dir=tmp_path / "file")
