@@ -25,8 +25,12 @@ def fake_solve(model, kinematics: Kinematics, *, scale: float = 1.0) -> xr.Datas
          "q": (("time", "coordinate"), q),
          "qdot": (("time", "coordinate"), kinematics.qdot),
          "qddot": (("time", "coordinate"), kinematics.qddot),
-         "reserve": (("time", "coordinate"), np.zeros_like(q)),
-         "status": (("time",), np.zeros(kinematics.n_frames, dtype=np.int32))},
+         "id_torque": (("time", "coordinate"), 2.0 * q),
+         "reserve_torque": (("time", "coordinate"), np.zeros_like(q)),
+         "status": (("time",), np.zeros(kinematics.n_frames, dtype=np.int32)),
+         "message": (("time",), np.array(["" if t < 0.5 else "é" * 3
+                                          for t in kinematics.time], dtype=object)),
+         "coordinate_unit": (("coordinate",), np.array([k.unit for k in kinematics.kinds]))},
         coords={"time": kinematics.time, "muscle": muscles,
                 "coordinate": list(kinematics.coordinates)},
         attrs={"model": "fake"})

@@ -41,7 +41,7 @@ def arm26():
 def solved(arm26):
     model, kin = arm26
     ds = fake_solve(model, kin)
-    ds["reserve"][:, 1] = np.linspace(0.0, 2.0, kin.n_frames)  # the elbow's reserve acts
+    ds["reserve_torque"][:, 1] = np.linspace(0.0, 2.0, kin.n_frames)  # the elbow's reserve acts
     return ds
 
 
@@ -56,7 +56,7 @@ def test_netcdf_is_not_overwritten_unless_asked(solved, tmp_path):
     path = write_motion_netcdf(solved, tmp_path / "arm26.nc")
     before = path.read_bytes()
     with pytest.raises(MotionOutputError, match="exists; pass overwrite=True"):
-        write_motion_netcdf(solved * 2, path)
+        write_motion_netcdf(solved.assign(activation=solved.activation * 0.5), path)
     assert path.read_bytes() == before
     write_motion_netcdf(solved.assign(activation=solved.activation * 0.5), path, overwrite=True)
     assert np.allclose(read_motion_netcdf(path).activation, solved.activation * 0.5)
@@ -87,7 +87,7 @@ def test_sto_files_read_back_with_opensims_columns(solved, tmp_path):
     # the elbow's reserve acts, the shoulder's never does: one reserve column, OpenSim's name
     assert f.labels == ("time", *muscles, "r_elbow_flex_reserve")
     assert np.array_equal(f.data[:, 1:-1], solved.force.values)
-    assert np.array_equal(f.data[:, -1], solved.reserve.values[:, 1])
+    assert np.array_equal(f.data[:, -1], solved.reserve_torque.values[:, 1])
 
 
 def test_sto_files_are_not_overwritten_unless_asked(solved, tmp_path):
@@ -206,9 +206,9 @@ def test_a_failing_chunk_keeps_the_others(arm26, tmp_path):
 
 
 def _labelled_solve(model, kinematics, **options):
-    """A per-frame text whose width differs between chunks: the parts' headers differ."""
+    """A per-frame text longer than TEXT_BYTES in some chunks only: the parts' headers differ."""
     ds = fake_solve(model, kinematics, **options)
-    return ds.assign(note=("time", ["x" * (1 + int(t * 10)) for t in kinematics.time]))
+    return ds.assign(note=("time", ["x" * (1 + int(t * 400)) for t in kinematics.time]))
 
 
 def test_parts_with_different_headers_are_joined_in_memory(arm26, tmp_path):

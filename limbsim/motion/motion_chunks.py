@@ -246,7 +246,8 @@ def _join(parts: Path, key: str, starts: Sequence[int], kin: Kinematics, path: P
             tmp.unlink(missing_ok=True)
             pieces = [ds0] + [_read_part(parts, key, k, kin.time[a:b])[1]
                               for k, (a, b) in enumerate(bounds) if k > 0]
-            replace_whole(tmp, netcdf_bytes(xr.concat(pieces, dim="time")), "The netCDF file")
+            joined_ds = xr.concat(pieces, dim="time", data_vars="minimal", coords="minimal")
+            replace_whole(tmp, netcdf_bytes(joined_ds), "The netCDF file")
         with xr.open_dataset(tmp, engine="scipy") as joined:
             if not np.array_equal(np.asarray(joined["time"].values, dtype=float), kin.time):
                 raise MotionOutputError(f"The joined file {str(path)!r} does not read back with "
@@ -383,7 +384,8 @@ def solve_in_chunks(model_source: str, kinematics: Kinematics, *, solve: Callabl
     if parts is None:
         import xarray as xr  # noqa: PLC0415
 
-        ds = xr.concat([pieces[k] for k in range(len(starts))], dim="time")
+        ds = xr.concat([pieces[k] for k in range(len(starts))], dim="time",
+                       data_vars="minimal", coords="minimal")
         return ChunkedMotion(path=None, dataset=ds, chunks=len(starts), solved=solved,
                              damaged=tuple(damaged))
     _join(parts, key, starts, kinematics, target, overwrite)

@@ -45,10 +45,11 @@ __all__ = ["ACTIVATION", "FORCE", "Q", "RESERVE", "MotionOutputError", "check_mo
 ACTIVATION = "activation"
 FORCE = "force"
 Q = "q"
-RESERVE = "reserve"
+RESERVE = "reserve_torque"
 NETCDF_ENGINE = "scipy"  # netCDF3 by SciPy (a core dependency); see the module docstring
 STO_NAME = "Static Optimization"  # OpenSim's storage name for these files
 MOVING_TOLERANCE = 1e-9  # rad or m: a coordinate whose range over the motion is below this is still
+TEXT_BYTES = 256  # the width of a text variable over time (longer texts widen it; see netcdf_bytes)
 MAX_PLOTTED_COORDINATES = 6  # the plot's upper panel shows at most this many moving coordinates
 
 
@@ -110,9 +111,28 @@ def check_motion_dataset(ds: Any, where: str = "the dataset") -> None:
 
 # --- netCDF -----------------------------------------------------------------------------------
 
+def _fixed_width_text(ds: Any) -> Any:
+    """``ds`` with each text variable over ``time`` (a frame's message, its solver) as UTF-8 bytes
+    of a fixed width, :data:`TEXT_BYTES` (or the next multiple that holds the longest): netCDF3
+    stores text as characters of one width per variable, and parts of one width share a header
+    (:mod:`limbsim.motion.motion_chunks` joins them by copying records). ``_Encoding`` makes
+    xarray read them back as text."""
+    out = ds
+    for name, v in ds.data_vars.items():
+        if "time" not in v.dims or v.dtype.kind not in "OU":
+            continue
+        encoded = [str(x).encode("utf-8") for x in np.asarray(v.values).ravel()]
+        longest = max((len(b) for b in encoded), default=0)
+        width = TEXT_BYTES * max(1, math.ceil(longest / TEXT_BYTES))
+        data = np.array(encoded, dtype=f"S{width}").reshape(v.shape)
+        out = out.assign({name: (v.dims, data, {**v.attrs, "_Encoding": "utf-8"})})
+    return out
+
+
 def netcdf_bytes(ds: Any) -> bytes:
     """The netCDF3 bytes of ``ds`` with ``time`` as the record dimension."""
-    return bytes(ds.to_netcdf(None, engine=NETCDF_ENGINE, unlimited_dims=["time"]))
+    return bytes(_fixed_width_text(ds).to_netcdf(None, engine=NETCDF_ENGINE,
+                                                 unlimited_dims=["time"]))
 
 
 def write_motion_netcdf(ds: Any, path: str | os.PathLike, *, overwrite: bool = False) -> Path:
@@ -229,13 +249,10 @@ def moving_coordinates(ds: Any) -> list[str]:
 
 
 def _is_rotational(ds: Any, coordinate: str) -> bool:
-    units = ds[Q].attrs.get("units_by_coordinate")
-    if isinstance(units, str):  # "rad m rad ...": one per coordinate (netCDF attributes are flat)
-        names = [str(c) for c in ds["coordinate"].values]
-        parts = units.split()
-        if len(parts) == len(names):
-            return parts[names.index(coordinate)] != "m"
-    return True
+    """From ``coordinate_unit`` (over ``coordinate``: "rad" or "m"), else ``q``'s ``units``."""
+    if "coordinate_unit" in ds.data_vars:
+        return str(ds["coordinate_unit"].sel(coordinate=coordinate).values) != "m"
+    return str(ds[Q].attrs.get("units", "rad")) != "m"
 
 
 def plot_motion(ds: Any, path: str | os.PathLike, *, coordinates: Sequence[str] | None = None,
