@@ -289,7 +289,9 @@ def _run(args: argparse.Namespace) -> int:
     resumed = result.chunks - len(result.solved)
     _say(f"solved {len(result.solved)} of {result.chunks} chunks"
          + (f" ({resumed} resumed from {out / (name + '.parts')})" if resumed else ""))
-    ds = motion_outputs.read_motion_netcdf(result.path)
+    shown = [v for v in ("force", "q", "reserve_torque", "coordinate_unit", "status")
+             if v in _variables(result.path)]
+    ds = motion_outputs.read_motion_netcdf(result.path, variables=shown)  # not moment arms
     written = [result.path, *motion_outputs.write_motion_sto(ds, out, name, overwrite=args.force)]
     if not args.no_plot:
         written.append(motion_outputs.plot_motion(ds, out / f"{name}.png", overwrite=args.force,
@@ -313,10 +315,22 @@ def _run(args: argparse.Namespace) -> int:
     return code
 
 
+def _variables(path: Path) -> set[str]:
+    import xarray as xr  # noqa: PLC0415
+
+    with xr.open_dataset(path, engine="scipy") as ds:
+        return set(map(str, ds.data_vars))
+
+
 def _failed_frames(ds: Any) -> int:
-    """Frames whose ``success`` is false (when the Dataset has one)."""
-    if "success" not in ds.data_vars:
+    """Frames whose ``status`` is not optimal (when the Dataset has one)."""
+    if "status" not in ds.data_vars:
         return 0
     import numpy as np  # noqa: PLC0415
 
-    return int(np.count_nonzero(~np.asarray(ds["success"].values, dtype=bool)))
+    from limbsim.sharing import Status  # noqa: PLC0415
+
+    status = np.asarray(ds["status"].values)
+    if status.dtype.kind in "OUS":
+        return int(np.count_nonzero(status.astype(str) != Status.OPTIMAL.value))
+    return int(np.count_nonzero(status != 0))

@@ -151,12 +151,18 @@ def write_motion_netcdf(ds: Any, path: str | os.PathLike, *, overwrite: bool = F
     return p
 
 
-def read_motion_netcdf(path: str | os.PathLike) -> Any:
+def read_motion_netcdf(path: str | os.PathLike, *, variables: Sequence[str] | None = None) -> Any:
     """A solved motion written by :func:`write_motion_netcdf` (or the motion command), loaded
     into memory and checked (:func:`check_motion_dataset`).
 
+    Args:
+        path: the ``.nc`` file.
+        variables: load only these data variables (and ``activation``, which the check needs);
+            the others are not read (a long motion's file may be larger than the memory).
+
     Raises:
-        MotionOutputError: not a netCDF3 file, or not a solved motion's layout.
+        MotionOutputError: not a netCDF3 file, not a solved motion's layout, or no such
+            variable.
         FileNotFoundError: no such file.
     """
     import xarray as xr  # noqa: PLC0415
@@ -166,7 +172,16 @@ def read_motion_netcdf(path: str | os.PathLike) -> Any:
         raise FileNotFoundError(f"No netCDF file {str(p)!r}.")
     try:
         with xr.open_dataset(p, engine=NETCDF_ENGINE) as ds:
+            if variables is not None:
+                wanted = [ACTIVATION] + [v for v in variables if v != ACTIVATION]
+                missing = [v for v in wanted if v not in ds.data_vars]
+                if missing:
+                    raise MotionOutputError(f"{str(p)!r} has no variable(s) {missing}; it has "
+                                            f"{', '.join(map(str, ds.data_vars))}.")
+                ds = ds[wanted]
             loaded = ds.load()
+    except MotionOutputError:
+        raise
     except (ValueError, TypeError, OSError) as e:
         raise MotionOutputError(f"{str(p)!r} is not a netCDF3 file xarray can read ("
                                 f"{type(e).__name__}: {e}); it may be cut short: write it "
