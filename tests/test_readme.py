@@ -85,6 +85,8 @@ RUN_BY = {
         "test_myoelbow_batch_prints_what_the_page_says",
     'motion = read_motion("arm26_InverseKinematics.mot", model)':
         "test_motion_example_runs_on_arm26",
+    "limbsim motion --model arm26_cvt3_mj3.xml": "test_motion_command_example_writes_its_files",
+    'write_motion_sto(ds, ".", "arm26")': "test_motion_outputs_example_writes_its_files",
     "sagittal = force_polytope(": "test_capability_example_prints_what_the_page_says",
     "limbsim capability --angles 0 90 0": "test_capability_command_prints_what_the_page_says",
 }
@@ -398,6 +400,50 @@ def test_motion_example_runs_on_arm26(tmp_path, monkeypatch) -> None:
     table = read_sto(tmp_path / "arm26_InverseDynamics.sto")
     assert table.data.shape == (121, 3)  # time, shoulder and elbow moments
     assert table.labels[1:] == ("r_shoulder_elev_moment", "r_elbow_flex_moment")
+
+
+def _arm26_files(tmp_path: Path) -> None:
+    if not ARM26.is_dir():
+        pytest.skip(f"OpenSim's Arm26 example is not at {ARM26} (the shared reference folder)")
+    shutil.copytree(ARM26 / "mujoco", tmp_path, dirs_exist_ok=True)
+    shutil.copy(ARM26 / "opensim" / "arm26_InverseKinematics.mot", tmp_path)
+
+
+def test_motion_command_example_writes_its_files(tmp_path, monkeypatch) -> None:
+    """The page's ``limbsim motion`` command, parsed and run in this process by its module
+    (limbsim.cli_motion: its parser and run(), whichever way limbsim.cli registers it)."""
+    import argparse
+    import shlex
+
+    from limbsim import cli_motion
+
+    _arm26_files(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    words = shlex.split(example("limbsim motion --model arm26_cvt3_mj3.xml").code.replace(
+        "\\\n", " "))
+    assert words[:2] == ["limbsim", "motion"]
+    parser = argparse.ArgumentParser(prog="limbsim")
+    cli_motion.add_parser(parser.add_subparsers())
+    assert cli_motion.run(parser.parse_args(words[1:])) == 0
+    from limbsim.motion.motion_outputs import read_motion_netcdf
+
+    ds = read_motion_netcdf(tmp_path / "results" / "arm26_InverseKinematics.nc")
+    assert ds["activation"].dims == ("time", "muscle") and ds.sizes["time"] == 121
+    for name in ("arm26_InverseKinematics_activation.sto", "arm26_InverseKinematics_force.sto",
+                 "arm26_InverseKinematics.png"):
+        assert (tmp_path / "results" / name).is_file()
+
+
+def test_motion_outputs_example_writes_its_files(tmp_path, monkeypatch) -> None:
+    _arm26_files(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    e = example('write_motion_sto(ds, ".", "arm26")')
+    _exec(e.code, e.page)
+    from limbsim.motion import read_sto
+
+    assert read_sto(tmp_path / "arm26_activation.sto").labels[1:] == (
+        "TRIlong", "TRIlat", "TRImed", "BIClong", "BICshort", "BRA")
+    assert (tmp_path / "arm26.nc").is_file() and (tmp_path / "arm26.png").is_file()
 
 
 def test_capability_example_prints_what_the_page_says() -> None:
