@@ -128,7 +128,7 @@ def _limbsim(repeats: int) -> dict:
     motion = read_motion(MOTION, model.mj_model)
     read_s = time.perf_counter() - t
     t = time.perf_counter()
-    first = limbsim.solve_motion(model, motion, lowpass_hz=6.0, like="opensim")
+    limbsim.solve_motion(model, motion, lowpass_hz=6.0, like="opensim")  # numba compiles
     first_s = time.perf_counter() - t
     runs = []
     for _ in range(repeats):

@@ -96,6 +96,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="solve the chunks on N processes (default: in this process)")
     p.add_argument("--video", action="store_true",
                    help="also write DIR/NAME.mp4, the motion with tendons by activation")
+    p.add_argument("--view-azimuth", type=float, default=0.0, metavar="DEG",
+                   help="the video's camera azimuth about +Z, degrees (default 0: along +X)")
+    p.add_argument("--view-elevation", type=float, default=0.0, metavar="DEG",
+                   help="the video's camera elevation, degrees (default 0)")
     p.add_argument("--no-plot", action="store_true", help="do not write DIR/NAME.png")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="a progress bar of the chunks on stderr (default: on a terminal)")
@@ -299,10 +303,12 @@ def _run(args: argparse.Namespace) -> int:
     code = EXIT_OK
     if args.video:
         from limbsim.render import RenderError  # noqa: PLC0415
+        from limbsim.render_mujoco import MujocoView  # noqa: PLC0415
 
+        view = MujocoView(math.radians(args.view_azimuth), math.radians(args.view_elevation))
         try:
             written.append(motion_outputs.render_motion_video(model, ds, out / f"{name}.mp4",
-                                                              overwrite=args.force))
+                                                              view=view, overwrite=args.force))
         except RenderError as e:
             _say(f"error: no video ({e}); the other files are complete.")
             code = EXIT_ENVIRONMENT

@@ -347,7 +347,8 @@ def plot_motion(ds: Any, path: str | os.PathLike, *, coordinates: Sequence[str] 
 
 def render_motion_video(model: Any, ds: Any, path: str | os.PathLike, *, fps: float | None = None,
                         every: int = 1, width: int = 480, height: int = 480,
-                        backend: str | None = None, overwrite: bool = False) -> Path:
+                        backend: str | None = None, view: Any = None,
+                        overwrite: bool = False) -> Path:
     """An MP4 of the motion: each frame drawn by
     :class:`limbsim.render_mujoco.MusculoskeletalRenderer` at the frame's ``q`` with the tendons
     coloured by the frame's activations (NaN, a frame not solved: gray), labelled with the time.
@@ -363,6 +364,7 @@ def render_motion_video(model: Any, ds: Any, path: str | os.PathLike, *, fps: fl
         every: draw every ``every``-th frame.
         width, height: pixels.
         backend: the OpenGL backend (see :func:`limbsim.render.select_backend`).
+        view: a :class:`limbsim.render_mujoco.MujocoView` (default: along +X, Z up).
         overwrite: replace an existing file.
 
     Raises:
@@ -414,7 +416,8 @@ def render_motion_video(model: Any, ds: Any, path: str | os.PathLike, *, fps: fl
     values = np.asarray(q.values, dtype=float)
     default = model.qpos(None)
     images = []
-    with MusculoskeletalRenderer(model, width=width, height=height, backend=backend) as r:
+    with MusculoskeletalRenderer(model, width=width, height=height, backend=backend,
+                                 view=view) as r:
         for f in frames:
             qpos = default.copy()
             for k, a in address.items():
