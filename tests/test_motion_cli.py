@@ -131,3 +131,37 @@ def test_a_constant_load_raises_the_flexors_activation(arm26_run, tmp_path):
     loaded = read_motion_netcdf(tmp_path / f"{NAME}.nc")
     bic = loaded.activation.sel(muscle="BIClong") - light.activation.sel(muscle="BIClong")
     assert float(bic.isel(time=slice(30, None)).min()) > 0.0  # a weight in the hand: more biceps
+
+
+def test_a_loads_file_of_a_constant_force_equals_the_constant_load(tmp_path):
+    from limbsim.motion import write_sto
+
+    t = np.linspace(0.0, 1.0, 11)
+    loads = write_sto(tmp_path / "weight.mot", t, {"hand_force_vx": np.zeros(11),
+                                                   "hand_force_vy": np.zeros(11),
+                                                   "hand_force_vz": np.full(11, -20.0)})
+    site = ["--load-at", "r_radius_styloid_marker"]
+    assert _motion(tmp_path / "file", "--loads", str(loads), *site) == EXIT_OK
+    assert _motion(tmp_path / "constant", "--load", "20", *site) == EXIT_OK
+    a = read_motion_netcdf(tmp_path / "file" / f"{NAME}.nc").activation
+    b = read_motion_netcdf(tmp_path / "constant" / f"{NAME}.nc").activation
+    assert float(np.max(np.abs(a - b))) < 1e-9
+
+
+def test_frames_that_do_not_solve_exit_4_and_keep_the_files(tmp_path, monkeypatch, capsys):
+    from limbsim.exit_codes import EXIT_SOLVER_FAILED
+    from limbsim.motion import motion_chunks
+
+    real = motion_chunks.solve_motion_frames
+
+    def some_infeasible(model, kinematics, **options):
+        ds = real(model, kinematics, **options).to_dataset()
+        status = ds["status"].values.astype(object)
+        status[kinematics.time > 0.9] = "infeasible"
+        return ds.assign(status=("time", status))
+
+    monkeypatch.setattr(motion_chunks, "solve_motion_frames", some_infeasible)
+    assert _motion(tmp_path) == EXIT_SOLVER_FAILED
+    err = capsys.readouterr().err
+    assert "error: 12 frame(s) did not solve" in err
+    assert (tmp_path / f"{NAME}.nc").is_file() and (tmp_path / f"{NAME}_force.sto").is_file()
