@@ -35,8 +35,9 @@ Measured in one run (these are measurements, not tests):
    1.8 rad with a 2 s period at 100 Hz (the other coordinates held at their defaults; gravity),
    ``--myoarm-frames`` frames (default 1e5) and a tenth of that, each in a fresh subprocess,
    solved by :func:`limbsim.motion.motion_chunks.solve_in_chunks` (chunks of 2000 frames, in the
-   process, parts on disk, then joined into one netCDF file): wall time, peak RSS
-   (``ru_maxrss``) and the file's size. Bounded memory means the peak RSS does not grow with
+   process, parts on disk, then joined into one netCDF file, keeping in memory what ``limbsim
+   motion`` keeps for its ``.sto`` files and plot: activation, force, q, status): wall time,
+   peak RSS (``ru_maxrss`` after the join) and the file's size. Bounded memory means the peak RSS does not grow with
    the frames while the file does.
 
 BLAS threads are pinned to one, as in ``benchmarks/run.py``. The machine is shared: run it when
@@ -103,17 +104,15 @@ kin = compute_kinematics(make_motion(model.mj_model, t, q[:, None], ["elbow_flex
                          lowpass_hz=6.0)
 t1 = time.perf_counter()
 r = solve_in_chunks("myoarm", kin, solve=solve_motion_frames, load=load_generic_model,
-                    out_dir=out, name="myoarm", chunk_frames=chunk, progress=False)
+                    out_dir=out, name="myoarm", chunk_frames=chunk, progress=False,
+                    keep=("activation", "force", "q", "status"))  # what limbsim motion keeps
 t2 = time.perf_counter()
-import xarray as xr
-with xr.open_dataset(r.path, engine="scipy") as ds:
-    frames = int(ds.sizes["time"]); muscles = int(ds.sizes["muscle"])
-    status = ds["status"].values
-    optimal = int(np.count_nonzero(status.astype(str) == "optimal"))
-print(json.dumps({"frames": frames, "muscles": muscles, "optimal": optimal,
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+status = r.dataset["status"].values.astype(str)
+print(json.dumps({"frames": int(status.size), "muscles": int(r.dataset.sizes["muscle"]),
+                  "optimal": int(np.count_nonzero(status == "optimal")),
                   "solve_s": t2 - t1, "total_s": t2 - t0, "chunks": r.chunks,
-                  "rss_after_model_MB": base / 1024, "peak_rss_MB":
-                  resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+                  "rss_after_model_MB": base / 1024, "peak_rss_MB": peak / 1024,
                   "file_MB": r.path.stat().st_size / 1e6}))
 """
 

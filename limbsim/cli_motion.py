@@ -40,6 +40,8 @@ from limbsim.exit_codes import (EXIT_BAD_INPUT, EXIT_ENVIRONMENT, EXIT_OK, EXIT_
 __all__ = ["add_parser", "output_paths", "parse_reserves", "run"]
 
 COMMAND = "limbsim motion"
+KEPT = ("activation", "force", "q", "reserve_torque", "coordinate_unit", "status")
+"""The variables the command keeps in memory besides the file: its .sto files, plot and video's."""
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -283,7 +285,7 @@ def _run(args: argparse.Namespace) -> int:
                 args.model, kin, solve=motion_chunks.solve_motion_frames, options=options,
                 load=load_generic_model, out_dir=out, name=name, chunk_frames=chunk,
                 resume=not args.no_resume, overwrite=args.force, executor=executor,
-                progress=args.progress)
+                progress=args.progress, keep=KEPT)
     except motion_chunks.MotionChunksError as e:
         _say(f"error: {e}")
         return EXIT_SOLVER_FAILED
@@ -293,9 +295,7 @@ def _run(args: argparse.Namespace) -> int:
     resumed = result.chunks - len(result.solved)
     _say(f"solved {len(result.solved)} of {result.chunks} chunks"
          + (f" ({resumed} resumed from {out / (name + '.parts')})" if resumed else ""))
-    shown = [v for v in ("force", "q", "reserve_torque", "coordinate_unit", "status")
-             if v in _variables(result.path)]
-    ds = motion_outputs.read_motion_netcdf(result.path, variables=shown)  # not moment arms
+    ds = result.dataset  # what the .sto files, the plot and the video need (not moment arms)
     written = [result.path, *motion_outputs.write_motion_sto(ds, out, name, overwrite=args.force)]
     if not args.no_plot:
         written.append(motion_outputs.plot_motion(ds, out / f"{name}.png", overwrite=args.force,
@@ -319,13 +319,6 @@ def _run(args: argparse.Namespace) -> int:
         code = code if code != EXIT_OK else EXIT_SOLVER_FAILED
     _say(f"wrote {', '.join(str(w) for w in written)} in {time.perf_counter() - started:.1f} s")
     return code
-
-
-def _variables(path: Path) -> set[str]:
-    import xarray as xr  # noqa: PLC0415
-
-    with xr.open_dataset(path, engine="scipy") as ds:
-        return set(map(str, ds.data_vars))
 
 
 def _failed_frames(ds: Any) -> int:

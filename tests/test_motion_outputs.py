@@ -225,3 +225,12 @@ def test_bad_chunk_options_are_refused(arm26, tmp_path):
     (tmp_path / "file").write_text("x")
     with pytest.raises(MotionOutputError, match="is a file; give a folder"):
         solve_in_chunks(str(MODEL), kin, solve=fake_solve, out_dir=tmp_path / "file")
+
+
+def test_kept_variables_come_back_with_the_file(arm26, tmp_path):
+    _, kin = arm26
+    result = solve_in_chunks(str(MODEL), kin, solve=fake_solve, out_dir=tmp_path,
+                             chunk_frames=40, keep=("activation", "q"))
+    assert set(result.dataset.data_vars) == {"activation", "q"}
+    xr.testing.assert_equal(result.dataset,
+                            read_motion_netcdf(result.path)[["activation", "q"]])

@@ -74,7 +74,8 @@ class ChunkedMotion:
 
     Attributes:
         path: the joined netCDF file, or None without ``out_dir``.
-        dataset: the solved Dataset when there is no ``out_dir`` (else None: read ``path``).
+        dataset: the solved Dataset when there is no ``out_dir``; with one, its ``keep``
+            variables (or None: read ``path``).
         chunks: chunks in all.
         solved: the chunks solved by this run (the others were resumed from their parts).
         damaged: what was wrong with each part solved again.
@@ -211,9 +212,42 @@ def _prepare(out_dir: Path, name: str, record: dict, resume: bool) -> Path:
     return parts
 
 
+def _kept(ds: Any, keep: Sequence[str]) -> Any:
+    return ds[[v for v in keep if v in ds.data_vars]]
+
+
+def _check_joined(path: Path, written: str, head: bytes, header: int, record: int, n: int,
+                  times: np.ndarray) -> None:
+    """The joined file holds the bytes written (re-read in blocks, SHA-256), and its header with
+    its first and last records reads as the motion's first and last frames: checked without
+    mapping the whole file into memory (xarray would, to index ``time``).
+
+    Raises:
+        MotionOutputError: it does not.
+    """
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        while block := f.read(1 << 24):
+            h.update(block)
+        f.seek(header + record * (n - 1))
+        last = f.read(record)
+    ends = head[:NUMRECS.start] + struct.pack(">i", 2) + head[NUMRECS.stop:header + record] + last
+    try:
+        both = _open_bytes(ends)
+        ok = h.hexdigest() == written and np.array_equal(
+            np.asarray(both["time"].values, dtype=float), times[[0, -1]])
+    except (ValueError, TypeError, OSError):
+        ok = False
+    if not ok:
+        raise MotionOutputError(f"The joined file {str(path)!r} does not read back as written "
+                                f"(its bytes or its first and last frames); the disk may be "
+                                f"full or faulty: run the same command again.")
+
+
 def _join(parts: Path, key: str, starts: Sequence[int], kin: Kinematics, path: Path,
-          overwrite: bool) -> None:
-    """Join the verified parts into ``path`` one at a time (see the module docstring)."""
+          overwrite: bool, keep: Sequence[str]) -> Any:
+    """Join the verified parts into ``path`` one at a time (see the module docstring); returns
+    the ``keep`` variables of every frame, gathered on the way."""
     import xarray as xr  # noqa: PLC0415
 
     n = kin.n_frames
@@ -228,33 +262,48 @@ def _join(parts: Path, key: str, starts: Sequence[int], kin: Kinematics, path: P
     if path.exists() and not overwrite:
         raise MotionOutputError(f"The netCDF file {str(path)!r} exists; pass overwrite=True "
                                 f"(--force) to replace it.")
+    kept = [_kept(ds0, keep)]
     try:
         if fast:
+            digest = hashlib.sha256()
             with open(tmp, "xb") as f:
-                f.write(first[:NUMRECS.start] + struct.pack(">i", n) + first[NUMRECS.stop:header])
+                start = first[:NUMRECS.start] + struct.pack(">i", n) + first[NUMRECS.stop:header]
+                f.write(start)
+                digest.update(start)
                 for k, (a, b) in enumerate(bounds):
-                    data = first if k == 0 else _read_part(parts, key, k, kin.time[a:b])[0]
+                    data, ds = (first, ds0) if k == 0 else _read_part(parts, key, k,
+                                                                      kin.time[a:b])
                     if data[:NUMRECS.start] != first[:NUMRECS.start] or \
                             data[NUMRECS.stop:header] != first[NUMRECS.stop:header] or \
                             len(data) != header + record * (b - a):
                         fast = False
                         break
-                    f.write(data[header:])
+                    f.write(memoryview(data)[header:])
+                    digest.update(memoryview(data)[header:])
+                    if k > 0:
+                        kept.append(_kept(ds, keep))
+                    del data, ds
                 f.flush()
                 os.fsync(f.fileno())
-        if not fast:  # headers differ: join in memory
+        if fast:
+            _check_joined(tmp, digest.hexdigest(), first, header, record, n, kin.time)
+        else:  # headers differ: join in memory
             tmp.unlink(missing_ok=True)
             pieces = [ds0] + [_read_part(parts, key, k, kin.time[a:b])[1]
                               for k, (a, b) in enumerate(bounds) if k > 0]
             joined_ds = xr.concat(pieces, dim="time", data_vars="minimal", coords="minimal")
             replace_whole(tmp, netcdf_bytes(joined_ds), "The netCDF file")
-        with xr.open_dataset(tmp, engine="scipy") as joined:
-            if not np.array_equal(np.asarray(joined["time"].values, dtype=float), kin.time):
-                raise MotionOutputError(f"The joined file {str(path)!r} does not read back with "
-                                        f"the motion's {n} times; write it again.")
+            kept = [_kept(joined_ds, keep)]
+            with xr.open_dataset(tmp, engine="scipy") as joined:
+                if not np.array_equal(np.asarray(joined["time"].values, dtype=float), kin.time):
+                    raise MotionOutputError(f"The joined file {str(path)!r} does not read back "
+                                            f"with the motion's {n} times; write it again.")
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+    if not keep:
+        return None
+    return xr.concat(kept, dim="time", data_vars="minimal", coords="minimal")
 
 
 def solve_in_chunks(model_source: str, kinematics: Kinematics, *, solve: Callable[..., Any],
@@ -262,7 +311,8 @@ def solve_in_chunks(model_source: str, kinematics: Kinematics, *, solve: Callabl
                     out_dir: str | os.PathLike | None = None, name: str = "motion",
                     chunk_frames: int = CHUNK_FRAMES, resume: bool = True,
                     overwrite: bool = False, executor: Executor | None = None,
-                    progress: bool | None = None) -> ChunkedMotion:
+                    progress: bool | None = None,
+                    keep: Sequence[str] | None = None) -> ChunkedMotion:
     """Solve the frames of ``kinematics`` in chunks (see the module docstring).
 
     Args:
@@ -281,6 +331,10 @@ def solve_in_chunks(model_source: str, kinematics: Kinematics, *, solve: Callabl
         overwrite: replace an existing ``<name>.nc``.
         executor: where the chunks run (default: this process).
         progress: a progress bar on stderr (None: when stderr is a terminal).
+        keep: with ``out_dir``, the data variables to return in ``dataset`` too (e.g.
+            ``("activation", "force", "q")``: what the ``.sto`` files and the plot need),
+            gathered from the parts as they are joined; None returns no dataset (the file may
+            be larger than the memory).
 
     Returns:
         :class:`ChunkedMotion`.
@@ -388,6 +442,6 @@ def solve_in_chunks(model_source: str, kinematics: Kinematics, *, solve: Callabl
                        data_vars="minimal", coords="minimal")
         return ChunkedMotion(path=None, dataset=ds, chunks=len(starts), solved=solved,
                              damaged=tuple(damaged))
-    _join(parts, key, starts, kinematics, target, overwrite)
-    return ChunkedMotion(path=target, dataset=None, chunks=len(starts), solved=solved,
-                         damaged=tuple(damaged))
+    small = _join(parts, key, starts, kinematics, target, overwrite, keep or ())
+    return ChunkedMotion(path=target, dataset=small if keep is not None else None,
+                         chunks=len(starts), solved=solved, damaged=tuple(damaged))
