@@ -234,3 +234,33 @@ def test_kept_variables_come_back_with_the_file(arm26, tmp_path):
     assert set(result.dataset.data_vars) == {"activation", "q"}
     xr.testing.assert_equal(result.dataset,
                             read_motion_netcdf(result.path)[["activation", "q"]])
+
+
+OPENSIM_PYTHON = Path(__file__).resolve().parents[1].parent / "venv-opensim" / "bin" / "python"
+OPENSIM_READS = """
+import sys
+import opensim as osim
+for path in sys.argv[1:]:
+    s = osim.Storage(path)
+    t = osim.TimeSeriesTable(path)
+    print(s.getName(), s.getSize(), t.getNumRows(), ",".join(t.getColumnLabels()))
+"""
+
+
+def test_opensims_own_readers_take_the_sto_files(solved, tmp_path):
+    """OpenSim 4.6's Storage and TimeSeriesTable (in its own venv beside the repository, as
+    benchmarks/motion.py uses it; skipped without it) read both files with their columns."""
+    import subprocess
+
+    if not OPENSIM_PYTHON.is_file():
+        pytest.skip(f"no OpenSim venv at {OPENSIM_PYTHON.parent.parent} (python3 -m venv "
+                    f"venv-opensim && venv-opensim/bin/pip install opensim)")
+    files = write_motion_sto(solved, tmp_path, "arm26")
+    run = subprocess.run([str(OPENSIM_PYTHON), "-c", OPENSIM_READS, *map(str, files)],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    muscles = ",".join(str(m) for m in solved.muscle.values)
+    n = solved.sizes["time"]
+    assert [line for line in run.stdout.splitlines() if line.startswith("Static")] == [
+        f"Static Optimization {n} {n} {muscles}",
+        f"Static Optimization {n} {n} {muscles},r_elbow_flex_reserve"]
