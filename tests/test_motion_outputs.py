@@ -264,3 +264,25 @@ def test_opensims_own_readers_take_the_sto_files(solved, tmp_path):
     assert [line for line in run.stdout.splitlines() if line.startswith("Static")] == [
         f"Static Optimization {n} {n} {muscles}",
         f"Static Optimization {n} {n} {muscles},r_elbow_flex_reserve"]
+
+
+def test_a_joined_file_that_changed_on_disk_is_refused(arm26, tmp_path, monkeypatch):
+    """The join's read-back check: a byte of the joined file changed between writing and
+    checking (a faulty disk) makes the run fail instead of leaving the file."""
+    from limbsim.motion import motion_chunks
+
+    _, kin = arm26
+    check = motion_chunks._check_joined
+
+    def flip_then_check(path, *args):
+        data = bytearray(path.read_bytes())
+        data[-100] ^= 0x10
+        path.write_bytes(bytes(data))
+        check(path, *args)
+
+    monkeypatch.setattr(motion_chunks, "_check_joined", flip_then_check)
+    with pytest.raises(MotionOutputError, match="does not read back as written"):
+        solve_in_chunks(str(MODEL), kin, solve=fake_solve, out_dir=tmp_path, name="arm26",
+                        chunk_frames=40)
+    assert not (tmp_path / "arm26.nc").exists()
+    assert not list(tmp_path.glob(".arm26.nc.*"))  # the temporary file is gone too
