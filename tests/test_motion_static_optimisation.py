@@ -108,6 +108,19 @@ def test_one_muscle_activation_is_torque_over_moment_arm_times_force_per_activat
     assert np.abs(sol.residual).max() < 1e-8
 
 
+def test_a_weight_in_the_hand_adds_its_torque_to_what_the_flexor_lifts() -> None:
+    """5 N downward at the hand site, ARM beside the hinge: 5 ARM cos q more to lift."""
+    from limbsim.motion import ExternalLoad
+    model = _hinge()
+    q, qd, qdd = _swing(T)
+    weight = ExternalLoad(force_N=[0.0, 0.0, -5.0], site="hand")
+    sol = solve_motion(model, _kinematics(T, q, qd, qdd), like="opensim", loads=[weight])
+    assert sol.success.all()
+    tau = _torque(q, qdd) + 5.0 * ARM * np.cos(q)
+    np.testing.assert_allclose(sol.id_torque[:, 0], tau, rtol=1e-9)
+    np.testing.assert_allclose(sol.force_N[:, 0], tau / R, rtol=SOLVED)
+
+
 def test_two_equal_muscles_share_equally_and_the_antagonist_stays_at_its_floor() -> None:
     model = _hinge(2, extensor=True)
     q, qd, qdd = _swing(T)
@@ -256,6 +269,30 @@ def test_an_exponent_other_than_two_matches_its_closed_form() -> None:
     a, u = sol.activation[:, 0], sol.reserve_torque[:, 0] / 1.0
     np.testing.assert_allclose(u, a * np.sqrt(1.0 / k), rtol=1e-7)
     np.testing.assert_allclose(k * a + u, _torque(q, qdd), rtol=1e-9)
+
+
+@pytest.mark.parametrize("p", [2.0, 3.0, 1.5])
+def test_the_cvxpy_fallback_finds_the_dual_newtons_optimum(p: float) -> None:
+    """A frame the dual Newton does not solve goes to cvxpy: both solve the same problem."""
+    from limbsim.motion.frame_sharing import CONVERGED, solve_frames
+    from limbsim.motion.static_optimisation import _cvxpy_frame
+    rng = np.random.default_rng(7)
+    at = rng.normal(size=(2, 7)) * 20.0
+    at[:, -1] = [3.0, 0.0]  # a reserve on the first coordinate: unbounded
+    tau = np.array([4.0, -2.5])
+    lo = np.r_[np.full(6, 0.01), -np.inf]
+    hi = np.r_[np.ones(6), np.inf]
+    c = np.r_[rng.uniform(0.5, 2.0, 6), 1.0]
+    y, _, _, outcome = solve_frames(at[None], tau[None], lo[None], hi[None], c, p, False)
+    assert outcome[0] == CONVERGED
+    z, code, message = _cvxpy_frame(at, tau, lo, hi, c, p)
+    assert code == 0 and message == ""
+    cost = lambda v: float(np.sum(c * np.abs(v) ** p))  # noqa: E731
+    # Clarabel stops at 1e-8 gaps: the objectives agree to ~1e-10 (measured 1.5e-10 at p = 1.5,
+    # where the optimum is flat: y then agree to only 3e-6)
+    assert cost(z) == pytest.approx(cost(y[0]), rel=1e-8)
+    np.testing.assert_allclose(z, y[0], atol=1e-5)
+    np.testing.assert_allclose(at @ z, tau, atol=1e-8)
 
 
 def test_min_max_objective_and_the_posture_objectives_solve() -> None:
@@ -478,11 +515,11 @@ def _reference(kind: str):
 
 # Per-muscle tolerances on the activation (RMS, max over the 121 frames), from the measurement in
 # docs/motion.md (as converted, a >= 0 as the reference's OpenSim had it): RMS 1e-4 .. 0.013,
-# max 1.3e-3 .. 0.039. The causes are the converter's muscles, not the solve: with OpenSim's own
-# force per activation (its force / activation columns) the RMS stays 0.008-0.012 on TRIlat,
-# TRImed and BIClong (the shoulder moment arms of the biarticular BIClong and TRIlong differ:
-# OpenSim's forces on MuJoCo's arms miss the shoulder's torque by 0.13 N m RMS, the elbow's by
-# 1e-4). Each bound is the measured value plus a third.
+# max 1.3e-3 .. 0.039. The causes are the converter's muscles, not the solve (measured there with
+# OpenSim 4.6): its force per activation (-18 % .. +29 % from OpenSim's) and BIClong's path
+# (shoulder moment arm 1.66 mm short); with OpenSim's own force per activation and moment arms
+# limbsim's optimum is within 0.0044 of OpenSim 4.6's (its optimizer tolerance). Each bound is
+# the measured value plus a third.
 ARM26_RMS = {"TRIlong": 2e-4, "TRIlat": 0.012, "TRImed": 0.018, "BIClong": 0.014,
              "BICshort": 0.002, "BRA": 0.002}
 ARM26_MAX = {"TRIlong": 2e-3, "TRIlat": 0.032, "TRImed": 0.052, "BIClong": 0.043,
