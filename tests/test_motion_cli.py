@@ -165,3 +165,11 @@ def test_frames_that_do_not_solve_exit_4_and_keep_the_files(tmp_path, monkeypatc
     err = capsys.readouterr().err
     assert "error: 12 frame(s) did not solve" in err
     assert (tmp_path / f"{NAME}.nc").is_file() and (tmp_path / f"{NAME}_force.sto").is_file()
+
+
+def test_workers_write_the_same_file_as_one_process(arm26_run, tmp_path):
+    """--workers 2: the chunks solved on limbsim's own process pool give the same bytes as the
+    chunks solved in this process (the same chunking, the same settings)."""
+    out, _ = arm26_run
+    assert _motion(tmp_path, "--workers", "2", "--no-plot") == EXIT_OK
+    assert (tmp_path / f"{NAME}.nc").read_bytes() == (out / f"{NAME}.nc").read_bytes()
