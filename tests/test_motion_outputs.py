@@ -257,7 +257,8 @@ def test_opensims_own_readers_take_the_sto_files(solved, tmp_path):
                     f"venv-opensim && venv-opensim/bin/pip install opensim)")
     files = write_motion_sto(solved, tmp_path, "arm26")
     run = subprocess.run([str(OPENSIM_PYTHON), "-c", OPENSIM_READS, *map(str, files)],
-                         capture_output=True, text=True, timeout=300)
+                         capture_output=True, text=True, timeout=300,
+                         cwd=tmp_path)  # OpenSim writes opensim.log where it runs
     assert run.returncode == 0, run.stderr
     muscles = ",".join(str(m) for m in solved.muscle.values)
     n = solved.sizes["time"]
