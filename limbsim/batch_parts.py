@@ -86,7 +86,9 @@ def _solve_chunk_to_part(settings: Any, cases: list, folder: str, muscles: tuple
     import pyarrow as pa  # noqa: PLC0415
     import pyarrow.parquet as pq  # noqa: PLC0415
 
-    from limbsim.batch import _OPTIMAL, _solve_chunk, _table_from_results  # noqa: PLC0415
+    from limbsim.batch_layout import _OPTIMAL  # noqa: PLC0415
+    from limbsim.batch_run import _solve_chunk  # noqa: PLC0415
+    from limbsim.batch_sink import _table_from_results  # noqa: PLC0415
 
     outcomes = _solve_chunk(settings, cases)
     table = _table_from_results(list(zip(cases, outcomes)), muscles, layout)
@@ -177,7 +179,7 @@ def _chunk_plan(n_total: int, size: int, have: dict[int, tuple[int, Path]]
 
 def _write_csv(table: pd.DataFrame, path: str, layout: Any) -> None:
     """The table as :func:`limbsim.batch.solve_batch` writes a CSV (floats by repr)."""
-    from limbsim.batch import _fmt  # noqa: PLC0415
+    from limbsim.batch_layout import _fmt  # noqa: PLC0415
 
     floats = [layout.schema[c] == "float64" for c in layout.columns]
     with open(path, "wb") as f:

@@ -26,10 +26,11 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
+from limbsim.muscle_colours import MuscleColours, colormap
+
 if TYPE_CHECKING:
     from PIL import Image, ImageDraw, ImageFont
 
-    from limbsim.render import MuscleColours
 
 __all__ = [
     "Label",
@@ -126,14 +127,12 @@ def draw_colour_bar(image: np.ndarray, colours: MuscleColours, scale: float) -> 
     ("+" when some values lie above the top), the largest value ("max") under it and a gray
     "not solved" swatch when some muscles have no value. Nothing when ``colours`` has no
     ``color_by``."""
-    from limbsim.render import _colormap
-
     if colours.color_by is None or colours.value_range is None:
         return
     c0, c1 = round(EDGE_PX * scale), round(30 * scale)
     r0, r1 = round(70 * scale), round(330 * scale)
     t = np.linspace(1.0, 0.0, r1 - r0)
-    image[r0:r1, c0:c1] = np.round(_colormap(colours.cmap)(t) * 255).astype(np.uint8)[:, None, :]
+    image[r0:r1, c0:c1] = np.round(colormap(colours.cmap)(t) * 255).astype(np.uint8)[:, None, :]
     canvas = _Canvas(image)
     edge = max(1, round(scale))
     canvas.draw.rectangle((c0 - edge, r0 - edge, c1 + edge - 1, r1 + edge - 1), outline=BLACK,

@@ -20,7 +20,10 @@ origin) as a gray square::
         hot = r.render(q, color_by="activation", values=sol.activations,
                        value_range=render.ACTIVATION_RANGE)   # the fixed 0-1 scale
     render.save_image(hot, "renders/elbow90.png")              # .png or .jpg
-    render.render_paper_figures("renders")                    # the PNGs and the MP4
+
+The paper's own figures (Table 2's positions, Fig. 13 and the flexion video) are
+:func:`limbsim.paper_arm.figures.render_paper_figures`; ``limbsim render`` is
+:mod:`limbsim.cli.render`.
 
 **Backend.** MuJoCo picks its OpenGL backend from the environment variable ``MUJOCO_GL`` when
 ``mujoco`` is first imported, and one process can use only one backend. :func:`select_backend`
@@ -84,29 +87,28 @@ MuJoCo's own visualiser; at 2 mm per pixel the arc's sagitta is 1-2 pixels.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import copy
 import ctypes
 import ctypes.util
 import enum
 import importlib
-import json
 import logging
 import math
 import os
 import shutil
 import sys
-import time
 import weakref
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Iterator, Self, Sequence
+from typing import TYPE_CHECKING, Any, Iterator, Self, Sequence
 
 import numpy as np
 
 from limbsim.orthographic_camera import check_orthographic_view, orthographic_fovy
 from limbsim.image_annotations import Label, PlacedLabel, annotate
+from limbsim.muscle_colours import MUSCLE_GRAY, ColorBy, MuscleColours, muscle_colours
+from limbsim.render_errors import BlankRenderError, RenderError
 from limbsim.render_check import FrameCheck, require_drawn
 from limbsim.sagittal_camera import (  # noqa: F401  (re-exported: render.py is their entry)
     CAMERA_DISTANCE_M, COLOUR_BAR_STRIP_PX, FIT_MARGIN_PX, IMAGE_LONG_SIDE_PX, LABEL_STRIP_PX,
@@ -123,7 +125,6 @@ __all__ = [
     "ACTIVATION_RANGE",
     "AUTO_BACKENDS",
     "BACKENDS",
-    "FIG13_JOINT_ANGLES_RAD",
     "FLEXION_ANGLES_DEG",
     "IMAGE_FORMATS",
     "INSTALL_HINT",
@@ -146,11 +147,9 @@ __all__ = [
     "draw_label",
     "fitted_image_size",
     "image_scale",
-    "main",
     "muscle_colours",
     "muscle_label_texts",
     "render_flexion_video",
-    "render_paper_figures",
     "save_image",
     "save_png",
     "select_backend",
@@ -194,7 +193,6 @@ JPEG_QUALITY = 95
 
 BLACK = (0.0, 0.0, 0.0)
 WHITE = (1.0, 1.0, 1.0)
-MUSCLE_GRAY = (0.6, 0.6, 0.6)
 DOT_GRAY = (0.42, 0.42, 0.42)
 H_POINT_GRAY = (0.5, 0.5, 0.5)
 BONE = (0.72, 0.66, 0.55)  # the shaded style's segments
@@ -214,15 +212,6 @@ JOINT_SITES = ("shoulder_centre", "elbow_centre", "wrist_centre")
 H_POINT_SITE = "h_point"
 
 
-class RenderError(RuntimeError):
-    """No OpenGL backend can render here; the message says what was tried and what to install."""
-
-
-class BlankRenderError(RenderError):
-    """MuJoCo drew a frame without the limb where the camera puts it (see
-    :mod:`limbsim.render_check`); no image is written. The command line exits 3."""
-
-
 class Style(enum.Enum):
     """How the limb is drawn."""
 
@@ -238,31 +227,6 @@ class Style(enum.Enum):
         except ValueError:
             raise ValueError(f"Unknown style {value!r}; choose one of "
                              f"{', '.join(s.value for s in cls)}.") from None
-
-
-class ColorBy(enum.Enum):
-    """What a muscle's colour shows."""
-
-    ACTIVATION = "activation"  # dimensionless, Eq. 13 of the paper
-    FORCE = "force"  # N
-
-    @classmethod
-    def parse(cls, value: "ColorBy | str") -> "ColorBy":
-        if isinstance(value, cls):
-            return value
-        try:
-            return cls(str(value).lower())
-        except ValueError:
-            raise ValueError(f"Unknown color_by {value!r}; choose one of "
-                             f"{', '.join(repr(c.value) for c in cls)}, or None for the paper's "
-                             f"gray muscles.") from None
-
-    @property
-    def title(self) -> str:
-        return "activation" if self is ColorBy.ACTIVATION else "force (N)"
-
-    def format(self, value: float) -> str:
-        return f"{value:.2f}" if self is ColorBy.ACTIVATION else f"{value:.0f} N"
 
 
 # ------------------------------------------------------------------------------------------
@@ -511,125 +475,6 @@ def _no_backend_error(tried: dict[str, str]) -> RenderError:
     listing = "; ".join(f"{b}: {why}" for b, why in tried.items())
     return RenderError(f"No OpenGL backend for offscreen rendering works here (tried {listing}). "
                        f"{INSTALL_HINT}")
-
-
-# ------------------------------------------------------------------------------------------
-# Colours
-# ------------------------------------------------------------------------------------------
-
-_GRAY_RED_STOPS = np.array([MUSCLE_GRAY, (0.96, 0.62, 0.16), (0.80, 0.05, 0.05)])
-
-
-def _colormap(name: str) -> Callable[[np.ndarray], np.ndarray]:
-    """t in [0, 1] (N,) -> RGB (N, 3) in [0, 1]: "gray_red" or a matplotlib colour map name."""
-    if name == "gray_red":
-        def gray_red(t: np.ndarray) -> np.ndarray:
-            x = np.clip(t, 0.0, 1.0) * (len(_GRAY_RED_STOPS) - 1)
-            i = np.minimum(x.astype(int), len(_GRAY_RED_STOPS) - 2)
-            f = (x - i)[:, None]
-            return (1 - f) * _GRAY_RED_STOPS[i] + f * _GRAY_RED_STOPS[i + 1]
-        return gray_red
-    import matplotlib
-
-    try:
-        cmap = matplotlib.colormaps[name]
-    except KeyError:
-        raise ValueError(f"Unknown colour map {name!r}; use 'gray_red' (the default) or a "
-                         f"matplotlib colour map such as 'viridis'.") from None
-    return lambda t: np.asarray(cmap(np.clip(t, 0.0, 1.0)))[:, :3]
-
-
-@dataclass(frozen=True)
-class MuscleColours:
-    """Colour of each muscle and the scale behind it.
-
-    Attributes:
-        rgb: (K, 3) colours in [0, 1]; the paper's gray for a NaN value.
-        color_by: what the colours show, or None for the paper's gray muscles.
-        values: (K,) the values coloured (NaN = not solved), or None.
-        value_range: (low, high) mapped to the two ends of the colour map, in the value's unit.
-        cmap: colour map name.
-    """
-
-    rgb: np.ndarray
-    color_by: ColorBy | None
-    values: np.ndarray | None
-    value_range: tuple[float, float] | None
-    cmap: str
-
-    @property
-    def n_missing(self) -> int:
-        """Muscles without a value (NaN: their posture was not solved)."""
-        return 0 if self.values is None else int(np.isnan(self.values).sum())
-
-    @property
-    def n_above(self) -> int:
-        """Muscles whose value exceeds the scale's top (drawn in the top colour)."""
-        if self.values is None or self.value_range is None:
-            return 0
-        return int((self.values[np.isfinite(self.values)] > self.value_range[1]).sum())
-
-    @property
-    def max_value(self) -> float:
-        """The largest value coloured (NaN if none): the bar prints it under the scale."""
-        if self.values is None or not np.isfinite(self.values).any():
-            return math.nan
-        return float(np.nanmax(self.values))
-
-
-def muscle_colours(muscle_names: Sequence[str], values: np.ndarray | Sequence[float] | None = None,
-                   color_by: ColorBy | str | None = None, *,
-                   value_range: tuple[float, float] | None = None,
-                   cmap: str = "gray_red") -> MuscleColours:
-    """Check a colouring request and colour each muscle (what :meth:`PostureRenderer.render` does).
-
-    Args:
-        muscle_names: the model's K muscle names (``model.muscle_names``).
-        values: (K,) activations (dimensionless) or forces (N), in the order of
-            ``muscle_names``; NaN marks a muscle that was not solved (drawn gray).
-        color_by: ``"activation"``, ``"force"`` or None (gray muscles; then ``values`` must be
-            None).
-        value_range: (low, high) for the ends of the colour map, default ``(0, max(values))``
-            (1 if no value is positive); values outside it get the colour of the nearer end.
-        cmap: ``"gray_red"`` (gray -> orange -> red) or a matplotlib colour map name.
-
-    Raises:
-        ValueError: an unknown ``color_by`` or colour map; ``values`` missing, of the wrong
-            length or infinite; ``values`` without ``color_by``; a bad ``value_range``.
-    """
-    k = len(muscle_names)
-    if color_by is None:
-        if values is not None:
-            raise ValueError("values were given but color_by is None; pass color_by='activation' "
-                             "or color_by='force' to colour the muscles by them.")
-        return MuscleColours(np.tile(MUSCLE_GRAY, (k, 1)), None, None, None, cmap)
-    kind = ColorBy.parse(color_by)
-    if values is None:
-        raise ValueError(f"color_by={kind.value!r} needs values=(K,) with one {kind.value} per "
-                         f"muscle (K={k}), e.g. PostureSolver(model).solve(q, loads)."
-                         f"{'activations' if kind is ColorBy.ACTIVATION else 'forces_N'}.")
-    v = np.array(values, dtype=float).reshape(-1) if np.ndim(values) <= 1 else None
-    if v is None or v.shape != (k,):
-        raise ValueError(f"values for color_by={kind.value!r} need shape ({k},), one per muscle "
-                         f"in the order of model.muscle_names; got shape {np.shape(values)}.")
-    if np.isinf(v).any():
-        bad = [n for n, x in zip(muscle_names, v) if np.isinf(x)]
-        raise ValueError(f"values are infinite for {', '.join(bad)}; give finite values, or NaN "
-                         f"for a muscle that was not solved (it is drawn gray).")
-    finite = v[np.isfinite(v)]
-    if value_range is None:
-        high = float(finite.max()) if finite.size else 0.0
-        value_range = (0.0, high if high > 0.0 else 1.0)
-    else:
-        low, high = (float(x) for x in value_range)
-        if not (math.isfinite(low) and math.isfinite(high) and high > low):
-            raise ValueError(f"value_range {value_range!r} must be two finite numbers, low < "
-                             f"high.")
-        value_range = (low, high)
-    t = (np.nan_to_num(v, nan=value_range[0]) - value_range[0]) / (value_range[1] - value_range[0])
-    rgb = _colormap(cmap)(t)
-    rgb[np.isnan(v)] = MUSCLE_GRAY
-    return MuscleColours(rgb, kind, v, value_range, cmap)
 
 
 # ------------------------------------------------------------------------------------------
@@ -1329,314 +1174,6 @@ def render_flexion_video(model: LimbModel, path: str | Path, *,
     return FlexionVideo(path, q_all, activations, success, value_range, float(fps))
 
 
-FIG13_JOINT_ANGLES_RAD = (0.0, math.pi / 2, 0.0)  # arm hanging, elbow 90 deg, hand in line
-PAPER_LOAD_N = 30.0  # the load of Tables 1 and 3, at the hand's end
-
-
-def render_paper_figures(out_dir: str | Path, *, model: LimbModel | None = None,
-                         backend: str | None = None, width: int | None = None,
-                         height: int | None = None, video: bool = True,
-                         value_range: tuple[float, float] | None = ACTIVATION_RANGE
-                         ) -> list[Path]:
-    """Write the paper-style images and the flexion video into ``out_dir``.
-
-    Files: ``position_1.png`` ... ``position_4.png`` (Table 2's segment angles, gray muscles,
-    the 30 N load's arrow at the hand), ``fig13_elbow90.png`` (arm hanging, elbow 90 deg, hand
-    in line; muscles by F02 activation holding 30 N at the hand end, as in Fig. 13) and
-    ``elbow_flexion.mp4`` (:func:`render_flexion_video`). Each image's size (unless given) and
-    camera are fitted to its posture (:func:`fitted_image_size`: 800 pixels on the longer side);
-    the activations are on the fixed 0-1 scale unless ``value_range`` says otherwise, so that
-    the figure and the video frames compare.
-
-    Args:
-        out_dir: folder, created if missing.
-        model: default the anatomical model.
-        backend: OpenGL backend (see :func:`select_backend`).
-        width, height: image size, pixels; a side not given is fitted to each posture.
-        video: also write the MP4.
-        value_range: the activation colour scale; None for 0 to each image's largest value.
-
-    Returns:
-        The paths written.
-
-    Raises:
-        RenderError: no OpenGL backend (or no ffmpeg for the video); BlankRenderError when
-            MuJoCo draws a frame without the limb (that image and the later ones are not
-            written).
-    """
-    from limbsim.mechanics import downward_load
-    from limbsim.paper_arm.model import load_model, segment_to_joint_angles
-    from limbsim.paper_arm.paper import TABLE_2_POSITIONS
-    from limbsim.solve import PostureSolver
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    model = model or load_model()
-    written = []
-    with contextlib.ExitStack() as stack:
-        renderers: dict[tuple[int, int], PostureRenderer] = {}
-
-        def renderer(q: np.ndarray, coloured: bool) -> PostureRenderer:
-            size = fitted_image_size(model, q, width=width, height=height,
-                                     colour_bar=coloured, label=True)
-            if size not in renderers:
-                renderers[size] = stack.enter_context(PostureRenderer(
-                    model, width=size[0], height=size[1], backend=backend))
-            return renderers[size]
-
-        for number, pos in TABLE_2_POSITIONS.items():
-            q = segment_to_joint_angles([pos.arm_rad, pos.forearm_rad, pos.hand_rad])
-            image = renderer(q, False).render(q, label=f"position {number}")
-            written.append(save_png(image, out / f"position_{number}.png"))
-        q = np.array(FIG13_JOINT_ANGLES_RAD)
-        sol = PostureSolver(model, objective="F02").solve(q, [downward_load(PAPER_LOAD_N)])
-        values = sol.activations if sol.success else np.full(model.n_muscles, np.nan)
-        if not sol.success:
-            logger.warning("Fig. 13 posture not solved (%s); muscles drawn gray.", sol.message)
-        image = renderer(q, True).render(q, color_by=ColorBy.ACTIVATION, values=values,
-                                         value_range=value_range,
-                                         label=f"elbow 90°, {PAPER_LOAD_N:g} N, F02")
-        written.append(save_png(image, out / "fig13_elbow90.png"))
-    if video:
-        written.append(render_flexion_video(model, out / "elbow_flexion.mp4", load_N=PAPER_LOAD_N,
-                                            width=width, height=height, backend=backend,
-                                            value_range=value_range).path)
-    return written
-
-
-# ------------------------------------------------------------------------------------------
-# Command line
-# ------------------------------------------------------------------------------------------
-
-
-def _parser(prog: str = "python -m limbsim.render") -> argparse.ArgumentParser:
-    from limbsim.cli import _Parser  # reads -1e0 and -1. as numbers, as every limbsim command
-
-    p = _Parser(
-        prog=prog, allow_abbrev=False,  # --angle is not --angles: an option is written whole
-        description="Render a posture offscreen (PNG or JPEG), or the paper's figures and video. "
-                    "The camera is fitted to the limb, and the image's size to its shape unless "
-                    "--width and --height are given; muscle activations are coloured on a "
-                    "fixed 0-1 scale unless --auto-range or --value-range is given. The main "
-                    "muscles are named beside their paths (the most active ones with "
-                    "--color-by) and a scale bar gives the length. A render that draws no limb "
-                    "is an error (exit 3), never a blank image.",
-        epilog=f"example: {prog} --out elbow90.png --angles 0 90 0 --color-by activation "
-               f"(--backend osmesa to choose OpenGL's backend). Any MuJoCo model: {prog} "
-               f"--model MODEL ... (options: {prog} --model myoelbow --help)")
-    p.add_argument("--backend", choices=BACKENDS, default=None,
-                   help="OpenGL backend (default: MUJOCO_GL, else egl, else osmesa)")
-    target = p.add_mutually_exclusive_group(required=True)
-    target.add_argument("--out", metavar="FILE",
-                        help="image to write: .png, or .jpg/.jpeg for JPEG; its folder must "
-                             "exist")
-    target.add_argument("--figures", metavar="DIR",
-                        help="write the paper's figures and the flexion video into DIR "
-                             "(created if missing; its parent folder must exist)")
-    p.add_argument("--angles", nargs=3, type=float, default=[0.0, 90.0, 0.0],
-                   metavar=("SH", "EL", "WR"),
-                   help="joint angles in degrees, relative to the parent segment (default 0 90 0)")
-    p.add_argument("--segment-angles", action="store_true",
-                   help="read --angles as the paper's absolute segment rotations (Table 2)")
-    p.add_argument("--radians", action="store_true", help="--angles are in radians")
-    p.add_argument("--variant", default="anatomical", choices=["anatomical", "paper"],
-                   help="muscle routing: anatomical (the reference model's via points and "
-                        "elbow wrapping, default) or paper (origin, insertion and one special "
-                        "point per crossed joint, the paper's Sec. 2.3)")
-    p.add_argument("--style", default="paper", choices=[s.value for s in Style],
-                   help="paper: flat black segments and gray muscles on white, as the paper's "
-                        "figures (default); shaded: lit 3D capsules")
-    p.add_argument("--color-by", default=None, choices=[c.value for c in ColorBy],
-                   help="colour the muscles by the F02 solution holding --load")
-    p.add_argument("--value-range", nargs=2, type=float, default=None, metavar=("LOW", "HIGH"),
-                   help="ends of the colour scale (default: 0 1 for activation, 0 to the "
-                        "largest force for force)")
-    p.add_argument("--auto-range", action="store_true",
-                   help="scale the colours from 0 to this image's largest value instead")
-    p.add_argument("--load", type=float, default=PAPER_LOAD_N, metavar="NEWTONS",
-                   help="weight at --load-at, N (default 30; 0 = none)")
-    p.add_argument("--load-at", default="hand_end", metavar="SITE",
-                   help="model site the load hangs from: hand_end (default), hand_com, ...; "
-                        "an arrow marks it")
-    p.add_argument("--width", type=int, default=None, metavar="PX",
-                   help="image width in pixels (at least 16; default: fitted to the limb, 800 "
-                        "on the longer side)")
-    p.add_argument("--height", type=int, default=None, metavar="PX",
-                   help="image height in pixels (at least 16; default: fitted to the limb, 800 "
-                        "on the longer side)")
-    p.add_argument("--label", default=None, metavar="TEXT",
-                   help="text written at the top right of the --out image")
-    p.add_argument("--no-scale-bar", action="store_true",
-                   help="leave out the length scale bar at the bottom left")
-    p.add_argument("--no-muscle-names", action="store_true",
-                   help="leave out the muscles' names (default: the main muscles, or the most "
-                        "active ones with --color-by)")
-    p.add_argument("--no-video", action="store_true", help="with --figures: skip the MP4 video")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(command="render")  # named in the warnings limbsim.cli prints
-    return p
-
-
-def _render_one(args: argparse.Namespace, model: LimbModel) -> tuple[dict[str, Any], str]:
-    """Render the posture of ``args`` to ``args.out``; returns (JSON info, unsolved message)."""
-    from limbsim.cli import _joint_angles
-    from limbsim.mechanics import downward_load
-    from limbsim.solve import PostureSolver
-
-    out = _check_output_path(args.out, suffixes=tuple(IMAGE_FORMATS), what="--out image")
-    value_range = _value_range(args)
-    q = model.check_joint_angles(_joint_angles(args, model))  # warns of radians read as degrees
-    model.site_id(args.load_at)
-    if not (math.isfinite(args.load) and args.load >= 0):
-        raise ValueError(f"--load {args.load} is not a finite non-negative number of newtons.")
-    values, message = None, ""
-    if args.color_by is not None:
-        loads = [downward_load(args.load, args.load_at)] if args.load > 0 else []
-        sol = PostureSolver(model, objective="F02").solve(q, loads)
-        if sol.success:
-            values = sol.activations if args.color_by == "activation" else sol.forces_N
-        else:
-            values, message = np.full(model.n_muscles, np.nan), sol.message
-    width, height = fitted_image_size(model, q, width=args.width, height=args.height,
-                                      load_site=args.load_at, show_load=args.load > 0,
-                                      colour_bar=args.color_by is not None,
-                                      label=bool(args.label), scale_bar=not args.no_scale_bar)
-    with PostureRenderer(model, width=width, height=height, backend=args.backend) as r:
-        image = r.render(q, style=args.style, color_by=args.color_by, values=values,
-                         value_range=value_range, load_site=args.load_at,
-                         show_load=args.load > 0, label=args.label,
-                         scale_bar=not args.no_scale_bar,
-                         muscle_labels=None if args.no_muscle_names else "auto")
-        labelled = list(r.labelled)
-        pixels = {n: [round(float(c), 2) for c in r.project(p)]
-                  for n, p in zip(SEGMENT_SITES, r.site_positions(q, SEGMENT_SITES))}
-        backend = r.backend
-    colours = muscle_colours(model.muscle_names, values, args.color_by, value_range=value_range)
-    save_image(image, out)
-    return {"backend": backend, "out": str(out), "shape": list(image.shape),
-            "joint_angles_rad": [float(v) for v in q], "pixels": pixels,
-            "muscles_named": labelled,
-            "value_range": list(colours.value_range) if colours.value_range else None,
-            "solved": not message, "message": message}, message
-
-
-def _value_range(args: argparse.Namespace) -> tuple[float, float] | None:
-    """The colour scale the options ask for; None = 0 to the image's largest value."""
-    if args.color_by is None and (args.value_range is not None or args.auto_range):
-        raise ValueError("--value-range and --auto-range set the colour scale of --color-by; "
-                         "add --color-by activation or --color-by force.")
-    if args.value_range is not None:
-        if args.auto_range:
-            raise ValueError("--value-range and --auto-range contradict each other; give one.")
-        low, high = args.value_range
-        if not (math.isfinite(low) and math.isfinite(high) and high > low):
-            raise ValueError(f"--value-range {low:g} {high:g} must be two finite numbers, LOW "
-                             f"< HIGH (e.g. --value-range 0 1).")
-        return (low, high)
-    if args.auto_range or args.color_by != ColorBy.ACTIVATION.value:
-        return None
-    return ACTIVATION_RANGE
-
-
-def _check_figures_dir(folder: str) -> Path:
-    """``--figures DIR``: DIR is created, but not its parents (as --out needs its folder)."""
-    if not str(folder).strip():
-        raise ValueError("The --figures folder name is empty; give a folder such as renders.")
-    p = Path(folder)
-    if p.exists() and not p.is_dir():
-        raise ValueError(f"--figures {folder!r} is a file; give a folder.")
-    if not p.parent.is_dir():
-        raise ValueError(f"The parent folder of --figures {folder!r} does not exist; create "
-                         f"{str(p.parent)!r} first.")
-    return p
-
-
-def _asks_for_model(argv: Sequence[str]) -> bool:
-    """True when ``argv`` names a model with ``--model`` (before any ``--``)."""
-    for arg in argv:
-        if arg == "--":
-            return False
-        if arg == "--model" or arg.startswith("--model="):
-            return True
-    return False
-
-
-def main(argv: Sequence[str] | None = None, *, prog: str = "python -m limbsim.render") -> int:
-    """``python -m limbsim.render`` and ``limbsim render``; returns a :mod:`limbsim.cli` code.
-
-    With ``--model MODEL`` (an MJCF file, ``myoelbow`` or ``myoarm``) the command is
-    :func:`limbsim.render_mujoco.main`: any MuJoCo model in its own geometry, with options of
-    its own (``limbsim render --model myoelbow --help``).
-
-    0 written; 1 bad input; 2 the load cannot be held (the image is still written, with gray
-    muscles); 3 no OpenGL backend or no ffmpeg (the message says what to install), or MuJoCo
-    drew a frame without the limb (:class:`BlankRenderError`: one line, nothing written).
-    Inputs are checked before any OpenGL context is made.
-    """
-    from limbsim.exit_codes import EXIT_BAD_INPUT, EXIT_CANNOT_HOLD, EXIT_ENVIRONMENT, EXIT_OK
-    from limbsim.paper_arm.model import ModelError, load_model
-
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if _asks_for_model(argv):  # any MuJoCo model: its own options (limbsim.render_mujoco.main)
-        from limbsim.render_mujoco import main as model_main
-
-        return model_main(argv, prog=prog)
-    try:
-        args = _parser(prog).parse_args(argv)
-    except SystemExit as e:
-        return EXIT_OK if e.code == 0 else EXIT_BAD_INPUT
-    start = time.perf_counter()
-    message = ""
-    try:
-        model = load_model(args.variant)
-        if args.figures is not None:
-            figures = _check_figures_dir(args.figures)
-            given = [o for o, v in (("--color-by", args.color_by),
-                                    ("--value-range", args.value_range),
-                                    ("--auto-range", args.auto_range), ("--label", args.label),
-                                    ("--no-scale-bar", args.no_scale_bar),
-                                    ("--no-muscle-names", args.no_muscle_names)) if v]
-            if given:
-                raise ValueError(f"{', '.join(given)} apply to --out; the figures use their "
-                                 f"own settings (activation on the 0-1 scale, each figure's "
-                                 f"name as its label, a scale bar and the muscles' names).")
-            paths = render_paper_figures(figures, model=model, backend=args.backend,
-                                         width=args.width, height=args.height,
-                                         video=not args.no_video)
-            info: dict[str, Any] = {"backend": select_backend(args.backend),
-                                    "written": [str(p) for p in paths]}
-        else:
-            info, message = _render_one(args, model)
-    except RenderError as e:
-        if args.json:
-            print(json.dumps({"error": str(e)}))
-        print(f"{prog}: {e}", file=sys.stderr)
-        return EXIT_ENVIRONMENT
-    except (ValueError, ModelError) as e:
-        print(f"{prog}: error: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except OSError as e:  # --out or --figures names a path that cannot be written
-        path = e.filename if e.filename is not None else (args.out or args.figures)
-        print(f"{prog}: error: cannot write {str(path)!r}: {e.strerror or e}; check the path and "
-              f"that its folder is writable.", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    info["seconds"] = round(time.perf_counter() - start, 3)
-    if message:
-        print(f"{prog}: {message} (muscles drawn gray)", file=sys.stderr)
-    if args.json:
-        print(json.dumps(info))
-    else:
-        if args.out is not None:  # the posture drawn, as read from --angles (deg and rad)
-            from limbsim.cli import _echo_posture
-            from limbsim.paper_arm.model import JOINT_NAMES
-
-            _echo_posture(args, JOINT_NAMES, np.array(info["joint_angles_rad"]))
-        print(f"wrote {args.out or args.figures} with the {info['backend']} backend in "
-              f"{info['seconds']:.2f} s")
-    return EXIT_CANNOT_HOLD if message else EXIT_OK
-
-
-if __name__ == "__main__":
-    from limbsim.cli import run_interruptible
-
-    raise SystemExit(run_interruptible("python -m limbsim.render", main))
+if __name__ == "__main__":  # the command is limbsim.cli's; this module draws
+    sys.exit("python -m limbsim.render is now `limbsim render ...` (or python -m limbsim.cli "
+             "render ...), with the same options.")

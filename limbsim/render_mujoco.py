@@ -53,10 +53,11 @@ EGL or OSMesa (``MUJOCO_GL``), :func:`limbsim.render.check_image_size` refuses a
 cannot hold, the offscreen framebuffer is set to the image size in a private copy of the model,
 and :func:`limbsim.render.save_image` writes PNG or JPEG.
 
-**Command line.** ``limbsim render --model MODEL`` (:func:`main`; without ``--model`` the
-command is the paper arm's :func:`limbsim.render.main`) takes the posture and load options of
-``limbsim solve --model`` (``--set``, ``--lock``, ``--balance``, ``--add-site``, ``--load``,
-``--load-at``, ``--objective``, ``--bounds``; :mod:`limbsim.cli_model` parses them); with
+**Command line.** ``limbsim render --model MODEL`` (:func:`limbsim.cli.render.model_main`;
+without ``--model`` the command draws the paper arm with :mod:`limbsim.render`) takes the
+posture and load options of ``limbsim solve --model`` (``--set``, ``--lock``, ``--balance``,
+``--add-site``, ``--load``, ``--load-at``, ``--objective``, ``--bounds``;
+:mod:`limbsim.cli.any_model` parses them); with
 ``--color-by activation`` it solves the posture with :class:`limbsim.PostureSolver` and colours
 the tendons by the activations, else the model's own colours are kept and nothing is solved.
 ``--view-azimuth`` and ``--view-elevation`` are degrees. The output path follows the paper
@@ -75,7 +76,6 @@ import os
 import weakref
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -84,9 +84,6 @@ from limbsim import render
 from limbsim.musculoskeletal import MusculoskeletalModel
 from limbsim.musculoskeletal_statics import SiteLoad
 from limbsim.orthographic_camera import check_orthographic_view, orthographic_fovy
-
-if TYPE_CHECKING:
-    import argparse
 from limbsim.image_annotations import Label, PlacedLabel, annotate
 from limbsim.render_check import FrameCheck, require_drawn
 
@@ -94,6 +91,7 @@ __all__ = [
     "Framing",
     "MujocoView",
     "MusculoskeletalRenderer",
+    "joint_and_site_pixels",
     "render_musculoskeletal",
     "render_posture_image",
 ]
@@ -700,99 +698,7 @@ def render_posture_image(model: MusculoskeletalModel,
     return render.save_image(image, path)
 
 
-# ------------------------------------------------------------------------------------------
-# Command line: ``limbsim render --model ...``
-# ------------------------------------------------------------------------------------------
-
-PAPER_RENDER_OPTIONS = (("angles", "--angles"), ("segment_angles", "--segment-angles"),
-                        ("variant", "--variant"), ("style", "--style"),
-                        ("value_range", "--value-range"), ("auto_range", "--auto-range"),
-                        ("figures", "--figures"), ("no_video", "--no-video"))
-"""Options of the paper arm's ``limbsim render`` that mean nothing with ``--model``."""
-
-
-def _parser(prog: str) -> "argparse.ArgumentParser":
-    import argparse
-
-    from limbsim.cli import _Parser, _add_posture_args
-
-    p = _Parser(
-        prog=prog, allow_abbrev=False,  # --angle is not --angles: an option is written whole
-        description="Render a posture of any MuJoCo musculoskeletal model (an MJCF file, "
-                    "myoelbow or myoarm) in MuJoCo's own geometry (PNG or JPEG). With --color-by "
-                    "activation the posture is first solved by static optimisation and each "
-                    "muscle's tendon is coloured by its activation on the fixed 0-1 scale; "
-                    "without it the tendons keep the model's own colours. A load that cannot be "
-                    "held still writes the image, with gray tendons, and exits 2.",
-        epilog=f"example: {prog} --model myoelbow --set r_elbow_flex=90 --load 0 "
-               f"--color-by activation --out myoelbow90.png")
-    _add_posture_args(p, paper=False)  # --radians, --load(-at, -dir), --json, --model, --set...
-    for action in p._actions:  # argparse has no public way to change an added option
-        if action.dest == "model":
-            action.required = True
-            action.help = ("an MJCF file, myoelbow or myoarm (these need pip install -e "
-                           "\".[myo]\"); without --model, limbsim render draws the paper's arm")
-    p.add_argument("--balance", nargs="+", default=None, metavar="NAME",
-                   help="coordinates the muscles must balance (default: a named model's own set, "
-                        "e.g. myoarm's 7 arm coordinates; for an MJCF every one not locked)")
-    p.add_argument("--objective", default="F02",
-                   help="objective name or alias of the solve behind --color-by (default F02)")
-    p.add_argument("--bounds", default=None, choices=["paper", "physiological"],
-                   help="force bounds of that solve (default physiological)")
-    p.add_argument("--solver", default="CLARABEL", help="cvxpy solver (default CLARABEL)")
-    p.add_argument("--color-by", default=None, choices=[c.value for c in render.ColorBy],
-                   metavar=render.ColorBy.ACTIVATION.value,
-                   help="activation: solve the posture and colour each muscle's tendon by its "
-                        "activation on the 0-1 scale (default: the model's own colours)")
-    p.add_argument("--out", required=True, metavar="FILE",
-                   help="image to write: .png, or .jpg/.jpeg for JPEG; its folder must exist")
-    p.add_argument("--width", type=int, default=800, metavar="PX",
-                   help="image width in pixels (default 800; at least 16)")
-    p.add_argument("--height", type=int, default=800, metavar="PX",
-                   help="image height in pixels (default 800; at least 16)")
-    p.add_argument("--view-azimuth", type=float, default=0.0, metavar="DEG",
-                   help="camera azimuth about +Z in degrees, MuJoCo's free-camera angle (default "
-                        "0: looking along +X, the right side of MyoSuite's arm)")
-    p.add_argument("--view-elevation", type=float, default=0.0, metavar="DEG",
-                   help="camera elevation in degrees, negative looks down, strictly between -90 "
-                        "and 90 (default 0)")
-    p.add_argument("--framing", default=Framing.BALANCED.value, choices=[f.value for f in Framing],
-                   help="fit the camera to the limb the balanced coordinates move (balanced, "
-                        "default) or to the whole model (model)")
-    p.add_argument("--label", default=None, metavar="TEXT",
-                   help="text written at the top right of the image")
-    p.add_argument("--no-scale-bar", action="store_true",
-                   help="leave out the length scale bar at the bottom left")
-    p.add_argument("--no-muscle-names", action="store_true",
-                   help="leave out the muscles' names (default: the most active ones with "
-                        "--color-by activation, else those with the longest paths in view)")
-    p.add_argument("--backend", choices=render.BACKENDS, default=None,
-                   help="OpenGL backend (default: MUJOCO_GL, else egl, else osmesa)")
-    for attr, option in PAPER_RENDER_OPTIONS:  # refused with a message, not argparse's
-        nargs = {"angles": 3, "value_range": 2, "figures": None, "variant": None,
-                 "style": None}.get(attr, 0)
-        if nargs == 0:
-            p.add_argument(option, dest=attr, action="store_true", help=argparse.SUPPRESS)
-        else:
-            p.add_argument(option, dest=attr, nargs=nargs, default=None, help=argparse.SUPPRESS)
-    return p
-
-
-def _view(args: "argparse.Namespace") -> MujocoView:
-    """``--view-azimuth`` and ``--view-elevation`` (degrees) as a :class:`MujocoView`."""
-    for option, value in (("--view-azimuth", args.view_azimuth),
-                          ("--view-elevation", args.view_elevation)):
-        if not math.isfinite(value):
-            raise ValueError(f"{option} {value} must be a finite number of degrees.")
-    if not abs(args.view_elevation) < 90.0:
-        raise ValueError(f"--view-elevation {args.view_elevation:g} must lie strictly between -90 "
-                         f"and 90 degrees (a camera looking straight up or down has no 'up' in "
-                         f"the image); e.g. --view-elevation -10 looks a little down.")
-    return MujocoView(azimuth_rad=math.radians(args.view_azimuth),
-                      elevation_rad=math.radians(args.view_elevation))
-
-
-def _pixels(r: MusculoskeletalRenderer, model: MusculoskeletalModel, qpos: np.ndarray,
+def joint_and_site_pixels(r: MusculoskeletalRenderer, model: MusculoskeletalModel, qpos: np.ndarray,
             sites: Sequence[str]) -> tuple[dict[str, list[float]], dict[str, list[float]]]:
     """(column, row) pixels of the balanced coordinates' joint anchors and of ``sites``."""
     d = model.new_data()
@@ -804,121 +710,3 @@ def _pixels(r: MusculoskeletalRenderer, model: MusculoskeletalModel, qpos: np.nd
 
     joints = {n: px(d.xanchor[model.coordinate(n).joint_id]) for n in model.balanced}
     return joints, {s: px(d.site_xpos[model.site_id(s)]) for s in sites}
-
-
-def _render_model(args: "argparse.Namespace") -> tuple[dict, str, int]:
-    """Render ``args``'s posture to ``args.out``; returns (JSON info, unsolved message, code)."""
-    from limbsim.exit_codes import EXIT_CANNOT_HOLD, EXIT_OK, EXIT_SOLVER_FAILED
-    from limbsim.cli_model import _load, _site_loads, parse_settings
-    from limbsim.solve import PostureSolver
-
-    out = render.check_image_path(args.out)  # before anything is loaded, solved or drawn
-    for attr, option in PAPER_RENDER_OPTIONS[2:]:  # --angles: cli_model's _load says it
-        if getattr(args, attr):
-            raise ValueError(f"{option} is for the paper's arm; with --model the image is drawn "
-                             f"in MuJoCo's geometry (--color-by activation on the 0-1 scale, "
-                             f"--view-azimuth/--view-elevation for the camera).")
-    if args.color_by not in (None, render.ColorBy.ACTIVATION.value):
-        raise ValueError(f"--color-by {args.color_by} is for the paper's arm; with --model the "
-                         f"tendons are coloured by activation (--color-by activation).")
-    view, framing = _view(args), Framing(args.framing)
-    model = _load(args)
-    posture, _ = parse_settings(model, args.set, args.radians)
-    loads = _site_loads(args, model)
-    qpos = model.qpos(posture)
-    info: dict = {"model": model.source,
-                  "posture": {c.name: float(qpos[c.qpos_index]) for c in model.coordinates},
-                  "balanced_joints": list(model.balanced), "locked": list(model.locked),
-                  "loads": [{"site": ld.site, "force_N": list(ld.force_N)} for ld in loads],
-                  "color_by": args.color_by,
-                  "view_deg": {"azimuth": args.view_azimuth, "elevation": args.view_elevation},
-                  "framing": framing.value}
-    activations, message, code = None, "", EXIT_OK
-    if args.color_by is not None:
-        solver = PostureSolver(model, objective=args.objective,
-                               bounds=args.bounds or "physiological", solver=args.solver)
-        sol = solver.solve(posture, loads)
-        check = sol.closed_loop
-        info.update({"status": sol.status.name, "objective": sol.sharing.objective.value,
-                     "activations": sol.activations_by_name() if sol.success else None,
-                     "closed_loop": None if check is None else {
-                         "max_abs_balance_Nm": check.max_abs_balance_Nm,
-                         "success": check.success, "message": check.message}})
-        if sol.success:
-            activations = sol.activations
-        else:
-            activations = np.full(len(model.muscles), np.nan)  # drawn gray
-            message = sol.message
-            infeasible = sol.status.name == "INFEASIBLE"
-            code = EXIT_CANNOT_HOLD if infeasible else EXIT_SOLVER_FAILED
-            info.update({"short_coordinates": list(sol.short_coordinates),
-                         "max_load_N": sol.max_load_N})
-    with MusculoskeletalRenderer(model, width=args.width, height=args.height,
-                                 backend=args.backend, view=view, framing=framing) as r:
-        image = r.render(qpos, activations, loads=loads, label=args.label,
-                         scale_bar=not args.no_scale_bar,
-                         muscle_labels=None if args.no_muscle_names else "auto")
-        joints, sites = _pixels(r, model, qpos, [ld.site for ld in loads])
-        named = list(r.labelled)
-        backend = r.backend
-    render.save_image(image, out)
-    info.update({"backend": backend, "out": str(out), "shape": list(image.shape),
-                 "joint_pixels": joints, "site_pixels": sites, "muscles_named": named,
-                 "value_range": list(render.ACTIVATION_RANGE) if activations is not None else None,
-                 "solved": not message, "message": message})
-    return info, message, code
-
-
-def main(argv: Sequence[str] | None = None, *, prog: str = "python -m limbsim.render") -> int:
-    """``limbsim render --model ...`` (handed over by :func:`limbsim.render.main`).
-
-    Returns a :mod:`limbsim.cli` exit code: 0 written; 1 bad input (checked before any OpenGL
-    context is made; the output path before the model is loaded); 2 the load cannot be held
-    and 4 the solver failed on a load that can be held (with ``--color-by``: the image is still
-    written, with gray tendons, and the message gives the largest load that can be held); 3 no
-    OpenGL backend (the message says what to install), or MuJoCo drew a frame without the
-    model (:class:`limbsim.render.BlankRenderError`: one line, nothing written).
-    """
-    import json
-    import sys
-    import time
-
-    from limbsim.exit_codes import EXIT_BAD_INPUT, EXIT_ENVIRONMENT, EXIT_OK
-    from limbsim.cli import _json_safe
-
-    try:
-        args = _parser(prog).parse_args(argv)
-    except SystemExit as e:
-        return EXIT_OK if e.code == 0 else EXIT_BAD_INPUT
-    start = time.perf_counter()
-    try:
-        info, message, code = _render_model(args)
-    except render.RenderError as e:
-        if args.json:
-            print(json.dumps({"error": str(e)}))
-        print(f"{prog}: {e}", file=sys.stderr)
-        return EXIT_ENVIRONMENT
-    except ValueError as e:  # limbsim's model errors are ValueErrors too
-        print(f"{prog}: error: {e.args[0] if e.args else e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except OSError as e:  # --out names a path that cannot be written
-        path = e.filename if e.filename is not None else args.out
-        print(f"{prog}: error: cannot write {str(path)!r}: {e.strerror or e}; check the path and "
-              f"that its folder is writable.", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    info["seconds"] = round(time.perf_counter() - start, 3)
-    if message:
-        print(f"{prog}: {message} (tendons drawn gray)", file=sys.stderr)
-        if info.get("max_load_N") is not None:
-            print(f"largest load this posture can hold along the given direction: "
-                  f"{info['max_load_N']:.3f} N", file=sys.stderr)
-    if args.json:
-        print(json.dumps(_json_safe(info), allow_nan=False))  # one line, as the paper render's
-    else:
-        if info.get("status"):
-            shown = ("drawn gray (not solved)" if message else
-                     "coloured by activation on the 0-1 scale")
-            print(f"{info['model']}: {info['objective']}, status {info['status']}; tendons {shown}")
-        print(f"wrote {info['out']} with the {info['backend']} backend in "
-              f"{info['seconds']:.2f} s")
-    return code

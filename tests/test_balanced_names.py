@@ -9,8 +9,7 @@ import pytest
 
 import limbsim
 from limbsim import cli, maps
-from limbsim.batch import add_batch_command, solve_batch
-from limbsim.cli_map import add_map_command
+from limbsim.batch import solve_batch
 from limbsim.names import checked_names, nearest_names, unknown_name_hint
 from limbsim.sensitivity import sensitivities
 from limbsim.uncertainty import monte_carlo
@@ -104,8 +103,7 @@ def test_the_command_line_refuses_a_repeated_balance_with_a_model(capsys, arm_pa
     assert code == cli.EXIT_BAD_INPUT and "'elbow' is named twice" in err
 
 
-def test_map_and_batch_commands_refuse_them(capsys, monkeypatch, tmp_path: Path) -> None:
-    monkeypatch.setattr(cli, "_EXTRA_COMMANDS", [add_batch_command, add_map_command])
+def test_map_and_batch_commands_refuse_them(capsys, tmp_path: Path) -> None:
     code, err = _cli(capsys, "map", "strength", "--balance", "Elbow", "--out", str(tmp_path / "m"))
     assert code == cli.EXIT_BAD_INPUT and "Unknown joint 'Elbow' to balance; did you mean 'elbow'?" in err
     postures = tmp_path / "p.csv"

@@ -26,7 +26,6 @@ from limbsim.batch import (
     STATUS_VALUES,
     TABLE_COLUMNS,
     BatchResult,
-    add_batch_command,
     read_postures_csv,
     read_results,
     solve_batch,
@@ -455,9 +454,7 @@ def test_read_postures_csv_missing_file(tmp_path: Path) -> None:
 # --------------------------------------------------------------------------- command line
 
 
-def test_batch_command(tmp_path: Path, capsys: pytest.CaptureFixture[str],
-                       monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(cli, "_EXTRA_COMMANDS", [add_batch_command])
+def test_batch_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     postures = _write(tmp_path, "shoulder_deg,elbow_deg,wrist_deg\n0,90,0\n0,170,0\n0,45,10\n")
     out = tmp_path / "results.csv"
     argv = ["batch", "--input", str(postures), "--out", str(out), "--objective", "F02", "F01",
@@ -479,13 +476,14 @@ def test_batch_command(tmp_path: Path, capsys: pytest.CaptureFixture[str],
     assert "Unknown objective 'F9'" in capsys.readouterr().err
 
 
-def test_add_batch_command_on_a_plain_parser() -> None:
+def test_the_batch_command_on_a_plain_parser() -> None:
+    from limbsim.cli import batch as cli_batch
+
     parser = argparse.ArgumentParser()
-    add_batch_command(parser.add_subparsers(dest="command"))
+    cli_batch.add_parser(parser.add_subparsers(dest="command"))
     args = parser.parse_args(["batch", "--input", "p.csv", "--out", "r.csv", "--load", "5",
                               "--load", "10", "--processes", "2"])
     assert args.load == [5.0, 10.0] and args.processes == 2 and args.objective is None
-    assert callable(args.func)
 
 
 def test_fast_backend_equals_the_reference_backend() -> None:

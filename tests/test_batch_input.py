@@ -16,11 +16,11 @@ import pandas as pd
 import pytest
 
 from limbsim import cli
+from limbsim.cli.common import _paper_defaults
 from limbsim.batch import (
     DEFAULT_LOAD_N,
     IgnoredColumnsWarning,
     _auto_processes,
-    add_batch_command,
     read_postures_csv,
     read_results,
     solve_batch,
@@ -59,7 +59,6 @@ def _write(tmp_path: Path, text: str, name: str = "postures.csv") -> Path:
 
 def _run_cli(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch,
              *argv: str) -> tuple[int, str]:
-    monkeypatch.setattr(cli, "_EXTRA_COMMANDS", [add_batch_command])
     code = cli.main(["batch", *argv])
     return code, capsys.readouterr().err
 
@@ -130,7 +129,7 @@ def test_posture_ids_that_cannot_be_kept_exactly_are_refused(ids, match) -> None
 
 def test_the_default_load_is_the_one_of_limbsim_solve() -> None:
     solve_args = cli.build_parser().parse_args(["solve", "--angles", "0", "90", "0"])
-    cli._paper_defaults(solve_args)  # --load-at's default depends on --model: the paper arm's here
+    _paper_defaults(solve_args)  # --load-at's default depends on --model: the paper arm's here
     assert DEFAULT_LOAD_N == solve_args.load == 30.0 and solve_args.load_at == "hand_end"
     q = np.radians([[0.0, 90.0, 0.0], [10.0, 60.0, 10.0]])
     table = solve_batch(q).table
@@ -220,6 +219,7 @@ def test_format_errors_name_the_separator(tmp_path: Path, text: str, words: list
 
 def test_auto_processes_solves_a_small_batch_in_this_process(monkeypatch) -> None:
     import limbsim.batch as batch
+    import limbsim.batch_run as batch_run
 
     def no_pool(*args, **kwargs):
         raise AssertionError("a pool was started for a small batch")
@@ -230,7 +230,7 @@ def test_auto_processes_solves_a_small_batch_in_this_process(monkeypatch) -> Non
     pd.testing.assert_frame_equal(auto.table, solve_batch(q, processes=1).table)
     assert _auto_processes(10, "reference") == 1 and _auto_processes(10, "fast") == 1
     many = _auto_processes(10**7, "reference")
-    assert many == batch._available_cores()
+    assert many == batch_run._available_cores()
 
 
 def test_the_command_says_when_processes_do_not_pay(tmp_path, capsys, monkeypatch) -> None:
@@ -357,14 +357,15 @@ def test_a_dying_worker_gives_a_clear_message(tmp_path) -> None:
 def test_worker_death_in_the_api_raises_batch_worker_died(monkeypatch) -> None:
     """The API raises BatchWorkerDied (a RuntimeError) naming the cases, not BrokenProcessPool."""
     import limbsim.batch as batch
+    import limbsim.batch_run as batch_run
 
-    monkeypatch.setattr(batch, "_solve_chunk", _die)
+    monkeypatch.setattr(batch_run, "_solve_chunk", _die)
     q = np.radians([[0.0, 90.0, 0.0], [0.0, 60.0, 10.0]])
     with pytest.raises(batch.BatchWorkerDied, match="stopped abruptly.*posture_id 0..0"):
         solve_batch(q, processes=2, chunk_size=1)
 
 
-def _die(*args):  # in place of batch._solve_chunk(settings, cases)
+def _die(*args):  # in place of batch_run._solve_chunk(settings, cases)
     os._exit(9)
 
 

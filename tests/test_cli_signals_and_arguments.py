@@ -179,7 +179,7 @@ def test_negative_exponent_angles_read_as_the_same_posture(capsys) -> None:
 
 
 def test_render_reads_negative_exponent_angles(tmp_path) -> None:
-    from limbsim.render import _parser
+    from limbsim.cli.render import _parser
 
     args = _parser().parse_args(["--out", str(tmp_path / "x.png"), "--angles", "-1e1", "9e1",
                                  "-5."])
@@ -286,12 +286,12 @@ def test_render_in_radians_neither_warns_nor_misreads(tmp_path) -> None:
 def test_reproduce_accepts_renders_inside_the_out_it_creates(tmp_path, monkeypatch) -> None:
     """``--out X --renders X/renders`` with X not yet there: X is created first, so the check of
     --renders' parent must not refuse it (it did, after the folder checks were added)."""
-    from limbsim import cli
+    from limbsim.cli import paper
 
     out = tmp_path / "new"
-    cli._check_output_folder(str(out / "renders"), "--renders", created_first=str(out))
+    paper._check_output_folder(str(out / "renders"), "--renders", created_first=str(out))
     with pytest.raises(ValueError, match="does not exist"):
-        cli._check_output_folder(str(tmp_path / "other" / "renders"), "--renders",
+        paper._check_output_folder(str(tmp_path / "other" / "renders"), "--renders",
                                  created_first=str(out))
 
 

@@ -18,7 +18,7 @@ pytest.importorskip("pyarrow", reason="the maps extra brings pyarrow")
 
 from limbsim import maps  # noqa: E402
 from limbsim.cli import build_parser  # noqa: E402
-from limbsim.cli_map import resume_command  # noqa: E402
+from limbsim.cli.map import resume_command  # noqa: E402
 from processes import alive as _alive
 from processes import children as _children
 from processes import wait_until as _wait_until

@@ -20,6 +20,7 @@ import pytest
 from limbsim import load_model
 from limbsim import render
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_ENVIRONMENT, EXIT_OK
+from limbsim.cli import render as cli_render
 from limbsim.mechanics import StaticsSolver
 
 BACKENDS = ("egl", "osmesa")
@@ -185,7 +186,7 @@ def test_render_rejects_bad_colouring_before_drawing(rendered):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_command_line_writes_a_png(backend, tmp_path, model):
     out = tmp_path / "elbow.png"
-    proc = _run(["-m", "limbsim.render", "--backend", backend, "--out", str(out), "--angles",
+    proc = _run(["-m", "limbsim.cli", "render", "--backend", backend, "--out", str(out), "--angles",
                  "0", "90", "0", "--color-by", "activation", "--width", "320", "--height", "320",
                  "--json"])
     _skip_if_no_backend(proc, backend)
@@ -199,7 +200,7 @@ def test_command_line_writes_a_png(backend, tmp_path, model):
 
 
 def test_no_backend_says_what_was_tried_and_what_to_install(tmp_path):
-    proc = _run(["-m", "limbsim.render", "--out", str(tmp_path / "x.png")],
+    proc = _run(["-m", "limbsim.cli", "render", "--out", str(tmp_path / "x.png")],
                 PYOPENGL_PLATFORM="no-such-platform")
     assert proc.returncode == EXIT_ENVIRONMENT, proc.stderr
     for text in ("tried egl", "osmesa", "apt-get install -y libosmesa6", "libegl1", "MUJOCO_GL",
@@ -274,8 +275,8 @@ def test_every_posture_of_the_joint_ranges_stays_in_frame(model):
 
 def test_command_line_rejects_bad_input_before_rendering(tmp_path):
     out = tmp_path / "x.png"
-    assert render.main(["--out", str(out), "--angles", "0", "200", "0"]) == EXIT_BAD_INPUT
-    assert render.main(["--out", str(out), "--load-at", "nose"]) == EXIT_BAD_INPUT
-    assert render.main(["--out", str(out), "--color-by", "stress"]) == EXIT_BAD_INPUT
-    assert render.main(["--help"]) == EXIT_OK
+    assert cli_render.main(["--out", str(out), "--angles", "0", "200", "0"]) == EXIT_BAD_INPUT
+    assert cli_render.main(["--out", str(out), "--load-at", "nose"]) == EXIT_BAD_INPUT
+    assert cli_render.main(["--out", str(out), "--color-by", "stress"]) == EXIT_BAD_INPUT
+    assert cli_render.main(["--help"]) == EXIT_OK
     assert not out.exists()

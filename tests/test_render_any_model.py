@@ -21,8 +21,9 @@ import numpy as np
 import pytest
 
 import limbsim
-from limbsim import cli, render, render_mujoco
+from limbsim import cli, render
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_CANNOT_HOLD, EXIT_ENVIRONMENT, EXIT_OK
+from limbsim.cli import render as cli_render
 
 SUBPROCESS_TIMEOUT_S = 300
 WIDTH, HEIGHT = 360, 280  # not square: rows are height, columns width
@@ -309,7 +310,7 @@ def test_model_help_lists_the_options_and_every_option_has_help(capsys):
     for option in ("--set", "--lock", "--balance", "--add-site", "--load-at", "--objective",
                    "--bounds", "--color-by", "--view-azimuth", "--view-elevation", "--width"):
         assert option in text, option
-    for action in render_mujoco._parser("limbsim render")._actions:
+    for action in cli_render._model_parser("limbsim render")._actions:
         if action.option_strings and action.help != "==SUPPRESS==":
             assert action.help and len(action.help) > 10, action.option_strings
 
@@ -318,7 +319,7 @@ def test_without_model_the_paper_render_runs_as_before(tmp_path, capsys):
     # the paper render's own parser and wording ("--out image"), and its --help
     assert cli.main(["render", "--out", str(tmp_path / "x.gif")]) == EXIT_BAD_INPUT
     assert "the --out image must end in" in capsys.readouterr().err
-    assert render.main(["--help"]) == EXIT_OK
+    assert cli_render.main(["--help"]) == EXIT_OK
     text = capsys.readouterr().out
     assert "--angles" in text and "--model MODEL" in text  # the paper's help points to --model
     assert cli.main(["render", "--set", "elbow=30", "--out", str(tmp_path / "x.png")]) \
@@ -333,4 +334,4 @@ def test_without_model_the_paper_render_runs_as_before(tmp_path, capsys):
     (["--out", "x.png", "--", "--model"], False),
 ])
 def test_model_option_chooses_the_renderer(argv, expected):
-    assert render._asks_for_model(argv) is expected
+    assert cli_render._asks_for_model(argv) is expected

@@ -20,6 +20,8 @@ import pytest
 from limbsim import load_model
 from limbsim import render
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_ENVIRONMENT, EXIT_OK
+from limbsim.cli import render as cli_render
+from limbsim.paper_arm import figures
 
 SUBPROCESS_TIMEOUT_S = 300
 SIZE_PX = 400
@@ -43,7 +45,7 @@ def _run(args: list[str]) -> subprocess.CompletedProcess:
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    return _run(["-m", "limbsim.render", *args])
+    return _run(["-m", "limbsim.cli", "render", *args])
 
 
 def _skip_without_egl(proc: subprocess.CompletedProcess) -> None:
@@ -137,6 +139,7 @@ import json, sys
 import numpy as np
 import mujoco
 from limbsim import load_model, render
+from limbsim.paper_arm import figures
 from limbsim.paper_arm.model import segment_to_joint_angles
 from limbsim.paper_arm.paper import TABLE_2_POSITIONS
 
@@ -144,7 +147,7 @@ size = int(sys.argv[1])
 model = load_model()
 postures = {f"position_{n}": segment_to_joint_angles([p.arm_rad, p.forearm_rad, p.hand_rad])
             for n, p in TABLE_2_POSITIONS.items()}
-postures["fig13"] = np.array(render.FIG13_JOINT_ANGLES_RAD)
+postures["fig13"] = np.array(figures.FIG13_JOINT_ANGLES_RAD)
 m, d = model.mj_model, mujoco.MjData(model.mj_model)
 result = {}
 with render.PostureRenderer(model, width=size, height=size) as r:
@@ -248,7 +251,7 @@ def test_committed_figures_use_the_fixed_activation_scale(tmp_path, monkeypatch,
     monkeypatch.setattr(mediapy, "write_video",
                         lambda path, frames, fps: Path(path).write_bytes(b"video"))
     _RecordingRenderer.calls = []
-    render.render_paper_figures(tmp_path, model=model, width=32, height=32, video=False)
+    figures.render_paper_figures(tmp_path, model=model, width=32, height=32, video=False)
     coloured = [c for c in _RecordingRenderer.calls if c.get("color_by") is not None]
     assert coloured and all(tuple(c["value_range"]) == render.ACTIVATION_RANGE
                             for c in coloured)
@@ -280,7 +283,7 @@ def test_command_line_colour_scale_is_fixed_unless_asked(tmp_path):
 
 
 def test_render_help_describes_every_option():
-    parser = render._parser()
+    parser = cli_render._parser()
     for action in parser._actions:
         if action.option_strings:
             assert action.help and len(action.help) > 10, action.option_strings
@@ -296,9 +299,9 @@ def test_colour_bar_marks_values_beyond_the_scale(model):
 
 def test_colour_scale_options_need_color_by(tmp_path):
     out = tmp_path / "x.png"
-    assert render.main(["--out", str(out), "--value-range", "0", "1"]) == EXIT_BAD_INPUT
-    assert render.main(["--out", str(out), "--auto-range"]) == EXIT_BAD_INPUT
-    assert render.main(["--figures", str(tmp_path / "f"), "--color-by", "force"]) == EXIT_BAD_INPUT
+    assert cli_render.main(["--out", str(out), "--value-range", "0", "1"]) == EXIT_BAD_INPUT
+    assert cli_render.main(["--out", str(out), "--auto-range"]) == EXIT_BAD_INPUT
+    assert cli_render.main(["--figures", str(tmp_path / "f"), "--color-by", "force"]) == EXIT_BAD_INPUT
     assert not out.exists() and not (tmp_path / "f").exists()
 
 

@@ -26,6 +26,7 @@ import pytest
 
 from limbsim import load_model, render, sagittal_camera
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_ENVIRONMENT, EXIT_OK
+from limbsim.cli import render as cli_render
 from limbsim.image_annotations import scale_bar_length_m
 from limbsim.paper_arm.model import segment_to_joint_angles
 from limbsim.paper_arm.paper import TABLE_2_POSITIONS
@@ -98,6 +99,8 @@ import json, sys
 import mujoco
 from limbsim import render, render_mujoco
 from limbsim import orthographic_camera as oc
+from limbsim.cli import render as cli_render
+from limbsim.paper_arm import figures
 
 how, argv = sys.argv[1], json.loads(sys.argv[2])
 if how == "fovy":
@@ -113,13 +116,13 @@ else:
     mujoco.Renderer.update_scene = away
 if argv == ["figures"]:
     try:
-        render.render_paper_figures(sys.argv[3], video=False, width=200, height=200)
+        figures.render_paper_figures(sys.argv[3], video=False, width=200, height=200)
         code = 0
     except render.BlankRenderError as e:
         print(str(e), file=sys.stderr)
         code = 3
 else:
-    code = render.main(argv, prog="limbsim render")
+    code = cli_render.main(argv, prog="limbsim render")
 print(json.dumps({"code": code}))
 """
 
@@ -215,7 +218,7 @@ def test_label_is_accepted_for_the_paper_arm(tmp_path):
     images = {}
     for name, extra in (("with", ["--label", "Elbow 90°, 30 N"]), ("without", [])):
         out = tmp_path / f"{name}.png"
-        proc = subprocess.run([sys.executable, "-m", "limbsim.render", "--out", str(out),
+        proc = subprocess.run([sys.executable, "-m", "limbsim.cli", "render", "--out", str(out),
                                "--width", "400", "--height", "400", "--json", *extra],
                               capture_output=True, text=True, timeout=SUBPROCESS_TIMEOUT_S,
                               env=_env())
@@ -231,11 +234,11 @@ def test_label_is_accepted_for_the_paper_arm(tmp_path):
 
 def test_abbreviated_options_are_refused(tmp_path, capsys):
     out = tmp_path / "x.png"
-    assert render.main(["--out", str(out), "--angle", "0", "90", "0"]) == EXIT_BAD_INPUT
+    assert cli_render.main(["--out", str(out), "--angle", "0", "90", "0"]) == EXIT_BAD_INPUT
     assert "unrecognized arguments: --angle" in capsys.readouterr().err
     xml = tmp_path / "arm.xml"
     xml.write_text(ARM_XML)
-    assert render.main(["--model", str(xml), "--load", "0", "--out", str(out), "--view-azim",
+    assert cli_render.main(["--model", str(xml), "--load", "0", "--out", str(out), "--view-azim",
                         "20"]) == EXIT_BAD_INPUT
     assert "--view-azim" in capsys.readouterr().err
     assert not out.exists()

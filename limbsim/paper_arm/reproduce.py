@@ -48,6 +48,7 @@ from limbsim.paper_arm.model import (JOINT_NAMES, Forearm, LimbModel, Variant, l
 from limbsim.sharing import Objective, Status
 from limbsim.solve import PostureSolution, PostureSolver
 from limbsim.paper_arm.curve_comparison import curve_comparison_markdown
+from limbsim.paper_arm.table4_plot import Table4Curve
 
 __all__ = ["Table1Case", "Table4Curve", "reproduce", "table1", "table3", "table4",
            "table4_plot_notes", "versions_made_with", "TABLE_LOAD_SITE", "TABLE_4_LOAD_SITE",
@@ -128,29 +129,6 @@ def table3(model: LimbModel) -> dict[int, PostureSolution]:
     solver = PostureSolver(model, objective=Objective.SUM_CUBED_STRESS)
     return {n: solver.solve(_joint_angles(n), [downward_load(30.0, TABLE_LOAD_SITE)])
             for n in paper.TABLE_2_POSITIONS}
-
-
-@dataclass(frozen=True)
-class Table4Curve:
-    """Normalised biceps activations over the Table 4 loads for one objective and solver.
-
-    Attributes:
-        label: e.g. ``"F02"`` or ``"F03 (SLSQP, ftol 1e-6)"``.
-        loads_kg: (10,) the hung masses.
-        activations: (10,) Eq. 13 activations of the biceps long head.
-        normalized: (10,) activations divided by the 5 kg one (Eq. 14).
-        statuses: (10,) solver status names.
-        above_optimum_pct: (10,) for the SLSQP curve, how far its objective lies above the
-            converged F03's at each load [% of it] (NaN where either returned no forces); None
-            for the cvxpy curves.
-    """
-
-    label: str
-    loads_kg: np.ndarray
-    activations: np.ndarray
-    normalized: np.ndarray
-    statuses: tuple[str, ...]
-    above_optimum_pct: np.ndarray | None = None
 
 
 def table4(model: LimbModel, *, slsqp: bool = True) -> list[Table4Curve]:
@@ -385,7 +363,8 @@ def _plot_table4(path: Path, curves: dict[str, list[Table4Curve]]) -> None:
     """``out/table4.png`` (:mod:`limbsim.paper_arm.table4_plot`), of the anatomical routing."""
     from limbsim.paper_arm.table4_plot import plot_table4
 
-    plot_table4(path, curves["anatomical"], decimals=CSV_DECIMALS)
+    plot_table4(path, curves["anatomical"], notes=table4_plot_notes(curves["anatomical"]),
+                decimals=CSV_DECIMALS)
 
 
 class _Progress:
@@ -566,7 +545,7 @@ def reproduce(out_dir: str | Path = "out", *, render: bool = True,
     if verbose:
         print(text, flush=True)
     if renders is not None:
-        from limbsim.render import render_paper_figures
+        from limbsim.paper_arm.figures import render_paper_figures
 
         step(f"images and video into {renders}/ (--no-render skips them)")
         render_paper_figures(renders)

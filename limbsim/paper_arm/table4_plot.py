@@ -5,7 +5,7 @@ decided from the data:
 
 - a curve is drawn, and listed in the legend, only where it has at least two points with values
   (a curve normalised by a load its solver returned no forces for has none: the caption below
-  the axes says so and why, from :func:`limbsim.paper_arm.reproduce.table4_plot_notes`);
+  the axes says so and why, in the ``notes`` given: :func:`limbsim.paper_arm.reproduce.table4_plot_notes`);
 - curves whose values differ by less than ``COINCIDE_TOL`` at every load they share
   (:func:`coinciding_groups`) are said to coincide in the legend, and their markers alternate
   along the common line so that each stays visible;
@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import textwrap
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Mapping, Sequence
 
@@ -24,9 +25,7 @@ import numpy as np
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from limbsim.paper_arm.reproduce import Table4Curve
-
-__all__ = ["COINCIDE_TOL", "coinciding_groups", "plot_table4", "table4_figure"]
+__all__ = ["COINCIDE_TOL", "Table4Curve", "coinciding_groups", "plot_table4", "table4_figure"]
 
 COINCIDE_TOL = 0.005  # normalised activation: closer than this everywhere, two lines are one on
 # the plot (about two pixels of its 0-1 axis at 120 dpi)
@@ -35,6 +34,29 @@ CAPTION_CHARS = 150  # the caption is wrapped at this many characters (7.5 pt ov
 CAPTION_LINE_IN = 0.135  # height of one caption line, inches
 OBJECTIVE_STYLE = {"F01": ("C0", "o"), "F02": ("C1", "s"), "F03": ("C2", "^")}
 OTHER_STYLE = ("C3", "D")
+
+
+@dataclass(frozen=True)
+class Table4Curve:
+    """Normalised biceps activations over the Table 4 loads for one objective and solver.
+
+    Attributes:
+        label: e.g. ``"F02"`` or ``"F03 (SLSQP, ftol 1e-6)"``.
+        loads_kg: (10,) the hung masses.
+        activations: (10,) Eq. 13 activations of the biceps long head.
+        normalized: (10,) activations divided by the 5 kg one (Eq. 14).
+        statuses: (10,) solver status names.
+        above_optimum_pct: (10,) for the SLSQP curve, how far its objective lies above the
+            converged F03's at each load [% of it] (NaN where either returned no forces); None
+            for the cvxpy curves.
+    """
+
+    label: str
+    loads_kg: np.ndarray
+    activations: np.ndarray
+    normalized: np.ndarray
+    statuses: tuple[str, ...]
+    above_optimum_pct: np.ndarray | None = None
 
 
 def coinciding_groups(curves: Mapping[str, Sequence[float]], tol: float = COINCIDE_TOL
@@ -76,11 +98,14 @@ def _and_list(items: Sequence[str]) -> str:
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
 
-def table4_figure(curves: Sequence[Table4Curve], *, decimals: int = 6) -> Figure:
+def table4_figure(curves: Sequence[Table4Curve], *, notes: Sequence[str] = (),
+                  decimals: int = 6) -> Figure:
     """The Table 4 figure of limbsim's ``curves`` (anatomical routing) beside the paper's.
 
     Args:
         curves: limbsim's curves (:func:`limbsim.paper_arm.reproduce.table4`).
+        notes: the caption's notes on them
+            (:func:`limbsim.paper_arm.reproduce.table4_plot_notes`).
         decimals: values are rounded to this many decimals as in the CSV (SLSQP's last digits
             change with the BLAS threads, and so would the anti-aliased pixels).
     """
@@ -91,7 +116,6 @@ def table4_figure(curves: Sequence[Table4Curve], *, decimals: int = 6) -> Figure
     from matplotlib.lines import Line2D
 
     from limbsim.paper_arm import paper
-    from limbsim.paper_arm.reproduce import table4_plot_notes
 
     loads = np.array([r.load_kg for r in paper.TABLE_4])
     paper_curves = {f"paper model {o}": np.array([r.model(o) for r in paper.TABLE_4])
@@ -101,7 +125,7 @@ def table4_figure(curves: Sequence[Table4Curve], *, decimals: int = 6) -> Figure
     loads_of = {f"limbsim {c.label}": np.asarray(c.loads_kg, dtype=float) for c in curves}
     drawn = {n: v for n, v in ours.items() if np.isfinite(v).sum() >= 2}
 
-    notes = list(table4_plot_notes(curves))
+    notes = list(notes)
     for c in curves:  # a curve without a line that no note explains yet
         name = f"limbsim {c.label}"
         if name not in drawn and not any(n.startswith(f"{name}:") for n in notes):
@@ -163,13 +187,14 @@ def table4_figure(curves: Sequence[Table4Curve], *, decimals: int = 6) -> Figure
     return fig
 
 
-def plot_table4(path: Path, curves: Sequence[Table4Curve], *, decimals: int = 6) -> None:
+def plot_table4(path: Path, curves: Sequence[Table4Curve], *, notes: Sequence[str] = (),
+                decimals: int = 6) -> None:
     """Write :func:`table4_figure` to ``path`` as PNG, complete or not at all."""
     import matplotlib.pyplot as plt
 
     from limbsim.render import _atomic_output
 
-    fig = table4_figure(curves, decimals=decimals)
+    fig = table4_figure(curves, notes=notes, decimals=decimals)
     try:
         with _atomic_output(path) as tmp:
             fig.savefig(tmp, format="png")

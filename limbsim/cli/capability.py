@@ -16,15 +16,15 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["add_capability_command", "capability_inputs"]
+__all__ = ["add_parser", "capability_inputs", "run"]
 
 SIGN_NOTE = ("forces the site exerts on its surroundings, world frame; a load w applied to the "
              "site is held iff -w is in the polytope")
 
 
-def add_capability_command(subparsers: Any) -> argparse.ArgumentParser:
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``limbsim capability`` on an argparse subparsers object; returns its parser."""
-    from limbsim.cli import _add_posture_args  # noqa: PLC0415
+    from limbsim.cli.common import _add_posture_args  # noqa: PLC0415
 
     p = subparsers.add_parser(
         "capability", help="the polytope of end-site forces the muscles can hold in a posture",
@@ -46,7 +46,6 @@ def add_capability_command(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--bounds", default=None, choices=["paper", "physiological"],
                    help="muscle force bounds: 0..Fmax (paper, the paper arm's default) or "
                         "F_PE..F_PE + F_CE (physiological, the default with --model)")
-    p.set_defaults(func=_cmd_capability)
     return p
 
 
@@ -65,7 +64,7 @@ def capability_inputs(args: argparse.Namespace) -> tuple[dict[str, Any], tuple[n
     from limbsim.solve import PostureSolver  # noqa: PLC0415
 
     if args.model is not None:
-        from limbsim.cli_model import _load, _site_id, parse_settings  # noqa: PLC0415
+        from limbsim.cli.any_model import _load, _site_id, parse_settings  # noqa: PLC0415
         from limbsim.musculoskeletal_statics import SiteLoad  # noqa: PLC0415
         from limbsim.statics import compute_statics  # noqa: PLC0415
 
@@ -87,7 +86,7 @@ def capability_inputs(args: argparse.Namespace) -> tuple[dict[str, Any], tuple[n
                      "posture_units": {c.name: "m" if c.kind.value == "slide" else "rad"
                                        for c in model.coordinates}}
     else:
-        from limbsim.cli import _joint_angles, _paper_defaults, _paper_only  # noqa: PLC0415
+        from limbsim.cli.common import _joint_angles, _paper_defaults, _paper_only  # noqa: PLC0415
         from limbsim.mechanics import PointLoad  # noqa: PLC0415
         from limbsim.paper_arm.model import load_model  # noqa: PLC0415
 
@@ -135,9 +134,11 @@ def _vec(v) -> str:
     return "(" + ", ".join(f"{float(x) + 0.0:.3g}" for x in v) + ")"
 
 
-def _cmd_capability(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
+    """The parsed ``limbsim capability`` command; returns its exit code."""
     from limbsim.capability import CapabilityStatus, force_polytope  # noqa: PLC0415
-    from limbsim.cli import EXIT_CANNOT_HOLD, EXIT_OK, _print_json  # noqa: PLC0415
+    from limbsim.cli.common import _print_json  # noqa: PLC0415
+    from limbsim.exit_codes import EXIT_CANNOT_HOLD, EXIT_OK  # noqa: PLC0415
 
     described, arrays = capability_inputs(args)
     p = force_polytope(*arrays)

@@ -18,10 +18,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-__all__ = ["add_map_command", "resume_command"]
+__all__ = ["add_parser", "resume_command", "run"]
 
 
-def add_map_command(subparsers: Any) -> argparse.ArgumentParser:
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``limbsim map`` on an argparse subparsers object; returns its parser."""
     p = subparsers.add_parser(
         "map", help="strength or effort over a grid of hand positions (netCDF + PNG)",
@@ -73,7 +73,6 @@ def add_map_command(subparsers: Any) -> argparse.ArgumentParser:
                    help="discard finished chunks of an earlier run in OUT")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar of the chunks on stderr (default: on a terminal)")
-    p.set_defaults(func=_cmd_map)
     _DEFAULTS.update({dest: p.get_default(dest) for dest, _ in _RESUME_OPTIONS})
     return p
 
@@ -131,8 +130,9 @@ def _executor(args: argparse.Namespace):
     return None, lambda: None
 
 
-def _cmd_map(args: argparse.Namespace) -> int:
-    from limbsim.cli import EXIT_OK, EXIT_SOLVER_FAILED
+def run(args: argparse.Namespace) -> int:
+    """The parsed ``limbsim map`` command; returns its exit code."""
+    from limbsim.exit_codes import EXIT_OK, EXIT_SOLVER_FAILED
 
     try:
         import xarray  # noqa: F401
@@ -171,7 +171,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
         print(f"{command}: error: {message} To complete it: {resume_command(args)}",
               file=sys.stderr)
         return EXIT_SOLVER_FAILED
-    except maps.MapInterrupted as e:  # limbsim.cli prints one line: what is done, how to resume
+    except maps.MapInterrupted as e:  # limbsim.cli.main prints one line: what is done, how to resume
         raise KeyboardInterrupt(f"{e.chunks_done} of {e.chunks} chunks are done (kept in "
                                 f"{str(e.part_dir)!r}); resume with: {resume_command(args)}"
                                 ) from None

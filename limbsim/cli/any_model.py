@@ -15,8 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from limbsim.cli import (ACTIVATION_DIGITS, EXIT_CANNOT_HOLD, EXIT_OK, EXIT_SOLVER_FAILED, NOTE_WIDTH,
-                         _fixed, _holdable_loads_line, _load_direction, _print_json)
+from limbsim.cli.common import (ACTIVATION_DIGITS, NOTE_WIDTH, _fixed, _holdable_loads_line,
+                                _load_direction, _print_json)
+from limbsim.exit_codes import EXIT_CANNOT_HOLD, EXIT_OK, EXIT_SOLVER_FAILED
 from limbsim.loading import load_generic_model
 from limbsim.musculoskeletal import (RANGE_TOLERANCE, SITE_LISTING, CoordinateKind, MusculoskeletalModel,
                                     SiteSpec)

@@ -13,12 +13,12 @@ import math
 import textwrap
 from typing import Any
 
-__all__ = ["add_info_command", "model_info"]
+__all__ = ["add_parser", "model_info", "run"]
 
 LIST_WIDTH = 96  # characters per line of the wrapped name lists
 
 
-def add_info_command(subparsers: Any) -> argparse.ArgumentParser:
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``limbsim info`` on an argparse subparsers object; returns its parser."""
     p = subparsers.add_parser(
         "info", help="a MuJoCo model's coordinates, couplings, sites, bodies and muscles",
@@ -30,7 +30,6 @@ def add_info_command(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--model", required=True, metavar="MODEL",
                    help="an MJCF file, myoelbow or myoarm (these need pip install -e \".[myo]\")")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=_cmd_info)
     return p
 
 
@@ -127,8 +126,10 @@ def _print_info(info: dict[str, Any]) -> None:
         print(f"  {mu['name']:{width}s}{mu['fmax_N']:10.1f} N   {mu['transmission']} {mu['target']}")
 
 
-def _cmd_info(args: argparse.Namespace) -> int:
-    from limbsim.cli import EXIT_OK, _print_json  # noqa: PLC0415
+def run(args: argparse.Namespace) -> int:
+    """The parsed ``limbsim info`` command; returns its exit code."""
+    from limbsim.cli.common import _print_json  # noqa: PLC0415
+    from limbsim.exit_codes import EXIT_OK  # noqa: PLC0415
     from limbsim.loading import load_generic_model  # noqa: PLC0415
 
     info = model_info(load_generic_model(args.model))
