@@ -4,8 +4,7 @@
 ``__init__`` does), which takes about a second; a Ctrl-C then would print a traceback from deep
 inside those imports. :func:`guard_startup`, called first by ``limbsim/__init__.py``, replaces
 Python's SIGINT handler for that time, only when the process is the ``limbsim`` command (or
-``python -m limbsim.cli``), never for a program that imports
-limbsim as a library. :func:`end_startup_guard` restores Python's handler once the command line
+``python -m limbsim.cli``), never for a program that imports limbsim as a library. :func:`end_startup_guard` restores Python's handler once the command line
 runs, which then turns a ``KeyboardInterrupt`` into the same one line and exit code.
 """
 

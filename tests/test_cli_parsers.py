@@ -63,3 +63,24 @@ def test_a_misspelt_model_name_suggests_the_model(capsys) -> None:
 def test_full_option_names_still_work(capsys) -> None:
     assert main(["solve", "--angles", "0", "90", "0", "--load", "10", "--json"]) == cli.EXIT_OK
     capsys.readouterr()
+
+
+def test_a_subcommand_is_one_module_in_the_commands_list(monkeypatch, capsys) -> None:
+    """A module with add_parser(subparsers) and run(args) -> int, appended to COMMANDS, is a
+    subcommand: listed in --help, parsed by limbsim's parser class (bad usage exits 1), run."""
+    import types
+
+    def add_parser(sub) -> None:
+        sub.add_parser("hello", help="says hello").add_argument("--times", type=int, default=1)
+
+    def run(args) -> int:
+        print("hello " * args.times)
+        return args.times  # its exit code, as main returns it
+
+    monkeypatch.setattr(cli, "COMMANDS", [*cli.COMMANDS, types.SimpleNamespace(
+        add_parser=add_parser, run=run)])
+    assert main(["hello", "--times", "3"]) == 3
+    assert capsys.readouterr().out.count("hello") == 3
+    assert main(["hello", "--times", "x"]) == EXIT_BAD_INPUT
+    assert main(["--help"]) == 0 and "says hello" in capsys.readouterr().out
+    assert main(["solve", "--angles", "0", "90", "0", "--json"]) == 0  # the others still run

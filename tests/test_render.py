@@ -199,6 +199,15 @@ def test_command_line_writes_a_png(backend, tmp_path, model):
     assert (_chroma(image) > COLOUR_CHROMA).sum() > 100
 
 
+def test_python_m_limbsim_render_names_the_command_instead(tmp_path):
+    """The command line is limbsim.cli's (``limbsim render``); the renderer module draws only,
+    and run as a script it says so in one line, writing nothing."""
+    proc = _run(["-m", "limbsim.render", "--out", str(tmp_path / "x.png")])
+    assert proc.returncode == EXIT_BAD_INPUT, proc.stderr
+    assert "limbsim render" in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "x.png").exists()
+
+
 def test_no_backend_says_what_was_tried_and_what_to_install(tmp_path):
     proc = _run(["-m", "limbsim.cli", "render", "--out", str(tmp_path / "x.png")],
                 PYOPENGL_PLATFORM="no-such-platform")

@@ -7,12 +7,15 @@ One module per group of subcommands, each thin over the library: :mod:`~limbsim.
 :mod:`~limbsim.cli.capability`; what they share (the parser class, the posture and model
 options, the output helpers) is :mod:`~limbsim.cli.common`.
 
-Adding a subcommand is one line: a module with ``add_parser(subparsers)``, which adds its
-subcommand(s) with ``subparsers.add_parser(...)`` (a :class:`~limbsim.cli.common._Parser`,
-so bad usage exits 1), and ``run(args) -> int``, which runs the parsed command and returns
-its exit code, appended to :data:`COMMANDS`. :func:`build_parser` calls each module's
-``add_parser`` in that order (the order of ``limbsim --help``) and has the subcommands it
-added call its ``run``; :func:`main` turns the errors a user can cause (``ValueError``,
+Adding a subcommand is one entry of :data:`COMMANDS`: a module with
+``add_parser(subparsers)``, which adds its subcommand(s) with ``subparsers.add_parser(...)``
+(each a :class:`~limbsim.cli.common._Parser`, so bad usage exits 1), and
+``run(args) -> int``, which runs the parsed command and returns its exit code. E.g. for
+``limbsim/cli_motion.py``: ``from limbsim import cli_motion`` and ``COMMANDS = [..., cli_motion]``
+(a module outside this package may import nothing from it: nothing outside ``limbsim.cli``
+imports ``limbsim.cli``, tests/test_architecture.py checks it). :func:`build_parser` calls each
+module's ``add_parser`` in that order (the order of ``limbsim --help``) and has the subcommands
+it added call its ``run``; :func:`main` turns the errors a user can cause (``ValueError``,
 ``OSError``, a ``RenderError``) into one line and the exit code below.
 
 Exit codes (the same for every command):
@@ -53,6 +56,7 @@ COMMANDS: list[ModuleType] = [solve, paper, batch, render, map, info, capability
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``limbsim`` parser: every module of :data:`COMMANDS` adds its subcommands."""
     parser = _Parser(prog="limbsim",
                      description="Muscle forces and Hill-type activations that hold a loaded "
                                  "static posture of the upper limb.",

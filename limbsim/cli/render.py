@@ -376,7 +376,7 @@ def _render_model(args: argparse.Namespace) -> tuple[dict, str, int]:
     from limbsim.solve import PostureSolver
 
     out = render.check_image_path(args.out)  # before anything is loaded, solved or drawn
-    for attr, option in PAPER_RENDER_OPTIONS[2:]:  # --angles: cli_model's _load says it
+    for attr, option in PAPER_RENDER_OPTIONS[2:]:  # --angles: any_model's _load says it
         if getattr(args, attr):
             raise ValueError(f"{option} is for the paper's arm; with --model the image is drawn "
                              f"in MuJoCo's geometry (--color-by activation on the 0-1 scale, "
