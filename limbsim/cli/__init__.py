@@ -43,7 +43,8 @@ import sys
 from types import ModuleType
 from typing import Sequence
 
-from limbsim.cli import batch, capability, info, map, paper, render, solve
+from limbsim.cli import batch, capability, info, paper, render, solve
+from limbsim.cli import map as map_command  # not the builtin map
 from limbsim.cli.common import _NamedStdout, _os_error_text, _Parser, run_interruptible
 from limbsim.exit_codes import (EXIT_BAD_INPUT, EXIT_CANNOT_HOLD, EXIT_ENVIRONMENT, EXIT_OK,
                                 EXIT_SOLVER_FAILED)
@@ -51,7 +52,7 @@ from limbsim.exit_codes import (EXIT_BAD_INPUT, EXIT_CANNOT_HOLD, EXIT_ENVIRONME
 __all__ = ["main", "build_parser", "COMMANDS", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_CANNOT_HOLD",
            "EXIT_ENVIRONMENT", "EXIT_SOLVER_FAILED"]
 
-COMMANDS: list[ModuleType] = [solve, paper, batch, render, map, info, capability]
+COMMANDS: list[ModuleType] = [solve, paper, batch, render, map_command, info, capability]
 """The subcommand modules, each with ``add_parser(subparsers)`` and ``run(args) -> int``."""
 
 
