@@ -92,91 +92,128 @@ def test_exit_codes_are_defined_once() -> None:
 # --------------------------------------------------------------------------- the import graph
 
 def _module_names() -> dict[str, Path]:
-    """Every module of the package by dotted name (a package by its own name)."""
-    modules = {}
+    """Dotted name -> file of every module of limbsim (a package by its ``__init__.py``)."""
+    names = {}
     for path in PACKAGE.rglob("*.py"):
         parts = path.relative_to(ROOT).with_suffix("").parts
-        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
-        modules[name] = path
-    return modules
+        names[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return names
+
+
+def _imports(name: str, path: Path, modules: dict[str, Path]) -> set[str]:
+    """The modules of limbsim that ``name`` imports anywhere in its file (at the top, inside
+    functions, under TYPE_CHECKING): ``import x`` and ``from x import y`` (x, and x.y where it
+    is a module), relative imports resolved."""
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = ".".join(package.split(".")[:len(package.split(".")) - node.level + 1])
+                base = f"{base}.{node.module}" if node.module else base
+            else:
+                base = node.module or ""
+            found |= {base} | {f"{base}.{a.name}" for a in node.names}
+    return {m for m in found if m in modules and m != name}
 
 
 def _import_graph() -> dict[str, set[str]]:
-    """Module -> the package's modules it imports: every ``import`` and ``from`` statement,
-    at module level, inside functions and under ``if TYPE_CHECKING`` alike (``from a import b``
-    imports both ``a`` and, when it is a module, ``a.b``)."""
+    """Module -> the modules it imports; a package importing its own submodules is no edge (the
+    submodules do not need the package's ``__init__`` to be complete)."""
     modules = _module_names()
-    graph: dict[str, set[str]] = {name: set() for name in modules}
-    for name, path in modules.items():
-        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-            if isinstance(node, ast.Import):
-                targets = [alias.name for alias in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                base = node.module or ""
-                if node.level:
-                    anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
-                    base = ".".join(anchor + ([node.module] if node.module else []))
-                targets = [base] + [f"{base}.{alias.name}" for alias in node.names]
-            else:
-                continue
-            graph[name] |= {t for t in targets if t in modules and t != name}
-    return graph
+    return {name: {m for m in _imports(name, path, modules) if not m.startswith(name + ".")}
+            for name, path in modules.items()}
 
 
-def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
-    """The strongly connected components of more than one module (Tarjan's algorithm)."""
+def _cycles(graph: dict[str, set[str]]) -> list[set[str]]:
+    """The strongly connected components of more than one module (Tarjan, iterative)."""
     index: dict[str, int] = {}
     low: dict[str, int] = {}
     stack: list[str] = []
     on_stack: set[str] = set()
-    found: list[list[str]] = []
-
-    def visit(v: str) -> None:
-        index[v] = low[v] = len(index)
-        stack.append(v)
-        on_stack.add(v)
-        for w in sorted(graph[v]):
-            if w not in index:
-                visit(w)
-                low[v] = min(low[v], low[w])
-            elif w in on_stack:
-                low[v] = min(low[v], index[w])
-        if low[v] == index[v]:
-            component = []
-            while True:
-                w = stack.pop()
-                on_stack.discard(w)
-                component.append(w)
-                if w == v:
-                    break
-            if len(component) > 1:
-                found.append(sorted(component))
-
-    for v in sorted(graph):
-        if v not in index:
-            visit(v)
+    found = []
+    for root in graph:
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph[root])))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            node, children = work[-1]
+            child = next(children, None)
+            if child is not None:
+                if child not in index:
+                    index[child] = low[child] = len(index)
+                    stack.append(child)
+                    on_stack.add(child)
+                    work.append((child, iter(sorted(graph[child]))))
+                elif child in on_stack:
+                    low[node] = min(low[node], index[child])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[node])
+            if low[node] == index[node]:
+                component = set()
+                while True:
+                    member = stack.pop()
+                    on_stack.discard(member)
+                    component.add(member)
+                    if member == node:
+                        break
+                if len(component) > 1:
+                    found.append(component)
     return found
 
 
-# The paper arm's own front ends, being moved into limbsim/cli/ (issue #21) by another change;
-# until then they still import limbsim.paper_arm. Nothing else may.
-_PAPER_ARM_FRONT_ENDS_BEING_MOVED = {"limbsim.batch", "limbsim.render", "limbsim.sagittal_camera"}
+def test_the_cycle_finder_finds_a_cycle_and_ignores_a_package_importing_its_own_modules() -> None:
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [{"a", "b", "c"}]
+    assert _cycles({"a": {"b"}, "b": set()}) == []
+    graph = _import_graph()
+    assert "limbsim.render" in graph["limbsim.cli"]  # imported inside a function
+    assert "limbsim.capability.polytope" not in graph["limbsim.capability"]  # its own module
+
+
+def test_nothing_outside_the_command_line_imports_it() -> None:
+    """limbsim.cli sits on top: no library module imports it or any of its modules."""
+    offenders = {name: sorted(m for m in imported if m == "limbsim.cli"
+                              or m.startswith("limbsim.cli."))
+                 for name, imported in _import_graph().items()
+                 if name != "limbsim.cli" and not name.startswith("limbsim.cli.")}
+    offenders = {name: found for name, found in offenders.items() if found}
+    assert not offenders, f"library modules import the command line: {offenders}"
+
+
+def test_imports_flow_one_way() -> None:
+    """No import cycle among limbsim's modules (a package importing its own modules is none)."""
+    found = [sorted(c) for c in _cycles(_import_graph())]
+    assert not found, f"import cycles: {found}"
+
+
+# The batch modules still read the paper arm's table layout (its joint names, segment angles and
+# options) from limbsim.paper_arm; issue #21 moves that onto the model object. Nothing else may.
+_BATCH_STILL_ON_THE_PAPER_ARM = {"limbsim.batch", "limbsim.batch_input", "limbsim.batch_layout",
+                                 "limbsim.batch_run"}
 
 
 def _may_import_the_paper_arm(module: str) -> bool:
     return (module == "limbsim" or module.startswith("limbsim.paper_arm")
-            or module.startswith("limbsim.cli") or module in _PAPER_ARM_FRONT_ENDS_BEING_MOVED)
+            or module == "limbsim.cli" or module.startswith("limbsim.cli.")
+            or module in _BATCH_STILL_ON_THE_PAPER_ARM)
 
 
 def test_the_graph_sees_every_kind_of_import() -> None:
     """The checks below read a real graph: lazy, relative and package imports are edges."""
     graph = _import_graph()
-    assert "limbsim.paper_arm.model" in graph["limbsim.paper_arm"]  # from ... import model
     assert "limbsim.paper_arm.model" in graph["limbsim.paper_arm.curves"]  # under TYPE_CHECKING
     assert "limbsim.musculoskeletal" in graph["limbsim.loading"]  # inside a function
     assert "limbsim.mujoco_import" in graph["limbsim.mechanics"]
-    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    modules = _module_names()
+    assert "limbsim.paper_arm.model" in _imports("limbsim.paper_arm", modules["limbsim.paper_arm"],
+                                                 modules)  # from . import model
 
 
 def test_no_core_module_imports_the_paper_arm() -> None:
@@ -188,22 +225,8 @@ def test_no_core_module_imports_the_paper_arm() -> None:
                  for m, targets in graph.items() if not _may_import_the_paper_arm(m)}
     offenders = {m: t for m, t in offenders.items() if t}
     assert not offenders, f"core modules import the paper arm: {offenders}"
-    assert "limbsim.paper_arm" in graph["limbsim"]
-
-
-def _outside_the_cycle_check(module: str) -> bool:
-    """The command line, the batch and the renderers (whose own cycle another change is breaking,
-    issue #21) and the paper arm's package, which is not core."""
-    return (module.startswith(("limbsim.cli", "limbsim.batch", "limbsim.render", "limbsim.paper_arm"))
-            or module in {"limbsim.image_annotations", "limbsim.sagittal_camera"})
-
-
-def test_the_core_has_no_import_cycle() -> None:
-    graph = _import_graph()
-    core = {m: {t for t in targets if not _outside_the_cycle_check(t)}
-            for m, targets in graph.items() if not _outside_the_cycle_check(m)}
-    assert "limbsim.solve" in core and "limbsim.sharing" in core
-    assert _cycles(core) == [], "import cycles among core modules"
+    modules = _module_names()
+    assert "limbsim.paper_arm" in _imports("limbsim", modules["limbsim"], modules)  # registers it
 
 
 # --------------------------------------------------------------------------- the registry

@@ -1,4 +1,4 @@
-"""``limbsim motion`` (limbsim.cli_motion) on OpenSim's Arm26 example: the files it writes, resume
+"""``limbsim motion`` (limbsim.cli.motion) on OpenSim's Arm26 example: the files it writes, resume
 after a chunk is deleted or damaged, refusing to overwrite, and the errors of bad options."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from limbsim import cli_motion
+from limbsim.cli import motion as cli_motion
 from limbsim.exit_codes import EXIT_BAD_INPUT, EXIT_OK
 from limbsim.motion import read_sto
 from limbsim.motion.motion_chunks import part_name

@@ -412,11 +412,11 @@ def _arm26_files(tmp_path: Path) -> None:
 
 def test_motion_command_example_writes_its_files(tmp_path, monkeypatch) -> None:
     """The page's ``limbsim motion`` command, parsed and run in this process by its module
-    (limbsim.cli_motion: its parser and run(), whichever way limbsim.cli registers it)."""
+    (limbsim.cli.motion: its parser and run(), whichever way limbsim.cli registers it)."""
     import argparse
     import shlex
 
-    from limbsim import cli_motion
+    from limbsim.cli import motion as cli_motion
 
     _arm26_files(tmp_path)
     monkeypatch.chdir(tmp_path)

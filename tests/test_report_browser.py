@@ -28,7 +28,9 @@ from selenium.webdriver.common.action_chains import ActionChains  # noqa: E402
 from selenium.webdriver.common.by import By  # noqa: E402
 from selenium.webdriver.support.ui import WebDriverWait  # noqa: E402
 
-from limbsim import cli_report, cli_task, maps  # noqa: E402
+from limbsim import maps  # noqa: E402
+from limbsim.cli import report as cli_report  # noqa: E402
+from limbsim.cli import task as cli_task  # noqa: E402
 
 WAIT_S = 20  # s: the longest a page may take to draw on a loaded two-core machine
 TEXT_RTOL = 5e-6  # the tooltip's text rounds to 6 significant digits; data-value is exact

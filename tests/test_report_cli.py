@@ -1,4 +1,4 @@
-"""``limbsim task`` and ``limbsim report`` (limbsim/cli_task.py, limbsim/cli_report.py), run in
+"""``limbsim task`` and ``limbsim report`` (limbsim/cli/task.py, limbsim/cli/report.py), run in
 process through their own add_parser/run, and the page's embedded data (no browser here; see
 tests/test_report_browser.py for one)."""
 
@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from limbsim import cli_report, cli_task
+from limbsim.cli import report as cli_report
+from limbsim.cli import task as cli_task
 from limbsim.report import ReportInputError, report_html
 from limbsim.report.page import script_json
 

@@ -72,9 +72,7 @@ def test_the_command_line_block_runs(in_folder_with_the_task):
     env = dict(os.environ, PATH=f"{bindir}{os.pathsep}{os.environ.get('PATH', '')}")
     registered = subprocess.run(["limbsim", "report", "--help"], capture_output=True, env=env,
                                 timeout=SUBPROCESS_TIMEOUT_S)
-    if registered.returncode != 0:
-        pytest.skip("limbsim task / limbsim report are not registered in limbsim.cli yet "
-                    "(limbsim/cli_task.py and limbsim/cli_report.py: add_parser, run)")
+    assert registered.returncode == 0, registered.stderr  # limbsim.cli registers report
     proc = subprocess.run(["bash", "-e", "-o", "pipefail", "-c", block], capture_output=True,
                           text=True, env=env, cwd=in_folder_with_the_task,
                           timeout=SUBPROCESS_TIMEOUT_S)

@@ -20,7 +20,7 @@ __all__ = ["add_parser", "run"]
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``limbsim report`` on an argparse subparsers object; returns its parser."""
-    from limbsim.cli_task import add_task_options  # noqa: PLC0415
+    from limbsim.cli.task import add_task_options  # noqa: PLC0415
 
     p = subparsers.add_parser(
         "report", help="a self-contained HTML page of a task or a map (hover for the numbers)",
@@ -55,7 +55,7 @@ def _page(args: argparse.Namespace) -> tuple[str, Path]:
     holds = args.holds or (source if source and Path(source).suffix.lower() in (".csv", ".json")
                            else None)
     if holds is not None:
-        from limbsim.cli_task import run_from_args  # noqa: PLC0415
+        from limbsim.cli.task import run_from_args  # noqa: PLC0415
 
         args.holds = holds
         text = task_report_html(run_from_args(args).to_dataset())
