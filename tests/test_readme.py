@@ -86,6 +86,8 @@ RUN_BY = {
     'motion = read_motion("arm26_InverseKinematics.mot", model)':
         "test_motion_example_runs_on_arm26",
     "limbsim motion --model arm26_cvt3_mj3.xml": "test_motion_command_example_writes_its_files",
+    "limbsim motion --model ../shared/reference/arm26/mujoco/arm26_cvt3_mj3.xml":
+        "test_readme_motion_command_writes_its_plot",
     'write_motion_sto(ds, ".", "arm26")': "test_motion_outputs_example_writes_its_files",
     "sagittal = force_polytope(": "test_capability_example_prints_what_the_page_says",
     "limbsim capability --angles 0 90 0": "test_capability_command_prints_what_the_page_says",
@@ -212,12 +214,13 @@ def test_first_solve_prints_what_the_readme_says(tmp_path) -> None:
 
 
 def test_the_readme_is_a_front_page() -> None:
-    """What it is, the picture, the quick start, a first solve and a first Python call, where
-    to go next; the rest is in docs/ (issue 20: the README was 939 lines)."""
+    """What it is, the picture, the quick start, a first solve, a first Python call and a
+    recorded motion (issue 22), where to go next; the rest is in docs/ (issue 20: the README was
+    939 lines)."""
     text = README.read_text(encoding="utf-8")
     headings = re.findall(r"^## (.+)$", text, flags=re.M)
-    assert headings[:5] == ["Quick start", "A first solve", "A first Python call",
-                            "What it computes", "Where to go next"], headings
+    assert headings[:6] == ["Quick start", "A first solve", "A first Python call",
+                            "A recorded motion", "What it computes", "Where to go next"], headings
     assert len(text.splitlines()) <= 250
     assert "![" in text.split("## Quick start")[0]
     listed = set(re.findall(r"\]\((docs/[^)#]+\.md)\)", text.split("## Where to go next")[1]))
@@ -433,6 +436,33 @@ def test_motion_command_example_writes_its_files(tmp_path, monkeypatch) -> None:
     for name in ("arm26_InverseKinematics_activation.sto", "arm26_InverseKinematics_force.sto",
                  "arm26_InverseKinematics.png"):
         assert (tmp_path / "results" / name).is_file()
+
+
+def test_readme_motion_command_writes_its_plot(tmp_path, monkeypatch) -> None:
+    """The README's ``limbsim motion`` command, through ``limbsim.cli.main`` as the installed
+    ``limbsim`` runs it, from a folder where ``../shared`` is the shared reference folder."""
+    import shlex
+
+    from limbsim.cli import main
+    from limbsim.motion.motion_outputs import read_motion_netcdf
+
+    if not ARM26.is_dir():
+        pytest.skip(f"OpenSim's Arm26 example is not at {ARM26} (the shared reference folder)")
+    e = example("limbsim motion --model ../shared/reference/arm26/mujoco/arm26_cvt3_mj3.xml")
+    assert e.page == ROOT / "README.md"
+    (tmp_path / "shared").symlink_to(ARM26.parents[1], target_is_directory=True)
+    work = tmp_path / "repo"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    words = shlex.split(e.code.replace("\\\n", " "))
+    assert words[:2] == [".venv/bin/limbsim", "motion"]
+    assert main(words[1:]) == 0
+    out = work / "out" / "motion"
+    ds = read_motion_netcdf(out / "motion_arm26.nc")
+    assert ds["activation"].dims == ("time", "muscle") and ds.sizes["time"] == 121
+    for name in ("motion_arm26_activation.sto", "motion_arm26_force.sto", "motion_arm26.png"):
+        assert (out / name).is_file()
+    assert (ROOT / "renders" / "motion_arm26.png").is_file()
 
 
 def test_motion_outputs_example_writes_its_files(tmp_path, monkeypatch) -> None:
