@@ -1,15 +1,26 @@
 """A force polytope of any number of balanced joints, by an exact iterative hull of LP supports.
 
 For more than 3 torque dimensions the zonotope has C(K, J-1) facet pairs, too many to write
-down; the polytope ``{g : A F = b + G g, lower <= F <= upper}`` (g: coordinates in the resisted
-subspace, r <= 3) is then built from its support points: the LP ``max c.g`` over (F, g) gives
-the point of P furthest along c. Start from the points along +-axes and +-(1, .., 1); for each
-facet of their hull, the LP along its outward normal either lands on the facet (within
-``HULL_RTOL`` of the polytope's size: the facet is P's) or beyond it (a new point: add it and
-rebuild the hull). When every facet is P's, the hull is P, exactly up to the LP's tolerances.
-This is the iterative convex-hull method of Skuric et al. (pycapacity) run to closure. The LP is
-one HiGHS model re-solved with new costs (``highspy``, which cvxpy brings): its simplex starts
-from the previous basis, ~25x faster per LP than a fresh ``scipy.optimize.linprog``.
+down; the polytope ``P = {g : A F = b + G g, lower <= F <= upper}`` (g: coordinates in the
+resisted subspace, r <= 3) is then built from its support points: the LP ``max c.g`` over
+(F, g) gives the point of P furthest along c. Start from the points along +-axes and
++-(1, .., 1); for each facet of their hull, the LP along its outward normal either lands on the
+facet (within ``HULL_RTOL`` of the polytope's size: the facet is P's) or beyond it (a new point:
+add it and rebuild the hull). When every facet is P's, the hull is P, exactly up to round-off.
+This is the iterative convex-hull method of Skuric et al. (pycapacity) run to closure.
+
+The LPs of one round (one per new facet) are solved together by a batched bounded primal
+simplex (:class:`_Simplex`, NumPy over the batch), each started from the basis of a vertex of
+its facet: the basis of a vertex of ``P`` (m - r muscles between their bounds, the rest at one)
+gives the LP's dual, so the bound
+
+    h_P(c) <= c.g_v + sum_k max(p_k (upper_k - F_k), p_k (lower_k - F_k))
+
+(``p`` the reduced costs of the muscles at the vertex ``v``, weak duality) decides most facets
+with no pivot: a facet of ``P`` whose vertices are known is certified by the basis of any of them.
+The others pivot to their optimum (a vertex of P beyond the facet). A problem that cycles or
+meets a singular basis goes to HiGHS (``highspy``, which cvxpy brings). The vertices are basic
+solutions recomputed from their bases, exact to round-off.
 """
 
 from __future__ import annotations
@@ -21,38 +32,60 @@ import numpy as np
 import scipy.sparse
 import scipy.spatial
 
-__all__ = ["HULL_RTOL", "SupportLP", "Hull", "iterative_hull"]
+__all__ = ["HULL_RTOL", "Hull", "iterative_hull"]
 
 HULL_RTOL = 1e-9
-"""A facet is accepted when the LP's support along its normal exceeds its offset by at most this
-times the polytope's size (its largest support point's distance from the origin, >= 1 N)."""
+"""A facet is accepted when the dual bound on P's support along its normal exceeds its offset by
+at most this times the polytope's size (its largest support point's distance from the origin,
+>= 1 N)."""
 
 MAX_LPS = 20_000
-"""The hull stops with an error past this many LPs (a closed hull of a 63-muscle, 7-coordinate
-arm takes ~1200)."""
+"""The hull stops with an error past this many support LPs (a closed hull of a 63-muscle,
+7-coordinate arm takes ~1200)."""
 
+MAX_PIVOTS = 60
+"""A support LP still not optimal after this many simplex pivots (cycling at a degenerate vertex)
+is solved by HiGHS instead."""
+
+_RANK_RTOL = 1e-9  # singular values of the scaled moment arms below this fraction are zero
 _MERGE_RTOL = 1e-9  # support points closer than this times the size are one point
+_OPTIMAL_RTOL = 1e-13  # a reduced-cost gain below this times the size is round-off: optimal
+_PIVOT_ATOL = 1e-11  # basic-variable rates below this (scaled forces, ~1) do not limit a step
+_NORMAL_DECIMALS = 9  # coplanar triangles of one facet (normals equal to 9 decimals): one LP
 
 
-class SupportLP:
-    """``max c.g`` over ``{(F, g) : A F - G g = b, lower <= F <= upper}``, one HiGHS model.
+class _Reduced:
+    """The LP data reduced to what moves: muscles with a range and a moment arm (forces scaled by
+    ``max(|bounds|, 1 N)``, coefficients of order 10) and the m torque rows they span."""
 
-    Forces are scaled by ``max(|bounds|, 1 N)`` so that the coefficients are of order 10 (as in
-    :func:`limbsim.sharing.max_load_scale`).
-    """
+    def __init__(self, a, lower, upper, b, g) -> None:
+        gen = (upper > lower) & np.any(a != 0.0, axis=0)
+        unit = np.maximum(np.maximum(np.abs(lower), np.abs(upper)), 1.0)[gen]
+        rhs = b - a[:, ~gen] @ lower[~gen]  # muscles fixed at a bound, or moving no joint
+        scaled = a[:, gen] * unit
+        u, s, _ = np.linalg.svd(scaled, full_matrices=False)
+        m = int(np.sum(s > _RANK_RTOL * s[0]))
+        rows = u[:, :m].T  # polytope.py checked that b and G lie in these rows' span
+        self.a, self.g, self.b = rows @ scaled, rows @ g, rows @ rhs  # (m, K), (m, r), (m,)
+        self.lower, self.upper = lower[gen] / unit, upper[gen] / unit
+        self.m, self.k, self.r = m, int(np.sum(gen)), g.shape[1]
+        self.q = m - self.r  # basic muscles at a vertex: the g's are always basic
 
-    def __init__(self, a: np.ndarray, lower: np.ndarray, upper: np.ndarray, b: np.ndarray,
-                 g: np.ndarray) -> None:
-        k, r = a.shape[1], g.shape[1]
-        unit = np.maximum(np.maximum(np.abs(lower), np.abs(upper)), 1.0)
-        matrix = scipy.sparse.csc_matrix(np.hstack([a * unit, -g]))
+
+class _HighsLP:
+    """``max c.g`` over ``{(x, g) : a x - G g = b, lower <= x <= upper}``, one HiGHS model
+    re-solved with new costs (its simplex starts from the previous basis)."""
+
+    def __init__(self, red: _Reduced) -> None:
+        k, r = red.k, red.r
+        matrix = scipy.sparse.csc_matrix(np.hstack([red.a, -red.g]))
         lp = highspy.HighsLp()
-        lp.num_col_, lp.num_row_ = k + r, a.shape[0]
+        lp.num_col_, lp.num_row_ = k + r, red.m
         lp.col_cost_ = np.zeros(k + r)
         inf = highspy.kHighsInf
-        lp.col_lower_ = np.r_[lower / unit, np.full(r, -inf)]
-        lp.col_upper_ = np.r_[upper / unit, np.full(r, inf)]
-        lp.row_lower_ = lp.row_upper_ = np.asarray(b, dtype=float)
+        lp.col_lower_ = np.r_[red.lower, np.full(r, -inf)]
+        lp.col_upper_ = np.r_[red.upper, np.full(r, inf)]
+        lp.row_lower_ = lp.row_upper_ = red.b
         lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
         lp.a_matrix_.start_ = matrix.indptr
         lp.a_matrix_.index_ = matrix.indices
@@ -61,17 +94,13 @@ class SupportLP:
         self._highs.setOptionValue("output_flag", False)
         self._highs.passModel(lp)
         self._cols = np.arange(k, k + r, dtype=np.int32)
-        self._k, self._r = k, r
-        self.count = 0
+        self._red = red
 
-    def __call__(self, c: np.ndarray) -> np.ndarray | None:
-        """(r,) the point of P furthest along ``c``; None when P is empty."""
-        self.count += 1
-        if self.count > MAX_LPS:
-            raise RuntimeError(f"The iterative force-polytope hull did not close within "
-                               f"{MAX_LPS} LPs; please report the posture's matrices.")
-        h = self._highs
-        h.changeColsCost(self._r, self._cols, -np.asarray(c, dtype=float))
+    def __call__(self, c: np.ndarray):
+        """(g (r,), x (K,), basis (q,) or None) at the optimum along ``c``; None when P is
+        empty. The basis is None when HiGHS's is not one of q muscles and the r g's."""
+        red, h = self._red, self._highs
+        h.changeColsCost(red.r, self._cols, -np.asarray(c, dtype=float))
         h.run()
         status = h.getModelStatus()
         if status == highspy.HighsModelStatus.kInfeasible:
@@ -80,7 +109,104 @@ class SupportLP:
             raise RuntimeError(f"The support LP of the force polytope ended with HiGHS status "
                                f"{h.modelStatusToString(status)}; please report the posture's "
                                f"matrices.")
-        return np.array(h.getSolution().col_value[self._k:])
+        value = np.array(h.getSolution().col_value)
+        basic = np.array([s == highspy.HighsBasisStatus.kBasic
+                          for s in h.getBasis().col_status])
+        basis = np.flatnonzero(basic[:red.k])
+        ok = basis.size == red.q and bool(np.all(basic[red.k:]))
+        return value[red.k:], value[:red.k], basis if ok else None
+
+
+class _Simplex:
+    """A batch of LPs ``max n_i.g`` over P, by the bounded primal simplex from given bases.
+
+    A basis is q muscle indices; with the r g's it makes the m x m matrix ``[a_S, -G]``. Every
+    pivot recomputes the basic values from the non-basic ones (no drift)."""
+
+    def __init__(self, red: _Reduced) -> None:
+        self.red = red
+
+    def basic_solution(self, basis: np.ndarray, x: np.ndarray):
+        """(matrices (N, m, m), x (N, K) with the basic muscles recomputed, g (N, r))."""
+        red = self.red
+        n = len(basis)
+        mats = np.concatenate([red.a.T[basis].transpose(0, 2, 1),
+                               np.broadcast_to(-red.g, (n, red.m, red.r))], axis=2)
+        nonbasic = x.copy()
+        rows = np.arange(n)[:, None]
+        nonbasic[rows, basis] = 0.0
+        z = np.linalg.solve(mats, (red.b - nonbasic @ red.a.T)[..., None])[..., 0]
+        x = nonbasic
+        x[rows, basis] = z[:, :red.q]
+        return mats, x, z[:, red.q:]
+
+    def solve(self, n, offsets, basis, x, accept_tol, size):
+        """Run the batch (n (N, r), the facets' offsets (N,), start bases (N, q), x (N, K)).
+
+        Returns (status (N,): 0 certified within ``accept_tol`` of its offset, 1 optimal beyond
+        it, 2 failed (cycling or a singular basis: for HiGHS); g (N, r); x; basis)."""
+        red = self.red
+        count = len(n)
+        status = np.full(count, 2)
+        g_out = np.zeros((count, red.r))
+        basis, x = basis.copy(), x.copy()
+        opt_tol = _OPTIMAL_RTOL * size
+        active = np.arange(count)
+        for pivot in range(MAX_PIVOTS + 1):
+            if active.size == 0:
+                break
+            s_a, na = basis[active], n[active]
+            try:
+                mats, xa, ga = self.basic_solution(s_a, x[active])
+                cost = np.concatenate([np.zeros((len(active), red.q)), na], axis=1)
+                y = np.linalg.solve(mats.transpose(0, 2, 1), cost[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                break  # a singular basis somewhere in the batch: HiGHS solves the rest
+            rows = np.arange(len(active))
+            p = -(y @ red.a)  # d(n.g)/dx_k along the basis' solution
+            p[rows[:, None], s_a] = 0.0
+            gain = np.maximum(np.where(p > 0, p * (red.upper - xa), p * (red.lower - xa)), 0.0)
+            value = np.einsum("ij,ij->i", na, ga)
+            bound = value + gain.sum(axis=1)  # weak duality: h_P(n) <= bound
+            certified = bound - offsets[active] <= accept_tol
+            optimal = gain.max(axis=1) <= opt_tol
+            done = certified | optimal
+            idx = active[done]
+            status[idx] = np.where(certified[done], 0, 1)
+            g_out[idx], x[idx] = ga[done], xa[done]
+            x[active] = xa
+            if pivot == MAX_PIVOTS:
+                break
+            keep = ~done
+            active, rows = active[keep], np.arange(int(np.sum(keep)))
+            if active.size == 0:
+                break
+            p, gain, mats, s_a, xa = p[keep], gain[keep], mats[keep], s_a[keep], xa[keep]
+            enter = np.argmax(np.where(gain > opt_tol, np.abs(p), -1.0), axis=1)  # Dantzig
+            sign = np.sign(p[rows, enter])
+            rate = -np.linalg.solve(mats, (red.a.T[enter] * sign[:, None])[..., None])[..., 0]
+            d_s = rate[:, :red.q]
+            x_s = xa[rows[:, None], s_a]
+            lo_s, up_s = red.lower[s_a], red.upper[s_a]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = np.where(d_s > _PIVOT_ATOL, (up_s - x_s) / d_s,
+                                 np.where(d_s < -_PIVOT_ATOL, (lo_s - x_s) / d_s, np.inf))
+            ratio = np.maximum(ratio, 0.0)
+            leave = np.argmin(ratio, axis=1)
+            step = ratio[rows, leave]
+            span = red.upper[enter] - red.lower[enter]
+            flip = span <= step  # the entering muscle reaches its other bound first
+            start = xa[rows, enter]
+            xa[rows, enter] = np.where(flip, np.where(sign > 0, red.upper[enter],
+                                                      red.lower[enter]),
+                                       start + sign * step)
+            pivoting = ~flip
+            pr, pl = rows[pivoting], leave[pivoting]
+            out = s_a[pr, pl]
+            xa[pr, out] = np.where(d_s[pr, pl] > 0, red.upper[out], red.lower[out])
+            s_a[pr, pl] = enter[pivoting]
+            basis[active], x[active] = s_a, xa
+        return status, g_out, x, basis
 
 
 @dataclasses.dataclass(frozen=True)
@@ -88,58 +214,102 @@ class Hull:
     """The result of :func:`iterative_hull`: ``status`` "ok", "empty" or "flat"; for "ok" the
     vertices (V, r) (LP support points: basic solutions, exact to round-off, where intersecting
     nearly parallel facet planes would amplify the LP's tolerance), the facets
-    ``normals @ g <= offsets`` (unit normals, each through an LP point), and the LPs solved."""
+    ``normals @ g <= offsets`` (unit normals, each through an LP point), its volume
+    [N^r], and the support LPs solved (by the batched simplex or HiGHS)."""
 
     status: str
     vertices: np.ndarray
     normals: np.ndarray
     offsets: np.ndarray
+    volume: float
     lp_count: int
 
 
 def _merged(points: np.ndarray, tol: float) -> np.ndarray:
+    """A mask keeping the first of each cluster of ``points`` closer than ``tol``."""
     pairs = scipy.spatial.cKDTree(points).query_pairs(tol, output_type="ndarray")
     keep = np.ones(len(points), dtype=bool)
     keep[pairs[:, 1]] = False
-    return points[keep]
+    return keep
 
 
-def iterative_hull(support: SupportLP, r: int) -> Hull:
-    """The polytope's facets from its support points (module docstring), r >= 1."""
+def iterative_hull(a: np.ndarray, lower: np.ndarray, upper: np.ndarray, b: np.ndarray,
+                   g: np.ndarray) -> Hull:
+    """P = ``{g : A F = b + G g, lower <= F <= upper}`` from its support points (module
+    docstring). a (J, K) moment arms [m], bounds (K,) [N], b (J,) [N·m], g (J, r) [N·m per N],
+    r >= 1, the muscles' torques spanning more than r dimensions."""
+    red = _Reduced(a, lower, upper, b, g)
+    r = red.r
+    highs, simplex = _HighsLP(red), _Simplex(red)
+    count = 1
     eye = np.eye(r)
-    first = support(eye[0])
+    first = highs(eye[0])
+    empty = np.zeros((0, r))
     if first is None:
-        return Hull("empty", np.zeros((0, r)), np.zeros((0, r)), np.zeros(0), support.count)
+        return Hull("empty", empty, empty, np.zeros(0), 0.0, count)
+    if first[2] is None:  # no usable basis to start the simplex from: HiGHS throughout
+        raise RuntimeError("HiGHS returned no basis of the force polytope's support LP; please "
+                           "report the posture's matrices.")
     directions = np.vstack([-eye[:1], eye[1:], -eye[1:], np.ones((1, r)), -np.ones((1, r))])
-    points = np.vstack([first] + [support(c) for c in directions])
+
+    def supports(n, offsets, basis, x, size):
+        """The batch's outcomes (status 0 or 1, g, x, basis), HiGHS for the simplex's failures."""
+        nonlocal count
+        count += len(n)
+        if count > MAX_LPS:
+            raise RuntimeError(f"The iterative force-polytope hull did not close within "
+                               f"{MAX_LPS} LPs; please report the posture's matrices.")
+        status, gs, xs, bases = simplex.solve(n, offsets, basis, x, HULL_RTOL * size, size)
+        for i in np.flatnonzero(status == 2):
+            out = highs(n[i])
+            if out is None or out[2] is None:
+                raise RuntimeError("HiGHS failed on a support LP of a non-empty force "
+                                   "polytope; please report the posture's matrices.")
+            gs[i], xs[i], bases[i] = out
+            status[i] = 0 if n[i] @ gs[i] - offsets[i] <= HULL_RTOL * size else 1
+        return status, gs, xs, bases
+
+    start = np.full(len(directions), -np.inf)  # no offset: every LP to its optimum
+    _, gs, xs, bases = supports(directions, start, np.repeat(first[2][None], len(directions), 0),
+                                np.repeat(first[1][None], len(directions), 0),
+                                max(float(np.linalg.norm(first[0])), 1.0))
+    points = np.vstack([first[0], gs])
     size = max(float(np.max(np.linalg.norm(points, axis=1))), 1.0)
     if r == 1:
         lo, hi = points[:, 0].min(), points[:, 0].max()
         return Hull("ok", np.array([[lo], [hi]]), np.array([[1.0], [-1.0]]), np.array([hi, -lo]),
-                    support.count)
-    points = _merged(points, _MERGE_RTOL * size)
+                    hi - lo, count)
+    xs, bases = np.vstack([first[1], xs]), np.vstack([first[2], bases])
+    keep = _merged(points, _MERGE_RTOL * size)
+    points, xs, bases = points[keep], xs[keep], bases[keep]
     if len(points) <= r or np.linalg.matrix_rank(points[1:] - points[0],
                                                  tol=_MERGE_RTOL * size) < r:
-        return Hull("flat", np.zeros((0, r)), np.zeros((0, r)), np.zeros(0), support.count)
+        return Hull("flat", empty, empty, np.zeros(0), 0.0, count)
     accepted: dict[bytes, tuple[np.ndarray, float]] = {}
     while True:
         hull = scipy.spatial.ConvexHull(points)
-        new = []
-        for eq in hull.equations:
-            n, o = eq[:-1], -eq[-1]
-            key = np.round(n, 9).tobytes()  # coplanar triangles of one facet: one LP
-            if key in accepted:
-                continue
-            p = support(n)
-            reach = float(n @ p)
-            if reach - o <= HULL_RTOL * size:
-                accepted[key] = (n, max(o, reach))
-            else:
-                new.append(p)
-        if not new:
+        keys = [row.tobytes() for row in np.round(hull.equations[:, :-1], _NORMAL_DECIMALS)]
+        pending: dict[bytes, int] = {}
+        for i, key in enumerate(keys):
+            if key not in accepted and key not in pending:
+                pending[key] = i
+        if not pending:
             break
-        points = _merged(np.vstack([points, new]), _MERGE_RTOL * size)
-    final = {np.round(eq[:-1], 9).tobytes() for eq in hull.equations}  # the last hull's facets
-    normals = np.array([accepted[key][0] for key in final])
-    offsets = np.array([accepted[key][1] for key in final])
-    return Hull("ok", points[hull.vertices], normals, offsets, support.count)
+        idx = np.fromiter(pending.values(), dtype=int, count=len(pending))
+        n, o = hull.equations[idx, :-1], -hull.equations[idx, -1]
+        vertex = hull.simplices[idx, 0]  # on the facet: its basis starts the LP
+        status, gs, new_x, new_b = supports(n, o, bases[vertex], xs[vertex], size)
+        reach = np.einsum("ij,ij->i", n, gs)
+        for key, i in zip(pending, range(len(idx))):
+            if status[i] == 0:
+                accepted[key] = (n[i], max(o[i], reach[i]))
+        new = status == 1
+        if not np.any(new):
+            break  # every facet of this hull is P's
+        points = np.vstack([points, gs[new]])
+        xs, bases = np.vstack([xs, new_x[new]]), np.vstack([bases, new_b[new]])
+        keep = _merged(points, _MERGE_RTOL * size)
+        points, xs, bases = points[keep], xs[keep], bases[keep]
+    normals = np.array([accepted[key][0] for key in dict.fromkeys(keys)])
+    offsets = np.array([accepted[key][1] for key in dict.fromkeys(keys)])
+    return Hull("ok", points[hull.vertices], normals, offsets, float(hull.volume), count)

@@ -550,9 +550,8 @@ def _degenerate(r, *, resisted, unresisted, problem, lp_count=0) -> ForcePolytop
 def _lp_hull(r, *, resisted, unresisted, problem) -> ForcePolytope:
     """The polytope by the exact iterative hull of LP supports (more than 3 torque dimensions)."""
     g = problem.jacobian_m @ resisted.T
-    support = lp_hull.SupportLP(problem.moment_arms_m, problem.lower_N, problem.upper_N,
-                                problem.required_torque_Nm, g)
-    hull = lp_hull.iterative_hull(support, r)
+    hull = lp_hull.iterative_hull(problem.moment_arms_m, problem.lower_N, problem.upper_N,
+                                  problem.required_torque_Nm, g)
     common = dict(resisted=resisted, unresisted=unresisted, problem=problem)
     if hull.status == "empty":
         return _empty(r, "no force at the site lets the muscles hold the posture",
@@ -560,9 +559,7 @@ def _lp_hull(r, *, resisted, unresisted, problem) -> ForcePolytope:
     if hull.status == "flat":
         return _degenerate(r, lp_count=hull.lp_count, **common)
     centre, radius = _chebyshev(hull.normals, hull.offsets)
-    volume = (float(hull.vertices.max() - hull.vertices.min()) if r == 1
-              else float(scipy.spatial.ConvexHull(hull.vertices).volume))
     return _result(CapabilityStatus.OK, f"a {r}-dimensional polytope of {len(hull.vertices)} "
                    f"vertices and {len(hull.offsets)} facets", r, hull.vertices @ resisted,
-                   hull.normals @ resisted, hull.offsets, volume, centre @ resisted, radius,
+                   hull.normals @ resisted, hull.offsets, hull.volume, centre @ resisted, radius,
                    "LP hull", hull.lp_count + 1, **common)
