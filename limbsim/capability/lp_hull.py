@@ -32,7 +32,7 @@ import numpy as np
 import scipy.sparse
 import scipy.spatial
 
-__all__ = ["HULL_RTOL", "Hull", "iterative_hull"]
+__all__ = ["HULL_RTOL", "Hull", "chebyshev_ball", "iterative_hull"]
 
 HULL_RTOL = 1e-9
 """A facet is accepted when the dual bound on P's support along its normal exceeds its offset by
@@ -46,6 +46,10 @@ MAX_LPS = 20_000
 MAX_PIVOTS = 60
 """A support LP still not optimal after this many simplex pivots (cycling at a degenerate vertex)
 is solved by HiGHS instead."""
+
+HIGHS_TAIL = 4
+"""When this few LPs of a batch are left pivoting, HiGHS solves them (one batched pivot costs
+about as much as two HiGHS LPs)."""
 
 _RANK_RTOL = 1e-9  # singular values of the scaled moment arms below this fraction are zero
 _MERGE_RTOL = 1e-9  # support points closer than this times the size are one point
@@ -127,18 +131,21 @@ class _Simplex:
         self.red = red
 
     def basic_solution(self, basis: np.ndarray, x: np.ndarray):
-        """(matrices (N, m, m), x (N, K) with the basic muscles recomputed, g (N, r))."""
+        """(inverses (N, m, m) of the basis matrices, x (N, K) with the basic muscles
+        recomputed from the non-basic ones, g (N, r))."""
         red = self.red
         n = len(basis)
-        mats = np.concatenate([red.a.T[basis].transpose(0, 2, 1),
-                               np.broadcast_to(-red.g, (n, red.m, red.r))], axis=2)
+        mats = np.empty((n, red.m, red.m))
+        mats[:, :, :red.q] = red.a.T[basis].transpose(0, 2, 1)
+        mats[:, :, red.q:] = -red.g
+        inv = np.linalg.inv(mats)
         nonbasic = x.copy()
         rows = np.arange(n)[:, None]
         nonbasic[rows, basis] = 0.0
-        z = np.linalg.solve(mats, (red.b - nonbasic @ red.a.T)[..., None])[..., 0]
+        z = np.einsum("nij,nj->ni", inv, red.b - nonbasic @ red.a.T)
         x = nonbasic
         x[rows, basis] = z[:, :red.q]
-        return mats, x, z[:, red.q:]
+        return inv, x, z[:, red.q:]
 
     def solve(self, n, offsets, basis, x, accept_tol, size):
         """Run the batch (n (N, r), the facets' offsets (N,), start bases (N, q), x (N, K)).
@@ -157,12 +164,11 @@ class _Simplex:
                 break
             s_a, na = basis[active], n[active]
             try:
-                mats, xa, ga = self.basic_solution(s_a, x[active])
-                cost = np.concatenate([np.zeros((len(active), red.q)), na], axis=1)
-                y = np.linalg.solve(mats.transpose(0, 2, 1), cost[..., None])[..., 0]
+                inv, xa, ga = self.basic_solution(s_a, x[active])
             except np.linalg.LinAlgError:
                 break  # a singular basis somewhere in the batch: HiGHS solves the rest
             rows = np.arange(len(active))
+            y = np.einsum("nji,nj->ni", inv[:, red.q:], na)  # B^T y = (0, .., 0, n)
             p = -(y @ red.a)  # d(n.g)/dx_k along the basis' solution
             p[rows[:, None], s_a] = 0.0
             gain = np.maximum(np.where(p > 0, p * (red.upper - xa), p * (red.lower - xa)), 0.0)
@@ -175,16 +181,16 @@ class _Simplex:
             status[idx] = np.where(certified[done], 0, 1)
             g_out[idx], x[idx] = ga[done], xa[done]
             x[active] = xa
-            if pivot == MAX_PIVOTS:
-                break
+            if pivot == MAX_PIVOTS or active.size - int(np.sum(done)) <= HIGHS_TAIL:
+                break  # the few left: HiGHS (~0.1 ms each) is cheaper than more batched pivots
             keep = ~done
             active, rows = active[keep], np.arange(int(np.sum(keep)))
             if active.size == 0:
                 break
-            p, gain, mats, s_a, xa = p[keep], gain[keep], mats[keep], s_a[keep], xa[keep]
+            p, gain, inv, s_a, xa = p[keep], gain[keep], inv[keep], s_a[keep], xa[keep]
             enter = np.argmax(np.where(gain > opt_tol, np.abs(p), -1.0), axis=1)  # Dantzig
             sign = np.sign(p[rows, enter])
-            rate = -np.linalg.solve(mats, (red.a.T[enter] * sign[:, None])[..., None])[..., 0]
+            rate = -np.einsum("nij,nj->ni", inv, red.a.T[enter] * sign[:, None])
             d_s = rate[:, :red.q]
             x_s = xa[rows[:, None], s_a]
             lo_s, up_s = red.lower[s_a], red.upper[s_a]
@@ -247,47 +253,49 @@ def iterative_hull(a: np.ndarray, lower: np.ndarray, upper: np.ndarray, b: np.nd
     empty = np.zeros((0, r))
     if first is None:
         return Hull("empty", empty, empty, np.zeros(0), 0.0, count)
-    if first[2] is None:  # no usable basis to start the simplex from: HiGHS throughout
-        raise RuntimeError("HiGHS returned no basis of the force polytope's support LP; please "
-                           "report the posture's matrices.")
     directions = np.vstack([-eye[:1], eye[1:], -eye[1:], np.ones((1, r)), -np.ones((1, r))])
 
     def supports(n, offsets, basis, x, size):
-        """The batch's outcomes (status 0 or 1, g, x, basis), HiGHS for the simplex's failures."""
+        """The batch's outcomes (status 0 or 1, g, x, basis: -1s for none), HiGHS for the LPs
+        with no start basis and for the simplex's failures."""
         nonlocal count
         count += len(n)
         if count > MAX_LPS:
             raise RuntimeError(f"The iterative force-polytope hull did not close within "
                                f"{MAX_LPS} LPs; please report the posture's matrices.")
-        status, gs, xs, bases = simplex.solve(n, offsets, basis, x, HULL_RTOL * size, size)
+        status = np.full(len(n), 2)
+        gs, xs, bases = np.zeros((len(n), r)), x.copy(), basis.copy()
+        ok = basis[:, 0] >= 0
+        if np.any(ok):
+            status[ok], gs[ok], xs[ok], bases[ok] = simplex.solve(
+                n[ok], offsets[ok], basis[ok], x[ok], HULL_RTOL * size, size)
         for i in np.flatnonzero(status == 2):
             out = highs(n[i])
-            if out is None or out[2] is None:
-                raise RuntimeError("HiGHS failed on a support LP of a non-empty force "
-                                   "polytope; please report the posture's matrices.")
-            gs[i], xs[i], bases[i] = out
+            if out is None:
+                raise RuntimeError("HiGHS found a non-empty force polytope empty; please "
+                                   "report the posture's matrices.")
+            gs[i], xs[i], bases[i] = out[0], out[1], -1 if out[2] is None else out[2]
             status[i] = 0 if n[i] @ gs[i] - offsets[i] <= HULL_RTOL * size else 1
         return status, gs, xs, bases
 
-    start = np.full(len(directions), -np.inf)  # no offset: every LP to its optimum
-    _, gs, xs, bases = supports(directions, start, np.repeat(first[2][None], len(directions), 0),
-                                np.repeat(first[1][None], len(directions), 0),
-                                max(float(np.linalg.norm(first[0])), 1.0))
-    points = np.vstack([first[0], gs])
+    found = [first] + [highs(c) for c in directions]  # far apart: HiGHS, not pivots
+    count += len(directions)
+    points = np.array([f[0] for f in found])
     size = max(float(np.max(np.linalg.norm(points, axis=1))), 1.0)
     if r == 1:
         lo, hi = points[:, 0].min(), points[:, 0].max()
         return Hull("ok", np.array([[lo], [hi]]), np.array([[1.0], [-1.0]]), np.array([hi, -lo]),
                     hi - lo, count)
-    xs, bases = np.vstack([first[1], xs]), np.vstack([first[2], bases])
+    xs = np.array([f[1] for f in found])
+    bases = np.array([np.full(red.q, -1) if f[2] is None else f[2] for f in found])
     keep = _merged(points, _MERGE_RTOL * size)
     points, xs, bases = points[keep], xs[keep], bases[keep]
     if len(points) <= r or np.linalg.matrix_rank(points[1:] - points[0],
                                                  tol=_MERGE_RTOL * size) < r:
         return Hull("flat", empty, empty, np.zeros(0), 0.0, count)
     accepted: dict[bytes, tuple[np.ndarray, float]] = {}
+    hull = scipy.spatial.ConvexHull(points, incremental=True)  # Qhull adds each round's points
     while True:
-        hull = scipy.spatial.ConvexHull(points)
         keys = [row.tobytes() for row in np.round(hull.equations[:, :-1], _NORMAL_DECIMALS)]
         pending: dict[bytes, int] = {}
         for i, key in enumerate(keys):
@@ -297,19 +305,56 @@ def iterative_hull(a: np.ndarray, lower: np.ndarray, upper: np.ndarray, b: np.nd
             break
         idx = np.fromiter(pending.values(), dtype=int, count=len(pending))
         n, o = hull.equations[idx, :-1], -hull.equations[idx, -1]
-        vertex = hull.simplices[idx, 0]  # on the facet: its basis starts the LP
+        corners = hull.simplices[idx]  # the facet's vertices: the first with a basis starts
+        vertex = corners[np.arange(len(idx)), np.argmax(bases[corners, 0] >= 0, axis=1)]
         status, gs, new_x, new_b = supports(n, o, bases[vertex], xs[vertex], size)
         reach = np.einsum("ij,ij->i", n, gs)
+        new = status == 1
+        keep = _merged(np.vstack([points, gs[new]]), _MERGE_RTOL * size)[len(points):]
+        if not np.any(keep):  # every facet of this hull is P's (a "new" point within the
+            status[:] = 0     # merge tolerance of a known one is on its facet to round-off)
         for key, i in zip(pending, range(len(idx))):
             if status[i] == 0:
                 accepted[key] = (n[i], max(o[i], reach[i]))
-        new = status == 1
-        if not np.any(new):
-            break  # every facet of this hull is P's
-        points = np.vstack([points, gs[new]])
-        xs, bases = np.vstack([xs, new_x[new]]), np.vstack([bases, new_b[new]])
-        keep = _merged(points, _MERGE_RTOL * size)
-        points, xs, bases = points[keep], xs[keep], bases[keep]
+        if not np.any(keep):
+            break
+        points = np.vstack([points, gs[new][keep]])
+        xs, bases = np.vstack([xs, new_x[new][keep]]), np.vstack([bases, new_b[new][keep]])
+        hull.add_points(gs[new][keep])
+    hull.close()
     normals = np.array([accepted[key][0] for key in dict.fromkeys(keys)])
     offsets = np.array([accepted[key][1] for key in dict.fromkeys(keys)])
     return Hull("ok", points[hull.vertices], normals, offsets, float(hull.volume), count)
+
+
+def chebyshev_ball(normals: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, float]:
+    """Centre (r,) and radius of the largest ball in ``{x : normals x <= offsets}`` (F, r) with
+    unit normals (the LP ``max t`` s.t. ``normals x + t <= offsets``, by HiGHS); a negative
+    radius when the set is empty.
+
+    Raises:
+        RuntimeError: HiGHS ends otherwise than optimal (an unbounded set).
+    """
+    f, r = normals.shape
+    matrix = scipy.sparse.csc_matrix(np.c_[normals, np.ones(f)])
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = r + 1, f
+    lp.col_cost_ = np.r_[np.zeros(r), -1.0]
+    inf = highspy.kHighsInf
+    lp.col_lower_, lp.col_upper_ = np.full(r + 1, -inf), np.full(r + 1, inf)
+    lp.row_lower_, lp.row_upper_ = np.full(f, -inf), np.asarray(offsets, dtype=float)
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_ = matrix.indptr
+    lp.a_matrix_.index_ = matrix.indices
+    lp.a_matrix_.value_ = matrix.data
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    h.passModel(lp)
+    h.run()
+    status = h.getModelStatus()
+    if status != highspy.HighsModelStatus.kOptimal:
+        raise RuntimeError(f"The Chebyshev-centre LP ended with HiGHS status "
+                           f"{h.modelStatusToString(status)}; please report the posture's "
+                           f"matrices.")
+    x = np.array(h.getSolution().col_value)
+    return x[:r], float(x[-1])

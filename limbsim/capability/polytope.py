@@ -437,13 +437,7 @@ def _zonotope_image(a_r, lower, upper, b_r, g_r, d, normals, offsets, *, resiste
 def _chebyshev(normals: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, float]:
     """Centre and radius of the largest ball in ``{x : normals x <= offsets}`` (unit normals);
     a negative radius when the set is empty."""
-    r = normals.shape[1]
-    lp = scipy.optimize.linprog(np.r_[np.zeros(r), -1.0], A_ub=np.c_[normals, np.ones(len(normals))],
-                                b_ub=offsets, bounds=[(None, None)] * (r + 1), method="highs")
-    if lp.status != 0:
-        raise RuntimeError(f"The Chebyshev-centre LP failed (HiGHS status {lp.status}: "
-                           f"{lp.message}); please report the posture's matrices.")
-    return lp.x[:r], float(lp.x[-1])
+    return lp_hull.chebyshev_ball(normals, offsets)
 
 
 def _from_halfspaces(normals, offsets, r, method, *, resisted, unresisted, problem,
