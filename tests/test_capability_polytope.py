@@ -284,6 +284,94 @@ def test_more_joints_than_three_use_the_lp_hull_and_match_the_lps() -> None:
         assert_same(p.largest_force_N(u), lp_largest(a, lower, upper, b, jac, u), HULL_LP_RTOL)
 
 
+def _highs_support(a, lower, upper, b, g, n) -> float:
+    """max n.x  s.t.  A F = b + g x,  lower <= F <= upper  (x free: resisted coordinates)."""
+    k, r = a.shape[1], g.shape[1]
+    lp = scipy.optimize.linprog(np.r_[np.zeros(k), -n], A_eq=np.c_[a, -g], b_eq=b,
+                                bounds=list(zip(lower, upper)) + [(None, None)] * r,
+                                method="highs")
+    assert lp.status == 0
+    return float(n @ lp.x[k:])
+
+
+@pytest.mark.parametrize("j,k,seed", [(5, 12, 7), (7, 30, 3)])
+def test_the_batched_simplex_reaches_each_lps_optimum_and_certifies_only_true_facets(
+        j, k, seed, monkeypatch) -> None:
+    # The LP hull's batched simplex (from one HiGHS vertex's basis, pivoting to the end)
+    # against SciPy's HiGHS, one direction at a time; its status 0 (certified by the dual
+    # bound) only where the offset given is within the tolerance of the true support, 1 (a
+    # point beyond) otherwise.
+    from limbsim.capability import lp_hull
+
+    monkeypatch.setattr(lp_hull, "MAX_PIVOTS", 500)
+    monkeypatch.setattr(lp_hull, "HIGHS_TAIL", 0)
+
+    rng = np.random.default_rng(seed)
+    a, lower, upper, b, jac = arm_like(rng, j, k)
+    red = lp_hull._Reduced(a, lower, upper, b, jac)
+    g0, x0, basis0 = lp_hull._HighsLP(red)(np.array([1.0, 0.0, 0.0]))
+    n = rng.normal(size=(40, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    ref = np.array([_highs_support(a, lower, upper, b, jac, c) for c in n])
+    size = float(np.max(np.abs(ref)))
+    tol = lp_hull.HULL_RTOL * size
+    start = (np.repeat(basis0[None], len(n), 0), np.repeat(x0[None], len(n), 0))
+    simplex = lp_hull._Simplex(red)
+    status, g, _, _ = simplex.solve(n, np.full(len(n), -np.inf), *start, tol, size)
+    done = status == 1  # optimal (status 2: cycling, which the hull gives to HiGHS)
+    assert np.sum(done) >= len(n) - 2
+    np.testing.assert_allclose(np.einsum("ij,ij->i", n, g)[done], ref[done], rtol=0,
+                               atol=LP_RTOL * size)
+    status, _, _, _ = simplex.solve(n, ref, *start, tol, size)
+    assert np.all(status[done] != 1)  # never "beyond" the true support
+    status, _, _, _ = simplex.solve(n, ref - 1e-6 * size, *start, tol, size)
+    assert np.all(status[done] == 1)  # never certified short of it
+
+
+def test_the_lp_hull_is_the_same_with_every_lp_by_highs(monkeypatch) -> None:
+    # MAX_PIVOTS = 0: the simplex only certifies; every LP that would pivot goes to HiGHS.
+    from limbsim.capability import lp_hull
+
+    a, lower, upper, b, jac = arm_like(np.random.default_rng(11), 6, 24)
+    fast = force_polytope(a, lower, upper, b, jac)
+    monkeypatch.setattr(lp_hull, "MAX_PIVOTS", 0)
+    slow = force_polytope(a, lower, upper, b, jac)
+    size = np.max(np.abs(fast.vertices_N))
+    assert fast.method == slow.method == "LP hull" and len(fast.vertices_N) == len(slow.vertices_N)
+    gap = max(scipy.spatial.distance.directed_hausdorff(fast.vertices_N, slow.vertices_N)[0],
+              scipy.spatial.distance.directed_hausdorff(slow.vertices_N, fast.vertices_N)[0])
+    assert gap <= 1e-9 * size
+    assert fast.volume == pytest.approx(slow.volume, rel=1e-9)
+
+
+@pytest.mark.parametrize("plane", [[(1, 0, 0), (0, 0, 1)], [(0.6, 0.8, 0)]],
+                         ids=["a plane", "a line"])
+def test_the_lp_hull_in_a_subspace_of_forces_matches_the_lps(plane) -> None:
+    rng = np.random.default_rng(16)
+    a, lower, upper, b, jac = arm_like(rng, 5, 14)
+    p = force_polytope(a, lower, upper, b, jac, directions=plane)
+    basis = np.linalg.qr(np.array(plane, dtype=float).T)[0].T
+    assert p.method == "LP hull" and p.status is CapabilityStatus.OK
+    assert p.dimension == len(plane)
+    for v in p.vertices_N:
+        assert lp_holds(a, lower, upper, b, jac, v)
+    for u in np.vstack([basis, -basis, rng.normal(size=(8, len(plane))) @ basis]):
+        u /= np.linalg.norm(u)
+        assert_same(p.largest_force_N(u), lp_largest(a, lower, upper, b, jac, u), HULL_LP_RTOL)
+
+
+def test_an_lp_hull_line_of_one_point_is_flat() -> None:
+    # Beyond three joints, a line of forces along which the muscles hold only f = 0 (found on
+    # these arm-like matrices, checked by the LPs): no interior on the line, so FLAT, not OK.
+    a, lower, upper, _, jac = arm_like(np.random.default_rng(12), 5, 14)
+    b, u = np.zeros(5), np.array([0.6, 0.8, 0.0])
+    assert lp_largest(a, lower, upper, b, jac, u) == pytest.approx(0.0, abs=1e-9)
+    assert lp_largest(a, lower, upper, b, jac, -u) == pytest.approx(0.0, abs=1e-9)
+    p = force_polytope(a, lower, upper, b, jac, directions=[u])
+    assert p.status is CapabilityStatus.FLAT and p.volume == 0.0
+    assert p.largest_force_N(u) == pytest.approx(0.0, abs=1e-9) and p.contains([0.0, 0.0, 0.0])
+
+
 def test_joints_moved_together_reduce_to_the_closed_form() -> None:
     # Four balanced rows, but rows 3 and 4 are copies of 1 and 2 (a coupled joint): the
     # muscles span 2 torque dimensions, so the closed form answers, equal to the 2-row problem.

@@ -43,7 +43,7 @@ MAX_LPS = 20_000
 """The hull stops with an error past this many support LPs (a closed hull of a 63-muscle,
 7-coordinate arm takes ~1200)."""
 
-MAX_PIVOTS = 60
+MAX_PIVOTS = 8
 """A support LP still not optimal after this many simplex pivots (cycling at a degenerate vertex)
 is solved by HiGHS instead."""
 
@@ -284,6 +284,8 @@ def iterative_hull(a: np.ndarray, lower: np.ndarray, upper: np.ndarray, b: np.nd
     size = max(float(np.max(np.linalg.norm(points, axis=1))), 1.0)
     if r == 1:
         lo, hi = points[:, 0].min(), points[:, 0].max()
+        if hi - lo <= _MERGE_RTOL * size:  # one point: no interior on the line
+            return Hull("flat", empty, empty, np.zeros(0), 0.0, count)
         return Hull("ok", np.array([[lo], [hi]]), np.array([[1.0], [-1.0]]), np.array([hi, -lo]),
                     hi - lo, count)
     xs = np.array([f[1] for f in found])
