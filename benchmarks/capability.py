@@ -282,7 +282,9 @@ def main(argv=None) -> int:
               f"{np.__version__}, SciPy {scipy.__version__}, pycapacity "
               f"{getattr(pycapacity, '__version__', '2.1.9')}, cvxopt {cvxopt.__version__}; "
               f"CPU time, best of {rounds} rounds for limbsim and up to {pyc_rounds} for "
-              f"pycapacity). The cases and measures are in the script's docstring.\n\n")
+              f"pycapacity, on {os.cpu_count()} cores shared with other work: compare the "
+              f"ratios within the run). The cases and measures are in the script's "
+              f"docstring.\n\n")
     text = header + table(results)
     print(text)
     path = HERE / ("results_capability_quick.md" if args.quick else "results_capability.md")

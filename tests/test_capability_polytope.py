@@ -344,6 +344,35 @@ def test_the_lp_hull_is_the_same_with_every_lp_by_highs(monkeypatch) -> None:
     assert fast.volume == pytest.approx(slow.volume, rel=1e-9)
 
 
+def test_the_lp_hull_is_exact_past_a_qhull_precision_error(monkeypatch) -> None:
+    # On these matrices the incremental Qhull meets nearly coplanar facets it cannot merge
+    # (QH6347), and the hull is rebuilt whole from then on: still every vertex holdable, a step
+    # past each facet not, and the largest forces the LP's.
+    from limbsim.capability import lp_hull
+
+    abandoned = []
+    add = lp_hull._Hull.add
+
+    def recording_add(self, new):
+        incremental = self._qhull is not None
+        add(self, new)
+        abandoned.append(incremental and self._qhull is None)
+
+    monkeypatch.setattr(lp_hull._Hull, "add", recording_add)
+    rng = np.random.default_rng(6500)
+    a, lower, upper, b, jac = arm_like(rng, 6, 50)
+    p = force_polytope(a, lower, upper, b, jac)
+    assert any(abandoned) and p.method == "LP hull" and p.status is CapabilityStatus.OK
+    for v in p.vertices_N[::5]:
+        assert lp_holds(a, lower, upper, b, jac, v)
+    size = np.max(np.abs(p.facet_offsets_N))
+    for f in facet_points(p) + STEP_OUT_RTOL * size * p.facet_normals:
+        assert not lp_holds(a, lower, upper, b, jac, f)
+    for u in rng.normal(size=(10, 3)):
+        u /= np.linalg.norm(u)
+        assert_same(p.largest_force_N(u), lp_largest(a, lower, upper, b, jac, u), HULL_LP_RTOL)
+
+
 @pytest.mark.parametrize("plane", [[(1, 0, 0), (0, 0, 1)], [(0.6, 0.8, 0)]],
                          ids=["a plane", "a line"])
 def test_the_lp_hull_in_a_subspace_of_forces_matches_the_lps(plane) -> None:

@@ -55,7 +55,8 @@ _RANK_RTOL = 1e-9  # singular values of the scaled moment arms below this fracti
 _MERGE_RTOL = 1e-9  # support points closer than this times the size are one point
 _OPTIMAL_RTOL = 1e-13  # a reduced-cost gain below this times the size is round-off: optimal
 _PIVOT_ATOL = 1e-11  # basic-variable rates below this (scaled forces, ~1) do not limit a step
-_NORMAL_DECIMALS = 9  # coplanar triangles of one facet (normals equal to 9 decimals): one LP
+_NORMAL_DECIMALS = 9
+_QHULL = "Q12"  # Qhull's options for the incremental hull: allow wide merges (as by default)  # coplanar triangles of one facet (normals equal to 9 decimals): one LP
 
 
 class _Reduced:
@@ -231,6 +232,54 @@ class Hull:
     lp_count: int
 
 
+class _Hull:
+    """Qhull's hull of the points so far, adding each round's points incrementally; rebuilt from
+    all of them (Qhull's default options) from the first precision error of the incremental one
+    on (its merges of nearly coplanar facets)."""
+
+    def __init__(self, points: np.ndarray) -> None:
+        self._points = np.empty((0, points.shape[1]))
+        self._qhull: scipy.spatial.ConvexHull | None = None
+        self.add(points)
+
+    def add(self, new: np.ndarray) -> None:
+        first = len(self._points) == 0
+        self._points = np.vstack([self._points, new])
+        try:
+            if first:
+                # without Q12: a wide merge (nearly coplanar facets) is an error, not a
+                # hull that can miss a point by far more than round-off
+                self._qhull = scipy.spatial.ConvexHull(new, incremental=True)
+            elif self._qhull is not None:
+                self._qhull.add_points(new)
+            hull = self._qhull
+        except scipy.spatial.QhullError:
+            if self._qhull is not None:
+                self._qhull.close()
+            self._qhull = None
+        if self._qhull is None:
+            hull = scipy.spatial.ConvexHull(self._points)
+        self.equations, self.simplices = hull.equations, hull.simplices
+        self.vertices, self.volume = hull.vertices, float(hull.volume)
+
+    def rebuild(self) -> None:
+        """Whole rebuilds from here on (a point Qhull's merges left outside its hull).
+
+        Raises:
+            RuntimeError: the hull is rebuilt whole already.
+        """
+        if self._qhull is None:
+            raise RuntimeError("Qhull's hull of the force polytope's support points leaves one "
+                               "of them outside; please report the posture's matrices.")
+        self._qhull.close()
+        self._qhull = None
+        self.add(np.empty((0, self._points.shape[1])))
+
+    def close(self) -> None:
+        if self._qhull is not None:
+            self._qhull.close()
+
+
 def _merged(points: np.ndarray, tol: float) -> np.ndarray:
     """A mask keeping the first of each cluster of ``points`` closer than ``tol``."""
     pairs = scipy.spatial.cKDTree(points).query_pairs(tol, output_type="ndarray")
@@ -296,7 +345,7 @@ def iterative_hull(a: np.ndarray, lower: np.ndarray, upper: np.ndarray, b: np.nd
                                                  tol=_MERGE_RTOL * size) < r:
         return Hull("flat", empty, empty, np.zeros(0), 0.0, count)
     accepted: dict[bytes, tuple[np.ndarray, float]] = {}
-    hull = scipy.spatial.ConvexHull(points, incremental=True)  # Qhull adds each round's points
+    hull = _Hull(points)
     while True:
         keys = [row.tobytes() for row in np.round(hull.equations[:, :-1], _NORMAL_DECIMALS)]
         pending: dict[bytes, int] = {}
@@ -311,22 +360,28 @@ def iterative_hull(a: np.ndarray, lower: np.ndarray, upper: np.ndarray, b: np.nd
         vertex = corners[np.arange(len(idx)), np.argmax(bases[corners, 0] >= 0, axis=1)]
         status, gs, new_x, new_b = supports(n, o, bases[vertex], xs[vertex], size)
         reach = np.einsum("ij,ij->i", n, gs)
-        new = status == 1
-        keep = _merged(np.vstack([points, gs[new]]), _MERGE_RTOL * size)[len(points):]
-        if not np.any(keep):  # every facet of this hull is P's (a "new" point within the
-            status[:] = 0     # merge tolerance of a known one is on its facet to round-off)
+        new = np.flatnonzero(status == 1)
+        tol = _MERGE_RTOL * size
+        dist, _ = scipy.spatial.cKDTree(points).query(gs[new], distance_upper_bound=tol)
+        known = new[np.isfinite(dist)]  # "new" points that are known ones, to round-off
+        if np.any(reach[known] - o[known] > 4 * tol):
+            hull.rebuild()  # a known point outside Qhull's hull: its merges went too far
+            continue
+        status[known] = 0  # on their facets to round-off
         for key, i in zip(pending, range(len(idx))):
             if status[i] == 0:
                 accepted[key] = (n[i], max(o[i], reach[i]))
-        if not np.any(keep):
+        new = new[~np.isfinite(dist)]
+        new = new[_merged(gs[new], tol)] if new.size else new  # one of each found twice
+        if not new.size:
             break
-        points = np.vstack([points, gs[new][keep]])
-        xs, bases = np.vstack([xs, new_x[new][keep]]), np.vstack([bases, new_b[new][keep]])
-        hull.add_points(gs[new][keep])
+        points = np.vstack([points, gs[new]])
+        xs, bases = np.vstack([xs, new_x[new]]), np.vstack([bases, new_b[new]])
+        hull.add(gs[new])
     hull.close()
     normals = np.array([accepted[key][0] for key in dict.fromkeys(keys)])
     offsets = np.array([accepted[key][1] for key in dict.fromkeys(keys)])
-    return Hull("ok", points[hull.vertices], normals, offsets, float(hull.volume), count)
+    return Hull("ok", points[hull.vertices], normals, offsets, hull.volume, count)
 
 
 def chebyshev_ball(normals: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, float]:
