@@ -18,9 +18,11 @@ gives the LP's dual, so the bound
 
 (``p`` the reduced costs of the muscles at the vertex ``v``, weak duality) decides most facets
 with no pivot: a facet of ``P`` whose vertices are known is certified by the basis of any of them.
-The others pivot to their optimum (a vertex of P beyond the facet). A problem that cycles or
-meets a singular basis goes to HiGHS (``highspy``, which cvxpy brings). The vertices are basic
-solutions recomputed from their bases, exact to round-off.
+The others pivot to their optimum (a vertex of P beyond the facet). HiGHS (``highspy``, which
+cvxpy brings) solves the first LPs, those still pivoting after ``MAX_PIVOTS`` (far from their
+start, or cycling at a degenerate vertex), the last few of a batch (``HIGHS_TAIL``) and any that
+meets a singular basis. The vertices are basic solutions recomputed from their bases, exact to
+round-off. Qhull adds each round's points to its hull incrementally.
 """
 
 from __future__ import annotations
@@ -55,8 +57,7 @@ _RANK_RTOL = 1e-9  # singular values of the scaled moment arms below this fracti
 _MERGE_RTOL = 1e-9  # support points closer than this times the size are one point
 _OPTIMAL_RTOL = 1e-13  # a reduced-cost gain below this times the size is round-off: optimal
 _PIVOT_ATOL = 1e-11  # basic-variable rates below this (scaled forces, ~1) do not limit a step
-_NORMAL_DECIMALS = 9
-_QHULL = "Q12"  # Qhull's options for the incremental hull: allow wide merges (as by default)  # coplanar triangles of one facet (normals equal to 9 decimals): one LP
+_NORMAL_DECIMALS = 9  # coplanar triangles of one facet (normals equal to 9 decimals): one LP
 
 
 class _Reduced:
