@@ -438,13 +438,7 @@ def _zonotope_image(a_r, lower, upper, b_r, g_r, d, normals, offsets, *, resiste
 def _chebyshev(normals: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, float]:
     """Centre and radius of the largest ball in ``{x : normals x <= offsets}`` (unit normals);
     a negative radius when the set is empty."""
-    r = normals.shape[1]
-    lp = scipy.optimize.linprog(np.r_[np.zeros(r), -1.0], A_ub=np.c_[normals, np.ones(len(normals))],
-                                b_ub=offsets, bounds=[(None, None)] * (r + 1), method="highs")
-    if lp.status != 0:
-        raise RuntimeError(f"The Chebyshev-centre LP failed (HiGHS status {lp.status}: "
-                           f"{lp.message}); please report the posture's matrices.")
-    return lp.x[:r], float(lp.x[-1])
+    return lp_hull.chebyshev_ball(normals, offsets)
 
 
 def _from_halfspaces(normals, offsets, r, method, *, resisted, unresisted, problem,
@@ -551,9 +545,8 @@ def _degenerate(r, *, resisted, unresisted, problem, lp_count=0) -> ForcePolytop
 def _lp_hull(r, *, resisted, unresisted, problem) -> ForcePolytope:
     """The polytope by the exact iterative hull of LP supports (more than 3 torque dimensions)."""
     g = problem.jacobian_m @ resisted.T
-    support = lp_hull.SupportLP(problem.moment_arms_m, problem.lower_N, problem.upper_N,
-                                problem.required_torque_Nm, g)
-    hull = lp_hull.iterative_hull(support, r)
+    hull = lp_hull.iterative_hull(problem.moment_arms_m, problem.lower_N, problem.upper_N,
+                                  problem.required_torque_Nm, g)
     common = dict(resisted=resisted, unresisted=unresisted, problem=problem)
     if hull.status == "empty":
         return _empty(r, "no force at the site lets the muscles hold the posture",
@@ -561,9 +554,7 @@ def _lp_hull(r, *, resisted, unresisted, problem) -> ForcePolytope:
     if hull.status == "flat":
         return _degenerate(r, lp_count=hull.lp_count, **common)
     centre, radius = _chebyshev(hull.normals, hull.offsets)
-    volume = (float(hull.vertices.max() - hull.vertices.min()) if r == 1
-              else float(scipy.spatial.ConvexHull(hull.vertices).volume))
     return _result(CapabilityStatus.OK, f"a {r}-dimensional polytope of {len(hull.vertices)} "
                    f"vertices and {len(hull.offsets)} facets", r, hull.vertices @ resisted,
-                   hull.normals @ resisted, hull.offsets, volume, centre @ resisted, radius,
+                   hull.normals @ resisted, hull.offsets, hull.volume, centre @ resisted, radius,
                    "LP hull", hull.lp_count + 1, **common)
