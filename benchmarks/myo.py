@@ -8,19 +8,24 @@ Usage::
 It needs the myo extra (``pip install -e ".[myo]"``). Everything is measured in one run on the
 same postures, loads and statics, and compared as ratios (these are measurements, not tests):
 
-* **one posture end to end** (statics + force sharing + activations) and **a batch** of
-  postures, each solved one after the other: limbsim's generic path
-  (``musculoskeletal_statics``, ``ForceSharingProblem`` built once and re-solved, DPP, Clarabel,
-  ``activation_from_force``) against the same statics and activations with SciPy's SLSQP for the
-  force sharing (``limbsim.sharing.solve_slsqp``). SLSQP is formulated on ``F / F0`` with the
-  objective scaled to order one (``normalized=True``): in newtons, with SciPy's absolute
-  ``ftol``, it stops early on Σ(F/F0)² and fails on Σσ³ (see ``solve_slsqp``); on ``F / F0`` it
-  converges, so both methods reach the same optimum and the table gives the largest force
-  difference between them;
-* **where the time goes**: the statics against the force sharing, and inside the statics
-  MuJoCo's stages at one posture: ``mj_fwdPosition`` (kinematics, tendon lengths through their
-  wrap points, transmission: the actuator moment arms) and its parts ``mj_kinematics``,
-  ``mj_tendon`` and ``mj_transmission``, against the rest of ``mj_forward`` and ``mj_inverse``.
+* **one posture end to end** and **a batch** of postures (``solver.solve(postures, loads)``,
+  one after the other on one thread): :class:`limbsim.musculoskeletal_solve.MusculoskeletalSolver`
+  with ``backend="fast"`` (the dual Newton method, numba-compiled where installed, the cvxpy
+  problem as fallback) and with ``backend="reference"`` (the cvxpy problem, Clarabel), each with
+  the closed-loop MuJoCo check (``check=True``, the default: MuJoCo's forward dynamics with the
+  activations) and without it (``check=False``); against the same statics and activations
+  with SciPy's SLSQP for the force sharing (``limbsim.sharing.solve_slsqp``, no closed-loop
+  check). *End to end* is statics (MuJoCo at the posture, moment arms, gravity, load, muscle
+  curves) + force sharing + activations (+ the check where said). SLSQP is formulated on
+  ``F / F0`` with the objective scaled to order one (``normalized=True``): in newtons, with
+  SciPy's absolute ``ftol``, it stops early on Σ(F/F0)² and fails on Σσ³ (see
+  ``solve_slsqp``); on ``F / F0`` it converges, so every method reaches the same optimum and
+  the table gives the largest force difference between them;
+* **where the time goes**: the fast path's stages per posture (statics, force sharing,
+  activations, check), and inside them MuJoCo's calls at one posture.
+
+Times are the best of several repeats (wall clock, ``time.perf_counter``): on a machine other
+work shares, the best repeat is the one least disturbed by it.
 
 Models: myoElbow (``r_elbow_flex`` balanced, gravity only) and myoArm as in
 ``docs/myoarm_positions.md`` (``elbow_flexion_r``, ``pro_sup_r``, ``deviation_r``, ``flexion_r``
@@ -38,6 +43,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
+import math  # noqa: E402
 import platform  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
@@ -56,8 +62,11 @@ SLSQP_FTOL = 1e-10
 # On F/F0 with the scaled objective. 1e-12 (what reproduce uses on the paper arm) made SLSQP stop
 # with a failure on 6 of 20 myoElbow Σσ³ postures in a --quick run; 1e-10 solved them all.
 STAGE_REPEATS = 200
-STAGES = ("mj_kinematics", "mj_tendon", "mj_transmission", "mj_fwdPosition", "mj_forward", "mj_inverse",
+STAGES = ("mj_kinematics", "mj_tendon", "mj_transmission", "mj_fwdPosition", "mj_fwdVelocity",
+          "mj_fwdActuation", "mj_invConstraint", "check_forward", "mj_forward", "mj_inverse",
           "dense_actuator_moment", "coordinate_jacobian", "muscle_curves", "musculoskeletal_statics")
+BATCH_REPEATS = 3  # best of: batches
+SOLVERS = (("fast", True), ("fast", False), ("reference", True), ("reference", False))
 
 
 from limbsim.paper_arm.model import SPECIFIC_TENSION_PA  # noqa: E402
@@ -109,33 +118,12 @@ def _contracting(statics):
     return keep, required
 
 
-def _problems(model, loads, postures, objective):
-    """One ForceSharingProblem per set of contracting muscles met in the postures, built untimed.
-
-    limbsim builds a problem once per muscle set and re-solves it; building it (cvxpy's
-    canonicalisation) is set-up, not part of a posture's solve.
-    """
-    from limbsim.musculoskeletal_statics import musculoskeletal_statics  # noqa: PLC0415
-    from limbsim.sharing import ForceSharingProblem  # noqa: PLC0415
-
-    problems = {}
-    data = model.new_data()
-    for posture in postures:
-        keep, _ = _contracting(musculoskeletal_statics(model, posture, loads=loads, data=data))
-        key = tuple(np.flatnonzero(keep))
-        if key not in problems:
-            problems[key] = ForceSharingProblem(**_common(model, objective, keep))
-    return problems
-
-
-def _end_to_end(model, loads, postures, objective, method: str, problems=None):
-    """Solves each posture; returns (seconds per stage, forces (n, K), successes)."""
+def _slsqp_loop(model, loads, postures, objective):
+    """The SLSQP loop on the same statics and activations; returns (seconds per stage, forces, successes)."""
     from limbsim.mujoco_muscle import activation_from_force  # noqa: PLC0415
     from limbsim.musculoskeletal_statics import musculoskeletal_statics  # noqa: PLC0415
     from limbsim.sharing import solve_slsqp  # noqa: PLC0415
 
-    if method == "limbsim" and problems is None:
-        problems = _problems(model, loads, postures, objective)
     data = model.new_data()
     stages = {"statics": 0.0, "sharing": 0.0, "activations": 0.0}
     forces = np.full((len(postures), len(model.muscles)), np.nan)
@@ -146,11 +134,8 @@ def _end_to_end(model, loads, postures, objective, method: str, problems=None):
         t1 = time.perf_counter()
         keep, required = _contracting(st)
         curves = dict(active_force_N=st.curves.active_force_N[keep], passive_force_N=st.curves.passive_force_N[keep])
-        if method == "limbsim":
-            result = problems[tuple(np.flatnonzero(keep))].solve(st.moment_arms_m[:, keep], required, **curves)
-        else:
-            result = solve_slsqp(st.moment_arms_m[:, keep], required, **_common(model, objective, keep), **curves,
-                                 normalized=True, ftol=SLSQP_FTOL, maxiter=500)
+        result = solve_slsqp(st.moment_arms_m[:, keep], required, **_common(model, objective, keep), **curves,
+                             normalized=True, ftol=SLSQP_FTOL, maxiter=500)
         t2 = time.perf_counter()
         if result.success:
             f = st.curves.passive_force_N.copy()
@@ -164,9 +149,55 @@ def _end_to_end(model, loads, postures, objective, method: str, problems=None):
     return stages, forces, ok
 
 
+def _solver(model, objective, backend, check):
+    from limbsim.musculoskeletal_solve import MusculoskeletalSolver  # noqa: PLC0415
+
+    return MusculoskeletalSolver(model, objective=objective, backend=backend, check=check)
+
+
+def _best(fn, repeats: int) -> float:
+    """The best wall-clock time of ``repeats`` calls of ``fn`` [s] (after one untimed call)."""
+    fn()
+    best = math.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def _fast_stages(model, loads, postures, objective) -> dict[str, float]:
+    """Seconds per posture of the fast path's stages, called as MusculoskeletalSolver calls them."""
+    from limbsim.closed_loop import BALANCE_TOL_NM, check_balance_at  # noqa: PLC0415
+    from limbsim.musculoskeletal_solve import _activations  # noqa: PLC0415
+    from limbsim.musculoskeletal_statics import musculoskeletal_statics  # noqa: PLC0415
+
+    solver = _solver(model, objective, "fast", True)
+    data = solver._data
+    total = sum(math.hypot(*ld.force_N) for ld in loads)
+    times = {"statics": math.inf, "sharing": math.inf, "activations": math.inf, "check": math.inf}
+    for _ in range(BATCH_REPEATS):
+        run = dict.fromkeys(times, 0.0)
+        for posture in postures:
+            t0 = time.perf_counter()
+            st = musculoskeletal_statics(model, posture, loads=loads, data=data)
+            t1 = time.perf_counter()
+            extra = dict(load_torque_per_newton_Nm=-st.load_torque_Nm / total, load_N=total) if total else {}
+            res = solver._fast_sharing(st, extra)
+            t2 = time.perf_counter()
+            activations = _activations(st.curves, res)
+            t3 = time.perf_counter()
+            if res.success:
+                check_balance_at(model, data, activations, loads=loads, tolerance_Nm=BALANCE_TOL_NM)
+            t4 = time.perf_counter()
+            for key, dt in zip(times, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
+                run[key] += dt
+        times = {k: min(times[k], run[k] / len(postures)) for k in times}
+    return times
+
+
 def _stage_times(model, posture, loads) -> dict[str, float]:
     """Seconds per call of MuJoCo's stages at one posture, and of the whole statics."""
-    from limbsim.mujoco_muscle import muscle_curves  # noqa: PLC0415
     from limbsim.musculoskeletal import dense_actuator_moment  # noqa: PLC0415
     from limbsim.musculoskeletal_statics import musculoskeletal_statics  # noqa: PLC0415
 
@@ -175,17 +206,23 @@ def _stage_times(model, posture, loads) -> dict[str, float]:
     out = {}
 
     def clock(name, fn):
-        fn()
-        t = time.perf_counter()
-        for _ in range(STAGE_REPEATS):
-            fn()
-        out[name] = (time.perf_counter() - t) / STAGE_REPEATS
+        out[name] = _best(lambda: [fn() for _ in range(STAGE_REPEATS)], 3) / STAGE_REPEATS
 
     clock("mj_kinematics", lambda: mujoco.mj_kinematics(m, d))
     mujoco.mj_comPos(m, d)
     clock("mj_tendon", lambda: mujoco.mj_tendon(m, d))
     clock("mj_transmission", lambda: mujoco.mj_transmission(m, d))
     clock("mj_fwdPosition", lambda: mujoco.mj_fwdPosition(m, d))
+    clock("mj_fwdVelocity", lambda: mujoco.mj_fwdVelocity(m, d))
+    clock("mj_fwdActuation", lambda: mujoco.mj_fwdActuation(m, d))
+
+    def inverse_constraint():
+        d.qacc[:] = 0.0
+        mujoco.mj_invConstraint(m, d)
+
+    clock("mj_invConstraint", inverse_constraint)
+    clock("check_forward", lambda: (mujoco.mj_forwardSkip(m, d, mujoco.mjtStage.mjSTAGE_POS, 0),
+                                    mujoco.mj_forwardSkip(m, d, mujoco.mjtStage.mjSTAGE_VEL, 0)))
     clock("mj_forward", lambda: mujoco.mj_forward(m, d))
 
     def inverse():
@@ -195,8 +232,8 @@ def _stage_times(model, posture, loads) -> dict[str, float]:
     clock("mj_inverse", inverse)
     clock("dense_actuator_moment", lambda: dense_actuator_moment(m, d))
     clock("coordinate_jacobian", lambda: model.coordinate_jacobian(d.qpos))
-    ids = model.muscle_actuator_ids
-    clock("muscle_curves", lambda: muscle_curves(m, ids, d.actuator_length[ids]))
+    table, ids = model.muscle_curve_table, model.muscle_actuator_ids
+    clock("muscle_curves", lambda: table.at(d.actuator_length[ids]))
     clock("musculoskeletal_statics", lambda: musculoskeletal_statics(model, posture, loads=loads, data=d))
     return out
 
@@ -212,13 +249,28 @@ def _sizes(model) -> str:
             f"other)")
 
 
+def _label(backend: str, check: bool) -> str:
+    return f"{backend}, {'check' if check else 'no check'}"
+
+
 def run(batch: int, single_repeats: int) -> str:
+    from limbsim.fast_one import kernels  # noqa: PLC0415
+
+    compiled = kernels() is not None
     lines = ["# limbsim's generic path on MyoSuite's models against a SciPy SLSQP loop", ""]
-    lines += [f"Written by `python benchmarks/myo.py{' --quick' if batch < 100 else ''}` on {platform.machine()}, "
-              f"Python {platform.python_version()}, MuJoCo {mujoco.__version__}, one BLAS thread. Ratios are of "
-              "methods measured in this run on the same postures and statics. SLSQP works on F/F0 with the "
+    lines += [f"Written by `python benchmarks/myo.py{' --quick' if batch < 100 else ''}` on {platform.machine()} "
+              f"({os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} when it started), "
+              f"Python {platform.python_version()}, MuJoCo {mujoco.__version__}, one BLAS thread, the dual "
+              f"Newton kernels {'compiled by numba' if compiled else 'in numpy (no numba)'}. Ratios are of "
+              "methods measured in this run on the same postures and statics; times are the best of "
+              f"{single_repeats} repeats (one posture) or {BATCH_REPEATS} (batches). SLSQP works on F/F0 with the "
               f"objective scaled to order one and ftol {SLSQP_FTOL:g}: on forces in N it stops early "
-              "(Σ(F/F0)²) or fails (Σσ³), on F/F0 it converges to the same optimum (*max |ΔF|* below).", ""]
+              "(Σ(F/F0)²) or fails (Σσ³), on F/F0 it converges to the same optimum (*max |ΔF|* below).", "",
+              "*End to end* is `MusculoskeletalSolver.solve`: the statics (MuJoCo at the posture: moment arms, "
+              "gravity, load, MuJoCo's muscle curves), the force sharing and the activations; *check* adds the "
+              "closed-loop check that is on by default (`check=True`: MuJoCo's forward dynamics with the "
+              "activations and the loads, from the statics' position stage); *no check* is `check=False`. "
+              "The SLSQP loop is statics + SLSQP + activations, without a check.", ""]
     models = _models()
     for name, model, _ in models:
         lines.append(f"- **{name}**: {_sizes(model)}.")
@@ -227,83 +279,88 @@ def run(batch: int, single_repeats: int) -> str:
     for name, model, loads in models:
         postures = _postures(model, batch)
         for objective in OBJECTIVES:
-            # one posture: the median of repeats of the first posture
-            per = {}
-            problems = _problems(model, loads, postures, objective)
-            for method in ("limbsim", "SLSQP"):
-                times = []
-                for _ in range(single_repeats):
-                    stages, _, _ = _end_to_end(model, loads, postures[:1], objective, method, problems)
-                    times.append(sum(stages.values()))
-                per[method] = float(np.median(times))
-            single_rows.append([name, OBJECTIVE_LABEL[objective], f"{1e3 * per['limbsim']:.2f}",
-                                f"{1e3 * per['SLSQP']:.2f}", f"{per['SLSQP'] / per['limbsim']:.1f}x"])
-            results = {method: _end_to_end(model, loads, postures, objective, method, problems)
-                       for method in ("limbsim", "SLSQP")}
-            (ls, lf, lok), (ss, sf, sok) = results["limbsim"], results["SLSQP"]
+            solvers = {key: _solver(model, objective, *key) for key in SOLVERS}
+            single = {key: _best(lambda s=s: s.solve(postures[0], loads), single_repeats)
+                      for key, s in solvers.items()}
+            single["SLSQP"] = _best(lambda: _slsqp_loop(model, loads, postures[:1], objective), single_repeats)
+            single_rows.append([name, OBJECTIVE_LABEL[objective]]
+                               + [f"{1e6 * single[key]:.0f}" for key in SOLVERS] + [f"{1e6 * single['SLSQP']:.0f}"]
+                               + [f"{single['SLSQP'] / single[('fast', True)]:.1f}x",
+                                  f"{single['SLSQP'] / single[('fast', False)]:.1f}x"])
+            runs = {key: _best(lambda s=s: s.solve(postures, loads), BATCH_REPEATS) / batch
+                    for key, s in solvers.items()}
+            runs["SLSQP"] = _best(lambda: _slsqp_loop(model, loads, postures, objective), BATCH_REPEATS) / batch
+            fast = solvers[("fast", True)].solve(postures, loads)
+            reference = solvers[("reference", True)].solve(postures, loads)
+            _, sf, sok = _slsqp_loop(model, loads, postures, objective)
+            lok, rok = fast.success, reference.success
+            lf = np.asarray(fast.forces_N)
             both = lok & sok
             diff = float(np.nanmax(np.abs(lf[both] - sf[both]))) if both.any() else float("nan")
+            agree = lok & rok
+            ref_diff = float(np.nanmax(np.abs(lf[agree] - np.asarray(reference.forces_N)[agree]))) \
+                if agree.any() else float("nan")
             fmax = np.array([mu.fmax_N for mu in model.muscles])
             value = (lambda f: np.sum((f / fmax) ** 2, axis=1)) if objective == "F03" else \
                 (lambda f: np.sum((f / (fmax / SPECIFIC_TENSION_PA)) ** 3, axis=1))
             gap = float(np.max((value(sf[both]) - value(lf[both])) / value(lf[both]))) if both.any() else float("nan")
-            total_l, total_s = sum(ls.values()), sum(ss.values())
-            batch_rows.append([name, OBJECTIVE_LABEL[objective], str(batch), f"{total_l:.2f}", f"{total_s:.2f}",
-                               f"{total_s / total_l:.1f}x", f"{int(lok.sum())}/{int(sok.sum())}", f"{diff:.1e}",
-                               f"{gap:.1e}"])
-            for method, stages in (("limbsim", ls), ("SLSQP", ss)):
-                total = sum(stages.values())
-                split_rows.append([name, OBJECTIVE_LABEL[objective], method,
-                                   f"{1e3 * stages['statics'] / batch:.2f}", f"{1e3 * stages['sharing'] / batch:.2f}",
-                                   f"{1e3 * stages['activations'] / batch:.3f}",
-                                   f"{100 * stages['statics'] / total:.0f} %"])
+            batch_rows.append([name, OBJECTIVE_LABEL[objective], str(batch)]
+                              + [f"{1e6 * runs[key]:.0f}" for key in SOLVERS] + [f"{1e6 * runs['SLSQP']:.0f}"]
+                              + [f"{runs['SLSQP'] / runs[('fast', True)]:.1f}x",
+                                 f"{runs['SLSQP'] / runs[('fast', False)]:.1f}x",
+                                 f"{int(lok.sum())}/{int(rok.sum())}/{int(sok.sum())}", f"{ref_diff:.1e}",
+                                 f"{diff:.1e}", f"{gap:.1e}"])
+            stages = _fast_stages(model, loads, postures, objective)
+            split_rows.append([name, OBJECTIVE_LABEL[objective]] + [f"{1e6 * stages[k]:.0f}" for k in stages]
+                              + [f"{1e6 * sum(stages.values()):.0f}", f"{1e6 * runs[('fast', True)]:.0f}"])
             print(f"{name} {objective}: done", file=sys.stderr, flush=True)
 
     def table(header, rows):
         return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] + \
             ["| " + " | ".join(r) + " |" for r in rows] + [""]
 
-    lines += ["## One posture, end to end (statics + force sharing + activations)", "",
-              f"Median of {single_repeats} runs of the first posture.", ""]
-    lines += table(["model", "objective", "limbsim [ms]", "SLSQP loop [ms]", "SLSQP / limbsim"], single_rows)
-    lines += [f"## A batch of {batch} postures, one after the other", ""]
-    lines += table(["model", "objective", "postures", "limbsim [s]", "SLSQP loop [s]", "SLSQP / limbsim",
-                    "solved limbsim/SLSQP", "max |ΔF| [N]", "max objective gap"], batch_rows)
-    lines += ["*objective gap*: (SLSQP's objective - limbsim's) / limbsim's, over the postures both solved; "
+    heads = [f"{_label(*key)} [µs]" for key in SOLVERS] + ["SLSQP loop [µs]"]
+    lines += ["## One posture, end to end", "", "`solver.solve(posture, loads)` of the first posture, best of "
+              f"{single_repeats}; *SLSQP / fast*: the SLSQP loop's time over the fast backend's, with and "
+              "without the check.", ""]
+    lines += table(["model", "objective"] + heads + ["SLSQP / fast, check", "SLSQP / fast, no check"], single_rows)
+    lines += [f"## A batch of {batch} postures, one after the other (one thread)", "",
+              f"`solver.solve(postures, loads)`, µs per posture, best of {BATCH_REPEATS}.", ""]
+    lines += table(["model", "objective", "postures"] + heads
+                   + ["SLSQP / fast, check", "SLSQP / fast, no check", "solved fast/reference/SLSQP",
+                      "max |ΔF| fast-reference [N]", "max |ΔF| fast-SLSQP [N]", "max objective gap"], batch_rows)
+    lines += ["*objective gap*: (SLSQP's objective - fast's) / fast's, over the postures both solved; "
               "positive = limbsim's optimum is lower.", ""]
-    lines += ["## Where the time goes", "", "Per posture, over the batch:", ""]
-    lines += table(["model", "objective", "method", "statics [ms]", "force sharing [ms]", "activations [ms]",
-                    "statics share"], split_rows)
-    lines += ["Inside the statics, MuJoCo's stages at the first posture (µs per call, mean of "
-              f"{STAGE_REPEATS}); `mj_fwdPosition` includes `mj_kinematics`, `mj_tendon` (tendon lengths along "
-              "their wrap paths) and `mj_transmission` (actuator lengths and moments); `musculoskeletal_statics` "
-              "runs `mj_forward` and `mj_inverse`, densifies the actuator moments, builds the coupling Jacobian "
-              "and evaluates MuJoCo's muscle curves one muscle at a time (`muscle_curves`), all in Python:", ""]
+    lines += ["## Where the time goes", "", "The fast backend's stages per posture over the batch (µs, best of "
+              f"{BATCH_REPEATS}), called as `MusculoskeletalSolver` calls them; *end to end* is the batch's time "
+              "per posture above (the rest is the solver's own bookkeeping: input checks, messages, the "
+              "solution object):", ""]
+    lines += table(["model", "objective", "statics", "force sharing", "activations", "check", "sum",
+                    "end to end, check"], split_rows)
+    lines += ["Inside the statics and the check, MuJoCo's calls at the first posture (µs per call, best of 3 "
+              f"means of {STAGE_REPEATS}); `mj_fwdPosition` includes `mj_kinematics`, `mj_tendon` (tendon lengths "
+              "along their wrap paths) and `mj_transmission` (actuator lengths and moments). The statics run "
+              "`mj_fwdPosition`, `mj_fwdVelocity` (at qvel = 0: passive forces and gravity by `mj_rne`), "
+              "`mj_fwdActuation` and `mj_invConstraint` (limits at qacc = 0); `check_forward` is the check's "
+              "two `mj_forwardSkip` calls; `mj_forward` and `mj_inverse` (what the statics called before) are "
+              "for comparison. `musculoskeletal_statics` is the whole statics with its Python:", ""]
     stage_rows, stage_times = [], {}
     for name, model, loads in models:
         t = stage_times[name] = _stage_times(model, _postures(model, 1)[0], loads)
         stage_rows.append([name] + [f"{1e6 * t[k]:.1f}" for k in STAGES])
     lines += table(["model"] + list(STAGES), stage_rows)
-    ratios = [float(r[4].rstrip("x")) for r in single_rows] + [float(r[5].rstrip("x")) for r in batch_rows]
-    sharing_share = [float(r[4]) / (float(r[3]) + float(r[4]) + float(r[5])) for r in split_rows if r[2] == "limbsim"]
     arm = stage_times["myoArm"]
+    mujoco_statics = sum(arm[k] for k in ("mj_fwdPosition", "mj_fwdVelocity", "mj_fwdActuation", "mj_invConstraint"))
     lines += ["## Summary of this run", "",
-              f"- SLSQP's time over limbsim's, end to end: {min(ratios):.1f}x to {max(ratios):.1f}x "
-              "(below 1: the SLSQP "
-              "loop is faster). Largest objective gap "
-              f"{max(float(r[8]) for r in batch_rows):.1e}"
-              + (": both reach the same optimum." if max(float(r[8]) for r in batch_rows) < 1e-6 else "."),
-              f"- Force sharing is {100 * min(sharing_share):.0f}-{100 * max(sharing_share):.0f} % of limbsim's "
-              "time per "
-              "posture: the `ForceSharingProblem.solve` call (cvxpy's parameter substitution, Clarabel, the active-set "
-              "polish and the checks of the result), not MuJoCo.",
-              f"- In myoArm's statics, `mj_tendon` (the {models[1][1].mj_model.ntendon} tendon paths and their "
-              f"{models[1][1].mj_model.nwrap} wrap points) is "
-              f"{100 * arm['mj_tendon'] / arm['mj_fwdPosition']:.0f} % of `mj_fwdPosition`; MuJoCo's calls "
-              f"(`mj_forward` + `mj_inverse`) are "
-              f"{100 * (arm['mj_forward'] + arm['mj_inverse']) / arm['musculoskeletal_statics']:.0f} % "
-              f"of `musculoskeletal_statics`, and the per-muscle Python loop of `muscle_curves` "
-              f"{100 * arm['muscle_curves'] / arm['musculoskeletal_statics']:.0f} %.", ""]
+              "- One posture, fast backend, SLSQP loop's time over it: "
+              + "; ".join(f"{r[0]} {r[1]} {r[-2]} with the check, {r[-1]} without" for r in single_rows) + ".",
+              "- Largest force difference between the fast and the reference backend "
+              f"{max(float(r[-3]) for r in batch_rows):.1e} N; objective gap to SLSQP at most "
+              f"{max(float(r[-1]) for r in batch_rows):.1e}.",
+              f"- myoArm's statics: MuJoCo's calls are {1e6 * mujoco_statics:.0f} µs of "
+              f"{1e6 * arm['musculoskeletal_statics']:.0f} µs; `mj_tendon` (the {models[1][1].mj_model.ntendon} "
+              f"tendon paths and their {models[1][1].mj_model.nwrap} wrap points) is "
+              f"{100 * arm['mj_tendon'] / arm['mj_fwdPosition']:.0f} % of `mj_fwdPosition`.", ""]
     return "\n".join(lines).rstrip("\n") + "\n"
 
 
@@ -317,7 +374,7 @@ def main(argv=None) -> int:
         print('error: the MyoSuite models need the myo extra: pip install -e ".[myo]"', file=sys.stderr)
         return 1
     warnings.filterwarnings("ignore", message=".*empty prefix.*")
-    batch, repeats = (20, 3) if args.quick else (100, 7)
+    batch, repeats = (20, 5) if args.quick else (100, 15)
     text = run(batch, repeats)
     out = HERE / ("results_myo_quick.md" if args.quick else "results_myo.md")
     out.write_text(text, encoding="utf-8")

@@ -24,6 +24,7 @@ asserted.
 from __future__ import annotations
 
 import dataclasses
+import weakref
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -34,7 +35,8 @@ from limbsim.arrays import frozen_float_array as _frozen
 from limbsim.musculoskeletal import MusculoskeletalModel
 from limbsim.musculoskeletal_statics import SiteLoad
 
-__all__ = ["BALANCE_TOL_NM", "ACTIVATION_ROUNDOFF", "BalanceCheck", "check_balance", "set_activations"]
+__all__ = ["BALANCE_TOL_NM", "ACTIVATION_ROUNDOFF", "BalanceCheck", "check_balance", "check_balance_at",
+           "set_activations"]
 
 BALANCE_TOL_NM = 1e-8
 """N·m (or N on slide joints): the largest balance a solution may leave. Round-off of the force
@@ -118,8 +120,13 @@ def set_activations(model: MusculoskeletalModel, data: mujoco.MjData, activation
         i = int(outside[0])
         raise ValueError(f"Activation of {model.muscle_names[i]!r} is {a[i]:.6g}, outside [0, 1]; a muscle "
                          f"cannot push nor exceed full activation.")
+    plan = _plan(model)
     data.ctrl[:] = 0.0
     data.act[:] = 0.0
+    if plan.activation_error is None:  # every muscle's dynamics known: two scatters
+        data.ctrl[plan.ctrl_index] = np.where(plan.ctrl_gets_activation, a, 0.0)
+        data.act[plan.act_index] = a[plan.act_muscles]
+        return
     keep_ctrl = (mujoco.mjtDyn.mjDYN_MUSCLE, mujoco.mjtDyn.mjDYN_FILTER, mujoco.mjtDyn.mjDYN_FILTEREXACT)
     for muscle, value in zip(model.muscles, a):
         actuator = muscle.actuator_id
@@ -135,6 +142,75 @@ def set_activations(model: MusculoskeletalModel, data: mujoco.MjData, activation
         act = int(m.actuator_actadr[actuator])
         data.act[act] = value
         data.ctrl[ctrl] = value if dyn in keep_ctrl else 0.0
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class _Plan:
+    """What the check of one model needs at every posture, found once (see :func:`_plan`).
+
+    Attributes:
+        ctrl_index: (K,) each muscle's ``ctrl`` slot.
+        ctrl_gets_activation: (K,) True where ``ctrl = a`` (no dynamics, muscle, filter), False
+            where ``ctrl = 0`` (integrator).
+        act_index: the ``act`` slots of the muscles with an activation state.
+        act_muscles: (K,) True for those muscles (the order of ``act_index``).
+        activation_error: None, or a muscle's dynamics :func:`set_activations` cannot bypass (it
+            then runs its loop, which names the muscle).
+        balanced_columns: (J,) the balanced coordinates' columns of ``T``.
+        balanced_dofs: (J,) their dofs.
+        held_columns: the other independent coordinates' columns of ``T``.
+        held_dofs: their dofs.
+        free_dofs: the dofs of free and ball joints.
+    """
+
+    ctrl_index: np.ndarray
+    ctrl_gets_activation: np.ndarray
+    act_index: np.ndarray
+    act_muscles: np.ndarray
+    activation_error: str | None
+    balanced_columns: np.ndarray
+    balanced_dofs: np.ndarray
+    held_columns: np.ndarray
+    held_dofs: np.ndarray
+    free_dofs: np.ndarray
+
+
+_PLANS: "weakref.WeakKeyDictionary[MusculoskeletalModel, _Plan]" = weakref.WeakKeyDictionary()
+
+
+def _plan(model: MusculoskeletalModel) -> _Plan:
+    """The model's :class:`_Plan`, built on first use and kept while the model lives."""
+    plan = _PLANS.get(model)
+    if plan is not None:
+        return plan
+    m = model.mj_model
+    keep_ctrl = (mujoco.mjtDyn.mjDYN_MUSCLE, mujoco.mjtDyn.mjDYN_FILTER, mujoco.mjtDyn.mjDYN_FILTEREXACT)
+    ctrl, gets, act, has_act, error = [], [], [], [], None
+    for muscle in model.muscles:
+        actuator = muscle.actuator_id
+        dyn = mujoco.mjtDyn(m.actuator_dyntype[actuator])
+        ctrl.append(int(m.actuator_ctrladr[actuator]))
+        if dyn == mujoco.mjtDyn.mjDYN_NONE:
+            gets.append(True)
+            has_act.append(False)
+            continue
+        if m.actuator_actnum[actuator] != 1 or not (dyn in keep_ctrl or dyn == mujoco.mjtDyn.mjDYN_INTEGRATOR):
+            error = error or muscle.name
+        gets.append(dyn in keep_ctrl)
+        has_act.append(True)
+        act.append(int(m.actuator_actadr[actuator]))
+    balanced = set(model.balanced)
+    held = [i for i, c in enumerate(model.coordinates) if c.name not in balanced]
+    plan = _Plan(
+        ctrl_index=np.array(ctrl, dtype=int), ctrl_gets_activation=np.array(gets, dtype=bool),
+        act_index=np.array(act, dtype=int), act_muscles=np.array(has_act, dtype=bool),
+        activation_error=error, balanced_columns=model.balanced_columns,
+        balanced_dofs=np.array([model.coordinate(n).dof_index for n in model.balanced], dtype=int),
+        held_columns=np.array(held, dtype=int),
+        held_dofs=np.array([model.coordinates[i].dof_index for i in held], dtype=int),
+        free_dofs=_free_and_ball_dofs(model))
+    _PLANS[model] = plan
+    return plan
 
 
 def check_balance(
@@ -164,40 +240,62 @@ def check_balance(
     d = data if data is not None else model.new_data()
     qpos = model.qpos(posture)
     d.qpos[:] = qpos
+    mujoco.mj_fwdPosition(m, d)
+    return check_balance_at(model, d, activations, loads=loads, tolerance_Nm=tolerance_Nm)
+
+
+def check_balance_at(
+    model: MusculoskeletalModel,
+    data: mujoco.MjData,
+    activations: Any,
+    *,
+    loads: Sequence[SiteLoad] = (),
+    tolerance_Nm: float = BALANCE_TOL_NM,
+) -> BalanceCheck:
+    """:func:`check_balance` in an ``MjData`` whose position stage is done at the posture.
+
+    ``data`` holds ``qpos`` and what ``mj_fwdPosition`` computes from it (as
+    :func:`~limbsim.musculoskeletal_statics.musculoskeletal_statics` leaves its ``data``), so
+    MuJoCo's kinematics, tendon paths and moment arms are not computed again: MuJoCo's forward
+    dynamics runs from the velocity stage (``mj_forwardSkip``), twice (the second time only
+    from the actuation stage, with the holding forces). Velocities, controls, activations and
+    applied forces are overwritten; the position stage is left as it was.
+
+    Raises:
+        ValueError: as :func:`set_activations`.
+    """
+    m = model.mj_model
+    d = data
+    plan = _plan(model)
     d.qvel[:] = 0.0  # statics
     d.qfrc_applied[:] = 0.0
     d.xfrc_applied[:] = 0.0
     set_activations(model, d, activations)
-    mujoco.mj_kinematics(m, d)
     for load in loads:
         site = model.site_id(load.site)
         body = int(m.site_bodyid[site])
-        force = np.asarray(load.force_N)
-        # xfrc_applied acts at the body's centre of mass: move the force there with its moment.
-        d.xfrc_applied[body, :3] += force
-        d.xfrc_applied[body, 3:] += np.cross(d.site_xpos[site] - d.xipos[body], force)
-    mujoco.mj_forward(m, d)
-    jac = model.coordinate_jacobian(qpos)
+        fx, fy, fz = load.force_N
+        # xfrc_applied acts at the body's centre of mass: move the force there with its moment
+        # (r x f, r from the centre of mass to the site; three numbers, written out).
+        rx, ry, rz = (d.site_xpos[site] - d.xipos[body]).tolist()
+        d.xfrc_applied[body] += (fx, fy, fz, ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx)
+    mujoco.mj_forwardSkip(m, d, mujoco.mjtStage.mjSTAGE_POS, 0)
+    jac = model.coordinate_jacobian(d.qpos)
     # The world holds what is not balanced: give those dofs the force that holds them, so that
     # qacc shows only what the balanced coordinates (and the couplings' softness) do.
-    held_columns = [i for i, c in enumerate(model.coordinates) if c.name not in model.balanced]
     holding_q = np.zeros(m.nv)
-    holding_z = -(jac[:, held_columns].T @ d.qfrc_smooth)
-    for column, value in zip(held_columns, holding_z):
-        holding_q[model.coordinates[column].dof_index] = value
-    free_dofs = _free_and_ball_dofs(model)
-    holding_q[free_dofs] = -d.qfrc_smooth[free_dofs]
+    holding_q[plan.held_dofs] = -(jac[:, plan.held_columns].T @ d.qfrc_smooth)
+    holding_q[plan.free_dofs] = -d.qfrc_smooth[plan.free_dofs]
     d.qfrc_applied[:] = holding_q
-    mujoco.mj_forward(m, d)
-    balance = jac[:, model.balanced_columns].T @ d.qfrc_smooth
-    dofs = [model.coordinate(name).dof_index for name in model.balanced]
+    mujoco.mj_forwardSkip(m, d, mujoco.mjtStage.mjSTAGE_VEL, 0)  # positions and velocities as they were
+    balance = jac[:, plan.balanced_columns].T @ d.qfrc_smooth
     return BalanceCheck(
         coordinate_names=model.balanced,
         muscle_names=model.muscle_names,
         balance_Nm=balance,
-        qacc=d.qacc[dofs],
+        qacc=d.qacc[plan.balanced_dofs],
         max_abs_qacc=float(np.max(np.abs(d.qacc))) if m.nv else 0.0,
-        tension_N=-d.actuator_force[model.muscle_actuator_ids],
+        tension_N=-d.actuator_force[model._muscle_actuator_ids],
         tolerance_Nm=float(tolerance_Nm),
     )
 

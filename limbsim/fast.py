@@ -1178,7 +1178,8 @@ class FastSharing:
                                                               self._law)
             if outcome != _NEWTON:
                 return self._reference(posture, outcome, iterations, started)
-            forces = fmax * x
+            # on a bound, the bound itself (Fmax (lower / Fmax) may be a unit of round-off off)
+            forces = np.where(x <= lo, posture.lower, np.where(x >= hi, posture.upper, fmax * x))
             beyond = setup.outside_holdable_loads(posture, forces)
             if not beyond:
                 d, ld, ud = self._duals(arms[None], forces[None], nu[None], x[None], lo[None],

@@ -387,7 +387,14 @@ def finish_one(arms, tau, fmax, pcsa, x, nu, lower, upper, scale, objective, dir
     j, k = arms.shape
     forces = np.empty(k)
     for kk in range(k):
-        forces[kk] = fmax[kk] * x[kk]
+        # a muscle on a bound is given the bound itself: Fmax (lower / Fmax) may differ from
+        # lower by a unit of round-off, and the force would then sit outside its own bound
+        if x[kk] <= lower[kk] / fmax[kk]:
+            forces[kk] = lower[kk]
+        elif x[kk] >= upper[kk] / fmax[kk]:
+            forces[kk] = upper[kk]
+        else:
+            forces[kk] = fmax[kk] * x[kk]
     residual = np.empty(j)
     dual = np.empty(j)
     for a in range(j):

@@ -12,7 +12,7 @@ and, for a tension ``F`` (positive = pulling), the activation ``a = (F - F_PE) /
 that feeding ``a`` to MuJoCo gives back ``F`` (``actuator_force = -F``). The physiological
 bounds on ``F`` are ``F_PE <= F <= F_PE + F0 FL`` (``a`` in [0, 1]).
 
-MuJoCo 4.0.1 signatures: ``mju_muscleGain(len, vel, lengthrange[2], acc0, prm[9])`` and
+MuJoCo 4.x signatures: ``mju_muscleGain(len, vel, lengthrange[2], acc0, prm[9])`` and
 ``mju_muscleBias(len, lengthrange[2], acc0, prm[9])``, ``prm = (range[2], force, scale, lmin,
 lmax, vmax, fpmax, fvmax)``; both return the force with MuJoCo's sign (negative = pulling).
 """
@@ -28,7 +28,8 @@ import numpy as np
 
 from limbsim.arrays import frozen_float_array as _frozen
 
-__all__ = ["GAIN_PARAMETERS", "ACTIVATION_TOL", "MuscleCurves", "muscle_curves",
+__all__ = ["GAIN_PARAMETERS", "ACTIVATION_TOL", "CURVE_CHECK_RTOL", "CHECK_LENGTHS",
+           "MuscleCurves", "MuscleCurveTable", "muscle_curves",
            "activation_from_force", "force_from_activation"]
 
 GAIN_PARAMETERS = 9
@@ -86,6 +87,9 @@ def muscle_curves(model: mujoco.MjModel, actuator_ids: Sequence[int], lengths_m:
                   names: Sequence[str] | None = None) -> MuscleCurves:
     """Evaluates MuJoCo's muscle gain and bias at given actuator lengths, at zero velocity.
 
+    A one-off :class:`MuscleCurveTable`; build one and call :meth:`MuscleCurveTable.at` to
+    evaluate the same muscles at many postures.
+
     Args:
         model: the compiled model holding the actuators' parameters.
         actuator_ids: (K,) ids of actuators with gain type ``muscle``.
@@ -96,41 +100,170 @@ def muscle_curves(model: mujoco.MjModel, actuator_ids: Sequence[int], lengths_m:
         ValueError: an actuator whose gain is not MuJoCo's muscle gain, an unsupported bias type,
             or a length array of the wrong shape.
     """
-    ids = [int(a) for a in actuator_ids]
-    lengths = np.asarray(lengths_m, dtype=float)
-    if lengths.shape != (len(ids),):
-        raise ValueError(f"lengths_m must have shape ({len(ids)},), one per actuator; got {lengths.shape}.")
-    index = np.array(ids, dtype=int)
-    gaintypes = model.actuator_gaintype[index]
-    not_muscle = np.flatnonzero(gaintypes != int(mujoco.mjtGain.mjGAIN_MUSCLE))
-    if not_muscle.size:
-        a = ids[int(not_muscle[0])]
-        raise ValueError(f"Actuator {_label(model, a)!r} has gain type "
-                         f"{mujoco.mjtGain(model.actuator_gaintype[a]).name}, not mjGAIN_MUSCLE.")
-    biastypes = [mujoco.mjtBias(int(b)) for b in model.actuator_biastype[index]]
-    unknown = [k for k, b in enumerate(biastypes) if b not in _KNOWN_BIAS]
-    if unknown:
-        a = ids[unknown[0]]
-        raise ValueError(f"Actuator {_label(model, a)!r} has bias type {biastypes[unknown[0]].name}; the "
-                         f"passive force of a muscle is known for muscle, affine and none bias only.")
-    # Rows of the model's arrays (contiguous float64, as MuJoCo's functions need); each attribute
-    # access of an MjModel array builds a new view, so they are taken once.
-    lengthranges = np.ascontiguousarray(model.actuator_lengthrange[index])
-    accs = model.actuator_acc0[index]
-    gainprms = np.ascontiguousarray(model.actuator_gainprm[index, :GAIN_PARAMETERS])
-    biasprms = np.ascontiguousarray(model.actuator_biasprm[index, :GAIN_PARAMETERS])
-    # F0 by MuJoCo's own rule: a negative force means scale / acc0.
-    fmax = np.where(gainprms[:, 2] > 0, gainprms[:, 2], gainprms[:, 3] / np.maximum(mujoco.mjMINVAL, accs))
-    active, passive = np.empty(len(ids)), np.zeros(len(ids))
-    for k in range(len(ids)):
-        length, acc0 = float(lengths[k]), float(accs[k])
-        active[k] = -mujoco.mju_muscleGain(length, 0.0, lengthranges[k], acc0, gainprms[k])
-        if biastypes[k] == mujoco.mjtBias.mjBIAS_MUSCLE:
-            passive[k] = -mujoco.mju_muscleBias(length, lengthranges[k], acc0, biasprms[k])
-        elif biastypes[k] == mujoco.mjtBias.mjBIAS_AFFINE:
-            passive[k] = -(biasprms[k, 0] + biasprms[k, 1] * length)  # + biasprm[2] * velocity, velocity 0
-    labels = tuple(names) if names is not None else tuple(_label(model, a) for a in ids)
-    return MuscleCurves(labels, lengths, fmax, active, passive)
+    return MuscleCurveTable(model, actuator_ids, names=names).at(lengths_m)
+
+
+CURVE_CHECK_RTOL = 1e-12
+"""Relative to ``F0``: how far the vectorised curves may be from ``mju_muscleGain`` /
+``mju_muscleBias`` at the check lengths before :class:`MuscleCurveTable` falls back to calling
+them (round-off of the same formula is ~1e-16; a MuJoCo version with other curves is far off)."""
+
+CHECK_LENGTHS = (-0.5, 0.0, 0.3, 0.49, 0.5, 0.51, 0.75, 0.99, 1.0, 1.01, 1.1, 1.2, 1.3, 1.5, 1.7,
+                 1.9, 2.0, 2.5)
+"""Normalised lengths ``L`` (1 = optimal) at which the vectorised curves are compared with MuJoCo's
+own functions when a table is built: every branch of the force-length and passive curves (for
+MuJoCo's default ``lmin = 0.5``, ``lmax = 1.6``) and beyond both ends."""
+
+
+class MuscleCurveTable:
+    """MuJoCo's muscle curves of a set of actuators, vectorised over the muscles.
+
+    Built once per model (the parameters are read and checked here), :meth:`at` evaluates
+    ``F0 FL(L)`` and ``F_PE(L)`` of every muscle in a few numpy operations, by MuJoCo's own
+    formulas (``mju_muscleGain`` at zero velocity, ``mju_muscleBias``, MuJoCo 4.x)::
+
+        L0 = (lengthrange[1] - lengthrange[0]) / max(mjMINVAL, range[1] - range[0])
+        L  = range[0] + (len - lengthrange[0]) / max(mjMINVAL, L0)
+        FL: 0 outside [lmin, lmax]; 0.5 x² on [lmin, a], 1 - 0.5 x² on [a, 1] and [1, b],
+            0.5 x² on [b, lmax] (a = (lmin + 1) / 2, b = (1 + lmax) / 2)
+        F_PE / (F0 fpmax): 0 for L <= 1; 0.5 ((L - 1) / (b - 1))² up to b; 0.5 + (L - b) / (b - 1)
+
+    These formulas are version-sensitive, so the table compares them with MuJoCo's functions at
+    :data:`CHECK_LENGTHS` for every muscle when built, and where they differ by more than
+    :data:`CURVE_CHECK_RTOL` it calls MuJoCo's functions one muscle at a time instead
+    (:attr:`vectorised` says which).
+
+    Args:
+        model: the compiled model holding the actuators' parameters.
+        actuator_ids: (K,) ids of actuators with gain type ``muscle``.
+        names: (K,) labels; default the actuator names.
+
+    Raises:
+        ValueError: an actuator whose gain is not MuJoCo's muscle gain, or an unsupported bias type.
+    """
+
+    def __init__(self, model: mujoco.MjModel, actuator_ids: Sequence[int], *,
+                 names: Sequence[str] | None = None) -> None:
+        ids = [int(a) for a in actuator_ids]
+        index = np.array(ids, dtype=int)
+        gaintypes = model.actuator_gaintype[index]
+        not_muscle = np.flatnonzero(gaintypes != int(mujoco.mjtGain.mjGAIN_MUSCLE))
+        if not_muscle.size:
+            a = ids[int(not_muscle[0])]
+            raise ValueError(f"Actuator {_label(model, a)!r} has gain type "
+                             f"{mujoco.mjtGain(model.actuator_gaintype[a]).name}, not mjGAIN_MUSCLE.")
+        biastypes = [mujoco.mjtBias(int(b)) for b in model.actuator_biastype[index]]
+        unknown = [k for k, b in enumerate(biastypes) if b not in _KNOWN_BIAS]
+        if unknown:
+            a = ids[unknown[0]]
+            raise ValueError(f"Actuator {_label(model, a)!r} has bias type {biastypes[unknown[0]].name}; the "
+                             f"passive force of a muscle is known for muscle, affine and none bias only.")
+        self.model = model
+        self.actuator_ids = index
+        self.muscle_names = tuple(names) if names is not None else tuple(_label(model, a) for a in ids)
+        self._biastypes = biastypes
+        # Rows of the model's arrays (contiguous float64, as MuJoCo's functions need); each
+        # attribute access of an MjModel array builds a new view, so they are taken once.
+        self._lengthranges = np.ascontiguousarray(model.actuator_lengthrange[index], dtype=float)
+        self._accs = np.array(model.actuator_acc0[index], dtype=float)
+        self._gainprms = np.ascontiguousarray(model.actuator_gainprm[index, :GAIN_PARAMETERS], dtype=float)
+        self._biasprms = np.ascontiguousarray(model.actuator_biasprm[index, :GAIN_PARAMETERS], dtype=float)
+        gain, bias = self._gainprms, self._biasprms
+        # F0 by MuJoCo's own rule: a negative force means scale / acc0.
+        self.fmax_N = _frozen(np.where(gain[:, 2] > 0, gain[:, 2],
+                                       gain[:, 3] / np.maximum(mujoco.mjMINVAL, self._accs)))
+        self._muscle_bias = np.array([b == mujoco.mjtBias.mjBIAS_MUSCLE for b in biastypes])
+        self._affine_bias = np.array([b == mujoco.mjtBias.mjBIAS_AFFINE for b in biastypes])
+        lr = self._lengthranges
+        minval = mujoco.mjMINVAL
+        # L = range0 + (len - lengthrange0) / L0, with 1 / max(mjMINVAL, L0) taken once
+        length0 = (lr[:, 1] - lr[:, 0]) / np.maximum(minval, gain[:, 1] - gain[:, 0])
+        self._range0, self._length_lo = gain[:, 0].copy(), lr[:, 0].copy()
+        self._inv_length0 = 1.0 / np.maximum(minval, length0)
+        self._lmin, self._lmax = gain[:, 4].copy(), gain[:, 5].copy()
+        # FL's four pieces have half-widths a - lmin = 1 - a and b - 1 = lmax - b: in units of
+        # them, u = |L - 1| / width, FL = 1 - u²/2 for u <= 1 and (2 - u)²/2 for 1 < u <= 2
+        self._inv_left = 1.0 / np.maximum(minval, 0.5 * (1.0 - gain[:, 4]))
+        self._inv_right = 1.0 / np.maximum(minval, 0.5 * (gain[:, 5] - 1.0))
+        # the passive curve, on the bias parameters (MuJoCo copies gainprm into biasprm)
+        bias_force = np.where(bias[:, 2] > 0, bias[:, 2], bias[:, 3] / np.maximum(minval, self._accs))
+        bias_length0 = (lr[:, 1] - lr[:, 0]) / np.maximum(minval, bias[:, 1] - bias[:, 0])
+        self._bias_range0 = bias[:, 0].copy()
+        self._bias_inv_length0 = 1.0 / np.maximum(minval, bias_length0)
+        self._bias_b = 0.5 * (1.0 + bias[:, 5])
+        self._bias_inv_width = 1.0 / np.maximum(minval, self._bias_b - 1.0)
+        self._bias_scale = np.where(self._muscle_bias, bias_force * bias[:, 7], 0.0)
+        self._same_length = bool(np.array_equal(self._bias_range0, self._range0)
+                                 and np.array_equal(self._bias_inv_length0, self._inv_length0))
+        self.vectorised = True
+        self.vectorised = self._agrees_with_mujoco()
+
+    def at(self, lengths_m: Any) -> MuscleCurves:
+        """The curves at actuator lengths (K,) [m] (``data.actuator_length`` of the actuators).
+
+        Raises:
+            ValueError: a length array of the wrong shape.
+        """
+        lengths = np.array(lengths_m, dtype=float)
+        k = len(self.actuator_ids)
+        if lengths.shape != (k,):
+            raise ValueError(f"lengths_m must have shape ({k},), one per actuator; got {lengths.shape}.")
+        if self.vectorised:
+            active, passive = self._vectorised(lengths)
+        else:
+            active, passive = self._one_by_one(lengths)
+        curves = object.__new__(MuscleCurves)  # every array is ours and checked: no copies
+        for array in (lengths, active, passive):
+            array.setflags(write=False)
+        vars(curves).update(muscle_names=self.muscle_names, length_m=lengths, fmax_N=self.fmax_N,
+                            active_force_N=active, passive_force_N=passive)
+        return curves
+
+    def _vectorised(self, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(F0 FL(L), F_PE(L))`` by MuJoCo's formulas (see the class docstring)."""
+        x = (lengths - self._length_lo) * self._inv_length0 + self._range0  # normalised length
+        left = x <= 1.0
+        u = np.abs(x - 1.0) * np.where(left, self._inv_left, self._inv_right)
+        tail = np.maximum(2.0 - u, 0.0)
+        fl = np.where(u <= 1.0, 1.0 - 0.5 * u * u, 0.5 * tail * tail)
+        fl[(x < self._lmin) | (x > self._lmax)] = 0.0
+        active = self.fmax_N * fl
+        if self._muscle_bias.any():
+            y = x if self._same_length else \
+                (lengths - self._length_lo) * self._bias_inv_length0 + self._bias_range0
+            r = np.maximum(y - 1.0, 0.0) * self._bias_inv_width
+            passive = self._bias_scale * np.where(y <= self._bias_b, 0.5 * r * r,
+                                                  0.5 + (y - self._bias_b) * self._bias_inv_width)
+        else:
+            passive = np.zeros_like(lengths)
+        if self._affine_bias.any():  # + biasprm[2] * velocity, velocity 0
+            affine = -(self._biasprms[:, 0] + self._biasprms[:, 1] * lengths)
+            passive = np.where(self._affine_bias, affine, passive)
+        return active, passive
+
+    def _one_by_one(self, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(F0 FL(L), F_PE(L))`` from MuJoCo's own functions, one muscle at a time."""
+        k = len(self.actuator_ids)
+        active, passive = np.empty(k), np.zeros(k)
+        for i in range(k):
+            length, acc0 = float(lengths[i]), float(self._accs[i])
+            active[i] = -mujoco.mju_muscleGain(length, 0.0, self._lengthranges[i], acc0, self._gainprms[i])
+            if self._biastypes[i] == mujoco.mjtBias.mjBIAS_MUSCLE:
+                passive[i] = -mujoco.mju_muscleBias(length, self._lengthranges[i], acc0, self._biasprms[i])
+            elif self._biastypes[i] == mujoco.mjtBias.mjBIAS_AFFINE:
+                passive[i] = -(self._biasprms[i, 0] + self._biasprms[i, 1] * length)
+        return active, passive
+
+    def _agrees_with_mujoco(self) -> bool:
+        """True when the vectorised curves equal MuJoCo's functions at :data:`CHECK_LENGTHS`."""
+        for normalised in CHECK_LENGTHS:  # actuator lengths at which L = normalised
+            lengths = self._length_lo + (normalised - self._range0) / self._inv_length0
+            fast = np.stack(self._vectorised(lengths))
+            exact = np.stack(self._one_by_one(lengths))
+            scale = np.maximum(np.abs(exact), np.maximum(self.fmax_N, 1.0))
+            if not np.all(np.abs(fast - exact) <= CURVE_CHECK_RTOL * scale):
+                return False
+        return True
 
 
 def activation_from_force(curves: MuscleCurves, forces_N: Any) -> np.ndarray:

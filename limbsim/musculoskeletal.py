@@ -35,6 +35,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import enum
+import functools
 import math
 import os
 import warnings
@@ -47,6 +48,7 @@ import numpy as np
 from limbsim.added_sites import MAX_SITE_OFFSET_M, SiteSpec, add_site
 from limbsim.joint_equality import POLYCOEF_COUNT, polycoef_slope, polycoef_value
 from limbsim.model_errors import MissingExtraError, ModelLoadError
+from limbsim.mujoco_muscle import MuscleCurveTable
 from limbsim.named_models import MYO_EXTRA_HINT, NAMED, NAMED_MODELS, NamedModel, named_spec
 from limbsim.names import checked_names, nearest_names, unknown_name_hint
 
@@ -464,7 +466,7 @@ class MusculoskeletalModel:
         """(Z,) names of the independent coordinates."""
         return tuple(c.name for c in self.coordinates)
 
-    @property
+    @functools.cached_property
     def muscle_names(self) -> tuple[str, ...]:
         """(K,) muscle names."""
         return tuple(mu.name for mu in self.muscles)
@@ -472,7 +474,18 @@ class MusculoskeletalModel:
     @property
     def muscle_actuator_ids(self) -> np.ndarray:
         """(K,) MuJoCo actuator ids of the muscles."""
-        return np.array([mu.actuator_id for mu in self.muscles], dtype=int)
+        return self._muscle_actuator_ids.copy()
+
+    @functools.cached_property
+    def _muscle_actuator_ids(self) -> np.ndarray:
+        ids = np.array([mu.actuator_id for mu in self.muscles], dtype=int)
+        ids.setflags(write=False)
+        return ids
+
+    @functools.cached_property
+    def _muscles_are_actuators(self) -> bool:
+        """True when the muscles are actuators 0..nu-1 in order (no row selection needed)."""
+        return bool(np.array_equal(self._muscle_actuator_ids, np.arange(self.mj_model.nu)))
 
     @property
     def default_balanced(self) -> tuple[str, ...]:
@@ -551,6 +564,9 @@ class MusculoskeletalModel:
                 not balanced): the world would hold such a load and the muscles feel nothing
                 of it, so a load there is refused rather than ignored.
         """
+        cached = self._load_sites.get(name)
+        if cached is not None:
+            return cached
         site = self.site_id(name)
         m = self.mj_model
         body = int(m.site_bodyid[site])
@@ -565,7 +581,13 @@ class MusculoskeletalModel:
                 f"coordinates ({', '.join(self.balanced)}) moves ({moved_by}): the muscles would "
                 f"hold nothing of it. Put the load at a site on a body the balanced coordinates "
                 f"move, or balance a coordinate that moves {body_name!r}.")
+        self._load_sites[name] = site
         return site
+
+    @functools.cached_property
+    def _load_sites(self) -> dict[str, int]:
+        """The sites :meth:`load_site_id` has accepted, by name (the balanced set is fixed)."""
+        return {}
 
     # ------------------------------------------------------------------ postures
 
@@ -587,23 +609,72 @@ class MusculoskeletalModel:
                 allows ``qpos0`` outside a joint's range; a posture there is one no value
                 given for it would be accepted at).
         """
-        q = np.array(self.mj_model.qpos0, dtype=float)
+        q = self._default_qpos.copy()
         posture = posture or {}
+        scalar = self._scalar
         for name, value in posture.items():
-            q[self._scalar[name].qpos_index] = self.checked_value(name, value)
-        for c in self.defaults_out_of_range(posture):
+            q[scalar[name].qpos_index] = self.checked_value(name, value)
+        for c in self._defaults_outside:
+            if c.name in posture:
+                continue
             unit = "rad" if c.kind is CoordinateKind.HINGE else "m"
             raise ValueError(
                 f"Coordinate {c.name!r} is not in the posture, and its default (the model's qpos0, "
                 f"{c.default:g} {unit}) is outside its range [{c.range[0]:g}, {c.range[1]:g}] "
                 f"{unit}; give it a value inside the range.")
-        for c in self.coordinates:
-            if c.name not in posture:  # a default within RANGE_TOLERANCE of a limit is that limit
-                q[c.qpos_index] = _in_range(c, c.default)
-        for coupling in self.couplings:
-            driver = q[self._scalar[coupling.driver].qpos_index] if coupling.driver is not None else 0.0
-            q[self._scalar[coupling.follower].qpos_index] = coupling.follower_value(driver)
+        for follower, coupling, driver in self._coupling_slots:
+            q[follower] = coupling.follower_value(q[driver] if driver >= 0 else 0.0)
         return q
+
+    @functools.cached_property
+    def _default_qpos(self) -> np.ndarray:
+        """(nq,) ``qpos0`` with each independent coordinate's default as :meth:`qpos` takes it (a
+        default within RANGE_TOLERANCE of a limit is that limit; one farther out is left, and
+        :meth:`qpos` refuses a posture that does not name it)."""
+        q = np.array(self.mj_model.qpos0, dtype=float)
+        for c in self.coordinates:
+            inside = _in_range(c, c.default)
+            if inside is not None:
+                q[c.qpos_index] = inside
+        q.setflags(write=False)
+        return q
+
+    @functools.cached_property
+    def _balanced_qpos(self) -> np.ndarray:
+        """(J,) qpos indices of the balanced coordinates."""
+        return np.array([self._scalar[n].qpos_index for n in self.balanced], dtype=int)
+
+    @functools.cached_property
+    def _defaults_outside(self) -> tuple[Coordinate, ...]:
+        return self.defaults_out_of_range()
+
+    @functools.cached_property
+    def _coupling_slots(self) -> tuple[tuple[int, Coupling, int], ...]:
+        """(follower qpos index, coupling, driver qpos index or -1), drivers first."""
+        return tuple((self._scalar[c.follower].qpos_index, c,
+                      self._scalar[c.driver].qpos_index if c.driver is not None else -1)
+                     for c in self.couplings)
+
+    @functools.cached_property
+    def _unit_jacobian(self) -> np.ndarray:
+        """(nv x Z) the independent coordinates' unit rows of ``T`` (read-only)."""
+        jac = np.zeros((self.mj_model.nv, len(self.coordinates)))
+        for i, c in enumerate(self.coordinates):
+            jac[c.dof_index, i] = 1.0
+        jac.setflags(write=False)
+        return jac
+
+    @functools.cached_property
+    def _jacobian_slots(self) -> tuple[tuple[int, Coupling, int, int], ...]:
+        """(follower dof, coupling, driver qpos index, driver dof) of the couplings with a driver."""
+        return tuple((self._scalar[c.follower].dof_index, c, self._scalar[c.driver].qpos_index,
+                      self._scalar[c.driver].dof_index) for c in self.couplings if c.driver is not None)
+
+    @functools.cached_property
+    def muscle_curve_table(self) -> MuscleCurveTable:
+        """MuJoCo's curves of the muscles (:class:`limbsim.mujoco_muscle.MuscleCurveTable`),
+        built once: ``muscle_curve_table.at(data.actuator_length[muscle_actuator_ids])``."""
+        return MuscleCurveTable(self.mj_model, self.muscle_actuator_ids, names=self.muscle_names)
 
     def checked_value(self, name: str, value: float) -> float:
         """The value [rad or m] an independent coordinate takes for ``value``, checked against its range.
@@ -645,16 +716,9 @@ class MusculoskeletalModel:
         Args:
             qpos: (nq,) a configuration that satisfies the couplings (from :meth:`qpos`).
         """
-        m = self.mj_model
-        jac = np.zeros((m.nv, len(self.coordinates)))
-        for i, c in enumerate(self.coordinates):
-            jac[c.dof_index, i] = 1.0
-        for coupling in self.couplings:
-            row = self._scalar[coupling.follower].dof_index
-            if coupling.driver is None:
-                continue
-            driver = self._scalar[coupling.driver]
-            jac[row] = coupling.derivative(float(qpos[driver.qpos_index])) * jac[driver.dof_index]
+        jac = self._unit_jacobian.copy()
+        for row, coupling, driver_q, driver_dof in self._jacobian_slots:
+            jac[row] = coupling.derivative(float(qpos[driver_q])) * jac[driver_dof]
         return jac
 
     def new_data(self) -> mujoco.MjData:

@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
@@ -52,7 +53,7 @@ import mujoco
 import numpy as np
 
 from limbsim.arrays import frozen_float_array as _frozen
-from limbsim.closed_loop import ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, BalanceCheck, check_balance
+from limbsim.closed_loop import ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, BalanceCheck, check_balance_at
 from limbsim.fast import FAST_OBJECTIVES
 from limbsim.mechanics import BodyMoment, PointLoad, Statics
 from limbsim.paper_arm.model import SPECIFIC_TENSION_PA
@@ -60,6 +61,7 @@ from limbsim.musculoskeletal import MusculoskeletalModel
 from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
 from limbsim.mujoco_muscle import ACTIVATION_TOL, MuscleCurves
 from limbsim.sharing import DUAL_NEWTON, Bounds, ForceSharingProblem, Objective, SharingResult, Status
+from limbsim.sharing import _Posture  # a validated posture, as Formulation.posture returns it
 from limbsim.solve import SolvedPosture
 
 __all__ = ["SPECIFIC_TENSION_PA", "MusculoskeletalSolution", "MusculoskeletalBatch",
@@ -344,9 +346,13 @@ class MusculoskeletalSolver:
                                  f"Newton solver, so the cvxpy problem solved it (the reference path).")
         else:
             self.backend_note = f"reference backend: {statics_note}; force sharing by cvxpy."
+        # statics and the closed-loop check share one MjData: the check reuses the statics'
+        # position stage (kinematics, tendon paths, moment arms) at the same posture
         self._data = model.new_data()
         self._reduced: dict[tuple[int, ...], ForceSharingProblem] = {}
-        self._check_data = model.new_data()
+        # the problem's dual Newton solver (fast backend, F01-F03), called with the statics'
+        # arrays directly (see _fast_sharing)
+        self._dual_newton = self.problem._dual_newton
 
     # ------------------------------------------------------------------ input
 
@@ -426,6 +432,8 @@ class MusculoskeletalSolver:
         silent = curves.active_force_N <= 0
         if self.objective is Objective.SUM_ACTIVATION_POWER and silent.any():
             res = self._solve_without(silent, st, extra)
+        elif self._dual_newton is not None:
+            res = self._fast_sharing(st, extra)
         else:
             res = self.problem.solve(st.moment_arms_m, st.required_torque_Nm,
                                active_force_N=curves.active_force_N,
@@ -450,14 +458,14 @@ class MusculoskeletalSolver:
             note = ("not checked: activations outside [0, 1] (the paper's bounds 0 <= F <= F0 allow a "
                     "force below the passive force); MuJoCo cannot be given them: use bounds='physiological'.")
         else:
-            closed = check_balance(self.model, mapping, activations, loads=site_loads,
-                                   tolerance_Nm=BALANCE_TOL_NM, data=self._check_data)
+            closed = check_balance_at(self.model, self._data, activations, loads=site_loads,
+                                      tolerance_Nm=BALANCE_TOL_NM)
             if not closed.success:
                 restored = _restore_equilibrium(st, res)
                 if restored is not None:
                     trial = _activations(curves, restored)
-                    check_again = check_balance(self.model, mapping, trial, loads=site_loads,
-                                                tolerance_Nm=BALANCE_TOL_NM, data=self._check_data)
+                    check_again = check_balance_at(self.model, self._data, trial, loads=site_loads,
+                                                   tolerance_Nm=BALANCE_TOL_NM)
                     if check_again.success:
                         res, activations, closed = restored, trial, check_again
             if not closed.success:
@@ -474,6 +482,38 @@ class MusculoskeletalSolver:
             posture=solved, loads=site_loads, max_load_N=res.max_load_scale,
             min_load_N=res.min_load_scale, closed_loop=closed,
             closed_loop_note=note, backend_note=self.backend_note)
+
+    def _fast_sharing(self, st: Statics, extra: Mapping[str, Any]) -> SharingResult:
+        """The fast backend's force sharing of one posture whose statics this solver made.
+
+        MuJoCo's curves give ``F0 FL >= 0`` and, for a muscle bias, ``F_PE >= 0``, so the
+        physiological bounds ``F_PE <= F <= F_PE + F0 FL`` are ordered and the posture goes to
+        the dual Newton method (compiled by numba where installed) without
+        ``Formulation.posture``'s checks; the compiled path checks finiteness itself. Anything
+        else (a negative passive force of an affine bias, non-finite statics, the paper's
+        bounds) goes through ``ForceSharingProblem.solve``, its validation and its errors.
+        Postures Newton does not solve go to the cvxpy reference either way."""
+        fs = self._dual_newton
+        started = time.perf_counter()
+        curves = st.curves
+        active, passive = curves.active_force_N, curves.passive_force_N
+        # writable copies: numba compiles (and caches) its kernels for writable arrays, and the
+        # statics' arrays are read-only
+        arms, tau = st.moment_arms_m.copy(), st.required_torque_Nm.copy()
+        direction = extra.get("load_torque_per_newton_Nm")
+        res = None
+        if (self.bounds is Bounds.PHYSIOLOGICAL and passive.min(initial=0.0) >= 0.0
+                and active.min(initial=0.0) >= 0.0
+                and (fs.compiled or math.isfinite(float(arms.sum()) + float(tau.sum()) + (
+                    0.0 if direction is None else float(direction.sum()))))):
+            posture = _Posture(arms, tau, active, passive, passive.copy(), passive + active,
+                               None if direction is None else direction.copy(),
+                               None if direction is None else extra["load_N"])
+            res = fs._solve_posture(posture, started, bounds_ordered=True)
+        if res is None:
+            res = self.problem.solve(arms, tau, active_force_N=active, passive_force_N=passive,
+                                     **extra)
+        return res
 
     def _solve_without(self, silent: np.ndarray, st: Statics, extra: Mapping[str, Any]
                        ) -> SharingResult:

@@ -14,12 +14,16 @@ Conventions (generalised forces are in the model's independent coordinates ``z``
   the torque the muscles' total tension (passive part included) must supply. The muscles'
   passive part supplies ``A F_PE`` of it.
 
-Where each term comes from, all from MuJoCo at ``qvel = 0`` with every control and activation 0:
+Where each term comes from, all from MuJoCo at ``qvel = 0`` with every control and activation 0
+(``mj_fwdPosition``, ``mj_fwdVelocity``, ``mj_fwdActuation``, then ``mj_invConstraint`` at
+``qacc = 0``: what ``mj_forward`` and ``mj_inverse`` compute for these terms, without their
+forward dynamics and inverse Newton-Euler pass):
 
-- ``gravity_torque = -T^T qfrc_bias`` from ``mj_inverse`` with ``qacc = 0`` (at rest the bias
-  is gravity alone). ``constraint_torque = T^T (qfrc_bias - qfrc_passive - qfrc_inverse)`` is
-  the force MuJoCo's soft constraints (joint or tendon limits) would add to hold the posture;
-  zero when none is engaged, and not counted in ``required_torque``.
+- ``gravity_torque = -T^T qfrc_bias`` (``mj_rne`` at ``qvel = 0`` inside ``mj_fwdVelocity``:
+  at rest the bias is gravity alone). ``constraint_torque = T^T qfrc_constraint`` at
+  ``qacc = 0`` (``mj_inverse``'s ``qfrc_bias - qfrc_passive - qfrc_inverse``) is the force
+  MuJoCo's soft constraints (joint or tendon limits) would add to hold the posture; zero when
+  none is engaged, and not counted in ``required_torque``.
 - ``passive_torque = T^T qfrc_passive``: joint and tendon springs (ligaments), gravity
   compensation. The muscles' passive forces are not in it (MuJoCo puts them in the actuators).
 - ``load_torque = T^T sum J_site^T f`` for point loads ``f`` at sites (world frame).
@@ -38,7 +42,6 @@ import numpy as np
 
 from limbsim.mechanics import Statics
 from limbsim.musculoskeletal import MusculoskeletalModel, dense_actuator_moment
-from limbsim.mujoco_muscle import muscle_curves
 
 __all__ = ["LARGEST_SQUARABLE", "SiteLoad", "musculoskeletal_statics", "site_load_force"]
 
@@ -146,43 +149,43 @@ def musculoskeletal_statics(
     qpos = model.qpos(posture)
     d = data if data is not None else model.new_data()
     _prepare(model, d, qpos)
-    mujoco.mj_forward(m, d)
-    muscles = model.muscle_actuator_ids
-    moment = dense_actuator_moment(m, d)
-    jac = model.coordinate_jacobian(qpos)
-    columns = model.balanced_columns
-    projection = jac[:, columns].T  # (J x nv): generalised force -> balanced coordinates
-    moment_arms = -(moment[muscles] @ jac)[:, columns].T
-    curves = muscle_curves(m, muscles, d.actuator_length[muscles], names=model.muscle_names)
-    passive_q = d.qfrc_passive.copy()
-    # Actuators at zero control: the muscles' passive tension plus whatever other actuators do.
-    muscle_rest_q = moment[muscles].T @ (-curves.passive_force_N)
-    other_q = d.qfrc_actuator - muscle_rest_q
-    load_q = site_load_force(model, d, loads)
-    _check_load_torque(model, projection @ load_q, loads)
+    mujoco.mj_fwdPosition(m, d)  # kinematics, tendon paths, actuator lengths and moments, constraints
+    mujoco.mj_fwdVelocity(m, d)  # qvel = 0: qfrc_passive and qfrc_bias (mj_rne) = gravity alone
+    mujoco.mj_fwdActuation(m, d)  # zero controls: the muscles' passive forces, other actuators' biases
     d.qacc[:] = 0.0  # statics: hold the posture
-    mujoco.mj_inverse(m, d)
-    bias_q = d.qfrc_bias.copy()
-    constraint_q = bias_q - passive_q - d.qfrc_inverse
-    gravity = -projection @ bias_q
-    passive = projection @ passive_q
+    mujoco.mj_invConstraint(m, d)  # the limits' forces that hold it (mj_inverse's qfrc_constraint)
+    moment = dense_actuator_moment(m, d)
+    if not model._muscles_are_actuators:
+        moment = moment[model._muscle_actuator_ids]
+    projection = model.coordinate_jacobian(qpos)[:, model._balanced_columns].T  # (J x nv)
+    moment_arms = -(projection @ moment.T)  # (J x K): r = -dL/dz
+    curves = model.muscle_curve_table.at(d.actuator_length[model._muscle_actuator_ids])
+    load_q = site_load_force(model, d, loads)
     load = projection @ load_q
-    other = projection @ other_q
+    _check_load_torque(model, load, loads)
+    gravity = -(projection @ d.qfrc_bias)
+    passive = projection @ d.qfrc_passive
+    # Actuators at zero control: the muscles' passive tension plus whatever other actuators do;
+    # the muscles' part, T^T moment^T (-F_PE) = A F_PE, is taken out.
+    other = projection @ d.qfrc_actuator - moment_arms @ curves.passive_force_N
+    constraint = projection @ d.qfrc_constraint
     total = float(sum(math.hypot(*load.force_N) for load in loads))
-    return Statics(
+    statics = Statics._made(
         joint_names=model.balanced,
         muscle_names=model.muscle_names,
-        angles_rad=qpos[[model.coordinate(name).qpos_index for name in model.balanced]],
-        mtu_length_m=curves.length_m,
+        angles_rad=qpos[model._balanced_qpos],
+        mtu_length_m=curves.length_m.copy(),
         moment_arms_m=moment_arms,
         gravity_torque_Nm=gravity,
         load_torque_Nm=load,
         required_torque_Nm=-(gravity + passive + load + other),
         load_torque_per_newton_Nm=load / total if total > 0 else np.zeros_like(load),
-        load_N=total,
         passive_torque_Nm=passive,
         other_actuator_torque_Nm=other,
-        constraint_torque_Nm=projection @ constraint_q,
+        constraint_torque_Nm=constraint,
         qpos=qpos,
-        curves=curves,
     )
+    fields = vars(statics)  # the non-array fields _made leaves out
+    fields["load_N"] = total
+    fields["curves"] = curves
+    return statics

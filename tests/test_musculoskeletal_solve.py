@@ -311,13 +311,13 @@ def test_a_point_mujoco_does_not_hold_is_not_reported_optimal(arm, monkeypatch):
 
     solver = limbsim.PostureSolver(arm, objective="F01")
     assert solver.solve({"elbow": ELBOW}, [LOAD]).status is limbsim.Status.OPTIMAL
-    real = engine.check_balance
+    real = engine.check_balance_at
 
     def off_balance(*args, **kwargs):
         check = real(*args, **kwargs)
         return dataclasses.replace(check, balance_Nm=check.balance_Nm + 3 * check.tolerance_Nm)
 
-    monkeypatch.setattr(engine, "check_balance", off_balance)
+    monkeypatch.setattr(engine, "check_balance_at", off_balance)
     sol = solver.solve({"elbow": ELBOW}, [LOAD])
     assert sol.status is limbsim.Status.INACCURATE and not sol.success
     assert "MuJoCo does not hold the posture" in sol.message
