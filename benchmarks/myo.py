@@ -24,8 +24,9 @@ same postures, loads and statics, and compared as ratios (these are measurements
 * **where the time goes**: the fast path's stages per posture (statics, force sharing,
   activations, check), and inside them MuJoCo's calls at one posture.
 
-Times are the best of several repeats (wall clock, ``time.perf_counter``): on a machine other
-work shares, the best repeat is the one least disturbed by it.
+Times are the best of several repeats of the CPU time of the benchmark's thread
+(``time.thread_time``): everything runs on that one thread, so on an idle machine it equals the
+wall clock, and on a machine other jobs share it is not lengthened by them.
 
 Models: myoElbow (``r_elbow_flex`` balanced, gravity only) and myoArm as in
 ``docs/myoarm_positions.md`` (``elbow_flexion_r``, ``pro_sup_r``, ``deviation_r``, ``flexion_r``
@@ -66,6 +67,10 @@ STAGES = ("mj_kinematics", "mj_tendon", "mj_transmission", "mj_fwdPosition", "mj
           "mj_fwdActuation", "mj_invConstraint", "check_forward", "mj_forward", "mj_inverse",
           "dense_actuator_moment", "coordinate_jacobian", "muscle_curves", "musculoskeletal_statics")
 BATCH_REPEATS = 3  # best of: batches
+CLOCK = time.thread_time
+# CPU time of this thread [s]: the work's own time, which other jobs on a shared machine do not
+# lengthen (the wall clock does, by up to the machine's load over its cores); on an idle machine
+# the two agree, since everything here runs on this one thread (BLAS pinned to one).
 SOLVERS = (("fast", True), ("fast", False), ("reference", True), ("reference", False))
 
 
@@ -129,20 +134,20 @@ def _slsqp_loop(model, loads, postures, objective):
     forces = np.full((len(postures), len(model.muscles)), np.nan)
     ok = np.zeros(len(postures), dtype=bool)
     for i, posture in enumerate(postures):
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         st = musculoskeletal_statics(model, posture, loads=loads, data=data)
-        t1 = time.perf_counter()
+        t1 = CLOCK()
         keep, required = _contracting(st)
         curves = dict(active_force_N=st.curves.active_force_N[keep], passive_force_N=st.curves.passive_force_N[keep])
         result = solve_slsqp(st.moment_arms_m[:, keep], required, **_common(model, objective, keep), **curves,
                              normalized=True, ftol=SLSQP_FTOL, maxiter=500)
-        t2 = time.perf_counter()
+        t2 = CLOCK()
         if result.success:
             f = st.curves.passive_force_N.copy()
             f[keep] = result.forces_N
             activation_from_force(st.curves, f)
             forces[i], ok[i] = f, True
-        t3 = time.perf_counter()
+        t3 = CLOCK()
         stages["statics"] += t1 - t0
         stages["sharing"] += t2 - t1
         stages["activations"] += t3 - t2
@@ -160,9 +165,9 @@ def _best(fn, repeats: int) -> float:
     fn()
     best = math.inf
     for _ in range(repeats):
-        t = time.perf_counter()
+        t = CLOCK()
         fn()
-        best = min(best, time.perf_counter() - t)
+        best = min(best, CLOCK() - t)
     return best
 
 
@@ -179,17 +184,17 @@ def _fast_stages(model, loads, postures, objective) -> dict[str, float]:
     for _ in range(BATCH_REPEATS):
         run = dict.fromkeys(times, 0.0)
         for posture in postures:
-            t0 = time.perf_counter()
+            t0 = CLOCK()
             st = musculoskeletal_statics(model, posture, loads=loads, data=data)
-            t1 = time.perf_counter()
+            t1 = CLOCK()
             extra = dict(load_torque_per_newton_Nm=-st.load_torque_Nm / total, load_N=total) if total else {}
             res = solver._fast_sharing(st, extra)
-            t2 = time.perf_counter()
+            t2 = CLOCK()
             activations = _activations(st.curves, res)
-            t3 = time.perf_counter()
+            t3 = CLOCK()
             if res.success:
                 check_balance_at(model, data, activations, loads=loads, tolerance_Nm=BALANCE_TOL_NM)
-            t4 = time.perf_counter()
+            t4 = CLOCK()
             for key, dt in zip(times, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
                 run[key] += dt
         times = {k: min(times[k], run[k] / len(postures)) for k in times}
@@ -262,7 +267,8 @@ def run(batch: int, single_repeats: int) -> str:
               f"({os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} when it started), "
               f"Python {platform.python_version()}, MuJoCo {mujoco.__version__}, one BLAS thread, the dual "
               f"Newton kernels {'compiled by numba' if compiled else 'in numpy (no numba)'}. Ratios are of "
-              "methods measured in this run on the same postures and statics; times are the best of "
+              "methods measured in this run on the same postures and statics; times are CPU time of the one thread "
+              "that runs everything (`time.thread_time`; on an idle machine the wall clock is the same), the best of "
               f"{single_repeats} repeats (one posture) or {BATCH_REPEATS} (batches). SLSQP works on F/F0 with the "
               f"objective scaled to order one and ftol {SLSQP_FTOL:g}: on forces in N it stops early "
               "(Σ(F/F0)²) or fails (Σσ³), on F/F0 it converges to the same optimum (*max |ΔF|* below).", "",

@@ -2,7 +2,8 @@
 
 :func:`check_balance` sets the activations on MuJoCo's muscle actuators (bypassing activation
 dynamics: ``act = ctrl = a``, so that ``d act / dt = 0``), applies the loads as
-``xfrc_applied`` at the sites, runs ``mj_forward`` at ``qvel = 0`` and reports the generalised
+``xfrc_applied`` at the sites, runs MuJoCo's forward dynamics at ``qvel = 0`` (``mj_forward``'s
+stages, the position stage shared with the statics: :func:`check_balance_at`) and reports the generalised
 force balance
 
     balance = T^T (qfrc_actuator + qfrc_passive + qfrc_applied + J^T xfrc_applied - qfrc_bias)
@@ -256,10 +257,12 @@ def check_balance_at(
 
     ``data`` holds ``qpos`` and what ``mj_fwdPosition`` computes from it (as
     :func:`~limbsim.musculoskeletal_statics.musculoskeletal_statics` leaves its ``data``), so
-    MuJoCo's kinematics, tendon paths and moment arms are not computed again: MuJoCo's forward
-    dynamics runs from the velocity stage (``mj_forwardSkip``), twice (the second time only
-    from the actuation stage, with the holding forces). Velocities, controls, activations and
-    applied forces are overwritten; the position stage is left as it was.
+    MuJoCo's kinematics, tendon paths and moment arms are not computed again: the velocity,
+    actuation and acceleration stages give ``qfrc_smooth`` (from which the holding forces of
+    the coordinates the world holds come), then MuJoCo's forward dynamics runs from the
+    actuation stage with the holding forces (``mj_forwardSkip``: actuation, acceleration and
+    the constraint solver, for ``qacc``). Velocities, controls, activations and applied forces
+    are overwritten; the position stage is left as it was.
 
     Raises:
         ValueError: as :func:`set_activations`.
@@ -279,7 +282,11 @@ def check_balance_at(
         # (r x f, r from the centre of mass to the site; three numbers, written out).
         rx, ry, rz = (d.site_xpos[site] - d.xipos[body]).tolist()
         d.xfrc_applied[body] += (fx, fy, fz, ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx)
-    mujoco.mj_forwardSkip(m, d, mujoco.mjtStage.mjSTAGE_POS, 0)
+    # MuJoCo's smooth forces (passive, gravity, actuators, applied) without the constraint
+    # solver, which only the second pass (for qacc) needs
+    mujoco.mj_fwdVelocity(m, d)
+    mujoco.mj_fwdActuation(m, d)
+    mujoco.mj_fwdAcceleration(m, d)
     jac = model.coordinate_jacobian(d.qpos)
     # The world holds what is not balanced: give those dofs the force that holds them, so that
     # qacc shows only what the balanced coordinates (and the couplings' softness) do.

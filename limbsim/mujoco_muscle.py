@@ -26,6 +26,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from limbsim import mujoco_muscle_compiled as _compiled
 from limbsim.arrays import frozen_float_array as _frozen
 
 __all__ = ["GAIN_PARAMETERS", "ACTIVATION_TOL", "CURVE_CHECK_RTOL", "CHECK_LENGTHS",
@@ -128,6 +129,7 @@ class MuscleCurveTable:
             0.5 x² on [b, lmax] (a = (lmin + 1) / 2, b = (1 + lmax) / 2)
         F_PE / (F0 fpmax): 0 for L <= 1; 0.5 ((L - 1) / (b - 1))² up to b; 0.5 + (L - b) / (b - 1)
 
+    :attr:`nonnegative` is True when no length can give a negative ``F0 FL`` or ``F_PE``.
     These formulas are version-sensitive, so the table compares them with MuJoCo's functions at
     :data:`CHECK_LENGTHS` for every muscle when built, and where they differ by more than
     :data:`CURVE_CHECK_RTOL` it calls MuJoCo's functions one muscle at a time instead
@@ -195,6 +197,19 @@ class MuscleCurveTable:
         self._bias_scale = np.where(self._muscle_bias, bias_force * bias[:, 7], 0.0)
         self._same_length = bool(np.array_equal(self._bias_range0, self._range0)
                                  and np.array_equal(self._bias_inv_length0, self._inv_length0))
+        # the same constants for the compiled loop (limbsim.mujoco_muscle_compiled), when numba is there
+        kinds = np.where(self._muscle_bias, _compiled.BIAS_MUSCLE,
+                         np.where(self._affine_bias, _compiled.BIAS_AFFINE, _compiled.BIAS_NONE))
+        self._params = np.ascontiguousarray(np.stack([
+            self._length_lo, self._inv_length0, self._range0, self._lmin, self._lmax,
+            self._inv_left, self._inv_right, np.asarray(self.fmax_N), kinds,
+            self._bias_inv_length0, self._bias_range0, self._bias_b, self._bias_inv_width,
+            self._bias_scale, bias[:, 0], bias[:, 1]]))
+        self._kernel = _compiled.kernel()
+        # True when every muscle's F0 FL and F_PE are >= 0 at any length (F0 >= 0, MuJoCo's
+        # muscle bias with F0 fpmax >= 0, no affine bias): the bounds need no check per posture
+        self.nonnegative = bool(np.all(np.asarray(self.fmax_N) >= 0) and not self._affine_bias.any()
+                                and np.all(self._bias_scale >= 0))
         self.vectorised = True
         self.vectorised = self._agrees_with_mujoco()
 
@@ -220,7 +235,16 @@ class MuscleCurveTable:
         return curves
 
     def _vectorised(self, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(F0 FL(L), F_PE(L))`` by MuJoCo's formulas (see the class docstring)."""
+        """``(F0 FL(L), F_PE(L))`` by MuJoCo's formulas (see the class docstring): one compiled
+        loop with numba, numpy's array operations without."""
+        if self._kernel is not None:
+            active, passive = np.empty_like(lengths), np.empty_like(lengths)
+            self._kernel(lengths, self._params, active, passive)
+            return active, passive
+        return self._vectorised_numpy(lengths)
+
+    def _vectorised_numpy(self, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_vectorised` in numpy."""
         x = (lengths - self._length_lo) * self._inv_length0 + self._range0  # normalised length
         left = x <= 1.0
         u = np.abs(x - 1.0) * np.where(left, self._inv_left, self._inv_right)
@@ -258,11 +282,11 @@ class MuscleCurveTable:
         """True when the vectorised curves equal MuJoCo's functions at :data:`CHECK_LENGTHS`."""
         for normalised in CHECK_LENGTHS:  # actuator lengths at which L = normalised
             lengths = self._length_lo + (normalised - self._range0) / self._inv_length0
-            fast = np.stack(self._vectorised(lengths))
             exact = np.stack(self._one_by_one(lengths))
-            scale = np.maximum(np.abs(exact), np.maximum(self.fmax_N, 1.0))
-            if not np.all(np.abs(fast - exact) <= CURVE_CHECK_RTOL * scale):
-                return False
+            scale = CURVE_CHECK_RTOL * np.maximum(np.abs(exact), np.maximum(self.fmax_N, 1.0))
+            for fast in (self._vectorised(lengths), self._vectorised_numpy(lengths)):  # both paths
+                if not np.all(np.abs(np.stack(fast) - exact) <= scale):
+                    return False
         return True
 
 

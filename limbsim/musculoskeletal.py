@@ -622,9 +622,31 @@ class MusculoskeletalModel:
                 f"Coordinate {c.name!r} is not in the posture, and its default (the model's qpos0, "
                 f"{c.default:g} {unit}) is outside its range [{c.range[0]:g}, {c.range[1]:g}] "
                 f"{unit}; give it a value inside the range.")
+        flat = self._flat_couplings
+        if flat is not None:  # no driver is itself a follower: every follower at once
+            followers, drivers, driver_default, follower_default, coefficients = flat
+            x = q[drivers] - driver_default
+            c0, c1, c2, c3, c4 = coefficients
+            q[followers] = follower_default + ((((c4 * x + c3) * x + c2) * x + c1) * x + c0)
+            return q
         for follower, coupling, driver in self._coupling_slots:
             q[follower] = coupling.follower_value(q[driver] if driver >= 0 else 0.0)
         return q
+
+    @functools.cached_property
+    def _flat_couplings(self) -> tuple[np.ndarray, ...] | None:
+        """The couplings as arrays when no driver is itself a follower (one level, as in
+        MyoSuite's models), else None: (follower qpos indices, driver qpos indices, driver
+        defaults, follower defaults, (5, C) polycoef rows c0..c4). A coupling without a driver
+        (a joint held at a fixed value) keeps the loop."""
+        followers = {c.follower for c in self.couplings}
+        if not self.couplings or any(c.driver is None or c.driver in followers for c in self.couplings):
+            return None
+        return (np.array([self._scalar[c.follower].qpos_index for c in self.couplings], dtype=int),
+                np.array([self._scalar[c.driver].qpos_index for c in self.couplings], dtype=int),
+                np.array([c.driver_default for c in self.couplings]),
+                np.array([c.follower_default for c in self.couplings]),
+                np.array([c.polycoef for c in self.couplings], dtype=float).T.copy())
 
     @functools.cached_property
     def _default_qpos(self) -> np.ndarray:
@@ -717,9 +739,29 @@ class MusculoskeletalModel:
             qpos: (nq,) a configuration that satisfies the couplings (from :meth:`qpos`).
         """
         jac = self._unit_jacobian.copy()
+        flat = self._flat_jacobian
+        if flat is not None:  # one level of couplings: every follower row at once
+            rows, driver_q, driver_dofs, driver_default, coefficients = flat
+            x = qpos[driver_q] - driver_default
+            _, c1, c2, c3, c4 = coefficients
+            jac[rows] = ((((4.0 * c4 * x + 3.0 * c3) * x + 2.0 * c2) * x + c1))[:, None] * jac[driver_dofs]
+            return jac
         for row, coupling, driver_q, driver_dof in self._jacobian_slots:
             jac[row] = coupling.derivative(float(qpos[driver_q])) * jac[driver_dof]
         return jac
+
+    @functools.cached_property
+    def _flat_jacobian(self) -> tuple[np.ndarray, ...] | None:
+        """:attr:`_jacobian_slots` as arrays when no driver is itself a follower, else None."""
+        slots = self._jacobian_slots
+        followers = {c.follower for c in self.couplings}
+        if not slots or any(c.driver in followers for _, c, _, _ in slots):
+            return None
+        return (np.array([row for row, _, _, _ in slots], dtype=int),
+                np.array([q for _, _, q, _ in slots], dtype=int),
+                np.array([dof for _, _, _, dof in slots], dtype=int),
+                np.array([c.driver_default for _, c, _, _ in slots]),
+                np.array([c.polycoef for _, c, _, _ in slots], dtype=float).T.copy())
 
     def new_data(self) -> mujoco.MjData:
         """A fresh ``MjData`` for :attr:`mj_model`."""

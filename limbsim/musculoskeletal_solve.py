@@ -429,8 +429,8 @@ class MusculoskeletalSolver:
         extra: dict[str, Any] = {}
         if total > 0:  # the torque the muscles must supply per newton of the same loads
             extra = dict(load_torque_per_newton_Nm=-st.load_torque_Nm / total, load_N=total)
-        silent = curves.active_force_N <= 0
-        if self.objective is Objective.SUM_ACTIVATION_POWER and silent.any():
+        silent = curves.active_force_N <= 0 if self.objective is Objective.SUM_ACTIVATION_POWER else None
+        if silent is not None and silent.any():
             res = self._solve_without(silent, st, extra)
         elif self._dual_newton is not None:
             res = self._fast_sharing(st, extra)
@@ -452,9 +452,9 @@ class MusculoskeletalSolver:
             note = "not checked (check=False)."
         elif not res.success:
             note = f"not checked: the force sharing did not solve the posture ({res.status.name})."
-        elif not np.all(np.isfinite(activations)):
+        elif not math.isfinite(lowest := float(activations.min())):  # NaN: some undefined
             note = "not checked: some activations are undefined (no active force at the muscle's length)."
-        elif np.any((activations < -ACTIVATION_ROUNDOFF) | (activations > 1.0 + ACTIVATION_ROUNDOFF)):
+        elif lowest < -ACTIVATION_ROUNDOFF or float(activations.max()) > 1.0 + ACTIVATION_ROUNDOFF:
             note = ("not checked: activations outside [0, 1] (the paper's bounds 0 <= F <= F0 allow a "
                     "force below the passive force); MuJoCo cannot be given them: use bounds='physiological'.")
         else:
@@ -476,7 +476,8 @@ class MusculoskeletalSolver:
                     f"largest imbalance {closed.max_abs_balance_Nm:.3g} N·m, above the "
                     f"{BALANCE_TOL_NM:g} N·m allowed; the forces are kept, not an answer. Another "
                     f"objective (sum_activation_power, F01, F03) or a nearby posture may solve."))
-        solved = {c.name: float(st.qpos[c.qpos_index]) for c in self.model.coordinates}
+        qpos = st.qpos.tolist()
+        solved = {c.name: qpos[c.qpos_index] for c in self.model.coordinates}
         return MusculoskeletalSolution(
             statics=st, sharing=res, activations=activations, balanced_joints=self.balanced,
             posture=solved, loads=site_loads, max_load_N=res.max_load_scale,
@@ -502,8 +503,9 @@ class MusculoskeletalSolver:
         arms, tau = st.moment_arms_m.copy(), st.required_torque_Nm.copy()
         direction = extra.get("load_torque_per_newton_Nm")
         res = None
-        if (self.bounds is Bounds.PHYSIOLOGICAL and passive.min(initial=0.0) >= 0.0
-                and active.min(initial=0.0) >= 0.0
+        table = self.model.muscle_curve_table
+        if (self.bounds is Bounds.PHYSIOLOGICAL
+                and (table.nonnegative or (passive.min() >= 0.0 and active.min() >= 0.0))
                 and (fs.compiled or math.isfinite(float(arms.sum()) + float(tau.sum()) + (
                     0.0 if direction is None else float(direction.sum()))))):
             posture = _Posture(arms, tau, active, passive, passive.copy(), passive + active,
@@ -638,6 +640,8 @@ def _activations(curves: MuscleCurves, res: SharingResult) -> np.ndarray:
     extra = res.forces_N - curves.passive_force_N
     active = curves.active_force_N
     live = active > 0
+    if live.all():
+        return extra / active
     out = np.full(k, np.nan)
     np.divide(extra, active, out=out, where=live)
     out[~live & (np.abs(extra) <= ACTIVATION_TOL * curves.fmax_N)] = 0.0

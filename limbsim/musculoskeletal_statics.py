@@ -162,7 +162,8 @@ def musculoskeletal_statics(
     curves = model.muscle_curve_table.at(d.actuator_length[model._muscle_actuator_ids])
     load_q = site_load_force(model, d, loads)
     load = projection @ load_q
-    _check_load_torque(model, load, loads)
+    if loads:
+        _check_load_torque(model, load, loads)
     gravity = -(projection @ d.qfrc_bias)
     passive = projection @ d.qfrc_passive
     # Actuators at zero control: the muscles' passive tension plus whatever other actuators do;

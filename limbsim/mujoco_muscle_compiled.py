@@ -1,0 +1,98 @@
+"""MuJoCo's muscle curves of one posture in one compiled loop (numba, when installed).
+
+:class:`limbsim.mujoco_muscle.MuscleCurveTable` evaluates ``F0 FL(L)`` and ``F_PE(L)`` of every
+muscle by MuJoCo's formulas. In numpy that is ~25 calls on K-element arrays, whose fixed cost
+(~1 µs each) is most of the time for tens of muscles; :func:`curves_one` is the same formulas as
+one loop over the muscles, compiled by numba (``cache=True``, as :mod:`limbsim.fast_one`) on
+first use. Without numba (or with ``LIMBSIM_NUMBA=0``) :func:`kernel` returns None and the
+table uses numpy; both are checked against MuJoCo's own functions when a table is built.
+
+``params`` (:data:`ROWS` x K) packs the per-muscle constants, so that a call converts four
+arguments: the rows are named by the ``ROW_*`` constants.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+import numpy as np
+
+from limbsim.fast_one import numba_wanted
+
+__all__ = ["ROWS", "BIAS_NONE", "BIAS_MUSCLE", "BIAS_AFFINE", "curves_one", "kernel"]
+
+logger = logging.getLogger(__name__)
+
+(ROW_LENGTH_LO, ROW_INV_LENGTH0, ROW_RANGE0, ROW_LMIN, ROW_LMAX, ROW_INV_LEFT, ROW_INV_RIGHT,
+ ROW_FMAX, ROW_BIAS_KIND, ROW_BIAS_INV_LENGTH0, ROW_BIAS_RANGE0, ROW_BIAS_B, ROW_BIAS_INV_WIDTH,
+ ROW_BIAS_SCALE, ROW_AFFINE0, ROW_AFFINE1) = range(16)
+ROWS = 16
+BIAS_NONE, BIAS_MUSCLE, BIAS_AFFINE = 0.0, 1.0, 2.0  # ROW_BIAS_KIND's values
+
+
+def curves_one(lengths, params, active, passive) -> None:
+    """Writes ``F0 FL(L)`` into ``active`` and ``F_PE(L)`` into ``passive`` (K,) for actuator
+    lengths (K,) [m]: the formulas of :class:`limbsim.mujoco_muscle.MuscleCurveTable`."""
+    for k in range(lengths.shape[0]):
+        length = lengths[k]
+        x = (length - params[ROW_LENGTH_LO, k]) * params[ROW_INV_LENGTH0, k] + params[ROW_RANGE0, k]
+        if x < params[ROW_LMIN, k] or x > params[ROW_LMAX, k]:
+            fl = 0.0
+        else:
+            if x <= 1.0:
+                u = (1.0 - x) * params[ROW_INV_LEFT, k]
+            else:
+                u = (x - 1.0) * params[ROW_INV_RIGHT, k]
+            if u <= 1.0:
+                fl = 1.0 - 0.5 * u * u
+            else:
+                tail = max(2.0 - u, 0.0)
+                fl = 0.5 * tail * tail
+        active[k] = params[ROW_FMAX, k] * fl
+        kind = params[ROW_BIAS_KIND, k]
+        if kind == BIAS_MUSCLE:
+            y = (length - params[ROW_LENGTH_LO, k]) * params[ROW_BIAS_INV_LENGTH0, k] \
+                + params[ROW_BIAS_RANGE0, k]
+            b = params[ROW_BIAS_B, k]
+            if y <= 1.0:
+                curve = 0.0
+            elif y <= b:
+                r = (y - 1.0) * params[ROW_BIAS_INV_WIDTH, k]
+                curve = 0.5 * r * r
+            else:
+                curve = 0.5 + (y - b) * params[ROW_BIAS_INV_WIDTH, k]
+            passive[k] = params[ROW_BIAS_SCALE, k] * curve
+        elif kind == BIAS_AFFINE:  # + biasprm[2] * velocity, velocity 0
+            passive[k] = -(params[ROW_AFFINE0, k] + params[ROW_AFFINE1, k] * length)
+        else:
+            passive[k] = 0.0
+
+
+_COMPILED: list[Any] = []
+
+
+def kernel() -> Any:
+    """The compiled :func:`curves_one`, or None without numba (or with ``LIMBSIM_NUMBA=0``);
+    compiled (or loaded from numba's disk cache) on the first call and kept for the process."""
+    if not numba_wanted():
+        return None
+    if not _COMPILED:
+        _COMPILED.append(_compile())
+    return _COMPILED[0]
+
+
+def _compile() -> Any:
+    try:
+        import numba  # noqa: PLC0415  (optional: the `numba` extra)
+    except ImportError:
+        return None
+    try:
+        compiled = numba.njit(cache=True, nogil=True)(curves_one)
+        one = np.ones(1)
+        compiled(one, np.ones((ROWS, 1)), np.empty(1), np.empty(1))  # compile or load now
+        return compiled
+    except Exception as e:  # noqa: BLE001  (a numba that cannot compile here: numpy instead)
+        logger.warning("numba %s could not compile limbsim.mujoco_muscle_compiled (%s: %s); "
+                       "MuJoCo's muscle curves run in numpy", numba.__version__, type(e).__name__, e)
+        return None
