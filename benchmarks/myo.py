@@ -66,7 +66,7 @@ STAGE_REPEATS = 200
 STAGES = ("mj_kinematics", "mj_tendon", "mj_transmission", "mj_fwdPosition", "mj_fwdVelocity",
           "mj_fwdActuation", "mj_invConstraint", "check_forward", "mj_forward", "mj_inverse",
           "dense_actuator_moment", "coordinate_jacobian", "muscle_curves", "musculoskeletal_statics")
-BATCH_REPEATS = 3  # best of: batches
+BATCH_REPEATS = 5  # best of: batches
 CLOCK = time.thread_time
 # CPU time of this thread [s]: the work's own time, which other jobs on a shared machine do not
 # lengthen (the wall clock does, by up to the machine's load over its cores); on an idle machine

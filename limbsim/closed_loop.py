@@ -116,9 +116,8 @@ def set_activations(model: MusculoskeletalModel, data: mujoco.MjData, activation
     k = len(model.muscles)
     if a.shape != (k,) or not np.all(np.isfinite(a)):
         raise ValueError(f"activations must be {k} finite numbers in [0, 1], one per muscle; got shape {a.shape}.")
-    outside = np.flatnonzero((a < -ACTIVATION_ROUNDOFF) | (a > 1.0 + ACTIVATION_ROUNDOFF))
-    if outside.size:
-        i = int(outside[0])
+    if a.size and (a.min() < -ACTIVATION_ROUNDOFF or a.max() > 1.0 + ACTIVATION_ROUNDOFF):
+        i = int(np.flatnonzero((a < -ACTIVATION_ROUNDOFF) | (a > 1.0 + ACTIVATION_ROUNDOFF))[0])
         raise ValueError(f"Activation of {model.muscle_names[i]!r} is {a[i]:.6g}, outside [0, 1]; a muscle "
                          f"cannot push nor exceed full activation.")
     plan = _plan(model)

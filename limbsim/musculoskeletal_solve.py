@@ -36,9 +36,12 @@ min-max ``max F/F0``.
 Backends: the statics are always :func:`~limbsim.musculoskeletal_statics.musculoskeletal_statics`
 (``FastStatics`` is built for the paper arm's three hinges). ``backend="fast"`` solves F01, F02
 and F03 by the dual Newton method of :class:`limbsim.fast.FastSharing` on the same
-``ForceSharingProblem`` (it falls back to cvxpy on a posture it does not solve); for the other
-objectives it falls back to the cvxpy problem. :attr:`MusculoskeletalSolver.backend_note` and
-every solution's ``backend_note`` say what ran.
+``ForceSharingProblem``, called with the statics' arrays directly (one compiled call with numba
+installed, numpy otherwise; see :meth:`MusculoskeletalSolver._fast_sharing`); a posture it does
+not solve goes to the cvxpy problem, the reference; for the other objectives the cvxpy problem
+solves. :attr:`MusculoskeletalSolver.backend_note` and every solution's ``backend_note`` say what
+ran. The closed-loop check (``check=True``, the default) runs in the statics' ``MjData`` and
+reuses their position stage (:func:`limbsim.closed_loop.check_balance_at`).
 """
 
 from __future__ import annotations
@@ -353,6 +356,9 @@ class MusculoskeletalSolver:
         # the problem's dual Newton solver (fast backend, F01-F03), called with the statics'
         # arrays directly (see _fast_sharing)
         self._dual_newton = self.problem._dual_newton
+        if self._dual_newton is not None:  # load (or compile) the kernels now, not in the first solve
+            self._dual_newton.compiled  # noqa: B018  (the property loads them)
+            model.muscle_curve_table  # noqa: B018  (built once per model, its numba loop loaded)
 
     # ------------------------------------------------------------------ input
 

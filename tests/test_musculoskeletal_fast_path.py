@@ -82,12 +82,16 @@ def _silent_posture(model, candidates=200):
 # ---------------------------------------------------------------------- muscle curves
 
 
+@pytest.mark.parametrize("numba", ["1", "0"])  # the compiled loop, and numpy's operations
 @pytest.mark.parametrize("which", ["elbow", "arm"])
-def test_vectorised_muscle_curves_equal_mujocos_functions(which, request):
+def test_vectorised_muscle_curves_equal_mujocos_functions(which, numba, request, monkeypatch):
     model = request.getfixturevalue(which)
     m, ids = model.mj_model, model.muscle_actuator_ids
+    monkeypatch.setenv("LIMBSIM_NUMBA", numba)
     table = MuscleCurveTable(m, ids)
     assert table.vectorised  # MuJoCo's formulas as this MuJoCo computes them
+    if numba == "0":
+        assert table._kernel is None
     rng = np.random.default_rng(3)
     low, high = m.actuator_lengthrange[ids].T
     for _ in range(50):  # beyond both ends of the length range too: FL = 0 and the passive tail
@@ -198,14 +202,17 @@ def _assert_same(fast, reference, where):
     assert reference.closed_loop is not None and reference.closed_loop.success, where
 
 
-@pytest.mark.parametrize("objective", [o.value for o in FAST_OBJECTIVES])
-@pytest.mark.parametrize("which", ["elbow", "arm"])
-def test_fast_backend_equals_the_reference(which, objective, request):
+@pytest.mark.parametrize(("which", "objective", "numba"),
+                         [(w, o.value, "1") for w in ("elbow", "arm") for o in FAST_OBJECTIVES]
+                         + [("arm", "F02", "0"), ("arm", "F03", "0")])  # "0": the numpy path
+def test_fast_backend_equals_the_reference(which, objective, numba, request, monkeypatch):
     model = request.getfixturevalue(which)
+    monkeypatch.setenv("LIMBSIM_NUMBA", numba)
     loads = [LOAD] if which == "arm" else []
     fast = MusculoskeletalSolver(model, objective=objective, backend="fast")
     reference = MusculoskeletalSolver(model, objective=objective)
     assert "dual Newton" in fast.backend_note
+    assert fast.problem.compiled is (numba == "1")
     heavy = SiteLoad(HAND_SITE if which == "arm" else WRIST_SITE, HEAVY.force_N)
     cases = [(p, loads) for p in _postures(model, 6)] + [(_postures(model, 1)[0], [heavy])]
     silent = _silent_posture(model)
@@ -229,3 +236,33 @@ def test_fast_batch_equals_a_loop_of_single_postures(arm):
     batch = solver.solve(postures, [LOAD])
     for i, posture in enumerate(postures):
         np.testing.assert_array_equal(batch.forces_N[i], solver.solve(posture, [LOAD]).forces_N)
+
+
+# ---------------------------------------------------------------------- couplings, warm-up
+
+
+def test_couplings_as_arrays_equal_the_loop_over_couplings(arm):
+    """qpos and T with myoArm's one level of couplings evaluated at once equal each coupling's
+    own follower_value and derivative (drivers moved too: the shoulder drives 11 followers)."""
+    assert arm._flat_couplings is not None and arm._flat_jacobian is not None
+    rng = np.random.default_rng(2)
+    for _ in range(5):
+        posture = {}
+        for name in ("shoulder_elv_r", "elv_angle_r") + ARM_BALANCED:
+            lo, hi = arm.coordinate(name).range
+            posture[name] = float(rng.uniform(lo, hi))
+        qpos = arm.qpos(posture)
+        jac = arm.coordinate_jacobian(qpos)
+        for coupling in arm.couplings:
+            follower, driver = arm.coordinate(coupling.follower), arm.coordinate(coupling.driver)
+            assert qpos[follower.qpos_index] == pytest.approx(
+                coupling.follower_value(qpos[driver.qpos_index]), rel=1e-14, abs=1e-15)
+            np.testing.assert_allclose(
+                jac[follower.dof_index], coupling.derivative(qpos[driver.qpos_index]) * jac[driver.dof_index],
+                rtol=1e-14, atol=1e-15)
+
+
+def test_a_fast_solver_loads_its_kernels_when_built(arm):
+    solver = MusculoskeletalSolver(arm, objective="F03", backend="fast")
+    assert solver.problem._dual_newton._loaded_kernels is not False  # asked for, not left to solve()
+    assert "muscle_curve_table" in vars(arm)  # built (and its loop loaded) once for the model
