@@ -172,39 +172,28 @@ class MuscleCurveTable:
         self._biasprms = np.ascontiguousarray(model.actuator_biasprm[index, :GAIN_PARAMETERS], dtype=float)
         gain, bias = self._gainprms, self._biasprms
         # F0 by MuJoCo's own rule: a negative force means scale / acc0.
-        self.fmax_N = _frozen(np.where(gain[:, 2] > 0, gain[:, 2],
-                                       gain[:, 3] / np.maximum(mujoco.mjMINVAL, self._accs)))
+        self.fmax_N = _frozen(np.where(gain[:, 2] < 0, gain[:, 3] / np.maximum(mujoco.mjMINVAL, self._accs),
+                                       gain[:, 2]))
         self._muscle_bias = np.array([b == mujoco.mjtBias.mjBIAS_MUSCLE for b in biastypes])
         self._affine_bias = np.array([b == mujoco.mjtBias.mjBIAS_AFFINE for b in biastypes])
         lr = self._lengthranges
         minval = mujoco.mjMINVAL
-        # L = range0 + (len - lengthrange0) / L0, with 1 / max(mjMINVAL, L0) taken once
-        length0 = (lr[:, 1] - lr[:, 0]) / np.maximum(minval, gain[:, 1] - gain[:, 0])
-        self._range0, self._length_lo = gain[:, 0].copy(), lr[:, 0].copy()
-        self._inv_length0 = 1.0 / np.maximum(minval, length0)
-        self._lmin, self._lmax = gain[:, 4].copy(), gain[:, 5].copy()
-        # FL's four pieces have half-widths a - lmin = 1 - a and b - 1 = lmax - b: in units of
-        # them, u = |L - 1| / width, FL = 1 - u²/2 for u <= 1 and (2 - u)²/2 for 1 < u <= 2
-        self._inv_left = 1.0 / np.maximum(minval, 0.5 * (1.0 - gain[:, 4]))
-        self._inv_right = 1.0 / np.maximum(minval, 0.5 * (gain[:, 5] - 1.0))
-        # the passive curve, on the bias parameters (MuJoCo copies gainprm into biasprm)
-        bias_force = np.where(bias[:, 2] > 0, bias[:, 2], bias[:, 3] / np.maximum(minval, self._accs))
-        bias_length0 = (lr[:, 1] - lr[:, 0]) / np.maximum(minval, bias[:, 1] - bias[:, 0])
-        self._bias_range0 = bias[:, 0].copy()
-        self._bias_inv_length0 = 1.0 / np.maximum(minval, bias_length0)
-        self._bias_b = 0.5 * (1.0 + bias[:, 5])
-        self._bias_inv_width = 1.0 / np.maximum(minval, self._bias_b - 1.0)
-        self._bias_scale = np.where(self._muscle_bias, bias_force * bias[:, 7], 0.0)
-        self._same_length = bool(np.array_equal(self._bias_range0, self._range0)
-                                 and np.array_equal(self._bias_inv_length0, self._inv_length0))
+        # MuJoCo's constants, computed as mju_muscleGain / mju_muscleBias compute them:
+        # L = range0 + (len - lengthrange0) / max(mjMINVAL, L0)
+        self._length_lo = lr[:, 0].copy()
+        self._length0 = np.maximum(minval, (lr[:, 1] - lr[:, 0]) / np.maximum(minval, gain[:, 1] - gain[:, 0]))
+        self._range0, self._lmin, self._lmax = gain[:, 0].copy(), gain[:, 4].copy(), gain[:, 5].copy()
+        bias_force = np.where(bias[:, 2] < 0, bias[:, 3] / np.maximum(minval, self._accs), bias[:, 2])
+        self._bias_length0 = np.maximum(minval, (lr[:, 1] - lr[:, 0]) / np.maximum(minval, bias[:, 1] - bias[:, 0]))
+        self._bias_range0, self._bias_lmax = bias[:, 0].copy(), bias[:, 5].copy()
+        self._bias_scale = np.where(self._muscle_bias, bias_force * bias[:, 7], 0.0)  # force * fpmax
         # the same constants for the compiled loop (limbsim.mujoco_muscle_compiled), when numba is there
         kinds = np.where(self._muscle_bias, _compiled.BIAS_MUSCLE,
                          np.where(self._affine_bias, _compiled.BIAS_AFFINE, _compiled.BIAS_NONE))
         self._params = np.ascontiguousarray(np.stack([
-            self._length_lo, self._inv_length0, self._range0, self._lmin, self._lmax,
-            self._inv_left, self._inv_right, np.asarray(self.fmax_N), kinds,
-            self._bias_inv_length0, self._bias_range0, self._bias_b, self._bias_inv_width,
-            self._bias_scale, bias[:, 0], bias[:, 1]]))
+            self._length_lo, self._length0, self._range0, self._lmin, self._lmax, np.asarray(self.fmax_N),
+            kinds, self._bias_length0, self._bias_range0, self._bias_lmax, self._bias_scale,
+            bias[:, 0], bias[:, 1]]))
         self._kernel = _compiled.kernel()
         # True when every muscle's F0 FL and F_PE are >= 0 at any length (F0 >= 0, MuJoCo's
         # muscle bias with F0 fpmax >= 0, no affine bias): the bounds need no check per posture
@@ -244,22 +233,31 @@ class MuscleCurveTable:
         return self._vectorised_numpy(lengths)
 
     def _vectorised_numpy(self, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`_vectorised` in numpy."""
-        x = (lengths - self._length_lo) * self._inv_length0 + self._range0  # normalised length
-        left = x <= 1.0
-        u = np.abs(x - 1.0) * np.where(left, self._inv_left, self._inv_right)
-        tail = np.maximum(2.0 - u, 0.0)
-        fl = np.where(u <= 1.0, 1.0 - 0.5 * u * u, 0.5 * tail * tail)
-        fl[(x < self._lmin) | (x > self._lmax)] = 0.0
+        """:meth:`_vectorised` in numpy: MuJoCo's operations in MuJoCo's order, per piece."""
+        minval = mujoco.mjMINVAL
+        lmin, lmax = self._lmin, self._lmax
+        x = self._range0 + (lengths - self._length_lo) / self._length0  # normalised length
+        a = 0.5 * (lmin + 1.0)
+        b = 0.5 * (1.0 + lmax)
+        below = (x - lmin) / np.maximum(minval, a - lmin)
+        rising = (1.0 - x) / np.maximum(minval, 1.0 - a)
+        falling = (x - 1.0) / np.maximum(minval, b - 1.0)
+        above = (lmax - x) / np.maximum(minval, lmax - b)
+        fl = np.where(x <= a, 0.5 * below * below,
+                      np.where(x <= 1.0, 1.0 - 0.5 * rising * rising,
+                               np.where(x <= b, 1.0 - 0.5 * falling * falling, 0.5 * above * above)))
+        fl[(x < lmin) | (x > lmax)] = 0.0
         active = self.fmax_N * fl
+        passive = np.zeros_like(lengths)
         if self._muscle_bias.any():
-            y = x if self._same_length else \
-                (lengths - self._length_lo) * self._bias_inv_length0 + self._bias_range0
-            r = np.maximum(y - 1.0, 0.0) * self._bias_inv_width
-            passive = self._bias_scale * np.where(y <= self._bias_b, 0.5 * r * r,
-                                                  0.5 + (y - self._bias_b) * self._bias_inv_width)
-        else:
-            passive = np.zeros_like(lengths)
+            y = self._bias_range0 + (lengths - self._length_lo) / self._bias_length0
+            bb = 0.5 * (1.0 + self._bias_lmax)
+            width = np.maximum(minval, bb - 1.0)
+            rise = (y - 1.0) / width
+            beyond = (y - bb) / width
+            curve = np.where(y <= 1.0, 0.0, np.where(y <= bb, self._bias_scale * 0.5 * rise * rise,
+                                                     self._bias_scale * (0.5 + beyond)))
+            passive = np.where(self._muscle_bias, curve, 0.0)
         if self._affine_bias.any():  # + biasprm[2] * velocity, velocity 0
             affine = -(self._biasprms[:, 0] + self._biasprms[:, 1] * lengths)
             passive = np.where(self._affine_bias, affine, passive)
@@ -281,7 +279,7 @@ class MuscleCurveTable:
     def _agrees_with_mujoco(self) -> bool:
         """True when the vectorised curves equal MuJoCo's functions at :data:`CHECK_LENGTHS`."""
         for normalised in CHECK_LENGTHS:  # actuator lengths at which L = normalised
-            lengths = self._length_lo + (normalised - self._range0) / self._inv_length0
+            lengths = self._length_lo + (normalised - self._range0) * self._length0
             exact = np.stack(self._one_by_one(lengths))
             scale = CURVE_CHECK_RTOL * np.maximum(np.abs(exact), np.maximum(self.fmax_N, 1.0))
             for fast in (self._vectorised(lengths), self._vectorised_numpy(lengths)):  # both paths

@@ -8,7 +8,9 @@ first use. Without numba (or with ``LIMBSIM_NUMBA=0``) :func:`kernel` returns No
 table uses numpy; both are checked against MuJoCo's own functions when a table is built.
 
 ``params`` (:data:`ROWS` x K) packs the per-muscle constants, so that a call converts four
-arguments: the rows are named by the ``ROW_*`` constants.
+arguments: the rows are named by the ``ROW_*`` constants. The loop does MuJoCo's operations in
+MuJoCo's order, so that its curves are MuJoCo's to the bit (the force-sharing reference, an
+interior-point solver, stops at points that move with the last bits of its inputs).
 """
 
 from __future__ import annotations
@@ -24,45 +26,54 @@ __all__ = ["ROWS", "BIAS_NONE", "BIAS_MUSCLE", "BIAS_AFFINE", "curves_one", "ker
 
 logger = logging.getLogger(__name__)
 
-(ROW_LENGTH_LO, ROW_INV_LENGTH0, ROW_RANGE0, ROW_LMIN, ROW_LMAX, ROW_INV_LEFT, ROW_INV_RIGHT,
- ROW_FMAX, ROW_BIAS_KIND, ROW_BIAS_INV_LENGTH0, ROW_BIAS_RANGE0, ROW_BIAS_B, ROW_BIAS_INV_WIDTH,
- ROW_BIAS_SCALE, ROW_AFFINE0, ROW_AFFINE1) = range(16)
-ROWS = 16
+(ROW_LENGTH_LO, ROW_LENGTH0, ROW_RANGE0, ROW_LMIN, ROW_LMAX, ROW_FMAX, ROW_BIAS_KIND,
+ ROW_BIAS_LENGTH0, ROW_BIAS_RANGE0, ROW_BIAS_LMAX, ROW_BIAS_FORCE_FPMAX, ROW_AFFINE0,
+ ROW_AFFINE1) = range(13)
+ROWS = 13
 BIAS_NONE, BIAS_MUSCLE, BIAS_AFFINE = 0.0, 1.0, 2.0  # ROW_BIAS_KIND's values
+MINVAL = 1e-15  # mujoco.mjMINVAL
 
 
 def curves_one(lengths, params, active, passive) -> None:
     """Writes ``F0 FL(L)`` into ``active`` and ``F_PE(L)`` into ``passive`` (K,) for actuator
-    lengths (K,) [m]: the formulas of :class:`limbsim.mujoco_muscle.MuscleCurveTable`."""
+    lengths (K,) [m]: MuJoCo's ``mju_muscleGain`` (velocity 0) and ``mju_muscleBias``, the same
+    operations in the same order (so the same bits), signs turned to tension. ``ROW_LENGTH0``
+    holds ``max(mjMINVAL, L0)`` and ``ROW_FMAX`` the force after MuJoCo's ``scale / acc0`` rule."""
     for k in range(lengths.shape[0]):
         length = lengths[k]
-        x = (length - params[ROW_LENGTH_LO, k]) * params[ROW_INV_LENGTH0, k] + params[ROW_RANGE0, k]
-        if x < params[ROW_LMIN, k] or x > params[ROW_LMAX, k]:
+        x = params[ROW_RANGE0, k] + (length - params[ROW_LENGTH_LO, k]) / params[ROW_LENGTH0, k]
+        lmin, lmax = params[ROW_LMIN, k], params[ROW_LMAX, k]
+        if x < lmin or x > lmax:
             fl = 0.0
         else:
-            if x <= 1.0:
-                u = (1.0 - x) * params[ROW_INV_LEFT, k]
-            else:
-                u = (x - 1.0) * params[ROW_INV_RIGHT, k]
-            if u <= 1.0:
+            a = 0.5 * (lmin + 1.0)
+            b = 0.5 * (1.0 + lmax)
+            if x <= a:
+                u = (x - lmin) / max(MINVAL, a - lmin)
+                fl = 0.5 * u * u
+            elif x <= 1.0:
+                u = (1.0 - x) / max(MINVAL, 1.0 - a)
+                fl = 1.0 - 0.5 * u * u
+            elif x <= b:
+                u = (x - 1.0) / max(MINVAL, b - 1.0)
                 fl = 1.0 - 0.5 * u * u
             else:
-                tail = max(2.0 - u, 0.0)
-                fl = 0.5 * tail * tail
-        active[k] = params[ROW_FMAX, k] * fl
+                u = (lmax - x) / max(MINVAL, lmax - b)
+                fl = 0.5 * u * u
+        active[k] = params[ROW_FMAX, k] * fl  # MuJoCo: -force * FL * FV, FV = 1 at rest
         kind = params[ROW_BIAS_KIND, k]
         if kind == BIAS_MUSCLE:
-            y = (length - params[ROW_LENGTH_LO, k]) * params[ROW_BIAS_INV_LENGTH0, k] \
-                + params[ROW_BIAS_RANGE0, k]
-            b = params[ROW_BIAS_B, k]
+            y = params[ROW_BIAS_RANGE0, k] + (length - params[ROW_LENGTH_LO, k]) / params[ROW_BIAS_LENGTH0, k]
+            b = 0.5 * (1.0 + params[ROW_BIAS_LMAX, k])
+            scale = params[ROW_BIAS_FORCE_FPMAX, k]  # force * fpmax
             if y <= 1.0:
-                curve = 0.0
+                passive[k] = 0.0
             elif y <= b:
-                r = (y - 1.0) * params[ROW_BIAS_INV_WIDTH, k]
-                curve = 0.5 * r * r
+                u = (y - 1.0) / max(MINVAL, b - 1.0)
+                passive[k] = scale * 0.5 * u * u  # MuJoCo: -force * fpmax * 0.5 * x * x
             else:
-                curve = 0.5 + (y - b) * params[ROW_BIAS_INV_WIDTH, k]
-            passive[k] = params[ROW_BIAS_SCALE, k] * curve
+                u = (y - b) / max(MINVAL, b - 1.0)
+                passive[k] = scale * (0.5 + u)
         elif kind == BIAS_AFFINE:  # + biasprm[2] * velocity, velocity 0
             passive[k] = -(params[ROW_AFFINE0, k] + params[ROW_AFFINE1, k] * length)
         else:
