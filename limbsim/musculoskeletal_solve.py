@@ -36,15 +36,19 @@ min-max ``max F/F0``.
 Backends: the statics are always :func:`~limbsim.musculoskeletal_statics.musculoskeletal_statics`
 (``FastStatics`` is built for the paper arm's three hinges). ``backend="fast"`` solves F01, F02
 and F03 by the dual Newton method of :class:`limbsim.fast.FastSharing` on the same
-``ForceSharingProblem`` (it falls back to cvxpy on a posture it does not solve); for the other
-objectives it falls back to the cvxpy problem. :attr:`MusculoskeletalSolver.backend_note` and
-every solution's ``backend_note`` say what ran.
+``ForceSharingProblem``, called with the statics' arrays directly (one compiled call with numba
+installed, numpy otherwise; see :meth:`MusculoskeletalSolver._fast_sharing`); a posture it does
+not solve goes to the cvxpy problem, the reference; for the other objectives the cvxpy problem
+solves. :attr:`MusculoskeletalSolver.backend_note` and every solution's ``backend_note`` say what
+ran. The closed-loop check (``check=True``, the default) runs in the statics' ``MjData`` and
+reuses their position stage (:func:`limbsim.closed_loop.check_balance_at`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
@@ -52,7 +56,7 @@ import mujoco
 import numpy as np
 
 from limbsim.arrays import frozen_float_array as _frozen
-from limbsim.closed_loop import ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, BalanceCheck, check_balance
+from limbsim.closed_loop import ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, BalanceCheck, check_balance_at
 from limbsim.fast import FAST_OBJECTIVES
 from limbsim.mechanics import BodyMoment, PointLoad, Statics
 from limbsim.muscle_model import SPECIFIC_TENSION_PA
@@ -60,6 +64,7 @@ from limbsim.musculoskeletal import MusculoskeletalModel
 from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
 from limbsim.mujoco_muscle import ACTIVATION_TOL, MuscleCurves
 from limbsim.sharing import DUAL_NEWTON, Bounds, ForceSharingProblem, Objective, SharingResult, Status
+from limbsim.sharing import _Posture  # a validated posture, as Formulation.posture returns it
 from limbsim.solve import SolvedPosture
 
 __all__ = ["SPECIFIC_TENSION_PA", "MusculoskeletalSolution", "MusculoskeletalBatch",
@@ -344,9 +349,16 @@ class MusculoskeletalSolver:
                                  f"Newton solver, so the cvxpy problem solved it (the reference path).")
         else:
             self.backend_note = f"reference backend: {statics_note}; force sharing by cvxpy."
+        # statics and the closed-loop check share one MjData: the check reuses the statics'
+        # position stage (kinematics, tendon paths, moment arms) at the same posture
         self._data = model.new_data()
         self._reduced: dict[tuple[int, ...], ForceSharingProblem] = {}
-        self._check_data = model.new_data()
+        # the problem's dual Newton solver (fast backend, F01-F03), called with the statics'
+        # arrays directly (see _fast_sharing)
+        self._dual_newton = self.problem._dual_newton
+        if self._dual_newton is not None:  # load (or compile) the kernels now, not in the first solve
+            self._dual_newton.compiled  # noqa: B018  (the property loads them)
+            model.muscle_curve_table  # noqa: B018  (built once per model, its numba loop loaded)
 
     # ------------------------------------------------------------------ input
 
@@ -423,9 +435,11 @@ class MusculoskeletalSolver:
         extra: dict[str, Any] = {}
         if total > 0:  # the torque the muscles must supply per newton of the same loads
             extra = dict(load_torque_per_newton_Nm=-st.load_torque_Nm / total, load_N=total)
-        silent = curves.active_force_N <= 0
-        if self.objective is Objective.SUM_ACTIVATION_POWER and silent.any():
+        silent = curves.active_force_N <= 0 if self.objective is Objective.SUM_ACTIVATION_POWER else None
+        if silent is not None and silent.any():
             res = self._solve_without(silent, st, extra)
+        elif self._dual_newton is not None:
+            res = self._fast_sharing(st, extra)
         else:
             res = self.problem.solve(st.moment_arms_m, st.required_torque_Nm,
                                active_force_N=curves.active_force_N,
@@ -444,20 +458,20 @@ class MusculoskeletalSolver:
             note = "not checked (check=False)."
         elif not res.success:
             note = f"not checked: the force sharing did not solve the posture ({res.status.name})."
-        elif not np.all(np.isfinite(activations)):
+        elif not math.isfinite(lowest := float(activations.min())):  # NaN: some undefined
             note = "not checked: some activations are undefined (no active force at the muscle's length)."
-        elif np.any((activations < -ACTIVATION_ROUNDOFF) | (activations > 1.0 + ACTIVATION_ROUNDOFF)):
+        elif lowest < -ACTIVATION_ROUNDOFF or float(activations.max()) > 1.0 + ACTIVATION_ROUNDOFF:
             note = ("not checked: activations outside [0, 1] (the paper's bounds 0 <= F <= F0 allow a "
                     "force below the passive force); MuJoCo cannot be given them: use bounds='physiological'.")
         else:
-            closed = check_balance(self.model, mapping, activations, loads=site_loads,
-                                   tolerance_Nm=BALANCE_TOL_NM, data=self._check_data)
+            closed = check_balance_at(self.model, self._data, activations, loads=site_loads,
+                                      tolerance_Nm=BALANCE_TOL_NM)
             if not closed.success:
                 restored = _restore_equilibrium(st, res)
                 if restored is not None:
                     trial = _activations(curves, restored)
-                    check_again = check_balance(self.model, mapping, trial, loads=site_loads,
-                                                tolerance_Nm=BALANCE_TOL_NM, data=self._check_data)
+                    check_again = check_balance_at(self.model, self._data, trial, loads=site_loads,
+                                                   tolerance_Nm=BALANCE_TOL_NM)
                     if check_again.success:
                         res, activations, closed = restored, trial, check_again
             if not closed.success:
@@ -468,12 +482,46 @@ class MusculoskeletalSolver:
                     f"largest imbalance {closed.max_abs_balance_Nm:.3g} N·m, above the "
                     f"{BALANCE_TOL_NM:g} N·m allowed; the forces are kept, not an answer. Another "
                     f"objective (sum_activation_power, F01, F03) or a nearby posture may solve."))
-        solved = {c.name: float(st.qpos[c.qpos_index]) for c in self.model.coordinates}
+        qpos = st.qpos.tolist()
+        solved = {c.name: qpos[c.qpos_index] for c in self.model.coordinates}
         return MusculoskeletalSolution(
             statics=st, sharing=res, activations=activations, balanced_joints=self.balanced,
             posture=solved, loads=site_loads, max_load_N=res.max_load_scale,
             min_load_N=res.min_load_scale, closed_loop=closed,
             closed_loop_note=note, backend_note=self.backend_note)
+
+    def _fast_sharing(self, st: Statics, extra: Mapping[str, Any]) -> SharingResult:
+        """The fast backend's force sharing of one posture whose statics this solver made.
+
+        MuJoCo's curves give ``F0 FL >= 0`` and, for a muscle bias, ``F_PE >= 0``, so the
+        physiological bounds ``F_PE <= F <= F_PE + F0 FL`` are ordered and the posture goes to
+        the dual Newton method (compiled by numba where installed) without
+        ``Formulation.posture``'s checks; the compiled path checks finiteness itself. Anything
+        else (a negative passive force of an affine bias, non-finite statics, the paper's
+        bounds) goes through ``ForceSharingProblem.solve``, its validation and its errors.
+        Postures Newton does not solve go to the cvxpy reference either way."""
+        fs = self._dual_newton
+        started = time.perf_counter()
+        curves = st.curves
+        active, passive = curves.active_force_N, curves.passive_force_N
+        # writable copies: numba compiles (and caches) its kernels for writable arrays, and the
+        # statics' arrays are read-only
+        arms, tau = st.moment_arms_m.copy(), st.required_torque_Nm.copy()
+        direction = extra.get("load_torque_per_newton_Nm")
+        res = None
+        table = self.model.muscle_curve_table
+        if (self.bounds is Bounds.PHYSIOLOGICAL
+                and (table.nonnegative or (passive.min() >= 0.0 and active.min() >= 0.0))
+                and (fs.compiled or math.isfinite(float(arms.sum()) + float(tau.sum()) + (
+                    0.0 if direction is None else float(direction.sum()))))):
+            posture = _Posture(arms, tau, active, passive, passive.copy(), passive + active,
+                               None if direction is None else direction.copy(),
+                               None if direction is None else extra["load_N"])
+            res = fs._solve_posture(posture, started, bounds_ordered=True)
+        if res is None:
+            res = self.problem.solve(arms, tau, active_force_N=active, passive_force_N=passive,
+                                     **extra)
+        return res
 
     def _solve_without(self, silent: np.ndarray, st: Statics, extra: Mapping[str, Any]
                        ) -> SharingResult:
@@ -598,6 +646,8 @@ def _activations(curves: MuscleCurves, res: SharingResult) -> np.ndarray:
     extra = res.forces_N - curves.passive_force_N
     active = curves.active_force_N
     live = active > 0
+    if live.all():
+        return extra / active
     out = np.full(k, np.nan)
     np.divide(extra, active, out=out, where=live)
     out[~live & (np.abs(extra) <= ACTIVATION_TOL * curves.fmax_N)] = 0.0
