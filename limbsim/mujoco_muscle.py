@@ -26,7 +26,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from limbsim import mujoco_muscle_compiled as _compiled
+import limbsim.mujoco_muscle_compiled as _compiled
 from limbsim.arrays import frozen_float_array as _frozen
 
 __all__ = ["GAIN_PARAMETERS", "ACTIVATION_TOL", "CURVE_CHECK_RTOL", "CHECK_LENGTHS",
