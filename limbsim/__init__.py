@@ -37,6 +37,8 @@ from limbsim.paper_arm.curves import CurveChoice
 from limbsim.musculoskeletal_solve import (MusculoskeletalBatch, MusculoskeletalSolution,
                                            MusculoskeletalSolver)
 from limbsim.motion.static_optimisation import MotionSolution, solve_motion
+from limbsim.joint_reactions import JointReactions, joint_reactions, solution_reactions
+from limbsim.glenohumeral import GlenohumeralStability, glenohumeral_stability
 
 # PostureSolver(model) of any MuJoCo model is the generic engine's solver
 _model_registry.register_posture_solver(MusculoskeletalModel, MusculoskeletalSolver)
@@ -85,6 +87,11 @@ __all__ = [
     "segment_to_joint_angles",
     "solve_motion",
     "solve_posture",
+    "JointReactions",
+    "joint_reactions",
+    "solution_reactions",
+    "GlenohumeralStability",
+    "glenohumeral_stability",
 ]
 
 __version__ = "0.1.0"

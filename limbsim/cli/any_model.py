@@ -17,6 +17,7 @@ import numpy as np
 
 from limbsim.cli.common import (ACTIVATION_DIGITS, NOTE_WIDTH, _fixed, _holdable_loads_line,
                                 _load_direction, _print_json)
+from limbsim.cli.reactions import print_reactions, reactions_json
 from limbsim.exit_codes import EXIT_CANNOT_HOLD, EXIT_OK, EXIT_SOLVER_FAILED
 from limbsim.loading import load_generic_model
 from limbsim.musculoskeletal import (RANGE_TOLERANCE, SITE_LISTING, CoordinateKind, MusculoskeletalModel,
@@ -268,6 +269,7 @@ def solve_any_model(args: argparse.Namespace, *, require_check: bool | None = No
             out["short_coordinates"] = list(sol.short_coordinates)
             out["max_load_N"] = sol.max_load_N
             out["min_load_N"] = sol.min_load_N
+        out.update(reactions_json(model, sol, loads))
         _print_json(out)
         return _exit_code(args, sol, require_check=require)
     print(f"limbsim {args.command}: {res.objective.value} with {res.solver}, {res.iterations} "
@@ -285,6 +287,8 @@ def solve_any_model(args: argparse.Namespace, *, require_check: bool | None = No
         print()
         print(textwrap.fill("activation = (F - F_PE) / (F0 FL) with MuJoCo's own muscle curves at the "
                             "muscle's length; F_PE is the passive force (passive [N]).", width=NOTE_WIDTH))
+    if getattr(args, "reactions", False):  # check has no --reactions
+        print_reactions(model, sol, loads)
     _print_closed_loop(sol)
     return _exit_code(args, sol, require_check=require)
 

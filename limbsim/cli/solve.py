@@ -17,6 +17,7 @@ from limbsim.cli.common import (ACTIVATION_DIGITS, NOTE_WIDTH, _add_posture_args
                                 _echo_posture_and_load, _fixed, _holdable_loads_line,
                                 _joint_angles, _joint_dict, _loads, _paper_defaults,
                                 _paper_only, _print_json)
+from limbsim.cli.reactions import print_reactions, reactions_json
 from limbsim.exit_codes import EXIT_CANNOT_HOLD, EXIT_OK, EXIT_SOLVER_FAILED
 
 __all__ = ["add_parser", "run"]
@@ -57,6 +58,10 @@ def add_parser(sub) -> None:
     p.add_argument("--check", action="store_true",
                    help="with --model: exit 4 unless MuJoCo holds the posture with the computed "
                         "activations (the closed-loop balance is always reported)")
+    p.add_argument("--reactions", action="store_true",
+                   help="print the joint reactions after the muscles: each joint's |F| and "
+                        "world-frame force (--json always has them, with the moments and the "
+                        "child-frame components; docs/joint_reactions.md)")
     p.set_defaults(func=_cmd_solve)
 
     p = sub.add_parser("check", help="solve a MuJoCo model's posture and check it in MuJoCo",
@@ -191,6 +196,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
                                  else _joint_dict(res.joint_names, res.deficit_Nm))
             out["max_load_N"] = sol.max_load_N
             out["min_load_N"] = sol.min_load_N
+        out.update(reactions_json(model, sol, loads))
         _print_json(out)
     else:
         print(f"limbsim solve ({model.variant.value} model, {curves} muscle curves): "
@@ -203,6 +209,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
                   f"residual "
                   f"{np.max(np.abs(res.residual_Nm)):.2e} N m")
             _print_forces(sol, args.bounds)
+        if args.reactions:
+            print_reactions(model, sol, loads)
     if res.success:
         return EXIT_OK
     if res.status.name == "INFEASIBLE":

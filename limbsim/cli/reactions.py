@@ -1,0 +1,117 @@
+"""The joint reactions that ``limbsim solve`` (and ``check``) add: JSON keys and a short table.
+
+``--json`` always carries the keys of :meth:`limbsim.joint_reactions.JointReactions.to_json` of
+the solved posture (:func:`limbsim.joint_reactions.solution_reactions`; statics, the loads of the
+solve), and for a model with the glenoid's body (:data:`limbsim.glenohumeral.GLENOID_BODY`,
+myoArm's ``scapula_r``) the keys of
+:meth:`limbsim.glenohumeral.GlenohumeralStability.to_json`. When the posture was not solved there
+are no muscle forces to take them from: every one of those keys is then present and ``null``
+(so a reader finds the same keys whatever the status). The text table (``--reactions``) gives
+each connection's ``|F|`` and world-frame force. Signs and frames: :mod:`limbsim.joint_reactions`.
+"""
+
+from __future__ import annotations
+
+import math
+import textwrap
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from limbsim.cli.common import NOTE_WIDTH, _fixed
+from limbsim.glenohumeral import GLENOID_BODY, GlenohumeralStability, glenohumeral_stability
+from limbsim.joint_reactions import JointReactions, solution_reactions
+
+__all__ = ["GLENOHUMERAL_NOTE_KEY", "has_glenoid", "print_reactions", "reactions_json"]
+
+GLENOHUMERAL_NOTE_KEY = "glenohumeral_note"
+"""Why the glenohumeral keys are null for a solved posture (absent when they are not)."""
+
+
+def has_glenoid(model: Any) -> bool:
+    """Whether the model has the glenoid's body, so its JSON carries the ``glenohumeral_*`` keys."""
+    return mujoco.mj_name2id(model.mj_model, mujoco.mjtObj.mjOBJ_BODY, GLENOID_BODY) >= 0
+
+
+def _none_keys(example: dict[str, Any]) -> dict[str, None]:
+    return dict.fromkeys(example)
+
+
+def _reaction_keys() -> dict[str, None]:
+    """The keys of :meth:`JointReactions.to_json`, every value null (from an empty instance, so
+    the key list is written once, in ``to_json``)."""
+    empty = np.zeros((0, 3))
+    rotations = np.zeros((0, 3, 3))
+    return _none_keys(JointReactions(
+        names=(), joints=(), child_bodies=(), parent_bodies=(), force_N=empty, moment_Nm=empty,
+        force_world_N=empty, moment_world_Nm=empty, anchor_world_m=empty,
+        child_rotation=rotations, parent_rotation=rotations, joint_axis_world=empty,
+        joint_anchor_world_m=empty, all_joints=()).to_json())
+
+
+def _glenohumeral_keys() -> dict[str, None]:
+    """The keys of :meth:`GlenohumeralStability.to_json`, every value null."""
+    nan = np.full(3, math.nan)
+    return _none_keys(GlenohumeralStability(
+        connection="", glenoid_body="", normal=nan, force_N=nan, angle_rad=np.array(math.nan),
+        compression_N=np.array(math.nan), shear_N=np.array(math.nan), half_angle_rad=math.nan,
+        inside_cone=np.array(False)).to_json())
+
+
+def _reactions(model: Any, sol: Any, loads: list) -> tuple[JointReactions | None, Any]:
+    """The reactions and the glenohumeral stability (or the reason it has none) of a solution."""
+    if not sol.sharing.success:
+        return None, None
+    reactions = solution_reactions(model, sol, loads)
+    if not has_glenoid(model):
+        return reactions, None
+    try:
+        return reactions, glenohumeral_stability(model, reactions)
+    except ValueError as exc:  # a scapula_r with no mesh or no single jointed child
+        return reactions, f"no glenohumeral stability: {exc}"
+
+
+def reactions_json(model: Any, sol: Any, loads: list) -> dict[str, Any]:
+    """The reaction keys of ``solve --json`` for a solution (module docstring: null if unsolved).
+
+    Args:
+        model: the model solved (the paper's arm or a MuJoCo model).
+        sol: its :class:`~limbsim.PostureSolution` or :class:`~limbsim.MusculoskeletalSolution`.
+        loads: the loads it was solved with.
+    """
+    reactions, glenohumeral = _reactions(model, sol, loads)
+    out: dict[str, Any] = _reaction_keys() if reactions is None else reactions.to_json()
+    if has_glenoid(model):
+        if isinstance(glenohumeral, GlenohumeralStability):
+            out.update(glenohumeral.to_json())
+        else:
+            out.update(_glenohumeral_keys())
+            if isinstance(glenohumeral, str):
+                out[GLENOHUMERAL_NOTE_KEY] = glenohumeral
+    return out
+
+
+def print_reactions(model: Any, sol: Any, loads: list) -> None:
+    """The ``--reactions`` table: each connection's ``|F|`` and its world-frame force (N)."""
+    reactions, glenohumeral = _reactions(model, sol, loads)
+    if reactions is None:
+        print("\njoint reactions: none (the posture was not solved: no muscle forces)")
+        return
+    width = max(len("joint reaction"), *(len(n) for n in reactions.names)) + 2
+    print(f"\n{'joint reaction':{width}s}{'|F| [N]':>10s}   world-frame force on the child [N]")
+    for name, force in zip(reactions.names, reactions.force_world_N):
+        print(f"{name:{width}s}{np.linalg.norm(force):10.1f}   "
+              f"({', '.join(f'{_fixed(v, 1):.1f}' for v in force)})")
+    print("F: the force the parent body exerts on the child through the joint "
+          "(docs/joint_reactions.md);\nthe child-frame components and the moments are in --json.")
+    if isinstance(glenohumeral, GlenohumeralStability):
+        print(textwrap.fill(
+            f"glenohumeral ({glenohumeral.connection}): {float(glenohumeral.angle_deg):.1f} deg "
+            f"from the glenoid normal, compression {float(glenohumeral.compression_N):.1f} N, "
+            f"shear {float(glenohumeral.shear_N):.1f} N, inside the "
+            f"{math.degrees(glenohumeral.half_angle_rad):.1f} deg stability cone: "
+            f"{'yes' if bool(glenohumeral.inside_cone) else 'no'}", width=NOTE_WIDTH))
+    elif isinstance(glenohumeral, str):
+        print(glenohumeral)
+
