@@ -37,7 +37,8 @@ from limbsim.paper_arm.curves import CurveChoice
 from limbsim.musculoskeletal_solve import (MusculoskeletalBatch, MusculoskeletalSolution,
                                            MusculoskeletalSolver)
 from limbsim.motion.static_optimisation import MotionSolution, solve_motion
-from limbsim.joint_reactions import JointReactions, joint_reactions, solution_reactions
+from limbsim.joint_reactions import JointReactions, solution_reactions  # not joint_reactions:
+#   that name would hide the module limbsim.joint_reactions (import limbsim.joint_reactions as m)
 from limbsim.glenohumeral import GlenohumeralStability, glenohumeral_stability
 
 # PostureSolver(model) of any MuJoCo model is the generic engine's solver
@@ -88,7 +89,6 @@ __all__ = [
     "solve_motion",
     "solve_posture",
     "JointReactions",
-    "joint_reactions",
     "solution_reactions",
     "GlenohumeralStability",
     "glenohumeral_stability",

@@ -6,7 +6,10 @@ solve), and for a model with the glenoid's body (:data:`limbsim.glenohumeral.GLE
 myoArm's ``scapula_r``) the keys of
 :meth:`limbsim.glenohumeral.GlenohumeralStability.to_json`. When the posture was not solved there
 are no muscle forces to take them from: every one of those keys is then present and ``null``
-(so a reader finds the same keys whatever the status). The text table (``--reactions``) gives
+(so a reader finds the same keys whatever the status), and ``joint_reaction_note`` (and
+``glenohumeral_note``) says why; they are null when the reactions were computed. A model whose
+muscles the reactions cannot take (an actuator on a joint, not a tendon) gets null keys and the
+reason the same way: the solve itself is not affected. The text table (``--reactions``) gives
 each connection's ``|F|`` and world-frame force. Signs and frames: :mod:`limbsim.joint_reactions`.
 """
 
@@ -23,10 +26,15 @@ from limbsim.cli.common import NOTE_WIDTH, _fixed
 from limbsim.glenohumeral import GLENOID_BODY, GlenohumeralStability, glenohumeral_stability
 from limbsim.joint_reactions import JointReactions, solution_reactions
 
-__all__ = ["GLENOHUMERAL_NOTE_KEY", "has_glenoid", "print_reactions", "reactions_json"]
+__all__ = ["GLENOHUMERAL_NOTE_KEY", "NOTE_KEY", "NOT_SOLVED", "has_glenoid", "print_reactions",
+           "reactions_json"]
+
+NOTE_KEY = "joint_reaction_note"
+"""Why the reaction keys are null (the posture was not solved, or the model has a muscle the
+reactions cannot take); null when they are computed."""
 
 GLENOHUMERAL_NOTE_KEY = "glenohumeral_note"
-"""Why the glenohumeral keys are null for a solved posture (absent when they are not)."""
+"""Why the glenohumeral keys are null; null when they are computed (only with a glenoid)."""
 
 
 def has_glenoid(model: Any) -> bool:
@@ -59,44 +67,50 @@ def _glenohumeral_keys() -> dict[str, None]:
         inside_cone=np.array(False)).to_json())
 
 
-def _reactions(model: Any, sol: Any, loads: list) -> tuple[JointReactions | None, Any]:
-    """The reactions and the glenohumeral stability (or the reason it has none) of a solution."""
+NOT_SOLVED = "the posture was not solved: there are no muscle forces to take them from"
+
+
+def _reactions(model: Any, sol: Any, loads: list
+               ) -> tuple[JointReactions | None, str | None, Any, str | None]:
+    """``(reactions, why none, glenohumeral stability, why none)`` of a solution."""
     if not sol.sharing.success:
-        return None, None
-    reactions = solution_reactions(model, sol, loads)
-    if not has_glenoid(model):
-        return reactions, None
+        return None, NOT_SOLVED, None, NOT_SOLVED
     try:
-        return reactions, glenohumeral_stability(model, reactions)
+        reactions = solution_reactions(model, sol, loads)
+    except ValueError as exc:  # e.g. a muscle on a joint, not along a tendon path
+        why = f"not computed: {exc}"
+        return None, why, None, why
+    if not has_glenoid(model):
+        return reactions, None, None, None
+    try:
+        return reactions, None, glenohumeral_stability(model, reactions), None
     except ValueError as exc:  # a scapula_r with no mesh or no single jointed child
-        return reactions, f"no glenohumeral stability: {exc}"
+        return reactions, None, None, f"not computed: {exc}"
 
 
 def reactions_json(model: Any, sol: Any, loads: list) -> dict[str, Any]:
-    """The reaction keys of ``solve --json`` for a solution (module docstring: null if unsolved).
+    """The reaction keys of ``solve --json`` for a solution (module docstring: null if none).
 
     Args:
         model: the model solved (the paper's arm or a MuJoCo model).
         sol: its :class:`~limbsim.PostureSolution` or :class:`~limbsim.MusculoskeletalSolution`.
         loads: the loads it was solved with.
     """
-    reactions, glenohumeral = _reactions(model, sol, loads)
+    reactions, why, glenohumeral, gh_why = _reactions(model, sol, loads)
     out: dict[str, Any] = _reaction_keys() if reactions is None else reactions.to_json()
+    out[NOTE_KEY] = why
     if has_glenoid(model):
-        if isinstance(glenohumeral, GlenohumeralStability):
-            out.update(glenohumeral.to_json())
-        else:
-            out.update(_glenohumeral_keys())
-            if isinstance(glenohumeral, str):
-                out[GLENOHUMERAL_NOTE_KEY] = glenohumeral
+        out.update(_glenohumeral_keys() if glenohumeral is None else glenohumeral.to_json())
+        out[GLENOHUMERAL_NOTE_KEY] = gh_why
     return out
 
 
 def print_reactions(model: Any, sol: Any, loads: list) -> None:
     """The ``--reactions`` table: each connection's ``|F|`` and its world-frame force (N)."""
-    reactions, glenohumeral = _reactions(model, sol, loads)
+    reactions, why, glenohumeral, gh_why = _reactions(model, sol, loads)
     if reactions is None:
-        print("\njoint reactions: none (the posture was not solved: no muscle forces)")
+        print()
+        print(textwrap.fill(f"joint reactions: none ({why})", width=NOTE_WIDTH))
         return
     width = max(len("joint reaction"), *(len(n) for n in reactions.names)) + 2
     print(f"\n{'joint reaction':{width}s}{'|F| [N]':>10s}   world-frame force on the child [N]")
@@ -105,13 +119,13 @@ def print_reactions(model: Any, sol: Any, loads: list) -> None:
               f"({', '.join(f'{_fixed(v, 1):.1f}' for v in force)})")
     print("F: the force the parent body exerts on the child through the joint "
           "(docs/joint_reactions.md);\nthe child-frame components and the moments are in --json.")
-    if isinstance(glenohumeral, GlenohumeralStability):
+    if glenohumeral is not None:
         print(textwrap.fill(
             f"glenohumeral ({glenohumeral.connection}): {float(glenohumeral.angle_deg):.1f} deg "
             f"from the glenoid normal, compression {float(glenohumeral.compression_N):.1f} N, "
             f"shear {float(glenohumeral.shear_N):.1f} N, inside the "
             f"{math.degrees(glenohumeral.half_angle_rad):.1f} deg stability cone: "
             f"{'yes' if bool(glenohumeral.inside_cone) else 'no'}", width=NOTE_WIDTH))
-    elif isinstance(glenohumeral, str):
-        print(glenohumeral)
+    elif gh_why is not None:
+        print(textwrap.fill(f"glenohumeral stability: none ({gh_why})", width=NOTE_WIDTH))
 
