@@ -90,6 +90,8 @@ RUN_BY = {
     "sagittal = force_polytope(": "test_capability_example_prints_what_the_page_says",
     "limbsim capability --angles 0 90 0": "test_capability_command_prints_what_the_page_says",
     "r = solution_reactions(arm, sol)": "test_joint_reactions_example_prints_what_the_page_says",
+    "limbsim solve --reactions --angles 0 90 0 --load 30":
+        "test_solve_reactions_table_prints_what_the_page_says",
 }
 # a text that occurs in exactly one example -> why no test here runs it
 NOT_RUN = {
@@ -464,3 +466,9 @@ def test_joint_reactions_example_prints_what_the_page_says() -> None:
     e = example("r = solution_reactions(arm, sol)")
     assert e.page == ROOT / "docs" / "joint_reactions.md" and e.output is not None
     assert_prints(_exec(e.code, e.page), e.output)
+
+
+def test_solve_reactions_table_prints_what_the_page_says(tmp_path) -> None:
+    e = example("limbsim solve --reactions --angles 0 90 0 --load 30")
+    assert e.page == ROOT / "docs" / "joint_reactions.md" and e.output is not None
+    assert_prints(_run_bash(e.code, tmp_path), e.output)
