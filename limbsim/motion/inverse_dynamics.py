@@ -36,8 +36,10 @@ with zero speed and acceleration: their ``tau`` is the generalized force that ho
 from __future__ import annotations
 
 import os
+import threading
+import weakref
 from dataclasses import dataclass
-from typing import Callable, Mapping, Sequence
+from typing import Mapping, Sequence
 
 import mujoco
 import numpy as np
@@ -47,7 +49,7 @@ from limbsim.motion.external_loads import ExternalLoad, LoadFrame
 from limbsim.motion.kinematics import Kinematics
 from limbsim.motion.motion_file import write_sto
 
-__all__ = ["DISABLED", "InverseDynamics", "compute_inverse_dynamics"]
+__all__ = ["DISABLED", "InverseDynamics", "MotionPass", "compute_inverse_dynamics", "motion_pass"]
 
 DISABLED = mujoco.mjtDisableBit.mjDSBL_CONSTRAINT | mujoco.mjtDisableBit.mjDSBL_CONTACT
 """The ``opt.disableflags`` bits with which ``mj_inverse`` (``mjENBL_INVDISCRETE`` cleared) gives
@@ -102,10 +104,8 @@ class InverseDynamics:
 
 
 def compute_inverse_dynamics(model: mujoco.MjModel, kinematics: Kinematics, *,
-                     loads: Sequence[ExternalLoad] = (),
-                     held: Mapping[str, float] | None = None,
-                     _visit: Callable[[int, mujoco.MjModel, mujoco.MjData], None] | None = None
-                     ) -> InverseDynamics:
+                             loads: Sequence[ExternalLoad] = (),
+                             held: Mapping[str, float] | None = None) -> InverseDynamics:
     """``mj_inverse`` at each frame of ``kinematics``, with external loads (module docstring).
 
     Args:
@@ -114,9 +114,6 @@ def compute_inverse_dynamics(model: mujoco.MjModel, kinematics: Kinematics, *,
             (:func:`~limbsim.motion.kinematics.compute_kinematics`).
         loads: external loads, constant or over time (covering the frames' times).
         held: rad or m at which to hold coordinates the motion does not give (default qpos0).
-        _visit: called as ``_visit(frame, m, d)`` after each frame's ``mj_inverse`` (which also
-            computes the actuators' lengths, velocities and moments): static optimisation
-            (:mod:`limbsim.motion.static_optimisation`) reads the muscles there.
 
     Returns:
         :class:`InverseDynamics`.
@@ -125,31 +122,125 @@ def compute_inverse_dynamics(model: mujoco.MjModel, kinematics: Kinematics, *,
         ValueError: an unknown coordinate, site or body; a load whose time span does not cover
             the frames; a ball or free joint in the model.
     """
+    return motion_pass(model, kinematics, loads=loads, held=held).inverse
+
+
+_DATA = threading.local()
+
+
+def _reusable_data(m: mujoco.MjModel) -> mujoco.MjData:
+    """An ``MjData`` of ``m`` for this thread, reset: made once per model and thread and kept
+    while the model lives (making one allocates the model's whole arena: 0.5 ms for Arm26's
+    53 MB, more than its motion's 121 frames of inverse dynamics took)."""
+    cache = getattr(_DATA, "by_model", None)
+    if cache is None:
+        cache = _DATA.by_model = weakref.WeakKeyDictionary()
+    d = cache.get(m)
+    if d is None:
+        d = cache[m] = mujoco.MjData(m)
+    else:
+        mujoco.mj_resetData(m, d)
+    return d
+
+
+@dataclass(frozen=True, eq=False)
+class MotionPass:
+    """One MuJoCo pass over a motion: its inverse dynamics and, when asked, its actuators.
+
+    Attributes:
+        inverse: :class:`InverseDynamics`.
+        lengths_m: ``(N, K)`` ``actuator_length`` of the ``K`` actuators asked for (else None).
+        velocities_m_s: ``(N, K)`` ``actuator_velocity`` (positive lengthening), or None.
+        moment_arms_m: ``(N, C, K)`` ``-dL/dq`` = ``-actuator_moment^T`` at the coordinates'
+            dofs (N·m per N of tension), or None.
+    """
+
+    inverse: InverseDynamics
+    lengths_m: np.ndarray | None = None
+    velocities_m_s: np.ndarray | None = None
+    moment_arms_m: np.ndarray | None = None
+
+
+def motion_pass(model: mujoco.MjModel, kinematics: Kinematics, *,
+                loads: Sequence[ExternalLoad] = (), held: Mapping[str, float] | None = None,
+                actuators: np.ndarray | None = None) -> MotionPass:
+    """:func:`compute_inverse_dynamics`, and in the same pass the lengths, velocities and moment
+    arms of ``actuators`` (ids; None: none), which each frame's position and velocity stages
+    compute anyway.
+
+    The loop is lean on purpose (it is most of static optimisation's time over a motion): the
+    MjData arrays are bound once, a model whose coordinates are all its dofs in order (the usual
+    case) is written and read by whole-row copies instead of gathers, and ``M qacc`` is written
+    straight into the frame's row. Tested equal to a plain loop of ``mj_inverse`` on a model
+    copy with :data:`DISABLED` set.
+    """
     coordinates = ModelCoordinates(model)
     Q, Qd, Qdd, held_names = coordinates.full_trajectory(
         kinematics.coordinates, kinematics.q, kinematics.qdot, kinematics.qddot, held=held)
     m = model  # read only: the constraint-free inverse below needs no copy with flags changed
-    d = mujoco.MjData(m)
-    n = kinematics.n_frames
+    d = _reusable_data(m)
+    n, c = kinematics.n_frames, len(coordinates)
     times = np.asarray(kinematics.time, dtype=float)
     sampled = [(_resolve(m, load), *load.at(times)) for load in loads]
-    qfrc = np.empty((n, len(coordinates)))
-    external = np.zeros((n, len(coordinates)))
-    dofs = coordinates.dof_address
+    qfrc = np.empty((n, c))
+    external = np.zeros((n, c))
+    qadr, dofs = coordinates.qpos_address, coordinates.dof_address
+    # every qpos entry and every dof a coordinate, in order: whole-row copies, no gathers
+    whole = (m.nq == c and m.nv == c and np.array_equal(qadr, np.arange(c))
+             and np.array_equal(dofs, np.arange(c)))
+    ids = None if actuators is None else np.asarray(actuators, dtype=int)
+    every_actuator = ids is not None and np.array_equal(ids, np.arange(m.nu))
+    k = 0 if ids is None else ids.size
+    lengths = np.empty((n, k)) if ids is not None else None
+    velocities = np.empty((n, k)) if ids is not None else None
+    arms = np.empty((n, c, k)) if ids is not None else None
+    moment = np.zeros((m.nu, m.nv))
+    moment_t = moment.T
+    qpos, qvel, qacc = d.qpos, d.qvel, d.qacc
+    bias, passive = d.qfrc_bias, d.qfrc_passive
+    length, velocity = d.actuator_length, d.actuator_velocity
+    sparse = (d.actuator_moment, d.moment_rownnz, d.moment_rowadr, d.moment_colind)
+    to_dense = mujoco.mju_sparse2dense
     mass_times_qacc = np.zeros(m.nv)
+    flex = bool(m.nflex)
+    stages = [mujoco.mj_kinematics, mujoco.mj_comPos]
+    if flex:
+        stages.append(mujoco.mj_flex)
+    stages += [mujoco.mj_tendon, mujoco.mj_makeM, mujoco.mj_transmission, mujoco.mj_fwdVelocity]
+    mul_m = mujoco.mj_mulM
     for f in range(n):
-        d.qpos[coordinates.qpos_address] = Q[f]
-        d.qvel[dofs] = Qd[f]
-        d.qacc[dofs] = Qdd[f]
-        _inverse_without_constraints(m, d, mass_times_qacc)
-        qfrc[f] = mass_times_qacc[dofs]
-        if _visit is not None:
-            _visit(f, m, d)
-        for target, force, moment, point in sampled:
-            external[f] += _load_generalized_force(m, d, target, force[f], moment[f], point[f])[dofs]
-    return InverseDynamics(time=times.copy(), coordinates=coordinates.names,
-                           kinds=coordinates.kinds, tau=qfrc - external, qfrc_inverse=qfrc,
-                           external=external, q=Q, qdot=Qd, qddot=Qdd, held=held_names)
+        if whole:
+            qpos[:] = Q[f]
+            qvel[:] = Qd[f]
+            qacc[:] = Qdd[f]
+        else:
+            qpos[qadr] = Q[f]
+            qvel[dofs] = Qd[f]
+            qacc[dofs] = Qdd[f]
+        for stage in stages:  # _inverse_without_constraints, unrolled
+            stage(m, d)
+        row = qfrc[f] if whole else mass_times_qacc
+        mul_m(m, d, row, qacc)
+        row += bias
+        row -= passive
+        if not whole:
+            qfrc[f] = mass_times_qacc[dofs]
+        if ids is not None:
+            to_dense(moment, *sparse)
+            if every_actuator and whole:
+                lengths[f] = length
+                velocities[f] = velocity
+                np.negative(moment_t, out=arms[f])  # r = -dL/dq
+            else:
+                lengths[f] = length[ids]
+                velocities[f] = velocity[ids]
+                arms[f] = -moment[ids][:, dofs].T
+        for target, force, torque, point in sampled:
+            external[f] += _load_generalized_force(m, d, target, force[f], torque[f], point[f])[dofs]
+    inverse = InverseDynamics(time=times.copy(), coordinates=coordinates.names,
+                              kinds=coordinates.kinds, tau=qfrc - external, qfrc_inverse=qfrc,
+                              external=external, q=Q, qdot=Qd, qddot=Qdd, held=held_names)
+    return MotionPass(inverse, lengths, velocities, arms)
 
 
 @dataclass(frozen=True)

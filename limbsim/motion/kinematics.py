@@ -46,11 +46,12 @@ acceleration there comes out near 0 and the speed about 10 % off (OpenSim's beha
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import BSpline, make_interp_spline
-from scipy.signal import butter, lfilter, lfiltic
+from scipy.signal import butter, lfilter
 
 from limbsim.motion.coordinates import CoordinateKind
 from limbsim.motion.motion_file import Motion, MotionError
@@ -184,23 +185,41 @@ def butterworth_lowpass(x: np.ndarray, *, step_s: float, cutoff_hz: float,
     if x.shape[0] < _INITIAL_SAMPLES + 1:
         raise ValueError(f"{x.shape[0]} samples; the low-pass filter needs at least "
                          f"{_INITIAL_SAMPLES + 1}.")
-    b, a = butter(BUTTERWORTH_ORDER, cutoff_hz / nyquist)
+    b, a = _butter(float(cutoff_hz / nyquist))
     once = _one_pass(b, a, x)
     twice = _one_pass(b, a, once[::-1])[::-1]
     return np.moveaxis(twice, 0, axis).copy()
 
 
+@functools.lru_cache(maxsize=64)
+def _butter(normalized_cutoff: float) -> tuple[np.ndarray, np.ndarray]:
+    """``scipy.signal.butter(3, normalized_cutoff)``, designed once per cutoff (read-only)."""
+    b, a = butter(BUTTERWORTH_ORDER, normalized_cutoff)
+    b, a = b / a[0], a / a[0]
+    b.flags.writeable = False
+    a.flags.writeable = False
+    return b, a
+
+
 def _one_pass(b: np.ndarray, a: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """One forward pass of Signal::LowpassIIR's recursion, along axis 0."""
+    """One forward pass of Signal::LowpassIIR's recursion, along axis 0, every column at once.
+
+    The filter's state at the fourth sample is ``scipy.signal.lfiltic``'s from the three
+    samples before it (inputs and outputs equal there), written out over all the columns.
+    """
     m = _INITIAL_SAMPLES
     y = np.empty_like(x)
     y[:m] = x[:m]
     flat = x.reshape(x.shape[0], -1)
     out = y.reshape(y.shape[0], -1)
-    for c in range(flat.shape[1]):
-        # lfiltic wants the past outputs and inputs newest first
-        zi = lfiltic(b, a, out[m - 1::-1, c], flat[m - 1::-1, c])
-        out[m:, c], _ = lfilter(b, a, flat[m:, c], zi=zi)
+    past = flat[m - 1::-1]  # newest first; the past outputs equal the past inputs
+    order = max(b.size, a.size) - 1
+    zi = np.zeros((order, flat.shape[1]))
+    for i in range(b.size - 1):
+        zi[i] += b[i + 1:] @ past[:b.size - 1 - i]
+    for i in range(a.size - 1):
+        zi[i] -= a[i + 1:] @ past[:a.size - 1 - i]
+    out[m:], _ = lfilter(b, a, flat[m:], axis=0, zi=zi)
     return y
 
 

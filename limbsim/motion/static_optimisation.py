@@ -69,7 +69,7 @@ from limbsim.model_registry import curve_provider
 from limbsim.motion.coordinates import ModelCoordinates, nearest_names
 from limbsim.motion.external_loads import ExternalLoad
 from limbsim.motion.frame_sharing import CONVERGED, solve_frames
-from limbsim.motion.inverse_dynamics import InverseDynamics, compute_inverse_dynamics
+from limbsim.motion.inverse_dynamics import InverseDynamics, motion_pass
 from limbsim.motion.kinematics import Kinematics, compute_kinematics
 from limbsim.motion.motion_file import Motion, read_motion
 from limbsim.motion.muscle_velocity import MujocoMuscleParameters, active_force_N, passive_force_N
@@ -362,26 +362,9 @@ def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
     t0 = _time.perf_counter()
     kin = _kinematics(motion, mj, lowpass_hz, rate_hz)
     t1 = _time.perf_counter()
-    n, k, c = kin.n_frames, muscle_ids.size, len(coordinates)
-    lengths = np.empty((n, k))
-    velocities = np.empty((n, k))
-    arms = np.empty((n, c, k))
-    moment = np.zeros((mj.nu, mj.nv))
-    dofs = coordinates.dof_address
-    # every actuator a muscle and every dof a coordinate (the usual case): no gather per frame
-    whole = np.array_equal(muscle_ids, np.arange(mj.nu)) and np.array_equal(dofs, np.arange(mj.nv))
-
-    def visit(f: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        lengths[f] = d.actuator_length[muscle_ids]
-        velocities[f] = d.actuator_velocity[muscle_ids]
-        mujoco.mju_sparse2dense(moment, d.actuator_moment, d.moment_rownnz, d.moment_rowadr,
-                                d.moment_colind)
-        if whole:
-            np.negative(moment.T, out=arms[f])  # r = -dL/dq
-        else:
-            arms[f] = -moment[muscle_ids][:, dofs].T
-
-    inverse = compute_inverse_dynamics(mj, kin, loads=loads, held=held, _visit=visit)
+    passed = motion_pass(mj, kin, loads=loads, held=held, actuators=muscle_ids)
+    inverse, lengths, velocities, arms = (passed.inverse, passed.lengths_m,
+                                          passed.velocities_m_s, passed.moment_arms_m)
     t2 = _time.perf_counter()
     solution = _share(settings, params, muscle_names, coordinates, chosen, reserve_map, kin,
                       inverse, lengths, velocities, arms, warm_start, curve_set)
