@@ -22,14 +22,22 @@ Measured in one run (these are measurements, not tests):
      tool, which loads the model, is timed apart; a third ``run()`` of one tool crashes OpenSim
      4.6 with a segmentation fault here). The column is skipped when that interpreter or
      its ``opensim`` is absent.
-   * SLSQP: a lean ``scipy.optimize.minimize(method="SLSQP")`` loop over the frames on the
-     **same statics** limbsim computed (its moment arms, forces per activation and ID torques),
-     on ``x = F / F0`` (the formulation that converges: in newtons SLSQP's absolute ``ftol``
-     stops early, see :func:`limbsim.sharing.solve_slsqp`): ``min sum (x F0 / F_a)^2`` s.t.
-     ``(R F0) x = tau``, ``0.01 F_a / F0 <= x <= F_a / F0``, the analytic gradient and Jacobian,
-     each frame started from the previous frame's answer. Only the force sharing is timed for
-     SLSQP (its statics are free), so the ratio against limbsim's whole pipeline understates
-     limbsim's lead. The largest activation difference between the two is given.
+   * SLSQP, **like for like**: the leanest straightforward pipeline on the same road, timed
+     whole from the same :class:`~limbsim.motion.Motion`: limbsim's
+     :func:`~limbsim.motion.compute_kinematics` (the same filter and spline), then per frame
+     MuJoCo's statics straight from the model (``mj_inverse`` at ``qpos, qvel, qacc``: the
+     torque; ``actuator_moment`` densified: the moment arms; ``mju_muscleGain`` per muscle at
+     its length and velocity: the force per activation ``F0 FL FV``), then a
+     ``scipy.optimize.minimize(method="SLSQP")`` loop on ``x = F / F0`` (the formulation that
+     converges: in newtons SLSQP's absolute ``ftol`` stops early, see
+     :func:`limbsim.sharing.solve_slsqp`): ``min sum (x F0 / F_a)^2`` (= ``sum a^2``, of order
+     0.01-1: the objective scaled to order one) s.t. ``(R F0) x = tau``, ``0.01 F_a / F0 <= x <=
+     F_a / F0``, the analytic gradient and Jacobian, each frame started from the previous frame's
+     answer. Its ``MjData`` is made once outside the timing. The largest activation difference
+     from limbsim is given (the same problem solved).
+   * each side's **force sharing alone** is shown too: limbsim's ``timings["sharing"]`` (the
+     muscle curves, the problem's set-up, the compiled dual Newton and its checks) and the SLSQP
+     loop alone.
 
 2. **myoArm, long synthetic motions in bounded memory**: ``elbow_flexion_r`` flexing 0.3 <->
    1.8 rad with a 2 s period at 100 Hz (the other coordinates held at their defaults; gravity),
@@ -74,6 +82,7 @@ GOAL_US_PER_FRAME = 90.0
 GOAL_VS_SLSQP = 20.0
 SLSQP_FTOL = 1e-10  # on an objective of order 0.01-1 (activations squared): converged, not early
 CHUNK_FRAMES = 2000
+LIMBSIM_REPEATS_PER_REPEAT = 8  # limbsim's run takes milliseconds: more repeats, a steadier best
 
 OPENSIM_SCRIPT = r"""
 import json, sys, time
@@ -129,50 +138,59 @@ def _limbsim(repeats: int) -> dict:
     t = time.perf_counter()
     limbsim.solve_motion(model, motion, lowpass_hz=6.0, like="opensim")  # numba compiles
     first_s = time.perf_counter() - t
-    runs = []
+    runs, stages = [], {}
     for _ in range(repeats):
         t = time.perf_counter()
         solution = limbsim.solve_motion(model, motion, lowpass_hz=6.0, like="opensim")
         runs.append(time.perf_counter() - t)
-    from limbsim.motion import compute_inverse_dynamics, compute_kinematics
-
-    kin_s, id_s = [], []
-    for _ in range(repeats):  # where the time goes: the two stages before the force sharing
-        t = time.perf_counter()
-        kin = compute_kinematics(motion, lowpass_hz=6.0)
-        kin_s.append(time.perf_counter() - t)
-        t = time.perf_counter()
-        compute_inverse_dynamics(model.mj_model, kin)
-        id_s.append(time.perf_counter() - t)
+        for stage, seconds in solution.timings.items():  # where the time goes, best of each
+            stages[stage] = min(stages.get(stage, np.inf), seconds)
     ds = solution.to_dataset()
-    return {"model": model, "ds": ds, "frames": int(ds.sizes["time"]), "read_s": read_s,
-            "first_s": first_s, "runs_s": runs, "kinematics_s": min(kin_s),
-            "inverse_dynamics_s": min(id_s)}
+    return {"model": model, "motion": motion, "ds": ds, "frames": int(ds.sizes["time"]),
+            "read_s": read_s, "first_s": first_s, "runs_s": runs, "stages_s": stages}
 
 
-def _slsqp(model, ds, repeats: int) -> dict:
-    """The lean SLSQP loop on the statics of ``ds`` (see the module docstring)."""
+def _slsqp(model, motion, ds, repeats: int) -> dict:
+    """The lean SLSQP pipeline, timed whole and its sharing alone (see the module docstring)."""
+    import mujoco
     from scipy.optimize import minimize
 
-    from limbsim.motion.muscle_velocity import MujocoMuscleParameters
+    from limbsim.motion import compute_kinematics
 
     mj = model.mj_model
-    import mujoco
-
     ids = [mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_ACTUATOR, str(m)) for m in ds.muscle.values]
-    f0 = MujocoMuscleParameters(mj, ids).fmax_N
-    balanced = np.asarray(ds["balanced"].values, dtype=bool)
-    R = np.asarray(ds["moment_arm"].transpose("time", "coordinate", "muscle").values)[:, balanced]
-    tau = np.asarray(ds["id_torque"].transpose("time", "coordinate").values)[:, balanced]
-    fa = np.asarray(ds["force_per_activation"].transpose("time", "muscle").values)
+    if ids != list(range(mj.nu)) or mj.nq != mj.nv:
+        raise RuntimeError("the SLSQP baseline expects every actuator a muscle and hinges only")
     amin = float(ds.attrs["min_activation"])
-    n = tau.shape[0]
-    best, answer, failures = np.inf, None, 0
+    lengthrange, acc0 = mj.actuator_lengthrange, mj.actuator_acc0
+    gainprm = mj.actuator_gainprm[:, :9]
+    per_muscle = [(i, lengthrange[i], float(acc0[i]), gainprm[i]) for i in range(mj.nu)]
+    # F0: gainprm[2], or scale / acc0 when it is negative (MuJoCo's rule)
+    f0 = np.where(gainprm[:, 2] > 0, gainprm[:, 2], gainprm[:, 3] / acc0)
+    d = mujoco.MjData(mj)  # made once, outside the timing (0.5 ms for Arm26's arena)
+    moment = np.zeros((mj.nu, mj.nv))
+    best_whole, best_sharing, answer, failures = np.inf, np.inf, None, 0
     for _ in range(repeats):
+        t0 = time.perf_counter()
+        kin = compute_kinematics(motion, lowpass_hz=6.0)  # the same kinematics as limbsim's
+        n = kin.n_frames
+        R = np.empty((n, mj.nv, mj.nu))
+        tau = np.empty((n, mj.nv))
+        fa = np.empty((n, mj.nu))
+        for f in range(n):  # MuJoCo statics per frame, straight from the model
+            d.qpos[:], d.qvel[:], d.qacc[:] = kin.q[f], kin.qdot[f], kin.qddot[f]
+            mujoco.mj_inverse(mj, d)  # Arm26: contacts disabled, no limit reached, no equality
+            tau[f] = d.qfrc_inverse
+            mujoco.mju_sparse2dense(moment, d.actuator_moment, d.moment_rownnz,
+                                    d.moment_rowadr, d.moment_colind)
+            R[f] = -moment.T
+            length, velocity = d.actuator_length, d.actuator_velocity
+            for i, lr, a0, prm in per_muscle:  # F0 FL FV per muscle (no passive: like opensim)
+                fa[f, i] = -mujoco.mju_muscleGain(length[i], velocity[i], lr, a0, prm)
+        t1 = time.perf_counter()
         x = None
         a_all = np.empty_like(fa)
         failures = 0
-        t = time.perf_counter()
         for f in range(n):
             w = f0 / fa[f]
             A = R[f] * f0
@@ -187,10 +205,13 @@ def _slsqp(model, ds, repeats: int) -> dict:
             failures += not res.success
             x = res.x
             a_all[f] = w * x
-        best = min(best, time.perf_counter() - t)
+        t2 = time.perf_counter()
+        best_whole = min(best_whole, t2 - t0)
+        best_sharing = min(best_sharing, t2 - t1)
         answer = a_all
     diff = float(np.nanmax(np.abs(answer - ds["activation"].values)))
-    return {"best_s": best, "failures": failures, "max_activation_diff": diff}
+    return {"best_s": best_whole, "sharing_s": best_sharing, "failures": failures,
+            "max_activation_diff": diff}
 
 
 def _opensim(python: Path, repeats: int) -> dict | None:
@@ -234,12 +255,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results_motion.md")
     args = p.parse_args(argv)
 
+    load_before = os.getloadavg()[0]
     print("limbsim on Arm26 ...", file=sys.stderr)
-    ours = _limbsim(args.repeats)
+    ours = _limbsim(LIMBSIM_REPEATS_PER_REPEAT * args.repeats)
     n = ours["frames"]
     ours_s = min(ours["runs_s"])
-    print("SLSQP on the same statics ...", file=sys.stderr)
-    slsqp = _slsqp(ours["model"], ours["ds"], max(1, args.repeats // 2))
+    print("the SLSQP pipeline ...", file=sys.stderr)
+    slsqp = _slsqp(ours["model"], ours["motion"], ours["ds"], max(1, args.repeats // 2))
     print("OpenSim ...", file=sys.stderr)
     osim = _opensim(args.opensim_python, args.repeats)
     long_runs = []
@@ -247,14 +269,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"myoArm, {frames} frames ...", file=sys.stderr)
         long_runs.append(_myoarm(frames))
 
+    load_after = os.getloadavg()[0]
     us = 1e6 / n
     lines = [
         "# Static optimisation over a motion: limbsim, OpenSim 4.6, SciPy SLSQP",
         "",
         f"Written by `python benchmarks/motion.py` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}"
         f" ({platform.machine()}, {os.cpu_count()} cores shared with other jobs, Python "
-        f"{platform.python_version()}; BLAS threads 1). See the script's docstring for what is "
-        f"timed.",
+        f"{platform.python_version()}; BLAS threads 1; load average {load_before:.1f} at the "
+        f"start, {load_after:.1f} at the end: every time here is slower than on an idle machine, "
+        f"the ratios of one run are what to read). See the script's docstring for what is timed.",
         "",
         f"## Arm26, the whole recorded motion ({n} frames, 6 Hz low-pass, `like=\"opensim\"`)",
         "",
@@ -272,18 +296,33 @@ def main(argv: list[str] | None = None) -> int:
     else:
         lines.append(f"| OpenSim 4.6 | skipped: {osim['skipped'] if osim else 'absent'} | | |")
     ratios["slsqp"] = slsqp["best_s"] / ours_s
-    lines.append(f"| SciPy SLSQP loop on F/F0, same statics (sharing only) | "
-                 f"{slsqp['best_s'] * 1e3:.0f} ms | {slsqp['best_s'] * us:.0f} us | "
-                 f"{ratios['slsqp']:.0f}x faster |")
+    lines.append(f"| SciPy SLSQP pipeline: the same kinematics, MuJoCo statics per frame, SLSQP on "
+                 f"F/F0 (whole, like for like) | {slsqp['best_s'] * 1e3:.0f} ms | "
+                 f"{slsqp['best_s'] * us:.0f} us | {ratios['slsqp']:.0f}x faster |")
+    stages = ours["stages_s"]
+    sharing = stages["sharing"]
     lines += [
+        "",
+        "The force sharing alone (each side's, inside the whole times above):",
+        "",
+        "| force sharing only | whole motion | per frame | limbsim is |",
+        "|---|---:|---:|---:|",
+        f"| limbsim (MuJoCo curves FL x FV, set-up, warm-started dual Newton, checks) | "
+        f"{sharing * 1e3:.2f} ms | {sharing * us:.1f} us | 1 |",
+        f"| SciPy SLSQP loop (`minimize(method=\"SLSQP\")` per frame, warm-started) | "
+        f"{slsqp['sharing_s'] * 1e3:.0f} ms | {slsqp['sharing_s'] * us:.0f} us | "
+        f"{slsqp['sharing_s'] / sharing:.0f}x faster |",
         "",
         f"- limbsim's first call took {ours['first_s']:.2f} s (numba compiling the frame loop; "
         f"cached on disk for later processes); reading the `.mot` took "
         f"{ours['read_s'] * 1e3:.1f} ms (not in the table).",
-        f"- Inside limbsim's time, the stages alone: kinematics (pad, filter, quintic spline) "
-        f"{ours['kinematics_s'] * 1e3:.1f} ms, `compute_inverse_dynamics` "
-        f"{ours['inverse_dynamics_s'] * 1e3:.1f} ms (`solve_motion` runs its own pass that "
-        f"also takes the MTU lengths and moment arms).",
+        f"- limbsim's stages (best of each over the runs): kinematics (pad, filter, quintic "
+        f"spline) {stages['kinematics'] * 1e3:.2f} ms, the MuJoCo pass (inverse dynamics and the "
+        f"MTU lengths, velocities and moment arms) {stages['inverse_dynamics'] * 1e3:.2f} ms, "
+        f"force sharing {sharing * 1e3:.2f} ms; best of {len(ours['runs_s'])} runs.",
+        f"- The SLSQP pipeline's statics (everything before its sharing) took "
+        f"{(slsqp['best_s'] - slsqp['sharing_s']) * 1e3:.1f} ms; its MjData is made once "
+        f"outside the timing.",
     ]
     if osim is not None and "runs_s" in osim:
         lines.append(f"- OpenSim: building the AnalyzeTool (loading the model) took "

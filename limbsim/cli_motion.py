@@ -19,7 +19,8 @@ sharing of every frame (:func:`limbsim.solve_motion`) in chunks of ``--chunk-fra
 without ``--force``. A constant load takes the three options of ``limbsim solve`` (``--load N
 --load-at SITE --load-dir X Y Z``, world frame); a load over time comes from an OpenSim
 ExternalLoads data file (``--loads FILE --load-at SITE [--load-id PREFIX]``). ``--reserves
-COORD=N·m`` adds a reserve actuator of that optimal force on a coordinate. Progress goes to
+COORD=N·m`` adds a reserve actuator of that optimal force on a coordinate; ``--reactions`` adds
+every frame's joint reactions to ``<name>.nc`` (:mod:`limbsim.motion.motion_reactions`). Progress goes to
 stderr; the exit codes are :mod:`limbsim.exit_codes`' (1 bad input, 3 a missing extra or
 renderer, 4 chunks or frames that failed).
 
@@ -87,6 +88,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--reserves", nargs="+", default=[], metavar="COORD=N·m",
                    help="reserve actuators: a coordinate and its optimal force (N·m, or N for a "
                         "slide), e.g. r_elbow_flex=10")
+    p.add_argument("--reactions", action="store_true",
+                   help="also write every frame's joint reactions into NAME.nc "
+                        "(joint_reaction_force_N, joint_reaction_moment_Nm over time x joint x "
+                        "xyz, child body's frame, and their _world twins)")
     p.add_argument("--out", required=True, metavar="DIR", help="the output folder (created)")
     p.add_argument("--name", default=None, help="the files' stem (default: the motion's)")
     p.add_argument("--force", action="store_true", help="overwrite the files in DIR")
@@ -273,6 +278,8 @@ def _run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     options: dict[str, Any] = {"loads": tuple(loads), "like": args.like,
                                "reserves": tuple(sorted(reserves.items()))}
+    if args.reactions:  # only when asked: the parts of a run without it resume as before
+        options["reactions"] = True
     chunk = args.chunk_frames or motion_chunks.CHUNK_FRAMES
     executor, own = None, None
     if args.workers is not None and args.workers > 1:

@@ -14,6 +14,9 @@ a plain ``mujoco.MjModel`` whose hinge and slide joints are the coordinates a mo
 * :mod:`~limbsim.motion.muscle_velocity`: MuJoCo's muscle curves with force-velocity, over frames.
 * :mod:`~limbsim.motion.frame_sharing`: the dual Newton over frames, warm-started.
 * :mod:`~limbsim.motion.static_optimisation`: :func:`solve_motion` -> :class:`MotionSolution`.
+* :mod:`~limbsim.motion.motion_reactions`: every frame's joint reactions (``reactions=True``).
+* :mod:`~limbsim.motion.motion_outputs`: netCDF, OpenSim ``.sto``, the plot and the video.
+* :mod:`~limbsim.motion.motion_chunks`: long motions in chunks, parts on disk, one netCDF.
 
 Example::
 
@@ -26,15 +29,24 @@ Example::
 
 from limbsim.motion.coordinates import CoordinateKind, Follower, ModelCoordinates
 from limbsim.motion.external_loads import ExternalLoad, LoadFrame, read_external_loads
-from limbsim.motion.inverse_dynamics import InverseDynamics, compute_inverse_dynamics
+from limbsim.motion.inverse_dynamics import (InverseDynamics, MotionPass,
+                                             compute_inverse_dynamics, motion_pass)
 from limbsim.motion.kinematics import (Kinematics, butterworth_lowpass, compute_kinematics,
                                        natural_quintic_spline, pad_odd, resample_motion)
 from limbsim.motion.motion_file import (Motion, MotionError, StoTable, make_motion, read_motion,
                                         read_sto, write_motion, write_sto)
+from limbsim.motion.motion_chunks import (ChunkedMotion, MotionChunksError, part_name,
+                                          solve_in_chunks, solve_motion_frames)
+from limbsim.motion.motion_outputs import (MotionOutputError, check_motion_dataset,
+                                           check_new_file, moving_coordinates, plot_motion,
+                                           read_motion_netcdf, render_motion_video,
+                                           write_motion_netcdf, write_motion_sto)
+from limbsim.motion.motion_reactions import motion_reactions
 from limbsim.motion.static_optimisation import (PRESETS, MotionSolution, SharingSettings,
                                                 solve_motion)
 
 __all__ = [
+    "ChunkedMotion",
     "CoordinateKind",
     "ExternalLoad",
     "Follower",
@@ -43,22 +55,38 @@ __all__ = [
     "LoadFrame",
     "ModelCoordinates",
     "Motion",
+    "MotionChunksError",
     "MotionError",
+    "MotionOutputError",
+    "MotionPass",
     "MotionSolution",
     "PRESETS",
     "SharingSettings",
     "StoTable",
     "butterworth_lowpass",
+    "check_motion_dataset",
+    "check_new_file",
     "compute_inverse_dynamics",
     "compute_kinematics",
     "make_motion",
+    "motion_pass",
+    "motion_reactions",
+    "moving_coordinates",
     "natural_quintic_spline",
     "pad_odd",
+    "part_name",
+    "plot_motion",
     "read_external_loads",
     "read_motion",
+    "read_motion_netcdf",
     "read_sto",
+    "render_motion_video",
     "resample_motion",
+    "solve_in_chunks",
     "solve_motion",
+    "solve_motion_frames",
     "write_motion",
+    "write_motion_netcdf",
+    "write_motion_sto",
     "write_sto",
 ]

@@ -90,8 +90,10 @@ class ChunkedMotion:
 
 def solve_motion_frames(model: Any, kinematics: Kinematics, *, loads: Sequence[Any] = (),
                         like: str | None = None,
-                        reserves: Sequence[tuple[str, float]] = ()) -> Any:
-    """The chunk solver of the motion command: :func:`limbsim.solve_motion` on these frames.
+                        reserves: Sequence[tuple[str, float]] = (),
+                        reactions: bool = False) -> Any:
+    """The chunk solver of the motion command: :func:`limbsim.solve_motion` on these frames
+    (``reactions=True``: with every frame's joint reactions).
 
     Raises:
         ImportError: this limbsim has no ``solve_motion``.
@@ -102,7 +104,8 @@ def solve_motion_frames(model: Any, kinematics: Kinematics, *, loads: Sequence[A
     if solve is None:
         raise ImportError("This limbsim has no solve_motion (static optimisation over a motion); "
                           "update limbsim.")
-    return solve(model, kinematics, loads=list(loads), like=like, reserves=dict(reserves))
+    return solve(model, kinematics, loads=list(loads), like=like, reserves=dict(reserves),
+                 reactions=bool(reactions))
 
 
 def _rows(kin: Kinematics, a: int, b: int) -> Kinematics:

@@ -163,7 +163,13 @@ class MotionSolution:
         settings: the :class:`SharingSettings` used.
         reserves: coordinate -> optimal force of its reserve actuator (N·m or N).
         lowpass_hz: the kinematics' cutoff (None: unfiltered).
-        timings: seconds spent in ``kinematics``, ``inverse_dynamics``, ``sharing``.
+        timings: seconds spent in ``kinematics``, ``inverse_dynamics``, ``sharing`` (and
+            ``reactions``).
+        reactions: with ``reactions=True``, the :class:`~limbsim.joint_reactions.JointReactions`
+            of every frame (``(N, J, 3)`` arrays, NaN where the frame is not solved; :mod:`limbsim.
+            motion.motion_reactions`) [``joint_reaction_force_N``, ``joint_reaction_moment_Nm``
+            over ``(time, joint, xyz)``, child body's frame, and their ``_world`` twins]; else
+            None.
     """
 
     time: np.ndarray
@@ -194,6 +200,7 @@ class MotionSolution:
     reserves: Mapping[str, float] = field(default_factory=dict)
     lowpass_hz: float | None = None
     timings: Mapping[str, float] = field(default_factory=dict)
+    reactions: Any = None
 
     @property
     def n_frames(self) -> int:
@@ -289,9 +296,15 @@ class MotionSolution:
             "curves": self.settings.curves,
             "lowpass_hz": -1.0 if self.lowpass_hz is None else self.lowpass_hz,
         }
-        return xr.Dataset(data, coords={"time": ("time", self.time, {"units": "s"}),
-                                        "muscle": list(self.muscles),
-                                        "coordinate": list(self.coordinates)}, attrs=attrs)
+        coords = {"time": ("time", self.time, {"units": "s"}), "muscle": list(self.muscles),
+                  "coordinate": list(self.coordinates)}
+        if self.reactions is not None:
+            from limbsim.motion.motion_reactions import reaction_variables  # noqa: PLC0415
+
+            extra = reaction_variables(self.reactions)
+            data.update(extra["data"])
+            coords.update(extra["coords"])
+        return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
 def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
@@ -301,7 +314,8 @@ def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
                  balanced: Sequence[str] | None = None, held: Mapping[str, float] | None = None,
                  min_activation: float | None = None, passive_force: bool | None = None,
                  force_velocity: bool | None = None, rate_hz: float | None = None,
-                 curves: str | None = None, warm_start: bool = True) -> MotionSolution:
+                 curves: str | None = None, warm_start: bool = True,
+                 reactions: bool = False) -> MotionSolution:
     """Static optimisation over a motion (module docstring).
 
     Args:
@@ -327,6 +341,9 @@ def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
             for the paper arm (:func:`limbsim.load_model`, default ``"paper"``) also ``"paper"``
             or ``"millard"``, its curve sets without force-velocity (``F_v = 1``).
         warm_start: start each frame's dual Newton from the previous frame's dual.
+        reactions: also compute every frame's joint reactions from its muscle forces, the loads
+            and the motion's speeds and accelerations (:mod:`limbsim.motion.motion_reactions`;
+            needs muscles on spatial tendons).
 
     Returns:
         :class:`MotionSolution`.
@@ -370,8 +387,16 @@ def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
                       inverse, lengths, velocities, arms, warm_start, curve_set)
     t3 = _time.perf_counter()
     timings = {"kinematics": t1 - t0, "inverse_dynamics": t2 - t1, "sharing": t3 - t2}
+    found = None
+    if reactions:
+        from limbsim.motion.motion_reactions import motion_reactions  # noqa: PLC0415
+
+        found = motion_reactions(mj, coordinates, time=solution["time"], q=inverse.q,
+                                 qdot=inverse.qdot, qddot=inverse.qddot,
+                                 force_N=solution["force_N"], muscles=muscle_names, loads=loads)
+        timings["reactions"] = _time.perf_counter() - t3
     return MotionSolution(**solution, reserves=reserve_map, timings=timings,
-                          lowpass_hz=kin.lowpass_hz)
+                          lowpass_hz=kin.lowpass_hz, reactions=found)
 
 
 # --------------------------------------------------------------------------- checks and inputs
