@@ -287,3 +287,15 @@ def test_a_joined_file_that_changed_on_disk_is_refused(arm26, tmp_path, monkeypa
                         chunk_frames=40)
     assert not (tmp_path / "arm26.nc").exists()
     assert not list(tmp_path.glob(".arm26.nc.*"))  # the temporary file is gone too
+
+
+def test_limbsim_motion_re_exports_the_outputs_and_chunks_public_functions():
+    import limbsim.motion
+    from limbsim.motion import motion_chunks, motion_outputs
+
+    for module in (motion_outputs, motion_chunks):
+        for name in module.__all__:
+            value = getattr(module, name)
+            if callable(value):  # functions and classes; the constants stay in their module
+                assert name in limbsim.motion.__all__, (module.__name__, name)
+                assert getattr(limbsim.motion, name) is value

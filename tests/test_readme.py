@@ -87,6 +87,8 @@ RUN_BY = {
         "test_motion_example_runs_on_arm26",
     "limbsim motion --model arm26_cvt3_mj3.xml": "test_motion_command_example_writes_its_files",
     'write_motion_sto(ds, ".", "arm26")': "test_motion_outputs_example_writes_its_files",
+    'reserves={"r_elbow_flex": 1.0}, reactions=True)':
+        "test_motion_reactions_example_prints_what_the_page_says",
     "sagittal = force_polytope(": "test_capability_example_prints_what_the_page_says",
     "limbsim capability --angles 0 90 0": "test_capability_command_prints_what_the_page_says",
     "r = solution_reactions(arm, sol)": "test_joint_reactions_example_prints_what_the_page_says",
@@ -445,6 +447,14 @@ def test_motion_outputs_example_writes_its_files(tmp_path, monkeypatch) -> None:
     assert read_sto(tmp_path / "arm26_activation.sto").labels[1:] == (
         "TRIlong", "TRIlat", "TRImed", "BIClong", "BICshort", "BRA")
     assert (tmp_path / "arm26.nc").is_file() and (tmp_path / "arm26.png").is_file()
+
+
+def test_motion_reactions_example_prints_what_the_page_says(tmp_path, monkeypatch) -> None:
+    _arm26_files(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    e = example('reserves={"r_elbow_flex": 1.0}, reactions=True)')
+    assert e.page == ROOT / "docs" / "motion.md" and e.output is not None
+    assert_prints(_exec(e.code, e.page), e.output)
 
 
 def test_capability_example_prints_what_the_page_says() -> None:
