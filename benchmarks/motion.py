@@ -169,7 +169,7 @@ def _slsqp(model, motion, ds, repeats: int) -> dict:
     f0 = np.where(gainprm[:, 2] > 0, gainprm[:, 2], gainprm[:, 3] / acc0)
     d = mujoco.MjData(mj)  # made once, outside the timing (0.5 ms for Arm26's arena)
     moment = np.zeros((mj.nu, mj.nv))
-    best_whole, best_sharing, answer, failures = np.inf, np.inf, None, 0
+    best_whole, best_sharing, best_statics, answer, failures = np.inf, np.inf, np.inf, None, 0
     for _ in range(repeats):
         t0 = time.perf_counter()
         kin = compute_kinematics(motion, lowpass_hz=6.0)  # the same kinematics as limbsim's
@@ -208,9 +208,11 @@ def _slsqp(model, motion, ds, repeats: int) -> dict:
         t2 = time.perf_counter()
         best_whole = min(best_whole, t2 - t0)
         best_sharing = min(best_sharing, t2 - t1)
+        best_statics = min(best_statics, t1 - t0)
         answer = a_all
     diff = float(np.nanmax(np.abs(answer - ds["activation"].values)))
-    return {"best_s": best_whole, "sharing_s": best_sharing, "failures": failures,
+    return {"best_s": best_whole, "sharing_s": best_sharing, "statics_s": best_statics,
+            "failures": failures,
             "max_activation_diff": diff}
 
 
@@ -261,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
     n = ours["frames"]
     ours_s = min(ours["runs_s"])
     print("the SLSQP pipeline ...", file=sys.stderr)
-    slsqp = _slsqp(ours["model"], ours["motion"], ours["ds"], max(1, args.repeats // 2))
+    slsqp = _slsqp(ours["model"], ours["motion"], ours["ds"], max(1, args.repeats))
     print("OpenSim ...", file=sys.stderr)
     osim = _opensim(args.opensim_python, args.repeats)
     long_runs = []
@@ -320,8 +322,8 @@ def main(argv: list[str] | None = None) -> int:
         f"spline) {stages['kinematics'] * 1e3:.2f} ms, the MuJoCo pass (inverse dynamics and the "
         f"MTU lengths, velocities and moment arms) {stages['inverse_dynamics'] * 1e3:.2f} ms, "
         f"force sharing {sharing * 1e3:.2f} ms; best of {len(ours['runs_s'])} runs.",
-        f"- The SLSQP pipeline's statics (everything before its sharing) took "
-        f"{(slsqp['best_s'] - slsqp['sharing_s']) * 1e3:.1f} ms; its MjData is made once "
+        f"- The SLSQP pipeline's kinematics and statics (everything before its sharing) took "
+        f"{slsqp['statics_s'] * 1e3:.1f} ms (best of its runs); its MjData is made once "
         f"outside the timing.",
     ]
     if osim is not None and "runs_s" in osim:
