@@ -112,3 +112,18 @@ def test_the_motion_command_writes_the_reactions_through_its_chunks(tmp_path) ->
     for name in VARIABLES:  # three chunks, each started cold: the same optimum to the tolerance
         assert ds[name].dims == ("time", "joint", "xyz")
         np.testing.assert_allclose(ds[name].values, whole[name].values, rtol=1e-8, atol=1e-8)
+
+
+def test_the_paper_arm_held_still_puts_no_moment_on_its_elbows_free_axis() -> None:
+    """The paper arm (its own curves, a JointAngleModel): held at a posture the muscles balance
+    the elbow, its damper has no speed, so the elbow's free-axis moment is ~0."""
+    import limbsim
+    from limbsim.motion import make_motion
+
+    arm = limbsim.load_model()
+    t = np.arange(30) / 30.0
+    kin = compute_kinematics(make_motion(arm.mj_model, t, np.full((30, 1), 1.2), ["elbow"]))
+    sol = solve_motion(arm, kin, reactions=True)
+    assert sol.success.all() and "elbow" in sol.reactions.names
+    np.testing.assert_allclose(sol.reactions.along_axis("elbow"), 0.0, atol=FREE_AXIS)
+    assert np.abs(sol.reactions.force_world_N[:, sol.reactions.index("elbow")]).max() > 10
