@@ -69,7 +69,7 @@ from limbsim.model_registry import curve_provider
 from limbsim.motion.coordinates import ModelCoordinates, nearest_names
 from limbsim.motion.external_loads import ExternalLoad
 from limbsim.motion.frame_sharing import CONVERGED, solve_frames
-from limbsim.motion.inverse_dynamics import InverseDynamics, compute_inverse_dynamics
+from limbsim.motion.inverse_dynamics import InverseDynamics, motion_pass
 from limbsim.motion.kinematics import Kinematics, compute_kinematics
 from limbsim.motion.motion_file import Motion, read_motion
 from limbsim.motion.muscle_velocity import MujocoMuscleParameters, active_force_N, passive_force_N
@@ -163,7 +163,13 @@ class MotionSolution:
         settings: the :class:`SharingSettings` used.
         reserves: coordinate -> optimal force of its reserve actuator (N·m or N).
         lowpass_hz: the kinematics' cutoff (None: unfiltered).
-        timings: seconds spent in ``kinematics``, ``inverse_dynamics``, ``sharing``.
+        timings: seconds spent in ``kinematics``, ``inverse_dynamics``, ``sharing`` (and
+            ``reactions``).
+        reactions: with ``reactions=True``, the :class:`~limbsim.joint_reactions.JointReactions`
+            of every frame (``(N, J, 3)`` arrays, NaN where the frame is not solved; :mod:`limbsim.
+            motion.motion_reactions`) [``joint_reaction_force_N``, ``joint_reaction_moment_Nm``
+            over ``(time, joint, xyz)``, child body's frame, and their ``_world`` twins]; else
+            None.
     """
 
     time: np.ndarray
@@ -194,6 +200,7 @@ class MotionSolution:
     reserves: Mapping[str, float] = field(default_factory=dict)
     lowpass_hz: float | None = None
     timings: Mapping[str, float] = field(default_factory=dict)
+    reactions: Any = None
 
     @property
     def n_frames(self) -> int:
@@ -289,9 +296,15 @@ class MotionSolution:
             "curves": self.settings.curves,
             "lowpass_hz": -1.0 if self.lowpass_hz is None else self.lowpass_hz,
         }
-        return xr.Dataset(data, coords={"time": ("time", self.time, {"units": "s"}),
-                                        "muscle": list(self.muscles),
-                                        "coordinate": list(self.coordinates)}, attrs=attrs)
+        coords = {"time": ("time", self.time, {"units": "s"}), "muscle": list(self.muscles),
+                  "coordinate": list(self.coordinates)}
+        if self.reactions is not None:
+            from limbsim.motion.motion_reactions import reaction_variables  # noqa: PLC0415
+
+            extra = reaction_variables(self.reactions)
+            data.update(extra["data"])
+            coords.update(extra["coords"])
+        return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
 def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
@@ -301,7 +314,8 @@ def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
                  balanced: Sequence[str] | None = None, held: Mapping[str, float] | None = None,
                  min_activation: float | None = None, passive_force: bool | None = None,
                  force_velocity: bool | None = None, rate_hz: float | None = None,
-                 curves: str | None = None, warm_start: bool = True) -> MotionSolution:
+                 curves: str | None = None, warm_start: bool = True,
+                 reactions: bool = False) -> MotionSolution:
     """Static optimisation over a motion (module docstring).
 
     Args:
@@ -327,6 +341,9 @@ def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
             for the paper arm (:func:`limbsim.load_model`, default ``"paper"``) also ``"paper"``
             or ``"millard"``, its curve sets without force-velocity (``F_v = 1``).
         warm_start: start each frame's dual Newton from the previous frame's dual.
+        reactions: also compute every frame's joint reactions from its muscle forces, the loads
+            and the motion's speeds and accelerations (:mod:`limbsim.motion.motion_reactions`;
+            needs muscles on spatial tendons).
 
     Returns:
         :class:`MotionSolution`.
@@ -362,33 +379,24 @@ def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
     t0 = _time.perf_counter()
     kin = _kinematics(motion, mj, lowpass_hz, rate_hz)
     t1 = _time.perf_counter()
-    n, k, c = kin.n_frames, muscle_ids.size, len(coordinates)
-    lengths = np.empty((n, k))
-    velocities = np.empty((n, k))
-    arms = np.empty((n, c, k))
-    moment = np.zeros((mj.nu, mj.nv))
-    dofs = coordinates.dof_address
-    # every actuator a muscle and every dof a coordinate (the usual case): no gather per frame
-    whole = np.array_equal(muscle_ids, np.arange(mj.nu)) and np.array_equal(dofs, np.arange(mj.nv))
-
-    def visit(f: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        lengths[f] = d.actuator_length[muscle_ids]
-        velocities[f] = d.actuator_velocity[muscle_ids]
-        mujoco.mju_sparse2dense(moment, d.actuator_moment, d.moment_rownnz, d.moment_rowadr,
-                                d.moment_colind)
-        if whole:
-            np.negative(moment.T, out=arms[f])  # r = -dL/dq
-        else:
-            arms[f] = -moment[muscle_ids][:, dofs].T
-
-    inverse = compute_inverse_dynamics(mj, kin, loads=loads, held=held, _visit=visit)
+    passed = motion_pass(mj, kin, loads=loads, held=held, actuators=muscle_ids)
+    inverse, lengths, velocities, arms = (passed.inverse, passed.lengths_m,
+                                          passed.velocities_m_s, passed.moment_arms_m)
     t2 = _time.perf_counter()
     solution = _share(settings, params, muscle_names, coordinates, chosen, reserve_map, kin,
                       inverse, lengths, velocities, arms, warm_start, curve_set)
     t3 = _time.perf_counter()
     timings = {"kinematics": t1 - t0, "inverse_dynamics": t2 - t1, "sharing": t3 - t2}
+    found = None
+    if reactions:
+        from limbsim.motion.motion_reactions import motion_reactions  # noqa: PLC0415
+
+        found = motion_reactions(mj, coordinates, time=solution["time"], q=inverse.q,
+                                 qdot=inverse.qdot, qddot=inverse.qddot,
+                                 force_N=solution["force_N"], muscles=muscle_names, loads=loads)
+        timings["reactions"] = _time.perf_counter() - t3
     return MotionSolution(**solution, reserves=reserve_map, timings=timings,
-                          lowpass_hz=kin.lowpass_hz)
+                          lowpass_hz=kin.lowpass_hz, reactions=found)
 
 
 # --------------------------------------------------------------------------- checks and inputs
