@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from limbsim import cli_motion
+from limbsim.cli import motion as cli_motion
 from limbsim.exit_codes import EXIT_OK
 from limbsim.joint_reactions import joint_reactions
 from limbsim.motion import compute_kinematics, read_motion, solve_motion
