@@ -70,15 +70,17 @@ from limbsim.largest_load import checked_load, largest_loads
 from limbsim.joint_angle_model import JointAngleModel
 from limbsim.loading import load_model
 import limbsim.model_registry as model_registry
+from limbsim.musculoskeletal import MusculoskeletalModel
 from limbsim.names import checked_names
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, Status
 from limbsim.statics_model import StaticsModel, statics_model
+from limbsim.uncertainty_models import ModelDistributions, model_monte_carlo
 
 CURVES = "paper"  # the paper's Hill-type curves (found by name in limbsim.model_registry)
 
 __all__ = ["Bands", "DEFAULT_QUANTILES", "MonteCarloResult", "ParameterDistributions", "SEGMENTS",
            "map_bands",
-           "SOURCES", "SampleValues", "monte_carlo", "perturbed_model", "plot_settling"]
+           "ModelDistributions", "SOURCES", "SampleValues", "monte_carlo", "perturbed_model", "plot_settling"]
 
 SEGMENTS = ("arm", "forearm", "hand")
 """The segments whose mass and centre of mass vary (MuJoCo body names)."""
@@ -379,7 +381,9 @@ class MonteCarloResult:
     K muscles, P varied parameters).
 
     Attributes:
-        postures_rad: (N, 3) joint angles (shoulder, elbow, wrist), rad.
+        postures_rad: (N, Z) the postures over ``coordinate_names``: the paper arm's joint
+            angles (shoulder, elbow, wrist), rad; a MuJoCo model's independent coordinates
+            (rad for a hinge, m for a slide).
         load_N, load_site, load_direction: the load (magnitude N, site, unit world direction).
         objective, bounds, balanced: the force-sharing problem.
         muscle_names: (K,).
@@ -392,7 +396,9 @@ class MonteCarloResult:
         max_activation: (S, N) the largest activation (Eq. 13) under the load (NaN: not held).
         forces_N: (S, N, K) muscle forces under the load, N (NaN: not held).
         status: (S, N) :class:`~limbsim.sharing.Status` names of the loaded solve.
-        distributions: what the samples were drawn from.
+        distributions: what the samples were drawn from (:class:`ParameterDistributions` for the
+            paper arm, :class:`~limbsim.uncertainty_models.ModelDistributions` for a MuJoCo model).
+        coordinate_names: (Z,) the columns of ``postures_rad``.
     """
 
     postures_rad: np.ndarray
@@ -411,7 +417,8 @@ class MonteCarloResult:
     max_activation: np.ndarray
     forces_N: np.ndarray
     status: np.ndarray
-    distributions: ParameterDistributions
+    distributions: ParameterDistributions | ModelDistributions
+    coordinate_names: tuple[str, ...] = ("shoulder", "elbow", "wrist")
 
     def __post_init__(self) -> None:
         for name in ("postures_rad", "parameters", "strength_N", "objective_value",
@@ -484,7 +491,7 @@ class MonteCarloResult:
                 "held_fraction": (("posture",), b.held_fraction, {"units": "1"}),
             },
             coords={"muscle": list(self.muscle_names), "parameter": list(self.parameter_names),
-                    "quantile": b.quantiles, "joint": ["shoulder", "elbow", "wrist"]},
+                    "quantile": b.quantiles, "joint": list(self.coordinate_names)},
             attrs={"load_N": self.load_N, "load_site": self.load_site,
                    "load_direction": list(self.load_direction), "objective": self.objective.value,
                    "bounds": self.bounds.value, "balanced": list(self.balanced),
@@ -521,31 +528,42 @@ class _AngleChecker:
         self.model = model
 
 
-def monte_carlo(model: JointAngleModel, postures: Any, load_N: float, *, samples: int = 64,
-                seed: int = 0, objective: Objective | str = Objective.SUM_CUBED_STRESS,
-                bounds: Bounds | str = Bounds.PAPER,
-                balanced: Sequence[str] | None = None, load_site: str = "hand_end",
+def monte_carlo(model: JointAngleModel | MusculoskeletalModel, postures: Any, load_N: float, *,
+                samples: int = 64, seed: int = 0,
+                objective: Objective | str = Objective.SUM_CUBED_STRESS,
+                bounds: Bounds | str | None = None,
+                balanced: Sequence[str] | None = None, load_site: str | None = None,
                 load_direction: Sequence[float] = (0.0, 0.0, -1.0),
-                distributions: ParameterDistributions | None = None,
+                distributions: ParameterDistributions | ModelDistributions | None = None,
                 executor: Executor | None = None) -> MonteCarloResult:
     """Strength, effort and forces of N postures under ``samples`` parameter sets.
 
     Args:
         model: the paper arm as :func:`limbsim.load_model` gives it (a worker reloads it from
-            its file; a model changed in memory is refused).
-        postures: (N, 3) joint angles (shoulder, elbow, wrist), rad, within the joint ranges;
-            e.g. the postures of a map's reachable cells (a NaN row is refused, naming it:
-            leave unreachable cells out and put the answers back by index).
-        load_N: the load's magnitude, N (>= 0), acting at ``load_site`` along
+            its file; a model changed in memory is refused), or any MuJoCo model
+            (:class:`~limbsim.musculoskeletal.MusculoskeletalModel`, e.g.
+            ``limbsim.load_model("myoarm")``; :mod:`limbsim.uncertainty_models`), whose
+            parameters are its muscles' F0 and optimal lengths, its bodies' masses and its
+            sites' positions (:class:`~limbsim.uncertainty_models.ModelDistributions`).
+        postures: the paper arm: (N, 3) joint angles (shoulder, elbow, wrist), rad, within the
+            joint ranges; e.g. the postures of a map's reachable cells (a NaN row is refused,
+            naming it: leave unreachable cells out and put the answers back by index). A MuJoCo
+            model: a list of ``{coordinate: value}`` mappings or an (N, Z) array over its
+            independent coordinates, as ``MusculoskeletalSolver.solve`` takes them.
+        load_N: the load's magnitude, N (>= 0), acting at ``load_site`` (default the paper
+            arm's ``hand_end``, a MuJoCo model's default load site) along
             ``load_direction`` (world frame, normalised; default down).
         samples: parameter sets (>= 2), drawn by a seeded Latin hypercube.
         seed: the hypercube's seed (same seed, same sets, same result).
         objective: F01, F02 or F03 (solved by the batched dual Newton of
             :mod:`limbsim.fast`, with its cvxpy fallback).
-        bounds: ``"paper"`` or ``"physiological"``.
+        bounds: ``"paper"`` or ``"physiological"`` (default: the paper arm ``"paper"``, a MuJoCo
+            model ``"physiological"``, as their solvers).
         balanced: the joints the muscles balance (default ``model.default_balanced``: elbow and
-            wrist).
-        distributions: default :class:`ParameterDistributions` (see :data:`SOURCES`).
+            wrist). A MuJoCo model balances the set it was loaded with (``load_model(...,
+            balanced=...)``); giving ``balanced=`` here is refused.
+        distributions: default :class:`ParameterDistributions` (see :data:`SOURCES`), for a
+            MuJoCo model :class:`~limbsim.uncertainty_models.ModelDistributions`.
         executor: any ``concurrent.futures.Executor`` to run the samples on (one task per
             sample); default: this process.
 
@@ -561,9 +579,23 @@ def monte_carlo(model: JointAngleModel, postures: Any, load_N: float, *, samples
             changed in memory (with an executor), a distribution refused by
             :class:`ParameterDistributions`.
     """
+    if isinstance(model, MusculoskeletalModel):
+        if balanced is not None:
+            raise ValueError("A MuJoCo model balances the coordinates it was loaded with; give "
+                             "balanced= to limbsim.load_model, not to monte_carlo.")
+        return MonteCarloResult(**model_monte_carlo(
+            model, postures, load_N, samples=samples, seed=seed, objective=objective,
+            bounds=bounds, load_site=load_site, load_direction=load_direction,
+            distributions=distributions, executor=executor))
     if not isinstance(model, JointAngleModel):
-        raise ValueError(f"monte_carlo varies the paper arm's parameters; model must be a "
-                         f"LimbModel from limbsim.load_model(); got {type(model).__name__}.")
+        raise ValueError(f"monte_carlo varies a model's parameters; model must come from "
+                         f"limbsim.load_model() (the paper arm or a MuJoCo model); got "
+                         f"{type(model).__name__}.")
+    if isinstance(distributions, ModelDistributions):
+        raise ValueError("ModelDistributions are for a MuJoCo model; the paper arm draws from "
+                         "ParameterDistributions (its Hill curves, moment-arm scales, segments).")
+    load_site = "hand_end" if load_site is None else load_site
+    bounds = Bounds.PAPER if bounds is None else bounds
     q = _checked_postures(postures, model)
     load, direction = checked_load(load_N, load_direction)
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
