@@ -44,11 +44,14 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from limbsim.largest_load import checked_load, largest_loads
 from limbsim.mechanics import PointLoad
+from limbsim.musculoskeletal import MusculoskeletalModel
+from limbsim.sensitivity_models import model_sensitivities
 from limbsim.joint_angle_model import JointAngleModel
 import limbsim.model_registry as model_registry
 from limbsim.sharing import Bounds, Objective
@@ -69,9 +72,12 @@ class Sensitivities:
     """Derivatives at one posture and load (``K`` muscles, ``P`` parameters; read-only).
 
     Attributes:
-        parameter_names: (P,) ``fmax_N[<muscle>]``, ``moment_arm_scale[<muscle>]``,
-            ``segment_mass_kg[<segment>]``, ``load_N``.
-        parameter_units: (P,) ``N``, ``1``, ``kg``, ``N``.
+        parameter_names: (P,) the paper arm: ``fmax_N[<muscle>]``,
+            ``moment_arm_scale[<muscle>]``, ``segment_mass_kg[<segment>]``, ``load_N``; a MuJoCo
+            model (:mod:`limbsim.sensitivity_models`): ``fmax_N[<muscle>]``,
+            ``optimal_length_m[<muscle>]``, ``body_mass_kg[<body>]``,
+            ``site_pos_m[<site>.<x|y|z>]``, ``load_N``.
+        parameter_units: (P,) e.g. ``N``, ``1``, ``kg``, ``N``.
         parameter_values: (P,) the values at which the derivatives are taken.
         muscle_names: (K,).
         objective: the force-sharing objective.
@@ -115,9 +121,10 @@ class Sensitivities:
         try:
             return self.parameter_names.index(name)
         except ValueError:
-            raise KeyError(f"Unknown parameter {name!r}; parameters are fmax_N[<muscle>], "
-                           f"moment_arm_scale[<muscle>], segment_mass_kg[arm|forearm|hand] "
-                           f"and load_N.") from None
+            forms = sorted({n.split("[")[0] for n in self.parameter_names})
+            raise KeyError(f"Unknown parameter {name!r}; the parameters here are "
+                           f"{', '.join(f + '[...]' if f != 'load_N' else f for f in forms)} "
+                           f"(parameter_names lists them).") from None
 
     def d_force(self, muscle: str, parameter: str) -> float:
         """``dF_muscle/dθ_parameter`` [N per parameter unit]."""
@@ -145,25 +152,51 @@ def _gravity_per_kg(model: JointAngleModel, q: np.ndarray, rows: list[int]) -> n
     return np.array(out)
 
 
-def sensitivities(model: JointAngleModel, joint_angles_rad: Sequence[float] | np.ndarray,
-                  load_N: float, *, objective: Objective | str = Objective.SUM_CUBED_STRESS,
-                  bounds: Bounds | str = Bounds.PAPER,
-                  balanced: Sequence[str] | None = None, load_site: str = "hand_end",
-                  load_direction: Sequence[float] = (0.0, 0.0, -1.0)) -> Sensitivities:
+def sensitivities(model: JointAngleModel | MusculoskeletalModel,
+                  joint_angles_rad: Any, load_N: float, *,
+                  objective: Objective | str = Objective.SUM_CUBED_STRESS,
+                  bounds: Bounds | str | None = None,
+                  balanced: Sequence[str] | None = None, load_site: str | None = None,
+                  load_direction: Sequence[float] = (0.0, 0.0, -1.0),
+                  bodies: Sequence[str] | None = None,
+                  sites: Sequence[str] | None = None) -> Sensitivities:
     """Derivatives of forces, objective value and strength at one posture and load.
 
     Args:
-        model: the paper arm (:func:`limbsim.load_model`).
-        joint_angles_rad: (3,) joint angles (shoulder, elbow, wrist), rad.
-        load_N: the load's magnitude, N (>= 0), at ``load_site`` along ``load_direction``.
+        model: the paper arm (:func:`limbsim.load_model`), or any MuJoCo model
+            (:class:`~limbsim.musculoskeletal.MusculoskeletalModel`, e.g.
+            ``limbsim.load_model("myoelbow")``; its parameters and method:
+            :mod:`limbsim.sensitivity_models`).
+        joint_angles_rad: the paper arm: (3,) joint angles (shoulder, elbow, wrist), rad. A
+            MuJoCo model: its posture as ``MusculoskeletalSolver.solve`` takes it, a
+            ``{coordinate: value}`` mapping or a (Z,) array (None: the model's default).
+        load_N: the load's magnitude, N (>= 0), at ``load_site`` (default the paper arm's
+            ``hand_end``, a MuJoCo model's default load site) along ``load_direction``.
         objective: F01, F02 or F03 (smooth objectives: the KKT system has a Hessian).
-        bounds: ``"paper"`` or ``"physiological"``.
-        balanced: the joints the muscles balance (default ``model.default_balanced``).
+        bounds: ``"paper"`` or ``"physiological"`` (default: the paper arm ``"paper"``, a
+            MuJoCo model ``"physiological"``).
+        balanced: the joints the muscles balance (default ``model.default_balanced``); a MuJoCo
+            model balances the set it was loaded with (giving it here is refused).
+        bodies, sites: a MuJoCo model only: the bodies whose mass and the sites whose position
+            are parameters (default: every body with mass a balanced coordinate moves; the load
+            site). The paper arm's parameters are fixed (its segments), and giving them is refused.
 
     Raises:
         ValueError: an objective other than F01-F03, bad angles or load, or a load the muscles
             cannot hold (no optimum to differentiate; the message gives the largest load).
     """
+    if isinstance(model, MusculoskeletalModel):
+        if balanced is not None:
+            raise ValueError("A MuJoCo model balances the coordinates it was loaded with; give "
+                             "balanced= to limbsim.load_model, not to sensitivities.")
+        return Sensitivities(**model_sensitivities(
+            model, joint_angles_rad, load_N, objective=objective, bounds=bounds,
+            load_site=load_site, load_direction=load_direction, bodies=bodies, sites=sites))
+    if bodies is not None or sites is not None:
+        raise ValueError("bodies= and sites= choose the parameters of a MuJoCo model; the paper "
+                         "arm's are its segments' masses (segment_mass_kg[arm|forearm|hand]).")
+    load_site = "hand_end" if load_site is None else load_site
+    bounds = Bounds.PAPER if bounds is None else bounds
     objective = Objective.parse(objective)
     if objective not in _SMOOTH:
         raise ValueError(f"sensitivities differentiate the KKT conditions of F01, F02 and F03; "
