@@ -29,7 +29,6 @@ arms come from its path geometry; its masses are per body).
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Mapping, Sequence
 from typing import Any
 

@@ -588,8 +588,9 @@ def monte_carlo(model: JointAngleModel | MusculoskeletalModel, postures: Any, lo
             bounds=bounds, load_site=load_site, load_direction=load_direction,
             distributions=distributions, executor=executor))
     if not isinstance(model, JointAngleModel):
-        raise ValueError(f"monte_carlo varies a model's parameters; model must come from "
-                         f"limbsim.load_model() (the paper arm or a MuJoCo model); got "
+        raise ValueError(f"monte_carlo varies a model's parameters; model must be what "
+                         f"limbsim.load_model() gives: a LimbModel (the paper arm) or a "
+                         f"MusculoskeletalModel (myoelbow, myoarm, an MJCF); got "
                          f"{type(model).__name__}.")
     if isinstance(distributions, ModelDistributions):
         raise ValueError("ModelDistributions are for a MuJoCo model; the paper arm draws from "

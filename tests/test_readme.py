@@ -78,6 +78,7 @@ RUN_BY = {
     'q = np.radians([[0, 90, 0], [90, 90, 0]])': "test_uncertainty_first_run_runs",
     "ParameterDistributions, monte_carlo, plot_settling": "test_uncertainty_page_examples_run",
     's.d_force("BIClong", "fmax_N[BIClong]")': "test_uncertainty_page_examples_run",
+    'elbow = limbsim.load_model("myoelbow")                         # 6 muscles': "test_uncertainty_other_models_example_runs",
     'arm = limbsim.load_model("myoarm", sites=[head]': "test_myoarm_example_prints_what_the_page_says",
     "limbsim solve --model myoarm --set elbow_flexion_r=90":
         "test_myoarm_command_line_prints_what_the_page_says",
@@ -280,6 +281,18 @@ def test_uncertainty_page_examples_run(tmp_path, monkeypatch) -> None:
     second = example('s.d_force("BIClong", "fmax_N[BIClong]")')
     _exec(second.code, second.page, scope)
     assert scope["s"].d_forces.shape == (23, scope["s"].d_objective.shape[0])
+
+
+def test_uncertainty_other_models_example_runs() -> None:
+    """The page's "Other models" example: Monte Carlo and sensitivities of myoElbow."""
+    _needs_myo()
+    e = example('elbow = limbsim.load_model("myoelbow")')
+    scope: dict = {}
+    _exec(e.code, e.page, scope)
+    strength = scope["mc"].bands().strength_N
+    assert strength.shape == (3, 2)
+    assert all(a <= b <= c for a, b, c in strength.T.tolist())  # 5 <= 50 <= 95 %
+    assert scope["s"].strength_N > 20.0 and scope["s"].strength_unique
 
 
 # -- docs/any-model.md ---------------------------------------------------------------------------
