@@ -17,7 +17,9 @@ pytest.importorskip("myo_sim", reason="MyoSuite's models: pip install -e \".[myo
 ELBOW = limbsim.load_model("myoelbow")
 SITE = ELBOW.default_load_site
 POSTURE = {"r_elbow_flex": 1.2}
-FD_REL_STEP = 1e-4  # relative (absolute 1e-4 m for a site): central-difference error ~ step²
+VIA = "BRA-P2"  # the brachialis's insertion on the forearm: moving it moves the muscle's path
+FD_REL_STEP = 1e-4  # relative: central-difference error ~ step²
+FD_SITE_STEP_M = 1e-5  # a via point 1-2 cm from its neighbours: error ~ (step / 1 cm)² = 1e-6
 FD_RTOL = 1e-5  # of the largest derivative of the same kind: error ~ step² plus solver round-off
 FD_FLOOR = 1e-6  # per parameter unit: the solver's ~1e-10 N round-off over a step of ~1e-5 m
 
@@ -51,14 +53,16 @@ def _change(name: str, value: float, step: float) -> tuple[ModelChange, float]:
                                                      ("F01", "paper", 20.0),
                                                      ("F03", "physiological", 120.0)])
 def test_derivatives_match_central_differences_of_two_solves(objective, bounds, load_N) -> None:
-    s = sensitivities(ELBOW, POSTURE, load_N, objective=objective, bounds=bounds)
+    s = sensitivities(ELBOW, POSTURE, load_N, objective=objective, bounds=bounds,
+                      sites=(SITE, VIA))
     assert not s.degenerate and s.strength_unique
     names = ["fmax_N[BIClong]", "fmax_N[BRA]", "optimal_length_m[BRA]", "optimal_length_m[TRIlong]",
-             "body_mass_kg[r_ulna_radius_hand]", f"site_pos_m[{SITE}.y]", "load_N"]
+             "body_mass_kg[r_ulna_radius_hand]", f"site_pos_m[{SITE}.y]",
+             f"site_pos_m[{VIA}.x]", f"site_pos_m[{VIA}.y]", "load_N"]
     for name in names:
         i = s.parameter(name)
         value = s.parameter_values[i]
-        step = FD_REL_STEP * (abs(value) if name.split("[")[0] != "site_pos_m" else 1.0)
+        step = FD_SITE_STEP_M if name.startswith("site_pos_m") else FD_REL_STEP * abs(value)
         ends = []
         for sign in (1.0, -1.0):
             change, load = _change(name, value, sign * step)
