@@ -38,6 +38,11 @@ A derivative is one-sided where the active set is about to change (a free muscle
 bound muscle whose multiplier is 0) or the largest load sits at a vertex; ``degenerate`` and
 ``strength_unique`` say so. Checked against finite differences of the reference solver in
 tests/test_sensitivity.py.
+
+These are the paper arm's parameters. For any MuJoCo model (a
+:class:`~limbsim.musculoskeletal.MusculoskeletalModel`) :func:`sensitivities` differentiates in
+the parameters that model has (Fmax, optimal lengths, body masses, site positions, the load):
+:mod:`limbsim.sensitivity_models`, with the same :class:`Sensitivities` result.
 """
 
 from __future__ import annotations

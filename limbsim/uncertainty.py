@@ -1,4 +1,10 @@
-"""Monte Carlo over the paper arm's parameters: 5/50/95 % bands of strength, effort and forces.
+"""Monte Carlo over a model's parameters: 5/50/95 % bands of strength, effort and forces.
+
+This module holds the paper arm's study and the result types; :func:`monte_carlo` hands any
+MuJoCo model (a :class:`~limbsim.musculoskeletal.MusculoskeletalModel`) to
+:mod:`limbsim.uncertainty_models`, which varies the parameters such a model has (Fmax, optimal
+lengths, body masses, site positions) and returns the same :class:`MonteCarloResult`. The rest of
+this docstring is the paper arm's.
 
 The model's parameters are not known exactly: a muscle's Fmax, its optimal fibre length and its
 moment arms differ between people and between published parameter sets, and so do segment

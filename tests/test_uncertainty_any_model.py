@@ -3,7 +3,7 @@ varies, each sample the reference on its perturbed model, MuJoCo reads every cha
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 import mujoco
 import numpy as np
@@ -133,6 +133,10 @@ def test_the_same_seed_gives_the_same_result_and_an_executor_the_same_bits() -> 
     with ThreadPoolExecutor(max_workers=2) as pool:
         threaded = monte_carlo(ELBOW, Q, LOAD_N, samples=5, seed=3, executor=pool)
     np.testing.assert_array_equal(threaded.forces_N, one.forces_N)
+    with ProcessPoolExecutor(max_workers=2) as pool:  # the model travels pickled with each task
+        processes = monte_carlo(ELBOW, Q, LOAD_N, samples=5, seed=3, executor=pool)
+    np.testing.assert_array_equal(processes.forces_N, one.forces_N)
+    np.testing.assert_array_equal(processes.strength_N, one.strength_N)
     u = scipy.stats.lognorm(s=0.2).cdf(one.parameters[:, 0])  # one sample per stratum
     assert sorted(np.floor(u * 5).astype(int)) == list(range(5))
 
