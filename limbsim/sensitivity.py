@@ -56,7 +56,7 @@ import numpy as np
 from limbsim.largest_load import checked_load, largest_loads
 from limbsim.mechanics import PointLoad
 from limbsim.musculoskeletal import MusculoskeletalModel
-from limbsim.sensitivity_models import model_sensitivities
+from limbsim.sensitivity_models import kkt_response, model_sensitivities
 from limbsim.joint_angle_model import JointAngleModel
 import limbsim.model_registry as model_registry
 from limbsim.sharing import Bounds, Objective
@@ -259,21 +259,18 @@ def sensitivities(model: JointAngleModel | MusculoskeletalModel,
     d_upper = np.zeros((k, p))
     d_grad = np.zeros((k, p))
     d_value = np.zeros(p)
-    d_arm_cols = np.zeros((k, p), dtype=bool)  # parameter p scales column k of A
     idx = np.arange(k)
     d_lower[idx, idx] = lower / fmax  # the bounds scale with Fmax (F_PE, F_CE ∝ Fmax)
     d_upper[idx, idx] = upper / fmax
     d_grad[idx, idx] = d_grad_fmax
     d_value[:k] = d_terms_fmax
-    d_arm_cols[idx, k + idx] = True
     d_tau[:, 2 * k:2 * k + 3] = per_kg.T
     d_tau[:, -1] = per_newton
 
-    # dA/dθ for the moment-arm scales: column k of A; (dA F) and (dA^T nu) per parameter
-    d_arm_f = np.zeros((j, p))
-    d_arm_t_nu = np.zeros((k, p))
-    d_arm_f[:, k:2 * k] = arms * forces  # column k times F_k
-    d_arm_t_nu[idx, k + idx] = arms.T @ nu
+    # dA/dθ for the moment-arm scales: column k of A
+    d_arms = np.zeros((p, j, k))
+    d_arms[k + idx, :, idx] = arms.T
+    d_arm_f = np.einsum("pjk,k->jp", d_arms, forces)
 
     tol = _BOUND_RTOL * fmax
     at_lower = forces <= lower + tol
@@ -282,26 +279,10 @@ def sensitivities(model: JointAngleModel | MusculoskeletalModel,
     degenerate = bool(np.any(at_lower & (mu_lo <= 1e-12 * max(1.0, np.max(np.abs(mu_lo))))
                              ) or np.any(at_upper & (mu_up <= 1e-12 * max(1.0, np.max(
                                  np.abs(mu_up))))))
-    d_forces = np.zeros((k, p))
-    d_forces[at_lower] = d_lower[at_lower]
-    d_forces[at_upper] = d_upper[at_upper]
-    fr = np.flatnonzero(free)
-    a_free = arms[:, fr]
-    n_free = len(fr)
-    kkt = np.zeros((n_free + j, n_free + j))
-    kkt[:n_free, :n_free] = np.diag(hess[fr])
-    kkt[:n_free, n_free:] = -a_free.T
-    kkt[n_free:, :n_free] = a_free
-    rhs = np.zeros((n_free + j, p))
-    rhs[:n_free] = -d_grad[fr] + d_arm_t_nu[fr]
-    bound = ~free
-    rhs[n_free:] = d_tau - d_arm_f - arms[:, bound] @ d_forces[bound]
-    try:
-        sol_kkt = np.linalg.solve(kkt, rhs)
-    except np.linalg.LinAlgError:
-        sol_kkt = np.linalg.lstsq(kkt, rhs, rcond=None)[0]
-        degenerate = True
-    d_forces[fr] = sol_kkt[:n_free]
+    d_forces, singular = kkt_response(arms, forces, hess, nu, at_lower, at_upper, d_arms=d_arms,
+                                      d_tau=d_tau, d_lower=d_lower, d_upper=d_upper,
+                                      d_grad=d_grad)
+    degenerate = degenerate or singular
 
     d_objective = (d_value + nu @ (d_tau - d_arm_f) + mu_lo @ d_lower - mu_up @ d_upper)
 
