@@ -111,3 +111,30 @@ def test_what_cannot_be_differentiated_or_given_is_refused() -> None:
         sensitivities(ELBOW, POSTURE, 1e5)
     with pytest.raises(ValueError, match="choose the parameters of a MuJoCo model"):
         sensitivities(limbsim.load_model(), np.radians([0, 90, 0]), 20.0, sites=["hand_end"])
+
+
+def test_myoarm_seven_coordinates_strength_by_the_lp_dual() -> None:
+    """myoArm balances 7 coordinates: the strength's derivative comes from HiGHS's dual."""
+    arm = limbsim.load_model("myoarm")
+    posture = {"elbow_flexion_r": 1.2, "shoulder_elv_r": 0.5}
+    site, load_N = arm.default_load_site, 10.0
+    s = sensitivities(arm, posture, load_N, bodies=("ulna_r",))
+    assert len(arm.balanced) == 7 and s.strength_unique
+
+    def solve(change: ModelChange):
+        model = rebuilt(arm, perturbed_mujoco(arm, change))
+        solver = limbsim.PostureSolver(model, check=False)
+        sol = solver.solve(posture, [SiteLoad(site, (0.0, 0.0, -load_N))])
+        beyond = solver.solve(posture, [SiteLoad(site, (0.0, 0.0, -1e6))])
+        return sol.forces_N, beyond.max_load_N
+
+    for name, change in (("fmax_N[BRA]", lambda h: ModelChange(fmax_scale={"BRA": 1 + h})),
+                         ("body_mass_kg[ulna_r]", lambda h: ModelChange(mass_scale={"ulna_r": 1 + h}))):
+        i = s.parameter(name)
+        h = FD_REL_STEP
+        (f_plus, s_plus), (f_minus, s_minus) = solve(change(h)), solve(change(-h))
+        step = 2 * h * s.parameter_values[i]
+        d_forces = (f_plus - f_minus) / step
+        np.testing.assert_allclose(s.d_forces[:, i], d_forces, rtol=0,
+                                   atol=max(FD_RTOL * np.max(np.abs(d_forces)), FD_FLOOR), err_msg=name)
+        assert s.d_strength[i] == pytest.approx((s_plus - s_minus) / step, rel=FD_RTOL), name
