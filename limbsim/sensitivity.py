@@ -38,17 +38,25 @@ A derivative is one-sided where the active set is about to change (a free muscle
 bound muscle whose multiplier is 0) or the largest load sits at a vertex; ``degenerate`` and
 ``strength_unique`` say so. Checked against finite differences of the reference solver in
 tests/test_sensitivity.py.
+
+These are the paper arm's parameters. For any MuJoCo model (a
+:class:`~limbsim.musculoskeletal.MusculoskeletalModel`) :func:`sensitivities` differentiates in
+the parameters that model has (Fmax, optimal lengths, body masses, site positions, the load):
+:mod:`limbsim.sensitivity_models`, with the same :class:`Sensitivities` result.
 """
 
 from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from limbsim.largest_load import checked_load, largest_loads
 from limbsim.mechanics import PointLoad
+from limbsim.musculoskeletal import MusculoskeletalModel
+from limbsim.sensitivity_models import kkt_response, model_sensitivities
 from limbsim.joint_angle_model import JointAngleModel
 import limbsim.model_registry as model_registry
 from limbsim.sharing import Bounds, Objective
@@ -69,9 +77,12 @@ class Sensitivities:
     """Derivatives at one posture and load (``K`` muscles, ``P`` parameters; read-only).
 
     Attributes:
-        parameter_names: (P,) ``fmax_N[<muscle>]``, ``moment_arm_scale[<muscle>]``,
-            ``segment_mass_kg[<segment>]``, ``load_N``.
-        parameter_units: (P,) ``N``, ``1``, ``kg``, ``N``.
+        parameter_names: (P,) the paper arm: ``fmax_N[<muscle>]``,
+            ``moment_arm_scale[<muscle>]``, ``segment_mass_kg[<segment>]``, ``load_N``; a MuJoCo
+            model (:mod:`limbsim.sensitivity_models`): ``fmax_N[<muscle>]``,
+            ``optimal_length_m[<muscle>]``, ``body_mass_kg[<body>]``,
+            ``site_pos_m[<site>.<x|y|z>]``, ``load_N``.
+        parameter_units: (P,) e.g. ``N``, ``1``, ``kg``, ``N``.
         parameter_values: (P,) the values at which the derivatives are taken.
         muscle_names: (K,).
         objective: the force-sharing objective.
@@ -115,9 +126,10 @@ class Sensitivities:
         try:
             return self.parameter_names.index(name)
         except ValueError:
-            raise KeyError(f"Unknown parameter {name!r}; parameters are fmax_N[<muscle>], "
-                           f"moment_arm_scale[<muscle>], segment_mass_kg[arm|forearm|hand] "
-                           f"and load_N.") from None
+            forms = sorted({n.split("[")[0] for n in self.parameter_names})
+            raise KeyError(f"Unknown parameter {name!r}; the parameters here are "
+                           f"{', '.join(f + '[...]' if f != 'load_N' else f for f in forms)} "
+                           f"(parameter_names lists them).") from None
 
     def d_force(self, muscle: str, parameter: str) -> float:
         """``dF_muscle/dθ_parameter`` [N per parameter unit]."""
@@ -145,25 +157,51 @@ def _gravity_per_kg(model: JointAngleModel, q: np.ndarray, rows: list[int]) -> n
     return np.array(out)
 
 
-def sensitivities(model: JointAngleModel, joint_angles_rad: Sequence[float] | np.ndarray,
-                  load_N: float, *, objective: Objective | str = Objective.SUM_CUBED_STRESS,
-                  bounds: Bounds | str = Bounds.PAPER,
-                  balanced: Sequence[str] | None = None, load_site: str = "hand_end",
-                  load_direction: Sequence[float] = (0.0, 0.0, -1.0)) -> Sensitivities:
+def sensitivities(model: JointAngleModel | MusculoskeletalModel,
+                  joint_angles_rad: Any, load_N: float, *,
+                  objective: Objective | str = Objective.SUM_CUBED_STRESS,
+                  bounds: Bounds | str | None = None,
+                  balanced: Sequence[str] | None = None, load_site: str | None = None,
+                  load_direction: Sequence[float] = (0.0, 0.0, -1.0),
+                  bodies: Sequence[str] | None = None,
+                  sites: Sequence[str] | None = None) -> Sensitivities:
     """Derivatives of forces, objective value and strength at one posture and load.
 
     Args:
-        model: the paper arm (:func:`limbsim.load_model`).
-        joint_angles_rad: (3,) joint angles (shoulder, elbow, wrist), rad.
-        load_N: the load's magnitude, N (>= 0), at ``load_site`` along ``load_direction``.
+        model: the paper arm (:func:`limbsim.load_model`), or any MuJoCo model
+            (:class:`~limbsim.musculoskeletal.MusculoskeletalModel`, e.g.
+            ``limbsim.load_model("myoelbow")``; its parameters and method:
+            :mod:`limbsim.sensitivity_models`).
+        joint_angles_rad: the paper arm: (3,) joint angles (shoulder, elbow, wrist), rad. A
+            MuJoCo model: its posture as ``MusculoskeletalSolver.solve`` takes it, a
+            ``{coordinate: value}`` mapping or a (Z,) array (None: the model's default).
+        load_N: the load's magnitude, N (>= 0), at ``load_site`` (default the paper arm's
+            ``hand_end``, a MuJoCo model's default load site) along ``load_direction``.
         objective: F01, F02 or F03 (smooth objectives: the KKT system has a Hessian).
-        bounds: ``"paper"`` or ``"physiological"``.
-        balanced: the joints the muscles balance (default ``model.default_balanced``).
+        bounds: ``"paper"`` or ``"physiological"`` (default: the paper arm ``"paper"``, a
+            MuJoCo model ``"physiological"``).
+        balanced: the joints the muscles balance (default ``model.default_balanced``); a MuJoCo
+            model balances the set it was loaded with (giving it here is refused).
+        bodies, sites: a MuJoCo model only: the bodies whose mass and the sites whose position
+            are parameters (default: every body with mass a balanced coordinate moves; the load
+            site). The paper arm's parameters are fixed (its segments), and giving them is refused.
 
     Raises:
         ValueError: an objective other than F01-F03, bad angles or load, or a load the muscles
             cannot hold (no optimum to differentiate; the message gives the largest load).
     """
+    if isinstance(model, MusculoskeletalModel):
+        if balanced is not None:
+            raise ValueError("A MuJoCo model balances the coordinates it was loaded with; give "
+                             "balanced= to limbsim.load_model, not to sensitivities.")
+        return Sensitivities(**model_sensitivities(
+            model, joint_angles_rad, load_N, objective=objective, bounds=bounds,
+            load_site=load_site, load_direction=load_direction, bodies=bodies, sites=sites))
+    if bodies is not None or sites is not None:
+        raise ValueError("bodies= and sites= choose the parameters of a MuJoCo model; the paper "
+                         "arm's are its segments' masses (segment_mass_kg[arm|forearm|hand]).")
+    load_site = "hand_end" if load_site is None else load_site
+    bounds = Bounds.PAPER if bounds is None else bounds
     objective = Objective.parse(objective)
     if objective not in _SMOOTH:
         raise ValueError(f"sensitivities differentiate the KKT conditions of F01, F02 and F03; "
@@ -221,21 +259,18 @@ def sensitivities(model: JointAngleModel, joint_angles_rad: Sequence[float] | np
     d_upper = np.zeros((k, p))
     d_grad = np.zeros((k, p))
     d_value = np.zeros(p)
-    d_arm_cols = np.zeros((k, p), dtype=bool)  # parameter p scales column k of A
     idx = np.arange(k)
     d_lower[idx, idx] = lower / fmax  # the bounds scale with Fmax (F_PE, F_CE ∝ Fmax)
     d_upper[idx, idx] = upper / fmax
     d_grad[idx, idx] = d_grad_fmax
     d_value[:k] = d_terms_fmax
-    d_arm_cols[idx, k + idx] = True
     d_tau[:, 2 * k:2 * k + 3] = per_kg.T
     d_tau[:, -1] = per_newton
 
-    # dA/dθ for the moment-arm scales: column k of A; (dA F) and (dA^T nu) per parameter
-    d_arm_f = np.zeros((j, p))
-    d_arm_t_nu = np.zeros((k, p))
-    d_arm_f[:, k:2 * k] = arms * forces  # column k times F_k
-    d_arm_t_nu[idx, k + idx] = arms.T @ nu
+    # dA/dθ for the moment-arm scales: column k of A
+    d_arms = np.zeros((p, j, k))
+    d_arms[k + idx, :, idx] = arms.T
+    d_arm_f = np.einsum("pjk,k->jp", d_arms, forces)
 
     tol = _BOUND_RTOL * fmax
     at_lower = forces <= lower + tol
@@ -244,26 +279,10 @@ def sensitivities(model: JointAngleModel, joint_angles_rad: Sequence[float] | np
     degenerate = bool(np.any(at_lower & (mu_lo <= 1e-12 * max(1.0, np.max(np.abs(mu_lo))))
                              ) or np.any(at_upper & (mu_up <= 1e-12 * max(1.0, np.max(
                                  np.abs(mu_up))))))
-    d_forces = np.zeros((k, p))
-    d_forces[at_lower] = d_lower[at_lower]
-    d_forces[at_upper] = d_upper[at_upper]
-    fr = np.flatnonzero(free)
-    a_free = arms[:, fr]
-    n_free = len(fr)
-    kkt = np.zeros((n_free + j, n_free + j))
-    kkt[:n_free, :n_free] = np.diag(hess[fr])
-    kkt[:n_free, n_free:] = -a_free.T
-    kkt[n_free:, :n_free] = a_free
-    rhs = np.zeros((n_free + j, p))
-    rhs[:n_free] = -d_grad[fr] + d_arm_t_nu[fr]
-    bound = ~free
-    rhs[n_free:] = d_tau - d_arm_f - arms[:, bound] @ d_forces[bound]
-    try:
-        sol_kkt = np.linalg.solve(kkt, rhs)
-    except np.linalg.LinAlgError:
-        sol_kkt = np.linalg.lstsq(kkt, rhs, rcond=None)[0]
-        degenerate = True
-    d_forces[fr] = sol_kkt[:n_free]
+    d_forces, singular = kkt_response(arms, forces, hess, nu, at_lower, at_upper, d_arms=d_arms,
+                                      d_tau=d_tau, d_lower=d_lower, d_upper=d_upper,
+                                      d_grad=d_grad)
+    degenerate = degenerate or singular
 
     d_objective = (d_value + nu @ (d_tau - d_arm_f) + mu_lo @ d_lower - mu_up @ d_upper)
 
