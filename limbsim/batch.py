@@ -15,7 +15,8 @@ posture, one load and one objective; its result is one row per muscle string::
 
 Inputs. ``postures`` is an (N, 3) array of angles in rad (``angle_convention`` says whether they
 are the joint angles ``(shoulder, elbow, wrist)``, the default, or the paper's absolute segment
-angles ``(arm, forearm, hand)``; see :mod:`limbsim.paper_arm.model`), or a DataFrame with exactly one of
+angles ``(arm, forearm, hand)``, converted by the model's own convention; see
+:mod:`limbsim.paper_arm.model`), or a DataFrame with exactly one of
 these column sets::
 
     shoulder_rad, elbow_rad, wrist_rad      shoulder_deg, elbow_deg, wrist_deg    (joint angles)
@@ -171,6 +172,7 @@ caller's: limbsim never shuts it down.
 
 from __future__ import annotations
 
+import enum
 import math
 import os
 import sys
@@ -185,17 +187,19 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
+import limbsim.model_registry as model_registry
 from limbsim import __version__
 from limbsim.batch_record import make_record
 from limbsim.executors import check_executor, executor_width
+from limbsim.loading import load_model
 from limbsim.names import checked_names
-from limbsim.paper_arm.model import BALANCED_BY_DEFAULT, JOINT_NAMES, CentreOfMass, Forearm, Variant
 from limbsim.output_files import refuse_link
 from limbsim.sharing import Bounds, Objective
 from limbsim.batch_layout import (AUTO_PROGRESS_CASES, BALANCE_COLUMN, CASE_KEY,
                                   DEFAULT_LOAD_DIRECTION, DEFAULT_LOAD_N, DEFAULT_LOAD_SITE,
                                   INVALID_INPUT, IN_FLIGHT_PER_PROCESS, MAX_AUTO_CHUNK,
-                                  MAX_AUTO_CHUNK_FAST, STATUS_VALUES, TABLE_COLUMNS, _CSV_SUFFIX,
+                                  MAX_AUTO_CHUNK_FAST, STATUS_VALUES, TABLE_COLUMNS,
+                                  TABLE_JOINTS, _CSV_SUFFIX,
                                   _Layout, _OPTIMAL, _PAPER_LAYOUT, _PARQUET_SUFFIX,
                                   _PARTIAL_SUFFIX, _RETRIED_ON_RESUME, _one_line)
 from limbsim.batch_input import (AngleConvention, IgnoredColumnsWarning, _Postures,
@@ -297,9 +301,45 @@ def _check_out(out: str | os.PathLike[str] | None,
     return p
 
 
-def _joint_order(joint: str) -> tuple[int, str]:
-    """Joints in model order (the balanced set is a set: its order changes nothing)."""
-    return (JOINT_NAMES.index(joint) if joint in JOINT_NAMES else len(JOINT_NAMES), joint)
+def _in_model_order(joints: Sequence[str], model_joints: Sequence[str]) -> list[str]:
+    """A set of joints in model order (the balanced set is a set: its order changes nothing)."""
+    order = {j: i for i, j in enumerate(model_joints)}
+    return sorted(set(joints), key=lambda j: (order.get(j, len(order)), j))
+
+
+# The default model's options as solve_batch takes them: the paper arm's source (registered by
+# limbsim.paper_arm) checks them when it loads; with model= they must stay at these.
+_DEFAULT_VARIANT, _DEFAULT_CENTRE_OF_MASS, _DEFAULT_FOREARM = "anatomical", "midpoint", "supinated"
+
+
+def _option_name(value: Any) -> str:
+    """An option as its source reads it: an enum member's value, or the text in lower case."""
+    return value.value if isinstance(value, enum.Enum) else str(value).lower()
+
+
+def _default_model_variant(variant: Any) -> str:
+    """The name of ``variant``, one of the default model's variants (the paper arm's routings,
+    the sources registered by its owner); ValueError listing them otherwise."""
+    variants = model_registry.model_names(model_registry.default_model().owner)
+    name = _option_name(variant)
+    if name not in variants:
+        raise ValueError(f"Unknown model variant {variant!r}; choose one of "
+                         f"{', '.join(variants)}.")
+    return name
+
+
+def _load_default_model(variant: str, centre_of_mass: Any, forearm: Any,
+                        shoulder_girdle: Any) -> Any:
+    """The default model's variant, loaded by name (its source checks the options), with the
+    joints of the batch's table (:data:`~limbsim.batch_layout.TABLE_JOINTS`)."""
+    model = load_model(variant, centre_of_mass=centre_of_mass, forearm=forearm,
+                       shoulder_girdle=shoulder_girdle)
+    if tuple(model.joint_names) != TABLE_JOINTS:
+        raise ValueError(f"The batch's table has columns for the joints "
+                         f"{', '.join(TABLE_JOINTS)}; the model {variant!r} poses "
+                         f"{', '.join(model.joint_names)}. Give it as model=... (its coordinates "
+                         f"become the columns).")
+    return model
 
 
 def _positive_int(value: Any, name: str, allow_none: bool = False) -> int | None:
@@ -427,9 +467,9 @@ def _checked_bool(value: Any, name: str) -> bool:
 def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]], *,
                 loads: float | Sequence[float] | None = None,
                 objectives: Objective | str | Sequence[Objective | str] = ("F02",),
-                variant: Variant | str = Variant.ANATOMICAL,
-                centre_of_mass: CentreOfMass | str = CentreOfMass.MIDPOINT,
-                forearm: Forearm | str = Forearm.SUPINATED,
+                variant: enum.Enum | str = _DEFAULT_VARIANT,
+                centre_of_mass: enum.Enum | str = _DEFAULT_CENTRE_OF_MASS,
+                forearm: enum.Enum | str = _DEFAULT_FOREARM,
                 shoulder_girdle: bool = False,
                 bounds: Bounds | str | None = None,
                 balanced: Sequence[str] | None = None,
@@ -481,7 +521,8 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
             say otherwise (normalised; default straight down).
         solver: cvxpy solver name (default CLARABEL), or SLSQP.
         curves: the paper arm's muscle curves, ``"paper"`` (default), ``"millard"`` or
-            ``"mujoco"`` (:mod:`limbsim.paper_arm.curves`); a generic model uses MuJoCo's own.
+            ``"mujoco"`` (:mod:`limbsim.paper_arm.curves`), or any curves registered by name
+            (:mod:`limbsim.model_registry`); a generic model uses MuJoCo's own.
         backend: ``"reference"`` (each case through the cvxpy problem) or ``"fast"``
             (:mod:`limbsim.fast`: MuJoCo statics batched per chunk and a vectorised dual Newton
             for F01-F03, cvxpy for the other objectives and for loads that cannot be held;
@@ -560,9 +601,9 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
             raise ValueError("angle_convention is for the paper arm's three angles; a generic "
                              "model's postures are named by coordinate (<coordinate>_deg, "
                              "_rad or _m columns).")
-        if Variant.parse(variant) is not Variant.ANATOMICAL or (
-                CentreOfMass.parse(centre_of_mass) is not CentreOfMass.MIDPOINT) or (
-                Forearm.parse(forearm) is not Forearm.SUPINATED or shoulder_girdle):
+        if _default_model_variant(variant) != _DEFAULT_VARIANT or (
+                _option_name(centre_of_mass) != _DEFAULT_CENTRE_OF_MASS) or (
+                _option_name(forearm) != _DEFAULT_FOREARM or shoulder_girdle):
             raise ValueError("variant= and centre_of_mass= (and forearm=, shoulder_girdle=) "
                              "choose the paper arm's routing, centres of mass, forearm rotation "
                              "and shoulder girdle; with model= leave them unset.")
@@ -593,21 +634,25 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
         if locked or sites:
             raise ValueError("locked= and sites= apply to a generic MuJoCo model (model=...); "
                              "the paper arm's batch chooses its joints with balanced=.")
-        from limbsim.paper_arm.curves import CurveChoice  # noqa: PLC0415
         table = _read_postures(postures, convention)
         per_row = table.load_N is not None
         load_values = _parse_loads(loads, per_row)
-        balanced = BALANCED_BY_DEFAULT if balanced is None else balanced
-        settings = _Settings(variant=Variant.parse(variant).value,
-                             centre_of_mass=CentreOfMass.parse(centre_of_mass).value,
-                             forearm=Forearm.parse(forearm).value,
+        # the default model (the paper arm) by name: its source checks COM, forearm and girdle
+        arm = _load_default_model(_default_model_variant(variant), centre_of_mass, forearm,
+                                  shoulder_girdle)
+        table = table.joint_angles(arm)  # segment angles by the arm's own convention
+        balanced = arm.default_balanced if balanced is None else balanced
+        settings = _Settings(variant=_default_model_variant(variant),
+                             centre_of_mass=_option_name(centre_of_mass),
+                             forearm=_option_name(forearm),
                              shoulder_girdle=_checked_bool(shoulder_girdle, "shoulder_girdle"),
                              bounds=Bounds.parse(Bounds.PAPER if bounds is None else bounds).value,
-                             balanced=checked_names(balanced, JOINT_NAMES),
+                             balanced=checked_names(balanced, arm.joint_names),
                              objectives=objective_names, solver=str(solver),
                              backend=str(backend),
-                             curves=CurveChoice.parse("paper" if curves is None else curves).value)
-        worker = _Worker(settings)  # validates variant, COM, bounds, joints, solver up front
+                             curves=model_registry.curve_provider(
+                                 "paper" if curves is None else curves).name)
+        worker = _Worker(settings, arm)  # validates bounds, joints, solver up front
         site = DEFAULT_LOAD_SITE if load_site is None else str(load_site)
         worker.model.site_id(site)  # raises listing the load sites
         layout = _PAPER_LAYOUT
@@ -616,9 +661,9 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
                            "forearm": settings.forearm,
                            "shoulder_girdle": settings.shoulder_girdle,
                            "bounds": settings.bounds, "curves": settings.curves,
-                           "balanced": sorted(set(settings.balanced), key=_joint_order),
+                           "balanced": _in_model_order(settings.balanced, arm.joint_names),
                            "solver": settings.solver.upper(), "limbsim_version": __version__}
-        joints = tuple(JOINT_NAMES)
+        joints = tuple(arm.joint_names)
     muscles = worker.model.muscle_names
     dir_t = tuple(float(v) for v in unit_dir)
 

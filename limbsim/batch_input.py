@@ -9,6 +9,7 @@ failure. See :mod:`limbsim.batch` for the column sets.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import enum
 import io
 import math
@@ -24,12 +25,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from limbsim.paper_arm.model import segment_to_joint_angles
 from limbsim.batch_layout import LOAD_DIR_COLUMNS, _fmt, _one_line
 
 
 class AngleConvention(enum.Enum):
-    """What the three angles of an array of postures are (see :mod:`limbsim.paper_arm.model`)."""
+    """What the three angles of an array of postures are (the model's own conventions: the paper
+    arm's are described in :mod:`limbsim.paper_arm.model`)."""
 
     JOINT = "joint"  # (shoulder, elbow, wrist), each relative to its parent segment
     SEGMENT = "segment"  # (arm, forearm, hand), absolute rotations (the paper's Table 2)
@@ -73,9 +74,28 @@ class _Postures:
     load_N: np.ndarray | None  # (N,) N
     load_site: tuple[str, ...] | None  # (N,)
     load_dir: np.ndarray | None  # (N, 3), unit vectors where valid
+    segment: bool = False  # angles_rad holds segment angles still: see joint_angles()
 
     def __len__(self) -> int:
         return len(self.posture_id)
+
+    def joint_angles(self, model: Any) -> _Postures:
+        """These postures in joint angles: segment angles are converted by the model's own
+        convention (its ``segment_to_joint_angles``, which the paper's arm has; see
+        :class:`limbsim.joint_angle_model.JointAngleModel`).
+
+        Raises:
+            ValueError: segment angles, and a model without a segment-angle convention.
+        """
+        if not self.segment:
+            return self
+        convert = getattr(model, "segment_to_joint_angles", None)
+        if convert is None:
+            raise ValueError(f"The postures are segment angles, and the model "
+                             f"({type(model).__name__}) has no segment-angle convention; give "
+                             f"its joint angles instead.")
+        return dataclasses.replace(self, angles_rad=np.asarray(convert(self.angles_rad),
+                                                               dtype=float), segment=False)
 
 
 class IgnoredColumnsWarning(UserWarning):
@@ -237,15 +257,14 @@ def _postures_from_frame(frame: pd.DataFrame, convention: AngleConvention | None
     angles = np.column_stack([_numeric_column(frame[c], c, errors) for c in names])
     if unit == "deg":
         angles = np.radians(angles)
-    if conv is AngleConvention.SEGMENT:
-        angles = segment_to_joint_angles(angles)
-
-    return _finish_postures(frame, columns, angles, errors)
+    return _finish_postures(frame, columns, angles, errors,
+                            segment=conv is AngleConvention.SEGMENT)
 
 
 def _finish_postures(frame: pd.DataFrame, columns: Sequence[str], angles: np.ndarray,
-                     errors: list[str | None]) -> _Postures:
-    """The postures with their ids and per-row load fields read from ``frame``."""
+                     errors: list[str | None], segment: bool = False) -> _Postures:
+    """The postures with their ids and per-row load fields read from ``frame`` (``segment``:
+    ``angles`` are segment angles, converted later by the model, :meth:`_Postures.joint_angles`)."""
     n = len(frame)
     if "posture_id" in columns:
         ids = np.array([_posture_id(v, f"The postures DataFrame, row {i}, column posture_id")
@@ -283,7 +302,7 @@ def _finish_postures(frame: pd.DataFrame, columns: Sequence[str], angles: np.nda
                          f"{' ...' if repeated.nunique() > 10 else ''}. Number the rows uniquely "
                          f"or drop the posture_id column.")
     return _Postures(posture_id=ids, angles_rad=angles, errors=tuple(errors), load_N=load,
-                     load_site=site, load_dir=direction)
+                     load_site=site, load_dir=direction, segment=segment)
 
 
 def _postures_from_array(postures: Any, convention: AngleConvention | None) -> _Postures:
@@ -301,14 +320,15 @@ def _postures_from_array(postures: Any, convention: AngleConvention | None) -> _
                          f"write [[a, b, c]].")
     if a.shape[0] == 0:
         raise ValueError("postures is empty (shape (0, 3)); give at least one posture.")
-    if conv is AngleConvention.SEGMENT:
-        a = segment_to_joint_angles(a)
     n = a.shape[0]
     return _Postures(posture_id=np.arange(n, dtype=np.int64), angles_rad=a,
-                     errors=(None,) * n, load_N=None, load_site=None, load_dir=None)
+                     errors=(None,) * n, load_N=None, load_site=None, load_dir=None,
+                     segment=conv is AngleConvention.SEGMENT)
 
 
 def _read_postures(postures: Any, convention: AngleConvention | None) -> _Postures:
+    """The postures as given: segment angles stay segment angles until the model converts them
+    (:meth:`_Postures.joint_angles`), so that they are read and checked before it is loaded."""
     if isinstance(postures, pd.DataFrame):
         return _postures_from_frame(postures, convention)
     if isinstance(postures, (str, os.PathLike)):

@@ -13,10 +13,12 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from limbsim.paper_arm.model import JOINT_NAMES
 from limbsim.sharing import Status
 
-
+TABLE_JOINTS = ("shoulder", "elbow", "wrist")
+"""The posed joints of the default model's table (:data:`TABLE_COLUMNS`): the paper arm's,
+which :mod:`limbsim.paper_arm` registers as the default model. The batch reads a loaded model's
+own ``joint_names`` and refuses one whose joints are not these (its columns would not fit)."""
 
 INVALID_INPUT = "INVALID_INPUT"
 """Status of a case whose input (angles, load, site) cannot be solved; the message says why."""
@@ -32,8 +34,8 @@ _RETRIED_ON_RESUME = frozenset(s.name for s in (Status.INACCURATE, Status.ITERAT
 """Statuses a resume solves again: a retry can change them. INFEASIBLE and INVALID_INPUT are
 answers about the input under the recorded settings (which a resume checks are unchanged)."""
 
-ANGLE_COLUMNS = tuple(f"{j}_rad" for j in JOINT_NAMES)  # output angles: joint angles, rad
-REQUIRED_TORQUE_COLUMNS = tuple(f"required_torque_{j}_Nm" for j in JOINT_NAMES)
+ANGLE_COLUMNS = tuple(f"{j}_rad" for j in TABLE_JOINTS)  # output angles: joint angles, rad
+REQUIRED_TORQUE_COLUMNS = tuple(f"required_torque_{j}_Nm" for j in TABLE_JOINTS)
 LOAD_DIR_COLUMNS = ("load_dir_x", "load_dir_y", "load_dir_z")
 BALANCE_COLUMN = "balance_max_abs_Nm"
 """A generic model's last column: MuJoCo's closed-loop balance of the case, max over the

@@ -22,8 +22,8 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from limbsim.executors import cached, executor_died, run_in_order
+from limbsim.loading import load_model
 from limbsim.mechanics import PointLoad
-from limbsim.paper_arm.model import load_model
 from limbsim.own_pool import SigintIgnored, own_process_pool
 from limbsim.solve import PostureSolver
 from limbsim.batch_layout import (INVALID_INPUT, IN_FLIGHT_PER_PROCESS, _SOLVER_ERROR, _fmt,
@@ -69,7 +69,7 @@ class _Outcome(NamedTuple):
     message: str
     residual_Nm: float
     iterations: int
-    required_torque_Nm: tuple[float, float, float]
+    required_torque_Nm: tuple[float, ...]  # at each posed (or balanced) joint, N·m
     objective_value: float
     max_load_N: float
     forces_N: np.ndarray  # (K,)
@@ -82,14 +82,14 @@ class _Outcome(NamedTuple):
 class _Settings:
     """What every worker needs to build its solvers (picklable)."""
 
-    variant: str
+    variant: str  # the default model's (the paper arm's) source: its routing, by name
     centre_of_mass: str
     bounds: str
     balanced: tuple[str, ...]
     objectives: tuple[str, ...]
     solver: str
     backend: str = "reference"
-    curves: str = "paper"  # the paper arm's muscle curves (limbsim.paper_arm.curves)
+    curves: str = "paper"  # the muscle curves' registered name (limbsim.model_registry)
     forearm: str = "supinated"  # the paper arm's forearm rotation (load_model(forearm=...))
     shoulder_girdle: bool = False  # the paper arm's moving shoulder girdle
     # a generic MuJoCo model (None: the paper arm): a path or a name workers load themselves,
@@ -103,12 +103,17 @@ class _Settings:
 
 
 class _Worker:
-    """The model and one PostureSolver per objective, built once per process."""
+    """The model and one PostureSolver per objective, built once per process.
 
-    def __init__(self, settings: _Settings) -> None:
-        self.model = load_model(settings.variant, centre_of_mass=settings.centre_of_mass,
-                                forearm=settings.forearm,
-                                shoulder_girdle=settings.shoulder_girdle)
+    The model is the default model's variant ``settings.variant`` (the paper arm's routings),
+    loaded by name with its options (:func:`limbsim.loading.load_model`, which checks them), or
+    ``model``, loaded so already in this process.
+    """
+
+    def __init__(self, settings: _Settings, model: Any = None) -> None:
+        self.model = model if model is not None else load_model(
+            settings.variant, centre_of_mass=settings.centre_of_mass, forearm=settings.forearm,
+            shoulder_girdle=settings.shoulder_girdle)
         self.solvers: dict[str, PostureSolver] = {
             name: PostureSolver(self.model, objective=name, bounds=settings.bounds,
                                 balanced=settings.balanced, solver=settings.solver,
@@ -119,8 +124,9 @@ class _Worker:
 
     def _invalid(self, status: str, message: str) -> _Outcome:
         """A case that was not solved: NaN forces, activations and torques."""
-        return _Outcome(status, _one_line(message), math.nan, 0, (math.nan,) * 3, math.nan,
-                        math.nan, self._nan, self._nan)
+        return _Outcome(status, _one_line(message), math.nan, 0,
+                        (math.nan,) * len(self.model.joint_names), math.nan, math.nan, self._nan,
+                        self._nan)
 
     def _loads(self, case: _Case) -> list:
         load, direction = _checked_load(case)

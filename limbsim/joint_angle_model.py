@@ -63,3 +63,9 @@ class JointAngleModel(Protocol):
 
     def coupling_at(self, joint_angles_rad: np.ndarray) -> np.ndarray:
         """(nv, J) ``qvel = coupling_at(q) @ joint_rates`` at joint angles (J,)."""
+
+    def segment_to_joint_angles(self, segment_angles_rad: Sequence[float] | np.ndarray
+                                ) -> np.ndarray:
+        """The model's segment-angle convention: absolute segment rotations (..., J) -> joint
+        angles (..., J), rad (the paper's arm: ``(arm, forearm, hand)`` -> ``(shoulder, elbow,
+        wrist)``). A model whose postures have no such convention raises ValueError saying so."""

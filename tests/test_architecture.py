@@ -193,16 +193,9 @@ def test_imports_flow_one_way() -> None:
     assert not found, f"import cycles: {found}"
 
 
-# The batch modules still read the paper arm's table layout (its joint names, segment angles and
-# options) from limbsim.paper_arm; issue #21 moves that onto the model object. Nothing else may.
-_BATCH_STILL_ON_THE_PAPER_ARM = {"limbsim.batch", "limbsim.batch_input", "limbsim.batch_layout",
-                                 "limbsim.batch_run"}
-
-
 def _may_import_the_paper_arm(module: str) -> bool:
     return (module == "limbsim" or module.startswith("limbsim.paper_arm")
-            or module == "limbsim.cli" or module.startswith("limbsim.cli.")
-            or module in _BATCH_STILL_ON_THE_PAPER_ARM)
+            or module == "limbsim.cli" or module.startswith("limbsim.cli."))
 
 
 def test_the_graph_sees_every_kind_of_import() -> None:

@@ -381,6 +381,13 @@ class LimbModel:
                     f"segment_to_joint_angles (CLI: --segment-angles).")
         return q
 
+    def segment_to_joint_angles(self, segment_angles_rad: Sequence[float] | np.ndarray
+                                ) -> np.ndarray:
+        """The arm's segment-angle convention: absolute segment rotations (arm, forearm, hand)
+        (..., 3) -> joint angles (shoulder, elbow, wrist) (..., 3), rad (see the module docstring;
+        :func:`segment_to_joint_angles`). Not checked against the ranges."""
+        return segment_to_joint_angles(segment_angles_rad)
+
     def qpos(self, joint_angles_rad: Sequence[float] | np.ndarray) -> np.ndarray:
         """Full MuJoCo qpos (nq,) for validated joint angles, bisector joints at half angle."""
         return self.qpos_of(self.check_joint_angles(joint_angles_rad))
