@@ -638,11 +638,11 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
         per_row = table.load_N is not None
         load_values = _parse_loads(loads, per_row)
         # the default model (the paper arm) by name: its source checks COM, forearm and girdle
-        arm = _load_default_model(_default_model_variant(variant), centre_of_mass, forearm,
-                                  shoulder_girdle)
+        variant_name = _default_model_variant(variant)
+        arm = _load_default_model(variant_name, centre_of_mass, forearm, shoulder_girdle)
         table = table.joint_angles(arm)  # segment angles by the arm's own convention
         balanced = arm.default_balanced if balanced is None else balanced
-        settings = _Settings(variant=_default_model_variant(variant),
+        settings = _Settings(variant=variant_name,
                              centre_of_mass=_option_name(centre_of_mass),
                              forearm=_option_name(forearm),
                              shoulder_girdle=_checked_bool(shoulder_girdle, "shoulder_girdle"),
