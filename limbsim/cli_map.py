@@ -39,7 +39,9 @@ def add_map_command(subparsers: Any) -> argparse.ArgumentParser:
                "the finished ones are kept and the same command completes the map), 130 "
                "interrupted",
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("kind", choices=("strength", "effort"), help="which map")
+    p.add_argument("kind", choices=("strength", "effort", "endurance", "capability",
+                                    "joint-load"),
+                   help="which map (endurance, joint-load: for --load; capability: no load)")
     p.add_argument("--step", type=float, default=0.02, metavar="M",
                    help="cell size in m (default 0.02)")
     p.add_argument("--load", type=float, default=19.6, metavar="N",
@@ -48,8 +50,24 @@ def add_map_command(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--direction", type=float, nargs=3, default=(0.0, 0.0, -1.0),
                    metavar=("X", "Y", "Z"), help="load direction, world frame (default 0 0 -1, "
                                                  "down)")
-    p.add_argument("--site", default="hand_end", help="end site placed on the grid "
-                                                      "(default hand_end)")
+    p.add_argument("--site", "--end-site", dest="site", default=None,
+                   help="end site placed on the grid (default hand_end; with --model the "
+                        "model's load site, myoarm mc3_head_r)")
+    p.add_argument("--model", default=None, metavar="NAME|MJCF",
+                   help="another model (myoarm, an MJCF path); its grid plane and moved "
+                        "coordinates: --move, --plane-axis, --plane-offset (docs/maps.md)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="with --model: a coordinate held in every cell (degrees for a hinge, "
+                        "m for a slide; --radians for rad); repeatable")
+    p.add_argument("--radians", action="store_true", help="--set hinge values are in rad")
+    p.add_argument("--move", nargs="+", default=None, metavar="COORD",
+                   help="with --model: the coordinates the IK moves (myoarm default: "
+                        "elv_angle_r shoulder_elv_r elbow_flexion_r)")
+    p.add_argument("--plane-axis", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
+                   help="with --model: the grid's horizontal axis, world (myoarm default 0 -1 0)")
+    p.add_argument("--plane-offset", type=float, default=None, metavar="M",
+                   help="with --model: the plane's position along its normal, m (default: "
+                        "through the end site in the held posture)")
     p.add_argument("--wrist-deg", type=float, nargs="+", default=(0.0,), metavar="DEG",
                    help="preferred wrist angle(s) tried in every cell, degrees (default 0); the "
                         "strongest / least-effort posture is kept")
@@ -58,9 +76,11 @@ def add_map_command(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--z-range", type=float, nargs=2, metavar=("LOW", "HIGH"),
                    help="grid extent in z, m")
     p.add_argument("--objective", default="F02", help="force-sharing objective (default F02)")
-    p.add_argument("--bounds", default="paper", choices=("paper", "physiological"))
-    p.add_argument("--balance", nargs="+", default=("elbow", "wrist"), metavar="JOINT",
-                   help="joints the muscles balance (default elbow wrist)")
+    p.add_argument("--bounds", default=None, choices=("paper", "physiological"),
+                   help="muscle force bounds (default paper; with --model physiological)")
+    p.add_argument("--balance", nargs="+", default=None, metavar="JOINT",
+                   help="joints the muscles balance (default elbow wrist; with --model the "
+                        "model's own set)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="local worker processes (default: one per core; 1 computes in this "
                         "process)")
@@ -79,7 +99,10 @@ def add_map_command(subparsers: Any) -> argparse.ArgumentParser:
 
 
 _RESUME_OPTIONS = (("step", "--step"), ("load", "--load"), ("direction", "--direction"),
-                   ("site", "--site"), ("wrist_deg", "--wrist-deg"), ("x_range", "--x-range"),
+                   ("site", "--site"), ("model", "--model"), ("set", "--set"),
+                   ("move", "--move"), ("plane_axis", "--plane-axis"),
+                   ("plane_offset", "--plane-offset"), ("wrist_deg", "--wrist-deg"),
+                   ("x_range", "--x-range"),
                    ("z_range", "--z-range"), ("objective", "--objective"),
                    ("bounds", "--bounds"), ("balance", "--balance"),
                    ("workers", "--workers"), ("scheduler", "--scheduler"),
@@ -106,8 +129,13 @@ def resume_command(args: argparse.Namespace) -> str:
         same = (value is None if default is None else
                 value is not None and _text(value) == _text(default))
         if dest in _ALWAYS or not same:
-            if value is not None:
+            if dest == "set":
+                for item in value:
+                    words += [option, item]
+            elif value is not None:
                 words += [option, *_text(value)]
+    if getattr(args, "radians", False):
+        words.append("--radians")
     return shlex.join(words)
 
 
@@ -131,6 +159,28 @@ def _executor(args: argparse.Namespace):
     return None, lambda: None
 
 
+def _other_model(args: argparse.Namespace) -> dict[str, Any]:
+    """The map's model options: --model, --set (degrees for hinges unless --radians), --move,
+    --plane-axis, --plane-offset; refused without --model."""
+    given = [o for o, v in (("--set", args.set), ("--move", args.move),
+                            ("--plane-axis", args.plane_axis),
+                            ("--plane-offset", args.plane_offset)) if v]
+    if args.model is None:
+        if given:
+            raise ValueError(f"{', '.join(given)} need --model (another model than the paper's "
+                             f"arm); the paper arm's map moves its shoulder and elbow by closed-"
+                             f"form IK (--wrist-deg picks the wrist).")
+        return {}
+    import limbsim
+    from limbsim.cli_model import parse_settings
+
+    posture = {}
+    if args.set:
+        posture, _ = parse_settings(limbsim.load_model(args.model), args.set, args.radians)
+    return dict(model=args.model, posture=posture, coordinates=args.move,
+                plane_axis=args.plane_axis, plane_offset_m=args.plane_offset)
+
+
 def _cmd_map(args: argparse.Namespace) -> int:
     from limbsim.cli import EXIT_OK, EXIT_SOLVER_FAILED
 
@@ -142,6 +192,10 @@ def _cmd_map(args: argparse.Namespace) -> int:
                          f"pip install 'limbsim[maps]'.") from None
     from limbsim import maps
     from limbsim.map_plot import plot_map
+
+    _FUNCTIONS = {"strength": maps.strength_map, "effort": maps.effort_map,
+                  "endurance": maps.endurance_map, "capability": maps.capability_map,
+                  "joint-load": maps.joint_load_map}
     from limbsim.part_checksums import notes_on_stderr
 
     out = Path(args.out)
@@ -150,7 +204,8 @@ def _cmd_map(args: argparse.Namespace) -> int:
     if not math.isfinite(args.load):
         raise ValueError(f"--load {args.load} is not a finite number of newtons.")
     out.mkdir(parents=True, exist_ok=True)
-    common = dict(direction=args.direction, site=args.site,
+    other = _other_model(args)
+    common = dict(direction=args.direction, site=args.site, **other,
                   wrist_rad=[math.radians(w) for w in args.wrist_deg],
                   x_m=args.x_range, z_m=args.z_range, objective=args.objective,
                   bounds=args.bounds, balanced=args.balance, out=out,
@@ -160,12 +215,15 @@ def _cmd_map(args: argparse.Namespace) -> int:
     command = f"limbsim map {args.kind}"
     try:
         with notes_on_stderr(command):  # a damaged part recomputed: one line naming it
-            if args.kind == "strength":
-                ds = maps.strength_map(args.step, executor=executor, workers=args.workers,
-                                       **common)
+            if args.kind == "capability":
+                common.pop("direction")
+                common.pop("objective")
+            if args.kind in ("strength", "capability"):
+                ds = _FUNCTIONS[args.kind](args.step, executor=executor, workers=args.workers,
+                                           **common)
             else:
-                ds = maps.effort_map(args.load, args.step, executor=executor,
-                                     workers=args.workers, **common)
+                ds = _FUNCTIONS[args.kind](args.load, args.step, executor=executor,
+                                           workers=args.workers, **common)
     except maps.MapIncompleteError as e:
         message = str(e).replace("workers=1 computes", "--workers 1 computes")
         print(f"{command}: error: {message} To complete it: {resume_command(args)}",

@@ -23,9 +23,10 @@ from typing import Sequence
 
 import numpy as np
 
+from limbsim.map_dataset import PRIMARY_VARIABLE as _DEFAULT_VARIABLE
+
 __all__ = ["arm_cells", "map_figure", "plot_map", "spaced_label_points"]
 
-_DEFAULT_VARIABLE = {"strength": "strength_N", "effort": "max_activation"}
 CONTOUR_FONT_PT = 7
 LABEL_GAP_PX = 4.0  # free space kept between a contour label and other lines or labels
 LABELS_PER_LEVEL = 2
@@ -154,8 +155,11 @@ def map_figure(ds, *, variable: str | None = None,
                                  label=f"every cell shown is {side} {highlight:g} {units}"))
     _, ik, _ = _engine_here(settings_of(ds))
     shoulder = np.asarray(ds.attrs["shoulder_m"], dtype=float)
+    posture_names = str(ds.attrs.get("posture_variables", "shoulder_rad elbow_rad wrist_rad"))
     for iz, ix in arm_cells(ds, variable, arm_count):
-        q = [float(ds[n].values[iz, ix]) for n in ("shoulder_rad", "elbow_rad", "wrist_rad")]
+        q = [float(ds[n].values[iz, ix]) for n in posture_names.split()]
+        if not np.all(np.isfinite(q)):
+            continue  # a cell with a value but no posture (none here: every value has one)
         pts = ik.joint_points(np.array(q))
         ax.plot(pts[:, 0], pts[:, 1], "-o", color="black", lw=2.2, ms=3.5, zorder=5)
         ax.plot(pts[:, 0], pts[:, 1], "-", color="white", lw=0.8, zorder=6)
@@ -168,7 +172,8 @@ def map_figure(ds, *, variable: str | None = None,
                                  linestyle="none", label="shoulder"))
     handles.append(plt.Line2D([], [], color="black", lw=2, marker="o", ms=3,
                               label="arm at the lowest, median, highest cell"))
-    ax.set_xlabel("x [m] (ventral)")
+    ax.set_xlabel("x [m] (ventral)" if "plane_axis" not in ds.attrs else
+                  f"x [m] (along {np.round(np.asarray(ds.attrs['plane_axis'], dtype=float), 3).tolist()}, world)")
     ax.set_ylabel("z [m] (cranial)")
     if title is None:
         d = np.round(np.asarray(ds.attrs["direction"], dtype=float), 3).tolist()
@@ -176,10 +181,17 @@ def map_figure(ds, *, variable: str | None = None,
         if kind == "strength":
             title = (f"Strength: largest load along {d} at {ds.attrs['site']}\n"
                      f"{ds.attrs['bounds']} bounds, balanced: {balanced}")
+        elif kind == "capability":
+            title = (f"Force capability at {ds.attrs['site']} (gravity only)\n"
+                     f"{ds.attrs['bounds']} bounds, balanced: {balanced}")
         else:
-            title = (f"Effort: {ds.attrs['load_N']:g} N along {d} at {ds.attrs['site']}\n"
+            what = {"effort": "Effort", "endurance": "Endurance",
+                    "joint-load": "Joint load"}.get(kind, kind)
+            title = (f"{what}: {ds.attrs['load_N']:g} N along {d} at {ds.attrs['site']}\n"
                      f"objective {ds.attrs['objective']}, {ds.attrs['bounds']} bounds, "
                      f"balanced: {balanced}")
+        if "model" in ds.attrs:
+            title = f"{ds.attrs['model']}: {title}"
     ax.set_title(title, fontsize=10)
     _end_ticks(bar, norm)
     if below or above:  # the scale is clipped: say where the cells themselves end

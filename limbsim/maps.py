@@ -61,8 +61,6 @@ and the ``KeyboardInterrupt`` says how many chunks are done.
 
 from __future__ import annotations
 
-import dataclasses
-import enum
 import functools
 import json
 import math
@@ -71,7 +69,6 @@ import sys
 import threading
 import time
 from concurrent.futures import Executor
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -79,14 +76,16 @@ import numpy as np
 from tqdm import tqdm
 
 from limbsim import map_parts
+from limbsim.map_cells import largest_loads as _largest_loads, solve_cells
+from limbsim.map_dataset import (ACTIVATION as _ACTIVATION, FORCE as _FORCE, MapIncompleteError,
+                                 Merger as _Merger, dataset, read_map, write_map)
+from limbsim.map_ik import arm_candidates
+from limbsim.map_settings import MAP_KINDS, CellStatus, MapSettings, settings_of
 from limbsim.own_pool import SigintIgnored, own_process_pool
-from limbsim.part_checksums import DamagedPart
 
-__all__ = ["MAX_CELLS", "CellStatus", "MapIncompleteError", "MapInterrupted", "MapSettings", "effort_map", "map_grid",
-           "read_map", "settings_of", "strength_map", "write_map"]
-
-SCHEMA_VERSION = 1
-"""Bumped when the part files' columns change; a folder of another version is not resumed."""
+__all__ = ["MAP_KINDS", "MAX_CELLS", "CellStatus", "MapIncompleteError", "MapInterrupted",
+           "MapSettings", "capability_map", "effort_map", "endurance_map", "joint_load_map",
+           "map_grid", "read_map", "settings_of", "strength_map", "write_map"]
 
 DEFAULT_CHUNK_CELLS = 400
 
@@ -97,19 +96,6 @@ about 0.5 kB a cell) besides the grid itself, so a larger grid is refused before
 allocated, naming the step that fits; raise it here for a machine with more memory."""
 
 _BYTES_PER_CELL = 500  # an effort map: 2 x 23 strings + ~13 variables, mostly float64
-
-
-class CellStatus(enum.IntEnum):
-    """What happened in a cell (the ``status`` variable; CF ``flag_values``)."""
-
-    OK = 0
-    UNREACHABLE = 1  # no candidate posture reaches the cell within the joint ranges
-    CANNOT_HOLD = 2  # strength: no load along the direction; effort: not the load, at any candidate
-    SOLVER_FAILED = 3  # effort: the force sharing failed on a load that can be held
-
-
-class MapIncompleteError(RuntimeError):
-    """Some chunks failed (an executor or worker that died); the finished ones are kept."""
 
 
 class MapInterrupted(KeyboardInterrupt):
@@ -123,50 +109,6 @@ class MapInterrupted(KeyboardInterrupt):
             f"{chunks_done} of {chunks} chunks are done and kept in {str(part_dir)!r}; the same "
             f"call computes the rest." if part_dir is not None else
             "nothing was kept (no out folder; give out= to keep finished chunks).")
-
-
-_OBJECTIVE_UNITS = {"sum_squared_force": "N2", "sum_cubed_stress": "Pa3",
-                    "sum_squared_normalized_force": "1", "sum_activation_power": "1",
-                    "min_max_normalized_force": "1"}
-
-
-@dataclass(frozen=True)
-class MapSettings:
-    """Everything a map's cells depend on (hashable: the key of the per-process cache).
-
-    Attributes:
-        kind: ``"strength"`` or ``"effort"``.
-        site: the end site the grid places (default ``hand_end``).
-        direction: (3,) unit vector of the load, world frame (default straight down).
-        load_N: effort: the load's magnitude, N (strength: 0).
-        wrist_rad: the preferred wrist angles tried in every cell, rad.
-        objective, bounds, balanced: of the force sharing (see :class:`limbsim.PostureSolver`).
-        variant, centre_of_mass: of the model (see :func:`limbsim.load_model`).
-    """
-
-    kind: str
-    site: str = "hand_end"
-    direction: tuple[float, float, float] = (0.0, 0.0, -1.0)
-    load_N: float = 0.0
-    wrist_rad: tuple[float, ...] = (0.0,)
-    objective: str = "sum_cubed_stress"
-    bounds: str = "paper"
-    balanced: tuple[str, ...] = ("elbow", "wrist")
-    variant: str = "anatomical"
-    centre_of_mass: str = "midpoint"
-
-    def key(self) -> str:
-        """A stable text of the settings (recorded in every part file)."""
-        d = dataclasses.asdict(self)
-        d["schema"] = SCHEMA_VERSION
-        return json.dumps(d, sort_keys=True)
-
-
-def settings_of(ds) -> MapSettings:
-    """The :class:`MapSettings` a map was made with (from its ``settings`` attribute)."""
-    d = json.loads(ds.attrs["settings"])
-    d.pop("schema", None)
-    return MapSettings(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
 
 
 # --------------------------------------------------------------------------- input checks
@@ -189,42 +131,127 @@ def _unit_direction(direction: Any) -> tuple[float, float, float]:
     return tuple(float(c) for c in v / norm)
 
 
-def _settings(kind: str, *, site: str, direction: Any, load_N: float, wrist_rad: Any,
-              objective: Any, bounds: Any, balanced: Sequence[str], variant: Any,
-              centre_of_mass: Any) -> MapSettings:
+def _settings(kind: str, *, site: str | None, direction: Any, load_N: float, wrist_rad: Any,
+              objective: Any, bounds: Any, balanced: Sequence[str] | None, variant: Any,
+              centre_of_mass: Any, model: Any = None, end_site: str | None = None,
+              coordinates: Sequence[str] | None = None, posture: Any = None,
+              plane_axis: Any = None, plane_offset_m: Any = None) -> MapSettings:
     from limbsim.loading import load_model  # noqa: PLC0415
+    from limbsim.names import checked_names  # noqa: PLC0415
     from limbsim.sharing import Bounds, Objective  # noqa: PLC0415
 
+    if kind not in MAP_KINDS:
+        raise ValueError(f"Unknown map kind {kind!r}; choose one of {', '.join(MAP_KINDS)}.")
+    if site is not None and end_site is not None and site != end_site:
+        raise ValueError(f"site={site!r} and end_site={end_site!r} name two end sites; give one.")
+    site = end_site if end_site is not None else site
     wrist = np.atleast_1d(np.array(wrist_rad, dtype=float))
     if wrist.ndim != 1 or wrist.size == 0 or not np.all(np.isfinite(wrist)):
         raise ValueError(f"wrist_rad must be one or more finite angles (rad); got {wrist_rad!r}.")
-    from limbsim.names import checked_names  # noqa: PLC0415
+    source, variant = _model_source(model, variant)
+    common = dict(kind=kind, direction=_unit_direction(direction), load_N=float(load_N),
+                  objective=Objective.parse(objective).value)
+    if source == "":
+        for name, value in (("coordinates", coordinates), ("posture", posture),
+                            ("plane_axis", plane_axis), ("plane_offset_m", plane_offset_m)):
+            if value is not None and not (name == "posture" and not value):
+                raise ValueError(f"{name}= is for a map of another model; the paper's arm moves "
+                                 f"its shoulder and elbow by its closed-form IK (wrist_rad= picks "
+                                 f"the wrist).")
+        # the model the map is of: its variant's and centre of mass's names, checked, and its joints
+        arm = load_model(variant, centre_of_mass=centre_of_mass)
+        if not hasattr(arm, "variant"):
+            raise ValueError(f"Maps are of the paper's arm; variant {variant!r} loads another "
+                             f"model. Give 'anatomical' or 'paper', or model= for another model.")
+        balanced = checked_names(("elbow", "wrist") if balanced is None else balanced,
+                                 arm.joint_names)  # the one check of every entry point
+        return MapSettings(site="hand_end" if site is None else str(site),
+                           wrist_rad=tuple(float(w) for w in wrist),
+                           bounds=Bounds.parse("paper" if bounds is None else bounds).value,
+                           balanced=balanced, variant=arm.variant.value,
+                           centre_of_mass=arm.centre_of_mass.value, **common)
+    from limbsim.map_ik import PlaneIK  # noqa: PLC0415
 
-    # the model the map is of: its variant's and centre of mass's names, checked, and its joints
-    model = load_model(variant, centre_of_mass=centre_of_mass)
-    if not hasattr(model, "variant"):
-        raise ValueError(f"Maps are of the paper's arm; variant {variant!r} loads another model. "
-                         f"Give 'anatomical' or 'paper'.")
-    balanced = checked_names(balanced, model.joint_names)  # the one check of every entry point
-    return MapSettings(kind=kind, site=str(site), direction=_unit_direction(direction),
-                       load_N=float(load_N), wrist_rad=tuple(float(w) for w in wrist),
-                       objective=Objective.parse(objective).value,
-                       bounds=Bounds.parse(bounds).value, balanced=balanced,
-                       variant=model.variant.value,
-                       centre_of_mass=model.centre_of_mass.value)
+    other = load_model(source)
+    if site is None:
+        site = other.default_load_site
+        if site is None:
+            raise ValueError(f"{source} has no default load site; name the end site with "
+                             f"end_site= (--end-site; model.site_names lists them).")
+    held = _held_posture(other, posture)
+    ik = PlaneIK(other, str(site), coordinates=coordinates, posture=dict(held),
+                 plane_axis=plane_axis, plane_offset_m=plane_offset_m, name=source)
+    balanced = checked_names(other.balanced if balanced is None else balanced,
+                             other.coordinate_names)
+    return MapSettings(site=str(site), bounds=Bounds.parse("physiological" if bounds is None
+                                                           else bounds).value,
+                       balanced=balanced, model=source, coordinates=ik.coordinates,
+                       posture=held, plane_axis=tuple(float(v) for v in ik.axis),
+                       plane_offset_m=ik.offset_m, **common)
+
+
+def _model_source(model: Any, variant: Any) -> tuple[str, Any]:
+    """("" and the paper arm's variant) or (the source another model loads from, variant)."""
+    from limbsim import model_registry  # noqa: PLC0415
+    from limbsim.joint_angle_model import JointAngleModel  # noqa: PLC0415
+
+    if model is None:
+        return "", variant
+    if isinstance(model, JointAngleModel):  # the paper's arm, as loaded
+        return "", model.variant.value
+    if isinstance(model, (str, os.PathLike)):
+        text = os.fspath(model)
+        found = model_registry.find_model(text)
+        if found is not None and found.owner == "the paper's arm":
+            return "", text
+        return text, variant
+    source = getattr(model, "source", None)
+    if isinstance(source, str) and (model_registry.find_model(source) is not None
+                                    or Path(source).is_file()):
+        if getattr(model, "locked", ()):
+            raise ValueError(f"The model has locked coordinates ({', '.join(model.locked)}); a map "
+                             f"loads its model again by name in every worker: give model="
+                             f"{source!r} and hold them with posture= instead.")
+        return source, variant
+    raise ValueError(f"model= {model!r} cannot be loaded again by the map's worker processes; give "
+                     f"it as a registered name (e.g. 'myoarm') or the path of its MJCF file.")
+
+
+def _held_posture(model: Any, posture: Any) -> tuple[tuple[str, float], ...]:
+    """``posture=`` ({coordinate: value}, rad or m) checked against the model, sorted."""
+    if posture is None:
+        return ()
+    if not hasattr(posture, "items"):
+        raise ValueError(f"posture= must be a mapping {{coordinate: value}} (rad or m); got "
+                         f"{posture!r}.")
+    held = {}
+    for name, value in posture.items():
+        held[str(name)] = model.checked_value(str(name), float(value))  # unknown, out of range
+    model.qpos(held)
+    return tuple(sorted(held.items()))
 
 
 # --------------------------------------------------------------------------- per process
 
 @functools.lru_cache(maxsize=8)
 def _engine(settings: MapSettings, thread: int):
-    """(model, ArmIK, PostureSolver) of the settings, built once per process and thread."""
+    """(model, IK, PostureSolver) of the settings, built once per process and thread: the
+    paper arm's :class:`~limbsim.ik.ArmIK`, or another model's :class:`~limbsim.map_ik.PlaneIK`."""
     del thread  # part of the key only: a PostureSolver is not thread-safe
     import limbsim  # noqa: PLC0415
-    from limbsim.ik import ArmIK  # noqa: PLC0415
 
-    model = limbsim.load_model(settings.variant, centre_of_mass=settings.centre_of_mass)
-    ik = ArmIK(model, settings.site)
+    if settings.paper_arm:
+        from limbsim.ik import ArmIK  # noqa: PLC0415
+
+        model = limbsim.load_model(settings.variant, centre_of_mass=settings.centre_of_mass)
+        ik = ArmIK(model, settings.site)
+    else:
+        from limbsim.map_ik import PlaneIK  # noqa: PLC0415
+
+        model = limbsim.load_model(settings.model)
+        ik = PlaneIK(model, settings.site, coordinates=settings.coordinates,
+                     posture=dict(settings.posture), plane_axis=settings.plane_axis,
+                     plane_offset_m=settings.plane_offset_m, name=settings.model)
     solver = limbsim.PostureSolver(model, objective=settings.objective, bounds=settings.bounds,
                                    balanced=settings.balanced, backend="fast")
     return model, ik, solver
@@ -237,11 +264,12 @@ def _engine_here(settings: MapSettings):
 # --------------------------------------------------------------------------- the grid
 
 def map_grid(step_m: float, *, site: str = "hand_end", wrist_rad: Any = (0.0,),
-             x_m: Any = None, z_m: Any = None, model: Any = None
+             x_m: Any = None, z_m: Any = None, model: Any = None, ik: Any = None
              ) -> tuple[np.ndarray, np.ndarray]:
     """The grid's coordinates (x (nx,), z (nz,), m): centred on the shoulder, ``step_m`` apart,
     as far as the site reaches; or the given ``x_m`` / ``z_m`` (each ``(low, high)``, m, the
-    grid then runs from low in steps up to high).
+    grid then runs from low in steps up to high). ``ik``: another model's
+    :class:`~limbsim.map_ik.PlaneIK` (its centre and reach, in its grid's frame).
 
     Raises:
         ValueError: a step that is not a positive finite number or larger than the workspace
@@ -251,7 +279,8 @@ def map_grid(step_m: float, *, site: str = "hand_end", wrist_rad: Any = (0.0,),
     from limbsim.ik import ArmIK  # noqa: PLC0415
     import limbsim  # noqa: PLC0415
 
-    ik = ArmIK(model if model is not None else limbsim.load_model(), site)
+    if ik is None:
+        ik = ArmIK(model if model is not None else limbsim.load_model(), site)
     reach = max(ik.reach_m(w)[1] for w in np.atleast_1d(np.asarray(wrist_rad, dtype=float)))
     if isinstance(step_m, bool) or not isinstance(step_m, (int, float, np.integer, np.floating)) \
             or not math.isfinite(step_m) or step_m <= 0:
@@ -314,58 +343,16 @@ def _step_that_fits(cells: Any, step_m: float, largest_m: float) -> float:
 
 # --------------------------------------------------------------------------- one chunk
 
-def _candidates(ik, settings: MapSettings, xz: np.ndarray):
-    """(n, C, 3) postures, (n, C) in range, (n, C) branch, (n,) miss (m) of the cells."""
-    qs, ok, br, miss = [], [], [], None
-    for w in settings.wrist_rad:
-        q, in_range, m = ik.solve_planar(xz, w)
-        qs.append(q)
-        ok.append(in_range)
-        br.append(np.broadcast_to(np.array([1, -1], dtype=np.int8), in_range.shape))
-        miss = m if miss is None else np.minimum(miss, m)
-    return (np.concatenate(qs, axis=1), np.concatenate(ok, axis=1), np.concatenate(br, axis=1),
-            miss)
-
-
-def _largest_loads(arms: np.ndarray, fixed: np.ndarray, per_newton: np.ndarray,
-                   lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per row, the upper end of :func:`limbsim.load_interval.load_interval` (the LP ``max s``,
-    with its shrink) and HiGHS's multipliers of the joint equations there: (M,) largest load N
-    (NaN when no load along the direction can be held, inf when unbounded) and (M, J) each
-    joint's share of the limit."""
-    from limbsim.load_interval import load_interval  # noqa: PLC0415
-
-    m, j, _ = arms.shape
-    largest = np.full(m, np.nan)
-    shares = np.full((m, j), np.nan)
-    for i in range(m):
-        try:
-            interval = load_interval(arms[i], fixed[i], per_newton[i], lower[i], upper[i])
-        except ValueError:  # HiGHS failed on this row: unknown
-            continue
-        if interval is None:
-            continue
-        largest[i] = interval.highest
-        if interval.highest_dual is not None:
-            weight = interval.highest_dual * per_newton[i]
-            total = float(weight.sum())
-            if total != 0.0:
-                shares[i] = weight / total
-    return largest, shares
-
-
-_FORCE = "force_N/"  # per-muscle columns of the part files, one variable in the Dataset
-_ACTIVATION = "activation/"
-
-
 def _solve_cells(settings: MapSettings, x: np.ndarray, z: np.ndarray) -> dict[str, np.ndarray]:
     """Every variable of the cells (x[i], z[i]) as flat arrays (see the module docstring)."""
     import limbsim  # noqa: PLC0415
 
-    _, ik, solver = _engine_here(settings)
+    model, ik, solver = _engine_here(settings)
+    if not settings.paper_arm or settings.kind not in ("strength", "effort"):
+        return solve_cells(settings, model, ik, solver, x, z)  # posture by posture
     xz = np.column_stack([x, z])
     n = len(xz)
-    q, ok, branch, miss = _candidates(ik, settings, xz)
+    q, ok, branch, miss = arm_candidates(ik, settings.wrist_rad, xz)
     c = q.shape[1]
     cell, cand = np.nonzero(ok)
     status = np.full(n, CellStatus.UNREACHABLE, dtype=np.int8)
@@ -485,6 +472,44 @@ def _require_extras(parts: bool) -> None:
                          f"pip install 'limbsim[maps]' (and 'limbsim[dask]' for Dask).")
 
 
+def _may_reach(ik: Any, settings: MapSettings, xz: np.ndarray) -> bool:
+    """Whether some cell of ``xz`` may be reached: the paper arm's closed form says; for another
+    model, a cell within its reach of the grid's centre (the IK decides per cell)."""
+    if settings.paper_arm:
+        return any(ik.solve_planar(xz, w)[1].any() for w in settings.wrist_rad)
+    centre = np.asarray(ik.shoulder_m)[[0, 2]]
+    return bool(np.any(np.linalg.norm(xz - centre, axis=1) <= ik.reach_m()[1]))
+
+
+def _model_attrs(settings: MapSettings) -> tuple[dict[str, Any], tuple[str, str]]:
+    """The Dataset's attributes of the model and its grid frame, and the axes' long names."""
+    model, ik, _ = _engine_here(settings)
+    choice = {"strength": "strongest candidate",
+              "capability": "candidate of largest isotropic force"}.get(
+        settings.kind, "candidate of least objective value among those holding the load")
+    if settings.paper_arm:
+        return ({"shoulder_m": np.array(ik.shoulder_m, dtype=float),
+                 "posture_choice": choice + " (candidates: each wrist angle x elbow branch +1, "
+                                            "-1, in range; ties: the first)"},
+                ("site position, X ventral (world frame)", "site position, Z cranial (world frame)"))
+    from limbsim.map_cells import posture_variable  # noqa: PLC0415
+
+    axis = np.round(ik.axis, 12).tolist()
+    return ({"model": settings.model, "shoulder_m": np.array(ik.shoulder_m, dtype=float),
+             "shoulder_world_m": np.array(ik.shoulder_world_m, dtype=float),
+             "plane_axis": np.array(ik.axis), "plane_normal": np.array(ik.normal),
+             "plane_offset_m": ik.offset_m, "moved_coordinates": " ".join(ik.coordinates),
+             "posture_variables": " ".join(posture_variable(model, c) for c in ik.coordinates),
+             "held_posture": json.dumps(dict(settings.posture)),
+             "grid_frame": "x along plane_axis, y along plane_normal (site_y_m, shoulder_m[1]), "
+                           "z world Z; a cell (x, z) is the world point x plane_axis + "
+                           "plane_offset_m plane_normal + z Z",
+             "posture_choice": "the damped-least-squares posture of the moved coordinates (one "
+                               "candidate per cell; the others held)"},
+            (f"site position along the grid's horizontal axis {axis} (world frame)",
+             "site position, Z up (world frame)"))
+
+
 def _compute(settings: MapSettings, x_axis: np.ndarray, z_axis: np.ndarray, *,
              executor: Executor | None, workers: int | None, out: str | os.PathLike | None,
              chunk_cells: int, resume: bool, progress: bool | None, what: str) -> Any:
@@ -497,7 +522,7 @@ def _compute(settings: MapSettings, x_axis: np.ndarray, z_axis: np.ndarray, *,
     reachable = False
     for a in range(0, flat_x.size, 100_000):  # in slices: memory stays flat in the cells
         xz = np.column_stack([flat_x[a:a + 100_000], flat_z[a:a + 100_000]])
-        if any(ik.solve_planar(xz, w)[1].any() for w in settings.wrist_rad):
+        if _may_reach(ik, settings, xz):
             reachable = True
             break
     if not reachable:
@@ -558,164 +583,23 @@ def _compute(settings: MapSettings, x_axis: np.ndarray, z_axis: np.ndarray, *,
                    if own and run.died else ""))
     if part_dir is not None:
         merger.add_parts(part_dir, settings, starts)
-    ds = _dataset(settings, x_axis, z_axis, merger.result(len(starts)))
+    ds = dataset(settings, x_axis, z_axis, merger.result(len(starts)), *_model_attrs(settings))
     ds.attrs["compute_time_s"] = round(time.perf_counter() - started, 3)
     ds.attrs["chunks"] = len(starts)
     ds.attrs["chunks_resumed"] = len(done)
     return ds
 
 
-class _Merger:
-    """The map's flat (n,) arrays (per-muscle columns as (n, K)), filled chunk by chunk, so
-    that only one chunk is held besides the result."""
-
-    def __init__(self, n: int, muscles: Sequence[str]) -> None:
-        self.n = n
-        self.arrays: dict[str, np.ndarray] = {}
-        self.muscles = tuple(muscles)
-        self._column = {m: i for i, m in enumerate(self.muscles)}
-        self.filled = np.zeros(n, dtype=bool)
-
-    def add(self, part: dict[str, np.ndarray]) -> None:
-        cells = np.asarray(part["cell"])
-        for name, value in part.items():
-            if name == "cell":
-                continue
-            value = np.asarray(value)
-            prefix = next((p for p in (_FORCE, _ACTIVATION) if name.startswith(p)), None)
-            if prefix is not None:
-                key, column = prefix, self._column[name[len(prefix):]]
-            else:
-                key, column = name, None
-            if key not in self.arrays:
-                fill = np.nan if np.issubdtype(value.dtype, np.floating) else -1
-                shape = (self.n,) if column is None else (self.n, len(self.muscles))
-                self.arrays[key] = np.full(shape, fill, dtype=value.dtype)
-            if column is None:
-                self.arrays[key][cells] = value
-            else:
-                self.arrays[key][cells, column] = value
-        self.filled[cells] = True
-
-    def add_parts(self, part_dir: Path, settings: MapSettings, starts: Sequence[int]) -> None:
-        for k, first in enumerate(starts):  # one file in memory at a time
-            stop = starts[k + 1] if k + 1 < len(starts) else self.n
-            try:
-                self.add(map_parts.read_part(part_dir, settings, k, first, stop))
-            except (DamagedPart, FileNotFoundError) as e:
-                why = str(e) if isinstance(e, DamagedPart) else f"{map_parts.part_name(k)} is missing"
-                raise MapIncompleteError(
-                    f"in {str(part_dir)!r}: {why}, after this run had written or checked it "
-                    f"(another program changed the folder?); run the same call again to "
-                    f"compute it anew.") from None
-
-    def result(self, n_chunks: int) -> dict[str, np.ndarray]:
-        if not self.filled.all():
-            raise MapIncompleteError(f"{int((~self.filled).sum())} of {self.n} cells have no "
-                                     f"result ({n_chunks} chunks expected); run the same call "
-                                     f"again.")
-        return {key: (value, self.muscles) if key in (_FORCE, _ACTIVATION) else value
-                for key, value in self.arrays.items()}
-
-
-_VARIABLES = {
-    "status": ("", "what happened in the cell (see flag_meanings)"),
-    "miss_m": ("m", "distance by which the site misses the cell outside the reach annulus "
-                    "(0 inside it)"),
-    "n_postures": ("1", "candidate postures that reach the cell within the joint ranges"),
-    "shoulder_rad": ("rad", "shoulder angle of the posture used"),
-    "elbow_rad": ("rad", "elbow angle of the posture used"),
-    "wrist_rad": ("rad", "wrist angle of the posture used"),
-    "site_y_m": ("m", "site position, Y (world frame) in the posture used: where the arm puts "
-                      "the site for the cell's (x, z)"),
-    "branch": ("1", "elbow branch of the posture used (+1 larger elbow angle, -1 its mirror, "
-                    "0 none)"),
-    "strength_N": ("N", "largest load along the direction that the muscles can hold"),
-    "limiting_joint": ("", "balanced joint of the largest share of the limit (see "
-                           "flag_meanings; -1 none)"),
-    "objective_value": (None, "force-sharing objective at the posture used"),
-    "max_activation": ("1", "largest muscle activation (Eq. 13)"),
-    "mean_activation": ("1", "mean muscle activation over the strings whose activation is "
-                             "defined"),
-    "largest_load_N": ("N", "where the load cannot be held: the largest load any candidate "
-                            "posture can hold"),
-}
-
-
-def _dataset(settings: MapSettings, x_axis: np.ndarray, z_axis: np.ndarray,
-             values: dict[str, np.ndarray]):
-    import xarray as xr  # noqa: PLC0415
-
-    import limbsim  # noqa: PLC0415
-
-    shape = (len(z_axis), len(x_axis))
-    data = {}
-    values = dict(values)
-    muscles: tuple[str, ...] = ()
-    per_muscle = {
-        "force_N": (_FORCE, "N", "muscle (string) force at the posture used"),
-        "activation": (_ACTIVATION, "1", "muscle (string) activation (Eq. 13) at the posture "
-                                         "used, NaN where undefined"),
-    }
-    for var, (prefix, units, long) in per_muscle.items():
-        if prefix in values:
-            table, muscles = values.pop(prefix)
-            data[var] = (("z", "x", "muscle"), table.reshape(shape + (len(muscles),)),
-                         {"units": units, "long_name": long})
-    for name, flat in values.items():
-        if name.startswith("limit_share_"):
-            joint = name[len("limit_share_"):]
-            units, long = "1", (f"share of joint {joint!r} in the strength limit (LP "
-                                f"multiplier x torque per N, normalised to sum 1)")
-        else:
-            units, long = _VARIABLES[name]
-        if units is None:
-            units = _OBJECTIVE_UNITS.get(settings.objective, "1")
-        attrs = {"long_name": long}
-        if units:
-            attrs["units"] = units
-        if name == "status":
-            attrs["flag_values"] = np.array([s.value for s in CellStatus], dtype=np.int8)
-            attrs["flag_meanings"] = " ".join(s.name.lower() for s in CellStatus)
-        if name == "limiting_joint":
-            attrs["flag_values"] = np.arange(len(settings.balanced), dtype=np.int8)
-            attrs["flag_meanings"] = " ".join(settings.balanced)
-        data[name] = (("z", "x"), flat.reshape(shape), attrs)
-    ds = xr.Dataset(
-        data,
-        coords={"x": ("x", np.asarray(x_axis, dtype=float),
-                      {"units": "m", "long_name": "site position, X ventral (world frame)"}),
-                "z": ("z", np.asarray(z_axis, dtype=float),
-                      {"units": "m", "long_name": "site position, Z cranial (world frame)"}),
-                **({"muscle": ("muscle", np.array(muscles, dtype=object),
-                               {"long_name": "muscle string"})} if muscles else {})})
-    _, ik, _ = _engine_here(settings)
-    step = float(x_axis[1] - x_axis[0]) if len(x_axis) > 1 else float("nan")
-    ds.attrs.update({
-        "title": f"limbsim {settings.kind} map",
-        "kind": settings.kind, "site": settings.site,
-        "direction": np.array(settings.direction), "load_N": settings.load_N,
-        "wrist_candidates_rad": np.array(settings.wrist_rad), "objective": settings.objective,
-        "bounds": settings.bounds, "balanced_joints": " ".join(settings.balanced),
-        "variant": settings.variant, "centre_of_mass": settings.centre_of_mass,
-        "shoulder_m": np.array(ik.shoulder_m, dtype=float),
-        "step_m": step, "limbsim_version": limbsim.__version__,
-        "posture_choice": ("strongest candidate" if settings.kind == "strength" else
-                           "candidate of least objective value among those holding the load")
-                          + " (candidates: each wrist angle x elbow branch +1, -1, in range; "
-                            "ties: the first)",
-        "settings": settings.key(),
-    })
-    return ds
-
-
 # --------------------------------------------------------------------------- public API
 
 def strength_map(step_m: float = 0.02, *, direction: Any = (0.0, 0.0, -1.0),
-                 site: str = "hand_end", wrist_rad: Any = (0.0,), x_m: Any = None,
-                 z_m: Any = None, objective: Any = "F02", bounds: Any = "paper",
-                 balanced: Sequence[str] = ("elbow", "wrist"), variant: Any = "anatomical",
-                 centre_of_mass: Any = "midpoint", executor: Executor | None = None,
+                 site: str | None = None, wrist_rad: Any = (0.0,), x_m: Any = None,
+                 z_m: Any = None, objective: Any = "F02", bounds: Any = None,
+                 balanced: Sequence[str] | None = None, variant: Any = "anatomical",
+                 centre_of_mass: Any = "midpoint", model: Any = None,
+                 end_site: str | None = None, coordinates: Sequence[str] | None = None,
+                 posture: Any = None, plane_axis: Any = None, plane_offset_m: Any = None,
+                 executor: Executor | None = None,
                  workers: int | None = None, out: str | os.PathLike | None = None,
                  chunk_cells: int = DEFAULT_CHUNK_CELLS, resume: bool = True,
                  progress: bool | None = None):
@@ -724,13 +608,27 @@ def strength_map(step_m: float = 0.02, *, direction: Any = (0.0, 0.0, -1.0),
     Args:
         step_m: cell size, m.
         direction: (3,) load direction, world frame (normalised; default straight down).
-        site: the end site placed on the grid.
-        wrist_rad: preferred wrist angle(s) tried per cell (rad); the strongest posture is kept.
+        site, end_site: the end site placed on the grid (either name; default the paper arm's
+            ``hand_end``, another model's default load site, e.g. myoArm's ``mc3_head_r``).
+        wrist_rad: the paper arm: preferred wrist angle(s) tried per cell (rad); the strongest
+            posture is kept.
         x_m, z_m: optional (low, high) extent of the grid, m (default: the reach around the
             shoulder).
         objective, bounds, balanced, variant, centre_of_mass: see :class:`MapSettings`. The
             objective does not change the strength (the LP has none) but the bounds and the
-            balanced joints do.
+            balanced joints do. Defaults: bounds ``"paper"`` for the paper arm,
+            ``"physiological"`` for another model; balanced: elbow and wrist for the paper arm,
+            the model's own set otherwise.
+        model: None or a loaded paper arm (the paper's arm; ``variant``), or another model by
+            its registered name (``"myoarm"``), an MJCF path or a model loaded from one
+            (:mod:`limbsim.map_ik`: the grid plane, damped least squares per cell).
+        coordinates: another model: the coordinates the IK moves (default
+            :data:`limbsim.map_ik.MOVED_COORDINATES`, myoArm's shoulder elevation plane,
+            elevation and elbow flexion).
+        posture: another model: ``{coordinate: value}`` (rad or m) held in every cell; the
+            coordinates neither moved nor held stay at the model's default.
+        plane_axis, plane_offset_m: another model: the grid's horizontal axis (world) and the
+            plane's position along its normal (defaults: :mod:`limbsim.map_ik`).
         executor: any :class:`concurrent.futures.Executor`; default limbsim's own local spawn
             process pool (see ``workers``).
         workers: without ``executor``, the worker processes of limbsim's own pool (default one
@@ -747,37 +645,25 @@ def strength_map(step_m: float = 0.02, *, direction: Any = (0.0, 0.0, -1.0),
 
     Raises:
         ValueError: a zero or non-finite direction, a bad step, a grid of more than
-            :data:`MAX_CELLS` cells, an unknown site, a grid with no reachable cell, an out
-            folder of other settings, ``workers`` with ``executor``.
+            :data:`MAX_CELLS` cells, an unknown site or coordinate, a grid with no reachable
+            cell, an out folder of other settings, ``workers`` with ``executor``.
         MapIncompleteError: chunks failed (their error named); the finished ones are kept.
         MainNotGuardedError: limbsim's own pool would start, but the call runs at the top level
             of a script outside ``if __name__ == "__main__":`` (a RuntimeError; see
             :mod:`limbsim.own_pool`).
         MapInterrupted: Ctrl-C (a KeyboardInterrupt), saying how many chunks are done and kept.
     """
-    settings = _settings("strength", site=site, direction=direction, load_N=0.0,
-                         wrist_rad=wrist_rad, objective=objective, bounds=bounds,
-                         balanced=balanced, variant=variant, centre_of_mass=centre_of_mass)
-    if abs(settings.direction[0]) < 1e-12 and abs(settings.direction[2]) < 1e-12:
-        raise ValueError(f"Load direction {list(direction)} lies along Y, across the arm's "
-                         f"plane: the shoulder (and the paper variant's elbow and wrist) turn "
-                         f"about Y and the anatomical elbow and wrist only a few degrees off "
-                         f"it, so the load has no or almost no torque about the hinges and no "
-                         f"meaningful largest load; give a direction with an x or z component, "
-                         f"e.g. (0, 0, -1).")
-    model = _engine_here(settings)[0]
-    x_axis, z_axis = map_grid(step_m, site=site, wrist_rad=settings.wrist_rad, x_m=x_m, z_m=z_m,
-                              model=model)
-    return _compute(settings, x_axis, z_axis, executor=executor, workers=workers, out=out,
-                    chunk_cells=chunk_cells, resume=resume, progress=progress,
-                    what=f"maps.{settings.kind}_map")
+    return _map("strength", step_m, 0.0, **_options(locals()))
 
 
 def effort_map(load_N: float, step_m: float = 0.02, *, direction: Any = (0.0, 0.0, -1.0),
-               site: str = "hand_end", wrist_rad: Any = (0.0,), x_m: Any = None, z_m: Any = None,
-               objective: Any = "F02", bounds: Any = "paper",
-               balanced: Sequence[str] = ("elbow", "wrist"), variant: Any = "anatomical",
-               centre_of_mass: Any = "midpoint", executor: Executor | None = None,
+               site: str | None = None, wrist_rad: Any = (0.0,), x_m: Any = None,
+               z_m: Any = None, objective: Any = "F02", bounds: Any = None,
+               balanced: Sequence[str] | None = None, variant: Any = "anatomical",
+               centre_of_mass: Any = "midpoint", model: Any = None, end_site: str | None = None,
+               coordinates: Sequence[str] | None = None, posture: Any = None,
+               plane_axis: Any = None, plane_offset_m: Any = None,
+               executor: Executor | None = None,
                workers: int | None = None, out: str | os.PathLike | None = None,
                chunk_cells: int = DEFAULT_CHUNK_CELLS, resume: bool = True,
                progress: bool | None = None):
@@ -786,36 +672,84 @@ def effort_map(load_N: float, step_m: float = 0.02, *, direction: Any = (0.0, 0.
 
     Arguments as :func:`strength_map`, plus ``load_N`` (N, finite, >= 0). Raises as it does.
     """
+    return _map("effort", step_m, load_N, **_options(locals()))
+
+
+def endurance_map(load_N: float, step_m: float = 0.02, *, direction: Any = (0.0, 0.0, -1.0),
+                  site: str | None = None, wrist_rad: Any = (0.0,), x_m: Any = None,
+                  z_m: Any = None, objective: Any = "F02", bounds: Any = None,
+                  balanced: Sequence[str] | None = None, variant: Any = "anatomical",
+                  centre_of_mass: Any = "midpoint", model: Any = None,
+                  end_site: str | None = None, coordinates: Sequence[str] | None = None,
+                  posture: Any = None, plane_axis: Any = None, plane_offset_m: Any = None,
+                  executor: Executor | None = None, workers: int | None = None,
+                  out: str | os.PathLike | None = None, chunk_cells: int = DEFAULT_CHUNK_CELLS,
+                  resume: bool = True, progress: bool | None = None):
+    """The endurance map: per cell, holding ``load_N``, each balanced joint's %MVC and
+    endurance time, the shortest (``endurance_time_s``) and the joint of largest %MVC
+    (:mod:`limbsim.map_cells`). Arguments and errors as :func:`effort_map`."""
+    return _map("endurance", step_m, load_N, **_options(locals()))
+
+
+def capability_map(step_m: float = 0.02, *, site: str | None = None, wrist_rad: Any = (0.0,),
+                   x_m: Any = None, z_m: Any = None, bounds: Any = None,
+                   balanced: Sequence[str] | None = None, variant: Any = "anatomical",
+                   centre_of_mass: Any = "midpoint", model: Any = None,
+                   end_site: str | None = None, coordinates: Sequence[str] | None = None,
+                   posture: Any = None, plane_axis: Any = None, plane_offset_m: Any = None,
+                   executor: Executor | None = None, workers: int | None = None,
+                   out: str | os.PathLike | None = None, chunk_cells: int = DEFAULT_CHUNK_CELLS,
+                   resume: bool = True, progress: bool | None = None):
+    """The capability map: per cell the force polytope of the unloaded posture
+    (:func:`limbsim.capability.force_polytope`): its volume, the isotropic force, the weakest
+    direction and the force along it. Arguments and errors as :func:`strength_map` (no load,
+    no direction, no objective)."""
+    return _map("capability", step_m, 0.0, **_options(locals()))
+
+
+def joint_load_map(load_N: float, step_m: float = 0.02, *, direction: Any = (0.0, 0.0, -1.0),
+                   site: str | None = None, wrist_rad: Any = (0.0,), x_m: Any = None,
+                   z_m: Any = None, objective: Any = "F02", bounds: Any = None,
+                   balanced: Sequence[str] | None = None, variant: Any = "anatomical",
+                   centre_of_mass: Any = "midpoint", model: Any = None,
+                   end_site: str | None = None, coordinates: Sequence[str] | None = None,
+                   posture: Any = None, plane_axis: Any = None, plane_offset_m: Any = None,
+                   executor: Executor | None = None, workers: int | None = None,
+                   out: str | os.PathLike | None = None, chunk_cells: int = DEFAULT_CHUNK_CELLS,
+                   resume: bool = True, progress: bool | None = None):
+    """The joint-load map: per cell, holding ``load_N``, the joint reaction force at each
+    connection of the end site's chain (:func:`limbsim.joint_reactions.joint_reactions` of the
+    solved muscle forces) and, for myoArm, the glenohumeral angle. Arguments and errors as
+    :func:`effort_map`."""
+    return _map("joint-load", step_m, load_N, **_options(locals()))
+
+
+_RUN_OPTIONS = ("executor", "workers", "out", "chunk_cells", "resume", "progress")
+
+
+def _options(given: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in given.items() if k not in ("step_m", "load_N")}
+
+
+def _map(kind: str, step_m: Any, load_N: Any, *, x_m: Any = None, z_m: Any = None,
+         **options: Any):
     if isinstance(load_N, bool) or not isinstance(load_N, (int, float, np.integer, np.floating)) \
             or not math.isfinite(load_N) or load_N < 0:
         raise ValueError(f"Load {load_N!r} N is not a finite non-negative number; give it in "
                          f"newtons (2 kg is 19.6 N).")
-    settings = _settings("effort", site=site, direction=direction, load_N=load_N,
-                         wrist_rad=wrist_rad, objective=objective, bounds=bounds,
-                         balanced=balanced, variant=variant, centre_of_mass=centre_of_mass)
-    model = _engine_here(settings)[0]
-    x_axis, z_axis = map_grid(step_m, site=site, wrist_rad=settings.wrist_rad, x_m=x_m, z_m=z_m,
-                              model=model)
-    return _compute(settings, x_axis, z_axis, executor=executor, workers=workers, out=out,
-                    chunk_cells=chunk_cells, resume=resume, progress=progress,
-                    what=f"maps.{settings.kind}_map")
-
-
-def write_map(ds, path: str | os.PathLike) -> Path:
-    """Write the map as netCDF (SciPy's netCDF3 writer), to a temporary name then renamed."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        ds.to_netcdf(tmp, engine="scipy")
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
-
-
-def read_map(path: str | os.PathLike):
-    """A map written by :func:`write_map`, loaded into memory."""
-    import xarray as xr  # noqa: PLC0415
-
-    with xr.open_dataset(path, engine="scipy") as ds:
-        return ds.load()
+    run = {k: options.pop(k) for k in _RUN_OPTIONS}
+    options.setdefault("direction", (0.0, 0.0, -1.0))
+    options.setdefault("objective", "F02")
+    settings = _settings(kind, load_N=load_N, **options)
+    if kind == "strength" and settings.paper_arm and abs(settings.direction[0]) < 1e-12 \
+            and abs(settings.direction[2]) < 1e-12:
+        raise ValueError(f"Load direction {list(options['direction'])} lies along Y, across the "
+                         f"arm's plane: the shoulder (and the paper variant's elbow and wrist) "
+                         f"turn about Y and the anatomical elbow and wrist only a few degrees off "
+                         f"it, so the load has no or almost no torque about the hinges and no "
+                         f"meaningful largest load; give a direction with an x or z component, "
+                         f"e.g. (0, 0, -1).")
+    model, ik, _ = _engine_here(settings)
+    x_axis, z_axis = map_grid(step_m, site=settings.site, wrist_rad=settings.wrist_rad, x_m=x_m,
+                              z_m=z_m, model=model, ik=None if settings.paper_arm else ik)
+    return _compute(settings, x_axis, z_axis, **run, what=f"maps.{kind.replace('-', '_')}_map")
