@@ -692,6 +692,9 @@ def map_bands(effort_map: Any, *, samples: int = 64, seed: int = 0,
     from limbsim.maps import settings_of  # noqa: PLC0415
 
     settings = settings_of(effort_map)
+    if not settings.paper_arm:
+        raise ValueError(f"map_bands samples the paper arm's parameters (monte_carlo); this is "
+                         f"a map of {settings.model!r}, which Monte Carlo does not sample yet.")
     if settings.kind != "effort":
         raise ValueError(f"map_bands takes an effort map (its cells have a load and the posture "
                          f"chosen to hold it); got a {settings.kind} map.")

@@ -180,3 +180,10 @@ def test_model_options_without_a_model_are_refused(tmp_path) -> None:
     assert main(["map", "strength", "--set", "elbow=10", "--out", str(tmp_path)]) == 1
     with pytest.raises(ValueError, match="for a map of another model"):
         maps.strength_map(STEP, coordinates=["elbow"], workers=1)
+
+
+def test_uncertainty_bands_refuse_another_models_map(effort) -> None:
+    from limbsim.uncertainty import map_bands
+
+    with pytest.raises(ValueError, match="paper arm's parameters.*'myoarm'"):
+        map_bands(effort, samples=2)

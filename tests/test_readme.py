@@ -88,6 +88,8 @@ RUN_BY = {
     "sagittal = force_polytope(": "test_capability_example_prints_what_the_page_says",
     "limbsim capability --angles 0 90 0": "test_capability_command_prints_what_the_page_says",
     "r = solution_reactions(arm, sol)": "test_joint_reactions_example_prints_what_the_page_says",
+    'maps.strength_map(0.3, model="myoarm"': "test_maps_of_another_model_example_runs",
+    "hold = maps.endurance_map(19.6, 0.15, workers=1)": "test_map_kinds_example_runs",
 }
 # a text that occurs in exactly one example -> why no test here runs it
 NOT_RUN = {
@@ -418,3 +420,21 @@ def test_joint_reactions_example_prints_what_the_page_says() -> None:
     e = example("r = solution_reactions(arm, sol)")
     assert e.page == ROOT / "docs" / "joint_reactions.md" and e.output is not None
     assert_prints(_exec(e.code, e.page), e.output)
+
+
+# -- docs/maps.md: other models and the other kinds ----------------------------------------------
+
+
+def test_maps_of_another_model_example_runs() -> None:
+    pytest.importorskip("xarray", reason="the maps extra: pip install -e \".[maps]\"")
+    e = example('maps.strength_map(0.3, model="myoarm"')
+    words = _exec(e.code, e.page).split()
+    assert words[:3] == ["elv_angle_r", "shoulder_elv_r", "elbow_flexion_r"]
+    assert int(words[6]) > 0 and words[7:] == ["cells", "held", "of", "9"]
+
+
+def test_map_kinds_example_runs() -> None:
+    pytest.importorskip("xarray", reason="the maps extra: pip install -e \".[maps]\"")
+    e = example("hold = maps.endurance_map(19.6, 0.15, workers=1)")
+    assert _exec(e.code, e.page).split() == ["limbsim", "endurance", "map", "limbsim",
+                                            "capability", "map", "N"]
