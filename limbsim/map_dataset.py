@@ -41,6 +41,8 @@ _OBJECTIVE_UNITS = {"sum_squared_force": "N2", "sum_cubed_stress": "Pa3",
 class MapIncompleteError(RuntimeError):
     """Some chunks failed (an executor or worker that died); the finished ones are kept."""
 
+    __module__ = "limbsim.maps"  # its public name (limbsim.maps re-exports it), in tracebacks
+
 
 class Merger:
     """The map's flat (n,) arrays (per-muscle columns as (n, K)), filled chunk by chunk, so
