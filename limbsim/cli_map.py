@@ -1,4 +1,7 @@
-"""``limbsim map strength|effort``: a map of the reach workspace, as netCDF and PNG.
+"""``limbsim map strength|effort|endurance|capability|joint-load``: a map of the reach workspace, as netCDF and PNG.
+
+``--model`` maps another model (``--set`` holds coordinates, ``--move`` names the ones the IK
+moves, ``--plane-axis``/``--plane-offset`` place the grid plane; :mod:`limbsim.map_ik`).
 
 Writes ``<out>/<kind>.nc`` (the :class:`xarray.Dataset` of :mod:`limbsim.maps`) and
 ``<out>/<kind>.png`` (:func:`limbsim.map_plot.plot_map`); the part files stay in
@@ -24,12 +27,17 @@ __all__ = ["add_map_command", "resume_command"]
 def add_map_command(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``limbsim map`` on an argparse subparsers object; returns its parser."""
     p = subparsers.add_parser(
-        "map", help="strength or effort over a grid of hand positions (netCDF + PNG)",
+        "map", help="strength, effort, endurance, capability or joint load over a grid of hand "
+                    "positions (netCDF + PNG)",
         description="A map over a grid of (x, z) positions of the end site (its y is where the "
                     "arm puts it, recorded per cell as site_y_m): 'strength' is the largest load "
                     "along --direction that the muscles can hold and which joint limits it; "
                     "'effort' is, for --load N, the objective value, the largest and mean "
-                    "activation and the posture of least effort. Writes OUT/<kind>.nc and "
+                    "activation and the posture of least effort; 'endurance' each balanced joint's "
+                    "%MVC and endurance time for --load; 'capability' the force polytope's "
+                    "volume, isotropic force and weakest direction; 'joint-load' the joint "
+                    "reaction forces for --load. --model maps another model in a stated plane "
+                    "(docs/maps.md). Writes OUT/<kind>.nc and "
                     "OUT/<kind>.png; OUT/<kind>.parts/ keeps finished chunks, so the same command "
                     "resumes.",
         epilog="example: limbsim map effort --step 0.02 --load 19.6 --out maps/\n"

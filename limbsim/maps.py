@@ -1,4 +1,11 @@
-"""Ergonomic maps of the reach workspace: strength and effort over a grid of hand positions.
+"""Ergonomic maps of the reach workspace: strength, effort, endurance, capability and joint load over a grid of hand positions.
+
+This docstring describes the paper arm's strength and effort maps, solved in batches here.
+Maps of another model (``model=``: its grid plane, moved coordinates and damped least squares
+per cell, :mod:`limbsim.map_ik`) and the kinds beside strength and effort
+(:func:`endurance_map`, :func:`capability_map`, :func:`joint_load_map`) are solved posture by
+posture by :mod:`limbsim.map_cells`, whose docstring defines them; everything else below (the
+grid, the Dataset, the chunks, parts and resume) holds for every map.
 
 The cells are (x, z) targets of the end site, world frame: a square grid centred on the
 shoulder, ``step_m`` apart, covering the farthest reach unless ``x_m``/``z_m`` are given. The
