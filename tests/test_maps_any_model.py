@@ -187,3 +187,19 @@ def test_uncertainty_bands_refuse_another_models_map(effort) -> None:
 
     with pytest.raises(ValueError, match="paper arm's parameters.*'myoarm'"):
         map_bands(effort, samples=2)
+
+
+def test_the_resume_command_repeats_the_model_options() -> None:
+    import shlex
+
+    from limbsim.cli import build_parser
+    from limbsim.cli_map import resume_command
+
+    argv = ["map", "endurance", "--model", "myoarm", "--set", "pro_sup_r=20", "--set",
+            "flexion_r=0.1", "--radians", "--move", "elv_angle_r", "shoulder_elv_r",
+            "elbow_flexion_r", "--plane-axis", "0", "-1", "0", "--plane-offset", "0.2",
+            "--end-site", SITE, "--out", "m"]
+    args = build_parser().parse_args(argv)
+    again = build_parser().parse_args(shlex.split(resume_command(args))[1:])
+    for name in ("kind", "model", "set", "radians", "move", "plane_axis", "plane_offset", "site"):
+        assert getattr(again, name) == getattr(args, name), name
