@@ -495,7 +495,9 @@ def _model_attrs(settings: MapSettings) -> tuple[dict[str, Any], tuple[str, str]
               "capability": "candidate of largest isotropic force"}.get(
         settings.kind, "candidate of least objective value among those holding the load")
     if settings.paper_arm:
-        return ({"shoulder_m": np.array(ik.shoulder_m, dtype=float),
+        return ({"wrist_candidates_rad": np.array(settings.wrist_rad),
+                 "variant": settings.variant, "centre_of_mass": settings.centre_of_mass,
+                 "shoulder_m": np.array(ik.shoulder_m, dtype=float),
                  "posture_choice": choice + " (candidates: each wrist angle x elbow branch +1, "
                                             "-1, in range; ties: the first)"},
                 ("site position, X ventral (world frame)", "site position, Z cranial (world frame)"))
