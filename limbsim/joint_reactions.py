@@ -234,15 +234,15 @@ class _Tree:
             return mujoco.mj_id2name(m, kind, i) or f"{kind.name[6:].lower()}{i}"
 
         self.body_names = tuple(name(mujoco.mjtObj.mjOBJ_BODY, b) for b in range(m.nbody))
-        self.child = [b for b in range(1, m.nbody) if m.body_jntnum[b] > 0]
-        self.joints = [tuple(range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b]))
-                       for b in self.child]
+        jntadr, jntnum = np.asarray(m.body_jntadr), np.asarray(m.body_jntnum)
+        self.child = [int(b) for b in np.flatnonzero(jntnum[1:] > 0) + 1]
+        self.joints = [tuple(range(jntadr[b], jntadr[b] + jntnum[b])) for b in self.child]
         self.joint_names = [tuple(name(mujoco.mjtObj.mjOBJ_JOINT, j) for j in js)
                             for js in self.joints]
+        trntype = np.asarray(m.actuator_trntype)
         if actuator_ids is None:
             if muscles is None:
-                actuator_ids = [i for i in range(m.nu)
-                                if m.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_TENDON]
+                actuator_ids = np.flatnonzero(trntype == mujoco.mjtTrn.mjTRN_TENDON)
             else:
                 actuator_ids = []
                 for n in muscles:
@@ -252,38 +252,44 @@ class _Tree:
                                          f"are {', '.join(m.actuator(k).name for k in range(m.nu))}.")
                     actuator_ids.append(i)
         self.actuators = np.array(actuator_ids, dtype=int)
-        for i in self.actuators:
-            if m.actuator_trntype[i] != mujoco.mjtTrn.mjTRN_TENDON:
+        on_tendon = trntype[self.actuators] == mujoco.mjtTrn.mjTRN_TENDON
+        first_wrap = np.full(self.actuators.size, -1)
+        first_wrap[on_tendon] = m.tendon_adr[m.actuator_trnid[self.actuators[on_tendon], 0]]
+        fixed = on_tendon.copy()  # no wrap, or a joint wrap: a fixed tendon
+        spatial = (first_wrap >= 0) & (first_wrap < m.nwrap)
+        fixed[spatial] = m.wrap_type[first_wrap[spatial]] == mujoco.mjtWrap.mjWRAP_JOINT
+        for i in self.actuators[~on_tendon | fixed][:1]:  # the first offending actuator
+            if trntype[i] != mujoco.mjtTrn.mjTRN_TENDON:
                 raise ValueError(f"Actuator {m.actuator(i).name!r} does not pull on a tendon "
-                                 f"(transmission {mujoco.mjtTrn(m.actuator_trntype[i]).name}); "
+                                 f"(transmission {mujoco.mjtTrn(trntype[i]).name}); "
                                  f"joint reactions take muscles acting along tendon paths.")
-            if m.tendon_adr[m.actuator_trnid[i, 0]] < 0 or m.wrap_type[
-                    m.tendon_adr[m.actuator_trnid[i, 0]]] == mujoco.mjtWrap.mjWRAP_JOINT:
-                raise ValueError(f"Muscle {m.actuator(i).name!r} drives a fixed (joint) tendon, "
-                                 f"which has no path in space; give a model whose muscles are "
-                                 f"spatial tendons.")
+            raise ValueError(f"Muscle {m.actuator(i).name!r} drives a fixed (joint) tendon, "
+                             f"which has no path in space; give a model whose muscles are "
+                             f"spatial tendons.")
         self.tendons = m.actuator_trnid[self.actuators, 0]
         self.gears = m.actuator_gear[self.actuators, 0]
-        self.passive_tendons = [t for t in range(m.ntendon)
-                                if m.tendon_stiffness[t] != 0 or m.tendon_damping[t] != 0]
-        # the sites of each tendon's path, in order (d.wrap_obj says -1 for every site)
-        self.path_sites = [[int(m.wrap_objid[j]) for j in range(m.tendon_adr[t],
-                                                                m.tendon_adr[t] + m.tendon_num[t])
-                            if m.wrap_type[j] == mujoco.mjtWrap.mjWRAP_SITE]
-                           for t in range(m.ntendon)]
-        self.pulley_divisors = [[float(m.wrap_prm[j]) for j in range(m.tendon_adr[t],
-                                                                     m.tendon_adr[t] + m.tendon_num[t])
-                                 if m.wrap_type[j] == mujoco.mjtWrap.mjWRAP_PULLEY]
-                                for t in range(m.ntendon)]
-        self.pulley_tendons = [t for t in range(m.ntendon) if self.pulley_divisors[t]]
-        self.site_ids = np.array([s for sites in self.path_sites for s in sites], dtype=int)
+        self.passive_tendons = np.flatnonzero((m.tendon_stiffness != 0) | (m.tendon_damping != 0))
+        # every tendon's wrap objects in path order (MuJoCo stores a tendon's from tendon_adr)
+        num = np.asarray(m.tendon_num, dtype=int)
+        start = np.repeat(np.asarray(m.tendon_adr, dtype=int), num)
+        wraps = start + np.arange(num.sum()) - np.repeat(np.cumsum(num) - num, num)
+        wrap_tendon = np.repeat(np.arange(m.ntendon), num)
+        kind = m.wrap_type[wraps]
+        # the sites of the paths, in order (d.wrap_obj says -1 for every site)
+        self.site_ids = np.asarray(m.wrap_objid[wraps[kind == mujoco.mjtWrap.mjWRAP_SITE]],
+                                   dtype=int)
+        pulleys = kind == mujoco.mjtWrap.mjWRAP_PULLEY
+        self.pulley_tendons = [int(t) for t in np.unique(wrap_tendon[pulleys])]
+        self.pulley_divisors = {t: m.wrap_prm[wraps[pulleys & (wrap_tendon == t)]].astype(float)
+                                for t in self.pulley_tendons}
         self.gravity_scale = 1.0 - np.asarray(m.body_gravcomp, dtype=float)
-
-
-def _add(wrench: np.ndarray, body: int, point: np.ndarray, force: np.ndarray) -> None:
-    """Adds a force at a world point to ``wrench[body]`` = (force, moment about the origin)."""
-    wrench[body, :3] += force
-    wrench[body, 3:] += np.cross(point, force)
+        # bodies by depth, deepest first (children before parents), each level in descending
+        # order: adding a level into its parents sums in the order of a reverse pass over bodies
+        depth, parent = np.zeros(m.nbody, dtype=int), np.asarray(m.body_parentid)
+        for b in range(1, m.nbody):  # MuJoCo orders parents before children
+            depth[b] = depth[parent[b]] + 1
+        self.levels = [np.flatnonzero(depth == k)[::-1] for k in range(depth.max(), 0, -1)]
+        self.all_joints = [j for js in self.joints for j in js]
 
 
 def _path_points(tree: _Tree, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray,
@@ -312,14 +318,14 @@ def _path_points(tree: _Tree, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray,
     return d.wrap_xpos.reshape(-1, 3)[:count], body, tendon, scale
 
 
-def _path_wrenches(tree: _Tree, d: mujoco.MjData, tension: np.ndarray) -> np.ndarray:
-    """(nbody, 6) the tendons' forces on each body (force, moment about the world origin): along
-    each straight segment between consecutive path points on different bodies, the tension pulls
-    each end towards the other."""
-    out = np.zeros((tree.m.nbody, 6))
+def _path_forces(tree: _Tree, d: mujoco.MjData, tension: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The tendons' point forces of this frame: (E,) bodies, (E, 3) world points, (E, 3) forces.
+    Along each straight segment between consecutive path points on different bodies, the tension
+    pulls each end towards the other (the first ends, then the second ends)."""
     points, body, tendon, scale = _path_points(tree, d)
     if points.shape[0] < 2:
-        return out
+        return np.zeros(0, dtype=int), np.zeros((0, 3)), np.zeros((0, 3))
     a, b = np.arange(points.shape[0] - 1), np.arange(1, points.shape[0])
     segment = points[b] - points[a]
     length = np.linalg.norm(segment, axis=1)
@@ -327,10 +333,18 @@ def _path_wrenches(tree: _Tree, d: mujoco.MjData, tension: np.ndarray) -> np.nda
             & (length > MIN_SEGMENT_M) & (tension[tendon[a]] != 0))
     a, b, segment, length = a[keep], b[keep], segment[keep], length[keep]
     pull = (tension[tendon[a]] * scale[a] / length)[:, None] * segment  # on the first end
-    for ends, force in ((a, pull), (b, -pull)):
-        np.add.at(out[:, :3], body[ends], force)
-        np.add.at(out[:, 3:], body[ends], np.cross(points[ends], force))
-    return out
+    ends = np.concatenate([a, b])
+    return body[ends], points[ends], np.concatenate([pull, -pull])
+
+
+def _point_wrenches(frames: int, nbody: int, frame: np.ndarray, body: np.ndarray,
+                    point: np.ndarray, force: np.ndarray) -> np.ndarray:
+    """(T, nbody, 6) point forces summed per body and frame (force, moment about the origin)."""
+    out = np.zeros((frames * nbody, 6))
+    at = frame * nbody + body
+    np.add.at(out[:, :3], at, force)
+    np.add.at(out[:, 3:], at, np.cross(point, force))
+    return out.reshape(frames, nbody, 6)
 
 
 def _tendon_tensions(tree: _Tree, d: mujoco.MjData, forces: np.ndarray) -> np.ndarray:
@@ -415,54 +429,115 @@ def _checked_loads(m: mujoco.MjModel, loads: Sequence[Any], frames: int,
     return out
 
 
-def _load_wrenches(m: mujoco.MjModel, d: mujoco.MjData, loads: Sequence[_Load], frame: int
-                   ) -> np.ndarray:
-    """(nbody, 6) the external loads on each body (force, moment about the world origin)."""
-    out = np.zeros((m.nbody, 6))
+@dataclass(frozen=True)
+class _Poses:
+    """What the wrenches and reactions read of T frames, gathered from MuJoCo frame by frame:
+    (T, nbody, 3) and (T, nbody, 3, 3) body origins, centres of mass and orientations; (T,
+    njnt, 3) joint anchors and axes; (T, nsite, ...) sites; (T, nbody, 3) each centre of mass's
+    acceleration and each body's angular velocity and acceleration (zero in a static frame);
+    and the tendons' point forces of every frame (frame, body, point, force: as
+    :func:`_path_forces`)."""
+
+    xpos: np.ndarray
+    xmat: np.ndarray
+    xipos: np.ndarray
+    ximat: np.ndarray
+    xanchor: np.ndarray
+    xaxis: np.ndarray
+    site_xpos: np.ndarray
+    site_xmat: np.ndarray
+    accel: np.ndarray
+    omega: np.ndarray
+    alpha: np.ndarray
+    moving: bool
+    path: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+def _gather(tree: _Tree, d: mujoco.MjData, q: np.ndarray, v: np.ndarray, a: np.ndarray,
+            f: np.ndarray) -> _Poses:
+    """Runs MuJoCo's kinematics frame by frame and keeps what the (vectorised) sums need."""
+    m = tree.m
+    t, nb = q.shape[0], m.nbody
+    xpos, xipos, accel, omega, alpha = (np.zeros((t, nb, 3)) for _ in range(5))
+    xmat, ximat = np.zeros((t, nb, 9)), np.zeros((t, nb, 9))
+    xanchor, xaxis = np.zeros((t, m.njnt, 3)), np.zeros((t, m.njnt, 3))
+    site_xpos, site_xmat = np.zeros((t, m.nsite, 3)), np.zeros((t, m.nsite, 9))
+    jacp, jacr, djacp, djacr = (np.zeros((nb, 3, m.nv)) for _ in range(4))  # world rows: zero
+    frames, bodies, points, forces = [], [], [], []
+    moving_any = False
+    for i in range(t):
+        moving = _set_state(m, d, q[i], v[i], a[i])
+        xpos[i], xmat[i], xipos[i], ximat[i] = d.xpos, d.xmat, d.xipos, d.ximat
+        xanchor[i], xaxis[i], site_xpos[i], site_xmat[i] = (d.xanchor, d.xaxis, d.site_xpos,
+                                                            d.site_xmat)
+        if moving:
+            moving_any = True
+            for b in range(1, nb):
+                mujoco.mj_jac(m, d, jacp[b], jacr[b], d.xipos[b], b)
+                mujoco.mj_jacDot(m, d, djacp[b], djacr[b], d.xipos[b], b)
+            accel[i] = jacp @ d.qacc + djacp @ d.qvel
+            omega[i] = jacr @ d.qvel
+            alpha[i] = jacr @ d.qacc + djacr @ d.qvel
+        body, point, force = _path_forces(tree, d, _tendon_tensions(tree, d, f[i]))
+        frames.append(np.full(body.size, i))
+        bodies.append(body)
+        points.append(point)
+        forces.append(force)
+    return _Poses(xpos, xmat.reshape(t, nb, 3, 3), xipos, ximat.reshape(t, nb, 3, 3), xanchor,
+                  xaxis, site_xpos, site_xmat.reshape(t, m.nsite, 3, 3), accel, omega, alpha,
+                  moving_any, (np.concatenate(frames), np.concatenate(bodies),
+                               np.concatenate(points), np.concatenate(forces)))
+
+
+def _load_wrenches(m: mujoco.MjModel, poses: _Poses, loads: Sequence[_Load]) -> np.ndarray:
+    """(T, nbody, 6) the external loads on each body (force, moment about the world origin)."""
+    out = np.zeros(poses.xpos.shape[:2] + (6,))
     for load in loads:
         if load.site >= 0:
-            rotation = d.site_xmat[load.site].reshape(3, 3)
-            point = d.site_xpos[load.site]
+            rotation = poses.site_xmat[:, load.site]
+            point = poses.site_xpos[:, load.site]
         else:
-            rotation = d.xmat[load.body].reshape(3, 3)
-            offset = load.point[frame]
-            point = d.xpos[load.body] + rotation @ offset if load.local_point else offset
-        force, moment = load.force[frame], load.moment[frame]
+            rotation = poses.xmat[:, load.body]
+            point = (poses.xpos[:, load.body] + np.einsum("tij,tj->ti", rotation, load.point)
+                     if load.local_point else load.point)
+        force, moment = load.force, load.moment
         if load.local_vectors:
-            force, moment = rotation @ force, rotation @ moment
-        _add(out, load.body, point, force)
-        out[load.body, 3:] += moment
+            force = np.einsum("tij,tj->ti", rotation, force)
+            moment = np.einsum("tij,tj->ti", rotation, moment)
+        out[:, load.body, :3] += force
+        out[:, load.body, 3:] += np.cross(point, force)
+        out[:, load.body, 3:] += moment
     return out
 
 
-def _inertial_wrenches(tree: _Tree, d: mujoco.MjData, moving: bool) -> np.ndarray:
-    """(nbody, 6) each body's rate of change of momentum less its weight: ``m a - m g`` and
+def _inertial_wrenches(tree: _Tree, poses: _Poses) -> np.ndarray:
+    """(T, nbody, 6) each body's rate of change of momentum less its weight: ``m a - m g`` and
     ``I alpha + omega x I omega`` at its centre of mass (moment taken about the world origin)."""
     m = tree.m
-    out = np.zeros((m.nbody, 6))
     gravity = (np.zeros(3) if m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY
                else np.asarray(m.opt.gravity, dtype=float))
-    jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
-    djacp, djacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
-    minus_weight = -(np.asarray(m.body_mass) * tree.gravity_scale)[:, None] * gravity  # -m g
+    mass = np.asarray(m.body_mass, dtype=float)
+    minus_weight = -(mass * tree.gravity_scale)[:, None] * gravity  # -m g
     minus_weight[0] = 0.0  # the world
-    out[:, :3] = minus_weight
-    out[:, 3:] = np.cross(d.xipos, minus_weight)
-    if not moving:
-        return out
-    for b in range(1, m.nbody):
-        com = d.xipos[b]
-        mujoco.mj_jac(m, d, jacp, jacr, com, b)
-        mujoco.mj_jacDot(m, d, djacp, djacr, com, b)
-        accel = jacp @ d.qacc + djacp @ d.qvel
-        omega = jacr @ d.qvel
-        alpha = jacr @ d.qacc + djacr @ d.qvel
-        rot = d.ximat[b].reshape(3, 3)
-        inertia = rot @ np.diag(m.body_inertia[b]) @ rot.T
-        force = minus_weight[b] + m.body_mass[b] * accel
-        out[b, :3] = force
-        out[b, 3:] = np.cross(com, force) + inertia @ alpha + np.cross(omega, inertia @ omega)
+    out = np.zeros(poses.xpos.shape[:2] + (6,))
+    out[..., :3] = minus_weight + mass[:, None] * poses.accel
+    out[..., 3:] = np.cross(poses.xipos, out[..., :3])
+    if poses.moving:  # I = R diag(I_b) R^T in the world frame
+        rot = poses.ximat
+        inertia = np.einsum("tbij,bj,tbkj->tbik", rot, np.asarray(m.body_inertia), rot)
+        out[..., 3:] += (np.einsum("tbij,tbj->tbi", inertia, poses.alpha)
+                         + np.cross(poses.omega, np.einsum("tbij,tbj->tbi", inertia,
+                                                           poses.omega)))
     return out
+
+
+def _subtree_sums(tree: _Tree, own: np.ndarray) -> np.ndarray:
+    """(T, nbody, 6) each body's wrench summed over its subtree (in place), one level at a time
+    from the deepest."""
+    parent = tree.m.body_parentid
+    for level in tree.levels:
+        np.add.at(own, (slice(None), parent[level]), own[:, level])
+    return own
 
 
 def body_wrenches(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
@@ -482,10 +557,10 @@ def body_wrenches(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
     if q.shape[0] != 1:
         raise ValueError(f"body_wrenches takes one frame; got {q.shape[0]} (call it per frame).")
     checked = _checked_loads(m, loads, 1, None if times is None else np.ravel(times))
-    moving = _set_state(m, d, q[0], v[0], a[0])
-    return {"inertial": _inertial_wrenches(tree, d, moving),
-            "muscle": _path_wrenches(tree, d, _tendon_tensions(tree, d, f[0])),
-            "load": _load_wrenches(m, d, checked, 0)}
+    poses = _gather(tree, d, q, v, a, f)
+    return {"inertial": _inertial_wrenches(tree, poses)[0],
+            "muscle": _point_wrenches(1, m.nbody, *poses.path)[0],
+            "load": _load_wrenches(m, poses, checked)[0]}
 
 
 def _prepare(model: Any, muscles: Sequence[str] | None):
@@ -572,29 +647,18 @@ def joint_reactions(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
     q, v, a, f = _frames(m, qpos, qvel, qacc, muscle_forces_N, len(tree.actuators))
     batch = not (np.ndim(qpos) == 1 or isinstance(qpos, mujoco.MjData))
     checked = _checked_loads(m, loads, q.shape[0], times)
-    all_joints = [j for js in tree.joints for j in js]
-    n, nj = len(tree.child), len(all_joints)
-    out = {k: np.zeros((q.shape[0], n, 3)) for k in ("fw", "mw", "anchor")}
-    rot = np.zeros((q.shape[0], n, 3, 3))
-    parent_rot = np.zeros((q.shape[0], n, 3, 3))
-    axes, anchors = np.zeros((q.shape[0], nj, 3)), np.zeros((q.shape[0], nj, 3))
-    parent = m.body_parentid
-    for i in range(q.shape[0]):
-        moving = _set_state(m, d, q[i], v[i], a[i])
-        own = (_inertial_wrenches(tree, d, moving)
-               - _path_wrenches(tree, d, _tendon_tensions(tree, d, f[i]))
-               - _load_wrenches(m, d, checked, i))
-        for b in range(m.nbody - 1, 0, -1):  # MuJoCo orders parents before children
-            own[parent[b]] += own[b]
-        for c, (b, js) in enumerate(zip(tree.child, tree.joints)):
-            p = d.xanchor[js[0]]
-            out["fw"][i, c] = own[b, :3]
-            out["mw"][i, c] = own[b, 3:] - np.cross(p, own[b, :3])
-            out["anchor"][i, c] = p
-            rot[i, c] = d.xmat[b].reshape(3, 3)
-            parent_rot[i, c] = d.xmat[parent[b]].reshape(3, 3)
-        axes[i] = d.xaxis[all_joints]
-        anchors[i] = d.xanchor[all_joints]
+    all_joints, parent = tree.all_joints, m.body_parentid
+    poses = _gather(tree, d, q, v, a, f)
+    own = (_inertial_wrenches(tree, poses)
+           - _point_wrenches(q.shape[0], m.nbody, *poses.path)
+           - _load_wrenches(m, poses, checked))
+    own = _subtree_sums(tree, own)
+    child = np.array(tree.child, dtype=int)
+    out = {"fw": own[:, child, :3],
+           "anchor": poses.xanchor[:, [js[0] for js in tree.joints]]}
+    out["mw"] = own[:, child, 3:] - np.cross(out["anchor"], out["fw"])
+    rot, parent_rot = poses.xmat[:, child], poses.xmat[:, parent[child]]
+    axes, anchors = poses.xaxis[:, all_joints], poses.xanchor[:, all_joints]
     force = np.einsum("tcji,tcj->tci", rot, out["fw"])  # child frame: R^T f
     moment = np.einsum("tcji,tcj->tci", rot, out["mw"])
     pick = (lambda x: x) if batch else (lambda x: x[0])
