@@ -7,7 +7,9 @@ Usage::
 Arm26 (OpenSim's example converted to MJCF, the model ``solve_motion(reactions=True)`` runs on)
 and myoArm, static (qvel = qacc = 0) and moving (random qvel, qacc); random postures within the
 joint ranges and random muscle tensions. Prints the best of ``--repeats`` calls over
-``--frames`` frames, divided by the frames, and one single-frame call.
+``--frames`` frames, divided by the frames, and one single-frame call; then
+:func:`limbsim.solution_reactions` of one solved posture (what ``limbsim solve --json`` adds) on
+the paper's arm and myoArm, the fastest and the median of 20 calls.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import numpy as np
 
 import limbsim
 from limbsim.joint_reactions import joint_reactions
+from limbsim.musculoskeletal_statics import SiteLoad
 
 ARM26 = "/work/shared/reference/arm26/mujoco/arm26_cvt3_mj3.xml"
 
@@ -66,6 +69,19 @@ def main() -> None:
             print(f"{label:7s} {'moving' if moving else 'static':7s} "
                   f"{1e3 * batch / args.frames:7.3f} ms/frame over {args.frames} frames, "
                   f"{1e3 * one:7.3f} ms one frame")
+    postures = [("paper arm", limbsim.load_model(), [limbsim.downward_load(30.0)],
+                 [0.0, np.pi / 2, 0.0]),
+                ("myoArm", cases[1][1], [SiteLoad("mc3_head_r", (0.0, 0.0, -30.0))],
+                 {"shoulder_elv_r": 1.0, "elbow_flexion_r": np.pi / 2, "pro_sup_r": 1.2})]
+    for label, model, loads, angles in postures:
+        sol = limbsim.PostureSolver(model).solve(angles, loads)
+        runs = []
+        for _ in range(20):
+            start = time.perf_counter()
+            limbsim.solution_reactions(model, sol, loads)
+            runs.append(time.perf_counter() - start)
+        print(f"solution_reactions, {label}: fastest {1e3 * min(runs):.2f} ms, median "
+              f"{1e3 * float(np.median(runs)):.2f} ms of 20")
 
 
 if __name__ == "__main__":

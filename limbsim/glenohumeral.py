@@ -2,8 +2,10 @@
 
 **What is measured.** The glenohumeral reaction is the force the scapula (the body holding the
 glenoid) exerts on the arm through the joint (:mod:`limbsim.joint_reactions`: the reaction of the
-connection whose parent is the glenoid's body; in myoArm ``scapula_r -> scapphant_r``, the first
-link of its shoulder chain, whose phantom bodies carry 3 g and no muscle). Its angle from the
+connection whose parent is the glenoid's body). In myoArm that connection is reported as
+``unrothum_r1_r+unrothum_r3_r+unrothum_r2_r`` (the joints of body ``scapphant_r``, on
+``scapula_r``: the first link of its shoulder chain, whose phantom bodies carry 3 g and no
+muscle); :attr:`GlenohumeralStability.connection` names it. Its angle from the
 glenoid's outward normal ``n`` (pointing from the glenoid fossa towards the humeral head's centre)
 is ``angle = arccos(F . n / |F|)`` in ``[0, pi]``:
 
@@ -72,7 +74,8 @@ class GlenohumeralStability:
     ``(T,)`` for T frames, empty for one.
 
     Attributes:
-        connection: the reaction's name (the joints of the link below the glenoid's body).
+        connection: the reaction's name (the joints of the link below the glenoid's body;
+            myoArm's ``unrothum_r1_r+unrothum_r3_r+unrothum_r2_r``).
         glenoid_body: the body holding the glenoid.
         normal: (3,) the glenoid's outward unit normal, in the glenoid body's frame.
         force_N: (..., 3) the reaction on the arm in the glenoid body's frame, N.

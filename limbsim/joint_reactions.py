@@ -463,6 +463,7 @@ def _gather(tree: _Tree, d: mujoco.MjData, q: np.ndarray, v: np.ndarray, a: np.n
     xanchor, xaxis = np.zeros((t, m.njnt, 3)), np.zeros((t, m.njnt, 3))
     site_xpos, site_xmat = np.zeros((t, m.nsite, 3)), np.zeros((t, m.nsite, 9))
     jacp, jacr, djacp, djacr = (np.zeros((nb, 3, m.nv)) for _ in range(4))  # world rows: zero
+    rows = [(b, jacp[b], jacr[b], djacp[b], djacr[b]) for b in range(1, nb)]
     frames, bodies, points, forces = [], [], [], []
     moving_any = False
     for i in range(t):
@@ -472,9 +473,10 @@ def _gather(tree: _Tree, d: mujoco.MjData, q: np.ndarray, v: np.ndarray, a: np.n
                                                             d.site_xmat)
         if moving:
             moving_any = True
-            for b in range(1, nb):
-                mujoco.mj_jac(m, d, jacp[b], jacr[b], d.xipos[b], b)
-                mujoco.mj_jacDot(m, d, djacp[b], djacr[b], d.xipos[b], b)
+            com = d.xipos
+            for b, jp, jr, djp, djr in rows:
+                mujoco.mj_jac(m, d, jp, jr, com[b], b)
+                mujoco.mj_jacDot(m, d, djp, djr, com[b], b)
             accel[i] = jacp @ d.qacc + djacp @ d.qvel
             omega[i] = jacr @ d.qvel
             alpha[i] = jacr @ d.qacc + djacr @ d.qvel

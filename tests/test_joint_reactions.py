@@ -7,12 +7,14 @@ from __future__ import annotations
 import copy
 import json
 import math
+import re
 
 import mujoco
 import numpy as np
 import pytest
 
 import limbsim
+import limbsim.glenohumeral
 from limbsim.glenohumeral import (STABILITY_HALF_ANGLE_RAD, STABILITY_RATIO, glenohumeral_stability,
                                   glenoid_normal)
 from limbsim.joint_reactions import (ExternalWrench, body_wrenches, joint_reactions,
@@ -555,3 +557,108 @@ def test_free_axis_moments_are_mujocos_inverse_dynamics(case):
     dofs = [m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in r.all_joints]
     np.testing.assert_allclose(along, d.qfrc_inverse[dofs],
                                atol=1e-9 * max(1.0, np.abs(d.qfrc_inverse).max()))
+
+
+VECTORISED_RTOL = 1e-9  # relative to the largest component: the same sums in another order
+
+
+def _reference_reactions(model, qpos, forces, qvel, qacc, site: str, load_N: np.ndarray):
+    """Per-body, per-segment, per-connection loops (no batching) of the module docstring's
+    definition: (T, J, 3) world-frame forces and moments about each child's first joint anchor."""
+    m = model.mj_model
+    assert not np.any(m.tendon_stiffness) and not np.any(m.tendon_damping)  # none to add here
+    assert not np.any(m.wrap_type == mujoco.mjtWrap.mjWRAP_PULLEY) and not np.any(m.body_gravcomp)
+    d = mujoco.MjData(m)
+    actuators = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in model.muscle_names]
+    site_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, site)
+    children = [b for b in range(1, m.nbody) if m.body_jntnum[b] > 0]
+
+    def in_subtree(b: int, root: int) -> bool:
+        while b > 0 and b != root:
+            b = int(m.body_parentid[b])
+        return b == root
+
+    out_f, out_m = np.zeros((len(qpos), len(children), 3)), np.zeros((len(qpos), len(children), 3))
+    for i in range(len(qpos)):
+        d.qpos[:], d.qvel[:], d.qacc[:] = qpos[i], qvel[i], qacc[i]
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_tendon(m, d)
+        mujoco.mj_fwdVelocity(m, d)
+        own = np.zeros((m.nbody, 6))  # m a - m g - applied, moment about the origin
+
+        def add(b: int, point, force) -> None:
+            own[b, :3] += force
+            own[b, 3:] += np.cross(point, force)
+
+        for b in range(1, m.nbody):
+            jp, jr, djp, djr = (np.zeros((3, m.nv)) for _ in range(4))
+            mujoco.mj_jac(m, d, jp, jr, d.xipos[b], b)
+            mujoco.mj_jacDot(m, d, djp, djr, d.xipos[b], b)
+            rot = d.ximat[b].reshape(3, 3)
+            inertia = rot @ np.diag(m.body_inertia[b]) @ rot.T
+            omega, alpha = jr @ d.qvel, jr @ d.qacc + djr @ d.qvel
+            add(b, d.xipos[b], m.body_mass[b] * (jp @ d.qacc + djp @ d.qvel - m.opt.gravity))
+            own[b, 3:] += inertia @ alpha + np.cross(omega, inertia @ omega)
+        tension = np.zeros(m.ntendon)
+        for k, a in enumerate(actuators):
+            tension[m.actuator_trnid[a, 0]] += m.actuator_gear[a, 0] * forces[i, k]
+        for t in range(m.ntendon):
+            adr, num = d.ten_wrapadr[t], d.ten_wrapnum[t]
+            points = d.wrap_xpos.reshape(-1, 3)[adr:adr + num]
+            objs = d.wrap_obj.reshape(-1)[adr:adr + num]
+            site_ids = [int(m.wrap_objid[j]) for j in range(m.tendon_adr[t],
+                                                            m.tendon_adr[t] + m.tendon_num[t])
+                        if m.wrap_type[j] == mujoco.mjtWrap.mjWRAP_SITE]
+            sites = iter(site_ids)
+            bodies = [int(m.site_bodyid[next(sites)]) if o == -1 else int(m.geom_bodyid[o])
+                      for o in objs]
+            for p0, p1, b0, b1 in zip(points[:-1], points[1:], bodies[:-1], bodies[1:]):
+                length = np.linalg.norm(p1 - p0)
+                if b0 != b1 and length > 1e-12:
+                    pull = tension[t] * (p1 - p0) / length
+                    add(b0, p0, -pull)  # own holds minus the applied forces
+                    add(b1, p1, pull)
+        add(int(m.site_bodyid[site_id]), d.site_xpos[site_id], -load_N)
+        for c, b in enumerate(children):
+            total = sum(own[k] for k in range(1, m.nbody) if in_subtree(k, b))
+            anchor = d.xanchor[m.body_jntadr[b]]
+            out_f[i, c] = total[:3]
+            out_m[i, c] = total[3:] - np.cross(anchor, total[:3])
+    return out_f, out_m
+
+
+@pytest.mark.parametrize("name", [None, "myoarm"])
+def test_vectorised_reactions_equal_a_per_body_loop(name):
+    """The batched sums over (frames, bodies) equal plain per-body loops, over a random motion
+    with a static frame among moving ones, muscles pulling and a load at a site."""
+    if name == "myoarm":
+        pytest.importorskip("myo_sim", reason='myoArm needs the myo extra: pip install -e ".[myo]"')
+    model = limbsim.load_model() if name is None else limbsim.load_model(name)
+    m = model.mj_model
+    rng = np.random.default_rng(7)
+    frames = 4
+    qpos = np.repeat(m.qpos0[None], frames, 0)
+    for j in range(m.njnt):
+        low, high = m.jnt_range[j] if m.jnt_limited[j] else (-1.0, 1.0)
+        qpos[:, m.jnt_qposadr[j]] = rng.uniform(low, high, frames)
+    qvel, qacc = rng.normal(0.0, 1.0, (frames, m.nv)), rng.normal(0.0, 5.0, (frames, m.nv))
+    qvel[1], qacc[1] = 0.0, 0.0  # a static frame in the batch
+    forces = rng.uniform(0.0, 300.0, (frames, len(model.muscle_names)))
+    site, load = m.site(m.nsite - 1).name, np.array([3.0, -2.0, -30.0])
+    r = joint_reactions(model, qpos, forces, qvel=qvel, qacc=qacc,
+                        loads=[ExternalWrench(force_N=load, site=site)])
+    force, moment = _reference_reactions(model, qpos, forces, qvel, qacc, site, load)
+    for got, want in ((r.force_world_N, force), (r.moment_world_Nm, moment),
+                      (r.force_N, np.einsum("tcji,tcj->tci", r.child_rotation, force))):
+        np.testing.assert_allclose(got, want, rtol=0, atol=VECTORISED_RTOL * np.abs(want).max())
+
+
+def test_the_glenohumeral_docstring_names_the_connection_the_code_reports(myoarm_case):
+    """limbsim.glenohumeral's docstring quotes myoArm's glenohumeral connection as the code
+    names it (the child body's joints joined by "+", not the body's name)."""
+    model, sol, _ = myoarm_case
+    connection = glenohumeral_stability(model, solution_reactions(model, sol)).connection
+    quoted = re.search(r"In myoArm that connection is reported as\s+``([^`]+)``", limbsim.glenohumeral.__doc__)
+    assert quoted is not None and quoted.group(1) == connection
+    assert f"myoArm's ``{connection}``" in limbsim.glenohumeral.GlenohumeralStability.__doc__
