@@ -87,6 +87,7 @@ RUN_BY = {
     'motion = read_motion("arm26_InverseKinematics.mot", model)':
         "test_motion_example_runs_on_arm26",
     "limbsim motion --model arm26_cvt3_mj3.xml": "test_motion_command_example_writes_its_files",
+    "limbsim map capability --step 0.04 --out out/maps": "test_readme_capability_map_and_report",
     "limbsim motion --model ../shared/reference/arm26/mujoco/arm26_cvt3_mj3.xml":
         "test_readme_motion_command_writes_its_plot",
     'write_motion_sto(ds, ".", "arm26")': "test_motion_outputs_example_writes_its_files",
@@ -226,8 +227,9 @@ def test_the_readme_is_a_front_page() -> None:
     939 lines)."""
     text = README.read_text(encoding="utf-8")
     headings = re.findall(r"^## (.+)$", text, flags=re.M)
-    assert headings[:6] == ["Quick start", "A first solve", "A first Python call",
-                            "A recorded motion", "What it computes", "Where to go next"], headings
+    assert headings[:7] == ["Quick start", "A first solve", "A first Python call",
+                            "A recorded motion", "Ergonomics: how strong, how long, how hard on "
+                            "the joints", "What it computes", "Where to go next"], headings
     assert len(text.splitlines()) <= 250
     assert "![" in text.split("## Quick start")[0]
     listed = set(re.findall(r"\]\((docs/[^)#]+\.md)\)", text.split("## Where to go next")[1]))
@@ -482,6 +484,29 @@ def test_readme_motion_command_writes_its_plot(tmp_path, monkeypatch) -> None:
     for name in ("motion_arm26_activation.sto", "motion_arm26_force.sto", "motion_arm26.png"):
         assert (out / name).is_file()
     assert (ROOT / "renders" / "motion_arm26.png").is_file()
+
+
+def test_readme_capability_map_and_report(tmp_path, monkeypatch) -> None:
+    """The README's two ergonomics commands, through limbsim.cli.main as the installed limbsim
+    runs them (in this process: workers=1 would change nothing but the speed)."""
+    import shlex
+
+    from limbsim.cli import main
+    from limbsim.maps import read_map
+
+    e = example("limbsim map capability --step 0.04 --out out/maps")
+    assert e.page == ROOT / "README.md"
+    monkeypatch.chdir(tmp_path)
+    for line in e.code.strip().splitlines():
+        words = shlex.split(line)
+        assert words[0] == ".venv/bin/limbsim"
+        assert main(words[1:] + (["--workers", "1"] if words[1] == "map" else [])) == 0
+    ds = read_map(tmp_path / "out" / "maps" / "capability.nc")
+    assert ds.attrs["title"] == "limbsim capability map"
+    assert (tmp_path / "out" / "maps" / "capability.png").is_file()
+    page = (tmp_path / "out" / "maps" / "capability.html").read_text(encoding="utf-8")
+    assert page.startswith("<!DOCTYPE html>") and "limbsim-data" in page
+    assert (ROOT / "renders" / "map_capability_paper.png").is_file()
 
 
 def test_motion_outputs_example_writes_its_files(tmp_path, monkeypatch) -> None:
