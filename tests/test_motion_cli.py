@@ -3,6 +3,7 @@ after a chunk is deleted or damaged, refusing to overwrite, and the errors of ba
 
 from __future__ import annotations
 
+import os
 import argparse
 from pathlib import Path
 
@@ -173,3 +174,26 @@ def test_workers_write_the_same_file_as_one_process(arm26_run, tmp_path):
     out, _ = arm26_run
     assert _motion(tmp_path, "--workers", "2", "--no-plot") == EXIT_OK
     assert (tmp_path / f"{NAME}.nc").read_bytes() == (out / f"{NAME}.nc").read_bytes()
+
+
+def test_the_settings_digest_is_the_same_in_another_process() -> None:
+    """A resume in a new process must find the same settings: the options' digest is made of
+    their values (no pickle, no addresses, no hash seed)."""
+    import subprocess
+    import sys
+
+    code = ("from limbsim.motion.external_loads import ExternalLoad\n"
+            "from limbsim.motion.motion_chunks import _canonical, _digest\n"
+            "load = ExternalLoad(force_N=[0.0, 0.0, -30.0], site='r_hand')\n"
+            "print(_digest(_canonical((('like', 'opensim'), ('loads', (load,)), "
+            "('reserves', (('r_elbow_flex', 1.0),))))))\n")
+    digests = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                              check=True, env={**os.environ, "PYTHONHASHSEED": seed}).stdout
+               for seed in ("1", "2")}
+    assert len(digests) == 1 and len(digests.pop().strip()) == 64
+    from limbsim.motion.external_loads import ExternalLoad
+    from limbsim.motion.motion_chunks import _canonical
+
+    a = _canonical((ExternalLoad(force_N=[0.0, 0.0, -30.0], site="r_hand"),))
+    b = _canonical((ExternalLoad(force_N=[0.0, 0.0, -31.0], site="r_hand"),))
+    assert a != b and b"0x" not in a

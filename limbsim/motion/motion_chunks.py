@@ -33,11 +33,10 @@ import hashlib
 import io
 import json
 import os
-import pickle
 import struct
 import sys
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Executor
 from pathlib import Path
 from typing import Any
@@ -111,6 +110,24 @@ def solve_motion_frames(model: Any, kinematics: Kinematics, *, loads: Sequence[A
 def _rows(kin: Kinematics, a: int, b: int) -> Kinematics:
     return dataclasses.replace(kin, time=kin.time[a:b].copy(), q=kin.q[a:b].copy(),
                                qdot=kin.qdot[a:b].copy(), qddot=kin.qddot[a:b].copy())
+
+
+def _canonical(value: Any) -> bytes:
+    """Bytes that name ``value`` exactly (arrays by dtype, shape and data; dataclasses, mappings
+    and sequences by their items; numbers and strings by ``repr``, which is exact), for the
+    settings' digest: the same options give the same bytes in any process."""
+    if isinstance(value, np.ndarray):
+        return (b"ndarray" + str(value.dtype).encode() + repr(value.shape).encode()
+                + np.ascontiguousarray(value).tobytes())
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        fields = tuple((f.name, getattr(value, f.name)) for f in dataclasses.fields(value))
+        return type(value).__qualname__.encode() + _canonical(fields)
+    if isinstance(value, Mapping):
+        return b"{" + b",".join(_canonical(k) + b":" + _canonical(v)
+                                for k, v in sorted(value.items(), key=lambda kv: repr(kv[0]))) + b"}"
+    if isinstance(value, (tuple, list)):
+        return b"(" + b",".join(_canonical(v) for v in value) + b")"
+    return type(value).__qualname__.encode() + b"=" + repr(value).encode()
 
 
 def _digest(*parts: bytes) -> str:
@@ -365,7 +382,7 @@ def solve_in_chunks(model_source: str, kinematics: Kinematics, *, solve: Callabl
               "solver": f"{getattr(solve, '__module__', '?')}.{getattr(solve, '__qualname__', '?')}",
               "options": {k: repr(v) if isinstance(v, (int, float, str, bool, type(None)))
                           else type(v).__name__ for k, v in opts},
-              "options_sha256": _digest(pickle.dumps(opts, protocol=4)),
+              "options_sha256": _digest(_canonical(opts)),
               "frames": kinematics.n_frames, "chunk_frames": int(chunk_frames),
               "kinematics_sha256": _kinematics_digest(kinematics)}
     key = _digest(json.dumps(record, sort_keys=True).encode())
