@@ -16,7 +16,8 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "limbsim"
 # The engine: statics, force sharing, muscle curves, solve, and any-model discovery. (The paper
 # arm's own renderer, batch table layout and command line sit outside it.)
-CORE = ("loading.py", "statics.py", "mechanics.py", "statics_model.py", "fast.py", "sharing.py", "solve.py",
+CORE = ("loading.py", "statics.py", "mechanics.py", "statics_model.py", "fast.py",
+        *(f"sharing/{p.name}" for p in sorted((PACKAGE / "sharing").glob("*.py"))), "solve.py",
         "musculoskeletal.py", "musculoskeletal_statics.py", "mujoco_muscle.py", "closed_loop.py",
         "musculoskeletal_solve.py", "arrays.py")
 
