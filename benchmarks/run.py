@@ -167,8 +167,8 @@ def sharing_alone(model, subsample: int, batch_sizes: list[int], rounds: int) ->
     import daqp  # checked in main(): the `bench` extra
     import scipy.optimize
 
-    import limbsim.fast as fast
     import limbsim.sharing as sharing
+    import limbsim.sharing.dual_newton as dual_newton  # FastSharing's module: patched below
     from limbsim.fast import FastSharing, FastStatics, PointLoadArray
 
     big = max([subsample, *batch_sizes])
@@ -253,14 +253,14 @@ def sharing_alone(model, subsample: int, batch_sizes: list[int], rounds: int) ->
                     lambda: run_loop(lambda i: fs.solve(A[i], tau[i])), rounds)
             finally:
                 fs._kernels = kernels
-        core = fast._dual_newton_one
-        fast._dual_newton_one = timed(core)
+        core = dual_newton._dual_newton_one
+        dual_newton._dual_newton_one = timed(core)
         fs._kernels = None  # the numpy fallback (LIMBSIM_NUMBA=0, or numba missing)
         try:
             methods["limbsim fast, single (numpy)"] = _time_loop(
                 lambda: run_loop(lambda i: fs.solve(A[i], tau[i])), rounds)
         finally:
-            fast._dual_newton_one = core
+            dual_newton._dual_newton_one = core
             fs._kernels = kernels
 
         holder = {}

@@ -14,6 +14,7 @@ import pytest
 
 import limbsim
 import limbsim.fast as fast
+import limbsim.sharing.dual_newton_kernels as dual_newton_kernels
 from limbsim.fast import (FastSharing, FastStatics, PointLoadArray, BodyMomentArray,
                           SOLVER_NAME)
 from limbsim.statics import StaticsEngine
@@ -320,7 +321,8 @@ def test_postures_newton_does_not_solve_go_to_the_reference(model, monkeypatch):
     q = grid(model, (2, 3, 3))
     A, tau, direction, load = sharing_inputs(model, q, np.full(len(q), 30.0))
     ref = problem(model, "F02")
-    monkeypatch.setattr(fast, "NEWTON_MAX_ITERATIONS", 0)  # Newton gives up at once
+    # Newton gives up at once (the kernels read it from their own module)
+    monkeypatch.setattr(dual_newton_kernels, "NEWTON_MAX_ITERATIONS", 0)
     batch = FastSharing(ref).solve_batch(A, tau, load_torque_per_newton_Nm=direction,
                                          load_N=load)
     assert batch.fallback.all()
