@@ -3,6 +3,7 @@ functions on synthetic motions, and the properties that must hold on Arm26."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import mujoco
@@ -146,3 +147,12 @@ def test_arm26_capacity_is_a_fraction_that_falls_while_the_units_fatigue(
         assert set(fatigue.regions) <= {"shoulder", "elbow"}
     else:
         assert fatigue.names == sol.balanced and fatigue.regions == ("shoulder", "elbow")
+
+
+def test_per_joint_refuses_arms_and_forces_that_miss_the_torques() -> None:
+    # what a joint-equality coupling looks like from the stored arrays: sum r F != tau
+    sol = _solution(np.full(3, 0.2))
+    coupled = dataclasses.replace(sol, id_torque=2.0 * sol.id_torque)
+    with pytest.raises(ValueError, match="couples coordinates"):
+        motion_fatigue(coupled, per="joint")
+    assert motion_fatigue(coupled, per="muscle").success  # per muscle needs no torques
