@@ -80,7 +80,7 @@ from limbsim.musculoskeletal import MusculoskeletalModel
 from limbsim.names import checked_names
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, Status
 from limbsim.statics_model import StaticsModel, statics_model
-from limbsim.uncertainty_models import ModelDistributions, model_monte_carlo
+from limbsim.uncertainty_models import ModelDistributions, map_cell_postures, model_monte_carlo
 
 CURVES = "paper"  # the paper's Hill-type curves (found by name in limbsim.model_registry)
 
@@ -703,17 +703,25 @@ def plot_settling(result: MonteCarloResult, path: str | Path, *,
 
 def map_bands(effort_map: Any, *, samples: int = 64, seed: int = 0,
               quantiles: Sequence[float] = DEFAULT_QUANTILES,
-              distributions: ParameterDistributions | None = None,
+              distributions: ParameterDistributions | ModelDistributions | None = None,
               executor: Executor | None = None) -> Any:
-    """Per-cell Monte Carlo bands of an effort map: strength, effort and every muscle's force.
+    """Per-cell Monte Carlo bands of a loaded map: strength, effort and every muscle's force.
 
     Each cell the map holds (status ``ok``) is solved again, in the posture the map chose for it,
     under ``samples`` parameter sets (:func:`monte_carlo`, the map's own load, site, direction,
-    objective, bounds and balanced joints); the other cells stay NaN.
+    objective, bounds and balanced joints); the other cells stay NaN. The map is an effort,
+    endurance or joint-load map (each holds the same load, in the posture of least objective,
+    in every cell) of any model: the paper arm (the cell's ``shoulder_rad``, ``elbow_rad``,
+    ``wrist_rad``) or another model (its held posture, ``held_posture``, with the moved
+    coordinates at the cell's ``<coordinate>_rad``/``_m``), loaded again by its source.
 
     Args:
-        effort_map: a map from :func:`limbsim.maps.effort_map` (or :func:`limbsim.maps.read_map`).
-        samples, seed, distributions, executor: as for :func:`monte_carlo`.
+        effort_map: a map from :func:`limbsim.maps.effort_map`, ``endurance_map`` or
+            ``joint_load_map`` (or :func:`limbsim.maps.read_map`).
+        samples, seed, executor: as for :func:`monte_carlo`.
+        distributions: as for :func:`monte_carlo`: the paper arm's
+            :class:`ParameterDistributions`, another model's
+            :class:`~limbsim.uncertainty_models.ModelDistributions` (default: the model's own).
         quantiles: the band's quantiles (default 5, 50 and 95 %).
 
     Returns:
@@ -723,30 +731,41 @@ def map_bands(effort_map: Any, *, samples: int = 64, seed: int = 0,
         hold the map's load); the map's settings and the sampling in its attributes.
 
     Raises:
-        ValueError: a strength map (it has no load and no chosen posture), a map with no held
-            cell, or a map of another model variant than the anatomical midpoint one loaded here.
+        ValueError: a strength or capability map (no load, no chosen posture), a map with no
+            held cell, a map without a posture variable of its cells (or not finite where held),
+            the distributions of the other kind of model (as :func:`monte_carlo`).
     """
     import xarray as xr  # noqa: PLC0415  (the maps extra)
 
+    from limbsim.map_settings import LOADED_KINDS  # noqa: PLC0415
     from limbsim.maps import settings_of  # noqa: PLC0415
 
     settings = settings_of(effort_map)
-    if not settings.paper_arm:
-        raise ValueError(f"map_bands samples the paper arm's parameters (monte_carlo); this is "
-                         f"a map of {settings.model!r}, which Monte Carlo does not sample yet.")
-    if settings.kind != "effort":
-        raise ValueError(f"map_bands takes an effort map (its cells have a load and the posture "
-                         f"chosen to hold it); got a {settings.kind} map.")
+    if settings.kind not in LOADED_KINDS:
+        raise ValueError(f"map_bands takes an effort map, or an endurance or joint-load map (its "
+                         f"cells hold a load in the posture chosen for it); got a {settings.kind} map, which "
+                         f"has no load: make an effort map of the same grid.")
     status = np.asarray(effort_map["status"].values)
     held = status == 0
     if not held.any():
-        raise ValueError("The effort map holds its load in no cell; there is nothing to sample.")
-    q = np.stack([effort_map[name].values[held] for name in ("shoulder_rad", "elbow_rad", "wrist_rad")],
-                 axis=-1)
-    model = load_model(settings.variant, centre_of_mass=settings.centre_of_mass)
+        raise ValueError(f"The {settings.kind} map holds its load in no cell; there is nothing "
+                         f"to sample.")
+    if settings.paper_arm:
+        names = ("shoulder_rad", "elbow_rad", "wrist_rad")
+        missing = [n for n in names if n not in effort_map]
+        if missing:
+            raise ValueError(f"The paper arm's map has no posture variable {missing[0]!r}; give "
+                             f"the map as limbsim.maps made it (or read_map wrote it).")
+        q: Any = np.stack([np.asarray(effort_map[n].values, dtype=float)[held] for n in names],
+                          axis=-1)
+        model: Any = load_model(settings.variant, centre_of_mass=settings.centre_of_mass)
+        balanced: Sequence[str] | None = settings.balanced
+    else:
+        model, q = map_cell_postures(effort_map, settings, held)
+        balanced = None  # the model was loaded balancing the map's coordinates
     result = monte_carlo(model, q, settings.load_N, samples=samples, seed=seed,
                          objective=settings.objective, bounds=settings.bounds,
-                         balanced=settings.balanced, load_site=settings.site,
+                         balanced=balanced, load_site=settings.site,
                          load_direction=settings.direction, distributions=distributions,
                          executor=executor)
     b = result.bands(quantiles)

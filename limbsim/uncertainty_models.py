@@ -47,7 +47,7 @@ from limbsim.model_parameters import AXES, ModelChange, massive_bodies, perturbe
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, Status
 
 __all__ = ["MODEL_SOURCES", "ModelDistributions", "UnitLoadStatics", "model_monte_carlo",
-           "checked_postures", "unit_load_statics", "strengths"]
+           "checked_postures", "map_cell_postures", "unit_load_statics", "strengths"]
 
 MODEL_SOURCES: Mapping[str, str] = {
     "fmax_scale": "Lognormal, median 1, sigma 0.2, per muscle: as the paper arm's "
@@ -334,3 +334,34 @@ def model_monte_carlo(model: MusculoskeletalModel, postures: Any, load_N: float,
         strength_N=stack["strength_N"], objective_value=stack["objective_value"],
         max_activation=stack["max_activation"], forces_N=stack["forces_N"], status=statuses,
         distributions=dists, coordinate_names=model.coordinate_names)
+
+
+def map_cell_postures(cells: Any, settings: Any, held: np.ndarray) -> tuple[MusculoskeletalModel, list[dict[str, float]]]:
+    """The model of a map of another model than the paper arm (loaded by its source, balancing
+    the map's coordinates) and the posture of each held cell: the map's held posture
+    (``settings.posture``) with the moved coordinates at the cell's values (``<coordinate>_rad``,
+    ``_m`` for a slide), for :func:`limbsim.uncertainty.map_bands`.
+
+    Raises:
+        ValueError: the map lacks a moved coordinate's variable, or a held cell's value is not
+            finite (a map read from disk is checked, not trusted).
+    """
+    from limbsim.loading import load_model  # noqa: PLC0415
+    from limbsim.map_cells import posture_variable  # noqa: PLC0415
+
+    model = load_model(settings.model, balanced=settings.balanced)
+    base = dict(settings.posture)
+    columns = {}
+    for c in settings.coordinates:
+        name = posture_variable(model, c)
+        if name not in cells:
+            raise ValueError(f"The map of {settings.model!r} moves {c!r} but has no variable {name!r}; "
+                             f"give the map as limbsim.maps made it (or read_map wrote it).")
+        values = np.asarray(cells[name].values, dtype=float)[held]
+        if not np.all(np.isfinite(values)):
+            raise ValueError(f"The map's {name!r} is not finite in a cell it holds (status ok); "
+                             f"the map is damaged: make it again.")
+        columns[c] = values
+    postures = [{**base, **{c: float(v[i]) for c, v in columns.items()}}
+                for i in range(int(np.count_nonzero(held)))]
+    return model, postures

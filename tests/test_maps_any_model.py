@@ -182,13 +182,6 @@ def test_model_options_without_a_model_are_refused(tmp_path) -> None:
         maps.strength_map(STEP, coordinates=["elbow"], workers=1)
 
 
-def test_uncertainty_bands_refuse_another_models_map(effort) -> None:
-    from limbsim.uncertainty import map_bands
-
-    with pytest.raises(ValueError, match="paper arm's parameters.*'myoarm'"):
-        map_bands(effort, samples=2)
-
-
 def test_the_resume_command_repeats_the_model_options() -> None:
     import shlex
 
