@@ -85,14 +85,22 @@ def test_a_myoarm_map_without_its_posture_variable_is_named(myo_effort) -> None:
         map_bands(broken, samples=2)
 
 
-def test_an_endurance_map_has_the_bands_of_the_effort_map_of_its_settings() -> None:
+@pytest.fixture(scope="module")
+def paper_effort():
     with ThreadPoolExecutor(max_workers=1) as ex:
-        effort = maps.effort_map(19.6, 0.2, executor=ex)
-        endurance = maps.endurance_map(19.6, 0.2, executor=ex)
-    held = effort["status"].values == 0
-    np.testing.assert_array_equal(endurance["status"].values == 0, held)
-    a = map_bands(effort, samples=4, seed=2)
-    b = map_bands(endurance, samples=4, seed=2)
+        return maps.effort_map(19.6, 0.2, executor=ex)
+
+
+@pytest.mark.parametrize("kind", ["endurance_map", "joint_load_map"])
+def test_a_loaded_map_has_the_bands_of_the_effort_map_of_its_settings(paper_effort, kind) -> None:
+    with ThreadPoolExecutor(max_workers=1) as ex:
+        other = getattr(maps, kind)(19.6, 0.2, executor=ex)
+    held = paper_effort["status"].values == 0
+    np.testing.assert_array_equal(other["status"].values == 0, held)
+    for q in ("shoulder_rad", "elbow_rad", "wrist_rad"):  # the same chosen postures
+        np.testing.assert_array_equal(other[q].values[held], paper_effort[q].values[held])
+    a = map_bands(paper_effort, samples=4, seed=2)
+    b = map_bands(other, samples=4, seed=2)
     assert a.attrs["cells"] == b.attrs["cells"] >= 3
     for name in ("strength_N_band", "objective_value_band", "max_activation_band",
                  "force_N_band", "held_fraction"):
