@@ -15,6 +15,7 @@ a plain ``mujoco.MjModel`` whose hinge and slide joints are the coordinates a mo
 * :mod:`~limbsim.motion.frame_sharing`: the dual Newton over frames, warm-started.
 * :mod:`~limbsim.motion.static_optimisation`: :func:`solve_motion` -> :class:`MotionSolution`.
 * :mod:`~limbsim.motion.motion_reactions`: every frame's joint reactions (``reactions=True``).
+* :mod:`~limbsim.motion.motion_fatigue`: 3CC-r residual capacity over a solved motion, per muscle or joint.
 * :mod:`~limbsim.motion.motion_outputs`: netCDF, OpenSim ``.sto``, the plot and the video.
 * :mod:`~limbsim.motion.motion_chunks`: long motions in chunks, parts on disk, one netCDF.
 
@@ -41,6 +42,7 @@ from limbsim.motion.motion_outputs import (MotionOutputError, check_motion_datas
                                            check_new_file, moving_coordinates, plot_motion,
                                            read_motion_netcdf, render_motion_video,
                                            write_motion_netcdf, write_motion_sto)
+from limbsim.motion.motion_fatigue import MotionFatigue, motion_fatigue
 from limbsim.motion.motion_reactions import motion_reactions
 from limbsim.motion.static_optimisation import (PRESETS, MotionSolution, SharingSettings,
                                                 solve_motion)
@@ -70,6 +72,8 @@ __all__ = [
     "compute_kinematics",
     "make_motion",
     "motion_pass",
+    "MotionFatigue",
+    "motion_fatigue",
     "motion_reactions",
     "moving_coordinates",
     "natural_quintic_spline",
