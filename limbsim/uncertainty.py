@@ -714,10 +714,13 @@ def map_bands(effort_map: Any, *, samples: int = 64, seed: int = 0,
     in every cell) of any model: the paper arm (the cell's ``shoulder_rad``, ``elbow_rad``,
     ``wrist_rad``) or another model (its held posture, ``held_posture``, with the moved
     coordinates at the cell's ``<coordinate>_rad``/``_m``), loaded again by its source.
+    A capability map (no load) gives instead, per held cell, the bands of its force polytope's
+    volume, isotropic force and force along the weakest direction under the same draws
+    (:mod:`limbsim.capability_bands`).
 
     Args:
-        effort_map: a map from :func:`limbsim.maps.effort_map`, ``endurance_map`` or
-            ``joint_load_map`` (or :func:`limbsim.maps.read_map`).
+        effort_map: a map from :func:`limbsim.maps.effort_map`, ``endurance_map``,
+            ``joint_load_map`` or ``capability_map`` (or :func:`limbsim.maps.read_map`).
         samples, seed, executor: as for :func:`monte_carlo`.
         distributions: as for :func:`monte_carlo`: the paper arm's
             :class:`ParameterDistributions`, another model's
@@ -728,10 +731,11 @@ def map_bands(effort_map: Any, *, samples: int = 64, seed: int = 0,
         An ``xarray.Dataset`` on the map's ``x``, ``z`` grid with a ``quantile`` dimension:
         ``strength_N_band``, ``objective_value_band``, ``max_activation_band``,
         ``force_N_band`` (also per ``muscle``) and ``held_fraction`` (the share of samples that
-        hold the map's load); the map's settings and the sampling in its attributes.
+        hold the map's load); the map's settings and the sampling in its attributes. A
+        capability map: :func:`limbsim.capability_bands.capability_bands`'s dataset.
 
     Raises:
-        ValueError: a strength or capability map (no load, no chosen posture), a map with no
+        ValueError: a strength map (no load, no chosen posture), a map with no
             held cell, a map without a posture variable of its cells (or not finite where held),
             the distributions of the other kind of model (as :func:`monte_carlo`).
     """
@@ -741,6 +745,12 @@ def map_bands(effort_map: Any, *, samples: int = 64, seed: int = 0,
     from limbsim.maps import settings_of  # noqa: PLC0415
 
     settings = settings_of(effort_map)
+    if settings.kind == "capability":  # no load: its polytope's bands
+        from limbsim.capability_bands import PaperSampling, capability_bands  # noqa: PLC0415
+
+        return capability_bands(effort_map, settings, samples=samples, seed=seed, quantiles=quantiles,
+                                distributions=distributions, executor=executor, paper=PaperSampling(
+                                    ParameterDistributions, SampleValues, perturbed_model))
     if settings.kind not in LOADED_KINDS:
         raise ValueError(f"map_bands takes an effort map, or an endurance or joint-load map (its "
                          f"cells hold a load in the posture chosen for it); got a {settings.kind} map, which "
