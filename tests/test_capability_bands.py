@@ -128,3 +128,35 @@ def test_a_strength_map_is_still_refused():
 def test_bad_samples_are_refused(cap_map):
     with pytest.raises(ValueError, match="samples must be an integer >= 2"):
         u.map_bands(cap_map, samples=1)
+
+
+def test_another_models_capability_map_with_zero_spread_is_its_own_values():
+    import limbsim
+    from limbsim.uncertainty_models import ModelDistributions
+
+    try:
+        limbsim.load_model("myoarm")
+    except Exception:  # noqa: BLE001  (the myo extra is optional)
+        pytest.skip("myoArm needs the myo extra: pip install -e '.[myo]'")
+    m = maps.capability_map(0.1, model="myoarm", x_m=(0.1, 0.1), z_m=(1.2, 1.2), workers=1)
+    h = held(m)
+    assert h.any()
+    zero = ModelDistributions(fmax_scale=None, optimal_length_scale=None, mass_scale=None,
+                              site_offset_m=None)
+    b = u.map_bands(m, samples=2, seed=0, distributions=zero)
+    for name in VALUES:
+        got = b[f"{name}_band"].values[:, h]
+        np.testing.assert_allclose(got, np.broadcast_to(m[name].values[h], got.shape),
+                                   rtol=1e-9, err_msg=name)
+    with pytest.raises(ValueError, match="ModelDistributions"):
+        u.map_bands(m, samples=2, distributions=u.ParameterDistributions())
+
+
+def test_an_executor_gives_the_same_bands(cap_map, bands):
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(2) as ex:
+        got = u.map_bands(cap_map, samples=6, seed=3, executor=ex)
+    for name in VALUES:
+        np.testing.assert_array_equal(got[f"{name}_samples"].values,
+                                      bands[f"{name}_samples"].values)
