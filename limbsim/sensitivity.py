@@ -56,7 +56,7 @@ import numpy as np
 from limbsim.largest_load import checked_load, largest_loads
 from limbsim.mechanics import PointLoad
 from limbsim.musculoskeletal import MusculoskeletalModel
-from limbsim.sensitivity_models import kkt_response, model_sensitivities
+from limbsim.sensitivity_models import kkt_response, model_sensitivities, objective_terms
 from limbsim.joint_angle_model import JointAngleModel
 import limbsim.model_registry as model_registry
 from limbsim.sharing import Bounds, Objective
@@ -234,15 +234,7 @@ def sensitivities(model: JointAngleModel | MusculoskeletalModel,
     mu_up = np.asarray(res.upper_bound_dual, dtype=float)
 
     # objective: value per muscle, gradient, Hessian diagonal, and their partials in Fmax_k
-    if objective is Objective.SUM_SQUARED_FORCE:
-        terms, grad, hess = forces**2, 2 * forces, np.full(k, 2.0)
-        d_terms_fmax, d_grad_fmax = np.zeros(k), np.zeros(k)
-    elif objective is Objective.SUM_CUBED_STRESS:  # PCSA = Fmax / sigma: stress ∝ F / Fmax
-        terms, grad, hess = (forces / pcsa) ** 3, 3 * forces**2 / pcsa**3, 6 * forces / pcsa**3
-        d_terms_fmax, d_grad_fmax = -3 * terms / fmax, -3 * grad / fmax
-    else:
-        terms, grad, hess = (forces / fmax) ** 2, 2 * forces / fmax**2, 2 / fmax**2
-        d_terms_fmax, d_grad_fmax = -2 * terms / fmax, -2 * grad / fmax
+    terms, grad, hess, d_terms_fmax, d_grad_fmax = objective_terms(objective, forces, fmax, pcsa)
 
     # parameters: their partials of A, tau, bounds, gradient and value at fixed F
     per_kg = _gravity_per_kg(model, q, rows)

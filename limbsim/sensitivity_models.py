@@ -44,7 +44,8 @@ from limbsim.musculoskeletal_statics import SiteLoad
 from limbsim.sharing import Bounds, Objective
 from limbsim.uncertainty_models import strengths, unit_load_statics
 
-__all__ = ["LENGTH_STEP", "SITE_STEP_M", "gravity_per_kg", "model_sensitivities", "kkt_response"]
+__all__ = ["LENGTH_STEP", "SITE_STEP_M", "gravity_per_kg", "model_sensitivities", "kkt_response",
+           "objective_terms"]
 
 LENGTH_STEP = 1e-6
 """Relative step of ``L0`` in the central difference of MuJoCo's curves (error ~ step², round-off
@@ -78,6 +79,24 @@ def gravity_per_kg(model: MusculoskeletalModel, qpos: np.ndarray, bodies: Sequen
         mujoco.mj_jacBodyCom(m, d, jacp, None, b)
         out.append(-(jacp.T @ np.asarray(m.opt.gravity, dtype=float)) @ projection)
     return np.array(out).reshape(len(bodies), len(model.balanced))
+
+
+def objective_terms(objective: Objective, forces: np.ndarray, fmax: np.ndarray, pcsa: np.ndarray
+                    ) -> tuple[np.ndarray, ...]:
+    """A smooth objective at the forces, per muscle: its terms, gradient and Hessian diagonal,
+    and the partials of the terms and the gradient in each muscle's Fmax (F02's PCSA = Fmax /
+    sigma, so its stress goes as F / Fmax; F01 does not depend on Fmax)."""
+    k = len(forces)
+    if objective is Objective.SUM_SQUARED_FORCE:
+        terms, grad, hess = forces**2, 2 * forces, np.full(k, 2.0)
+        d_terms_fmax, d_grad_fmax = np.zeros(k), np.zeros(k)
+    elif objective is Objective.SUM_CUBED_STRESS:
+        terms, grad, hess = (forces / pcsa) ** 3, 3 * forces**2 / pcsa**3, 6 * forces / pcsa**3
+        d_terms_fmax, d_grad_fmax = -3 * terms / fmax, -3 * grad / fmax
+    else:
+        terms, grad, hess = (forces / fmax) ** 2, 2 * forces / fmax**2, 2 / fmax**2
+        d_terms_fmax, d_grad_fmax = -2 * terms / fmax, -2 * grad / fmax
+    return terms, grad, hess, d_terms_fmax, d_grad_fmax
 
 
 def kkt_response(arms: np.ndarray, forces: np.ndarray, hess: np.ndarray, nu: np.ndarray,
@@ -155,15 +174,7 @@ def model_sensitivities(model: MusculoskeletalModel, posture: Mapping[str, float
     nu = np.asarray(res.dual_Nm, dtype=float)
     mu_lo = np.asarray(res.lower_bound_dual, dtype=float)
     mu_up = np.asarray(res.upper_bound_dual, dtype=float)
-    if objective is Objective.SUM_SQUARED_FORCE:
-        terms, grad, hess = forces**2, 2 * forces, np.full(k, 2.0)
-        d_terms_fmax, d_grad_fmax = np.zeros(k), np.zeros(k)
-    elif objective is Objective.SUM_CUBED_STRESS:  # PCSA = F0 / sigma: stress ∝ F / F0
-        terms, grad, hess = (forces / pcsa) ** 3, 3 * forces**2 / pcsa**3, 6 * forces / pcsa**3
-        d_terms_fmax, d_grad_fmax = -3 * terms / fmax, -3 * grad / fmax
-    else:
-        terms, grad, hess = (forces / fmax) ** 2, 2 * forces / fmax**2, 2 / fmax**2
-        d_terms_fmax, d_grad_fmax = -2 * terms / fmax, -2 * grad / fmax
+    terms, grad, hess, d_terms_fmax, d_grad_fmax = objective_terms(objective, forces, fmax, pcsa)
 
     bodies = massive_bodies(model) if bodies is None else tuple(bodies)
     sites = (site,) if sites is None else tuple(sites)

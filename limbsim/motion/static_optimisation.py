@@ -66,6 +66,7 @@ import scipy.optimize
 
 from limbsim.joint_angle_model import JointAngleModel
 from limbsim.model_registry import curve_provider
+from limbsim.muscle_model import SPECIFIC_TENSION_PA  # F02's PCSA = F0 / SPECIFIC_TENSION_PA
 from limbsim.motion.coordinates import ModelCoordinates, nearest_names
 from limbsim.motion.external_loads import ExternalLoad
 from limbsim.motion.frame_sharing import CONVERGED, solve_frames
@@ -76,10 +77,6 @@ from limbsim.motion.muscle_velocity import MujocoMuscleParameters, active_force_
 from limbsim.sharing import INFEASIBILITY_TOL_NM, Objective, Status
 
 __all__ = ["MotionSolution", "PRESETS", "SharingSettings", "solve_motion"]
-
-SPECIFIC_TENSION_PA = 35e4
-"""N/m² (35 N/cm²): F02's ``PCSA = F0 / SPECIFIC_TENSION_PA`` (the paper arm's value); with one
-value for every muscle the minimiser does not depend on it, only the reported objective does."""
 
 OPENSIM_MIN_ACTIVATION = 0.01
 """OpenSim 4.6's lower bound on a muscle's activation in static optimisation."""
