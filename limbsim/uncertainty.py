@@ -71,7 +71,7 @@ from scipy.stats import qmc
 from limbsim.arrays import frozen_float_array
 from limbsim.executors import (cached, check_executor, executor_width, model_fingerprint,
                                run_in_order)
-from limbsim.fast import FAST_OBJECTIVES, FastSharing, FastStatics, PointLoadArray
+from limbsim.fast import FAST_OBJECTIVES, FastStatics, PointLoadArray
 from limbsim.largest_load import checked_load, largest_loads
 from limbsim.joint_angle_model import JointAngleModel
 from limbsim.loading import load_model
@@ -80,7 +80,8 @@ from limbsim.musculoskeletal import MusculoskeletalModel
 from limbsim.names import checked_names
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, Status
 from limbsim.statics_model import StaticsModel, statics_model
-from limbsim.uncertainty_models import ModelDistributions, map_cell_postures, model_monte_carlo
+from limbsim.uncertainty_models import (ModelDistributions, map_cell_postures, model_monte_carlo,
+                                        sample_row)
 
 CURVES = "paper"  # the paper's Hill-type curves (found by name in limbsim.model_registry)
 
@@ -344,19 +345,7 @@ def _solve_sample(study: _Study, postures: np.ndarray, row: np.ndarray) -> dict[
     lower, upper = (f_pe, f_pe + f_ce) if problem.bounds is Bounds.PHYSIOLOGICAL else (
         np.zeros_like(f_ce), np.broadcast_to(sample.muscles.fmax_N, f_ce.shape))
     strength = largest_loads(arms, fixed, per_newton, lower, upper).load
-    load = study.load_N
-    sb = FastSharing(problem).solve_batch(
-        arms, fixed + load * per_newton, active_force_N=f_ce, passive_force_N=f_pe,
-        load_torque_per_newton_Nm=per_newton if load > 0 else None,
-        load_N=np.full(n, load) if load > 0 else None)
-    live = (f_ce > 0) & sb.success[:, None]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        activation = np.where(live, (sb.forces_N - f_pe) / np.where(live, f_ce, 1.0), np.nan)
-        max_activation = np.where(sb.success, np.nanmax(np.where(live, activation, -np.inf),
-                                                        axis=1), np.nan)
-    return {"strength_N": strength, "objective_value": sb.objective_value,
-            "max_activation": max_activation, "forces_N": sb.forces_N,
-            "status_code": sb.status_code.astype(np.int8)}
+    return sample_row(problem, arms, fixed, per_newton, f_ce, f_pe, study.load_N, strength)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -46,7 +46,7 @@ from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
 from limbsim.model_parameters import AXES, ModelChange, massive_bodies, perturbed_mujoco, rebuilt
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, Status
 
-__all__ = ["MODEL_SOURCES", "ModelDistributions", "UnitLoadStatics", "model_monte_carlo",
+__all__ = ["MODEL_SOURCES", "ModelDistributions", "UnitLoadStatics", "model_monte_carlo", "sample_row",
            "checked_postures", "map_cell_postures", "unit_load_statics", "strengths"]
 
 MODEL_SOURCES: Mapping[str, str] = {
@@ -256,11 +256,20 @@ def _solve_sample(study: _Study, row: np.ndarray) -> dict[str, np.ndarray]:
     problem = ForceSharingProblem(muscle_names=model.muscle_names, joint_names=model.balanced,
                                   fmax_N=fmax, pcsa_m2=fmax / SPECIFIC_TENSION_PA,
                                   objective=study.objective, bounds=study.bounds)
-    load, n = study.load_N, len(sts)
+    return sample_row(problem, arms, fixed, per_newton, f_ce, f_pe, study.load_N, strength)
+
+
+def sample_row(problem: Any, arms: np.ndarray, fixed: np.ndarray, per_newton: np.ndarray,
+               f_ce: np.ndarray, f_pe: np.ndarray, load_N: float, strength: np.ndarray
+               ) -> dict[str, np.ndarray]:
+    """One Monte Carlo sample's row over its postures (the paper arm's and any model's): the
+    force sharing of ``load_N`` by the dual Newton, the largest activation (Eq. 13, where the
+    active force is > 0), with the strengths already computed."""
+    n = len(arms)
     sb = FastSharing(problem).solve_batch(
-        arms, fixed + load * per_newton, active_force_N=f_ce, passive_force_N=f_pe,
-        load_torque_per_newton_Nm=per_newton if load > 0 else None,
-        load_N=np.full(n, load) if load > 0 else None)
+        arms, fixed + load_N * per_newton, active_force_N=f_ce, passive_force_N=f_pe,
+        load_torque_per_newton_Nm=per_newton if load_N > 0 else None,
+        load_N=np.full(n, load_N) if load_N > 0 else None)
     live = (f_ce > 0) & sb.success[:, None]
     with np.errstate(invalid="ignore", divide="ignore"):
         activation = np.where(live, (sb.forces_N - f_pe) / np.where(live, f_ce, 1.0), np.nan)
