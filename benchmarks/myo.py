@@ -203,7 +203,7 @@ def _fast_stages(model, loads, postures, objective) -> dict[str, float]:
 
 def _stage_times(model, posture, loads) -> dict[str, float]:
     """Seconds per call of MuJoCo's stages at one posture, and of the whole statics."""
-    from limbsim.musculoskeletal import dense_actuator_moment  # noqa: PLC0415
+    from limbsim.model_elements import dense_actuator_moment  # noqa: PLC0415
     from limbsim.musculoskeletal_statics import musculoskeletal_statics  # noqa: PLC0415
 
     m, d = model.mj_model, model.new_data()

@@ -177,7 +177,7 @@ def sharing_alone(model, subsample: int, batch_sizes: list[int], rounds: int) ->
     rows = st.joint_index(JOINTS)
     A_all, tau_all = st.moment_arms_m[:, rows], st.required_torque_Nm[:, rows]
     A, tau = A_all[:subsample], tau_all[:subsample]
-    mus = model.muscles
+    mus = model.muscle_parameters
     out = []
     for objective in OBJECTIVES:
         kw = dict(muscle_names=model.muscle_names, joint_names=JOINTS, fmax_N=mus.fmax_N,

@@ -30,6 +30,7 @@ samples and the same picture).
 
 from __future__ import annotations
 
+from limbsim.paper_arm.model import arm_build
 import os
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -138,7 +139,7 @@ def main() -> None:
     varied = dists.varied(model.muscle_names)
     row = np.array([d.median() for _, d in varied])
     probe = uncertainty._Study(
-        variant=model.variant.value, centre_of_mass=model.centre_of_mass.value,
+        variant=arm_build(model).variant.value, centre_of_mass=arm_build(model).centre_of_mass.value,
         path=str(model.path), model_sha256=uncertainty.model_fingerprint(model),
         objective="sum_cubed_stress", bounds="paper", balanced=("elbow", "wrist"),
         load_site="hand_end", load_direction=(0.0, 0.0, -1.0), load_N=19.6,

@@ -13,23 +13,17 @@ from limbsim import mujoco_import as _mujoco_import  # noqa: F401  (MuJoCo first
 from limbsim.mechanics import BodyMoment, PointLoad, Statics, downward_load
 from limbsim import model_registry as _model_registry
 from limbsim import paper_arm as _paper_arm  # noqa: F401  (registers the arm and its curves by name)
-from limbsim.paper_arm.model import (
-    CentreOfMass,
-    Forearm,
-    LimbModel,
-    ModelError,
-    Variant,
-    joint_to_segment_angles,
-    segment_to_joint_angles,
-)
+from limbsim.model import Model
+from limbsim.paper_arm.model import (CentreOfMass, Forearm, ModelError, Variant, joint_to_segment_angles,
+                                     segment_to_joint_angles)
 from limbsim.loading import load_model
 from limbsim.paper_arm.hill import HillParameters, MuscleParameters
 from limbsim.muscle_model import HillState
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResult, Status
 from limbsim.solve import Backend, PostureBatch, PostureSolution, PostureSolver, solve_posture
 from limbsim.fast import BodyMomentArray, PointLoadArray
-from limbsim.musculoskeletal import (MissingExtraError, ModelLoadError, MusculoskeletalModel, SiteSpec,
-                                     load_musculoskeletal)
+from limbsim.musculoskeletal import load_musculoskeletal, MissingExtraError, ModelLoadError, SiteSpec
+from limbsim.model_package import ModelPackage
 from limbsim.musculoskeletal_statics import SiteLoad
 from limbsim.closed_loop import BalanceCheck, check_balance
 from limbsim.statics import StaticsEngine, compute_statics
@@ -42,14 +36,16 @@ from limbsim.joint_reactions import JointReactions, solution_reactions  # not jo
 from limbsim.glenohumeral import GlenohumeralStability, glenohumeral_stability
 
 # PostureSolver(model) of any MuJoCo model is the generic engine's solver
-_model_registry.register_posture_solver(MusculoskeletalModel, MusculoskeletalSolver)
+_model_registry.register_posture_solver(
+    lambda model: isinstance(model, Model) and model.package is None, MusculoskeletalSolver)
 
 __all__ = [
     "BalanceCheck",
     "MissingExtraError",
     "ModelLoadError",
     "MusculoskeletalBatch",
-    "MusculoskeletalModel",
+    "Model",
+    "ModelPackage",
     "MusculoskeletalSolution",
     "MusculoskeletalSolver",
     "SiteLoad",
@@ -68,7 +64,6 @@ __all__ = [
     "ForceSharingProblem",
     "HillParameters",
     "HillState",
-    "LimbModel",
     "ModelError",
     "MotionSolution",
     "MuscleParameters",

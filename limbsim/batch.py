@@ -30,7 +30,7 @@ an :class:`IgnoredColumnsWarning`. :func:`read_postures_csv` reads and checks su
 (comma-, semicolon- or tab-separated).
 
 Any MuJoCo model (``model=``: an MJCF path, ``"myoelbow"``/``"myoarm"``, an ``MjSpec``, an
-``MjModel`` or a loaded :class:`~limbsim.musculoskeletal.MusculoskeletalModel`; with ``locked=``,
+``MjModel`` or a loaded :class:`~limbsim.model.Model`; with ``locked=``,
 ``balanced=`` and ``sites=`` as for :func:`limbsim.load_model`). The posture columns are then
 the model's coordinates, ``<coordinate>_deg`` or ``<coordinate>_rad`` for a hinge and
 ``<coordinate>_m`` for a slide (names as the MJCF spells them; unnamed coordinates at the
@@ -354,7 +354,7 @@ def _model_layout(model: Any) -> _Layout:
     """A generic model's columns: every independent coordinate (``_rad`` for a hinge, ``_m`` for
     a slide), the required torque at each balanced coordinate (``_Nm``, or ``_N`` for a slide),
     and :data:`BALANCE_COLUMN`."""
-    from limbsim.musculoskeletal import CoordinateKind  # noqa: PLC0415
+    from limbsim.model_elements import CoordinateKind  # noqa: PLC0415
 
     def hinge(name: str) -> bool:
         return model.coordinate(name).kind is CoordinateKind.HINGE
@@ -400,16 +400,17 @@ def _prepare_model(model: Any, locked: Sequence[str], sites: Sequence[Any],
     import mujoco  # noqa: PLC0415
 
     from limbsim.loading import load_generic_model  # noqa: PLC0415
-    from limbsim.musculoskeletal import NAMED_MODELS, MusculoskeletalModel  # noqa: PLC0415
+    from limbsim.musculoskeletal import NAMED_MODELS  # noqa: PLC0415
+    from limbsim.model import Model  # noqa: PLC0415
 
     locked = (locked,) if isinstance(locked, str) else tuple(locked)
     file_sha = None
-    if isinstance(model, MusculoskeletalModel):
+    if isinstance(model, Model) and model.package is None:
         if locked or sites:
-            raise ValueError("A loaded MusculoskeletalModel has its locked coordinates and sites "
+            raise ValueError("A loaded Model has its locked coordinates and sites "
                              "already; pass locked= and sites= to load_model, or give the model's "
                              "source (a path or name) to solve_batch.")
-        loaded = model if balanced is None else MusculoskeletalModel(
+        loaded = model if balanced is None else Model(
             model.mj_model, source=model.source, locked=model.locked, balanced=balanced,
             named=model.named)
         source, label, in_memory = None, model.source, True
@@ -431,7 +432,7 @@ def _prepare_model(model: Any, locked: Sequence[str], sites: Sequence[Any],
         in_memory = False
     else:
         raise TypeError(f"model= is an MJCF path, a model name ('myoelbow', 'myoarm'), an "
-                        f"MjSpec, an MjModel or a MusculoskeletalModel; got "
+                        f"MjSpec, an MjModel or a Model; got "
                         f"{type(model).__name__}.")
     if in_memory and n_procs_asked is not None and n_procs_asked > 1:
         raise ValueError(f"processes={n_procs_asked} needs a model the worker processes can load "
@@ -548,7 +549,7 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
             cases and stderr is a terminal.
         model: any MuJoCo musculoskeletal model instead of the paper arm (see the module
             docstring): an MJCF path, ``"myoelbow"``, ``"myoarm"``, an ``MjSpec`` or ``MjModel``
-            (``processes=1`` only), or a loaded ``MusculoskeletalModel`` (likewise).
+            (``processes=1`` only), or a loaded ``Model`` (likewise).
         locked: with ``model``: coordinates held by the world.
         sites: with ``model``: :class:`~limbsim.musculoskeletal.SiteSpec` load points to add.
         executor: any ``concurrent.futures.Executor`` to solve the chunks on instead of

@@ -82,7 +82,7 @@ class _Postures:
     def joint_angles(self, model: Any) -> _Postures:
         """These postures in joint angles: segment angles are converted by the model's own
         convention (its ``segment_to_joint_angles``, which the paper's arm has; see
-        :class:`limbsim.joint_angle_model.JointAngleModel`).
+        :class:`limbsim.model.Model`).
 
         Raises:
             ValueError: segment angles, and a model without a segment-angle convention.
@@ -348,7 +348,7 @@ def _coordinate_columns(columns: Sequence[str], where: str, model: Any
     """A generic model's posture columns: ``[(column, coordinate, unit)]`` and the ignored
     columns; ValueError for an unknown or coupled coordinate, a unit that does not fit its
     joint (``_deg``/``_rad`` for hinges, ``_m`` for slides) or a coordinate given twice."""
-    from limbsim.musculoskeletal import CoordinateKind  # noqa: PLC0415 (one-way import)
+    from limbsim.model_elements import CoordinateKind  # noqa: PLC0415 (one-way import)
 
     duplicated = sorted({c for c in columns if list(columns).count(c) > 1})
     if duplicated:
@@ -439,7 +439,7 @@ def _header_delimiter(text: str) -> str:
 def read_postures_csv(path: str | os.PathLike[str], *, model: Any = None) -> pd.DataFrame:
     """Read and check a postures CSV file for :func:`solve_batch`.
 
-    With ``model`` (a loaded :class:`~limbsim.musculoskeletal.MusculoskeletalModel`) the
+    With ``model`` (a loaded :class:`~limbsim.model.Model`) the
     posture columns are that model's coordinates instead of the paper arm's angle sets:
     ``<coordinate>_deg`` or ``<coordinate>_rad`` for a hinge, ``<coordinate>_m`` for a slide
     (names as the MJCF spells them; unnamed coordinates at the model's default).

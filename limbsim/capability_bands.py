@@ -60,7 +60,7 @@ def sample_parameters(model: Any, site: str, samples: int, seed: int, distributi
         ValueError: fewer than 2 samples, a seed that is not an integer >= 0, the distributions
             of the other kind of model.
     """
-    from limbsim.musculoskeletal import MusculoskeletalModel  # noqa: PLC0415
+    from limbsim.model import Model  # noqa: PLC0415
     from limbsim.uncertainty_models import ModelDistributions  # noqa: PLC0415
 
     ParameterDistributions = paper.distributions  # noqa: N806  (a class)
@@ -70,7 +70,7 @@ def sample_parameters(model: Any, site: str, samples: int, seed: int, distributi
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be an integer >= 0 (the same seed gives the same samples); "
                          f"got {seed!r}.")
-    if isinstance(model, MusculoskeletalModel):
+    if isinstance(model, Model) and model.package is None:
         if distributions is not None and not isinstance(distributions, ModelDistributions):
             raise ValueError(f"A MuJoCo model's map draws from limbsim.uncertainty_models."
                              f"ModelDistributions; got {type(distributions).__name__}.")

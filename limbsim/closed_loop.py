@@ -33,7 +33,7 @@ import mujoco
 import numpy as np
 
 from limbsim.arrays import frozen_float_array as _frozen
-from limbsim.musculoskeletal import MusculoskeletalModel
+from limbsim.model import Model
 from limbsim.musculoskeletal_statics import SiteLoad
 
 __all__ = ["BALANCE_TOL_NM", "ACTIVATION_ROUNDOFF", "BalanceCheck", "check_balance", "check_balance_at",
@@ -94,7 +94,7 @@ class BalanceCheck:
                 f"{self.coordinate_names[worst]!r} (tolerance {self.tolerance_Nm:g} N·m).")
 
 
-def set_activations(model: MusculoskeletalModel, data: mujoco.MjData, activations: Any) -> None:
+def set_activations(model: Model, data: mujoco.MjData, activations: Any) -> None:
     """Sets muscle activations on MuJoCo's actuators, bypassing activation dynamics.
 
     For a muscle with an activation state (``dyntype`` muscle, filter), ``act = ctrl = a`` makes
@@ -175,10 +175,10 @@ class _Plan:
     free_dofs: np.ndarray
 
 
-_PLANS: "weakref.WeakKeyDictionary[MusculoskeletalModel, _Plan]" = weakref.WeakKeyDictionary()
+_PLANS: "weakref.WeakKeyDictionary[Model, _Plan]" = weakref.WeakKeyDictionary()
 
 
-def _plan(model: MusculoskeletalModel) -> _Plan:
+def _plan(model: Model) -> _Plan:
     """The model's :class:`_Plan`, built on first use and kept while the model lives."""
     plan = _PLANS.get(model)
     if plan is not None:
@@ -214,7 +214,7 @@ def _plan(model: MusculoskeletalModel) -> _Plan:
 
 
 def check_balance(
-    model: MusculoskeletalModel,
+    model: Model,
     posture: Mapping[str, float] | None,
     activations: Any,
     *,
@@ -245,7 +245,7 @@ def check_balance(
 
 
 def check_balance_at(
-    model: MusculoskeletalModel,
+    model: Model,
     data: mujoco.MjData,
     activations: Any,
     *,
@@ -306,7 +306,7 @@ def check_balance_at(
     )
 
 
-def _free_and_ball_dofs(model: MusculoskeletalModel) -> np.ndarray:
+def _free_and_ball_dofs(model: Model) -> np.ndarray:
     m = model.mj_model
     dofs: list[int] = []
     for j in range(m.njnt):

@@ -89,8 +89,8 @@ def model_fingerprint(model: Any) -> str:
     image = np.zeros(mujoco.mj_sizeModel(m), dtype=np.uint8)
     mujoco.mj_saveModel(m, None, image)
     digest = hashlib.sha256(image.tobytes())
-    muscles = getattr(model, "muscles", None)
-    if muscles is not None and hasattr(muscles, "fmax_N"):
+    muscles = getattr(model, "muscle_parameters", None)
+    if muscles is not None:
         digest.update(repr(tuple(muscles.names)).encode())
         for name in ("fmax_N", "optimal_fibre_length_m", "tendon_slack_length_m",
                      "pennation_rad", "pcsa_m2"):
@@ -187,13 +187,13 @@ def run_in_order(executor: concurrent.futures.Executor, function: Callable[..., 
 @dataclasses.dataclass(frozen=True)
 class SolverSettings:
     """A :class:`~limbsim.solve.PostureSolver`'s settings, to rebuild it in a worker process:
-    the model's MJCF file, variant and centre of mass, and the SHA-256 of the loaded model
-    (:func:`model_fingerprint`), which the rebuilt model must match. Frozen and hashable: the
-    key of the worker's cache."""
+    the name and options its model package loads the model with again
+    (:attr:`limbsim.model_package.ModelPackage.load_options`: the paper arm's MJCF file, centre of
+    mass, forearm and girdle), and the SHA-256 of the loaded model (:func:`model_fingerprint`),
+    which the rebuilt model must match. Frozen and hashable: the key of the worker's cache."""
 
-    variant: str
-    centre_of_mass: str
-    path: str
+    source: str
+    load_options: tuple[tuple[str, Any], ...]
     model_sha256: str
     objective: str
     bounds: str
@@ -205,31 +205,29 @@ class SolverSettings:
     hill: Any  # the curves' parameters (the paper's HillParameters, frozen), or None
     backend: str
     curves: str  # the name of the solver's muscle curves (limbsim.model_registry)
-    forearm: str  # the model's labels, as loaded (the file holds the pose)
-    shoulder_girdle: bool
     solver_type: type  # the solver's class (PostureSolver), rebuilt in the worker
 
     @classmethod
     def of(cls, solver: Any) -> SolverSettings:
-        """The settings of a paper-arm ``PostureSolver``."""
+        """The settings of a ``PostureSolver`` of a model package's model (the paper arm)."""
         model = solver.model
-        return cls(variant=model.variant.value, centre_of_mass=model.centre_of_mass.value,
-                   path=str(model.path), model_sha256=model_fingerprint(model),
+        package = model.package
+        return cls(source=package.source, load_options=tuple(sorted(package.load_options.items())),
+                   model_sha256=model_fingerprint(model),
                    objective=solver.objective.value, bounds=solver.bounds.value,
                    balanced=tuple(solver.balanced),
                    activation_exponent=solver.activation_exponent, solver=solver.solver,
                    slsqp_ftol=solver.slsqp_ftol, slsqp_normalized=solver.slsqp_normalized,
                    hill=solver.hill_parameters, backend=solver.backend.value,
                    curves=model_registry.curve_provider(solver.curves).name,
-                   forearm=model.forearm.value, shoulder_girdle=model.shoulder_girdle,
                    solver_type=type(solver))
 
     def build(self) -> Any:
         """The solver (ValueError when the model file now loads as another model)."""
-        model = load_model(self.variant, centre_of_mass=self.centre_of_mass, path=self.path,
-                           forearm=self.forearm, shoulder_girdle=self.shoulder_girdle)
+        options = dict(self.load_options)
+        model = load_model(self.source, **options)
         if model_fingerprint(model) != self.model_sha256:
-            raise ValueError(f"{self.path} loads as another model in this worker than the "
+            raise ValueError(f"{options.get('path', self.source)} loads as another model in this worker than the "
                              f"solver's model (it was changed in memory after loading, or the "
                              f"file changed): a worker can only rebuild a model from its file. "
                              f"Solve without executor=, or save the model as an MJCF file.")

@@ -32,7 +32,7 @@ Example::
     A, _, _ = statics.paper_system(model.default_balanced)           # (N, J, K) m
     problem = limbsim.ForceSharingProblem(
         muscle_names=model.muscle_names, joint_names=("elbow", "wrist"),
-        fmax_N=model.muscles.fmax_N, pcsa_m2=model.muscles.pcsa_m2, objective="F02")
+        fmax_N=model.muscle_parameters.fmax_N, pcsa_m2=model.muscle_parameters.pcsa_m2, objective="F02")
     batch = FastSharing(problem).solve_batch(A, statics.required_torque_Nm[:, 1:])
     batch.forces_N            # (N, K) N
     batch.result(0)           # a SharingResult, as problem.solve(A[0], tau[0]) returns
@@ -49,8 +49,8 @@ from typing import Any
 import numpy as np
 
 from limbsim.mujoco_import import mujoco  # first: MuJoCo's safe import (MUJOCO_GL care)
-from limbsim.joint_angle_model import ANGLE_TOLERANCE_RAD
-from limbsim.joint_angle_model import JointAngleModel
+from limbsim.model_elements import ANGLE_TOLERANCE_RAD
+from limbsim.model import Model
 from limbsim.mechanics import (BodyMoment, PointLoad, Statics, gravity_torque)
 # the dual Newton method, moved to limbsim.sharing.dual_newton: re-exported for those who import it
 # from here (the batched statics above it and the force sharing below meet in limbsim.solve)
@@ -200,7 +200,7 @@ def _follower_entries(layout: tuple[np.ndarray, np.ndarray], followers
                       ) -> tuple[np.ndarray, ...]:
     """(entries, tendons, followers) of the stored ``ten_J`` entries (``layout``:
     :func:`_entry_layout`) on the dof of a polynomial follower
-    (:class:`~limbsim.paper_arm.model.PolynomialFollower`): their moment-arm terms
+    (:class:`~limbsim.model_elements.PolynomialFollower`): their moment-arm terms
     ``-ten_J[t, dof] * slope(q)`` vary with the posture, so the constant operator leaves them
     out and :func:`_follower_terms` adds them."""
     tendons, dofs = layout
@@ -294,7 +294,7 @@ class FastStatics:
     Not thread-safe: use one per thread or process.
     """
 
-    def __init__(self, model: JointAngleModel, *, chunk_size: int = DEFAULT_CHUNK,
+    def __init__(self, model: Model, *, chunk_size: int = DEFAULT_CHUNK,
                  threads: int = 1, statics: StaticsModel | None = None) -> None:
         if not (isinstance(chunk_size, (int, np.integer)) and chunk_size >= 1):
             raise ValueError(f"chunk_size must be a positive integer; got {chunk_size!r}.")
@@ -369,7 +369,7 @@ class FastStatics:
                     f"PostureSolver use the mj_inverse path (StaticsSolver) for this model.")
 
     def check_joint_angles(self, joint_angles_rad: Any) -> np.ndarray:
-        """(N, 3) joint angles, finite and inside the ranges (as ``LimbModel.check_joint_angles``
+        """(N, 3) joint angles, finite and inside the ranges (as ``Model.check_joint_angles``
         per row). Returns a float copy.
 
         Raises:

@@ -2,7 +2,7 @@
 
 Two methods, one result type (:class:`IKSolution`):
 
-- :class:`ArmIK`, the geometric solution for the paper's arm (:class:`~limbsim.paper_arm.model.LimbModel`,
+- :class:`ArmIK`, the geometric solution for the paper's arm (:class:`~limbsim.model.Model`,
   every variant): the shoulder turns the arm about world -Y; the elbow turns the forearm about
   any fixed axis of the arm (read from MuJoCo at posture 0: in the anatomical variants the
   MoBL-ARMS elbow flexion axis, 3.5 deg off mediolateral; in the paper variant -Y); the wrist
@@ -42,7 +42,7 @@ Two methods, one result type (:class:`IKSolution`):
   centre's two-link problem, then Newton on (shoulder, elbow) with the wrist following).
 - :func:`solve_ik_dls`, damped least squares on MuJoCo's site Jacobian (``mj_jacSite``), for any
   model with a named end site and a set of free coordinates: the paper's arm or a
-  :class:`~limbsim.musculoskeletal.MusculoskeletalModel` (``limbsim.load_model("myoarm")``);
+  :class:`~limbsim.model.Model` (``limbsim.load_model("myoarm")``);
   position, and optionally the orientation of the site's frame.
   The iterate is kept inside the coordinates' ranges (each step is projected onto them).
 
@@ -62,8 +62,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from limbsim.mujoco_import import mujoco  # MuJoCo's safe import (MUJOCO_GL care)
-from limbsim.joint_angle_model import ANGLE_TOLERANCE_RAD
-from limbsim.joint_angle_model import JointAngleModel
+from limbsim.model import Model
+from limbsim.model_elements import ANGLE_TOLERANCE_RAD
 
 __all__ = ["ArmIK", "IKSolution", "IKStatus", "solve_ik_dls"]
 
@@ -230,9 +230,9 @@ class ArmIK:
             the site's distance from the shoulder has more than one maximum over the elbow angle).
     """
 
-    def __init__(self, model: JointAngleModel, site: str = "hand_end") -> None:
-        if not isinstance(model, JointAngleModel):
-            raise TypeError(f"ArmIK is the geometric solution for the paper's arm (a LimbModel); got "
+    def __init__(self, model: Model, site: str = "hand_end") -> None:
+        if not isinstance(model, Model) or model.package is None:
+            raise TypeError(f"ArmIK is the geometric solution for the paper's arm (a Model); got "
                             f"{type(model).__name__}. Use limbsim.ik.solve_ik_dls for any model.")
         self.model = model
         m = model.mj_model
@@ -697,10 +697,8 @@ class _Chain:
 
     def __init__(self, model: Any, coordinates: Sequence[str] | None,
                  fixed: Mapping[str, float] | None) -> None:
-        from limbsim.musculoskeletal import MusculoskeletalModel  # noqa: PLC0415
-
         self.model = model
-        if isinstance(model, JointAngleModel):
+        if isinstance(model, Model) and model.package is not None:
             names = tuple(model.joint_names)
             chosen = names if coordinates is None else tuple(coordinates)
             for c in chosen:
@@ -717,7 +715,7 @@ class _Chain:
             self.ranges = np.array(model.joint_ranges_rad, dtype=float)[self.cols]
             self.base = np.array([float((fixed or {}).get(n, 0.0)) for n in names])
             self._limb = True
-        elif isinstance(model, MusculoskeletalModel):
+        elif isinstance(model, Model):
             chosen = (tuple(c for c in model.coordinate_names if c not in model.locked)
                       if coordinates is None else tuple(coordinates))
             ranges = []
@@ -732,13 +730,13 @@ class _Chain:
             model.qpos(self.fixed)  # checks the fixed coordinates
             self._limb = False
         else:
-            raise TypeError(f"solve_ik_dls needs a LimbModel or a MusculoskeletalModel; got "
+            raise TypeError(f"solve_ik_dls needs a Model or a Model; got "
                             f"{type(model).__name__}.")
         if not self.names:
             raise ValueError("No free coordinates to move; name at least one.")
 
     def _joint_angles(self, z: np.ndarray) -> np.ndarray:
-        """A LimbModel's (3,) joint angles with the free ones at ``z``."""
+        """A Model's (3,) joint angles with the free ones at ``z``."""
         q = self.base.copy()
         q[self.cols] = z
         return q
@@ -804,8 +802,8 @@ def solve_ik_dls(model: Any, site: str, target_m: Sequence[float], *,
     to the target's (world frame) and ``J`` the same multiple of the rotation Jacobian.
 
     Args:
-        model: a :class:`~limbsim.paper_arm.model.LimbModel` or a
-            :class:`~limbsim.musculoskeletal.MusculoskeletalModel`.
+        model: a :class:`~limbsim.model.Model` or a
+            :class:`~limbsim.model.Model`.
         site: the end site (ValueError naming the nearest when unknown).
         target_m: (3,) world target, m.
         coordinates: the free coordinates (default: every independent coordinate that is not

@@ -2,8 +2,8 @@
 
 A joint equality (MJCF ``<equality><joint polycoef="c0 c1 c2 c3 c4"/>``) holds a follower joint
 at ``y - y0 = c0 + c1 x + c2 x^2 + c3 x^3 + c4 x^4`` with ``x = q_driver - q0_driver`` (``y0``,
-``q0``: the joints' ``qpos0``). :class:`limbsim.musculoskeletal.Coupling` (any model) and
-:class:`limbsim.paper_arm.model.PolynomialFollower` (the paper's arm) evaluate it here.
+``q0``: the joints' ``qpos0``). :class:`limbsim.model_elements.Coupling` (any model) and
+:class:`limbsim.model_elements.PolynomialFollower` (the paper's arm) evaluate it here.
 """
 
 from __future__ import annotations

@@ -2,12 +2,12 @@
 
 :func:`load_model` is the one entry. A name is looked up in :mod:`limbsim.model_registry`: the
 paper arm's variants (``"anatomical"``, the default, and ``"paper"``, registered by
-:mod:`limbsim.paper_arm`, which give a :class:`~limbsim.paper_arm.model.LimbModel`), MyoSuite's
+:mod:`limbsim.paper_arm`, which give a :class:`~limbsim.model.Model`), MyoSuite's
 ``"myoelbow"`` and ``"myoarm"`` (registered here; ``pip install -e ".[myo]"``), or any source
 registered since. Any other source -- an MJCF file path, an ``mujoco.MjSpec``, an
 ``mujoco.MjModel`` -- is read by :func:`limbsim.musculoskeletal.load_musculoskeletal`, which
 knows no joint or muscle name, and comes back a
-:class:`~limbsim.musculoskeletal.MusculoskeletalModel`.
+:class:`~limbsim.model.Model`.
 
 Example::
 
@@ -58,8 +58,8 @@ def load_model(source: Any = None, *, locked: Sequence[str] = (),
             :func:`limbsim.paper_arm.model.load_model`).
 
     Returns:
-        The source's model: a :class:`~limbsim.paper_arm.model.LimbModel` for the paper's arm, a
-        :class:`~limbsim.musculoskeletal.MusculoskeletalModel` for any MuJoCo model.
+        The source's model: a :class:`~limbsim.model.Model` for the paper's arm, a
+        :class:`~limbsim.model.Model` for any MuJoCo model.
 
     Raises:
         limbsim.paper_arm.model.ModelError: the paper arm's file is missing or malformed.

@@ -89,7 +89,7 @@ class PlaneIK:
     """The postures putting a model's end site at the points of a grid plane (module docstring).
 
     Args:
-        model: a :class:`~limbsim.musculoskeletal.MusculoskeletalModel`.
+        model: a :class:`~limbsim.model.Model`.
         site: the end site.
         coordinates: the coordinates moved (None: the default, see the module docstring).
         posture: ``{coordinate: value}`` held (rad or m); unnamed ones at the model's default.

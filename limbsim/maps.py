@@ -167,7 +167,7 @@ def _settings(kind: str, *, site: str | None, direction: Any, load_N: float, wri
                                  f"the wrist).")
         # the model the map is of: its variant's and centre of mass's names, checked, and its joints
         arm = load_model(variant, centre_of_mass=centre_of_mass)
-        if not hasattr(arm, "variant"):
+        if arm.package is None:
             raise ValueError(f"Maps are of the paper's arm; variant {variant!r} loads another "
                              f"model. Give 'anatomical' or 'paper', or model= for another model.")
         balanced = checked_names(("elbow", "wrist") if balanced is None else balanced,
@@ -175,8 +175,8 @@ def _settings(kind: str, *, site: str | None, direction: Any, load_N: float, wri
         return MapSettings(site="hand_end" if site is None else str(site),
                            wrist_rad=tuple(float(w) for w in wrist),
                            bounds=Bounds.parse("paper" if bounds is None else bounds).value,
-                           balanced=balanced, variant=arm.variant.value,
-                           centre_of_mass=arm.centre_of_mass.value, **common)
+                           balanced=balanced, variant=arm.package.source,
+                           centre_of_mass=arm.package.load_options["centre_of_mass"], **common)
     from limbsim.map_ik import PlaneIK  # noqa: PLC0415
 
     other = load_model(source)
@@ -200,12 +200,12 @@ def _settings(kind: str, *, site: str | None, direction: Any, load_N: float, wri
 def _model_source(model: Any, variant: Any) -> tuple[str, Any]:
     """("" and the paper arm's variant) or (the source another model loads from, variant)."""
     from limbsim import model_registry  # noqa: PLC0415
-    from limbsim.joint_angle_model import JointAngleModel  # noqa: PLC0415
+    from limbsim.model import Model  # noqa: PLC0415
 
     if model is None:
         return "", variant
-    if isinstance(model, JointAngleModel):  # the paper's arm, as loaded
-        return "", model.variant.value
+    if isinstance(model, Model) and model.package is not None:  # a model package's (the paper's arm)
+        return "", model.package.source
     if isinstance(model, (str, os.PathLike)):
         text = os.fspath(model)
         found = model_registry.find_model(text)

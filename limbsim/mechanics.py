@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any, Iterable, Sequence
 import numpy as np
 
 from limbsim.mujoco_import import mujoco  # MuJoCo's safe import (MUJOCO_GL care)
-from limbsim.joint_angle_model import JointAngleModel
+from limbsim.model import Model
 
 if TYPE_CHECKING:
     from limbsim.mujoco_muscle import MuscleCurves
@@ -111,8 +111,8 @@ def joint_rows(joint_names: Sequence[str], names: Iterable[str]) -> list[int]:
 class Statics:
     """Geometry and torques of one posture, or of N postures (the one statics result of limbsim).
 
-    Every model gives this type: the paper's arm (:class:`~limbsim.paper_arm.model.LimbModel`)
-    and any MuJoCo model (:class:`~limbsim.musculoskeletal.MusculoskeletalModel`). Shapes are
+    Every model gives this type: the paper's arm (:class:`~limbsim.model.Model`)
+    and any MuJoCo model (:class:`~limbsim.model.Model`). Shapes are
     written with ``...``: empty for one posture, ``(N,)`` for a batch (the first axis;
     ``len(statics)`` and ``statics[i]`` then give the batch's size and its posture ``i``).
     Signs are those of the module docstring. The arrays are read-only.
@@ -358,7 +358,7 @@ class StaticsSolver:
     Not thread-safe: use one per thread or process.
     """
 
-    def __init__(self, model: JointAngleModel) -> None:
+    def __init__(self, model: Model) -> None:
         self.model = model
         m = model.mj_model
         self._m = m

@@ -38,7 +38,7 @@ from collections.abc import Mapping, Sequence
 import mujoco
 import numpy as np
 
-from limbsim.musculoskeletal import MusculoskeletalModel
+from limbsim.model import Model
 
 __all__ = ["AXES", "ModelChange", "massive_bodies", "perturbed_mujoco", "optimal_lengths_m",
            "rebuilt"]
@@ -67,7 +67,7 @@ class ModelChange:
     site_offset_m: Mapping[str, Sequence[float]] = dataclasses.field(default_factory=dict)
 
 
-def _actuator(model: MusculoskeletalModel, muscle: str) -> int:
+def _actuator(model: Model, muscle: str) -> int:
     index = {mu.name: mu.actuator_id for mu in model.muscles}
     if muscle not in index:
         raise ValueError(f"Unknown muscle {muscle!r} in {model.source}; its muscles are "
@@ -75,7 +75,7 @@ def _actuator(model: MusculoskeletalModel, muscle: str) -> int:
     return index[muscle]
 
 
-def _body(model: MusculoskeletalModel, body: str) -> int:
+def _body(model: Model, body: str) -> int:
     b = mujoco.mj_name2id(model.mj_model, mujoco.mjtObj.mjOBJ_BODY, body)
     if b <= 0:
         raise ValueError(f"Unknown body {body!r} in {model.source} (or the world, which has no "
@@ -83,7 +83,7 @@ def _body(model: MusculoskeletalModel, body: str) -> int:
     return b
 
 
-def massive_bodies(model: MusculoskeletalModel) -> tuple[str, ...]:
+def massive_bodies(model: Model) -> tuple[str, ...]:
     """The bodies with mass that some balanced coordinate moves (their weight loads the muscles)."""
     m = model.mj_model
     balanced = set(model.balanced)
@@ -106,7 +106,7 @@ def _recompute_subtree_mass(m: mujoco.MjModel) -> None:
     m.body_subtreemass[:] = subtree
 
 
-def perturbed_mujoco(model: MusculoskeletalModel, change: ModelChange) -> mujoco.MjModel:
+def perturbed_mujoco(model: Model, change: ModelChange) -> mujoco.MjModel:
     """A copy of ``model.mj_model`` with ``change`` applied (see the module docstring).
 
     Raises:
@@ -147,7 +147,7 @@ def perturbed_mujoco(model: MusculoskeletalModel, change: ModelChange) -> mujoco
     return m
 
 
-def rebuilt(model: MusculoskeletalModel, mj_model: mujoco.MjModel) -> MusculoskeletalModel:
+def rebuilt(model: Model, mj_model: mujoco.MjModel) -> Model:
     """``model`` (same locked and balanced coordinates, same named defaults) on another ``MjModel``."""
-    return MusculoskeletalModel(mj_model, source=model.source, locked=model.locked,
+    return Model(mj_model, source=model.source, locked=model.locked,
                                 balanced=model.balanced, named=model.named)

@@ -221,15 +221,16 @@ def curve_provider(value: Any) -> CurveProvider:
 
 # --------------------------------------------------------------------------- solvers
 
-def register_posture_solver(model_type: type, solver: Callable[..., Any]) -> None:
-    """Make ``PostureSolver(model, ...)`` return ``solver(model, ...)`` for a ``model_type``."""
-    _SOLVERS.append((model_type, solver))
+def register_posture_solver(accepts: Callable[[Any], bool], solver: Callable[..., Any]) -> None:
+    """Make ``PostureSolver(model, ...)`` return ``solver(model, ...)`` for a model ``accepts(model)``
+    is true of."""
+    _SOLVERS.append((accepts, solver))
 
 
 def posture_solver_for(model: Any) -> Callable[..., Any] | None:
-    """The solver registered for the model's type, or None (PostureSolver's own)."""
-    for model_type, solver in _SOLVERS:
-        if isinstance(model, model_type):
+    """The solver registered for the model, or None (PostureSolver's own)."""
+    for accepts, solver in _SOLVERS:
+        if accepts(model):
             return solver
     return None
 

@@ -6,7 +6,7 @@ This module composes :mod:`limbsim.musculoskeletal_statics` (moment arms ``A`` a
 :mod:`limbsim.mujoco_muscle` (MuJoCo's own muscle curves: physiological bounds and activations),
 and checks every solution in MuJoCo's own physics (:func:`limbsim.closed_loop.check_balance`).
 It adds no physics and knows no joint, muscle or site name. :class:`limbsim.PostureSolver`
-hands a :class:`~limbsim.musculoskeletal.MusculoskeletalModel` to :class:`MusculoskeletalSolver`::
+hands a :class:`~limbsim.model.Model` to :class:`MusculoskeletalSolver`::
 
     import numpy as np
     import limbsim
@@ -60,7 +60,7 @@ from limbsim.closed_loop import ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, BalanceChec
 from limbsim.fast import FAST_OBJECTIVES
 from limbsim.mechanics import BodyMoment, PointLoad, Statics
 from limbsim.muscle_model import SPECIFIC_TENSION_PA
-from limbsim.musculoskeletal import MusculoskeletalModel
+from limbsim.model import Model
 from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
 from limbsim.mujoco_muscle import ACTIVATION_TOL, MuscleCurves
 from limbsim.sharing import DUAL_NEWTON, Bounds, ForceSharingProblem, Objective, SharingResult, Status
@@ -254,7 +254,7 @@ ENGAGED_LIMIT_TOL_NM = 1e-9
 """A limit constraint adding more than this at a balanced coordinate [N·m] is reported."""
 
 
-def _engaged_limits(model: MusculoskeletalModel, data: Any, st: Statics) -> str:
+def _engaged_limits(model: Model, data: Any, st: Statics) -> str:
     """A sentence naming the limits MuJoCo engages at the posture (tendons outside their range,
     e.g. a ligament without stiffness), whose forces static optimisation does not count; empty
     when none adds more than :data:`ENGAGED_LIMIT_TOL_NM`. ``data`` holds the posture's state."""
@@ -282,7 +282,7 @@ class MusculoskeletalSolver:
     """Solves postures of one MuJoCo musculoskeletal model with one objective and bounds.
 
     ``limbsim.PostureSolver(model, ...)`` returns one of these for a
-    :class:`~limbsim.musculoskeletal.MusculoskeletalModel`.
+    :class:`~limbsim.model.Model`.
 
     Args:
         model: the loaded model; its balanced set gives the rows.
@@ -303,7 +303,7 @@ class MusculoskeletalSolver:
             belong to the paper's arm (``hill``, ``slsqp_*``, ``solver="SLSQP"``).
     """
 
-    def __init__(self, model: MusculoskeletalModel, *, objective: Objective | str = Objective.SUM_CUBED_STRESS,
+    def __init__(self, model: Model, *, objective: Objective | str = Objective.SUM_CUBED_STRESS,
                  bounds: Bounds | str = Bounds.PHYSIOLOGICAL, balanced: Sequence[str] | None = None,
                  locked: Sequence[str] | None = None, activation_exponent: float = 2.0,
                  solver: str = "CLARABEL", backend: Any = "reference", check: bool = True,
@@ -316,7 +316,7 @@ class MusculoskeletalSolver:
             raise ValueError("solver='SLSQP' is the paper arm's reference solver; on a MuJoCo model "
                              "give a cvxpy solver (default CLARABEL).")
         if balanced is not None or locked is not None:
-            model = MusculoskeletalModel(
+            model = Model(
                 model.mj_model, source=model.source,
                 locked=model.locked if locked is None else locked,
                 balanced=balanced)

@@ -41,7 +41,8 @@ import mujoco
 import numpy as np
 
 from limbsim.mechanics import Statics
-from limbsim.musculoskeletal import MusculoskeletalModel, dense_actuator_moment
+from limbsim.model_elements import dense_actuator_moment
+from limbsim.model import Model
 
 __all__ = ["LARGEST_SQUARABLE", "SiteLoad", "musculoskeletal_statics", "site_load_force"]
 
@@ -82,12 +83,12 @@ class SiteLoad:
         object.__setattr__(self, "force_N", tuple(float(v) for v in force))
 
 
-def site_load_force(model: MusculoskeletalModel, data: mujoco.MjData, loads: Sequence[SiteLoad]) -> np.ndarray:
+def site_load_force(model: Model, data: mujoco.MjData, loads: Sequence[SiteLoad]) -> np.ndarray:
     """Returns ``sum J_site^T f`` (nv,) for site loads, at the posture ``data`` holds (kinematics done).
 
     Raises:
         ValueError: an unknown site, or one on a body no balanced coordinate moves (see
-            :meth:`MusculoskeletalModel.load_site_id`).
+            :meth:`Model.load_site_id`).
     """
     m = model.mj_model
     total = np.zeros(m.nv)
@@ -99,7 +100,7 @@ def site_load_force(model: MusculoskeletalModel, data: mujoco.MjData, loads: Seq
     return total
 
 
-def _check_load_torque(model: MusculoskeletalModel, load: np.ndarray, loads: Sequence[SiteLoad]) -> None:
+def _check_load_torque(model: Model, load: np.ndarray, loads: Sequence[SiteLoad]) -> None:
     """Refuses load torques the solver would overflow on (see :data:`LARGEST_SQUARABLE`)."""
     with np.errstate(over="ignore", invalid="ignore"):
         bad = ~(np.abs(load) <= LARGEST_SQUARABLE)  # NaN and inf included
@@ -112,7 +113,7 @@ def _check_load_torque(model: MusculoskeletalModel, load: np.ndarray, loads: Seq
                          f"nearer the limb).")
 
 
-def _prepare(model: MusculoskeletalModel, data: mujoco.MjData, qpos: np.ndarray) -> None:
+def _prepare(model: Model, data: mujoco.MjData, qpos: np.ndarray) -> None:
     """Puts ``data`` at rest at ``qpos``: zero velocity, controls, activations and applied forces."""
     data.qpos[:] = qpos
     data.qvel[:] = 0.0  # statics
@@ -123,7 +124,7 @@ def _prepare(model: MusculoskeletalModel, data: mujoco.MjData, qpos: np.ndarray)
 
 
 def musculoskeletal_statics(
-    model: MusculoskeletalModel,
+    model: Model,
     posture: Mapping[str, float] | None = None,
     *,
     loads: Sequence[SiteLoad] = (),
@@ -143,7 +144,7 @@ def musculoskeletal_statics(
         MuJoCo's muscle curves at the posture); see the module docstring for each term.
 
     Raises:
-        ValueError: bad posture names or values, unknown sites (see :meth:`MusculoskeletalModel.qpos`).
+        ValueError: bad posture names or values, unknown sites (see :meth:`Model.qpos`).
     """
     m = model.mj_model
     qpos = model.qpos(posture)

@@ -3,7 +3,7 @@
 :func:`checked_names` is the only place that reads a ``balanced=`` (or ``locked=``) argument:
 :class:`limbsim.PostureSolver`, :func:`limbsim.uncertainty.monte_carlo`,
 :func:`limbsim.sensitivity.sensitivities` (through the solver), the maps, :func:`limbsim.batch.solve_batch`,
-:class:`limbsim.musculoskeletal.MusculoskeletalModel` and the command line all refuse the same
+:class:`limbsim.model.Model` and the command line all refuse the same
 inputs with the same message:
 
 * a bare string (``balanced="elbow"``): a string is a sequence of letters, and taking it as one

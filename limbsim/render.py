@@ -119,7 +119,7 @@ from limbsim.sagittal_camera import (  # noqa: F401  (re-exported: render.py is 
 if TYPE_CHECKING:  # mujoco is imported only after select_backend has set MUJOCO_GL
     import mujoco
 
-    from limbsim.joint_angle_model import JointAngleModel
+    from limbsim.model import Model
 
 __all__ = [
     "ACTIVATION_RANGE",
@@ -597,7 +597,7 @@ class PostureRenderer(ClosingRenderer):
     and under OSMesa an unclosed one raises at interpreter exit.
     """
 
-    def __init__(self, model: JointAngleModel, *, width: int = 800, height: int = 800,
+    def __init__(self, model: Model, *, width: int = 800, height: int = 800,
                  backend: str | None = None, camera: SagittalCamera | None = None) -> None:
         _check_size_type(width, height)
         self.backend = select_backend(backend)
@@ -1086,7 +1086,7 @@ class FlexionVideo:
         return len(self.success) / self.fps
 
 
-def render_flexion_video(model: JointAngleModel, path: str | Path, *,
+def render_flexion_video(model: Model, path: str | Path, *,
                          angles_deg: np.ndarray | Sequence[float] = FLEXION_ANGLES_DEG,
                          load_N: float = 30.0, load_site: str = "hand_end", fps: float = 20.0,
                          shoulder_deg: float = 0.0, wrist_deg: float = 0.0,

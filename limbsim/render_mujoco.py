@@ -1,7 +1,7 @@
 """Offscreen images of any MuJoCo musculoskeletal model in MuJoCo's geometry, tendons by activation.
 
 Where :mod:`limbsim.render` draws the paper's arm as lines, this module draws any
-:class:`~limbsim.musculoskeletal.MusculoskeletalModel` (an MJCF, an ``MjSpec``, MyoSuite's
+:class:`~limbsim.model.Model` (an MJCF, an ``MjSpec``, MyoSuite's
 ``"myoelbow"`` or ``"myoarm"``) the way MuJoCo's own visualiser does: its meshes and geoms with
 MuJoCo's lighting, and each muscle's spatial tendon along its computed path, coloured by the
 muscle's activation::
@@ -81,7 +81,7 @@ import mujoco
 import numpy as np
 
 from limbsim import render
-from limbsim.musculoskeletal import MusculoskeletalModel
+from limbsim.model import Model
 from limbsim.musculoskeletal_statics import SiteLoad
 from limbsim.orthographic_camera import check_orthographic_view, orthographic_fovy
 from limbsim.image_annotations import Label, PlacedLabel, annotate
@@ -181,7 +181,7 @@ def _parse_framing(value: Framing | str) -> Framing:
                          f"{', '.join(repr(f.value) for f in Framing)}.") from None
 
 
-def _moved_bodies(model: MusculoskeletalModel) -> set[int]:
+def _moved_bodies(model: Model) -> set[int]:
     """Bodies the balanced coordinates move (with their followers), and those they hang from."""
     m = model.mj_model
     driven = set(model.balanced)
@@ -217,11 +217,11 @@ class MusculoskeletalRenderer(render.ClosingRenderer):
     Use it in a ``with`` block, or call :meth:`close`: MuJoCo's renderer holds an OpenGL context.
     """
 
-    def __init__(self, model: MusculoskeletalModel, *, width: int = 800, height: int = 800,
+    def __init__(self, model: Model, *, width: int = 800, height: int = 800,
                  backend: str | None = None, view: MujocoView | None = None,
                  framing: Framing | str = Framing.BALANCED) -> None:
-        if not isinstance(model, MusculoskeletalModel):
-            raise ValueError(f"MusculoskeletalRenderer needs a MusculoskeletalModel from "
+        if not isinstance(model, Model):
+            raise ValueError(f"MusculoskeletalRenderer needs a Model from "
                              f"limbsim.musculoskeletal.load_musculoskeletal; got "
                              f"{type(model).__name__}. The paper's arm renders with "
                              f"limbsim.render.PostureRenderer.")
@@ -294,7 +294,7 @@ class MusculoskeletalRenderer(render.ClosingRenderer):
         model's default).
 
         Raises:
-            ValueError: as :meth:`MusculoskeletalModel.qpos`, or a ``qpos`` of the wrong length
+            ValueError: as :meth:`Model.qpos`, or a ``qpos`` of the wrong length
                 or not finite.
         """
         if posture is None or isinstance(posture, Mapping):
@@ -650,7 +650,7 @@ class MusculoskeletalRenderer(render.ClosingRenderer):
         g.specular = 0.2
 
 
-def render_musculoskeletal(model: MusculoskeletalModel, posture: Posture = None,
+def render_musculoskeletal(model: Model, posture: Posture = None,
                            activations: np.ndarray | Sequence[float] | None = None, *,
                            width: int = 800, height: int = 800, loads: Sequence[SiteLoad] = (),
                            label: str | None = None, backend: str | None = None,
@@ -670,7 +670,7 @@ def render_musculoskeletal(model: MusculoskeletalModel, posture: Posture = None,
         return r.render(posture, activations, loads=loads, label=label)
 
 
-def render_posture_image(model: MusculoskeletalModel,
+def render_posture_image(model: Model,
                          posture: Posture,
                          activations: np.ndarray | Sequence[float] | None,
                          out_path: str | os.PathLike[str], *, width: int = 800,
@@ -698,7 +698,7 @@ def render_posture_image(model: MusculoskeletalModel,
     return render.save_image(image, path)
 
 
-def joint_and_site_pixels(r: MusculoskeletalRenderer, model: MusculoskeletalModel, qpos: np.ndarray,
+def joint_and_site_pixels(r: MusculoskeletalRenderer, model: Model, qpos: np.ndarray,
             sites: Sequence[str]) -> tuple[dict[str, list[float]], dict[str, list[float]]]:
     """(column, row) pixels of the balanced coordinates' joint anchors and of ``sites``."""
     d = model.new_data()

@@ -21,7 +21,7 @@ import numpy as np
 if TYPE_CHECKING:
     import mujoco
 
-    from limbsim.joint_angle_model import JointAngleModel
+    from limbsim.model import Model
 
 __all__ = [
     "SagittalCamera",
@@ -81,7 +81,7 @@ class SagittalCamera:
                              f"number of metres (0.8 frames the whole reach of the limb).")
 
     @classmethod
-    def for_model(cls, model: JointAngleModel, half_extent_m: float = PAPER_HALF_EXTENT_M
+    def for_model(cls, model: Model, half_extent_m: float = PAPER_HALF_EXTENT_M
                   ) -> "SagittalCamera":
         """Camera centred on the model's shoulder centre (fixed to the world in every posture)."""
         import mujoco
@@ -93,7 +93,7 @@ class SagittalCamera:
         return cls(tuple(float(c) for c in centre), float(half_extent_m))
 
     @classmethod
-    def fit(cls, model: JointAngleModel,
+    def fit(cls, model: Model,
             postures_rad: Sequence[Sequence[float]] | np.ndarray, width: int, height: int, *,
             load_site: str = "hand_end", show_load: bool = True, colour_bar: bool = False,
             label: bool = False, scale_bar: bool = True) -> "SagittalCamera":
@@ -167,7 +167,7 @@ class SagittalCamera:
         return cam
 
 
-def _limb_points(model: JointAngleModel, d: mujoco.MjData, load_id: int, arrow_px: float
+def _limb_points(model: Model, d: mujoco.MjData, load_id: int, arrow_px: float
                   ) -> tuple[np.ndarray, np.ndarray]:
     """World points of the limb as drawn in the posture of ``d`` (after ``mj_forward``): segment
     ends and every muscle path point; and for each the pixels drawn below it (the load's arrow
@@ -212,7 +212,7 @@ class _LimbExtent:
     below_px: np.ndarray  # (N,) pixels drawn below each point
 
     @classmethod
-    def of(cls, model: JointAngleModel, postures_rad: Sequence[Sequence[float]] | np.ndarray,
+    def of(cls, model: Model, postures_rad: Sequence[Sequence[float]] | np.ndarray,
            scale: float, *, load_site: str, show_load: bool) -> "_LimbExtent":
         import mujoco
 
@@ -253,7 +253,7 @@ class _LimbExtent:
         return min(limits)
 
 
-def fitted_image_size(model: JointAngleModel, postures_rad: Sequence[Sequence[float]] | np.ndarray,
+def fitted_image_size(model: Model, postures_rad: Sequence[Sequence[float]] | np.ndarray,
                       *, width: int | None = None, height: int | None = None,
                       load_site: str = "hand_end", show_load: bool = True,
                       colour_bar: bool = False, label: bool = False, scale_bar: bool = True

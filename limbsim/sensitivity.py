@@ -40,7 +40,7 @@ bound muscle whose multiplier is 0) or the largest load sits at a vertex; ``dege
 tests/test_sensitivity.py.
 
 These are the paper arm's parameters. For any MuJoCo model (a
-:class:`~limbsim.musculoskeletal.MusculoskeletalModel`) :func:`sensitivities` differentiates in
+:class:`~limbsim.model.Model`) :func:`sensitivities` differentiates in
 the parameters that model has (Fmax, optimal lengths, body masses, site positions, the load):
 :mod:`limbsim.sensitivity_models`, with the same :class:`Sensitivities` result.
 """
@@ -55,9 +55,8 @@ import numpy as np
 
 from limbsim.largest_load import checked_load, largest_loads
 from limbsim.mechanics import PointLoad
-from limbsim.musculoskeletal import MusculoskeletalModel
+from limbsim.model import Model
 from limbsim.sensitivity_models import kkt_response, model_sensitivities, objective_terms
-from limbsim.joint_angle_model import JointAngleModel
 import limbsim.model_registry as model_registry
 from limbsim.sharing import Bounds, Objective
 from limbsim.solve import PostureSolver
@@ -136,7 +135,7 @@ class Sensitivities:
         return float(self.d_forces[self.muscle_names.index(muscle), self.parameter(parameter)])
 
 
-def _gravity_per_kg(model: JointAngleModel, q: np.ndarray, rows: list[int]) -> np.ndarray:
+def _gravity_per_kg(model: Model, q: np.ndarray, rows: list[int]) -> np.ndarray:
     """(3 segments, J) d(required torque)/d(segment mass) [N·m/kg]: minus the generalised force
     of 1 kg at each segment's COM (MuJoCo's COM Jacobian), on the balanced joints."""
     import mujoco  # noqa: PLC0415
@@ -157,7 +156,7 @@ def _gravity_per_kg(model: JointAngleModel, q: np.ndarray, rows: list[int]) -> n
     return np.array(out)
 
 
-def sensitivities(model: JointAngleModel | MusculoskeletalModel,
+def sensitivities(model: Model,
                   joint_angles_rad: Any, load_N: float, *,
                   objective: Objective | str = Objective.SUM_CUBED_STRESS,
                   bounds: Bounds | str | None = None,
@@ -169,7 +168,7 @@ def sensitivities(model: JointAngleModel | MusculoskeletalModel,
 
     Args:
         model: the paper arm (:func:`limbsim.load_model`), or any MuJoCo model
-            (:class:`~limbsim.musculoskeletal.MusculoskeletalModel`, e.g.
+            (:class:`~limbsim.model.Model`, e.g.
             ``limbsim.load_model("myoelbow")``; its parameters and method:
             :mod:`limbsim.sensitivity_models`).
         joint_angles_rad: the paper arm: (3,) joint angles (shoulder, elbow, wrist), rad. A
@@ -190,7 +189,7 @@ def sensitivities(model: JointAngleModel | MusculoskeletalModel,
         ValueError: an objective other than F01-F03, bad angles or load, or a load the muscles
             cannot hold (no optimum to differentiate; the message gives the largest load).
     """
-    if isinstance(model, MusculoskeletalModel):
+    if isinstance(model, Model) and model.package is None:
         if balanced is not None:
             raise ValueError("A MuJoCo model balances the coordinates it was loaded with; give "
                              "balanced= to limbsim.load_model, not to sensitivities.")
@@ -225,8 +224,8 @@ def sensitivities(model: JointAngleModel | MusculoskeletalModel,
     fixed = tau - load * per_newton
     _, f_ce, f_pe, _ = model_registry.curve_provider(CURVES).build(model, None).at(
         np.asarray(st.mtu_length_m))
-    fmax = np.asarray(model.muscles.fmax_N, dtype=float)
-    pcsa = np.asarray(model.muscles.pcsa_m2, dtype=float)
+    fmax = np.asarray(model.muscle_parameters.fmax_N, dtype=float)
+    pcsa = np.asarray(model.muscle_parameters.pcsa_m2, dtype=float)
     forces = np.asarray(res.forces_N, dtype=float)
     lower, upper = np.asarray(res.lower_bound_N), np.asarray(res.upper_bound_N)
     nu = np.asarray(res.dual_Nm, dtype=float)

@@ -1,7 +1,7 @@
 """Sensitivities of forces, effort and strength to the parameters of any MuJoCo model, from the KKT conditions.
 
 :func:`limbsim.sensitivity.sensitivities` hands a
-:class:`~limbsim.musculoskeletal.MusculoskeletalModel` to :func:`model_sensitivities`. The method
+:class:`~limbsim.model.Model` to :func:`model_sensitivities`. The method
 is the paper arm's (:mod:`limbsim.sensitivity`: implicit differentiation of the force sharing's
 KKT conditions on its active set, the envelope theorem for the objective, Danskin's theorem on
 the strength LP's dual), with the partials of the statics that a MuJoCo model gives. The
@@ -38,7 +38,7 @@ import numpy as np
 from limbsim.largest_load import checked_load
 from limbsim.model_parameters import AXES, ModelChange, massive_bodies, optimal_lengths_m, perturbed_mujoco, rebuilt
 from limbsim.mujoco_muscle import muscle_curves
-from limbsim.musculoskeletal import MusculoskeletalModel
+from limbsim.model import Model
 from limbsim.musculoskeletal_solve import MusculoskeletalSolver
 from limbsim.musculoskeletal_statics import SiteLoad
 from limbsim.sharing import Bounds, Objective
@@ -60,7 +60,7 @@ _SMOOTH = (Objective.SUM_SQUARED_FORCE, Objective.SUM_CUBED_STRESS,
            Objective.SUM_SQUARED_NORMALIZED_FORCE)
 
 
-def gravity_per_kg(model: MusculoskeletalModel, qpos: np.ndarray, bodies: Sequence[str]) -> np.ndarray:
+def gravity_per_kg(model: Model, qpos: np.ndarray, bodies: Sequence[str]) -> np.ndarray:
     """(B, J) the change of the torque the muscles must supply per kg of each body's mass [N·m/kg]:
     ``-Tᵀ J_comᵀ g`` on the balanced coordinates (``T = dq/dz``), at ``qpos``."""
     m = model.mj_model
@@ -133,7 +133,7 @@ def kkt_response(arms: np.ndarray, forces: np.ndarray, hess: np.ndarray, nu: np.
     return d_forces, singular
 
 
-def model_sensitivities(model: MusculoskeletalModel, posture: Mapping[str, float] | Sequence[float] | np.ndarray | None,
+def model_sensitivities(model: Model, posture: Mapping[str, float] | Sequence[float] | np.ndarray | None,
                         load_N: float, *, objective: Objective | str, bounds: Bounds | str | None,
                         load_site: str | None, load_direction: Sequence[float],
                         bodies: Sequence[str] | None = None, sites: Sequence[str] | None = None
@@ -153,7 +153,7 @@ def model_sensitivities(model: MusculoskeletalModel, posture: Mapping[str, float
     site = load_site if load_site is not None else model.default_load_site
     if site is None:
         raise ValueError(f"{model.source} has no default load site; give load_site= (one of its sites: "
-                         f"MusculoskeletalModel.site_names lists them).")
+                         f"Model.site_names lists them).")
     model.load_site_id(site)
     load, direction = checked_load(load_N, load_direction)
     solver = MusculoskeletalSolver(model, objective=objective, bounds=bounds, check=False)

@@ -46,7 +46,7 @@ from limbsim.mechanics import BodyMoment, PointLoad, Statics, StaticsSolver
 from limbsim.names import checked_names
 from limbsim.executors import solve_many_on
 from limbsim.statics_model import StaticsModel
-from limbsim.joint_angle_model import JointAngleModel
+from limbsim.model import Model
 from limbsim.muscle_model import HillState, MuscleCurveSet
 import limbsim.model_registry as model_registry
 from limbsim.load_interval import LoadInterval, load_interval
@@ -198,7 +198,7 @@ class PostureSolver:
     """Solves many postures of one model with one objective, bounds and balanced joints.
 
     Args:
-        model: the loaded model. A :class:`~limbsim.musculoskeletal.MusculoskeletalModel` (any
+        model: the loaded model. A :class:`~limbsim.model.Model` (any
             MuJoCo model, ``limbsim.load_model("myoarm")``) gets a
             :class:`~limbsim.musculoskeletal_solve.MusculoskeletalSolver` instead, whose
             arguments and defaults (physiological bounds) its docstring gives.
@@ -228,15 +228,15 @@ class PostureSolver:
     """
 
     def __new__(cls, model: Any = None, *args: Any, **kwargs: Any) -> Any:
-        """A :class:`~limbsim.musculoskeletal.MusculoskeletalModel` gets a
+        """A :class:`~limbsim.model.Model` gets a
         :class:`~limbsim.musculoskeletal_solve.MusculoskeletalSolver` (the generic engine, with
         its own defaults: physiological bounds), given exactly the arguments passed here."""
         other = model_registry.posture_solver_for(model) if cls is PostureSolver else None
-        if other is not None:  # registered by limbsim for MusculoskeletalModel
+        if other is not None:  # registered by limbsim for Model
             return other(model, *args, **kwargs)
         return super().__new__(cls)
 
-    def __init__(self, model: JointAngleModel, *, objective: Objective | str = Objective.SUM_CUBED_STRESS,
+    def __init__(self, model: Model, *, objective: Objective | str = Objective.SUM_CUBED_STRESS,
                  bounds: Bounds | str = Bounds.PAPER,
                  balanced: Sequence[str] | None = None,
                  activation_exponent: float = 2.0, solver: str = "CLARABEL",
@@ -261,7 +261,7 @@ class PostureSolver:
         self.solver = str(solver).upper()
         self.slsqp_ftol = float(slsqp_ftol)
         self.slsqp_normalized = bool(slsqp_normalized)
-        mus = model.muscles
+        mus = model.muscle_parameters
         self._common = dict(muscle_names=model.muscle_names, joint_names=self.balanced,
                             fmax_N=mus.fmax_N, pcsa_m2=mus.pcsa_m2, objective=self.objective,
                             bounds=self.bounds, activation_exponent=self.activation_exponent)
@@ -500,7 +500,7 @@ class PostureSolver:
 
     def _hill(self, st: Statics) -> tuple[HillState, tuple[str, ...]]:
         """Hill state at the posture's lengths; slack strings get zero F_CE and F_PE."""
-        mus = self.model.muscles
+        mus = self.model.muscle_parameters
         fibre, f_ce, f_pe, slack_mask = self._hill_curves().at(st.mtu_length_m)
         slack = tuple(n for n, s in zip(mus.names, slack_mask) if s) if slack_mask.any() else ()
         return HillState(names=mus.names, fibre_length_m=fibre, active_force_N=f_ce,

@@ -1,8 +1,8 @@
 """The one statics engine: moment arms and the torques the muscles must supply, for any model.
 
 A posture is a batch of one. :class:`StaticsEngine` takes the paper's arm
-(:class:`~limbsim.paper_arm.model.LimbModel`) or any MuJoCo model
-(:class:`~limbsim.musculoskeletal.MusculoskeletalModel`) and returns one result type,
+(:class:`~limbsim.model.Model`) or any MuJoCo model
+(:class:`~limbsim.model.Model`) and returns one result type,
 :class:`~limbsim.mechanics.Statics` (signs in :mod:`limbsim.mechanics`), for one posture or
 for N. Which MuJoCo path runs inside is the engine's business:
 
@@ -41,10 +41,9 @@ from typing import Any
 import numpy as np
 
 from limbsim.mujoco_import import mujoco  # noqa: F401  (first: MuJoCo's safe import, MUJOCO_GL care)
-from limbsim.joint_angle_model import JointAngleModel
 from limbsim.fast import DEFAULT_CHUNK, BodyMomentArray, FastStatics, PointLoadArray
 from limbsim.mechanics import BodyMoment, PointLoad, Statics, StaticsSolver
-from limbsim.musculoskeletal import MusculoskeletalModel
+from limbsim.model import Model
 from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
 from limbsim.mujoco_muscle import MuscleCurves
 
@@ -79,10 +78,10 @@ class StaticsEngine:
         self.note = ""
         self._fast: FastStatics | None = None
         self._reference: StaticsSolver | None = None
-        if isinstance(model, MusculoskeletalModel):
+        if isinstance(model, Model) and model.package is None:
             self.path = "generic"
             self._data = model.new_data()
-        elif isinstance(model, JointAngleModel):
+        elif isinstance(model, Model):  # a model package's: its joint-angle engine
             try:
                 self._fast = FastStatics(model, chunk_size=chunk_size, threads=threads)
                 self.path = "batched"

@@ -48,7 +48,7 @@ import logging
 import numpy as np
 
 from limbsim.mujoco_import import mujoco  # first: MuJoCo's safe import (MUJOCO_GL care)
-from limbsim.joint_angle_model import JointAngleModel
+from limbsim.model import Model
 from limbsim.mechanics import dense_tendon_jacobian
 
 __all__ = ["BIAS_CHECK_TOL_NM", "JACOBIAN_CHECK_TOL", "LENGTH_CHECK_TOL_M", "PROBE_POSTURES",
@@ -104,7 +104,7 @@ class _Mismatch(Exception):
     """The statics-only model cannot be built or differs from the full one (the reason)."""
 
 
-def statics_model(model: JointAngleModel) -> StaticsModel:
+def statics_model(model: Model) -> StaticsModel:
     """The statics-only model of a loaded model (see the module docstring); never raises for a
     model :func:`limbsim.load_model` accepted: on any mismatch it returns the full model."""
     try:
@@ -156,7 +156,7 @@ def _kept_path_points(path, site_body: dict[str, int]) -> list:
     return kept
 
 
-def _reduce(model: JointAngleModel, spec: mujoco.MjSpec) -> StaticsModel:
+def _reduce(model: Model, spec: mujoco.MjSpec) -> StaticsModel:
     full = model.mj_model
     site_body = {name: int(full.site_bodyid[i])
                  for i, name in enumerate(_names(full, mujoco.mjtObj.mjOBJ_SITE, full.nsite))
@@ -246,7 +246,7 @@ def _copy_live_fields(full: mujoco.MjModel, reduced: mujoco.MjModel) -> None:
     reduced.opt.enableflags = full.opt.enableflags
 
 
-def probe_postures(model: JointAngleModel) -> np.ndarray:
+def probe_postures(model: Model) -> np.ndarray:
     """(PROBE_POSTURES, 3) joint angles, rad: where the statics model is checked."""
     lo, hi = model.joint_ranges_rad.T
     inner_lo, inner_hi = lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo)
@@ -266,7 +266,7 @@ def statics_stages(m: mujoco.MjModel, d: mujoco.MjData, bias: np.ndarray) -> Non
     mujoco.mj_rne(m, d, 0, bias)
 
 
-def _check(model: JointAngleModel, reduced: mujoco.MjModel) -> np.ndarray:
+def _check(model: Model, reduced: mujoco.MjModel) -> np.ndarray:
     """The constant length offset, after checking the two models agree at the probes."""
     full = model.mj_model
     d_full, d_red = mujoco.MjData(full), mujoco.MjData(reduced)  # qvel = 0: at rest

@@ -590,7 +590,7 @@ def run_task(model: Any, task: Task | Sequence[Hold | Rest], *, solver: Any = No
 
 
 def _describe(model: Any, solver: Any) -> str:
-    source = getattr(model, "source", None) or f"paper arm, {model.variant.value}"
+    source = model.package.description if model.package is not None else model.source
     return (f"{source}; objective {solver.objective.name}, {getattr(solver.bounds, 'value', solver.bounds)} "
             f"bounds; balanced {', '.join(solver.balanced)}")
 

@@ -1,7 +1,7 @@
 """Monte Carlo over a model's parameters: 5/50/95 % bands of strength, effort and forces.
 
 This module holds the paper arm's study and the result types; :func:`monte_carlo` hands any
-MuJoCo model (a :class:`~limbsim.musculoskeletal.MusculoskeletalModel`) to
+MuJoCo model (a :class:`~limbsim.model.Model`) to
 :mod:`limbsim.uncertainty_models`, which varies the parameters such a model has (Fmax, optimal
 lengths, body masses, site positions) and returns the same :class:`MonteCarloResult`. The rest of
 this docstring is the paper arm's.
@@ -73,10 +73,9 @@ from limbsim.executors import (cached, check_executor, executor_width, model_fin
                                run_in_order)
 from limbsim.fast import FAST_OBJECTIVES, FastStatics, PointLoadArray
 from limbsim.largest_load import checked_load, largest_loads
-from limbsim.joint_angle_model import JointAngleModel
 from limbsim.loading import load_model
 import limbsim.model_registry as model_registry
-from limbsim.musculoskeletal import MusculoskeletalModel
+from limbsim.model import Model
 from limbsim.names import checked_names
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, Status
 from limbsim.statics_model import StaticsModel, statics_model
@@ -260,8 +259,8 @@ def _edit_bodies(m: Any, values: SampleValues, vectors: Mapping[str, np.ndarray]
         m.body_ipos[b] += values.com_offset[i] * vectors[seg]
 
 
-def perturbed_model(model: JointAngleModel, values: SampleValues, *, load_site: str = "hand_end",
-                    statics: StaticsModel | None = None) -> tuple[JointAngleModel, StaticsModel]:
+def perturbed_model(model: Model, values: SampleValues, *, load_site: str = "hand_end",
+                    statics: StaticsModel | None = None) -> tuple[Model, StaticsModel]:
     """The paper arm with one parameter set applied (the moment-arm scale excepted: it acts on
     the moment-arm matrix, see :func:`monte_carlo`), and its statics-only model.
 
@@ -282,12 +281,12 @@ def perturbed_model(model: JointAngleModel, values: SampleValues, *, load_site: 
         m.site_pos[site] += values.load_offset_m * axis / np.linalg.norm(axis)
     reduced = copy.copy(statics.mj_model)
     _edit_bodies(reduced, values, vectors)
-    mus = model.muscles
+    mus = model.muscle_parameters
     f = np.asarray(values.fmax_scale, dtype=float)
     muscles = dataclasses.replace(
         mus, fmax_N=mus.fmax_N * f, pcsa_m2=mus.pcsa_m2 * f,
         optimal_fibre_length_m=mus.optimal_fibre_length_m * values.optimal_fibre_length_scale)
-    return (dataclasses.replace(model, mj_model=m, muscles=muscles),
+    return (model.replaced(mj_model=m, package=model.package.replaced(muscle_parameters=muscles)),
             dataclasses.replace(statics, mj_model=reduced))
 
 
@@ -295,9 +294,8 @@ def perturbed_model(model: JointAngleModel, values: SampleValues, *, load_site: 
 class _Study:
     """What a worker needs to solve one sample (frozen, hashable, picklable)."""
 
-    variant: str
-    centre_of_mass: str
-    path: str
+    source: str  # the model package's name and options that load the model again
+    load_options: tuple[tuple[str, Any], ...]
     model_sha256: str
     objective: str
     bounds: str
@@ -312,10 +310,10 @@ class _Base:
     """A worker's nominal model and statics model for a study (built once per process)."""
 
     def __init__(self, study: _Study) -> None:
-        self.model = load_model(study.variant, centre_of_mass=study.centre_of_mass,
-                                path=study.path)
+        options = dict(study.load_options)
+        self.model = load_model(study.source, **options)
         if model_fingerprint(self.model) != study.model_sha256:
-            raise ValueError(f"{study.path} loads as another model in this worker than the "
+            raise ValueError(f"{options.get('path', study.source)} loads as another model in this worker than the "
                              f"study's (changed in memory, or the file changed); monte_carlo "
                              f"needs the model as limbsim.load_model gives it.")
         self.statics = statics_model(self.model)
@@ -340,10 +338,10 @@ def _solve_sample(study: _Study, postures: np.ndarray, row: np.ndarray) -> dict[
     per_newton = -bs.load_torque_Nm[:, rows]  # the muscles' torque per newton of load
     _, f_ce, f_pe, _ = model_registry.curve_provider(CURVES).build(sample, None).at(bs.mtu_length_m)
     problem = ForceSharingProblem(muscle_names=model.muscle_names, joint_names=study.balanced,
-                                  fmax_N=sample.muscles.fmax_N, pcsa_m2=sample.muscles.pcsa_m2,
+                                  fmax_N=sample.muscle_parameters.fmax_N, pcsa_m2=sample.muscle_parameters.pcsa_m2,
                                   objective=study.objective, bounds=study.bounds)
     lower, upper = (f_pe, f_pe + f_ce) if problem.bounds is Bounds.PHYSIOLOGICAL else (
-        np.zeros_like(f_ce), np.broadcast_to(sample.muscles.fmax_N, f_ce.shape))
+        np.zeros_like(f_ce), np.broadcast_to(sample.muscle_parameters.fmax_N, f_ce.shape))
     strength = largest_loads(arms, fixed, per_newton, lower, upper).load
     return sample_row(problem, arms, fixed, per_newton, f_ce, f_pe, study.load_N, strength)
 
@@ -508,7 +506,7 @@ class _quiet_all_nan:
         self._ctx.__exit__(*exc)
 
 
-def _checked_postures(postures: Any, model: JointAngleModel) -> np.ndarray:
+def _checked_postures(postures: Any, model: Model) -> np.ndarray:
     q = np.array(postures, dtype=float)
     if q.ndim != 2 or q.shape[1] != 3 or len(q) == 0:
         raise ValueError(f"postures must be an (N, 3) array of joint angles (shoulder, elbow, "
@@ -519,11 +517,11 @@ def _checked_postures(postures: Any, model: JointAngleModel) -> np.ndarray:
 class _AngleChecker:
     """The part of FastStatics that checks angles, without building a MuJoCo batch."""
 
-    def __init__(self, model: JointAngleModel) -> None:
+    def __init__(self, model: Model) -> None:
         self.model = model
 
 
-def monte_carlo(model: JointAngleModel | MusculoskeletalModel, postures: Any, load_N: float, *,
+def monte_carlo(model: Model, postures: Any, load_N: float, *,
                 samples: int = 64, seed: int = 0,
                 objective: Objective | str = Objective.SUM_CUBED_STRESS,
                 bounds: Bounds | str | None = None,
@@ -536,7 +534,7 @@ def monte_carlo(model: JointAngleModel | MusculoskeletalModel, postures: Any, lo
     Args:
         model: the paper arm as :func:`limbsim.load_model` gives it (a worker reloads it from
             its file; a model changed in memory is refused), or any MuJoCo model
-            (:class:`~limbsim.musculoskeletal.MusculoskeletalModel`, e.g.
+            (:class:`~limbsim.model.Model`, e.g.
             ``limbsim.load_model("myoarm")``; :mod:`limbsim.uncertainty_models`), whose
             parameters are its muscles' F0 and optimal lengths, its bodies' masses and its
             sites' positions (:class:`~limbsim.uncertainty_models.ModelDistributions`).
@@ -574,7 +572,7 @@ def monte_carlo(model: JointAngleModel | MusculoskeletalModel, postures: Any, lo
             changed in memory (with an executor), a distribution refused by
             :class:`ParameterDistributions`.
     """
-    if isinstance(model, MusculoskeletalModel):
+    if isinstance(model, Model) and model.package is None:
         if balanced is not None:
             raise ValueError("A MuJoCo model balances the coordinates it was loaded with; give "
                              "balanced= to limbsim.load_model, not to monte_carlo.")
@@ -582,10 +580,10 @@ def monte_carlo(model: JointAngleModel | MusculoskeletalModel, postures: Any, lo
             model, postures, load_N, samples=samples, seed=seed, objective=objective,
             bounds=bounds, load_site=load_site, load_direction=load_direction,
             distributions=distributions, executor=executor))
-    if not isinstance(model, JointAngleModel):
+    if not isinstance(model, Model):
         raise ValueError(f"monte_carlo varies a model's parameters; model must be what "
-                         f"limbsim.load_model() gives: a LimbModel (the paper arm) or a "
-                         f"MusculoskeletalModel (myoelbow, myoarm, an MJCF); got "
+                         f"limbsim.load_model() gives: a Model (the paper arm, "
+                         f"myoelbow, myoarm, an MJCF); got "
                          f"{type(model).__name__}.")
     if isinstance(distributions, ModelDistributions):
         raise ValueError("ModelDistributions are for a MuJoCo model; the paper arm draws from "
@@ -617,8 +615,9 @@ def monte_carlo(model: JointAngleModel | MusculoskeletalModel, postures: Any, lo
         table = np.column_stack([dist.ppf(unit[:, i]) for i, (_, dist) in enumerate(varied)])
     else:
         table = np.zeros((int(samples), 0))
-    study = _Study(variant=model.variant.value, centre_of_mass=model.centre_of_mass.value,
-                   path=str(model.path), model_sha256=model_fingerprint(model),
+    study = _Study(source=model.package.source,
+                   load_options=tuple(sorted(model.package.load_options.items())),
+                   model_sha256=model_fingerprint(model),
                    objective=objective.value, bounds=bounds.value, balanced=balanced,
                    load_site=load_site, load_direction=tuple(float(v) for v in direction),
                    load_N=load, parameter_names=names)

@@ -1,7 +1,7 @@
 """Monte Carlo over the parameters of any MuJoCo model: 5/50/95 % bands of strength, effort and forces.
 
 :func:`limbsim.uncertainty.monte_carlo` hands a
-:class:`~limbsim.musculoskeletal.MusculoskeletalModel` (``limbsim.load_model("myoarm")``,
+:class:`~limbsim.model.Model` (``limbsim.load_model("myoarm")``,
 ``"myoelbow"``, an MJCF path) to :func:`model_monte_carlo`. It draws ``samples`` parameter sets
 by a seeded Latin hypercube (``scipy.stats.qmc.LatinHypercube``: the same seed gives the same
 sets, bit for bit) from :class:`ModelDistributions`, applies each to a copy of the MuJoCo model
@@ -41,7 +41,7 @@ from limbsim.fast import FAST_OBJECTIVES, FastSharing
 from limbsim.largest_load import checked_load, largest_loads
 from limbsim.load_interval import load_interval
 from limbsim.muscle_model import SPECIFIC_TENSION_PA
-from limbsim.musculoskeletal import MusculoskeletalModel
+from limbsim.model import Model
 from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
 from limbsim.model_parameters import AXES, ModelChange, massive_bodies, perturbed_mujoco, rebuilt
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, Status
@@ -106,7 +106,7 @@ class ModelDistributions:
                                  f"at {low:g}); a factor must stay > 0. Use a distribution on (0, inf), "
                                  f"e.g. scipy.stats.lognorm(s=0.2).")
 
-    def varied(self, model: MusculoskeletalModel, load_site: str) -> list[tuple[str, Any]]:
+    def varied(self, model: Model, load_site: str) -> list[tuple[str, Any]]:
         """``(parameter name, distribution)`` of every varied parameter, in sample order."""
         bodies = massive_bodies(model) if self.bodies is None else tuple(self.bodies)
         sites = (load_site,) if self.sites is None else tuple(self.sites)
@@ -161,7 +161,7 @@ class UnitLoadStatics:
         return np.zeros_like(self.fmax_N), self.fmax_N
 
 
-def unit_load_statics(model: MusculoskeletalModel, posture: Mapping[str, float], site: str,
+def unit_load_statics(model: Model, posture: Mapping[str, float], site: str,
                       direction: np.ndarray, data: Any = None) -> UnitLoadStatics:
     """MuJoCo's statics at ``posture`` with 1 N at ``site`` along ``direction`` (world frame)."""
     st = musculoskeletal_statics(model, posture, loads=[SiteLoad(site, tuple(direction))], data=data)
@@ -198,7 +198,7 @@ def strengths(arms: np.ndarray, fixed: np.ndarray, per_newton: np.ndarray, lower
     return load, dual, unique
 
 
-def checked_postures(model: MusculoskeletalModel, postures: Any) -> tuple[np.ndarray, list[dict[str, float]]]:
+def checked_postures(model: Model, postures: Any) -> tuple[np.ndarray, list[dict[str, float]]]:
     """(N, Z) values of every independent coordinate, and the mappings, for N postures given as a
     sequence of ``{coordinate: value}`` mappings or an (N, Z) array (each checked by ``model.qpos``)."""
     names = model.coordinate_names
@@ -229,7 +229,7 @@ def checked_postures(model: MusculoskeletalModel, postures: Any) -> tuple[np.nda
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class _Study:
-    model: MusculoskeletalModel
+    model: Model
     postures: tuple[Mapping[str, float], ...]
     objective: Objective
     bounds: Bounds
@@ -280,7 +280,7 @@ def sample_row(problem: Any, arms: np.ndarray, fixed: np.ndarray, per_newton: np
             "status_code": np.asarray(sb.status_code).astype(np.int8)}
 
 
-def model_monte_carlo(model: MusculoskeletalModel, postures: Any, load_N: float, *, samples: int,
+def model_monte_carlo(model: Model, postures: Any, load_N: float, *, samples: int,
                       seed: int, objective: Objective | str, bounds: Bounds | str | None,
                       load_site: str | None, load_direction: Sequence[float],
                       distributions: ModelDistributions | None,
@@ -304,7 +304,7 @@ def model_monte_carlo(model: MusculoskeletalModel, postures: Any, load_N: float,
     site = load_site if load_site is not None else model.default_load_site
     if site is None:
         raise ValueError(f"{model.source} has no default load site; give load_site= (one of its "
-                         f"sites: MusculoskeletalModel.site_names lists them).")
+                         f"sites: Model.site_names lists them).")
     model.load_site_id(site)
     load, direction = checked_load(load_N, load_direction)
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
@@ -345,7 +345,7 @@ def model_monte_carlo(model: MusculoskeletalModel, postures: Any, load_N: float,
         distributions=dists, coordinate_names=model.coordinate_names)
 
 
-def map_cell_postures(cells: Any, settings: Any, held: np.ndarray) -> tuple[MusculoskeletalModel, list[dict[str, float]]]:
+def map_cell_postures(cells: Any, settings: Any, held: np.ndarray) -> tuple[Model, list[dict[str, float]]]:
     """The model of a map of another model than the paper arm (loaded by its source, balancing
     the map's coordinates) and the posture of each held cell: the map's held posture
     (``settings.posture``) with the moved coordinates at the cell's values (``<coordinate>_rad``,

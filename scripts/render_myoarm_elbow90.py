@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from limbsim.musculoskeletal import SiteSpec, load_musculoskeletal
+from limbsim.musculoskeletal import load_musculoskeletal, SiteSpec
 from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
 from limbsim.mujoco_muscle import activation_from_force
 from limbsim.render_mujoco import MujocoView, render_posture_image

@@ -202,7 +202,7 @@ def _may_import_the_paper_arm(module: str) -> bool:
 def test_the_graph_sees_every_kind_of_import() -> None:
     """The checks below read a real graph: lazy, relative and package imports are edges."""
     graph = _import_graph()
-    assert "limbsim.paper_arm.model" in graph["limbsim.paper_arm.curves"]  # under TYPE_CHECKING
+    assert "limbsim.model" in graph["limbsim.paper_arm.curves"]  # under TYPE_CHECKING
     assert "limbsim.musculoskeletal" in graph["limbsim.loading"]  # inside a function
     assert "limbsim.mujoco_import" in graph["limbsim.mechanics"]
     modules = _module_names()
@@ -262,10 +262,11 @@ def tiny_source():
 
 
 def test_a_registered_model_source_loads_by_name(tiny_source) -> None:
-    from limbsim.musculoskeletal import MusculoskeletalModel
+    from limbsim.model import Model
+    from limbsim.paper_arm.model import arm_build
 
     model = limbsim.load_model("Tiny_Test_Arm", balanced=["hinge"])
-    assert isinstance(model, MusculoskeletalModel)
+    assert isinstance(model, Model)
     assert model.coordinate_names == ("hinge",) and model.muscle_names == ("flexor",)
     assert tiny_source == [{"locked": (), "balanced": ["hinge"], "sites": ()}]
     with pytest.raises(ValueError, match="belong to the paper's arm"):
@@ -273,8 +274,8 @@ def test_a_registered_model_source_loads_by_name(tiny_source) -> None:
     with pytest.raises(ValueError, match="did you mean the MuJoCo model 'tiny_test_arm'"):
         limbsim.load_model("tiny_test_ar")
     # the defaults are as they were
-    assert limbsim.load_model().variant is limbsim.Variant.ANATOMICAL
-    assert limbsim.load_model(limbsim.Variant.PAPER).variant is limbsim.Variant.PAPER
+    assert arm_build(limbsim.load_model()).variant is limbsim.Variant.ANATOMICAL
+    assert arm_build(limbsim.load_model(limbsim.Variant.PAPER)).variant is limbsim.Variant.PAPER
 
 
 def test_an_unregistered_model_source_is_an_unknown_name(tiny_source) -> None:

@@ -20,7 +20,7 @@ import limbsim.model_registry as model_registry
 from limbsim.batch import TABLE_COLUMNS, AngleConvention, solve_batch
 from limbsim.batch_input import _read_postures
 from limbsim.batch_layout import TABLE_JOINTS
-from limbsim.joint_angle_model import JointAngleModel
+from limbsim.model import Model
 from limbsim.paper_arm.model import joint_to_segment_angles, segment_to_joint_angles
 
 POSTURES = np.radians([[0.0, 90.0, 0.0], [10.0, 60.0, -10.0]])  # (N, 3) joint angles, rad
@@ -38,7 +38,7 @@ def test_the_table_joints_are_the_default_models(arm) -> None:
 
 
 def test_the_arm_declares_its_segment_angle_convention(arm) -> None:
-    assert isinstance(arm, JointAngleModel)
+    assert isinstance(arm, Model)
     segment = joint_to_segment_angles(POSTURES)
     np.testing.assert_allclose(arm.segment_to_joint_angles(segment),
                                segment_to_joint_angles(segment), rtol=0, atol=EXACT)

@@ -42,7 +42,7 @@ POSTURES = [limbsim.segment_to_joint_angles(np.radians(s)) for s in ([0, 90, 90]
 @pytest.mark.parametrize("posture", POSTURES, ids=["position 3", "reach", "high"])
 def test_paper_arm_largest_force_is_the_largest_load_lp(posture) -> None:
     st, jac = polytope_inputs(PAPER, posture, "hand_end", limbsim.PointLoad)
-    lower, upper = np.zeros(PAPER.n_muscles), np.asarray(PAPER.muscles.fmax_N)
+    lower, upper = np.zeros(PAPER.n_muscles), np.asarray(PAPER.muscle_parameters.fmax_N)
     p = force_polytope(st.moment_arms_m, lower, upper, st.required_torque_Nm, jac)
     assert p.status is CapabilityStatus.OK and p.dimension == 3  # its hinge axes are tilted
     rng = np.random.default_rng(0)
@@ -61,7 +61,7 @@ def test_paper_arm_solver_holds_the_loads_inside_and_not_beyond(balanced, direct
     rows = [PAPER.joint_names.index(j) for j in solver.balanced]
     posture = POSTURES[0]
     st, jac = polytope_inputs(PAPER, posture, "hand_end", limbsim.PointLoad)
-    lower, upper = np.zeros(PAPER.n_muscles), np.asarray(PAPER.muscles.fmax_N)  # paper bounds
+    lower, upper = np.zeros(PAPER.n_muscles), np.asarray(PAPER.muscle_parameters.fmax_N)  # paper bounds
     p = force_polytope(st.moment_arms_m[rows], lower, upper, st.required_torque_Nm[rows],
                        jac[rows], directions=directions)
     assert p.dimension == 2
@@ -81,7 +81,7 @@ def test_paper_arm_solver_holds_the_loads_inside_and_not_beyond(balanced, direct
 
 def test_paper_arm_vertices_are_holdable() -> None:
     st, jac = polytope_inputs(PAPER, POSTURES[1], "hand_end", limbsim.PointLoad)
-    lower, upper = np.zeros(PAPER.n_muscles), np.asarray(PAPER.muscles.fmax_N)
+    lower, upper = np.zeros(PAPER.n_muscles), np.asarray(PAPER.muscle_parameters.fmax_N)
     p = force_polytope(st.moment_arms_m, lower, upper, st.required_torque_Nm, jac)
     for v in p.vertices_N:
         assert lp_holds(st.moment_arms_m, lower, upper, st.required_torque_Nm, jac, v)

@@ -58,7 +58,7 @@ def test_mujoco_curves_peak_at_mujocos_optimal_length(model) -> None:
     """MuJoCo's muscle gives F0 at normalised length 1: MTU = (lengthrange[0] - range[0] L0) + L0."""
     curves = MujocoCurves(model.mj_model, model.muscle_names)
     fibre, active, passive, _ = curves.at(curves.tendon_length_m + curves.optimal_length_m)
-    np.testing.assert_allclose(active, model.muscles.fmax_N, rtol=1e-12)
+    np.testing.assert_allclose(active, model.muscle_parameters.fmax_N, rtol=1e-12)
     np.testing.assert_allclose(fibre, curves.optimal_length_m, rtol=1e-12)
     np.testing.assert_allclose(passive, 0.0, atol=1e-9)  # passive starts at normalised length 1 (round-off past it)
     lr = model.mj_model.actuator_lengthrange[curves.actuator_ids]
@@ -152,7 +152,7 @@ def test_curves_change_activations_not_the_papers_stress_optimum(model) -> None:
             for c in CHOICES}
     np.testing.assert_allclose(sols["millard"].forces_N, sols["paper"].forces_N, rtol=1e-9, atol=1e-9)
     k = [model.muscle_names.index(n) for n in ("BICshort", "FCU")]
-    fraction = {c: s.hill.active_force_N[k] / model.muscles.fmax_N[k] for c, s in sols.items()}
+    fraction = {c: s.hill.active_force_N[k] / model.muscle_parameters.fmax_N[k] for c, s in sols.items()}
     assert np.all(fraction["millard"] > fraction["paper"] + 0.15)
     assert np.all(sols["millard"].activations[k] < sols["paper"].activations[k])
 

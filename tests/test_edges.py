@@ -296,7 +296,7 @@ def _independent_largest_load(model, q, balance, moment) -> float:
     fixed = statics.compute(q, [BodyMoment("hand", moment)]).required_torque_Nm[rows]
     unit = statics.compute(q, [downward_load(1.0)])
     return max_load_scale(unit.moment_arms_m[rows], fixed, -unit.load_torque_Nm[rows],
-                          np.zeros(model.n_muscles), model.muscles.fmax_N)
+                          np.zeros(model.n_muscles), model.muscle_parameters.fmax_N)
 
 
 @pytest.mark.parametrize("backend", ["reference", "fast"])

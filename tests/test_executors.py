@@ -151,8 +151,8 @@ def test_solve_of_n_postures_on_an_executor_streams_to_a_folder(tmp_path: Path) 
 
 def test_a_model_changed_in_memory_is_refused_by_a_worker() -> None:
     m = limbsim.load_model()
-    muscles = dataclasses.replace(m.muscles, fmax_N=m.muscles.fmax_N * 1.5)
-    changed = dataclasses.replace(m, muscles=muscles)
+    muscles = dataclasses.replace(m.muscle_parameters, fmax_N=m.muscle_parameters.fmax_N * 1.5)
+    changed = m.replaced(package=m.package.replaced(muscle_parameters=muscles))
     solver = limbsim.PostureSolver(changed, objective="F02")
     with ThreadPoolExecutor(max_workers=1) as pool:
         with pytest.raises(ValueError, match="loads as another model in this worker"):

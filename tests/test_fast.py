@@ -5,7 +5,6 @@ batch against a plain loop of single solves."""
 from __future__ import annotations
 
 import copy
-import dataclasses
 import itertools
 
 import mujoco
@@ -59,7 +58,7 @@ def grid(model, per_joint=(3, 4, 4)) -> np.ndarray:
 
 
 def problem(model, objective, joints=("elbow", "wrist"), bounds=Bounds.PAPER):
-    mus = model.muscles
+    mus = model.muscle_parameters
     return ForceSharingProblem(muscle_names=model.muscle_names, joint_names=joints,
                                fmax_N=mus.fmax_N, pcsa_m2=mus.pcsa_m2, objective=objective,
                                bounds=bounds)
@@ -174,7 +173,7 @@ def test_fast_statics_refuses_models_with_forces_at_rest(model):
     m = copy.deepcopy(model.mj_model)
     m.jnt_stiffness[:] = 2.0  # a joint spring: mj_inverse now subtracts a passive force
     with pytest.raises(ValueError, match="StaticsSolver"):
-        FastStatics(dataclasses.replace(model, mj_model=m))
+        FastStatics(model.replaced(mj_model=m))
 
 
 def test_bad_angles_name_the_posture(model):

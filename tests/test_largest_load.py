@@ -33,7 +33,7 @@ def test_equals_the_lp_posture_by_posture(rows, strength) -> None:
     a = STATICS.moment_arms_m[:, rows]
     fixed = -STATICS.gravity_torque_Nm[:, rows]
     unit = -STATICS.load_torque_Nm[:, rows]
-    upper = np.broadcast_to(strength * MODEL.muscles.fmax_N, (len(GRID), MODEL.n_muscles))
+    upper = np.broadcast_to(strength * MODEL.muscle_parameters.fmax_N, (len(GRID), MODEL.n_muscles))
     lower = np.zeros_like(upper)
     got = largest_loads(a, fixed, unit, lower, upper)
     ref = _reference(a, fixed, unit, lower, upper)
@@ -48,7 +48,7 @@ def test_the_dual_is_the_derivative_in_the_fixed_torque() -> None:
     a = STATICS.moment_arms_m[:, 1:]
     fixed = -STATICS.gravity_torque_Nm[:, 1:]
     unit = -STATICS.load_torque_Nm[:, 1:]
-    upper = np.broadcast_to(MODEL.muscles.fmax_N, (len(GRID), MODEL.n_muscles))
+    upper = np.broadcast_to(MODEL.muscle_parameters.fmax_N, (len(GRID), MODEL.n_muscles))
     lower = np.zeros_like(upper)
     got = largest_loads(a, fixed, unit, lower, upper)
     h = 1e-4

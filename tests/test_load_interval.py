@@ -111,7 +111,7 @@ def test_the_batched_closed_form_gives_both_ends_of_the_lp():
     fixed = -st.gravity_torque_Nm
     unit = -st.load_torque_Nm
     for strength in (1.0, 0.3):
-        upper = np.broadcast_to(strength * MODEL.muscles.fmax_N, (len(grid), MODEL.n_muscles))
+        upper = np.broadcast_to(strength * MODEL.muscle_parameters.fmax_N, (len(grid), MODEL.n_muscles))
         lower = np.zeros_like(upper)
         got = largest_loads(st.moment_arms_m, fixed, unit, lower, upper)
         needs_load = 0
@@ -145,7 +145,7 @@ def test_the_strength_map_lp_gives_the_top_of_the_interval():
 
     st = FastStatics(MODEL).compute(SIDEWAYS_RAD[None], up(1.0))
     args = (st.moment_arms_m, -st.gravity_torque_Nm, -st.load_torque_Nm,
-            np.zeros((1, MODEL.n_muscles)), MODEL.muscles.fmax_N[None])
+            np.zeros((1, MODEL.n_muscles)), MODEL.muscle_parameters.fmax_N[None])
     largest, shares = maps._largest_loads(*args)
     ref = load_interval(*(a[0] for a in args))
     assert ref.lowest > 0 and largest[0] == pytest.approx(ref.highest, rel=1e-12)

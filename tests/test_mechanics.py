@@ -30,7 +30,8 @@ from limbsim.mechanics import (BodyMoment, PointLoad, StaticsSolver,
                                body_moment_torque, dense_tendon_jacobian,
                                downward_load, gravity_torque, moment_arm_matrix,
                                point_load_torque)
-from limbsim.paper_arm.model import JOINT_NAMES, LimbModel, load_model
+from limbsim.model import Model
+from limbsim.paper_arm.model import JOINT_NAMES, load_model
 
 # Tolerances, each with its reason.
 GEOMETRY_ATOL_M = 1e-9  # closed-form lengths and moment arms of ~0.1 m strings: MuJoCo and the
@@ -443,7 +444,7 @@ def test_collinear_hanging_chain_has_zero_gravity_and_load_torque() -> None:
 
 
 @pytest.fixture(scope="module", params=["anatomical", "paper"])
-def model(request) -> LimbModel:
+def model(request) -> Model:
     return load_model(request.param)
 
 
@@ -451,12 +452,12 @@ _PAPER_MODEL = load_model("paper")  # for tests that need one variant only
 _ANATOMICAL_MODEL = load_model("anatomical")
 
 
-def _posture_grid(model: LimbModel, n: int = GRID_PER_JOINT) -> list[np.ndarray]:
+def _posture_grid(model: Model, n: int = GRID_PER_JOINT) -> list[np.ndarray]:
     axes = [np.linspace(lo, hi, n) for lo, hi in model.joint_ranges_rad]
     return [np.array(q) for q in itertools.product(*axes)]
 
 
-def _lengths(model: LimbModel, d: mujoco.MjData, q: np.ndarray) -> np.ndarray:
+def _lengths(model: Model, d: mujoco.MjData, q: np.ndarray) -> np.ndarray:
     """Tendon lengths (K,) m with the bisectors at half angle; no range check (FD steps out)."""
     m = model.mj_model
     d.qpos[:] = model.qpos_of(q)
@@ -466,7 +467,7 @@ def _lengths(model: LimbModel, d: mujoco.MjData, q: np.ndarray) -> np.ndarray:
     return d.ten_length.copy()
 
 
-def test_real_moment_arms_match_finite_differences_of_length(model: LimbModel) -> None:
+def test_real_moment_arms_match_finite_differences_of_length(model: Model) -> None:
     """r = -dL/dq, total derivative: each step moves a joint and (via qpos) its bisector."""
     solver = StaticsSolver(model)
     d = mujoco.MjData(model.mj_model)
@@ -491,7 +492,7 @@ NOT_CROSSED_ATOL_M = 1e-15  # both ends move together: ten_J's column is a diffe
                             # point Jacobians (~0.3 m), zero up to roundoff (4e-19 m seen)
 
 
-def test_moment_arms_vanish_about_joints_not_crossed(model: LimbModel) -> None:
+def test_moment_arms_vanish_about_joints_not_crossed(model: Model) -> None:
     crossed = _crossed_joints()
     solver = StaticsSolver(model)
     seen = np.zeros((3, model.n_muscles), dtype=bool)
@@ -549,7 +550,7 @@ MAX_MOMENT_ARM_M = 0.1  # no muscle of the arm has a moment arm above 10 cm (lar
                         # 8 cm): a length step larger than this x the angle step is a jump
 
 
-def test_lengths_are_continuous_over_the_joint_ranges(model: LimbModel) -> None:
+def test_lengths_are_continuous_over_the_joint_ranges(model: Model) -> None:
     """No wrap flips: MuJoCo drops a wrap when the tangent segments would cross, a jump in L."""
     d = mujoco.MjData(model.mj_model)
     ranges = model.joint_ranges_rad
@@ -567,7 +568,7 @@ def test_lengths_are_continuous_over_the_joint_ranges(model: LimbModel) -> None:
             assert steps.max() < MAX_MOMENT_ARM_M * (fine[1] - fine[0]), (k, a, b)
 
 
-def test_low_level_moment_arms_equal_the_solver(model: LimbModel) -> None:
+def test_low_level_moment_arms_equal_the_solver(model: Model) -> None:
     q = np.array([0.3, 1.2, -0.4])
     st_ = StaticsSolver(model).compute(q)  # the engine's mj_inverse path, on the full model
     m = model.mj_model
@@ -579,7 +580,7 @@ def test_low_level_moment_arms_equal_the_solver(model: LimbModel) -> None:
     assert st_.moment_arms_m.shape == (3, model.n_muscles)
 
 
-def test_solver_results_do_not_depend_on_earlier_postures(model: LimbModel) -> None:
+def test_solver_results_do_not_depend_on_earlier_postures(model: Model) -> None:
     solver = StaticsSolver(model)
     q1, q2 = [0.3, 1.2, -0.4], [2.0, 0.1, 0.7]
     first = solver.compute(q1, [downward_load(20.0)])
@@ -636,12 +637,12 @@ def _subtree(m: mujoco.MjModel, root: int) -> list[int]:
     return out
 
 
-def _joint_body(model: LimbModel, joint: str) -> int:
+def _joint_body(model: Model, joint: str) -> int:
     m = model.mj_model
     return int(m.jnt_bodyid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, joint)])
 
 
-def _hand_gravity(model: LimbModel, q) -> np.ndarray:
+def _hand_gravity(model: Model, q) -> np.ndarray:
     """tau = C(q)^T tau_dof, tau_dof[j] = sum over every body moved by hinge j of
     ((x_COM - anchor_j) x m g) . axis_j, by slide j of m g . axis_j (the helpers' 1e-6 kg
     included)."""
@@ -664,14 +665,14 @@ REAL_POSTURES = [(0.0, 0.0, 0.0), (0.0, math.pi / 2, 0.0), (math.pi / 2, 0.0, 0.
 
 
 @pytest.mark.parametrize("q", REAL_POSTURES)
-def test_real_gravity_matches_the_hand_formula(model: LimbModel, q) -> None:
+def test_real_gravity_matches_the_hand_formula(model: Model, q) -> None:
     assert np.allclose(model.mj_model.opt.gravity, [0.0, 0.0, -G])
     st_ = compute_statics(model, q)
     np.testing.assert_allclose(st_.gravity_torque_Nm, _hand_gravity(model, q), rtol=0,
                                atol=TORQUE_ATOL_NM)
 
 
-def test_forearm_and_hand_horizontal_hold_their_weight_times_lever(model: LimbModel) -> None:
+def test_forearm_and_hand_horizontal_hold_their_weight_times_lever(model: Model) -> None:
     """Paper position 3: the elbow carries about (m_f l_f/2 + m_h (l_f + l_h/2)) g; loose check of
     magnitude and sign against the segment masses and lengths (30% for off-axis offsets)."""
     m = model.mj_model
@@ -691,7 +692,7 @@ HANGING_MAX_OFFSET_M = 0.015  # in the initial posture every joint centre, COM a
                               # geometry: wrist centre 14.8 mm ventral of it)
 
 
-def test_hanging_posture_torques_are_only_those_of_the_small_offsets(model: LimbModel) -> None:
+def test_hanging_posture_torques_are_only_those_of_the_small_offsets(model: Model) -> None:
     m = model.mj_model
     pos, rot, _axes, _anchors = _hand_kinematics(m, np.zeros(m.nq))
     com = pos + np.einsum("bij,bj->bi", rot, m.body_ipos)
@@ -714,7 +715,7 @@ def test_hanging_posture_torques_are_only_those_of_the_small_offsets(model: Limb
     assert np.any(np.abs(st_.gravity_torque_Nm) > 1e-3)  # N·m: the offsets are real, not zero
 
 
-def _site_expected_torque(model: LimbModel, q, site: str, force: np.ndarray) -> np.ndarray:
+def _site_expected_torque(model: Model, q, site: str, force: np.ndarray) -> np.ndarray:
     """((p_site - p_joint_k) x f) . axis for every generalised dof, summed through the coupling:
     a site on a bisector body turns at half its joint's rate."""
     m = model.mj_model
@@ -737,7 +738,7 @@ LOAD_CASES = [("hand_end", (0.0, 0.0, -30.0)), ("hand_com", (15.0, 4.0, -10.0)),
 
 @pytest.mark.parametrize("q", REAL_POSTURES[1:])
 @pytest.mark.parametrize("site, force", LOAD_CASES)
-def test_real_point_load_torque_is_r_cross_f(model: LimbModel, q, site: str, force) -> None:
+def test_real_point_load_torque_is_r_cross_f(model: Model, q, site: str, force) -> None:
     st_ = compute_statics(model, q, [PointLoad(site, force)])
     expected = _site_expected_torque(model, q, site, np.array(force))
     np.testing.assert_allclose(st_.load_torque_Nm, expected, rtol=0, atol=TORQUE_ATOL_NM)
@@ -767,7 +768,7 @@ def test_load_on_a_special_point_counts_half_about_its_joint() -> None:
 
 @pytest.mark.parametrize("body, expected", [("hand", [1, 1, 1]), ("forearm", [1, 1, 0]),
                                             ("arm", [1, 0, 0])])
-def test_real_body_moment(model: LimbModel, body: str, expected) -> None:
+def test_real_body_moment(model: Model, body: str, expected) -> None:
     """A moment on a body projects on the world axis of every hinge that moves it: 2 N·m about
     the mediolateral hinges, and the anatomical wrist's own (oblique) axes for its share."""
     q = (0.3, 1.2, -0.4)
@@ -785,7 +786,7 @@ def test_real_body_moment(model: LimbModel, body: str, expected) -> None:
     np.testing.assert_array_equal(st_.load_torque_per_newton_Nm, 0.0)  # no force in the loads
 
 
-def test_loads_add_and_equilibrium_defines_the_required_torque(model: LimbModel) -> None:
+def test_loads_add_and_equilibrium_defines_the_required_torque(model: Model) -> None:
     q = (0.3, 1.2, -0.4)
     a = PointLoad("hand_end", (0.0, 0.0, -30.0))
     b = BodyMoment("forearm", (0.0, -1.5, 0.0))
@@ -800,7 +801,7 @@ def test_loads_add_and_equilibrium_defines_the_required_torque(model: LimbModel)
     np.testing.assert_array_equal(none.required_torque_Nm, -none.gravity_torque_Nm)
 
 
-def test_site_position_is_the_hand_kinematics(model: LimbModel) -> None:
+def test_site_position_is_the_hand_kinematics(model: Model) -> None:
     q = np.array([0.3, 1.2, -0.4])
     solver = StaticsSolver(model)
     solver.compute(q)
@@ -882,7 +883,7 @@ def test_unknown_site_lists_the_load_sites() -> None:
 
 
 def test_unknown_body_lists_the_segments() -> None:
-    with pytest.raises(ValueError, match=r"Unknown body 'thumb'.*arm, forearm, hand"):
+    with pytest.raises(ValueError, match=r"Unknown body 'thumb'.*arm, .*forearm, .*hand"):
         compute_statics(_PAPER_MODEL, (0.0, 0.5, 0.0), [BodyMoment("thumb", (0.0, 1.0, 0.0))])
 
 

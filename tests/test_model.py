@@ -22,9 +22,11 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from limbsim.statics import compute_statics
+from limbsim.model import Model
+from limbsim.paper_arm.model import arm_build
 from limbsim.paper_arm.model import (ANGLE_TOLERANCE_RAD, JOINT_NAMES, SPECIFIC_TENSION_PA, CentreOfMass,
-                           LimbModel, ModelError, Variant, joint_to_segment_angles, load_model,
-                           segment_to_joint_angles)
+                                     ModelError, Variant, joint_to_segment_angles, load_model,
+                                     segment_to_joint_angles)
 
 MJCF_DIR = Path(__file__).resolve().parents[1] / "mjcf"
 FILES = {"anatomical": MJCF_DIR / "upper_limb.xml", "paper": MJCF_DIR / "upper_limb_paper.xml"}
@@ -40,7 +42,7 @@ HALF = 0.5  # the bisector turns through half its joint's angle
 
 
 @pytest.fixture(scope="module", params=["anatomical", "paper"])
-def model(request) -> LimbModel:
+def model(request) -> Model:
     return load_model(request.param)
 
 
@@ -120,12 +122,12 @@ def _muscle_table() -> dict[str, dict[str, str]]:
 
 def test_default_model_is_the_shipped_anatomical_file() -> None:
     m = load_model()
-    assert m.variant is Variant.ANATOMICAL and m.centre_of_mass is CentreOfMass.MIDPOINT
+    assert arm_build(m).variant is Variant.ANATOMICAL and arm_build(m).centre_of_mass is CentreOfMass.MIDPOINT
     assert m.path.resolve() == FILES["anatomical"].resolve()
     assert load_model("paper").path.resolve() == FILES["paper"].resolve()
 
 
-def test_names_come_from_the_mjcf(model: LimbModel) -> None:
+def test_names_come_from_the_mjcf(model: Model) -> None:
     root = ET.parse(model.path).getroot()
     assert model.joint_names == JOINT_NAMES == ("shoulder", "elbow", "wrist")
     assert model.muscle_names == tuple(e.get("name") for e in root.iter("muscle"))
@@ -136,12 +138,12 @@ def test_names_come_from_the_mjcf(model: LimbModel) -> None:
                                 "elbow_centre", "arm_com")
 
 
-def test_muscle_parameters_come_from_the_mjcf_and_the_table(model: LimbModel) -> None:
+def test_muscle_parameters_come_from_the_mjcf_and_the_table(model: Model) -> None:
     root = ET.parse(model.path).getroot()
     fmax = {e.get("name"): float(e.get("force")) for e in root.iter("muscle")}
     numeric = {e.get("name"): e.get("data") for e in root.iter("numeric")}
     table = _muscle_table()
-    p = model.muscles
+    p = model.muscle_parameters
     assert p.names == model.muscle_names
     for i, name in enumerate(model.muscle_names):
         assert p.fmax_N[i] == fmax[name] == float(table[name]["fmax_N"])
@@ -154,24 +156,24 @@ def test_muscle_parameters_come_from_the_mjcf_and_the_table(model: LimbModel) ->
     np.testing.assert_allclose(p.pcsa_m2, p.fmax_N / SPECIFIC_TENSION_PA, rtol=1e-15)
 
 
-def test_joint_ranges_are_the_anatomical_ranges(model: LimbModel) -> None:
+def test_joint_ranges_are_the_anatomical_ranges(model: Model) -> None:
     np.testing.assert_allclose(np.degrees(model.joint_ranges_rad),
                                [[-60.0, 180.0], [0.0, 150.0], [-70.0, 80.0]], rtol=0, atol=1e-9)
 
 
-def test_statics_flags_are_set(model: LimbModel) -> None:
+def test_statics_flags_are_set(model: Model) -> None:
     flags = model.mj_model.opt.disableflags
     assert flags & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
     assert flags & mujoco.mjtDisableBit.mjDSBL_CONTACT
 
 
-def test_coupling_maps_joint_rates_to_every_hinge(model: LimbModel) -> None:
+def test_coupling_maps_joint_rates_to_every_hinge(model: Model) -> None:
     """Each joint's own hinge at 1; the paper's bisectors at 1/2; the anatomical wrist's
     proximal carpal row (wrist_bisector) at 1/2 and its midcarpal take-back at -1/2."""
     m = model.mj_model
     helpers = {"anatomical": {"wrist_bisector": ("wrist", HALF),
                               "wrist_midcarpal": ("wrist", -HALF)},
-               "paper": {f"{j}_bisector": (j, HALF) for j in JOINT_NAMES}}[model.variant.value]
+               "paper": {f"{j}_bisector": (j, HALF) for j in JOINT_NAMES}}[arm_build(model).variant.value]
     expected = np.zeros((m.nv, 3))
     for k, joint in enumerate(JOINT_NAMES):
         expected[m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, joint)], k] = 1.0
@@ -183,7 +185,7 @@ def test_coupling_maps_joint_rates_to_every_hinge(model: LimbModel) -> None:
     assert m.nq == m.nv == 3 + len(helpers) + len(model.followers)
 
 
-def test_qpos_puts_each_helper_at_its_fraction_of_its_joint(model: LimbModel) -> None:
+def test_qpos_puts_each_helper_at_its_fraction_of_its_joint(model: Model) -> None:
     m = model.mj_model
     q = np.array([1.1, 0.7, -0.5])
     qpos = model.qpos(q)
@@ -261,7 +263,7 @@ def _xml_segment_geometry(path: Path) -> dict[str, dict[str, np.ndarray]]:
             for s in SEGMENTS}
 
 
-def test_midpoint_com_is_half_way_between_joint_centres(model: LimbModel) -> None:
+def test_midpoint_com_is_half_way_between_joint_centres(model: Model) -> None:
     m = model.mj_model
     geo = _xml_segment_geometry(model.path)
     for s in SEGMENTS:
@@ -274,7 +276,7 @@ def test_midpoint_com_is_half_way_between_joint_centres(model: LimbModel) -> Non
 @pytest.mark.parametrize("variant", ["anatomical", "paper"])
 def test_reference_com_takes_the_custom_numeric_values(variant: str) -> None:
     ref = load_model(variant, centre_of_mass="reference")
-    assert ref.centre_of_mass is CentreOfMass.REFERENCE
+    assert arm_build(ref).centre_of_mass is CentreOfMass.REFERENCE
     geo = _xml_segment_geometry(ref.path)
     for s in SEGMENTS:
         bid = ref.body_id(s)
@@ -334,7 +336,7 @@ def test_reference_com_changes_gravity_by_the_moved_weights(q) -> None:
 @pytest.mark.parametrize("q, joint", [((float("nan"), 0.0, 0.0), "shoulder"),
                                       ((0.0, float("inf"), 0.0), "elbow"),
                                       ((0.0, 0.0, -float("inf")), "wrist")])
-def test_non_finite_angles_name_the_joint(model: LimbModel, q, joint: str) -> None:
+def test_non_finite_angles_name_the_joint(model: Model, q, joint: str) -> None:
     with pytest.raises(ValueError, match=rf"Joint angle {joint}=.* is not a finite number"):
         model.check_joint_angles(q)
     with pytest.raises(ValueError, match=joint):
@@ -347,13 +349,13 @@ def test_non_finite_angles_name_the_joint(model: LimbModel, q, joint: str) -> No
     ((3.2, 1.0, 0.0), r"shoulder=3\.2 rad.*\[-1\.0472, 3\.1416\] rad"),
     ((0.0, 1.0, 1.5), r"wrist=1\.5 rad \(85\.94 deg\).*\[-1\.2217, 1\.3963\] rad"),
 ])
-def test_angles_outside_ranges_name_joint_value_and_range(model: LimbModel, q, pattern) -> None:
+def test_angles_outside_ranges_name_joint_value_and_range(model: Model, q, pattern) -> None:
     with pytest.raises(ValueError, match=pattern) as info:
         model.check_joint_angles(q)
     assert "segment_to_joint_angles" in str(info.value)  # the likely fix is named
 
 
-def test_range_edges_are_inclusive_up_to_the_tolerance(model: LimbModel) -> None:
+def test_range_edges_are_inclusive_up_to_the_tolerance(model: Model) -> None:
     lo, hi = model.joint_ranges_rad[1]
     model.check_joint_angles((0.0, lo - 0.5 * ANGLE_TOLERANCE_RAD, 0.0))
     model.check_joint_angles((0.0, hi + 0.5 * ANGLE_TOLERANCE_RAD, 0.0))
@@ -362,13 +364,13 @@ def test_range_edges_are_inclusive_up_to_the_tolerance(model: LimbModel) -> None
 
 
 @pytest.mark.parametrize("q", [(0.0, 1.0), (0.0, 1.0, 0.0, 0.0), [[0.0, 1.0, 0.0]], 0.5])
-def test_angles_of_the_wrong_shape_say_expected_and_got(model: LimbModel, q) -> None:
+def test_angles_of_the_wrong_shape_say_expected_and_got(model: Model, q) -> None:
     with pytest.raises(ValueError, match=re.escape(f"need shape (3,) for (shoulder, elbow, wrist);"
                                                    f" got shape {np.shape(q)}")):
         model.check_joint_angles(q)
 
 
-def test_check_joint_angles_returns_a_copy(model: LimbModel) -> None:
+def test_check_joint_angles_returns_a_copy(model: Model) -> None:
     q = np.array([0.1, 0.2, 0.3])
     out = model.check_joint_angles(q)
     out[0] = 9.0
@@ -378,22 +380,22 @@ def test_check_joint_angles_returns_a_copy(model: LimbModel) -> None:
 # --- unknown names ----------------------------------------------------------------------------
 
 
-def test_unknown_site_lists_the_load_sites(model: LimbModel) -> None:
-    with pytest.raises(ValueError, match=r"Unknown site 'fingertip'; load sites are hand_end, "
+def test_unknown_site_lists_the_load_sites(model: Model) -> None:
+    with pytest.raises(ValueError, match=r"Unknown site 'fingertip' in .*; load sites are hand_end, "
                                          r"hand_com, wrist_centre, forearm_com, elbow_centre, "
                                          r"arm_com"):
         model.site_id("fingertip")
     assert model.site_id("hand_end") >= 0
 
 
-def test_unknown_body_lists_the_segments(model: LimbModel) -> None:
-    with pytest.raises(ValueError, match=r"Unknown body 'torso'; the segments are arm, forearm, "
+def test_unknown_body_lists_the_segments(model: Model) -> None:
+    with pytest.raises(ValueError, match=r"Unknown body 'torso' in .*; the bodies are .*arm, .*forearm, .*"
                                          r"hand"):
         model.body_id("torso")
 
 
-def test_unknown_muscle_lists_the_muscles(model: LimbModel) -> None:
-    with pytest.raises(ValueError, match=r"Unknown muscle 'deltoid'; the model has BIClong, "
+def test_unknown_muscle_lists_the_muscles(model: Model) -> None:
+    with pytest.raises(ValueError, match=r"Unknown muscle 'deltoid' in .*; the model has BIClong, "
                                          r"BICshort, BRA, .*FDSI\."):
         model.muscle_index("deltoid")
     assert model.muscle_index("BRA") == model.muscle_names.index("BRA")
@@ -515,7 +517,7 @@ def test_ranges_and_coupling_are_read_only():
 @pytest.mark.parametrize("text, expected", [("supinated", "supinated"), ("NEUTRAL", "neutral")])
 def test_forearm_option_picks_the_file_of_that_pose(text, expected) -> None:
     model = load_model(forearm=text)
-    assert model.forearm.value == expected
+    assert arm_build(model).forearm.value == expected
     assert model.path.name == {"supinated": "upper_limb.xml",
                                "neutral": "upper_limb_neutral.xml"}[expected]
 
@@ -559,7 +561,7 @@ def test_shoulder_girdle_moves_the_gh_centre_as_the_reference_notes_say() -> Non
     """NOTES.md of the reference data: the GH centre in the thorax frame at shoulder elevation
     0, 30, 60, 90 deg (4 digits printed); the humerus turns 1:1 with elevation."""
     model = load_model(shoulder_girdle=True)
-    assert model.shoulder_girdle is True
+    assert arm_build(model).shoulder_girdle is True
     m = model.mj_model
     d = mujoco.MjData(m)
     notes = {0: (-0.0176, -0.1700, -0.0070), 30: (-0.0273, -0.1697, 0.0001),

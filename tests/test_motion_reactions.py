@@ -115,7 +115,7 @@ def test_the_motion_command_writes_the_reactions_through_its_chunks(tmp_path) ->
 
 
 def test_the_paper_arm_held_still_puts_no_moment_on_its_elbows_free_axis() -> None:
-    """The paper arm (its own curves, a JointAngleModel): held at a posture the muscles balance
+    """The paper arm (its own curves, a Model): held at a posture the muscles balance
     the elbow, its damper has no speed, so the elbow's free-axis moment is ~0."""
     import limbsim
     from limbsim.motion import make_motion

@@ -2,7 +2,7 @@
 
 The reference moves FPL-P5 on the hand as the wrist flexes (OpenSim MovingPathPoint). The
 anatomical model (forearm supinated) carries it on a slider body whose slide joint follows the
-wrist through a joint-equality polynomial (limbsim.paper_arm.model.PolynomialFollower). These
+wrist through a joint-equality polynomial (limbsim.model_elements.PolynomialFollower). These
 tests pin the geometry to the reference's samples and the chain rule to finite differences.
 """
 

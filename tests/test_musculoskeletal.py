@@ -9,14 +9,8 @@ import numpy as np
 import pytest
 
 from limbsim.closed_loop import BALANCE_TOL_NM, check_balance, set_activations
-from limbsim.musculoskeletal import (
-    MissingExtraError,
-    dense_actuator_moment,
-    ModelLoadError,
-    PassiveKind,
-    SiteSpec,
-    load_musculoskeletal,
-)
+from limbsim.musculoskeletal import load_musculoskeletal, MissingExtraError, ModelLoadError, SiteSpec
+from limbsim.model_elements import dense_actuator_moment, PassiveKind
 from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
 from limbsim.mujoco_muscle import activation_from_force, force_from_activation
 from limbsim.sharing import ForceSharingProblem

@@ -23,7 +23,8 @@ myo_sim = pytest.importorskip(
 
 from limbsim.closed_loop import check_balance, check_balance_at  # noqa: E402
 from limbsim.fast import FAST_EQUALS_REFERENCE_FORCE_N, FAST_OBJECTIVES  # noqa: E402
-from limbsim.musculoskeletal import SiteSpec, dense_actuator_moment, load_musculoskeletal  # noqa: E402
+from limbsim.musculoskeletal import load_musculoskeletal, SiteSpec  # noqa: E402
+from limbsim.model_elements import dense_actuator_moment  # noqa: E402
 from limbsim.musculoskeletal_solve import MusculoskeletalSolver  # noqa: E402
 from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics  # noqa: E402
 from limbsim.mujoco_muscle import CURVE_CHECK_RTOL, MuscleCurveTable  # noqa: E402

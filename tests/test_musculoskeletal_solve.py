@@ -12,7 +12,8 @@ import pytest
 
 import limbsim
 from limbsim.closed_loop import BALANCE_TOL_NM
-from limbsim.musculoskeletal import ModelLoadError, MusculoskeletalModel, SiteSpec
+from limbsim.musculoskeletal import ModelLoadError, SiteSpec
+from limbsim.model import Model
 from limbsim.musculoskeletal_solve import SPECIFIC_TENSION_PA, MusculoskeletalSolver
 from limbsim.sharing import Bounds, Objective, Status
 
@@ -75,9 +76,9 @@ LOAD = limbsim.SiteLoad("palm", (0.0, 0.0, -LOAD_N))
 
 
 def test_load_model_keeps_the_paper_arm_and_loads_any_source(arm_path, arm):
-    assert isinstance(limbsim.load_model(), limbsim.LimbModel)
-    assert isinstance(limbsim.load_model("paper"), limbsim.LimbModel)
-    assert isinstance(arm, MusculoskeletalModel) and arm.coordinate_names == ("elbow",)
+    assert isinstance(limbsim.load_model(), limbsim.Model)
+    assert isinstance(limbsim.load_model("paper"), limbsim.Model)
+    assert isinstance(arm, Model) and arm.coordinate_names == ("elbow",)
     spec = mujoco.MjSpec.from_string(ARM_XML)
     from_spec = limbsim.load_model(spec, sites=[SiteSpec("tip", "hand", (0.1, 0.0, 0.0))])
     assert from_spec.site_id("tip") >= 0

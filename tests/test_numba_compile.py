@@ -82,7 +82,7 @@ def test_a_batch_never_loads_the_single_posture_kernels(monkeypatch):
     q = np.radians([[0.0, 90.0, 0.0], [30.0, 60.0, 0.0]])
     st = FastStatics(model).compute(q, [PointLoadArray.downward(np.full(2, 10.0))])
     problem = ForceSharingProblem(muscle_names=model.muscle_names, joint_names=("elbow", "wrist"),
-                                  fmax_N=model.muscles.fmax_N, pcsa_m2=model.muscles.pcsa_m2,
+                                  fmax_N=model.muscle_parameters.fmax_N, pcsa_m2=model.muscle_parameters.pcsa_m2,
                                   objective="F02")
     fs = FastSharing(problem)
     batch = fs.solve_batch(st.moment_arms_m[:, 1:], st.required_torque_Nm[:, 1:])

@@ -20,6 +20,7 @@ import numpy as np
 from hypothesis import HealthCheck, Phase, event, example, given, settings
 from hypothesis import strategies as st
 
+from limbsim.paper_arm.model import arm_build
 from limbsim import PointLoad, PostureSolver, Status, load_model
 from limbsim.mechanics import StaticsSolver
 from limbsim.sharing import Bounds, Objective, solve_slsqp
@@ -128,7 +129,7 @@ def _check_holds(name: str, solver: PostureSolver, q: np.ndarray, loads: list[Po
     sol = solver.solve(q, loads)
     assert sol.success, f"{name}: {sol.status.name}: {sol.message}"
     model = solver.model
-    statics = STATICS[model.variant.value].compute(q, loads)  # its own MjData
+    statics = STATICS[arm_build(model).variant.value].compute(q, loads)  # its own MjData
     rows = [model.joint_names.index(j) for j in solver.balanced]
     residual = statics.moment_arms_m[rows] @ sol.forces_N - statics.required_torque_Nm[rows]
     assert np.max(np.abs(residual)) <= EQUILIBRIUM_TOL_NM, (name, residual)
@@ -138,7 +139,7 @@ def _check_holds(name: str, solver: PostureSolver, q: np.ndarray, loads: list[Po
     else:
         lower = (sol.hill.passive_force_N if solver.objective is Objective.SUM_ACTIVATION_POWER
                  else np.zeros(model.n_muscles))
-        upper = model.muscles.fmax_N
+        upper = model.muscle_parameters.fmax_N
     assert np.all(sol.forces_N >= lower - BOUND_TOL_N), (name, sol.forces_N - lower)
     assert np.all(sol.forces_N <= upper + BOUND_TOL_N), (name, upper - sol.forces_N)
     live = np.array([n not in sol.slack_muscles for n in model.muscle_names])
@@ -230,7 +231,7 @@ def test_cvxpy_agrees_with_the_slsqp_reference_where_slsqp_converges(key, q, new
     a = sol.statics.moment_arms_m[rows]
     tau = sol.statics.required_torque_Nm[rows]
     common = dict(muscle_names=model.muscle_names, joint_names=solver.balanced,
-                  fmax_N=model.muscles.fmax_N, pcsa_m2=model.muscles.pcsa_m2,
+                  fmax_N=model.muscle_parameters.fmax_N, pcsa_m2=model.muscle_parameters.pcsa_m2,
                   objective=solver.objective, bounds=solver.bounds,
                   active_force_N=sol.hill.active_force_N,
                   passive_force_N=sol.hill.passive_force_N, normalized=True, ftol=SLSQP_FTOL)
@@ -253,7 +254,7 @@ def test_cvxpy_agrees_with_the_slsqp_reference_where_slsqp_converges(key, q, new
     assert ours <= theirs * (1.0 + NOT_WORSE_RTOL), (ours, theirs)
     assert abs(ours - theirs) <= OBJECTIVE_RTOL * abs(theirs), (ours, theirs)
     excess = max(theirs - ours, 0.0) + NOT_WORSE_RTOL * abs(ours)
-    tolerance = _force_tolerance_N(solver.objective, sol.forces_N, model.muscles, excess)
+    tolerance = _force_tolerance_N(solver.objective, sol.forces_N, model.muscle_parameters, excess)
     np.testing.assert_array_less(np.abs(sol.forces_N - ref.forces_N), tolerance)
 
 

@@ -113,7 +113,7 @@ def test_an_edited_copy_of_the_mjcf_is_what_gets_loaded(tmp_path) -> None:
     path = _edited_copy(tmp_path, BICEPS_MUSCLE, BICEPS_MUSCLE.replace("525.1", "577.61"))
     edited = load_model(path=path)
     assert edited.path == path
-    assert edited.muscles.fmax_N[edited.muscle_index("BIClong")] == pytest.approx(577.61)
+    assert edited.muscle_parameters.fmax_N[edited.muscle_index("BIClong")] == pytest.approx(577.61)
 
 
 # -- bad input: angles and loads -----------------------------------------------------------

@@ -164,7 +164,7 @@ import json, sys
 import numpy as np
 import myo_sim
 from limbsim import render
-from limbsim.musculoskeletal import SiteSpec, load_musculoskeletal
+from limbsim.musculoskeletal import load_musculoskeletal, SiteSpec
 from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
 from limbsim.mujoco_muscle import activation_from_force
 from limbsim.sharing import ForceSharingProblem, Objective
@@ -375,7 +375,7 @@ def test_bad_input_gets_a_clear_error(inline):
     assert "Unknown framing 'torso'" in e["framing"] and "'balanced'" in e["framing"]
     assert "too small" in e["small"] and "16 x 16" in e["small"]
     assert "at least 16 pixels" in e["size"]
-    assert "MusculoskeletalModel" in e["model_type"] and "str" in e["model_type"]
+    assert "Model" in e["model_type"] and "str" in e["model_type"]
     assert ".gif" in e["extension"] and ".png" in e["extension"]
     assert not info["gif_written"]
 

@@ -69,7 +69,7 @@ def test_derivatives_equal_finite_differences(objective, bounds, load_N, paramet
 
 def test_a_heavy_load_saturates_muscles_and_fmax_moves_them() -> None:
     s = sensitivities(MODEL, Q, 250.0, objective="F01")
-    saturated = [m for m, f, fmax in zip(MODEL.muscle_names, s.forces_N, MODEL.muscles.fmax_N)
+    saturated = [m for m, f, fmax in zip(MODEL.muscle_names, s.forces_N, MODEL.muscle_parameters.fmax_N)
                  if f >= fmax * (1 - 1e-9)]
     assert saturated  # at 250 N of 297 N some muscle is at Fmax: dF/dFmax = 1 there
     assert s.d_force(saturated[0], f"fmax_N[{saturated[0]}]") == pytest.approx(1.0)
@@ -85,7 +85,7 @@ def test_moment_arm_scale_derivatives_equal_finite_differences(objective) -> Non
     unit = -limbsim.PostureSolver(MODEL).statics_solver.compute(
         Q, [limbsim.downward_load(1.0)]).load_torque_Nm[1:]
     problem = ForceSharingProblem(muscle_names=MODEL.muscle_names, joint_names=("elbow", "wrist"),
-                                  fmax_N=MODEL.muscles.fmax_N, pcsa_m2=MODEL.muscles.pcsa_m2,
+                                  fmax_N=MODEL.muscle_parameters.fmax_N, pcsa_m2=MODEL.muscle_parameters.pcsa_m2,
                                   objective=objective)
     for muscle in ("BRA", "BIClong", "ECRL", "TRIlong"):
         k = MODEL.muscle_names.index(muscle)
@@ -97,7 +97,7 @@ def test_moment_arm_scale_derivatives_equal_finite_differences(objective) -> Non
             r = problem.solve(a, tau)
             assert r.success
             lp = max_load_scale(a, tau - 30.0 * unit, unit, np.zeros(MODEL.n_muscles),
-                                MODEL.muscles.fmax_N)
+                                MODEL.muscle_parameters.fmax_N)
             out.append((r.forces_N, r.objective_value, lp))
         d_f, d_obj, d_s = [(x - y) / (2 * H) for x, y in zip(*out)]
         np.testing.assert_allclose(s.d_forces[:, p], d_f, rtol=1e-5,

@@ -42,7 +42,7 @@ def postures(model):
 
 
 def _problem(model, objective: str, solver: str, **options) -> ForceSharingProblem:
-    mus = model.muscles
+    mus = model.muscle_parameters
     return ForceSharingProblem(muscle_names=model.muscle_names, joint_names=JOINTS,
                                fmax_N=mus.fmax_N, pcsa_m2=mus.pcsa_m2, objective=objective,
                                solver=solver, **options)
@@ -57,7 +57,7 @@ def test_the_solvers_agree_on_every_posture(model, postures, objective) -> None:
                      solver_options=dict(ftol=1e-12, maxiter=500, normalized=True))
     assert (reference.solver, newton.solver, slsqp.solver) == ("CLARABEL", DUAL_NEWTON, SLSQP)
     assert newton.reference_solver == slsqp.reference_solver == "CLARABEL"
-    fmax = model.muscles.fmax_N
+    fmax = model.muscle_parameters.fmax_N
     slsqp_converged = 0
     for i in range(len(A)):
         extra = dict(load_torque_per_newton_Nm=per_newton[i], load_N=float(load[i]))

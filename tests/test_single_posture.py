@@ -198,7 +198,7 @@ def _formulation(sol):
         from limbsim.sharing import Formulation
         m = limbsim.load_model()
         _FORMULATIONS[key] = Formulation.create(
-            m.muscle_names, sol.balanced_joints, m.muscles.fmax_N, m.muscles.pcsa_m2, key,
+            m.muscle_names, sol.balanced_joints, m.muscle_parameters.fmax_N, m.muscle_parameters.pcsa_m2, key,
             "paper", 2.0)
     return _FORMULATIONS[key]
 
@@ -223,7 +223,7 @@ def test_compiled_newton_equals_the_numpy_newton(model, objective):
     """fast_one.newton_one is fast._dual_newton_one written as loops: same outcome, same
     forces to round-off, on postures it solves and on loads it certifies infeasible."""
     kernels = fast_one.kernels()
-    mus = model.muscles
+    mus = model.muscle_parameters
     fs = FastSharing(ForceSharingProblem(
         muscle_names=model.muscle_names, joint_names=("elbow", "wrist"), fmax_N=mus.fmax_N,
         pcsa_m2=mus.pcsa_m2, objective=objective))
@@ -254,7 +254,7 @@ def test_compiled_post_processing_equals_numpy(model, objective):
     from limbsim.sharing import holds_more_load
 
     kernels = fast_one.kernels()
-    mus = model.muscles
+    mus = model.muscle_parameters
     fs = FastSharing(ForceSharingProblem(
         muscle_names=model.muscle_names, joint_names=("elbow", "wrist"), fmax_N=mus.fmax_N,
         pcsa_m2=mus.pcsa_m2, objective=objective))

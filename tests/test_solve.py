@@ -39,7 +39,7 @@ def test_forces_balance_the_required_torque_of_the_statics(model, solver) -> Non
 
 def test_activation_is_equation_13_at_the_posture_lengths(model, solver) -> None:
     sol = solver.solve(ELBOW_90, [downward_load(30.0)])
-    mus = model.muscles
+    mus = model.muscle_parameters
     fibre = sol.statics.mtu_length_m - mus.tendon_slack_length_m
     strain = fibre / mus.optimal_fibre_length_m - 1.0
     f_ce = mus.fmax_N * np.exp(-(strain / 0.4) ** 2)
@@ -90,7 +90,7 @@ def test_slack_muscles_are_flagged_not_hidden() -> None:
     for name in sol.slack_muscles:
         k = paper.muscle_index(name)
         assert sol.hill.active_force_N[k] == 0.0 and math.isnan(sol.activations[k])
-        assert sol.statics.mtu_length_m[k] <= paper.muscles.tendon_slack_length_m[k]
+        assert sol.statics.mtu_length_m[k] <= paper.muscle_parameters.tendon_slack_length_m[k]
     assert "ANC" in sol.slack_muscles  # the paper routing's anconeus is shorter than its tendon
     # the activation objective holds them at their (zero) passive force, activation undefined
     held = PostureSolver(paper, objective="sum_activation_power").solve([0.0, 0.0, 0.0])
@@ -141,7 +141,7 @@ def test_new_hill_parameters_take_effect_on_the_next_solve(backend):
     before = solver.solve(q, loads)
     solver.hill_parameters = HillParameters(c_sh=0.3)
     after = solver.solve(q, loads)
-    expected = hill_state(after.statics.mtu_length_m, model.muscles,
+    expected = hill_state(after.statics.mtu_length_m, model.muscle_parameters,
                           params=HillParameters(c_sh=0.3))
     np.testing.assert_array_equal(after.hill.active_force_N, expected.active_force_N)
     assert not np.array_equal(after.hill.active_force_N, before.hill.active_force_N)

@@ -155,7 +155,7 @@ def test_bad_input_is_refused() -> None:
         monte_carlo(MODEL, Q, 1.0, samples=1)
     with pytest.raises(ValueError, match="seed must be an integer >= 0"):
         monte_carlo(MODEL, Q, 1.0, seed=None)
-    with pytest.raises(ValueError, match="LimbModel"):
+    with pytest.raises(ValueError, match="Model"):
         monte_carlo("myoarm", Q, 1.0)
     with pytest.raises(ValueError, match="F01, F02 and F03"):
         monte_carlo(MODEL, Q, 1.0, objective="min_max_normalized_force")

@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 
+from limbsim.paper_arm.model import arm_build
 import limbsim
 from limbsim.paper_arm import validation
 from limbsim.paper_arm.data import read_table
@@ -84,7 +85,7 @@ def test_neutral_forearm_matches_the_references_neutral_moment_arms_at_elbow_90(
     """The reference's own table (NOTES.md, forearm neutral, elbow 90°), not the supinated
     curves: the neutral model's main elbow muscles are within 1.5 mm of it."""
     model = limbsim.load_model(forearm="neutral")
-    assert model.forearm is limbsim.Forearm.NEUTRAL
+    assert arm_build(model).forearm is limbsim.Forearm.NEUTRAL
     st = limbsim.compute_statics(model, [0.0, math.pi / 2, 0.0])
     ref = {r["name"]: float(r["ma_elbow_90_neutral_m"]) for r in read_table("muscles.csv")}
     for m in MAIN:

@@ -20,8 +20,9 @@ from limbsim.cli.common import (ACTIVATION_DIGITS, NOTE_WIDTH, _fixed, _holdable
 from limbsim.cli.reactions import print_reactions, reactions_json
 from limbsim.exit_codes import EXIT_CANNOT_HOLD, EXIT_OK, EXIT_SOLVER_FAILED
 from limbsim.loading import load_generic_model
-from limbsim.musculoskeletal import (RANGE_TOLERANCE, SITE_LISTING, CoordinateKind, MusculoskeletalModel,
-                                    SiteSpec)
+from limbsim.musculoskeletal import SiteSpec
+from limbsim.model_elements import CoordinateKind, RANGE_TOLERANCE, SITE_LISTING
+from limbsim.model import Model
 from limbsim.musculoskeletal_statics import SiteLoad
 
 __all__ = ["solve_any_model", "statics_any_model", "check_any_model", "parse_site", "parse_settings"]
@@ -44,7 +45,7 @@ def parse_site(text: str) -> SiteSpec:
     return SiteSpec(name.strip(), body.strip(), pos)  # type: ignore[arg-type]
 
 
-def parse_settings(model: MusculoskeletalModel, settings: list[str],
+def parse_settings(model: Model, settings: list[str],
                    radians: bool) -> tuple[dict[str, float], dict[str, float]]:
     """``--set NAME=VALUE`` items as ``(posture in rad/m, values as typed)``, checked against the ranges."""
     posture: dict[str, float] = {}
@@ -90,7 +91,7 @@ def parse_settings(model: MusculoskeletalModel, settings: list[str],
     return posture, typed
 
 
-def _load(args: argparse.Namespace) -> MusculoskeletalModel:
+def _load(args: argparse.Namespace) -> Model:
     for attr, option in PAPER_ONLY_OPTIONS:
         if getattr(args, attr, None):
             raise ValueError(f"{option} is for the paper's arm; with --model give the posture with "
@@ -100,7 +101,7 @@ def _load(args: argparse.Namespace) -> MusculoskeletalModel:
     return load_generic_model(args.model, locked=args.lock, balanced=balanced, sites=sites)
 
 
-def _site_id(model: MusculoskeletalModel, site: str, model_option: str) -> int:
+def _site_id(model: Model, site: str, model_option: str) -> int:
     try:
         return model.load_site_id(site)
     except ValueError as exc:
@@ -110,7 +111,7 @@ def _site_id(model: MusculoskeletalModel, site: str, model_option: str) -> int:
         raise ValueError(text) from None
 
 
-def _site_loads(args: argparse.Namespace, model: MusculoskeletalModel) -> list[SiteLoad]:
+def _site_loads(args: argparse.Namespace, model: Model) -> list[SiteLoad]:
     if not math.isfinite(args.load) or args.load < 0:
         raise ValueError(f"--load {args.load} is not a finite non-negative number of newtons; give the "
                          f"magnitude and set the direction with --load-dir.")
@@ -130,14 +131,14 @@ def _named(names, values) -> dict[str, float]:
     return {n: float(v) for n, v in zip(names, values)}
 
 
-def _typed_unit(model: MusculoskeletalModel, name: str, radians: bool) -> str:
+def _typed_unit(model: Model, name: str, radians: bool) -> str:
     """The unit a --set value was typed in: deg (or rad with --radians) for a hinge, m for a slide."""
     if model.coordinate(name).kind is CoordinateKind.HINGE:
         return "rad" if radians else "deg"
     return "m"
 
 
-def _header(args: argparse.Namespace, model: MusculoskeletalModel, typed: dict[str, float],
+def _header(args: argparse.Namespace, model: Model, typed: dict[str, float],
             loads: list[SiteLoad]) -> None:
     print(f"model: {model!r}")
     if typed:

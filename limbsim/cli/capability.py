@@ -10,6 +10,7 @@ torque the muscles must supply; no other load is applied. Exit codes are those o
 
 from __future__ import annotations
 
+from limbsim.paper_arm.model import arm_build
 import argparse
 import math
 from typing import Any
@@ -102,7 +103,7 @@ def capability_inputs(args: argparse.Namespace) -> tuple[dict[str, Any], tuple[n
         sol = solver.solve(q, [])  # unloaded: the statics and the muscles' Hill state
         st, active, passive = sol.statics, sol.hill.active_force_N, sol.hill.passive_force_N
         jac = _unit_loads_jacobian(model, q, site, PointLoad)
-        described = {"model": f"paper arm, {model.variant.value}",
+        described = {"model": f"paper arm, {arm_build(model).variant.value}",
                      "angles_rad": {n: float(v) for n, v in zip(st.joint_names, st.angles_rad)}}
     rows = [st.joint_names.index(j) for j in solver.balanced]
     lower, upper = solver.problem.formulation.force_bounds(active, passive)

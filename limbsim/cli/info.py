@@ -34,10 +34,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def model_info(model: Any) -> dict[str, Any]:
-    """A :class:`~limbsim.musculoskeletal.MusculoskeletalModel` described as plain data (SI units)."""
+    """A :class:`~limbsim.model.Model` described as plain data (SI units)."""
     import mujoco  # noqa: PLC0415
 
-    from limbsim.musculoskeletal import CoordinateKind  # noqa: PLC0415
+    from limbsim.model_elements import CoordinateKind  # noqa: PLC0415
 
     m = model.mj_model
     bodies = model.body_names

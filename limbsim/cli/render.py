@@ -34,7 +34,7 @@ from limbsim.render import (ACTIVATION_RANGE, BACKENDS, IMAGE_FORMATS, SEGMENT_S
                             fitted_image_size, muscle_colours, save_image, select_backend)
 
 if TYPE_CHECKING:
-    from limbsim.paper_arm.model import LimbModel
+    from limbsim.model import Model
 
 __all__ = ["add_parser", "main", "model_main", "run"]
 
@@ -124,7 +124,7 @@ def _parser(prog: str = PROG) -> argparse.ArgumentParser:
     return p
 
 
-def _render_one(args: argparse.Namespace, model: LimbModel) -> tuple[dict[str, Any], str]:
+def _render_one(args: argparse.Namespace, model: Model) -> tuple[dict[str, Any], str]:
     """Render the posture of ``args`` to ``args.out``; returns (JSON info, unsolved message)."""
     from limbsim.mechanics import downward_load
     from limbsim.solve import PostureSolver

@@ -13,6 +13,7 @@ import textwrap
 
 import numpy as np
 
+from limbsim.paper_arm.model import arm_build
 from limbsim.cli.common import (ACTIVATION_DIGITS, NOTE_WIDTH, _add_posture_args,
                                 _echo_posture_and_load, _fixed, _holdable_loads_line,
                                 _joint_angles, _joint_dict, _loads, _paper_defaults,
@@ -106,7 +107,7 @@ def _cmd_statics(args: argparse.Namespace) -> int:
     st = compute_statics(model, q, loads)
     if args.json:
         out = {
-            "variant": model.variant.value,
+            "variant": arm_build(model).variant.value,
             "angles_rad": _joint_dict(st.joint_names, st.angles_rad),
             "loads": [{"site": ld.site, "force_N": list(ld.force_N)} for ld in loads],
             "length_m": {n: float(v) for n, v in zip(st.muscle_names, st.mtu_length_m)},
@@ -119,9 +120,10 @@ def _cmd_statics(args: argparse.Namespace) -> int:
         }
         _print_json(out)
         return EXIT_OK
-    print(f"limbsim statics ({model.variant.value} model, COM {model.centre_of_mass.value}, "
-          f"forearm {model.forearm.value}, shoulder girdle "
-          f"{'moving' if model.shoulder_girdle else 'fixed'})")
+    build = arm_build(model)
+    print(f"limbsim statics ({build.variant.value} model, COM {build.centre_of_mass.value}, "
+          f"forearm {build.forearm.value}, shoulder girdle "
+          f"{'moving' if build.shoulder_girdle else 'fixed'})")
     _echo_posture_and_load(args, st.joint_names, st.angles_rad)
     print()
     print(f"{'torque [N m]':24s}" + "".join(f"{j:>12s}" for j in st.joint_names))
@@ -172,7 +174,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             "status": res.status.name,
             "success": res.success,
             "message": res.message,
-            "variant": model.variant.value,
+            "variant": arm_build(model).variant.value,
             "curves": curves,
             "objective": res.objective.value,
             "objective_value": res.objective_value,
@@ -199,7 +201,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         out.update(reactions_json(model, sol, loads))
         _print_json(out)
     else:
-        print(f"limbsim solve ({model.variant.value} model, {curves} muscle curves): "
+        print(f"limbsim solve ({arm_build(model).variant.value} model, {curves} muscle curves): "
               f"{res.objective.value} with "
               f"{res.solver}, {res.iterations} iterations, status {res.status.name}")
         _echo_posture_and_load(args, st.joint_names, st.angles_rad)

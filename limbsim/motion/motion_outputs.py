@@ -356,7 +356,7 @@ def render_motion_video(model: Any, ds: Any, path: str | os.PathLike, *, fps: fl
     The renderer fits its camera to each posture, so the limb fills every frame.
 
     Args:
-        model: the :class:`~limbsim.musculoskeletal.MusculoskeletalModel` that was solved.
+        model: the :class:`~limbsim.model.Model` that was solved.
         ds: its solved motion's Dataset (``q`` over ``(time, coordinate)`` with the model's
             coordinate names; ``activation`` in ``model.muscle_names`` order or any order).
         path: the ``.mp4`` to write.

@@ -64,7 +64,7 @@ import mujoco
 import numpy as np
 import scipy.optimize
 
-from limbsim.joint_angle_model import JointAngleModel
+from limbsim.model import Model
 from limbsim.model_registry import curve_provider
 from limbsim.muscle_model import SPECIFIC_TENSION_PA  # F02's PCSA = F0 / SPECIFIC_TENSION_PA
 from limbsim.motion.coordinates import ModelCoordinates, nearest_names
@@ -316,7 +316,7 @@ def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
     """Static optimisation over a motion (module docstring).
 
     Args:
-        model: a ``mujoco.MjModel``, a :class:`~limbsim.musculoskeletal.MusculoskeletalModel`,
+        model: a ``mujoco.MjModel``, a :class:`~limbsim.model.Model`,
             or what :func:`~limbsim.musculoskeletal.load_musculoskeletal` loads (an MJCF path, a
             model name). Its muscles are its actuators with MuJoCo's muscle gain.
         motion: a :class:`~limbsim.motion.motion_file.Motion`, a file
@@ -329,7 +329,7 @@ def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
         activation_exponent: ``p`` (> 1) of ``sum a^p`` and of the reserves' term.
         like: a preset of :data:`PRESETS` (``None`` or ``"opensim"``).
         reserves: coordinate -> optimal force (N·m or N, > 0) of a reserve actuator on it.
-        balanced: the coordinates the muscles balance (default: the MusculoskeletalModel's, else
+        balanced: the coordinates the muscles balance (default: the Model's, else
             every coordinate that no joint equality drives).
         held: rad or m at which to hold coordinates the motion does not give (default qpos0).
         min_activation, passive_force, force_velocity: override the preset's.
@@ -425,7 +425,7 @@ def _settings(like: str | None, objective: Objective | str | None, exponent: flo
 def _model_parts(model: Any, curves: str | None
                  ) -> tuple[mujoco.MjModel, Sequence[str] | None, np.ndarray, Any, str]:
     """``(MjModel, default balanced, muscle actuator ids, curve set or None, curves' name)``."""
-    if isinstance(model, JointAngleModel):  # a model package's arm (the paper's): its own curves
+    if isinstance(model, Model) and model.package is not None:  # a model package's arm (the paper's): its own curves
         provider = curve_provider("paper" if curves is None else curves)
         mj = model.mj_model
         ids = np.array([mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_ACTUATOR, n)
@@ -438,8 +438,8 @@ def _model_parts(model: Any, curves: str | None
                          f"(limbsim.load_model()).")
     balanced = None
     if not isinstance(model, mujoco.MjModel):
-        from limbsim.musculoskeletal import MusculoskeletalModel, load_musculoskeletal
-        if not isinstance(model, MusculoskeletalModel):
+        from limbsim.musculoskeletal import load_musculoskeletal
+        if not isinstance(model, Model):
             model = load_musculoskeletal(model)
         model, balanced = model.mj_model, model.balanced
     ids = np.flatnonzero(np.asarray(model.actuator_gaintype) == int(mujoco.mjtGain.mjGAIN_MUSCLE))

@@ -5,7 +5,7 @@ writer, the model class and its postures, the paper's Hill-type curves (Eqs 8-14
 cases and published numbers, the reproduction of its tables, and the validation of its moment
 arms against the reference. The generic core (:mod:`limbsim.mechanics`, :mod:`limbsim.sharing`,
 :mod:`limbsim.solve`, :mod:`limbsim.batch`, ...) reads the arm only through what its MJCF and
-:class:`~limbsim.paper_arm.model.LimbModel` say. Importing this package registers the arm's
+:class:`~limbsim.model.Model` say. Importing this package registers the arm's
 variants (``"anatomical"``, the default, and ``"paper"``) and its muscle curves (``"paper"``,
 ``"millard"``, ``"mujoco"``) in :mod:`limbsim.model_registry`; :mod:`limbsim` imports it.
 """
@@ -25,7 +25,7 @@ _OWNER = "the paper's arm"
 _OPTIONS = ("centre_of_mass", "forearm", "shoulder_girdle", "path")
 
 
-def _load(variant: _model.Variant, **options: Any) -> _model.LimbModel:
+def _load(variant: _model.Variant, **options: Any) -> _model.Model:
     return _model.load_model(variant, **options)
 
 

@@ -18,7 +18,8 @@ from limbsim.mechanics import downward_load
 from limbsim.statics import compute_statics
 from limbsim.paper_arm.curves import CurveChoice, muscle_curve_set
 from limbsim.paper_arm.millard import active_force_length
-from limbsim.paper_arm.model import LimbModel, segment_to_joint_angles
+from limbsim.model import Model
+from limbsim.paper_arm.model import segment_to_joint_angles
 from limbsim.solve import PostureSolver
 
 __all__ = ["TABLE_CURVES", "SHOWN_MUSCLES", "curve_comparison_markdown"]
@@ -31,12 +32,12 @@ LOAD_N = 30.0
 LOAD_SITE = "hand_end"
 
 
-def curve_comparison_markdown(model: LimbModel) -> str:
+def curve_comparison_markdown(model: Model) -> str:
     """The "Muscle curves" section (Markdown, ends with a newline)."""
     q = segment_to_joint_angles(list(POSITION_3_SEGMENT_RAD))
     loads = [downward_load(LOAD_N, LOAD_SITE)]
     idx = [model.muscle_names.index(n) for n in SHOWN_MUSCLES]
-    fmax = model.muscles.fmax_N[idx]
+    fmax = model.muscle_parameters.fmax_N[idx]
     rows = []
     for choice in CurveChoice:
         f02 = PostureSolver(model, objective="F02", curves=choice).solve(q, loads)
@@ -80,12 +81,12 @@ def curve_comparison_markdown(model: LimbModel) -> str:
     return "\n".join(lines)
 
 
-def _pennation_note(model: LimbModel, q: np.ndarray) -> str:
+def _pennation_note(model: Model, q: np.ndarray) -> str:
     """What MoBL-ARMS's pennation would change for FCU (limbsim keeps the paper's rigid,
     unpennated fibre for every choice of curves)."""
 
     st = compute_statics(model, q, [])
-    m = model.muscles
+    m = model.muscle_parameters
     k = model.muscle_names.index("FCU")
     along = st.mtu_length_m[k] - m.tendon_slack_length_m[k]
     lopt, phi = m.optimal_fibre_length_m[k], m.pennation_rad[k]

@@ -35,7 +35,7 @@ from limbsim.paper_arm.millard import MOBL_ARMS, MillardCurves
 from limbsim.paper_arm.mujoco_curves import MujocoCurves
 
 if TYPE_CHECKING:
-    from limbsim.paper_arm.model import LimbModel
+    from limbsim.model import Model
 
 __all__ = ["CurveChoice", "MuscleCurveSet", "muscle_curve_set"]
 
@@ -66,7 +66,7 @@ class CurveChoice(enum.Enum):
                          f"{', '.join(m.value for m in cls)}.")
 
 
-def muscle_curve_set(choice: CurveChoice | str, model: LimbModel, *,
+def muscle_curve_set(choice: CurveChoice | str, model: Model, *,
                      hill: HillParameters | None = None) -> MuscleCurveSet:
     """The curves ``choice`` names for the model's muscle strings.
 
@@ -83,7 +83,7 @@ def muscle_curve_set(choice: CurveChoice | str, model: LimbModel, *,
         raise ValueError(f"Hill parameters shape the paper's curves; the {choice.value!r} curves "
                          f"have their own. Drop hill= or use curves='paper'.")
     if choice is CurveChoice.PAPER:
-        return HillCurves(model.muscles, hill or HillParameters())
+        return HillCurves(model.muscle_parameters, hill or HillParameters())
     if choice is CurveChoice.MILLARD:
-        return MillardCurves(model.muscles, MOBL_ARMS)
+        return MillardCurves(model.muscle_parameters, MOBL_ARMS)
     return MujocoCurves(model.mj_model, model.muscle_names)

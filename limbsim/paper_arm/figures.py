@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from limbsim.mechanics import downward_load
-from limbsim.paper_arm.model import LimbModel, load_model, segment_to_joint_angles
+from limbsim.model import Model
+from limbsim.paper_arm.model import load_model, segment_to_joint_angles
 from limbsim.paper_arm.paper import TABLE_2_POSITIONS
 from limbsim import render
 from limbsim.render import ACTIVATION_RANGE, ColorBy
@@ -29,7 +30,7 @@ FIG13_JOINT_ANGLES_RAD = (0.0, math.pi / 2, 0.0)  # arm hanging, elbow 90 deg, h
 PAPER_LOAD_N = 30.0  # the load of Tables 1 and 3, at the hand's end
 
 
-def render_paper_figures(out_dir: str | Path, *, model: LimbModel | None = None,
+def render_paper_figures(out_dir: str | Path, *, model: Model | None = None,
                          backend: str | None = None, width: int | None = None,
                          height: int | None = None, video: bool = True,
                          value_range: tuple[float, float] | None = ACTIVATION_RANGE

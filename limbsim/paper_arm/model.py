@@ -21,21 +21,22 @@ degrees as they turn.
 Bisector joints (``<joint>_bisector`` in the MJCF) carry the paper's special points and always
 sit at half their joint's angle; other helper hinges follow a joint at the fraction their joint
 equality gives (``wrist_midcarpal``: the anatomical wrist's second hinge, see
-:mod:`limbsim.paper_arm.mjcf_writer`). :meth:`LimbModel.qpos` sets them, and
-:attr:`LimbModel.coupling` maps joint-angle rates to all generalised velocities
-(``qvel = coupling @ joint_rates``), so that moment arms and torques are total derivatives.
-Helper slides may follow a joint through a polynomial instead (:class:`PolynomialFollower`: the
-slide that carries FPL's moving path point with the wrist); :meth:`LimbModel.qpos_of` and
-:meth:`LimbModel.coupling_at` include them.
+:mod:`limbsim.paper_arm.mjcf_writer`). Helper slides may follow a joint through a polynomial
+instead (the slide that carries FPL's moving path point with the wrist). Each is a joint equality
+of the MJCF, so the loaded model is a :class:`limbsim.model.Model` like any other: its
+``qpos`` sets the helpers, its ``coupling`` maps joint-angle rates to all generalised velocities
+(``qvel = coupling @ joint_rates``, so that moment arms and torques are total derivatives) and
+its ``followers`` are the polynomial helpers. This package adds what the MJCF does not hold
+(:class:`limbsim.model_package.ModelPackage`): the muscle table's Hill-type parameters, the
+paper's curves and bounds as defaults, the balanced joints (elbow, wrist), the load sites, the
+segment-angle convention and its build options (:class:`ArmBuild`).
 """
 
 from __future__ import annotations
 
 import enum
-import functools
 import logging
 import math
-import numbers
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -46,9 +47,11 @@ import numpy as np
 # MuJoCo through the core's safe import (a MUJOCO_GL value MuJoCo refuses is set aside there);
 # REJECTED_MUJOCO_GL stays readable here for the renderers that look for it in this module.
 from limbsim.mujoco_import import REJECTED_MUJOCO_GL, mujoco  # noqa: F401
-from limbsim.joint_angle_model import ANGLE_TOLERANCE_RAD
+from limbsim.model_elements import ANGLE_TOLERANCE_RAD  # noqa: F401  (re-exported)
 from limbsim.muscle_model import SPECIFIC_TENSION_PA
-from limbsim.joint_equality import POLYCOEF_COUNT, polycoef_slope, polycoef_value
+from limbsim.joint_equality import POLYCOEF_COUNT
+from limbsim.model import Model
+from limbsim.model_package import ModelPackage
 from limbsim.paper_arm.data import read_table
 from limbsim.paper_arm.hill import MuscleParameters
 
@@ -57,13 +60,13 @@ logger = logging.getLogger(__name__)
 __all__ = [
     "BALANCED_BY_DEFAULT",
     "CentreOfMass",
+    "ArmBuild",
     "Forearm",
-    "PolynomialFollower",
     "JOINT_NAMES",
-    "LimbModel",
     "ModelError",
     "SPECIFIC_TENSION_PA",
     "Variant",
+    "arm_build",
     "joint_to_segment_angles",
     "load_model",
     "muscle_groups",
@@ -75,6 +78,8 @@ JOINT_NAMES = ("shoulder", "elbow", "wrist")
 # elbow and wrist are balanced by the muscles unless asked otherwise.
 BALANCED_BY_DEFAULT = ("elbow", "wrist")
 SEGMENT_NAMES = ("arm", "forearm", "hand")
+# the sites a load is usually put on, the default first
+LOAD_SITES = ("hand_end", "hand_com", "wrist_centre", "forearm_com", "elbow_centre", "arm_com")
 MJCF_FILES = {"anatomical": "upper_limb.xml", "paper": "upper_limb_paper.xml"}
 # the shipped file of each (variant, forearm pose, moving shoulder girdle); mjcf_writer.FILES
 # writes them
@@ -86,11 +91,8 @@ POSE_FILES = {("anatomical", "supinated", False): "upper_limb.xml",
 # Index of the peak force in a MuJoCo muscle's gainprm (mjGAIN_MUSCLE: range0, range1, force,
 # scale, lmin, lmax, vmax, fpmax, fvmax).
 MUSCLE_FORCE_PRM = 2
-# SPECIFIC_TENSION_PA (Fmax -> PCSA) is the core muscle model's, ANGLE_TOLERANCE_RAD the joint-angle
-# model's (limbsim.muscle_model, limbsim.joint_angle_model); both are re-exported here.
-# The range given to a hinge the MJCF leaves unlimited: one full turn, each orientation once.
-UNLIMITED_HINGE_RANGE_RAD = (-math.pi, math.pi)
-COMPACT_ABOVE = 1e6  # numbers in messages this large are written in exponent notation
+# SPECIFIC_TENSION_PA (Fmax -> PCSA) is the core muscle model's, ANGLE_TOLERANCE_RAD the model
+# elements' (limbsim.muscle_model, limbsim.model_elements); both are re-exported here.
 
 
 class ModelError(ValueError):
@@ -170,26 +172,6 @@ def _read_muscle_table() -> dict[str, dict[str, str]]:
     return {r["name"]: r for r in read_table("muscles.csv")}
 
 
-def _real_array(value: object) -> np.ndarray | None:
-    """``value`` as a float array if every entry is a real number, else None.
-
-    Bools, strings, None and complex numbers are refused: ``np.array(..., dtype=float)`` would
-    turn them into 1.0, a parsed number, NaN or an error from deep inside numpy.
-    """
-    if isinstance(value, (list, tuple)) and any(isinstance(v, (bool, np.bool_)) for v in value):
-        return None  # [0.0, 1.5, True] would become a float array silently
-    try:
-        array = np.asarray(value)
-    except (TypeError, ValueError):  # ragged nesting
-        return None
-    if array.dtype.kind in "fiu":
-        return array.astype(float)
-    if array.dtype.kind == "O" and all(isinstance(v, numbers.Real) and not isinstance(
-            v, (bool, np.bool_)) for v in array.ravel().tolist()):
-        return array.astype(float)
-    return None
-
-
 def muscle_groups(muscle_names: Sequence[str] | None = None) -> dict[str, tuple[str, ...]]:
     """Anatomical muscle -> its strings, from the muscle table's full names.
 
@@ -219,12 +201,6 @@ def _tendon_slack(m: mujoco.MjModel, muscle: str, table: dict[str, dict[str, str
     return float(table[muscle]["tendon_slack_length_m"])
 
 
-def _decimals(value: float, digits: int) -> str:
-    """``value`` with ``digits`` decimals, or in six significant digits where fixed point would
-    be long (``1.74533e+308``, not a 309-digit number)."""
-    return f"{value:.{digits}f}" if abs(value) < COMPACT_ABOVE else f"{value:.6g}"
-
-
 def _name(m: mujoco.MjModel, kind: mujoco.mjtObj, i: int) -> str:
     return mujoco.mj_id2name(m, kind, i) or ""
 
@@ -241,183 +217,38 @@ def _actuator_kind(m: mujoco.MjModel, i: int) -> str:
 
 
 @dataclass(frozen=True)
-class PolynomialFollower:
-    """A helper joint that follows one of the three joints through a polynomial (an MJCF joint
-    equality ``polycoef="c0 c1 c2 c3 c4"``): ``qpos = c0 + c1 q + c2 q^2 + c3 q^3 + c4 q^4``
-    with q the joint's angle (rad; :mod:`limbsim.joint_equality`, with both joints' ``qpos0``
-    at 0, which :func:`load_model` checks). The anatomical model's moving path point of FPL rides
-    on one slide joint of this kind, driven by the wrist.
+class ArmBuild:
+    """How a paper-arm model was built: the package's record in ``model.package.build``.
 
     Attributes:
-        name: the helper joint.
-        qpos_index, dof_index: its addresses in MuJoCo's qpos and qvel.
-        joint_index: the driving joint (0 shoulder, 1 elbow, 2 wrist).
-        coefficients: (5,) c0..c4 (the follower's units per rad to the power).
-    """
-
-    name: str
-    qpos_index: int
-    dof_index: int
-    joint_index: int
-    coefficients: tuple[float, ...]
-
-    def value(self, angle_rad: Any) -> Any:
-        """qpos at the joint angle (a float or an array)."""
-        return polycoef_value(self.coefficients, angle_rad)
-
-    def slope(self, angle_rad: Any) -> Any:
-        """d qpos / d angle at the joint angle (a float or an array)."""
-        return polycoef_slope(self.coefficients, angle_rad)
-
-
-@dataclass(frozen=True)
-class LimbModel:
-    """A loaded upper-limb model.
-
-    Attributes:
-        mj_model: the compiled MuJoCo model (constraints and contacts are disabled in it: limbsim
-            solves statics, and the bisector joints are set exactly).
         variant: muscle routing.
         centre_of_mass: COM option applied.
-        joint_names: ``("shoulder", "elbow", "wrist")``.
-        muscle_names: one name per muscle string, tendon and actuator alike.
-        site_names: every site of the model (load points, joint centres, via points).
-        joint_ranges_rad: (3, 2) lower and upper limit of each joint (read-only, from the MJCF;
-            a hinge the MJCF leaves unlimited gets one full turn, ``[-pi, pi]``, so that any
-            orientation can be asked for and angles still mean one posture each).
-        muscles: Fmax (from the MJCF actuators), optimal fibre length, tendon slack length,
-            pennation and PCSA of every string.
-        coupling: (nv, 3) the joints' linear part of ``qvel = J(q) @ joint_rates``; bisector
-            rows hold 0.5, other helper hinges the fraction of their joint equality, the rows of
-            polynomial followers 0 (read-only; :meth:`coupling_at` is the whole ``J(q)``).
-        path: the MJCF file.
         forearm: the forearm rotation the file was built for.
         shoulder_girdle: the clavicle and scapula follow shoulder elevation.
+        path: the MJCF file.
     """
 
-    mj_model: mujoco.MjModel
     variant: Variant
     centre_of_mass: CentreOfMass
-    joint_names: tuple[str, ...]
-    muscle_names: tuple[str, ...]
-    site_names: tuple[str, ...]
-    joint_ranges_rad: np.ndarray
-    muscles: MuscleParameters
-    coupling: np.ndarray
+    forearm: Forearm
+    shoulder_girdle: bool
     path: Path
-    forearm: Forearm = Forearm.SUPINATED
-    shoulder_girdle: bool = False
-    followers: tuple[PolynomialFollower, ...] = ()
-    """Helper joints that follow a joint through a polynomial (none in the paper routing)."""
 
-    @property
-    def n_muscles(self) -> int:
-        return len(self.muscle_names)
 
-    @property
-    def default_balanced(self) -> tuple[str, ...]:
-        """The joints the muscles balance unless asked otherwise: elbow and wrist (the frame
-        holds the shoulder, as in the paper)."""
-        return BALANCED_BY_DEFAULT
-
-    def site_id(self, name: str) -> int:
-        """Site index of ``name``; ValueError listing the load sites if unknown."""
-        i = mujoco.mj_name2id(self.mj_model, mujoco.mjtObj.mjOBJ_SITE, name)
-        if i < 0:
-            raise ValueError(f"Unknown site {name!r}; load sites are {', '.join(self.load_sites)} "
-                             f"(all {len(self.site_names)} site names: LimbModel.site_names).")
-        return i
-
-    def body_id(self, name: str) -> int:
-        i = mujoco.mj_name2id(self.mj_model, mujoco.mjtObj.mjOBJ_BODY, name)
-        if i < 0:
-            raise ValueError(f"Unknown body {name!r}; the segments are {', '.join(SEGMENT_NAMES)}.")
-        return i
-
-    def muscle_index(self, name: str) -> int:
-        try:
-            return self.muscle_names.index(name)
-        except ValueError:
-            raise ValueError(f"Unknown muscle {name!r}; the model has "
-                             f"{', '.join(self.muscle_names)}.") from None
-
-    @property
-    def load_sites(self) -> tuple[str, ...]:
-        return tuple(s for s in ("hand_end", "hand_com", "wrist_centre", "forearm_com",
-                                 "elbow_centre", "arm_com") if s in self.site_names)
-
-    @functools.cached_property
-    def _accepted_ranges(self) -> tuple[np.ndarray, np.ndarray]:
-        """(3,) lowest and highest accepted angle of each joint: the range, widened by
-        ANGLE_TOLERANCE_RAD."""
-        lo, hi = self.joint_ranges_rad.T
-        return lo - ANGLE_TOLERANCE_RAD, hi + ANGLE_TOLERANCE_RAD
-
-    def check_joint_angles(self, joint_angles_rad: Sequence[float] | np.ndarray) -> np.ndarray:
-        """Validate joint angles (3,) rad: finite and inside the joint ranges. Returns a copy."""
-        if (type(joint_angles_rad) is np.ndarray and joint_angles_rad.dtype == np.float64
-                and joint_angles_rad.shape == (3,)):
-            # the common case, in one vectorised test (NaN fails it and gets the message below)
-            lo, hi = self._accepted_ranges
-            if ((joint_angles_rad >= lo) & (joint_angles_rad <= hi)).all():
-                return joint_angles_rad.copy()
-        q = _real_array(joint_angles_rad)
-        if q is None:
-            raise ValueError(f"Joint angles {joint_angles_rad!r} are not real numbers; give "
-                             f"(shoulder, elbow, wrist) in radians as floats.")
-        if q.shape != (3,):
-            raise ValueError(f"Joint angles need shape (3,) for (shoulder, elbow, wrist); got "
-                             f"shape {q.shape}.")
-        for name, v, (lo, hi) in zip(self.joint_names, q, self.joint_ranges_rad):
-            if not math.isfinite(v):
-                raise ValueError(f"Joint angle {name}={v} is not a finite number; give radians.")
-            if v < lo - ANGLE_TOLERANCE_RAD or v > hi + ANGLE_TOLERANCE_RAD:
-                raise ValueError(
-                    f"Joint angle {name}={v:.6g} rad ({_decimals(math.degrees(v), 2)} deg) is "
-                    f"outside its range [{_decimals(lo, 4)}, {_decimals(hi, 4)}] rad "
-                    f"([{_decimals(math.degrees(lo), 1)}, {_decimals(math.degrees(hi), 1)}] deg). "
-                    f"Joint angles are relative to the parent "
-                    f"segment; for the paper's absolute segment rotations use "
-                    f"segment_to_joint_angles (CLI: --segment-angles).")
-        return q
-
-    def segment_to_joint_angles(self, segment_angles_rad: Sequence[float] | np.ndarray
-                                ) -> np.ndarray:
-        """The arm's segment-angle convention: absolute segment rotations (arm, forearm, hand)
-        (..., 3) -> joint angles (shoulder, elbow, wrist) (..., 3), rad (see the module docstring;
-        :func:`segment_to_joint_angles`). Not checked against the ranges."""
-        return segment_to_joint_angles(segment_angles_rad)
-
-    def qpos(self, joint_angles_rad: Sequence[float] | np.ndarray) -> np.ndarray:
-        """Full MuJoCo qpos (nq,) for validated joint angles, bisector joints at half angle."""
-        return self.qpos_of(self.check_joint_angles(joint_angles_rad))
-
-    def qpos_of(self, joint_angles_rad: np.ndarray) -> np.ndarray:
-        """MuJoCo qpos (..., nq) of joint angles (..., 3) not checked again: the linear part
-        (every joint is a hinge or slide, nq == nv) plus the polynomial followers."""
-        q = np.asarray(joint_angles_rad, dtype=float)
-        out = q @ self.coupling.T
-        for f in self.followers:
-            out[..., f.qpos_index] = f.value(q[..., f.joint_index])
-        return out
-
-    def coupling_at(self, joint_angles_rad: np.ndarray) -> np.ndarray:
-        """(nv, 3) ``qvel = coupling_at(q) @ joint_rates`` at joint angles (3,): :attr:`coupling`
-        with the polynomial followers' slopes; the chain rule of moment arms and torques."""
-        if not self.followers:
-            return self.coupling
-        q = np.asarray(joint_angles_rad, dtype=float)
-        out = np.array(self.coupling)
-        for f in self.followers:
-            out[f.dof_index, f.joint_index] = f.slope(q[f.joint_index])
-        return out
+def arm_build(model: Any) -> ArmBuild:
+    """The :class:`ArmBuild` of a paper-arm model (ValueError for any other model)."""
+    build = getattr(model.package, "build", None) if getattr(model, "package", None) is not None else None
+    if not isinstance(build, ArmBuild):
+        raise ValueError(f"{getattr(model, 'source', model)!r} is not the paper's arm (load it with "
+                         f"limbsim.load_model() or limbsim.paper_arm.model.load_model()).")
+    return build
 
 
 def load_model(variant: Variant | str = Variant.ANATOMICAL, *,
                centre_of_mass: CentreOfMass | str = CentreOfMass.MIDPOINT,
                forearm: Forearm | str = Forearm.SUPINATED,
                shoulder_girdle: bool = False,
-               path: str | Path | None = None) -> LimbModel:
+               path: str | Path | None = None) -> Model:
     """Load the paper's arm (:func:`limbsim.load_model` loads it, or any MuJoCo model).
 
     Args:
@@ -488,18 +319,9 @@ def load_model(variant: Variant | str = Variant.ANATOMICAL, *,
         raise ModelError(f"MJCF file {str(path)!r} has joints other than hinges and slides; "
                          f"limbsim's model has only the three hinges and their helper joints.")
 
-    coupling = np.zeros((m.nv, 3))
-    ranges = np.zeros((3, 2))
-    for k, j in enumerate(JOINT_NAMES):
-        jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)
-        coupling[m.jnt_dofadr[jid], k] = 1.0
-        # MuJoCo leaves jnt_range at [0, 0] for an unlimited hinge; limbsim gives it one full
-        # turn, where every orientation of the hinge appears once (see joint_ranges_rad).
-        ranges[k] = m.jnt_range[jid] if m.jnt_limited[jid] else UNLIMITED_HINGE_RANGE_RAD
-        hid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{j}_bisector")
-        if hid >= 0:
-            coupling[m.jnt_dofadr[hid], k] = 0.5  # the bisector turns through half the angle
-    followers: list[PolynomialFollower] = []
+    coupled = np.zeros(m.njnt, dtype=bool)  # the three joints and their helpers
+    for j in JOINT_NAMES:
+        coupled[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)] = True
     for e in range(m.neq):  # helper joints held at a function of a joint's angle
         if m.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT:
             continue
@@ -521,16 +343,8 @@ def load_model(variant: Variant | str = Variant.ANATOMICAL, *,
                              f"{names[1]!r} with reference positions (qpos0) {rest}; limbsim "
                              f"takes joint equalities between joints whose qpos0 is 0 (set "
                              f"their ref to 0).")
-        coupling[m.jnt_dofadr[follower]] = 0.0
-        if slide:
-            followers.append(PolynomialFollower(
-                names[0], int(m.jnt_qposadr[follower]), int(m.jnt_dofadr[follower]),
-                JOINT_NAMES.index(names[1]), tuple(float(v) for v in poly)))
-        else:
-            coupling[m.jnt_dofadr[follower], JOINT_NAMES.index(names[1])] = float(poly[1])
-    follower_dofs = {f.dof_index for f in followers}
-    unmapped = [_name(m, mujoco.mjtObj.mjOBJ_JOINT, i) for i in range(m.njnt)
-                if not coupling[m.jnt_dofadr[i]].any() and m.jnt_dofadr[i] not in follower_dofs]
+        coupled[follower] = True
+    unmapped = [_name(m, mujoco.mjtObj.mjOBJ_JOINT, i) for i in range(m.njnt) if not coupled[i]]
     if unmapped:
         raise ModelError(f"MJCF file {str(path)!r} has joints {', '.join(unmapped)} that are "
                          f"neither {', '.join(JOINT_NAMES)} nor their helpers (hinges at a "
@@ -599,10 +413,18 @@ def load_model(variant: Variant | str = Variant.ANATOMICAL, *,
         pennation_rad=np.array([float(table[n]["pennation_rad"]) for n in names]),
         pcsa_m2=fmax_arr / SPECIFIC_TENSION_PA,
     )
-    sites = tuple(_name(m, mujoco.mjtObj.mjOBJ_SITE, i) for i in range(m.nsite))
-    ranges.setflags(write=False)  # read from the MJCF: the model's, not to be edited
-    coupling.setflags(write=False)
-    return LimbModel(mj_model=m, variant=variant, centre_of_mass=com, joint_names=JOINT_NAMES,
-                     muscle_names=tuple(names), site_names=sites, joint_ranges_rad=ranges,
-                     muscles=muscles, coupling=coupling, path=path, forearm=pose,
-                     shoulder_girdle=bool(shoulder_girdle), followers=tuple(followers))
+    build = ArmBuild(variant, com, pose, bool(shoulder_girdle), path)
+    package = ModelPackage(
+        source=variant.value,
+        load_options=dict(centre_of_mass=com.value, forearm=pose.value,
+                          shoulder_girdle=bool(shoulder_girdle), path=str(path)),
+        description=(f"paper arm, {variant.value} routing, COM {com.value}, forearm {pose.value}"
+                     + (", moving shoulder girdle" if shoulder_girdle else "")),
+        muscle_parameters=muscles, curves="paper", bounds="paper", balanced=BALANCED_BY_DEFAULT,
+        load_sites=tuple(s for s in LOAD_SITES if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, s) >= 0),
+        segment_to_joint_angles=segment_to_joint_angles, build=build)
+    model = Model(m, source=str(path), package=package, path=path)
+    if model.coordinate_names != JOINT_NAMES:  # the helpers all follow the three joints
+        raise ModelError(f"MJCF file {str(path)!r} has the independent joints "
+                         f"{', '.join(model.coordinate_names)}; limbsim's arm has {', '.join(JOINT_NAMES)}.")
+    return model

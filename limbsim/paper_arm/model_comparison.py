@@ -49,10 +49,10 @@ import numpy as np
 from limbsim.paper_arm import paper
 from limbsim.closed_loop import BALANCE_TOL_NM, BalanceCheck, check_balance
 from limbsim.mechanics import Statics, downward_load
-from limbsim.paper_arm.model import SPECIFIC_TENSION_PA, LimbModel, load_model, segment_to_joint_angles
+from limbsim.model import Model
+from limbsim.paper_arm.model import SPECIFIC_TENSION_PA, load_model, segment_to_joint_angles
 from limbsim.mujoco_muscle import activation_from_force
-from limbsim.musculoskeletal import (MYO_EXTRA_HINT, MissingExtraError, MusculoskeletalModel, SiteSpec,
-                                     load_musculoskeletal)
+from limbsim.musculoskeletal import load_musculoskeletal, MYO_EXTRA_HINT, MissingExtraError, SiteSpec
 from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResult
 from limbsim.solve import PostureSolution, PostureSolver
@@ -129,7 +129,7 @@ def hand_site(spec: mujoco.MjSpec) -> SiteSpec:
     return SiteSpec(HAND_SITE, HAND_SITE_BODY, tuple(float(v) for v in head.pos))
 
 
-def load_myoarm() -> tuple[MusculoskeletalModel, MusculoskeletalModel, SiteSpec]:
+def load_myoarm() -> tuple[Model, Model, SiteSpec]:
     """myoArm with :data:`HAND_SITE`: the model solved (:data:`BALANCED`) and the torque model.
 
     Returns:
@@ -155,7 +155,7 @@ def load_myoarm() -> tuple[MusculoskeletalModel, MusculoskeletalModel, SiteSpec]
     return solved, torques, site
 
 
-def myoarm_posture(model: MusculoskeletalModel, position: int) -> tuple[dict[str, float], str]:
+def myoarm_posture(model: Model, position: int) -> tuple[dict[str, float], str]:
     """The myoArm posture for a paper position, and a note on any adjustment.
 
     Returns:
@@ -216,8 +216,8 @@ class Comparison:
         paper_solutions: position -> objective label -> the paper arm's solution.
     """
 
-    myoarm: MusculoskeletalModel
-    paper_arm: LimbModel
+    myoarm: Model
+    paper_arm: Model
     site: SiteSpec
     postures: Mapping[int, Mapping[str, float]]
     notes: Mapping[int, str]
@@ -237,7 +237,7 @@ class _MyoArmProblems:
     ``F_PE <= F <= F_PE + 0`` pin such a muscle anyway.
     """
 
-    def __init__(self, model: MusculoskeletalModel) -> None:
+    def __init__(self, model: Model) -> None:
         self.model = model
         self.fmax = np.array([mu.fmax_N for mu in model.muscles])
         self._cache: dict[tuple[str, tuple[int, ...]], ForceSharingProblem] = {}
@@ -580,7 +580,7 @@ def _explanation(c: Comparison) -> list[str]:
         f"and its centres of mass give the gravity torques of the table above.")
     ratios = []
     for s, a in MYOARM_COUNTERPARTS.items():
-        pf = float(c.paper_arm.muscles.fmax_N[c.paper_arm.muscle_names.index(s)])
+        pf = float(c.paper_arm.muscle_parameters.fmax_N[c.paper_arm.muscle_names.index(s)])
         mf = myo.muscles[myo.muscle_names.index(a)].fmax_N
         if abs(mf - pf) > 0.005 * pf:
             ratios.append(f"{s} {pf:.1f} against {a} {mf:.1f}")

@@ -43,8 +43,9 @@ from limbsim.paper_arm import paper
 from limbsim.mechanics import downward_load
 from limbsim.paper_arm.data import read_table
 from limbsim.paper_arm.reference import WRAP_METHODS, wrap_method_point
-from limbsim.paper_arm.model import (JOINT_NAMES, Forearm, LimbModel, Variant, load_model,
-                                    segment_to_joint_angles)
+from limbsim.model import Model
+from limbsim.paper_arm.model import arm_build
+from limbsim.paper_arm.model import JOINT_NAMES, Forearm, Variant, load_model, segment_to_joint_angles
 from limbsim.sharing import Objective, Status
 from limbsim.solve import PostureSolution, PostureSolver
 from limbsim.paper_arm.curve_comparison import curve_comparison_markdown
@@ -109,7 +110,7 @@ class Table1Case:
     paper_biceps_N: float
 
 
-def table1(model: LimbModel) -> list[Table1Case]:
+def table1(model: Model) -> list[Table1Case]:
     q = _joint_angles(3)
     loads = [downward_load(30.0, TABLE_LOAD_SITE)]
     out = []
@@ -119,19 +120,19 @@ def table1(model: LimbModel) -> list[Table1Case]:
         tight = PostureSolver(model, objective=name, solver="SLSQP",
                               slsqp_ftol=SLSQP_TIGHT_FTOL, slsqp_normalized=True).solve(q, loads)
         row = paper.TABLE_1[name]
-        out.append(Table1Case(name, model.variant.value, clar, default, tight, row.iterations,
+        out.append(Table1Case(name, arm_build(model).variant.value, clar, default, tight, row.iterations,
                               row.biceps_force_N))
     return out
 
 
-def table3(model: LimbModel) -> dict[int, PostureSolution]:
+def table3(model: Model) -> dict[int, PostureSolution]:
     """Position number -> F02 solution with 30 N at the end of the hand."""
     solver = PostureSolver(model, objective=Objective.SUM_CUBED_STRESS)
     return {n: solver.solve(_joint_angles(n), [downward_load(30.0, TABLE_LOAD_SITE)])
             for n in paper.TABLE_2_POSITIONS}
 
 
-def table4(model: LimbModel, *, slsqp: bool = True) -> list[Table4Curve]:
+def table4(model: Model, *, slsqp: bool = True) -> list[Table4Curve]:
     """F01-F03 with Clarabel over the Table 4 loads, and (``slsqp``) F03 with SLSQP."""
     q = _joint_angles(3)
     loads_kg = np.array([r.load_kg for r in paper.TABLE_4])
@@ -157,7 +158,7 @@ def table4(model: LimbModel, *, slsqp: bool = True) -> list[Table4Curve]:
     return curves
 
 
-def forearm_tables(supinated: LimbModel, neutral: LimbModel
+def forearm_tables(supinated: Model, neutral: Model
                    ) -> tuple[dict[str, dict[str, PostureSolution]], dict[str, list[Table4Curve]]]:
     """Table 1's three objectives (Clarabel) and Table 4's curves (F01-F03, Clarabel) with the
     forearm supinated and neutral (palm to the body, the paper's posture for both, Sec. 3.1 and
@@ -583,7 +584,7 @@ def _reference_arms_at_90() -> str:
     return ", ".join(f"{1e3 * ref[n]:.1f}" for n in ("BIClong", "BRA", "BRD")) + " mm"
 
 
-def _moment_arms_at_90(model: LimbModel) -> dict[str, float]:
+def _moment_arms_at_90(model: Model) -> dict[str, float]:
     from limbsim.statics import compute_statics
 
     st = compute_statics(model, [0.0, math.pi / 2, 0.0])
@@ -631,7 +632,7 @@ def _elbow_angle_where(fn: Callable[[float], float], lo_deg: float, hi_deg: floa
     return math.degrees(scipy.optimize.brentq(fn, lo, hi, xtol=1e-6))
 
 
-def _triceps_geometry(model: LimbModel) -> dict[str, float] | None:
+def _triceps_geometry(model: Model) -> dict[str, float] | None:
     """Why the paper routing's triceps flex the elbow in deep flexion (see :func:`_comparison`).
 
     Returns None unless every triceps head runs straight from origin to insertion (no special
@@ -669,7 +670,7 @@ def _triceps_geometry(model: LimbModel) -> dict[str, float] | None:
                 insertion_deg=insertion_deg, arm_deg=arm_deg)
 
 
-def _comparison(models: dict[str, LimbModel], curves: dict[str, list[Table4Curve]],
+def _comparison(models: dict[str, Model], curves: dict[str, list[Table4Curve]],
                 sections: list[str], t1_cases: dict[str, list[Table1Case]],
                 t3_solutions: dict[str, dict[int, PostureSolution]],
                 extras: _ExtraSolves) -> str:
@@ -804,7 +805,7 @@ def _comparison(models: dict[str, LimbModel], curves: dict[str, list[Table4Curve
     return "\n".join(lines)
 
 
-def _issue12_lines(model: LimbModel, t1: list[Table1Case],
+def _issue12_lines(model: Model, t1: list[Table1Case],
                    t3: dict[int, PostureSolution], c4: dict[str, Table4Curve]) -> list[str]:
     """What changed in the anatomical model's numbers with issue 12, and why."""
     from limbsim.statics import compute_statics
@@ -953,7 +954,7 @@ def _extensor_lines(solutions: dict[int, PostureSolution]) -> list[str]:
             f"paper: {_and_list(silent).rstrip('.')}."]
 
 
-def _paper_routing_position_2_lines(model: LimbModel, solutions: dict[int, PostureSolution],
+def _paper_routing_position_2_lines(model: Model, solutions: dict[int, PostureSolution],
                                     anatomical: dict[int, PostureSolution] | None) -> list[str]:
     """Why the paper routing recruits the triceps at position 2 (elbow 135 deg)."""
     sol = solutions.get(2)
@@ -1045,7 +1046,7 @@ def _table1_case_lines(t1_cases: dict[str, list[Table1Case]], extras: _ExtraSolv
             f"turns the hand in radial-ulnar deviation when the palm faces the body."]
 
 
-def _slsqp_f02_lines(model: LimbModel, case: Table1Case, extras: _ExtraSolves) -> list[str]:
+def _slsqp_f02_lines(model: Model, case: Table1Case, extras: _ExtraSolves) -> list[str]:
     """Why SciPy's SLSQP fails on F02 in the paper's units, and what the paper may have done."""
     default, tight = case.slsqp_default, extras.slsqp_f02_tight_ftol
     if default.success or not case.clarabel.success:
@@ -1055,7 +1056,7 @@ def _slsqp_f02_lines(model: LimbModel, case: Table1Case, extras: _ExtraSolves) -
     same = ("fails the same way" if tight.status is default.status
             else "converges" if tight.success else _status_note(tight))
     forces = case.clarabel.sharing.forces_N
-    pcsa = model.muscles.pcsa_m2
+    pcsa = model.muscle_parameters.pcsa_m2
     gradient = float(np.max(3.0 * forces ** 2 / pcsa ** 3))
     scaled = case.slsqp_tight
     converged = ""

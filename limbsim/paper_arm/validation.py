@@ -22,7 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from limbsim.mechanics import StaticsSolver, mean_moment_arm
-from limbsim.paper_arm.model import JOINT_NAMES, LimbModel, Variant, load_model
+from limbsim.model import Model
+from limbsim.paper_arm.model import arm_build
+from limbsim.paper_arm.model import JOINT_NAMES, Variant, load_model
 from limbsim.paper_arm.reference import (CONSISTENCY_LIMIT_M, WRAP_METHODS, InconsistentStep,
                                          inconsistent_steps, neighbouring_steps,
                                          reference_points,
@@ -151,7 +153,7 @@ class MomentArmCheck:
         return bool(self.n_points) and bool(np.max(np.abs(self.reference_m)) >= CROSSING_TOL_M)
 
 
-def validate_moment_arms(model: LimbModel | None = None) -> list[MomentArmCheck]:
+def validate_moment_arms(model: Model | None = None) -> list[MomentArmCheck]:
     """Compare every muscle's moment arms with the reference curves, sweep by sweep."""
     model = model or load_model()
     solver = StaticsSolver(model)
@@ -192,7 +194,7 @@ def validate_moment_arms(model: LimbModel | None = None) -> list[MomentArmCheck]
                        if sign_depends_on_wrap_method(st.from_length_by_wrap_method_m,
                                                       NEGLIGIBLE_M)]
             checks.append(MomentArmCheck(
-                variant=model.variant.value, muscle=muscle, joint=joint,
+                variant=arm_build(model).variant.value, muscle=muscle, joint=joint,
                 rmse_m=float(np.sqrt(np.mean(err ** 2))) if len(err) else float("nan"),
                 max_abs_error_m=float(np.abs(err).max()) if len(err) else float("nan"),
                 n_points=len(err), max_jump_m=float(jumps[k]), model_m=mod_a, reference_m=ref_a,
