@@ -9,7 +9,7 @@ It needs the myo extra (``pip install -e ".[myo]"``). Everything is measured in 
 same postures, loads and statics, and compared as ratios (these are measurements, not tests):
 
 * **one posture end to end** and **a batch** of postures (``solver.solve(postures, loads)``,
-  one after the other on one thread): :class:`limbsim.musculoskeletal_solve.MusculoskeletalSolver`
+  one after the other on one thread): :class:`limbsim.musculoskeletal_solve.MuJoCoMuscleSolver`
   with ``backend="fast"`` (the dual Newton method, numba-compiled where installed, the cvxpy
   problem as fallback) and with ``backend="reference"`` (the cvxpy problem, Clarabel), each with
   the closed-loop MuJoCo check (``check=True``, the default: MuJoCo's forward dynamics with the
@@ -155,9 +155,9 @@ def _slsqp_loop(model, loads, postures, objective):
 
 
 def _solver(model, objective, backend, check):
-    from limbsim.musculoskeletal_solve import MusculoskeletalSolver  # noqa: PLC0415
+    from limbsim.musculoskeletal_solve import MuJoCoMuscleSolver  # noqa: PLC0415
 
-    return MusculoskeletalSolver(model, objective=objective, backend=backend, check=check)
+    return MuJoCoMuscleSolver(model, objective=objective, backend=backend, check=check)
 
 
 def _best(fn, repeats: int) -> float:
@@ -172,7 +172,7 @@ def _best(fn, repeats: int) -> float:
 
 
 def _fast_stages(model, loads, postures, objective) -> dict[str, float]:
-    """Seconds per posture of the fast path's stages, called as MusculoskeletalSolver calls them."""
+    """Seconds per posture of the fast path's stages, called as MuJoCoMuscleSolver calls them."""
     from limbsim.closed_loop import BALANCE_TOL_NM, check_balance_at  # noqa: PLC0415
     from limbsim.musculoskeletal_solve import _activations  # noqa: PLC0415
     from limbsim.musculoskeletal_statics import musculoskeletal_statics  # noqa: PLC0415
@@ -272,7 +272,7 @@ def run(batch: int, single_repeats: int) -> str:
               f"{single_repeats} repeats (one posture) or {BATCH_REPEATS} (batches). SLSQP works on F/F0 with the "
               f"objective scaled to order one and ftol {SLSQP_FTOL:g}: on forces in N it stops early "
               "(Σ(F/F0)²) or fails (Σσ³), on F/F0 it converges to the same optimum (*max |ΔF|* below).", "",
-              "*End to end* is `MusculoskeletalSolver.solve`: the statics (MuJoCo at the posture: moment arms, "
+              "*End to end* is `MuJoCoMuscleSolver.solve`: the statics (MuJoCo at the posture: moment arms, "
               "gravity, load, MuJoCo's muscle curves), the force sharing and the activations; *check* adds the "
               "closed-loop check that is on by default (`check=True`: MuJoCo's forward dynamics with the "
               "activations and the loads, from the statics' position stage); *no check* is `check=False`. "
@@ -338,7 +338,7 @@ def run(batch: int, single_repeats: int) -> str:
     lines += ["*objective gap*: (SLSQP's objective - fast's) / fast's, over the postures both solved; "
               "positive = limbsim's optimum is lower.", ""]
     lines += ["## Where the time goes", "", "The fast backend's stages per posture over the batch (µs, best of "
-              f"{BATCH_REPEATS}), called as `MusculoskeletalSolver` calls them; *end to end* is the batch's time "
+              f"{BATCH_REPEATS}), called as `MuJoCoMuscleSolver` calls them; *end to end* is the batch's time "
               "per posture above (the rest is the solver's own bookkeeping: input checks, messages, the "
               "solution object):", ""]
     lines += table(["model", "objective", "statics", "force sharing", "activations", "check", "sum",

@@ -11,7 +11,6 @@ _interrupt.guard_startup()
 
 from limbsim import mujoco_import as _mujoco_import  # noqa: F401  (MuJoCo first, MUJOCO_GL care)
 from limbsim.mechanics import BodyMoment, PointLoad, Statics, downward_load
-from limbsim import model_registry as _model_registry
 from limbsim import paper_arm as _paper_arm  # noqa: F401  (registers the arm and its curves by name)
 from limbsim.model import Model
 from limbsim.paper_arm.model import (CentreOfMass, Forearm, ModelError, Variant, joint_to_segment_angles,
@@ -28,26 +27,18 @@ from limbsim.musculoskeletal_statics import SiteLoad
 from limbsim.closed_loop import BalanceCheck, check_balance
 from limbsim.statics import StaticsEngine, compute_statics
 from limbsim.paper_arm.curves import CurveChoice
-from limbsim.musculoskeletal_solve import (MusculoskeletalBatch, MusculoskeletalSolution,
-                                           MusculoskeletalSolver)
 from limbsim.motion.static_optimisation import MotionSolution, solve_motion
 from limbsim.joint_reactions import JointReactions, solution_reactions  # not joint_reactions:
 #   that name would hide the module limbsim.joint_reactions (import limbsim.joint_reactions as m)
 from limbsim.glenohumeral import GlenohumeralStability, glenohumeral_stability
 
-# PostureSolver(model) of any MuJoCo model is the generic engine's solver
-_model_registry.register_posture_solver(
-    lambda model: isinstance(model, Model) and model.package is None, MusculoskeletalSolver)
 
 __all__ = [
     "BalanceCheck",
     "MissingExtraError",
     "ModelLoadError",
-    "MusculoskeletalBatch",
     "Model",
     "ModelPackage",
-    "MusculoskeletalSolution",
-    "MusculoskeletalSolver",
     "SiteLoad",
     "SiteSpec",
     "check_balance",

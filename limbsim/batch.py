@@ -36,8 +36,8 @@ the model's coordinates, ``<coordinate>_deg`` or ``<coordinate>_rad`` for a hing
 ``<coordinate>_m`` for a slide (names as the MJCF spells them; unnamed coordinates at the
 model's default; an unknown or coupled coordinate is refused with the nearest names or its
 driver), or an (N, Z) array over ``model.coordinate_names`` (rad or m); the optional columns
-are the same. Each case is :meth:`MusculoskeletalSolver.solve
-<limbsim.musculoskeletal_solve.MusculoskeletalSolver.solve>` (physiological bounds by default,
+are the same. Each case is :meth:`MuJoCoMuscleSolver.solve
+<limbsim.musculoskeletal_solve.MuJoCoMuscleSolver.solve>` (physiological bounds by default,
 MuJoCo's activations, the closed-loop check). The table has one ``<coordinate>_rad`` (or
 ``_m``) column per independent coordinate in place of the three joint angles, one
 ``required_torque_<coordinate>_Nm`` (``_N`` for a slide) per balanced coordinate, and a last

@@ -205,10 +205,10 @@ class _Worker:
 
 
 class _ModelWorker:
-    """A generic MuJoCo model and one MusculoskeletalSolver per objective, built once per
+    """A generic MuJoCo model and one MuJoCoMuscleSolver per objective, built once per
     process from the recorded source (a worker process loads the file or name itself)."""
 
-    batched = False  # MusculoskeletalSolver solves case by case (its fast backend per case)
+    batched = False  # MuJoCoMuscleSolver solves case by case (its fast backend per case)
 
     def __init__(self, settings: _Settings, model: Any = None) -> None:
         if model is None:

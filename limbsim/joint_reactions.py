@@ -688,12 +688,12 @@ def solution_reactions(model: Any, solution: Any, loads: Sequence[Any] | None = 
     Args:
         model: the limbsim model the solution was solved for.
         solution: a :class:`limbsim.PostureSolution` or
-            :class:`limbsim.MusculoskeletalSolution` (its ``statics.qpos``, or the model's
+            :class:`limbsim.PostureSolution` of a MuJoCo-muscle model (its ``statics.qpos``, or the model's
             ``qpos`` of its angles, and ``forces_N``); or a :class:`limbsim.PostureBatch` or
-            :class:`limbsim.MusculoskeletalBatch`, giving (N, J, 3) arrays whose rows that were
+            :class:`limbsim.PostureBatch`, giving (N, J, 3) arrays whose rows that were
             not solved are NaN (the others are kept).
         loads: the loads the posture was solved with; default the solution's own ``loads``
-            (a MusculoskeletalSolution keeps them; a PostureSolution does not: give them).
+            (a MuJoCo-muscle model's solution keeps them; the paper arm's does not: give them).
 
     Raises:
         ValueError: the posture (every posture of a batch) was not solved, or it has no loads

@@ -231,6 +231,33 @@ class Statics:
         return Statics(joint_names=self.joint_names, muscle_names=self.muscle_names, curves=curves,
                        **values)
 
+    @classmethod
+    def stack(cls, rows: Sequence["Statics"]) -> "Statics":
+        """The batch (N, ...) of N single-posture statics of one model (``stack(rows)[i]`` equals
+        ``rows[i]``; the inverse of indexing).
+
+        Raises:
+            ValueError: no rows, a batched row, or rows of other joints or muscles.
+        """
+        if not rows:
+            raise ValueError("Statics.stack needs at least one posture's statics.")
+        first = rows[0]
+        for r in rows:
+            if r.batched or r.joint_names != first.joint_names or r.muscle_names != first.muscle_names:
+                raise ValueError("Statics.stack takes single-posture statics of the same joints and muscles.")
+        values = {name: (None if getattr(first, name) is None
+                         else np.stack([np.asarray(getattr(r, name), dtype=float) for r in rows]))
+                  for name in _ARRAY_FIELDS}
+        curves = None
+        if first.curves is not None:
+            c = [r.curves for r in rows]
+            curves = type(c[0])(muscle_names=c[0].muscle_names,
+                                length_m=np.stack([x.length_m for x in c]),
+                                fmax_N=np.stack([x.fmax_N for x in c]),
+                                active_force_N=np.stack([x.active_force_N for x in c]),
+                                passive_force_N=np.stack([x.passive_force_N for x in c]))
+        return cls(joint_names=first.joint_names, muscle_names=first.muscle_names, curves=curves, **values)
+
     def joint_index(self, names: Iterable[str]) -> list[int]:
         """Row indices of the named joints (ValueError listing the joints if one is unknown)."""
         return joint_rows(self.joint_names, names)

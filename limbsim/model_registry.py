@@ -30,9 +30,9 @@ from typing import Any
 from limbsim.names import nearest_names
 
 __all__ = ["CurveProvider", "ModelSource", "curve_names", "curve_provider", "default_model",
-           "find_model", "model_names", "muscle_groups", "posture_solver_for", "register_curves",
+           "find_model", "model_names", "muscle_groups", "register_curves",
            "register_model",
-           "register_muscle_groups", "register_posture_solver", "unknown_model_error", "unregister_curves",
+           "register_muscle_groups", "unknown_model_error", "unregister_curves",
            "unregister_model"]
 
 
@@ -217,22 +217,6 @@ def curve_provider(value: Any) -> CurveProvider:
                                      or not isinstance(provider.choice, enum.Enum)):
             return provider
     raise ValueError(f"Unknown muscle curves {value!r}; choose one of {', '.join(_CURVES)}.")
-
-
-# --------------------------------------------------------------------------- solvers
-
-def register_posture_solver(accepts: Callable[[Any], bool], solver: Callable[..., Any]) -> None:
-    """Make ``PostureSolver(model, ...)`` return ``solver(model, ...)`` for a model ``accepts(model)``
-    is true of."""
-    _SOLVERS.append((accepts, solver))
-
-
-def posture_solver_for(model: Any) -> Callable[..., Any] | None:
-    """The solver registered for the model, or None (PostureSolver's own)."""
-    for accepts, solver in _SOLVERS:
-        if accepts(model):
-            return solver
-    return None
 
 
 # --------------------------------------------------------------------------- muscle groups

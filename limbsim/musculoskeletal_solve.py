@@ -6,7 +6,7 @@ This module composes :mod:`limbsim.musculoskeletal_statics` (moment arms ``A`` a
 :mod:`limbsim.mujoco_muscle` (MuJoCo's own muscle curves: physiological bounds and activations),
 and checks every solution in MuJoCo's own physics (:func:`limbsim.closed_loop.check_balance`).
 It adds no physics and knows no joint, muscle or site name. :class:`limbsim.PostureSolver`
-hands a :class:`~limbsim.model.Model` to :class:`MusculoskeletalSolver`::
+solves a :class:`~limbsim.model.Model` read from MuJoCo alone with :class:`MuJoCoMuscleSolver`::
 
     import numpy as np
     import limbsim
@@ -37,9 +37,9 @@ Backends: the statics are always :func:`~limbsim.musculoskeletal_statics.musculo
 (``FastStatics`` is built for the paper arm's three hinges). ``backend="fast"`` solves F01, F02
 and F03 by the dual Newton method of :class:`limbsim.fast.FastSharing` on the same
 ``ForceSharingProblem``, called with the statics' arrays directly (one compiled call with numba
-installed, numpy otherwise; see :meth:`MusculoskeletalSolver._fast_sharing`); a posture it does
+installed, numpy otherwise; see :meth:`MuJoCoMuscleSolver._fast_sharing`); a posture it does
 not solve goes to the cvxpy problem, the reference; for the other objectives the cvxpy problem
-solves. :attr:`MusculoskeletalSolver.backend_note` and every solution's ``backend_note`` say what
+solves. :attr:`MuJoCoMuscleSolver.backend_note` and every solution's ``backend_note`` say what
 ran. The closed-loop check (``check=True``, the default) runs in the statics' ``MjData`` and
 reuses their position stage (:func:`limbsim.closed_loop.check_balance_at`).
 """
@@ -56,7 +56,7 @@ import mujoco
 import numpy as np
 
 from limbsim.arrays import frozen_float_array as _frozen
-from limbsim.closed_loop import ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, BalanceCheck, check_balance_at
+from limbsim.closed_loop import ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, check_balance_at
 from limbsim.fast import FAST_OBJECTIVES
 from limbsim.mechanics import BodyMoment, PointLoad, Statics
 from limbsim.muscle_model import SPECIFIC_TENSION_PA
@@ -65,140 +65,11 @@ from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
 from limbsim.mujoco_muscle import ACTIVATION_TOL, MuscleCurves
 from limbsim.sharing import DUAL_NEWTON, Bounds, ForceSharingProblem, Objective, SharingResult, Status
 from limbsim.sharing import _Posture  # a validated posture, as Formulation.posture returns it
-from limbsim.solve import SolvedPosture
+from limbsim.posture_result import PostureBatch, PostureSolution
 
-__all__ = ["SPECIFIC_TENSION_PA", "MusculoskeletalSolution", "MusculoskeletalBatch",
-           "MusculoskeletalSolver"]
+__all__ = ["SPECIFIC_TENSION_PA", "MuJoCoMuscleSolver"]
 
 _BACKENDS = ("reference", "fast")
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class MusculoskeletalSolution(SolvedPosture):
-    """Muscle forces and MuJoCo activations that hold one loaded posture of a MuJoCo model.
-
-    The fields a :class:`limbsim.PostureSolution` has keep their names and meaning here.
-
-    Attributes:
-        statics: moment arms, torques and the muscles' curves at the posture.
-        sharing: the force-sharing result (forces in N, status, residual, duals, deficit).
-        activations: (K,) ``a = (F - F_PE) / (F0 FL)``; NaN when not solved, or for a muscle
-            with no active force at its length (``FL = 0``) whose force is not its passive force.
-        balanced_joints: (J,) the balanced coordinates (the order of every (J,) array).
-        posture: ``{coordinate: value}`` of every independent coordinate solved [rad or m].
-        loads: the site loads applied.
-        max_load_N: when the load cannot be held, the largest load (N, same direction and sites)
-            that can be; None otherwise, or when no load along the direction can be held.
-        min_load_N: with ``max_load_N``, the smallest load that can be held (N; 0 unless the
-            posture needs the load): every load in ``[min_load_N, max_load_N]`` solves, none
-            outside it (see :mod:`limbsim.load_interval`).
-        closed_loop: MuJoCo's verdict on the activations (see :mod:`limbsim.closed_loop`), or
-            None when not checked (``closed_loop_note`` says why).
-        closed_loop_note: empty when checked, else why not.
-        backend_note: which statics and which force-sharing solver ran (see the module docstring).
-    """
-
-    statics: Statics
-    sharing: SharingResult
-    activations: np.ndarray
-    balanced_joints: tuple[str, ...]
-    posture: Mapping[str, float]
-    loads: tuple[SiteLoad, ...]
-    max_load_N: float | None = None
-    closed_loop: BalanceCheck | None = None
-    closed_loop_note: str = ""
-    backend_note: str = ""
-    min_load_N: float | None = None
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "activations", _frozen(self.activations))
-
-    @property
-    def curves(self) -> MuscleCurves:
-        """The muscles' MuJoCo curves at the posture (F0, F0 FL, F_PE)."""
-        return self.statics.curves
-
-    @property
-    def passive_force_N(self) -> np.ndarray:
-        """(K,) each muscle's passive tension ``F_PE`` at its length [N]."""
-        return self.statics.curves.passive_force_N
-
-    @property
-    def residual_Nm(self) -> np.ndarray:
-        """(J,) ``A F - tau`` [N·m]."""
-        return self.sharing.residual_Nm
-
-    @property
-    def required_torque_Nm(self) -> np.ndarray:
-        """(J,) the torque the muscles' tension must supply [N·m or N]."""
-        return self.statics.required_torque_Nm
-
-    @property
-    def deficit_Nm(self) -> np.ndarray | None:
-        """(J,) torque the muscles lack at each coordinate (0 where it can be balanced)."""
-        return self.sharing.deficit_Nm
-
-    @property
-    def short_coordinates(self) -> tuple[str, ...]:
-        """The balanced coordinates where the muscles lack torque (empty when solved)."""
-        deficit = self.sharing.deficit_Nm
-        if self.success or deficit is None:
-            return ()
-        return tuple(n for n, d in zip(self.balanced_joints, deficit) if np.isfinite(d) and d != 0.0)
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class MusculoskeletalBatch:
-    """N solved postures of one model (row i is ``solver.solve(postures[i], loads)``).
-
-    Attributes:
-        solutions: (N,) the single-posture solutions.
-        coordinate_names: (Z,) the independent coordinates, the columns of ``postures``.
-        muscle_names: (K,) the muscles, the columns of every (N, K) array.
-        balanced_joints: (J,) the balanced coordinates, the columns of every (N, J) array.
-        postures: (N, Z) every independent coordinate of each posture [rad or m].
-        forces_N: (N, K) tensions [N] (NaN where not solved).
-        activations: (N, K) MuJoCo activations.
-        residual_Nm: (N, J) ``A F - tau``.
-        required_torque_Nm: (N, J).
-        max_load_N: (N,) the largest holdable load where the load could not be held, NaN elsewhere.
-        min_load_N: (N,) the smallest holdable load, likewise.
-        max_abs_balance_Nm: (N,) MuJoCo's closed-loop balance, NaN where not checked.
-    """
-
-    solutions: tuple[MusculoskeletalSolution, ...]
-    coordinate_names: tuple[str, ...]
-    muscle_names: tuple[str, ...]
-    balanced_joints: tuple[str, ...]
-    postures: np.ndarray
-    forces_N: np.ndarray
-    activations: np.ndarray
-    residual_Nm: np.ndarray
-    required_torque_Nm: np.ndarray
-    max_load_N: np.ndarray
-    min_load_N: np.ndarray
-    max_abs_balance_Nm: np.ndarray
-
-    def __len__(self) -> int:
-        return len(self.solutions)
-
-    @property
-    def success(self) -> np.ndarray:
-        """(N,) True where the posture was solved."""
-        return np.array([s.success for s in self.solutions], dtype=bool)
-
-    @property
-    def status(self) -> tuple[Status, ...]:
-        return tuple(s.status for s in self.solutions)
-
-    @property
-    def backend_note(self) -> str:
-        """Which statics and force-sharing solver ran (the same for every row)."""
-        return self.solutions[0].backend_note
-
-    def solution(self, i: int) -> MusculoskeletalSolution:
-        return self.solutions[int(i)]
-
 
 
 RESTORE_MAX_CHANGE_N = 1e-3
@@ -278,10 +149,10 @@ def _engaged_limits(model: Model, data: Any, st: Statics) -> str:
             f"stay at this answer: move the posture inside the limits.")
 
 
-class MusculoskeletalSolver:
+class MuJoCoMuscleSolver:
     """Solves postures of one MuJoCo musculoskeletal model with one objective and bounds.
 
-    ``limbsim.PostureSolver(model, ...)`` returns one of these for a
+    ``limbsim.PostureSolver(model, ...)`` solves with one of these for a
     :class:`~limbsim.model.Model`.
 
     Args:
@@ -396,13 +267,13 @@ class MusculoskeletalSolver:
     # ------------------------------------------------------------------ solving
 
     def solve(self, postures: Any = None, loads: Iterable[Any] = (), *,
-              check: bool | None = None) -> "MusculoskeletalSolution | MusculoskeletalBatch":
+              check: bool | None = None) -> "PostureSolution | PostureBatch":
         """Forces and activations holding one posture, or N, under the loads, checked in MuJoCo.
 
         One posture is a batch of one: ``{coordinate: value}``, a (Z,) array over
         ``model.coordinate_names`` or None (the model's default) give a
-        :class:`MusculoskeletalSolution`; a sequence of mappings or an (N, Z) array give a
-        :class:`MusculoskeletalBatch` whose row i equals the solution of posture i.
+        :class:`PostureSolution`; a sequence of mappings or an (N, Z) array give a
+        :class:`PostureBatch` whose row i equals the solution of posture i.
 
         Raises:
             ValueError: as :meth:`_solve_one`, naming the first bad row of a batch; an empty
@@ -413,7 +284,7 @@ class MusculoskeletalSolver:
         return self._solve_one(postures, loads, check=check)
 
     def _solve_one(self, posture: Mapping[str, float] | Sequence[float] | np.ndarray | None = None,
-                   loads: Iterable[Any] = (), *, check: bool | None = None) -> MusculoskeletalSolution:
+                   loads: Iterable[Any] = (), *, check: bool | None = None) -> PostureSolution:
         """Forces and activations holding the posture under the loads, checked in MuJoCo.
 
         Args:
@@ -484,7 +355,7 @@ class MusculoskeletalSolver:
                     f"objective (sum_activation_power, F01, F03) or a nearby posture may solve."))
         qpos = st.qpos.tolist()
         solved = {c.name: qpos[c.qpos_index] for c in self.model.coordinates}
-        return MusculoskeletalSolution(
+        return PostureSolution(
             statics=st, sharing=res, activations=activations, balanced_joints=self.balanced,
             posture=solved, loads=site_loads, max_load_N=res.max_load_scale,
             min_load_N=res.min_load_scale, closed_loop=closed,
@@ -574,7 +445,7 @@ class MusculoskeletalSolver:
                     f"their passive force: {held_names}.")
 
     def _solve_batch(self, postures: Sequence[Mapping[str, float]] | np.ndarray, loads: Iterable[Any] = (), *,
-                     check: bool | None = None) -> MusculoskeletalBatch:
+                     check: bool | None = None) -> PostureBatch:
         """N postures with the same loads; row i equals ``solve(postures[i], loads)``.
 
         Args:
@@ -602,26 +473,10 @@ class MusculoskeletalSolver:
                 solutions.append(self._solve_one(row, loads, check=check))
             except ValueError as exc:
                 raise ValueError(f"Posture {i}: {exc}") from None
-        names = self.model.coordinate_names
-        k, j = len(self.model.muscles), len(self.balanced)
-
-        def stack(get, width) -> np.ndarray:
-            return _frozen(np.array([get(s) for s in solutions], dtype=float).reshape(len(solutions), width))
-
-        return MusculoskeletalBatch(
-            solutions=tuple(solutions), coordinate_names=names, muscle_names=self.model.muscle_names,
-            balanced_joints=self.balanced,
-            postures=stack(lambda s: [s.posture[n] for n in names], len(names)),
-            forces_N=stack(lambda s: s.forces_N, k), activations=stack(lambda s: s.activations, k),
-            residual_Nm=stack(lambda s: s.residual_Nm, j),
-            required_torque_Nm=stack(lambda s: s.required_torque_Nm, j),
-            max_load_N=_frozen([math.nan if s.max_load_N is None else s.max_load_N for s in solutions]),
-            min_load_N=_frozen([math.nan if s.min_load_N is None else s.min_load_N for s in solutions]),
-            max_abs_balance_Nm=_frozen([math.nan if s.closed_loop is None else s.closed_loop.max_abs_balance_Nm
-                                        for s in solutions]))
+        return PostureBatch.of_solutions(solutions, coordinate_names=self.model.coordinate_names)
 
     def __repr__(self) -> str:
-        return (f"MusculoskeletalSolver({self.model!r}, objective={self.objective.value}, "
+        return (f"MuJoCoMuscleSolver({self.model!r}, objective={self.objective.value}, "
                 f"bounds={self.bounds.value}, backend={self.backend})")
 
 

@@ -172,7 +172,7 @@ def sensitivities(model: Model,
             ``limbsim.load_model("myoelbow")``; its parameters and method:
             :mod:`limbsim.sensitivity_models`).
         joint_angles_rad: the paper arm: (3,) joint angles (shoulder, elbow, wrist), rad. A
-            MuJoCo model: its posture as ``MusculoskeletalSolver.solve`` takes it, a
+            MuJoCo model: its posture as ``MuJoCoMuscleSolver.solve`` takes it, a
             ``{coordinate: value}`` mapping or a (Z,) array (None: the model's default).
         load_N: the load's magnitude, N (>= 0), at ``load_site`` (default the paper arm's
             ``hand_end``, a MuJoCo model's default load site) along ``load_direction``.

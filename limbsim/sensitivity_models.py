@@ -39,7 +39,7 @@ from limbsim.largest_load import checked_load
 from limbsim.model_parameters import AXES, ModelChange, massive_bodies, optimal_lengths_m, perturbed_mujoco, rebuilt
 from limbsim.mujoco_muscle import muscle_curves
 from limbsim.model import Model
-from limbsim.musculoskeletal_solve import MusculoskeletalSolver
+from limbsim.musculoskeletal_solve import MuJoCoMuscleSolver
 from limbsim.musculoskeletal_statics import SiteLoad
 from limbsim.sharing import Bounds, Objective
 from limbsim.uncertainty_models import strengths, unit_load_statics
@@ -156,7 +156,7 @@ def model_sensitivities(model: Model, posture: Mapping[str, float] | Sequence[fl
                          f"Model.site_names lists them).")
     model.load_site_id(site)
     load, direction = checked_load(load_N, load_direction)
-    solver = MusculoskeletalSolver(model, objective=objective, bounds=bounds, check=False)
+    solver = MuJoCoMuscleSolver(model, objective=objective, bounds=bounds, check=False)
     mapping = solver.posture_mapping(posture)
     loads = [SiteLoad(site, tuple(load * direction))] if load > 0 else []
     sol = solver.solve(mapping, loads)

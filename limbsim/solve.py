@@ -34,7 +34,6 @@ import tempfile
 import time
 from collections.abc import Iterator, Mapping
 from concurrent.futures import Executor, ThreadPoolExecutor
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
@@ -50,12 +49,16 @@ from limbsim.model import Model
 from limbsim.muscle_model import HillState, MuscleCurveSet
 import limbsim.model_registry as model_registry
 from limbsim.load_interval import LoadInterval, load_interval
+from limbsim.musculoskeletal_solve import MuJoCoMuscleSolver
+from limbsim.posture_result import PostureBatch, PostureSolution
 from limbsim.sharing import (DUAL_NEWTON, SLSQP, Bounds, ForceSharingProblem, Objective, SharingBatch, SharingResult, Status)
 from limbsim.sharing import (INTERVAL_SENTENCES, interval_sentence,  # the reference's own
                              outside)  # rules and words for the loads that can be held
 from limbsim.sharing import _Posture  # a validated posture, as Formulation.posture returns it
 
 __all__ = ["Backend", "PostureBatch", "PostureSolution", "PostureSolver", "solve_posture"]
+
+_UNSET: Any = object()  # an option not given (told apart from any value a user may give)
 
 logger = logging.getLogger(__name__)
 
@@ -95,155 +98,92 @@ class Backend(enum.Enum):
                              f"{', '.join(v.value for v in cls)}.") from None
 
 
-class SolvedPosture:
-    """What every solved posture reads out of its ``statics``, ``sharing`` and ``activations``:
-    the trio ``success``/``status``/``message``, the muscle names and forces, by name."""
-
-    statics: Any
-    sharing: SharingResult
-    activations: np.ndarray
-
-    @property
-    def success(self) -> bool:
-        """True when the posture was solved (``status is Status.OPTIMAL``)."""
-        return self.sharing.success
-
-    @property
-    def status(self) -> Status:
-        return self.sharing.status
-
-    @property
-    def message(self) -> str:
-        return self.sharing.message
-
-    @property
-    def muscle_names(self) -> tuple[str, ...]:
-        return self.statics.muscle_names
-
-    @property
-    def forces_N(self) -> np.ndarray:
-        """(K,) muscle tensions [N]."""
-        return self.sharing.forces_N
-
-    def forces_by_name(self) -> dict[str, float]:
-        """Muscle (string) -> tension, N."""
-        return {n: float(f) for n, f in zip(self.muscle_names, self.sharing.forces_N)}
-
-    def activations_by_name(self) -> dict[str, float]:
-        """Muscle (string) -> activation, dimensionless."""
-        return {n: float(a) for n, a in zip(self.muscle_names, self.activations)}
-
-
-@dataclass(frozen=True, eq=False)
-class PostureSolution(SolvedPosture):
-    """Muscle forces and activations that hold one loaded posture.
-
-    Attributes:
-        statics: lengths, moment arms and torques of the posture.
-        sharing: the force-sharing result (forces in N, objective, solver, iterations, status,
-            residual and duals per balanced joint).
-        hill: fibre lengths, ``F_CE(l)`` and ``F_PE(l)`` of every muscle (N).
-        activations: (K,) ``N_a = (F - F_PE) / F_CE`` (Eq. 13), NaN when not solved, and NaN
-            (undefined: any activation gives the same force) for a muscle without active force
-            at its length (``F_CE = 0``). Such a muscle carries only its passive force wherever
-            the bounds depend on its length (physiological bounds, the activation objective:
-            :meth:`limbsim.sharing.Formulation.force_bounds`), and counts as ``a = 0`` in
-            ``sum_activation_power``.
-        balanced_joints: the joints the muscles balance.
-        max_load_N: when the load cannot be held, the largest load (N, same direction and
-            point) that can be; None otherwise, or when no load along the direction can be held.
-            Only the point loads are scaled (body moments stay as given), and it is computed
-            from the posture without the load, so it does not depend on how much was asked.
-        min_load_N: with ``max_load_N``, the smallest load that can be held (N): 0 when the
-            posture can be held without the load, more when the load must push back against
-            gravity. Every load in ``[min_load_N, max_load_N]`` solves; every load outside it
-            is INFEASIBLE.
-        slack_muscles: strings whose path is shorter than their tendon slack length in this
-            posture (rigid tendon: fibre length <= 0). They produce no active or passive force
-            (``F_CE = F_PE = 0``) and their activation is NaN; under the paper's bounds of
-            F01-F03, which do not depend on length, force sharing may still give them force
-            (under the others they carry none).
-    """
-
-    statics: Statics
-    sharing: SharingResult
-    hill: HillState
-    activations: np.ndarray
-    balanced_joints: tuple[str, ...]
-    max_load_N: float | None = None
-    slack_muscles: tuple[str, ...] = ()
-    min_load_N: float | None = None
-
-
-    def forces_by_muscle(self) -> dict[str, float]:
-        """Anatomical muscle -> sum of its strings' forces, N (the groups of the registered muscle
-        table, :func:`limbsim.model_registry.muscle_groups`; the paper arm's: biceps brachii =
-        BIClong + BICshort, triceps brachii = its three heads, and so on)."""
-        return self.forces_by_group(model_registry.muscle_groups(self.muscle_names))
-
-    def forces_by_group(self, groups: dict[str, Sequence[str]]) -> dict[str, float]:
-        """Sum of the string forces of each named group of strings, N."""
-        forces = self.forces_by_name()
-        out = {}
-        for group, strings in groups.items():
-            unknown = [s for s in strings if s not in forces]
-            if unknown:
-                raise ValueError(f"Group {group!r} names unknown muscle strings {unknown}; the "
-                                 f"model has {', '.join(self.muscle_names)}.")
-            out[group] = float(sum(forces[s] for s in strings))
-        return out
-
-
 class PostureSolver:
     """Solves many postures of one model with one objective, bounds and balanced joints.
 
+    One solver for every model. A model package's model (the paper's arm) is solved with its
+    package's muscle curves (the paper's Hill curves by default) by the joint-angle engine below;
+    a model read from MuJoCo alone (myoElbow, myoArm, an MJCF) with MuJoCo's own muscles by
+    :class:`~limbsim.musculoskeletal_solve.MuJoCoMuscleSolver`, each solution checked in MuJoCo's
+    physics. Both return :class:`~limbsim.posture_result.PostureSolution` for one posture and
+    :class:`~limbsim.posture_result.PostureBatch` for N.
+
     Args:
-        model: the loaded model. A :class:`~limbsim.model.Model` (any
-            MuJoCo model, ``limbsim.load_model("myoarm")``) gets a
-            :class:`~limbsim.musculoskeletal_solve.MusculoskeletalSolver` instead, whose
-            arguments and defaults (physiological bounds) its docstring gives.
+        model: the loaded model (:func:`limbsim.load_model`).
         objective: an :class:`~limbsim.sharing.Objective` or a name/alias (``"F02"``,
             ``"sum_cubed_stress"``...). Default F02, the paper's choice.
-        bounds: ``"paper"`` (0 <= F <= Fmax, default) or ``"physiological"``.
-        balanced: joints the muscles balance (default ``model.default_balanced``: elbow and
-            wrist, the frame holds the shoulder, as in the paper).
+        bounds: ``"paper"`` (0 <= F <= Fmax) or ``"physiological"``; default the model
+            package's (the paper arm's ``"paper"``), else ``"physiological"`` (activations in
+            [0, 1], what MuJoCo can be given).
+        balanced: joints the muscles balance (default ``model.default_balanced``; the paper
+            arm's elbow and wrist, the frame holds the shoulder, as in the paper).
+        locked: a MuJoCo model's coordinates held by the world instead of its own set.
         activation_exponent: p of the Σa^p objective.
         solver: cvxpy solver name (default Clarabel), or ``"SLSQP"`` for the paper's SciPy
-            solver as a reference.
+            solver as a reference (a model package's curves only).
         slsqp_ftol: SLSQP's tolerance when ``solver="SLSQP"`` (SciPy's default 1e-6).
         slsqp_normalized: let SLSQP work in F/Fmax with a scaled objective (converges tightly)
             instead of the paper's forces in N (see :func:`limbsim.sharing.solve_slsqp`).
         hill: Hill-curve shape parameters (the paper's by default); with ``curves="paper"`` only.
         curves: the muscle curves that give ``F_CE`` and ``F_PE`` (and so the activations and
-            the physiological bounds): ``"paper"`` (Eqs 10-11, default), ``"millard"``
-            (Millard 2012 with MoBL-ARMS's parameters) or ``"mujoco"`` (MuJoCo's own); see
-            :mod:`limbsim.paper_arm.curves`; any curves registered by name in
-            :mod:`limbsim.model_registry` too.
+            the physiological bounds) of a model package's model: ``"paper"`` (Eqs 10-11, the
+            paper arm's default), ``"millard"`` (Millard 2012 with MoBL-ARMS's parameters) or
+            ``"mujoco"`` (MuJoCo's own); see :mod:`limbsim.paper_arm.curves`; any curves
+            registered by name in :mod:`limbsim.model_registry` too. A model read from MuJoCo
+            alone has MuJoCo's curves only.
         backend: ``"reference"`` (default) or ``"fast"``; see :class:`Backend`. The fast backend
             needs a cvxpy solver (not ``"SLSQP"``): its problem is the fast path's reference.
+        check: MuJoCo's closed-loop check of every solved posture of a model with MuJoCo's
+            muscles (default True).
 
     Raises:
+        TypeError: ``model`` is not a loaded :class:`~limbsim.model.Model`.
         ValueError: unknown objective, bounds, joints, solver or backend; ``backend="fast"``
-            with ``solver="SLSQP"``.
+            with ``solver="SLSQP"``; an option for the other kind of muscles (``hill``,
+            ``slsqp_*``, ``solver="SLSQP"`` or other curves with MuJoCo's muscles; ``locked`` or
+            ``check`` with a model package's).
     """
 
-    def __new__(cls, model: Any = None, *args: Any, **kwargs: Any) -> Any:
-        """A :class:`~limbsim.model.Model` gets a
-        :class:`~limbsim.musculoskeletal_solve.MusculoskeletalSolver` (the generic engine, with
-        its own defaults: physiological bounds), given exactly the arguments passed here."""
-        other = model_registry.posture_solver_for(model) if cls is PostureSolver else None
-        if other is not None:  # registered by limbsim for Model
-            return other(model, *args, **kwargs)
-        return super().__new__(cls)
-
     def __init__(self, model: Model, *, objective: Objective | str = Objective.SUM_CUBED_STRESS,
-                 bounds: Bounds | str = Bounds.PAPER,
+                 bounds: Bounds | str | None = None,
                  balanced: Sequence[str] | None = None,
                  activation_exponent: float = 2.0, solver: str = "CLARABEL",
-                 slsqp_ftol: float = 1e-6, slsqp_normalized: bool = False,
-                 hill: Any = None,
+                 slsqp_ftol: Any = _UNSET, slsqp_normalized: Any = _UNSET,
+                 hill: Any = _UNSET,
                  backend: Backend | str = Backend.REFERENCE,
-                 curves: Any = "paper") -> None:
+                 curves: Any = None, locked: Sequence[str] | None = None,
+                 check: Any = _UNSET) -> None:
+        if not isinstance(model, Model):
+            raise TypeError(f"PostureSolver needs a model from limbsim.load_model(...); got "
+                            f"{type(model).__name__}.")
+        self._mujoco_solver = None
+        if model.package is None:  # MuJoCo's own muscles, checked in MuJoCo
+            others = {name: value for name, value in (("slsqp_ftol", slsqp_ftol),
+                                                      ("slsqp_normalized", slsqp_normalized),
+                                                      ("hill", hill), ("curves", curves))
+                      if value is not _UNSET and value is not None}
+            self._mujoco_solver = MuJoCoMuscleSolver(
+                model, objective=objective, bounds=Bounds.PHYSIOLOGICAL if bounds is None else bounds,
+                balanced=balanced, locked=locked, activation_exponent=activation_exponent,
+                solver=solver, backend=backend, check=True if check is _UNSET else check, **others)
+            engine = self._mujoco_solver
+            self.model, self.objective, self.bounds = engine.model, engine.objective, engine.bounds
+            self.balanced, self.activation_exponent = engine.balanced, engine.activation_exponent
+            self.problem, self.backend = engine.problem, engine.backend
+            return
+        if locked is not None:
+            raise ValueError(f"locked= holds a MuJoCo model's coordinates by the world; "
+                             f"{model.source} balances {', '.join(model.joint_names)} or a "
+                             f"subset: give balanced= instead.")
+        if check is not _UNSET:
+            raise ValueError("check= is MuJoCo's closed-loop check of MuJoCo's own muscles; this "
+                             "model is solved with its package's curves, which MuJoCo does not "
+                             "simulate. Leave check= out.")
+        slsqp_ftol = 1e-6 if slsqp_ftol is _UNSET else slsqp_ftol
+        slsqp_normalized = False if slsqp_normalized is _UNSET else slsqp_normalized
+        hill = None if hill is _UNSET else hill
+        bounds = model.package.bounds if bounds is None else bounds
+        curves = model.package.curves if curves is None else curves
         self.model = model
         self.objective = Objective.parse(objective)
         self.bounds = Bounds.parse(bounds)
@@ -317,22 +257,42 @@ class PostureSolver:
             logger.info("warm-up skipped: %s", e)
         self._timings = timings
 
-    def solve(self, joint_angles_rad: Any, loads: Iterable[LoadItem] = (), *,
+    def solve(self, joint_angles_rad: Any = None, loads: Iterable[LoadItem] = (), *,
               out: str | Path | None = None, chunk_size: int = DEFAULT_CHUNK, threads: int = 1,
-              batched: bool = True, executor: Executor | None = None
+              batched: bool = True, executor: Executor | None = None, check: bool | None = None
               ) -> "PostureSolution | PostureBatch":
         """Forces and activations holding one posture, or N, under the loads.
 
-        One posture is a batch of one: joint angles (3,) give a :class:`PostureSolution`;
-        (N, 3) give a :class:`PostureBatch` whose row i equals the solution of posture i
-        (``out``, ``chunk_size``, ``threads``, ``batched`` and ``executor`` are the batch's,
-        see :meth:`_solve_batch`; a (1, 3) array is a batch of one).
+        One posture is a batch of one: joint angles (J,) (every independent coordinate's value)
+        give a :class:`PostureSolution`; (N, J) give a :class:`PostureBatch` whose row i equals
+        the solution of posture i (``out``, ``chunk_size``, ``threads``, ``batched`` and
+        ``executor`` are the batch's, see :meth:`_solve_batch`; a (1, J) array is a batch of
+        one). A model with MuJoCo's muscles also takes ``{coordinate: value}`` (unnamed
+        coordinates at their default; None: the model's default posture) or a sequence of
+        them, site loads, and ``check`` (its closed-loop check, default the solver's); its
+        batches are solved one posture after another
+        (:meth:`limbsim.musculoskeletal_solve.MuJoCoMuscleSolver.solve`).
 
         Raises:
             ValueError: bad angles (non-finite, outside the ranges; the first bad row of a
                 batch is named), unknown sites, a muscle shorter than its tendon in this posture
-                under the activation objective, ``out`` with one posture.
+                under the activation objective, ``out`` with one posture, batch options with
+                MuJoCo's muscles.
         """
+        if self._mujoco_solver is not None:
+            given = [name for name, value, default in (
+                ("out", out, None), ("chunk_size", chunk_size, DEFAULT_CHUNK), ("threads", threads, 1),
+                ("batched", batched, True), ("executor", executor, None)) if value != default]
+            if given:
+                raise ValueError(f"{', '.join(given)}= are the joint-angle engine's batch options; "
+                                 f"{self.model.source} is solved with MuJoCo's muscles one posture "
+                                 f"after another: leave them out.")
+            return self._mujoco_solver.solve(joint_angles_rad, loads, check=check)
+        if check is not None:
+            raise ValueError("check= is MuJoCo's closed-loop check of MuJoCo's own muscles; this "
+                             "model is solved with its package's curves. Leave check= out.")
+        if joint_angles_rad is None:
+            raise ValueError(f"Give the joint angles ({', '.join(self.model.joint_names)}) in rad.")
         if _is_batch(joint_angles_rad):
             return self._solve_batch(joint_angles_rad, loads, out=out, chunk_size=chunk_size,
                                      threads=threads, batched=batched, executor=executor)
@@ -343,6 +303,20 @@ class PostureSolver:
             raise ValueError("executor= runs the chunks of a batch of postures; give joint angles "
                              "of shape (N, 3), or leave executor= for one posture.")
         return self._solve_one(joint_angles_rad, loads)
+
+    def __getattr__(self, name: str) -> Any:
+        """The MuJoCo-muscle solver's own attributes (``posture_mapping``, ``site_loads``,
+        ``check``, ``backend_note``...) for a model solved with MuJoCo's muscles."""
+        engine = self.__dict__.get("_mujoco_solver")
+        if engine is None:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        return getattr(engine, name)
+
+    def __repr__(self) -> str:
+        if self._mujoco_solver is not None:
+            return repr(self._mujoco_solver).replace(type(self._mujoco_solver).__name__, type(self).__name__, 1)
+        return (f"PostureSolver({self.model!r}, objective={self.objective.value}, "
+                f"bounds={self.bounds.value}, backend={self.backend.value})")
 
     def _solve_one(self, joint_angles_rad: Sequence[float] | np.ndarray,
                    loads: Iterable[PointLoad | BodyMoment]) -> PostureSolution:
@@ -785,70 +759,6 @@ def _row_load(item: LoadItem, i: int) -> PointLoad | BodyMoment:
     if isinstance(item, BodyMomentArray):
         return BodyMoment(item.body, tuple(item.moment_Nm[i]))
     return item
-
-
-@dataclass(frozen=True, eq=False)
-class PostureBatch:
-    """Muscle forces and activations that hold N loaded postures (N :class:`PostureSolution`).
-
-    Attributes:
-        statics: lengths, moment arms and torques, (N, ...) arrays.
-        sharing: the force-sharing results, (N, ...) arrays with per-row status.
-        fibre_length_m, active_force_N, passive_force_N: (N, K) Hill state (m, N, N).
-        activations: (N, K) Eq. 13, NaN where not solved or slack.
-        slack: (N, K) True where the string is slack (path shorter than its tendon).
-        balanced_joints: the joints the muscles balance.
-        timings_s: seconds spent in ``mujoco`` (statics), ``setup`` (Hill, arrays, validation,
-            result assembly), ``solver`` (the force-sharing numerics: Newton sweeps, or the
-            whole per-posture solve of the reference loop), ``reference`` (fast path only: the
-            reference's deficit LPs and cvxpy fallbacks) and ``total``.
-    """
-
-    statics: Statics
-    sharing: SharingBatch
-    fibre_length_m: np.ndarray
-    active_force_N: np.ndarray
-    passive_force_N: np.ndarray
-    activations: np.ndarray
-    slack: np.ndarray
-    balanced_joints: tuple[str, ...]
-    timings_s: Mapping[str, float] = field(default_factory=dict)
-
-    def __len__(self) -> int:
-        return len(self.statics)
-
-    @property
-    def success(self) -> np.ndarray:
-        """(N,) True where the posture was solved."""
-        return self.sharing.success
-
-    @property
-    def forces_N(self) -> np.ndarray:
-        return self.sharing.forces_N
-
-    @property
-    def max_load_N(self) -> np.ndarray:
-        """(N,) the largest holdable load where a load could not be held, NaN elsewhere."""
-        return self.sharing.max_load_scale
-
-    @property
-    def min_load_N(self) -> np.ndarray:
-        """(N,) the smallest holdable load where a load could not be held, NaN elsewhere."""
-        return self.sharing.min_load_scale
-
-    def solution(self, i: int) -> PostureSolution:
-        """Posture ``i`` as the :class:`PostureSolution` that ``PostureSolver.solve`` returns."""
-        i = int(i)
-        names = self.statics.muscle_names
-        sharing = self.sharing.result(i)
-        hill = HillState(names=names, fibre_length_m=np.array(self.fibre_length_m[i]),
-                         active_force_N=np.array(self.active_force_N[i]),
-                         passive_force_N=np.array(self.passive_force_N[i]))
-        return PostureSolution(
-            statics=self.statics[i], sharing=sharing, hill=hill,
-            activations=np.array(self.activations[i]), balanced_joints=self.balanced_joints,
-            max_load_N=sharing.max_load_scale, min_load_N=sharing.min_load_scale,
-            slack_muscles=tuple(n for n, s in zip(names, self.slack[i]) if s))
 
 
 def _stack(solutions: Sequence[PostureSolution], solver: PostureSolver, load_N: np.ndarray,

@@ -542,7 +542,7 @@ def monte_carlo(model: Model, postures: Any, load_N: float, *,
             joint ranges; e.g. the postures of a map's reachable cells (a NaN row is refused,
             naming it: leave unreachable cells out and put the answers back by index). A MuJoCo
             model: a list of ``{coordinate: value}`` mappings or an (N, Z) array over its
-            independent coordinates, as ``MusculoskeletalSolver.solve`` takes them.
+            independent coordinates, as ``MuJoCoMuscleSolver.solve`` takes them.
         load_N: the load's magnitude, N (>= 0), acting at ``load_site`` (default the paper
             arm's ``hand_end``, a MuJoCo model's default load site) along
             ``load_direction`` (world frame, normalised; default down).

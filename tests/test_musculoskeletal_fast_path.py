@@ -25,7 +25,7 @@ from limbsim.closed_loop import check_balance, check_balance_at  # noqa: E402
 from limbsim.fast import FAST_EQUALS_REFERENCE_FORCE_N, FAST_OBJECTIVES  # noqa: E402
 from limbsim.musculoskeletal import load_musculoskeletal, SiteSpec  # noqa: E402
 from limbsim.model_elements import dense_actuator_moment  # noqa: E402
-from limbsim.musculoskeletal_solve import MusculoskeletalSolver  # noqa: E402
+from limbsim.musculoskeletal_solve import MuJoCoMuscleSolver  # noqa: E402
 from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics  # noqa: E402
 from limbsim.mujoco_muscle import CURVE_CHECK_RTOL, MuscleCurveTable  # noqa: E402
 from limbsim.sharing import Status  # noqa: E402
@@ -169,7 +169,7 @@ def test_statics_equal_mj_forward_and_mj_inverse(which, request):
 
 
 def test_check_at_the_statics_position_equals_check_balance(arm):
-    solver = MusculoskeletalSolver(arm, objective="F03", check=False)
+    solver = MuJoCoMuscleSolver(arm, objective="F03", check=False)
     data = arm.new_data()
     for posture in _postures(arm, 3):
         sol = solver.solve(posture, [LOAD])
@@ -210,8 +210,8 @@ def test_fast_backend_equals_the_reference(which, objective, numba, request, mon
     model = request.getfixturevalue(which)
     monkeypatch.setenv("LIMBSIM_NUMBA", numba)
     loads = [LOAD] if which == "arm" else []
-    fast = MusculoskeletalSolver(model, objective=objective, backend="fast")
-    reference = MusculoskeletalSolver(model, objective=objective)
+    fast = MuJoCoMuscleSolver(model, objective=objective, backend="fast")
+    reference = MuJoCoMuscleSolver(model, objective=objective)
     assert "dual Newton" in fast.backend_note
     assert fast.problem.compiled is (numba == "1")
     heavy = SiteLoad(HAND_SITE if which == "arm" else WRIST_SITE, HEAVY.force_N)
@@ -232,7 +232,7 @@ def test_fast_backend_equals_the_reference(which, objective, numba, request, mon
 
 
 def test_fast_batch_equals_a_loop_of_single_postures(arm):
-    solver = MusculoskeletalSolver(arm, objective="F02", backend="fast")
+    solver = MuJoCoMuscleSolver(arm, objective="F02", backend="fast")
     postures = _postures(arm, 4)
     batch = solver.solve(postures, [LOAD])
     for i, posture in enumerate(postures):
@@ -264,6 +264,6 @@ def test_couplings_as_arrays_equal_the_loop_over_couplings(arm):
 
 
 def test_a_fast_solver_loads_its_kernels_when_built(arm):
-    solver = MusculoskeletalSolver(arm, objective="F03", backend="fast")
+    solver = MuJoCoMuscleSolver(arm, objective="F03", backend="fast")
     assert solver.problem._dual_newton._loaded_kernels is not False  # asked for, not left to solve()
     assert "muscle_curve_table" in vars(arm)  # built (and its loop loaded) once for the model

@@ -14,7 +14,7 @@ import limbsim
 from limbsim.closed_loop import BALANCE_TOL_NM
 from limbsim.musculoskeletal import ModelLoadError, SiteSpec
 from limbsim.model import Model
-from limbsim.musculoskeletal_solve import SPECIFIC_TENSION_PA, MusculoskeletalSolver
+from limbsim.musculoskeletal_solve import SPECIFIC_TENSION_PA, MuJoCoMuscleSolver
 from limbsim.sharing import Bounds, Objective, Status
 
 G = 9.81  # m/s², the inline model's gravity
@@ -96,10 +96,21 @@ def test_load_model_without_muscles_says_so(tmp_path):
         limbsim.load_model(path)
 
 
-def test_posture_solver_dispatches_to_the_generic_engine(arm):
+def test_one_solver_type_and_one_result_type_for_every_model(arm):
     solver = limbsim.PostureSolver(arm)
-    assert isinstance(solver, MusculoskeletalSolver)
+    assert type(solver) is limbsim.PostureSolver  # the constructor gives what it names
+    assert isinstance(solver._mujoco_solver, MuJoCoMuscleSolver)  # MuJoCo's muscles, checked in MuJoCo
     assert solver.bounds is Bounds.PHYSIOLOGICAL and solver.objective is Objective.SUM_CUBED_STRESS
+    paper = limbsim.PostureSolver(limbsim.load_model())
+    assert type(paper) is limbsim.PostureSolver and paper._mujoco_solver is None
+    one = solver.solve({arm.coordinate_names[0]: 0.5})
+    both = solver.solve([{arm.coordinate_names[0]: 0.5}, {arm.coordinate_names[0]: 0.6}])
+    paper_one = paper.solve(np.array([0.0, 1.0, 0.0]))
+    paper_both = paper.solve(np.array([[0.0, 1.0, 0.0], [0.0, 1.2, 0.0]]))
+    assert type(one) is type(paper_one) is limbsim.PostureSolution
+    assert type(both) is type(paper_both) is limbsim.PostureBatch
+    assert type(both.solution(1)) is type(paper_both.solution(1)) is limbsim.PostureSolution
+    np.testing.assert_array_equal(both.forces_N[0], one.forces_N)
     np.testing.assert_allclose(solver.pcsa_m2, solver.fmax_N / SPECIFIC_TENSION_PA)
     assert SPECIFIC_TENSION_PA == limbsim.paper_arm.model.SPECIFIC_TENSION_PA
     assert isinstance(limbsim.PostureSolver(limbsim.load_model()), limbsim.PostureSolver)

@@ -93,7 +93,7 @@ def reactions_json(model: Any, sol: Any, loads: list) -> dict[str, Any]:
 
     Args:
         model: the model solved (the paper's arm or a MuJoCo model).
-        sol: its :class:`~limbsim.PostureSolution` or :class:`~limbsim.MusculoskeletalSolution`.
+        sol: its :class:`~limbsim.PostureSolution`.
         loads: the loads it was solved with.
     """
     reactions, why, glenohumeral, gh_why = _reactions(model, sol, loads)
