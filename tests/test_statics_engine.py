@@ -154,3 +154,34 @@ def test_solve_posture_takes_any_model(paper_arm) -> None:
     np.testing.assert_allclose(other.statics.required_torque_Nm, own.statics.required_torque_Nm[1:],
                                rtol=0, atol=ROW_TOL)
     np.testing.assert_allclose(other.sharing.residual_Nm, 0.0, atol=1e-8)
+
+
+@pytest.mark.parametrize("options", [dict(source="paper"), dict(shoulder_girdle=True),
+                                     dict(forearm="neutral")], ids=["paper-routing", "girdle", "neutral"])
+def test_the_joint_angle_fast_path_equals_the_general_path_on_every_arm(options) -> None:
+    """The paper arm's batched statics (FastStatics) and its mj_inverse path (StaticsSolver) are
+    optimisations of the one engine: on the arm's own Model, read through the general path that
+    every MuJoCo model takes (musculoskeletal_statics), they give the same statics to round-off,
+    helper joints, polynomial followers and moving girdle included."""
+    from limbsim.mechanics import StaticsSolver
+    from limbsim.model import Model
+
+    arm = limbsim.load_model(options.pop("source", None), **options)
+    every = Model(arm.mj_model, source=arm.source, balanced=JOINTS)  # MuJoCo's reading alone
+    assert every.package is None and every.coordinate_names == JOINTS
+    rng = np.random.default_rng(7)
+    lo, hi = arm.joint_ranges_rad.T
+    postures = lo + (hi - lo) * rng.random((12, 3))
+    fast = limbsim.compute_statics(arm, postures, [limbsim.downward_load(30.0)])
+    reference = StaticsSolver(arm)
+    general = limbsim.StaticsEngine(every)
+    assert limbsim.StaticsEngine(arm).path == "batched" and general.path == "generic"
+    for i, q in enumerate(postures):
+        ref = reference.compute(q, [limbsim.downward_load(30.0)])
+        gen = general.compute(dict(zip(JOINTS, q)), [SiteLoad("hand_end", (0.0, 0.0, -30.0))])
+        for name in ("mtu_length_m", "moment_arms_m", "gravity_torque_Nm", "load_torque_Nm",
+                     "required_torque_Nm"):
+            np.testing.assert_allclose(getattr(fast[i], name), getattr(gen, name), rtol=0, atol=ROW_TOL,
+                                       err_msg=f"{name} at posture {i}")
+            np.testing.assert_allclose(getattr(ref, name), getattr(gen, name), rtol=0, atol=ROW_TOL,
+                                       err_msg=f"{name} at posture {i} (mj_inverse path)")
