@@ -155,7 +155,7 @@ class Model:
 
     # ------------------------------------------------------------------ names and sizes
 
-    @property
+    @functools.cached_property
     def coordinate_names(self) -> tuple[str, ...]:
         """(Z,) names of the independent coordinates."""
         return tuple(c.name for c in self.coordinates)
@@ -203,12 +203,12 @@ class Model:
             self._check_settable(name, "coordinate")  # not a scalar joint: raises, naming why
         return self._scalar[name]
 
-    @property
+    @functools.cached_property
     def site_names(self) -> tuple[str, ...]:
         """The names of the model's sites, in site order."""
         return tuple(element_name(self.mj_model, mujoco.mjtObj.mjOBJ_SITE, s, "site") for s in range(self.mj_model.nsite))
 
-    @property
+    @functools.cached_property
     def body_names(self) -> tuple[str, ...]:
         """The names of the model's bodies, in body order (the world first)."""
         return tuple(element_name(self.mj_model, mujoco.mjtObj.mjOBJ_BODY, b, "body") for b in range(self.mj_model.nbody))

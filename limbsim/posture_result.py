@@ -81,7 +81,13 @@ class PostureSolution:
     backend_note: str = ""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "activations", _frozen(self.activations))
+        a = self.activations
+        if type(a) is np.ndarray and a.dtype == np.float64:
+            a = a.view()  # read-only here, the caller's array untouched (no copy: the hot path)
+            a.setflags(write=False)
+        else:
+            a = _frozen(a)
+        object.__setattr__(self, "activations", a)
 
     @property
     def success(self) -> bool:
