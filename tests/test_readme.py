@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from limbsim.paper_arm.reproduce import VERSIONED_PACKAGES
+from limbsim.paper_arm.reproduce_comparison import VERSIONED_PACKAGES
 from lock_pins import off_lock
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -38,6 +38,7 @@ from limbsim import render
 from limbsim.paper_arm import reproduce
 from limbsim.batch import read_results, solve_batch
 from limbsim.paper_arm.model import MJCF_FILES
+from limbsim.paper_arm.table4_plot import Table4Curve
 
 SUBPROCESS_TIMEOUT_S = 180
 PACKAGE_DIR = Path(limbsim.__file__).resolve().parent
@@ -334,7 +335,7 @@ def test_reproduce_tables_are_complete_or_absent(tmp_path, monkeypatch) -> None:
     monkeypatch.setattr(matplotlib.figure.Figure, "savefig",
                         lambda self, path, **kw: _half_written(path))
     loads = np.linspace(0.5, 5.0, 10)
-    curves = {"anatomical": [reproduce.Table4Curve("F02", loads, loads / 50, loads / 5,
+    curves = {"anatomical": [Table4Curve("F02", loads, loads / 50, loads / 5,
                                                    ("OPTIMAL",) * 10)]}
     with pytest.raises(_Crash):
         reproduce._plot_table4(tmp_path / "table4.png", curves)

@@ -23,8 +23,9 @@ import numpy as np
 import pytest
 
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_ENVIRONMENT, EXIT_OK, main
-from limbsim.paper_arm.reproduce import (VERSIONED_PACKAGES, Table4Curve, table4_plot_notes,
-                                         versions_made_with)
+from limbsim.paper_arm.reproduce_cells import table4_plot_notes
+from limbsim.paper_arm.reproduce_comparison import VERSIONED_PACKAGES, versions_made_with
+from limbsim.paper_arm.table4_plot import Table4Curve
 from limbsim.paper_arm.validation import (SWEEP_TITLES, format_validation, validate_all,
                                           validation_report)
 from lock_pins import skip_unless_on_lock
@@ -118,7 +119,7 @@ def test_the_comparison_quotes_no_failed_solve_s_message_or_forces(here) -> None
     directional derivative for linesearch", "Inequality constraints incompatible"), and so do
     a failed run's forces: the written comparison gives neither (issue 20)."""
     from limbsim.paper_arm.model import load_model
-    from limbsim.paper_arm.reproduce import BICEPS, table1
+    from limbsim.paper_arm.reproduce_cases import BICEPS, table1
 
     text = (here["out"] / "comparison.md").read_text(encoding="utf-8")
     failed = [sol for case in table1(load_model())
@@ -152,7 +153,8 @@ def test_the_position_2_sum_does_not_depend_on_the_sign_of_round_off(monkeypatch
     by the sign of their round-off moment arm (0.0 or 1e-17 by release): 2284 N or 2314 N."""
     import limbsim.mechanics
     from limbsim.paper_arm.model import Variant, load_model
-    from limbsim.paper_arm.reproduce import _paper_routing_position_2_lines, table3
+    from limbsim.paper_arm.reproduce_cases import table3
+    from limbsim.paper_arm.reproduce_comparison import _paper_routing_position_2_lines
 
     model = load_model(Variant.PAPER)
     solutions = table3(model)

@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 from matplotlib.text import Text  # noqa: E402
 
 from limbsim.paper_arm import reproduce  # noqa: E402
-from limbsim.paper_arm.reproduce import Table4Curve  # noqa: E402
+from limbsim.paper_arm.table4_plot import Table4Curve  # noqa: E402
 from limbsim.paper_arm.table4_plot import COINCIDE_TOL, coinciding_groups  # noqa: E402
 
 LOADS = np.arange(1, 11) * 0.5  # kg, as Table 4

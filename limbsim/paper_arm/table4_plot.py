@@ -5,7 +5,7 @@ decided from the data:
 
 - a curve is drawn, and listed in the legend, only where it has at least two points with values
   (a curve normalised by a load its solver returned no forces for has none: the caption below
-  the axes says so and why, in the ``notes`` given: :func:`limbsim.paper_arm.reproduce.table4_plot_notes`);
+  the axes says so and why, in the ``notes`` given: :func:`limbsim.paper_arm.reproduce_cells.table4_plot_notes`);
 - curves whose values differ by less than ``COINCIDE_TOL`` at every load they share
   (:func:`coinciding_groups`) are said to coincide in the legend, and their markers alternate
   along the common line so that each stays visible;
@@ -103,9 +103,9 @@ def table4_figure(curves: Sequence[Table4Curve], *, notes: Sequence[str] = (),
     """The Table 4 figure of limbsim's ``curves`` (anatomical routing) beside the paper's.
 
     Args:
-        curves: limbsim's curves (:func:`limbsim.paper_arm.reproduce.table4`).
+        curves: limbsim's curves (:func:`limbsim.paper_arm.reproduce_cases.table4`).
         notes: the caption's notes on them
-            (:func:`limbsim.paper_arm.reproduce.table4_plot_notes`).
+            (:func:`limbsim.paper_arm.reproduce_cells.table4_plot_notes`).
         decimals: values are rounded to this many decimals as in the CSV (SLSQP's last digits
             change with the BLAS threads, and so would the anti-aliased pixels).
     """
