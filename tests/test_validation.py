@@ -140,9 +140,10 @@ def test_ecrls_fitted_cylinder_lies_inside_the_ellipsoids_cross_section() -> Non
     the reference curve; the fit stays between the two semi-axes of the ellipsoid's
     cross-section where the reference path touches it, and it is the RMSE minimum: 0.5 mm more
     or less is worse."""
-    from limbsim.paper_arm import mjcf_writer as writer
+    from limbsim.paper_arm import mjcf_routing as routing
+    from limbsim.paper_arm.mjcf_geometry import _Geometry
 
-    geo = writer._Geometry("supinated")
+    geo = _Geometry("supinated")
     w = geo.wraps["Elbow_PT_ECRL"]
     centre = np.array([float(w[k]) for k in ("x_m", "y_m", "z_m")])
     axis = np.array([float(w[k]) for k in ("axis_x", "axis_y", "axis_z")])
@@ -152,17 +153,18 @@ def test_ecrls_fitted_cylinder_lies_inside_the_ellipsoids_cross_section() -> Non
                 for t in geo.tangents["ECRL"] if t["source_body"] == "humerus"]
     s = float((np.mean(tangents, axis=0) - centre) @ axis)
     shrink = math.sqrt(1.0 - (s / c) ** 2)
-    assert a * shrink < writer.ECRL_WRAP_RADIUS_M < b * shrink
-    cylinder = next(x for x in writer._ellipsoid_tip_wraps(geo) if x[0] == "Elbow_PT_ECRL_ECRL")
-    assert cylinder[1] == "cylinder" and cylinder[4] == writer.ECRL_WRAP_RADIUS_M
+    assert a * shrink < routing.ECRL_WRAP_RADIUS_M < b * shrink
+    cylinder = next(x for x in routing._ellipsoid_tip_wraps(geo) if x[0] == "Elbow_PT_ECRL_ECRL")
+    assert cylinder[1] == "cylinder" and cylinder[4] == routing.ECRL_WRAP_RADIUS_M
 
 
 @pytest.mark.parametrize("delta_m", [-5e-4, 5e-4])
 def test_ecrls_radius_is_a_least_squares_minimum(tmp_path, delta_m, checks, monkeypatch) -> None:
-    from limbsim.paper_arm import mjcf_writer as writer
+    from limbsim.paper_arm import mjcf_routing, mjcf_writer as writer
 
     here = {(c.muscle, c.joint): c for c in checks["anatomical"]}[("ECRL", "elbow")]
-    monkeypatch.setattr(writer, "ECRL_WRAP_RADIUS_M", writer.ECRL_WRAP_RADIUS_M + delta_m)
+    monkeypatch.setattr(mjcf_routing, "ECRL_WRAP_RADIUS_M",
+                        mjcf_routing.ECRL_WRAP_RADIUS_M + delta_m)
     path = tmp_path / "ecrl.xml"
     path.write_text(writer.build_mjcf("anatomical"))
     other = {(c.muscle, c.joint): c for c in
