@@ -153,7 +153,7 @@ class PlaneIK:
         joint = m.joint(model.coordinate(coordinates[0]).name).id
         self.shoulder_world_m = self._anchor(self._z0(), joint)
         self.shoulder_m = self.to_grid(self.shoulder_world_m)
-        from limbsim.ik import _spread_fractions  # noqa: PLC0415  (the DLS restarts' sequence)
+        from limbsim.ik.dls import _spread_fractions  # noqa: PLC0415  (the DLS restarts' sequence)
 
         lo, hi = self.ranges[:, 0], self.ranges[:, 1]
         far = max(float(np.linalg.norm(self._site(lo + (hi - lo) * f) - self.shoulder_world_m))
