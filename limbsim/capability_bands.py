@@ -8,8 +8,8 @@ same distributions, the same seeded Latin hypercube: same seed, same sets), the 
 computes it (:mod:`limbsim.map_cells`: the unloaded statics, ``Jb`` from 1 N loads along world
 X, Y, Z at the map's site, the map's balanced joints and force bounds) on the sample's model:
 
-* the paper arm: :func:`limbsim.uncertainty.perturbed_model` of the sample's
-  :class:`~limbsim.uncertainty.SampleValues`, its moment arms times the sample's moment-arm
+* the paper arm: :func:`limbsim.uncertainty_distributions.perturbed_model` of the sample's
+  :class:`~limbsim.uncertainty_distributions.SampleValues`, its moment arms times the sample's moment-arm
   scale (as ``monte_carlo`` applies it);
 * another model: :func:`limbsim.model_parameters.perturbed_mujoco` of the sample's
   :func:`~limbsim.uncertainty_models.change_from_named`, rebuilt.

@@ -9,6 +9,7 @@ pytest.importorskip("xarray")
 
 from limbsim import maps  # noqa: E402
 from limbsim import uncertainty as u  # noqa: E402
+from limbsim import uncertainty_distributions as ud  # noqa: E402
 
 VALUES = ("polytope_volume", "isotropic_force_N", "weakest_force_N")
 NONE = {k: None for k in ("fmax_scale", "optimal_fibre_length_scale", "moment_arm_scale",
@@ -79,9 +80,9 @@ def test_a_samples_value_is_force_polytope_of_its_perturbed_model(cap_map, bands
     cells = np.argwhere(h)
     names = list(bands["parameter"].values)
     for s in (0, 4):
-        values = u.SampleValues.from_named(model.n_muscles, names,
+        values = ud.SampleValues.from_named(model.n_muscles, names,
                                            bands["parameters"].values[s], model.muscle_names)
-        sample, _ = u.perturbed_model(model, values, load_site="hand_end")
+        sample, _ = ud.perturbed_model(model, values, load_site="hand_end")
         solver = limbsim.PostureSolver(sample, bounds="paper", balanced=("elbow", "wrist"))
         for cell in (cells[0], cells[len(cells) // 2], cells[-1]):
             i, j = cell

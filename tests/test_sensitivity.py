@@ -10,7 +10,7 @@ import pytest
 import limbsim
 from limbsim.sensitivity import sensitivities
 from limbsim.sharing import ForceSharingProblem, max_load_scale
-from limbsim.uncertainty import SampleValues, perturbed_model
+from limbsim.uncertainty_distributions import SampleValues, perturbed_model
 
 MODEL = limbsim.load_model()
 Q = np.radians([10.0, 80.0, 10.0])

@@ -14,8 +14,9 @@ import scipy.stats
 import limbsim
 from limbsim.fast import FastStatics
 from limbsim.sharing import max_load_scale
-from limbsim.uncertainty import (SOURCES, ParameterDistributions, SampleValues, monte_carlo,
-                                 perturbed_model, plot_settling)
+from limbsim.uncertainty import monte_carlo, plot_settling
+from limbsim.uncertainty_distributions import (SOURCES, ParameterDistributions, SampleValues,
+                                               perturbed_model)
 
 MODEL = limbsim.load_model()
 Q = np.radians([[0, 90, 0], [30, 60, 0], [60, 100, 10], [0, 20, 0], [90, 120, -30]])
