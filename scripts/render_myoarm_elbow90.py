@@ -20,7 +20,7 @@ import numpy as np
 from limbsim.musculoskeletal import SiteSpec, load_musculoskeletal
 from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
 from limbsim.mujoco_muscle import activation_from_force
-from limbsim.render_mujoco import MujocoView, render_posture_image
+from limbsim.render import MujocoView, render_posture_image
 from limbsim.sharing import ForceSharingProblem, Objective
 
 HAND_SITE = "mc3_head_r"

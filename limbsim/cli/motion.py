@@ -309,8 +309,7 @@ def _run(args: argparse.Namespace) -> int:
                                                   title=f"{Path(args.model).name}: {name}"))
     code = EXIT_OK
     if args.video:
-        from limbsim.render import RenderError  # noqa: PLC0415
-        from limbsim.render_mujoco import MujocoView  # noqa: PLC0415
+        from limbsim.render import MujocoView, RenderError  # noqa: PLC0415
 
         view = MujocoView(math.radians(args.view_azimuth), math.radians(args.view_elevation))
         try:

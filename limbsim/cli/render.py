@@ -1,10 +1,10 @@
 """``limbsim render``: an image of a posture, of the paper's arm or of any MuJoCo model.
 
-Without ``--model`` the paper arm drawn as the paper's figures (:mod:`limbsim.render`, options
-of :func:`_parser`), or with ``--figures`` the paper's own figures and video
-(:mod:`limbsim.paper_arm.figures`); with ``--model`` any MuJoCo model in its own geometry
-(:mod:`limbsim.render_mujoco`, options of :func:`_model_parser`: the posture and load options
-of ``limbsim solve --model``). :func:`limbsim.cli.main` hands ``limbsim render ...`` to
+Both draw with :class:`limbsim.render.Renderer`. Without ``--model`` the paper arm drawn as the
+paper's figures (the ``paper`` or ``shaded`` style, options of :func:`_parser`), or with
+``--figures`` the paper's own figures and video (:mod:`limbsim.paper_arm.figures`); with
+``--model`` any MuJoCo model in its own geometry (the ``mujoco`` style, options of
+:func:`_model_parser`: the posture and load options of ``limbsim solve --model``). :func:`limbsim.cli.main` hands ``limbsim render ...`` to
 :func:`main`, which reads the rest itself. Exit codes are those of :mod:`limbsim.cli`: 0
 written; 1 bad input (checked before any OpenGL context is made); 2 the load cannot be held
 (the image is still written, with gray muscles); 3 no OpenGL backend or no ffmpeg, or MuJoCo
@@ -30,8 +30,9 @@ from limbsim.exit_codes import (EXIT_BAD_INPUT, EXIT_CANNOT_HOLD, EXIT_ENVIRONME
                                 EXIT_SOLVER_FAILED)
 from limbsim.paper_arm.figures import PAPER_LOAD_N
 from limbsim.render import (ACTIVATION_RANGE, BACKENDS, IMAGE_FORMATS, SEGMENT_SITES, ColorBy,
-                            PostureRenderer, RenderError, Style, _check_output_path,
-                            fitted_image_size, muscle_colours, save_image, select_backend)
+                            Framing, MujocoView, Renderer, RenderError, Style, fitted_image_size,
+                            muscle_colours, save_image, select_backend)
+from limbsim.render.files import _check_output_path
 
 if TYPE_CHECKING:
     from limbsim.paper_arm.model import LimbModel
@@ -90,7 +91,7 @@ def _parser(prog: str = PROG) -> argparse.ArgumentParser:
                    help="muscle routing: anatomical (the reference model's via points and "
                         "elbow wrapping, default) or paper (origin, insertion and one special "
                         "point per crossed joint, the paper's Sec. 2.3)")
-    p.add_argument("--style", default="paper", choices=[s.value for s in Style],
+    p.add_argument("--style", default="paper", choices=[s.value for s in Style if s.draws_lines],
                    help="paper: flat black segments and gray muscles on white, as the paper's "
                         "figures (default); shaded: lit 3D capsules")
     p.add_argument("--color-by", default=None, choices=[c.value for c in ColorBy],
@@ -147,7 +148,7 @@ def _render_one(args: argparse.Namespace, model: LimbModel) -> tuple[dict[str, A
                                       load_site=args.load_at, show_load=args.load > 0,
                                       colour_bar=args.color_by is not None,
                                       label=bool(args.label), scale_bar=not args.no_scale_bar)
-    with PostureRenderer(model, width=width, height=height, backend=args.backend) as r:
+    with Renderer(model, width=width, height=height, backend=args.backend) as r:
         image = r.render(q, style=args.style, color_by=args.color_by, values=values,
                          value_range=value_range, load_site=args.load_at,
                          show_load=args.load > 0, label=args.label,
@@ -211,7 +212,7 @@ def main(argv: Sequence[str] | None = None, *, prog: str = PROG) -> int:
     """``limbsim render``; returns a :mod:`limbsim.cli` exit code.
 
     With ``--model MODEL`` (an MJCF file, ``myoelbow`` or ``myoarm``) the command is
-    :func:`model_main`: any MuJoCo model in its own geometry (:mod:`limbsim.render_mujoco`),
+    :func:`model_main`: any MuJoCo model in its own geometry (the renderer's ``mujoco`` style),
     with options of its own (``limbsim render --model myoelbow --help``).
 
     0 written; 1 bad input; 2 the load cannot be held (the image is still written, with gray
@@ -290,7 +291,6 @@ PAPER_RENDER_OPTIONS = (("angles", "--angles"), ("segment_angles", "--segment-an
 
 def _model_parser(prog: str) -> argparse.ArgumentParser:
     """``limbsim render --model``'s options."""
-    from limbsim.render_mujoco import Framing
     p = _Parser(
         prog=prog, allow_abbrev=False,  # --angle is not --angles: an option is written whole
         description="Render a posture of any MuJoCo musculoskeletal model (an MJCF file, "
@@ -355,9 +355,7 @@ def _model_parser(prog: str) -> argparse.ArgumentParser:
 
 def _view(args: argparse.Namespace):
     """``--view-azimuth`` and ``--view-elevation`` (degrees) as a
-    :class:`~limbsim.render_mujoco.MujocoView`."""
-    from limbsim.render_mujoco import MujocoView
-
+    :class:`~limbsim.render.MujocoView`."""
     for option, value in (("--view-azimuth", args.view_azimuth),
                           ("--view-elevation", args.view_elevation)):
         if not math.isfinite(value):
@@ -372,7 +370,6 @@ def _view(args: argparse.Namespace):
 
 def _render_model(args: argparse.Namespace) -> tuple[dict, str, int]:
     """Render ``args``'s posture to ``args.out``; returns (JSON info, unsolved message, code)."""
-    from limbsim.render_mujoco import Framing, MusculoskeletalRenderer, joint_and_site_pixels
     from limbsim.solve import PostureSolver
 
     out = render.check_image_path(args.out)  # before anything is loaded, solved or drawn
@@ -416,12 +413,12 @@ def _render_model(args: argparse.Namespace) -> tuple[dict, str, int]:
             code = EXIT_CANNOT_HOLD if infeasible else EXIT_SOLVER_FAILED
             info.update({"short_coordinates": list(sol.short_coordinates),
                          "max_load_N": sol.max_load_N})
-    with MusculoskeletalRenderer(model, width=args.width, height=args.height,
-                                 backend=args.backend, view=view, framing=framing) as r:
+    with Renderer(model, width=args.width, height=args.height, backend=args.backend,
+                  style=Style.MUJOCO, view=view, framing=framing) as r:
         image = r.render(qpos, activations, loads=loads, label=args.label,
                          scale_bar=not args.no_scale_bar,
                          muscle_labels=None if args.no_muscle_names else "auto")
-        joints, sites = joint_and_site_pixels(r, model, qpos, [ld.site for ld in loads])
+        joints, sites = _joint_and_site_pixels(r, model, qpos, [ld.site for ld in loads])
         named = list(r.labelled)
         backend = r.backend
     render.save_image(image, out)
@@ -430,6 +427,22 @@ def _render_model(args: argparse.Namespace) -> tuple[dict, str, int]:
                  "value_range": list(render.ACTIVATION_RANGE) if activations is not None else None,
                  "solved": not message, "message": message})
     return info, message, code
+
+
+def _joint_and_site_pixels(r: Renderer, model: Any, qpos: np.ndarray, sites: Sequence[str]
+                           ) -> tuple[dict[str, list[float]], dict[str, list[float]]]:
+    """(column, row) pixels of the balanced coordinates' joint anchors and of ``sites``."""
+    import mujoco
+
+    d = model.new_data()
+    d.qpos[:] = qpos
+    mujoco.mj_forward(model.mj_model, d)
+
+    def px(point: np.ndarray) -> list[float]:
+        return [round(float(c), 2) for c in r.project(point)]
+
+    joints = {n: px(d.xanchor[model.coordinate(n).joint_id]) for n in model.balanced}
+    return joints, {s: px(d.site_xpos[model.site_id(s)]) for s in sites}
 
 
 def model_main(argv: Sequence[str] | None = None, *, prog: str = PROG) -> int:

@@ -20,7 +20,7 @@ coordinate)`` (rad or m) for the plot and the video. Other variables are carried
 * :func:`plot_motion`: activations over time under the coordinates that move (degrees for
   rotational ones), one PNG.
 * :func:`render_motion_video`: the motion in MuJoCo's geometry with each muscle's tendon coloured
-  by its activation, through :class:`limbsim.render_mujoco.MusculoskeletalRenderer`, as MP4.
+  by its activation, through :class:`limbsim.render.Renderer` (``mujoco`` style), as MP4.
 
 Nothing a user has is overwritten unless ``overwrite=True``; every file appears whole or not at
 all (written under a temporary name, then renamed), and no symbolic link is followed.
@@ -350,7 +350,7 @@ def render_motion_video(model: Any, ds: Any, path: str | os.PathLike, *, fps: fl
                         backend: str | None = None, view: Any = None,
                         overwrite: bool = False) -> Path:
     """An MP4 of the motion: each frame drawn by
-    :class:`limbsim.render_mujoco.MusculoskeletalRenderer` at the frame's ``q`` with the tendons
+    :class:`limbsim.render.Renderer` (``mujoco`` style) at the frame's ``q`` with the tendons
     coloured by the frame's activations (NaN, a frame not solved: gray), labelled with the time.
 
     The renderer fits its camera to each posture, so the limb fills every frame.
@@ -364,7 +364,7 @@ def render_motion_video(model: Any, ds: Any, path: str | os.PathLike, *, fps: fl
         every: draw every ``every``-th frame.
         width, height: pixels.
         backend: the OpenGL backend (see :func:`limbsim.render.select_backend`).
-        view: a :class:`limbsim.render_mujoco.MujocoView` (default: along +X, Z up).
+        view: a :class:`limbsim.render.MujocoView` (default: along +X, Z up).
         overwrite: replace an existing file.
 
     Raises:
@@ -374,8 +374,8 @@ def render_motion_video(model: Any, ds: Any, path: str | os.PathLike, *, fps: fl
     """
     import mediapy  # noqa: PLC0415
 
-    from limbsim import render  # noqa: PLC0415
-    from limbsim.render_mujoco import MusculoskeletalRenderer  # noqa: PLC0415
+    from limbsim.render import Renderer  # noqa: PLC0415
+    from limbsim.render.files import _ensure_ffmpeg  # noqa: PLC0415
 
     check_motion_dataset(ds)
     p = check_new_file(path, overwrite=overwrite, what="The video")
@@ -416,15 +416,15 @@ def render_motion_video(model: Any, ds: Any, path: str | os.PathLike, *, fps: fl
     values = np.asarray(q.values, dtype=float)
     default = model.qpos(None)
     images = []
-    with MusculoskeletalRenderer(model, width=width, height=height, backend=backend,
-                                 view=view) as r:
+    with Renderer(model, width=width, height=height, backend=backend, style="mujoco",
+                  view=view) as r:
         for f in frames:
             qpos = default.copy()
             for k, a in address.items():
                 qpos[a] = values[f, k]
             images.append(r.render(qpos, activation[f], label=f"t = {t[f]:.3f} s",
                                    muscle_labels=None))
-    render._ensure_ffmpeg()  # noqa: SLF001  the renderers' one place that finds ffmpeg
+    _ensure_ffmpeg()  # the renderer's one place that finds ffmpeg
     tmp = p.with_name(f".{p.stem}.{os.getpid()}.partial.mp4")
     try:
         mediapy.write_video(tmp, images, fps=fps)

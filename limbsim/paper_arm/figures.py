@@ -66,13 +66,13 @@ def render_paper_figures(out_dir: str | Path, *, model: LimbModel | None = None,
     model = model or load_model()
     written = []
     with contextlib.ExitStack() as stack:
-        renderers: dict[tuple[int, int], render.PostureRenderer] = {}
+        renderers: dict[tuple[int, int], render.Renderer] = {}
 
-        def renderer(q: np.ndarray, coloured: bool) -> render.PostureRenderer:
+        def renderer(q: np.ndarray, coloured: bool) -> render.Renderer:
             size = render.fitted_image_size(model, q, width=width, height=height,
                                             colour_bar=coloured, label=True)
             if size not in renderers:
-                renderers[size] = stack.enter_context(render.PostureRenderer(
+                renderers[size] = stack.enter_context(render.Renderer(
                     model, width=size[0], height=size[1], backend=backend))
             return renderers[size]
 

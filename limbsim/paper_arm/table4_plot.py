@@ -192,7 +192,7 @@ def plot_table4(path: Path, curves: Sequence[Table4Curve], *, notes: Sequence[st
     """Write :func:`table4_figure` to ``path`` as PNG, complete or not at all."""
     import matplotlib.pyplot as plt
 
-    from limbsim.render import _atomic_output
+    from limbsim.render.files import _atomic_output
 
     fig = table4_figure(curves, notes=notes, decimals=decimals)
     try:

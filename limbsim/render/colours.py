@@ -3,8 +3,8 @@
 Values are activations (dimensionless, Eq. 13 of the paper) or forces (N); ``value_range``
 (low, high) maps to the two ends of the colour map, and a value outside it gets the nearer
 end's colour. NaN marks a muscle that was not solved: it keeps :data:`MUSCLE_GRAY`, the paper's
-gray. Both renderers (:mod:`limbsim.render`, :mod:`limbsim.render_mujoco`) and their colour bar
-(:mod:`limbsim.image_annotations`) read it.
+gray. The renderer (:mod:`limbsim.render`, every style) and its colour bar
+(:mod:`limbsim.render.annotations`) read it.
 """
 
 from __future__ import annotations
@@ -16,9 +16,11 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-__all__ = ["MUSCLE_GRAY", "ColorBy", "MuscleColours", "colormap", "muscle_colours"]
+__all__ = ["ACTIVATION_RANGE", "MUSCLE_GRAY", "ColorBy", "MuscleColours", "colormap", "muscle_colours"]
 
 MUSCLE_GRAY = (0.6, 0.6, 0.6)  # RGB in [0, 1]: the paper's gray muscles
+ACTIVATION_RANGE = (0.0, 1.0)
+"""The fixed activation colour scale (no activation to full activation): images on it compare."""
 
 
 class ColorBy(enum.Enum):

@@ -70,5 +70,5 @@ def check_orthographic_view(scene: mujoco.MjvScene, view_height_m: float) -> Non
             f"MuJoCo {mujoco.__version__} built a view {built:.6g} m tall "
             f"({'orthographic' if cam.orthographic else 'perspective'}) where limbsim asked for "
             f"an orthographic view {view_height_m:.6g} m tall: this MuJoCo reads the camera's "
-            f"fovy in a way limbsim does not know (limbsim.orthographic_camera). Install the "
+            f"fovy in a way limbsim does not know (limbsim.render.orthographic). Install the "
             f"tested version (pip install -c constraints.txt ...) or report it.")

@@ -1,6 +1,6 @@
 """Text and marks drawn over a rendered image with Pillow: title, colour bar, scale bar, muscle names.
 
-Both renderers (:mod:`limbsim.render`, :mod:`limbsim.render_mujoco`) draw their annotations
+The renderer (:mod:`limbsim.render`) draws its annotations
 here, after MuJoCo has drawn the limb, into the (H, W, 3) uint8 image. Text is set in DejaVu Sans,
 the font file matplotlib ships (``mpl-data/fonts/ttf/DejaVuSans.ttf``; the file itself, not a
 font search, so that the same call gives the same bytes on every machine with the same
@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
-from limbsim.muscle_colours import MuscleColours, colormap
+from limbsim.render.colours import MuscleColours, colormap
 
 if TYPE_CHECKING:
     from PIL import Image, ImageDraw, ImageFont

@@ -15,7 +15,7 @@ A blank frame -- MuJoCo reading the camera differently from what limbsim asked (
 orthographic ``fovy`` changed meaning in MuJoCo 4.1), a camera looking away, an OpenGL that
 draws nothing -- fails the first; a view of another size or place (a part of the limb magnified
 over the whole frame, the backdrop out of view) fails one or the other. :func:`require_drawn`
-raises :class:`limbsim.render_errors.BlankRenderError` then, so that such an image is an error rather
+raises :class:`limbsim.render.errors.BlankRenderError` then, so that such an image is an error rather
 than a file.
 """
 
@@ -26,7 +26,7 @@ from typing import Sequence
 
 import numpy as np
 
-from limbsim.render_errors import BlankRenderError
+from limbsim.render.errors import BlankRenderError
 
 __all__ = ["FrameCheck", "check_frame", "require_drawn"]
 
@@ -110,8 +110,8 @@ def check_frame(image: np.ndarray, points_px: np.ndarray,
 def require_drawn(image: np.ndarray, points_px: np.ndarray,
                   boxes_px: Sequence[tuple[float, float, float, float]] = (), *,
                   what: str) -> FrameCheck:
-    """:func:`check_frame`, raising :class:`limbsim.render_errors.BlankRenderError` (a
-    :class:`~limbsim.render_errors.RenderError`: the command line exits 3) unless it succeeds.
+    """:func:`check_frame`, raising :class:`limbsim.render.errors.BlankRenderError` (a
+    :class:`~limbsim.render.errors.RenderError`: the command line exits 3) unless it succeeds.
 
     Args:
         image: the frame as MuJoCo drew it (before titles, bars and labels).

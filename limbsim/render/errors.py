@@ -11,4 +11,4 @@ class RenderError(RuntimeError):
 
 class BlankRenderError(RenderError):
     """MuJoCo drew a frame without the limb where the camera puts it (see
-    :mod:`limbsim.render_check`); no image is written. The command line exits 3."""
+    :mod:`limbsim.render.check`); no image is written. The command line exits 3."""
