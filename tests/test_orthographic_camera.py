@@ -1,4 +1,4 @@
-"""Tests of limbsim.orthographic_camera: how tall an orthographic free camera's view is.
+"""Tests of limbsim.render.orthographic: how tall an orthographic free camera's view is.
 
 MuJoCo 4.0 reads ``vis.global.fovy`` of an orthographic free camera as the view's height in
 metres, 4.1 and later as an angle in degrees (height 2 d tan(fovy / 2) at distance d). The two
@@ -19,7 +19,7 @@ import textwrap
 import mujoco
 import pytest
 
-from limbsim import orthographic_camera as oc
+from limbsim.render import orthographic as oc
 from limbsim.cli import EXIT_ENVIRONMENT
 
 SUBPROCESS_TIMEOUT_S = 180
@@ -102,7 +102,7 @@ def test_a_view_of_another_height_is_refused():
 BOX_SCRIPT = """
 import json, sys
 from limbsim import render
-from limbsim.orthographic_camera import orthographic_fovy
+from limbsim.render.orthographic import orthographic_fovy
 try:
     backend = render.select_backend()
 except render.RenderError as e:

@@ -273,7 +273,7 @@ def test_a_png_is_complete_or_absent(tmp_path, monkeypatch) -> None:
 
 
 class _FakeRenderer:
-    """Stands in for PostureRenderer so that the video writer runs without OpenGL."""
+    """Stands in for the Renderer so that the video writer runs without OpenGL."""
 
     def __init__(self, model, *, width, height, backend=None):
         self.shape = (height, width, 3)
@@ -291,8 +291,10 @@ class _FakeRenderer:
 def test_an_mp4_is_complete_or_absent(tmp_path, monkeypatch) -> None:
     import mediapy
 
-    monkeypatch.setattr(render, "PostureRenderer", _FakeRenderer)
-    monkeypatch.setattr(render, "_ensure_ffmpeg", lambda: None)
+    from limbsim.render import video as render_video
+
+    monkeypatch.setattr(render_video, "Renderer", _FakeRenderer)
+    monkeypatch.setattr(render_video, "_ensure_ffmpeg", lambda: None)
     written = []
 
     def fake_video(path, frames, fps):
@@ -516,12 +518,12 @@ def test_the_package_loads_no_pickles_or_code_and_imports_no_network_modules() -
 
 
 def test_import_module_only_takes_names_from_a_fixed_list() -> None:
-    """render.py imports MuJoCo's GL backend by name: the name must come from BACKENDS."""
+    """render/backend.py imports MuJoCo's GL backend by name: the name must come from BACKENDS."""
     calls = [(name, line) for name, text in _package_sources().items()
              for line in text.splitlines() if "import_module(" in line]
     for name, line in calls:
-        assert name.endswith("render.py"), (name, line)
-    text = (PACKAGE_DIR / "render.py").read_text()
+        assert name.endswith("render/backend.py"), (name, line)
+    text = (PACKAGE_DIR / "render" / "backend.py").read_text()
     assert 'importlib.import_module(f"mujoco.{backend}")' in text
     assert "if preferred not in BACKENDS:" in text
 

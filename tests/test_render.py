@@ -43,7 +43,7 @@ backend, out, size = sys.argv[1], sys.argv[2], int(sys.argv[3])
 q = json.loads(sys.argv[4])
 model = load_model()
 try:
-    r = render.PostureRenderer(model, width=size, height=size, backend=backend)
+    r = render.Renderer(model, width=size, height=size, backend=backend)
 except render.RenderError as e:
     print(json.dumps({"error": str(e)}))
     sys.exit(3)

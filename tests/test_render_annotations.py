@@ -1,4 +1,4 @@
-"""Tests of limbsim.image_annotations (no OpenGL): text set in a real font through Pillow, the
+"""Tests of limbsim.render.annotations (no OpenGL): text set in a real font through Pillow, the
 scale bar, and muscle names placed only where nothing is drawn."""
 
 from __future__ import annotations
@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from limbsim import image_annotations as ia
+from limbsim.render import annotations as ia
 from limbsim import render
 
 WHITE_IMAGE = (120, 400, 3)  # rows, columns

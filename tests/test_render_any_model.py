@@ -1,7 +1,7 @@
 """Tests of ``limbsim render --model``: any MuJoCo model solved and drawn in MuJoCo's geometry.
 
 The command solves the posture with the generic solver (``PostureSolver`` on a
-``MusculoskeletalModel``) and writes :func:`limbsim.render_mujoco` 's image. Bad input is tested
+``MusculoskeletalModel``) and writes :class:`limbsim.render.Renderer` 's image (``mujoco`` style). Bad input is tested
 in-process (it is refused before any OpenGL context is made); images are rendered in
 subprocesses (a process can use only one MuJoCo GL backend), and a machine without a working
 backend skips them with the renderer's own message. MyoSuite's models need the myo extra and

@@ -1,4 +1,4 @@
-"""Tests of limbsim.render_mujoco: MuJoCo's own geometry of any musculoskeletal model.
+"""Tests of limbsim.render's mujoco style: MuJoCo's own geometry of any musculoskeletal model.
 
 OpenGL runs in subprocesses (a process can use only one MuJoCo GL backend, and test_render.py
 tries both), each rendering everything its tests look at and saving the images; a machine
@@ -18,7 +18,8 @@ import textwrap
 import numpy as np
 import pytest
 
-from limbsim import render, render_mujoco
+from limbsim import render
+from limbsim.render import model_geometry
 from limbsim.cli import EXIT_ENVIRONMENT
 
 SUBPROCESS_TIMEOUT_S = 300
@@ -79,14 +80,14 @@ import mujoco
 from limbsim import render
 from limbsim.musculoskeletal import load_musculoskeletal
 from limbsim.musculoskeletal_statics import SiteLoad
-from limbsim import render_mujoco as rm
+from limbsim import render as rm
 
 backend, out, xml, posture = sys.argv[1], sys.argv[2], sys.argv[3], json.loads(sys.argv[4])
 backend = None if backend == "auto" else backend
 W, H = int(sys.argv[5]), int(sys.argv[6])
 model = load_musculoskeletal(mujoco.MjSpec.from_string(xml))
 try:
-    r = rm.MusculoskeletalRenderer(model, width=W, height=H, backend=backend)
+    r = rm.Renderer(model, width=W, height=H, backend=backend)
 except render.RenderError as e:
     print(json.dumps({"error": str(e)}))
     sys.exit(3)
@@ -126,9 +127,9 @@ with r:
             errors[name] = None
         except ValueError as e:
             errors[name] = str(e)
-with rm.MusculoskeletalRenderer(model, width=W, height=H, backend=backend) as fresh:
+with rm.Renderer(model, width=W, height=H, backend=backend) as fresh:
     images["fresh"] = fresh.render(posture, [1.0, 0.0])
-with rm.MusculoskeletalRenderer(model, width=W, height=H, backend=backend,
+with rm.Renderer(model, width=W, height=H, backend=backend,
                                 framing="model") as whole:
     images["model_framing"] = whole.render(posture, [1.0, 0.0])
 try:
@@ -137,11 +138,11 @@ try:
 except RuntimeError as e:
     errors["closed"] = str(e)
 for name, call in {
-    "framing": lambda: rm.MusculoskeletalRenderer(model, framing="torso"),
-    "small": lambda: rm.render_musculoskeletal(model, posture, [1.0, 0.0], width=16, height=16,
+    "framing": lambda: rm.Renderer(model, framing="torso"),
+    "small": lambda: rm.render_image(model, posture, [1.0, 0.0], width=16, height=16,
                                                  loads=[load], backend=backend),
-    "size": lambda: rm.MusculoskeletalRenderer(model, width=8, height=8),
-    "model_type": lambda: rm.MusculoskeletalRenderer("myoelbow"),
+    "size": lambda: rm.Renderer(model, width=8, height=8),
+    "model_type": lambda: rm.Renderer("myoelbow"),
     "extension": lambda: rm.render_posture_image(model, posture, None, out + ".gif"),
 }.items():
     try:
@@ -168,7 +169,7 @@ from limbsim.musculoskeletal import SiteSpec, load_musculoskeletal
 from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
 from limbsim.mujoco_muscle import activation_from_force
 from limbsim.sharing import ForceSharingProblem, Objective
-from limbsim import render_mujoco as rm
+from limbsim import render as rm
 
 backend, out, W, H = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
 backend = None if backend == "auto" else backend
@@ -178,7 +179,7 @@ k = len(elbow.muscles)
 biceps = np.zeros(k)
 biceps[elbow.muscle_names.index("BIClong")] = 1.0
 try:
-    r = rm.MusculoskeletalRenderer(elbow, width=W, height=H, backend=backend)
+    r = rm.Renderer(elbow, width=W, height=H, backend=backend)
 except render.RenderError as e:
     print(json.dumps({"error": str(e)}))
     sys.exit(3)
@@ -210,7 +211,7 @@ result = problem.solve(statics.moment_arms_m, statics.required_torque_Nm,
 activations = activation_from_force(statics.curves, result.forces_N)
 info["arm_solved"] = bool(result.success)
 info["arm_max_activation"] = float(np.max(activations))
-with rm.MusculoskeletalRenderer(arm, width=W, height=H, backend=backend) as r:
+with rm.Renderer(arm, width=W, height=H, backend=backend) as r:
     images["arm"] = r.render(posture, activations, loads=[load])
     images["arm_off"] = r.render(posture, np.zeros(len(arm.muscles)), loads=[load])
     images["arm_twice"] = r.render(posture, activations, loads=[load])
@@ -349,7 +350,7 @@ def test_load_arrow_hangs_from_its_site(inline):
     info, images = inline
     col, row = info["pixels"]["load_hand"]
     scale = min(WIDTH, HEIGHT) / render.REFERENCE_SIZE_PX
-    length = render_mujoco.LOAD_LENGTH_PX * scale
+    length = model_geometry.LOAD_LENGTH_PX * scale
     column = images["load"][:, int(round(col))]
     dark = np.flatnonzero(column[int(round(row)):].max(axis=-1) < 90)
     assert dark.size, "no arrow below the load site"
@@ -375,13 +376,13 @@ def test_bad_input_gets_a_clear_error(inline):
     assert "Unknown framing 'torso'" in e["framing"] and "'balanced'" in e["framing"]
     assert "too small" in e["small"] and "16 x 16" in e["small"]
     assert "at least 16 pixels" in e["size"]
-    assert "MusculoskeletalModel" in e["model_type"] and "str" in e["model_type"]
+    assert "loaded model" in e["model_type"] and "str" in e["model_type"]
     assert ".gif" in e["extension"] and ".png" in e["extension"]
     assert not info["gif_written"]
 
 
 def test_view_checks_its_angles():
-    MujocoView = render_mujoco.MujocoView
+    MujocoView = render.MujocoView
     forward, right, up = MujocoView().axes()
     np.testing.assert_allclose(forward, [1, 0, 0], atol=1e-15)  # azimuth 0 looks along +X
     np.testing.assert_allclose(right, [0, -1, 0], atol=1e-15)  # -Y to the right

@@ -150,7 +150,7 @@ postures = {f"position_{n}": segment_to_joint_angles([p.arm_rad, p.forearm_rad, 
 postures["fig13"] = np.array(figures.FIG13_JOINT_ANGLES_RAD)
 m, d = model.mj_model, mujoco.MjData(model.mj_model)
 result = {}
-with render.PostureRenderer(model, width=size, height=size) as r:
+with render.Renderer(model, width=size, height=size) as r:
     for name, q in postures.items():
         gray = r.render(q, label="POSITION")
         red = r.render(q, color_by="activation", values=np.ones(model.n_muscles),
@@ -225,7 +225,7 @@ def test_muscles_are_not_hidden_by_the_segments(framed):
 
 
 class _RecordingRenderer:
-    """Stands in for PostureRenderer: records each render call, draws nothing (no OpenGL)."""
+    """Stands in for the Renderer: records each render call, draws nothing (no OpenGL)."""
 
     calls: list[dict] = []
 
@@ -246,8 +246,11 @@ class _RecordingRenderer:
 def test_committed_figures_use_the_fixed_activation_scale(tmp_path, monkeypatch, model):
     import mediapy
 
-    monkeypatch.setattr(render, "PostureRenderer", _RecordingRenderer)
-    monkeypatch.setattr(render, "_ensure_ffmpeg", lambda: None)
+    from limbsim.render import video as render_video
+
+    monkeypatch.setattr(render, "Renderer", _RecordingRenderer)  # the paper figures' renderer
+    monkeypatch.setattr(render_video, "Renderer", _RecordingRenderer)  # the video's
+    monkeypatch.setattr(render_video, "_ensure_ffmpeg", lambda: None)
     monkeypatch.setattr(mediapy, "write_video",
                         lambda path, frames, fps: Path(path).write_bytes(b"video"))
     _RecordingRenderer.calls = []

@@ -1,7 +1,7 @@
 """Renders are checked for drawn pixels, in tests and at run time (issue 20's image items).
 
 - A normal render draws the limb where the camera projects it, and the run-time check
-  (``renderer.drawn``, limbsim.render_check) sees every projected point drawn.
+  (``renderer.drawn``, limbsim.render.check) sees every projected point drawn.
 - A frame without the limb -- MuJoCo reading the orthographic camera otherwise than limbsim
   asked (4.0's fovy convention on 4.1+), or a camera looking away -- is an error: exit 3 with one
   line, and no file, for the paper arm and for ``--model``; ``render_paper_figures`` stops there.
@@ -24,10 +24,11 @@ import textwrap
 import numpy as np
 import pytest
 
-from limbsim import load_model, render, sagittal_camera
+from limbsim import load_model, render
+from limbsim.render import sagittal_camera
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_ENVIRONMENT, EXIT_OK
 from limbsim.cli import render as cli_render
-from limbsim.image_annotations import scale_bar_length_m
+from limbsim.render.annotations import scale_bar_length_m
 from limbsim.paper_arm.model import segment_to_joint_angles
 from limbsim.paper_arm.paper import TABLE_2_POSITIONS
 
@@ -48,14 +49,13 @@ import json, sys
 import numpy as np
 import mujoco
 from limbsim import load_model, render
-from limbsim import render_mujoco as rm
 from limbsim.musculoskeletal import load_musculoskeletal
 
 out, size, xml = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 q = json.loads(sys.argv[4])
 model = load_model()
 try:
-    r = render.PostureRenderer(model, width=size, height=size)
+    r = render.Renderer(model, width=size, height=size)
 except render.RenderError as e:
     print(json.dumps({"error": str(e)}))
     sys.exit(3)
@@ -74,7 +74,7 @@ with r:
                       "ppm": r.camera.pixels_per_m(size, size)}
     images["bare_for_gray"] = r.render(q, muscle_labels=None)  # the gray image without names
 arm = load_musculoskeletal(mujoco.MjSpec.from_string(xml))
-with rm.MusculoskeletalRenderer(arm, width=size, height=size) as m:
+with render.Renderer(arm, width=size, height=size) as m:
     images["model"] = m.render({"elbow": 0.6}, [1.0, 0.2])
     d = arm.new_data()
     d.qpos[:] = arm.qpos({"elbow": 0.6})
@@ -97,15 +97,16 @@ print(json.dumps(info))
 BROKEN_SCRIPT = """
 import json, sys
 import mujoco
-from limbsim import render, render_mujoco
-from limbsim import orthographic_camera as oc
+from limbsim import render
+from limbsim.render import line_figure, model_geometry
+from limbsim.render import orthographic as oc
 from limbsim.cli import render as cli_render
 from limbsim.paper_arm import figures
 
 how, argv = sys.argv[1], json.loads(sys.argv[2])
 if how == "fovy":
     wrong = (4, 0) if oc.fovy_in_degrees() else (4, 2)
-    for module in (render, render_mujoco):
+    for module in (line_figure, model_geometry):
         module.check_orthographic_view = lambda scene, height: None
         module.orthographic_fovy = lambda h, d: oc.orthographic_fovy(h, d, version=wrong)
 else:

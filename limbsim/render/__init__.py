@@ -68,17 +68,32 @@ from limbsim.render.colours import ACTIVATION_RANGE, MUSCLE_GRAY, ColorBy, Muscl
 from limbsim.render.errors import BlankRenderError, RenderError
 from limbsim.render.files import _atomic_output  # noqa: F401  (paper_arm.reproduce writes with it)
 from limbsim.render.files import IMAGE_FORMATS, check_image_path, save_image, save_png
-from limbsim.render.line_figure import MAIN_MUSCLES
+from limbsim.render.line_figure import (ATTACHMENT_RADIUS_PX, H_POINT_SITE, JOINT_RADIUS_PX,
+                                        JOINT_SITES, MAIN_MUSCLES)
 from limbsim.render.muscle_labels import (MAX_MUSCLE_LABELS, draw_colour_bar, draw_label,
                                           muscle_label_texts)
 from limbsim.render.renderer import Renderer, Style, render_image, render_posture_image
-from limbsim.render.sagittal_camera import (PAPER_HALF_EXTENT_M, SEGMENT_SITES, SagittalCamera,
+from limbsim.render.sagittal_camera import (COLOUR_BAR_STRIP_PX, FIT_MARGIN_PX, IMAGE_LONG_SIDE_PX,
+                                            LABEL_STRIP_PX, MIN_SHORT_SIDE_SHARE,
+                                            PAPER_HALF_EXTENT_M, REFERENCE_SIZE_PX,
+                                            SCALE_BAR_STRIP_PX, SEGMENT_SITES, SagittalCamera,
                                             camera_projection, fitted_image_size, image_scale)
 from limbsim.render.video import FLEXION_ANGLES_DEG, FlexionVideo, render_flexion_video
 from limbsim.render.views import FittedView, Framing, MujocoView
 
 __all__ = [
     "ACTIVATION_RANGE",
+    "ATTACHMENT_RADIUS_PX",
+    "COLOUR_BAR_STRIP_PX",
+    "FIT_MARGIN_PX",
+    "H_POINT_SITE",
+    "IMAGE_LONG_SIDE_PX",
+    "JOINT_RADIUS_PX",
+    "JOINT_SITES",
+    "LABEL_STRIP_PX",
+    "MIN_SHORT_SIDE_SHARE",
+    "REFERENCE_SIZE_PX",
+    "SCALE_BAR_STRIP_PX",
     "AUTO_BACKENDS",
     "BACKENDS",
     "FLEXION_ANGLES_DEG",
