@@ -205,7 +205,7 @@ def sharing_alone(model, subsample: int, batch_sizes: list[int], rounds: int) ->
             return results, spent["t"]
 
         minimize = scipy.optimize.minimize
-        sharing.scipy.optimize.minimize = timed(minimize)
+        scipy.optimize.minimize = timed(minimize)
         try:
             for name, kwargs in (("SLSQP, paper (N, ftol 1e-6)", {}),
                                  ("SLSQP, converged (F/Fmax, ftol 1e-12)",
@@ -214,7 +214,7 @@ def sharing_alone(model, subsample: int, batch_sizes: list[int], rounds: int) ->
                     lambda: run_loop(lambda i: sharing.solve_slsqp(A[i], tau[i], **kw, **kwargs)),
                     rounds)
         finally:
-            sharing.scipy.optimize.minimize = minimize
+            scipy.optimize.minimize = minimize
 
         def cvxpy_loop():
             results, solver_time = [], 0.0
@@ -247,21 +247,23 @@ def sharing_alone(model, subsample: int, batch_sizes: list[int], rounds: int) ->
 
         kernels = fs._kernels
         if kernels is not None:  # the compiled one-posture kernel (limbsim.fast_one)
-            fs._kernels = kernels._replace(solve_one=timed(kernels.solve_one))
+            fs._loaded_kernels = kernels._replace(solve_one=timed(kernels.solve_one))
             try:
                 methods["limbsim fast, single (compiled)"] = _time_loop(
                     lambda: run_loop(lambda i: fs.solve(A[i], tau[i])), rounds)
             finally:
-                fs._kernels = kernels
-        core = dual_newton._dual_newton_one
-        dual_newton._dual_newton_one = timed(core)
-        fs._kernels = None  # the numpy fallback (LIMBSIM_NUMBA=0, or numba missing)
+                fs._loaded_kernels = kernels
+        core = dual_newton.numpy_kernels
+        numpy_method = core()
+        dual_newton.numpy_kernels = lambda: numpy_method._replace(
+            newton=timed(numpy_method.newton))
+        fs._loaded_kernels = None  # the numpy fallback (LIMBSIM_NUMBA=0, or numba missing)
         try:
             methods["limbsim fast, single (numpy)"] = _time_loop(
                 lambda: run_loop(lambda i: fs.solve(A[i], tau[i])), rounds)
         finally:
-            dual_newton._dual_newton_one = core
-            fs._kernels = kernels
+            dual_newton.numpy_kernels = core
+            fs._loaded_kernels = kernels
 
         holder = {}
 

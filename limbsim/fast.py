@@ -58,11 +58,7 @@ from limbsim.sharing.dual_newton import (DEFAULT_CHUNK, EQUILIBRIUM_RTOL, FAST_E
                                          FAST_EQUALS_REFERENCE_ATOL, FAST_EQUALS_REFERENCE_FORCE_N,
                                          FAST_EQUALS_REFERENCE_RTOL, FAST_OBJECTIVES,
                                          NEWTON_MAX_ITERATIONS, SOLVER_NAME, FastSharing)
-from limbsim.sharing.dual_newton_kernels import (_CERTIFICATE_RTOL, _CERTIFIED, _CURVATURE_ETA,  # noqa: F401
-                                         _DUAL_NOISE_RTOL, _NEWTON, _NOT_CONVERGED, _REGULARISATION,
-                                         LINE_SEARCH_MAX_TRIALS,
-                                         _STAGNATION, _dual_newton, _dual_newton_one, _line_search,
-                                         _PowerLaw, _solve_one, _solve_small)
+from limbsim.sharing.dual_newton_kernels import LINE_SEARCH_MAX_TRIALS  # noqa: F401  (old path)
 from limbsim.statics_model import StaticsModel, probe_postures, statics_model, statics_stages
 
 import mujoco.batch  # noqa: E402

@@ -72,9 +72,9 @@ def test_a_warm_cache_loads_silently(monkeypatch):
     assert MARKER not in done.stderr
 
 
-def test_a_batch_never_loads_the_single_posture_kernels(monkeypatch):
-    """FastSharing loads the kernels on its first single-posture solve, not when built: the
-    Monte Carlo's samples, which solve batches only, never compile them."""
+def test_a_fast_sharing_loads_the_kernels_once_for_batches_and_single_postures(monkeypatch):
+    """FastSharing loads the kernels when first asked to solve (a batch or one posture, both
+    run the compiled dual Newton), not when built, and once."""
     calls = []
     real = fast_one.kernels
     monkeypatch.setattr(fast_one, "kernels", lambda: calls.append(1) or real())
@@ -85,9 +85,10 @@ def test_a_batch_never_loads_the_single_posture_kernels(monkeypatch):
                                   fmax_N=model.muscles.fmax_N, pcsa_m2=model.muscles.pcsa_m2,
                                   objective="F02")
     fs = FastSharing(problem)
+    assert calls == []
     batch = fs.solve_batch(st.moment_arms_m[:, 1:], st.required_torque_Nm[:, 1:])
-    assert batch.success.all() and calls == []
+    assert batch.success.all() and calls == [1]
     one = fs.solve(st.moment_arms_m[0, 1:], st.required_torque_Nm[0, 1:])
-    assert one.success and calls == [1]
-    fs.solve(st.moment_arms_m[1, 1:], st.required_torque_Nm[1, 1:])
+    assert one.success
+    fs.solve_batch(st.moment_arms_m[:, 1:], st.required_torque_Nm[:, 1:])
     assert calls == [1]  # once per FastSharing

@@ -37,7 +37,7 @@ def test_the_old_import_paths_still_give_the_same_objects() -> None:
     for name in ("FastSharing", "FAST_OBJECTIVES", "SOLVER_NAME", "DEFAULT_CHUNK",
                  "FAST_EQUALS_REFERENCE"):
         assert getattr(fast, name) is getattr(dual_newton, name)
-    for name in ("_dual_newton_one", "_line_search", "NEWTON_MAX_ITERATIONS", "EQUILIBRIUM_RTOL"):
+    for name in ("LINE_SEARCH_MAX_TRIALS", "NEWTON_MAX_ITERATIONS", "EQUILIBRIUM_RTOL"):
         assert getattr(fast, name) is getattr(dual_newton_kernels, name)
     # the dual Newton method registers itself when limbsim.sharing is imported
     assert sharing.dual_newton_method().build is dual_newton.FastSharing

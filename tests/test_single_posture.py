@@ -17,6 +17,7 @@ import pytest
 import limbsim
 import limbsim.fast as fast
 import limbsim.fast_one as fast_one
+import limbsim.sharing.dual_newton_kernels as dual_newton_kernels
 from limbsim.fast import (FAST_EQUALS_REFERENCE_ATOL, FAST_EQUALS_REFERENCE_FORCE_N,
                           FAST_EQUALS_REFERENCE_RTOL,
                           FastSharing, FastStatics, PointLoadArray, SOLVER_NAME)
@@ -220,9 +221,11 @@ def _inputs(model, n=40, newtons=60.0):
 @pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed (the `numba` extra)")
 @pytest.mark.parametrize("objective", PAPER_OBJECTIVES)
 def test_compiled_newton_equals_the_numpy_newton(model, objective):
-    """fast_one.newton_one is fast._dual_newton_one written as loops: same outcome, same
-    forces to round-off, on postures it solves and on loads it certifies infeasible."""
+    """The kernels' newton compiled over its loop primitives and run over its numpy primitives
+    (one source): same outcome, same forces to round-off, on postures it solves and on loads
+    it certifies infeasible."""
     kernels = fast_one.kernels()
+    numpy_newton = dual_newton_kernels.numpy_kernels().newton
     mus = model.muscles
     fs = FastSharing(ForceSharingProblem(
         muscle_names=model.muscle_names, joint_names=("elbow", "wrist"), fmax_N=mus.fmax_N,
@@ -232,18 +235,17 @@ def test_compiled_newton_equals_the_numpy_newton(model, objective):
         A, tau, _ = _inputs(model, newtons=newtons)
         lo, hi = fs._paper_x
         for i in range(len(A)):
-            x, nu, it, oc = fast._dual_newton_one(A[i] * fs._fmax, tau[i], lo, hi, fs._law)
-            x2, nu2, it2, oc2 = kernels.newton_one(
-                A[i], fs._fmax, tau[i], lo, hi, fs._c, fs._law.p == 3,
-                fast.NEWTON_MAX_ITERATIONS, fast.LINE_SEARCH_MAX_TRIALS, fast.EQUILIBRIUM_RTOL,
-                fast._CERTIFICATE_RTOL, fast._STAGNATION, fast._REGULARISATION,
-                fast._DUAL_NOISE_RTOL, fast._CURVATURE_ETA)
+            at = A[i] * fs._fmax
+            x, nu, it, oc = numpy_newton(at, tau[i], lo, hi, fs._c, fs._p, tau[i], False,
+                                         fs._params)
+            x2, nu2, it2, oc2 = kernels.newton(at, tau[i], lo, hi, fs._c, fs._p, tau[i], False,
+                                               fs._params)
             assert oc2 == oc, f"posture {i}, {newtons} N"
             outcomes.add(oc)
-            if oc == fast._NEWTON:
+            if oc == dual_newton_kernels.NEWTON:
                 np.testing.assert_allclose(x2, x, rtol=0, atol=KERNEL_VS_NUMPY_X)
                 assert abs(it2 - it) <= 1
-    assert outcomes == {fast._NEWTON, fast._CERTIFIED}
+    assert outcomes == {dual_newton_kernels.NEWTON, dual_newton_kernels.CERTIFIED}
 
 
 @pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed (the `numba` extra)")
@@ -263,8 +265,9 @@ def test_compiled_post_processing_equals_numpy(model, objective):
     lower, upper = fs.paper_bounds_N
     proofs = set()
     for i in range(len(A)):
-        x, nu, _, oc = fast._dual_newton_one(A[i] * fs._fmax, tau[i], lo, hi, fs._law)
-        if oc != fast._NEWTON:
+        x, nu, _, oc = dual_newton_kernels.numpy_kernels().newton(
+            A[i] * fs._fmax, tau[i], lo, hi, fs._c, fs._p, tau[i], False, fs._params)
+        if oc != dual_newton_kernels.NEWTON:
             continue
         forces = fs._fmax * x
         for extra in (60.0 * 1e-6, 1e4):  # a little more load (provable) and far more

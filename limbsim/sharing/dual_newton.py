@@ -49,11 +49,12 @@ import numpy as np
 
 import limbsim.fast_one as fast_one
 from limbsim.sharing.formulation import OPTIMALITY_ATOL, OPTIMALITY_RTOL
-from limbsim.sharing.dual_newton_kernels import (_CERTIFICATE_RTOL, _CERTIFIED, _CURVATURE_ETA,
-                                                 _DUAL_NOISE_RTOL, _NEWTON, _NOT_CONVERGED,
-                                                 _REGULARISATION, _STAGNATION, EQUILIBRIUM_RTOL,
-                                                 LINE_SEARCH_MAX_TRIALS, NEWTON_MAX_ITERATIONS,
-                                                 _dual_newton, _dual_newton_one, _PowerLaw)
+import limbsim.sharing.dual_newton_kernels as kernels_module
+from limbsim.sharing.dual_newton_kernels import (CERTIFIED as _CERTIFIED, EQUILIBRIUM_RTOL,
+                                                 LINE_SEARCH_MAX_TRIALS, NEWTON as _NEWTON,
+                                                 NEWTON_MAX_ITERATIONS,
+                                                 NOT_CONVERGED as _NOT_CONVERGED, newton_params,
+                                                 numpy_kernels)
 from limbsim.sharing.holdable import _LOAD_HEADROOM  # the reference's own margin (outside_holdable_loads)
 from limbsim.sharing.holdable import holds_load_either_side
 from limbsim.sharing.objectives import Bounds, Objective
@@ -167,20 +168,16 @@ class FastSharing:
         # The validated formulation the cvxpy problem was built from (weights, scale, bounds).
         self._setup = problem.formulation
         setup = self._setup
-        power = 3 if setup.objective is Objective.SUM_CUBED_STRESS else 2
-        # cvxpy minimises Σ (w x)^p (F01, F02) or Σ x² (F03, w = 1): c = w^p
-        self._law = _PowerLaw(np.asarray(setup.weights, dtype=float) ** power, power)
+        # cvxpy minimises Σ (w x)^p (F01, F02) or Σ x² (F03, w = 1): c = w^p, p = 3 or 2
+        self._p = 3.0 if setup.objective is Objective.SUM_CUBED_STRESS else 2.0
         # the single-posture path's constants, computed once (see _solve_posture)
         self._fmax = np.ascontiguousarray(setup.fmax, dtype=float)
         self._pcsa = np.ascontiguousarray(setup.pcsa, dtype=float)
-        self._c = np.ascontiguousarray(self._law.c, dtype=float)
+        self._c = np.ascontiguousarray(np.asarray(setup.weights, dtype=float) ** self._p)
         self._scale = float(setup.scale)
         self._code = FAST_OBJECTIVES.index(setup.objective)
         self._loaded_kernels: fast_one.Kernels | None | bool = False  # False: not yet asked
-        self._cube = self._law.p == 3
-        self._constants = (NEWTON_MAX_ITERATIONS, LINE_SEARCH_MAX_TRIALS, EQUILIBRIUM_RTOL,
-                           _CERTIFICATE_RTOL, _STAGNATION, _REGULARISATION, _DUAL_NOISE_RTOL,
-                           _CURVATURE_ETA)
+        self._params = newton_params()
         # the fields every converged single result shares
         self._converged = dict(muscle_names=setup.muscle_names, joint_names=setup.joint_names,
                                objective=setup.objective, status=Status.OPTIMAL,
@@ -199,8 +196,7 @@ class FastSharing:
             self._packed = (
                 np.ascontiguousarray(np.stack([self._fmax, self._pcsa, self._c, *self._paper_x,
                                                *self.paper_bounds_N])),
-                np.array([float(self._cube), float(self._code), self._scale,
-                          *map(float, self._constants)]))
+                np.concatenate([[self._p, float(self._code), self._scale], self._params]))
 
     @property
     def objective(self) -> Objective:
@@ -274,9 +270,9 @@ class FastSharing:
             active = passive = self._fmax  # (activations: not asked for here)
             iterations, outcome, value, more, out = kernels.solve_one(
                 arms, fmax, self._pcsa, tau, lo, hi, posture.lower, posture.upper, self._c,
-                self._cube, self._code, self._scale, posture.load_direction if loaded else tau,
+                self._p, self._code, self._scale, posture.load_direction if loaded else tau,
                 posture.load * _LOAD_HEADROOM if loaded else 0.0, active, passive,
-                *self._constants)
+                self._params)
             if outcome == fast_one.INVALID:
                 return None
             if outcome != _NEWTON:
@@ -290,8 +286,8 @@ class FastSharing:
             # An absurd load (~1e300 N) overflows the dual's value; Newton then does not
             # converge and the reference decides, so the overflow is no error.
             with np.errstate(over="ignore", invalid="ignore"):
-                x, nu, iterations, outcome = _dual_newton_one(arms * fmax, tau, lo, hi,
-                                                              self._law)
+                x, nu, iterations, outcome = numpy_kernels().newton(
+                    arms * fmax, tau, lo, hi, self._c, self._p, tau, False, self._params)
             if outcome != _NEWTON:
                 return self._reference(posture, outcome, iterations, started)
             # on a bound, the bound itself (Fmax (lower / Fmax) may be a unit of round-off off)
@@ -436,18 +432,23 @@ class FastSharing:
         iterations = np.empty(n, dtype=np.int32)
         outcome = np.empty(n, dtype=np.int8)
         newton_time = 0.0
+        # the compiled kernels where numba is there, else the same method over numpy; the
+        # constants are read here (tests change them)
+        method = self._kernels or numpy_kernels()
+        params = newton_params(max_iterations=kernels_module.NEWTON_MAX_ITERATIONS)
         for start in range(0, n, self.chunk_size):
             sl = slice(start, min(start + self.chunk_size, n))
-            lo_x, hi_x = lower[sl] / fmax, upper[sl] / fmax
-            at = np.ascontiguousarray((arms[sl] * fmax).transpose(1, 0, 2))  # (J, n, K)
+            lo_x = np.ascontiguousarray(lower[sl] / fmax)
+            hi_x = np.ascontiguousarray(upper[sl] / fmax)
+            at = np.ascontiguousarray(arms[sl] * fmax)  # (n, J, K)
             tic = time.perf_counter()
             with np.errstate(over="ignore", invalid="ignore"):  # absurd loads: as in solve
-                x, nu, it, oc = _dual_newton(at, np.ascontiguousarray(tau[sl].T), lo_x, hi_x,
-                                             self._law)
+                x, nu, it, oc = method.newton_many(at, np.ascontiguousarray(tau[sl]), lo_x,
+                                                   hi_x, self._c, self._p, False, params)
             newton_time += time.perf_counter() - tic
-            forces[sl] = fmax * x
-            dual[sl], lower_dual[sl], upper_dual[sl] = self._duals(arms[sl], forces[sl], nu.T,
-                                                                   x, lo_x, hi_x)
+            forces[sl] = np.where(x <= lo_x, lower[sl], np.where(x >= hi_x, upper[sl], fmax * x))
+            dual[sl], lower_dual[sl], upper_dual[sl] = self._duals(arms[sl], forces[sl], nu, x,
+                                                                   lo_x, hi_x)
             iterations[sl], outcome[sl] = it, oc
         residual = (arms @ forces[:, :, None])[..., 0] - tau
         value = _objective_values(setup, forces)
