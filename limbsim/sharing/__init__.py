@@ -70,7 +70,7 @@ Modules (scipy's layout: one entry point, one result type, one module per method
                             REFERENCE_SOLVER, FALLBACK_SOLVER_OPTIONS
     methods.py              DUAL_NEWTON and the registry of its method (dual_newton registers)
     dual_newton.py          FastSharing, the dual Newton method (DUAL_NEWTON) for F01-F03
-    dual_newton_kernels.py  its numpy kernels and line search, and Newton's constants
+    dual_newton_kernels.py  the method written once (numpy and numba bindings), its constants
     slsqp_method.py         solve_slsqp, SciPy's SLSQP (SLSQP, SLSQP_OPTIONS)
     formulation.py          Formulation: the problem's data, objective values, duality gap, the
                             analysis of an unholdable load; OPTIMALITY_RTOL/ATOL, REFERENCE_ACTIVITY

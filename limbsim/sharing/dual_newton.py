@@ -1,13 +1,13 @@
 """The dual Newton method of force sharing (``ForceSharingProblem(solver=DUAL_NEWTON)``), equal to
-the cvxpy reference, vectorised over postures.
+the cvxpy reference, for one posture or a batch.
 
 :class:`FastSharing` solves the force-sharing problem of a
 :class:`~limbsim.sharing.ForceSharingProblem` -- the cvxpy formulation stays the model and the
 reference -- for the separable objectives F01 ``ΣF²``, F02 ``Σ(F/PCSA)³`` and F03
-``Σ(F/Fmax)²`` with box bounds, by a damped Newton method on the ``J``-dimensional dual,
-vectorised over postures with numpy; one posture at a time it runs the compiled twin of
-:mod:`limbsim.fast_one` where numba is installed. (Moved here from :mod:`limbsim.fast`, which
-re-exports its names.)
+``Σ(F/Fmax)²`` with box bounds, by a damped Newton method on the ``J``-dimensional dual, written
+once in :mod:`limbsim.sharing.dual_newton_kernels`: compiled by numba where it is installed (one
+posture inside :mod:`limbsim.fast_one`'s single call, a batch posture after posture), else run
+over numpy. (Moved here from :mod:`limbsim.fast`, which re-exports its names.)
 
 The dual method, in the reference's scaled unknowns ``x = F / Fmax`` and scaled objective
 ``Σ c_k x_k^p`` (``p = 2`` for F01 and F03, ``p = 3`` for F02; ``c`` from the cvxpy problem's
@@ -237,9 +237,8 @@ class FastSharing:
 
     @property
     def _kernels(self) -> fast_one.Kernels | None:
-        """The compiled single-posture kernels, loaded on the first single-posture solve (not
-        when built: a FastSharing that only solves batches, as the Monte Carlo's, never
-        compiles them); None without numba or with ``LIMBSIM_NUMBA=0``."""
+        """The compiled kernels, loaded on the first solve or batch (not when built); None
+        without numba or with ``LIMBSIM_NUMBA=0`` (then the kernels' numpy binding runs)."""
         if self._loaded_kernels is False:
             self._loaded_kernels = fast_one.kernels()
         return self._loaded_kernels
