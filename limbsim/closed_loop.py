@@ -25,6 +25,8 @@ asserted.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import math
 import weakref
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -34,7 +36,7 @@ import numpy as np
 
 from limbsim.arrays import frozen_float_array as _frozen
 from limbsim.musculoskeletal import MusculoskeletalModel
-from limbsim.musculoskeletal_statics import SiteLoad
+from limbsim.musculoskeletal_statics import SiteLoad, statics_plan
 
 __all__ = ["BALANCE_TOL_NM", "ACTIVATION_ROUNDOFF", "BalanceCheck", "check_balance", "check_balance_at",
            "set_activations"]
@@ -75,10 +77,10 @@ class BalanceCheck:
         for name in ("balance_Nm", "qacc", "tension_N"):
             object.__setattr__(self, name, _frozen(getattr(self, name)))
 
-    @property
+    @functools.cached_property
     def max_abs_balance_Nm(self) -> float:
-        """The largest ``|balance|`` [N·m]."""
-        return float(np.max(np.abs(self.balance_Nm)))
+        """The largest ``|balance|`` [N·m] (NaN when a balance is NaN)."""
+        return _max_abs(self.balance_Nm)
 
     @property
     def success(self) -> bool:
@@ -114,19 +116,33 @@ def set_activations(model: MusculoskeletalModel, data: mujoco.MjData, activation
     m = model.mj_model
     a = np.asarray(activations, dtype=float)
     k = len(model.muscles)
-    if a.shape != (k,) or not np.all(np.isfinite(a)):
+    if a.shape != (k,):
         raise ValueError(f"activations must be {k} finite numbers in [0, 1], one per muscle; got shape {a.shape}.")
-    if a.size and (a.min() < -ACTIVATION_ROUNDOFF or a.max() > 1.0 + ACTIVATION_ROUNDOFF):
-        i = int(np.flatnonzero((a < -ACTIVATION_ROUNDOFF) | (a > 1.0 + ACTIVATION_ROUNDOFF))[0])
-        raise ValueError(f"Activation of {model.muscle_names[i]!r} is {a[i]:.6g}, outside [0, 1]; a muscle "
-                         f"cannot push nor exceed full activation.")
+    if k:
+        lowest, highest = float(a.min()), float(a.max())  # NaN if any is NaN
+        if not (-ACTIVATION_ROUNDOFF <= lowest and highest <= 1.0 + ACTIVATION_ROUNDOFF):
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"activations must be {k} finite numbers in [0, 1], one per muscle; got "
+                                 f"shape {a.shape} with non-finite values.")
+            i = int(np.flatnonzero((a < -ACTIVATION_ROUNDOFF) | (a > 1.0 + ACTIVATION_ROUNDOFF))[0])
+            raise ValueError(f"Activation of {model.muscle_names[i]!r} is {a[i]:.6g}, outside [0, 1]; a muscle "
+                             f"cannot push nor exceed full activation.")
     plan = _plan(model)
+    if plan.activation_error is None:  # every muscle's dynamics known: two scatters
+        ctrl, act = data.ctrl, data.act
+        if plan.ctrl_whole and ctrl.shape[0] == k:  # every control a muscle's, in order, = a
+            ctrl[:] = a
+        else:
+            ctrl.fill(0.0)
+            ctrl[plan.ctrl_index] = np.where(plan.ctrl_gets_activation, a, 0.0)
+        if plan.act_whole and act.shape[0] == k:  # every activation state a muscle's, in order
+            act[:] = a
+        else:
+            act.fill(0.0)
+            act[plan.act_index] = a[plan.act_muscles]
+        return
     data.ctrl[:] = 0.0
     data.act[:] = 0.0
-    if plan.activation_error is None:  # every muscle's dynamics known: two scatters
-        data.ctrl[plan.ctrl_index] = np.where(plan.ctrl_gets_activation, a, 0.0)
-        data.act[plan.act_index] = a[plan.act_muscles]
-        return
     keep_ctrl = (mujoco.mjtDyn.mjDYN_MUSCLE, mujoco.mjtDyn.mjDYN_FILTER, mujoco.mjtDyn.mjDYN_FILTEREXACT)
     for muscle, value in zip(model.muscles, a):
         actuator = muscle.actuator_id
@@ -161,6 +177,12 @@ class _Plan:
         held_columns: the other independent coordinates' columns of ``T``.
         held_dofs: their dofs.
         free_dofs: the dofs of free and ball joints.
+        ctrl_whole: True when the muscles' ``ctrl`` slots are 0..K-1 in order and each gets its
+            activation (with K slots in all: one copy, no scatter).
+        act_whole: True when the muscles' ``act`` slots are 0..K-1 in order (likewise).
+        held_jacobian: (nv x H) ``T``'s held columns when ``T`` is the same at every posture
+            (:class:`~limbsim.musculoskeletal_statics.StaticsPlan`), else None.
+        site_bodies: ``{site name: (site id, body id)}`` of the load sites met so far.
     """
 
     ctrl_index: np.ndarray
@@ -173,6 +195,10 @@ class _Plan:
     held_columns: np.ndarray
     held_dofs: np.ndarray
     free_dofs: np.ndarray
+    ctrl_whole: bool
+    act_whole: bool
+    held_jacobian: np.ndarray | None
+    site_bodies: dict[str, tuple[int, int]]
 
 
 _PLANS: "weakref.WeakKeyDictionary[MusculoskeletalModel, _Plan]" = weakref.WeakKeyDictionary()
@@ -201,14 +227,23 @@ def _plan(model: MusculoskeletalModel) -> _Plan:
         act.append(int(m.actuator_actadr[actuator]))
     balanced = set(model.balanced)
     held = [i for i, c in enumerate(model.coordinates) if c.name not in balanced]
+    held_columns = np.array(held, dtype=int)
+    jacobian = statics_plan(model).jacobian
+    held_jacobian = None
+    if jacobian is not None:
+        held_jacobian = np.ascontiguousarray(jacobian[:, held_columns])
+        held_jacobian.setflags(write=False)
     plan = _Plan(
         ctrl_index=np.array(ctrl, dtype=int), ctrl_gets_activation=np.array(gets, dtype=bool),
         act_index=np.array(act, dtype=int), act_muscles=np.array(has_act, dtype=bool),
         activation_error=error, balanced_columns=model.balanced_columns,
         balanced_dofs=np.array([model.coordinate(n).dof_index for n in model.balanced], dtype=int),
-        held_columns=np.array(held, dtype=int),
+        held_columns=held_columns,
         held_dofs=np.array([model.coordinates[i].dof_index for i in held], dtype=int),
-        free_dofs=_free_and_ball_dofs(model))
+        free_dofs=_free_and_ball_dofs(model),
+        ctrl_whole=ctrl == list(range(len(ctrl))) and all(gets),
+        act_whole=all(has_act) and act == list(range(len(act))),
+        held_jacobian=held_jacobian, site_bodies={})
     _PLANS[model] = plan
     return plan
 
@@ -251,6 +286,7 @@ def check_balance_at(
     *,
     loads: Sequence[SiteLoad] = (),
     tolerance_Nm: float = BALANCE_TOL_NM,
+    velocity_done: bool = False,
 ) -> BalanceCheck:
     """:func:`check_balance` in an ``MjData`` whose position stage is done at the posture.
 
@@ -258,10 +294,17 @@ def check_balance_at(
     :func:`~limbsim.musculoskeletal_statics.musculoskeletal_statics` leaves its ``data``), so
     MuJoCo's kinematics, tendon paths and moment arms are not computed again: the velocity,
     actuation and acceleration stages give ``qfrc_smooth`` (from which the holding forces of
-    the coordinates the world holds come), then MuJoCo's forward dynamics runs from the
-    actuation stage with the holding forces (``mj_forwardSkip``: actuation, acceleration and
-    the constraint solver, for ``qacc``). Velocities, controls, activations and applied forces
-    are overwritten; the position stage is left as it was.
+    the coordinates the world holds come), then MuJoCo's forward dynamics runs on from the
+    actuation stage with the holding forces (``mj_forwardSkip``'s acceleration and constraint
+    stages; the actuation stage, whose inputs have not changed, is not run twice), for
+    ``qacc``. Velocities, controls, activations and applied forces are overwritten; the
+    position stage is left as it was.
+
+    Args:
+        velocity_done: True when ``data`` also holds MuJoCo's velocity stage at ``qvel = 0``
+            (``mj_fwdVelocity`` after the position stage, as the statics leave it): it is not
+            run again. Its results (gravity, passive forces) depend on neither controls nor
+            applied forces.
 
     Raises:
         ValueError: as :func:`set_activations`.
@@ -269,41 +312,94 @@ def check_balance_at(
     m = model.mj_model
     d = data
     plan = _plan(model)
-    d.qvel[:] = 0.0  # statics
-    d.qfrc_applied[:] = 0.0
-    d.xfrc_applied[:] = 0.0
+    if not velocity_done:
+        d.qvel.fill(0.0)  # statics
+    d.qfrc_applied.fill(0.0)
+    xfrc = d.xfrc_applied
+    xfrc.fill(0.0)
     set_activations(model, d, activations)
-    for load in loads:
-        site = model.site_id(load.site)
-        body = int(m.site_bodyid[site])
-        fx, fy, fz = load.force_N
-        # xfrc_applied acts at the body's centre of mass: move the force there with its moment
-        # (r x f, r from the centre of mass to the site; three numbers, written out).
-        rx, ry, rz = (d.site_xpos[site] - d.xipos[body]).tolist()
-        d.xfrc_applied[body] += (fx, fy, fz, ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx)
+    if loads:
+        site_xpos, xipos = d.site_xpos, d.xipos
+        for load in loads:
+            ids = plan.site_bodies.get(load.site)
+            if ids is None:
+                site = model.site_id(load.site)
+                ids = plan.site_bodies[load.site] = (site, int(m.site_bodyid[site]))
+            site, body = ids
+            fx, fy, fz = load.force_N
+            # xfrc_applied acts at the body's centre of mass: move the force there with its moment
+            # (r x f, r from the centre of mass to the site; three numbers, written out).
+            rx, ry, rz = (site_xpos[site] - xipos[body]).tolist()
+            xfrc[body] += (fx, fy, fz, ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx)
     # MuJoCo's smooth forces (passive, gravity, actuators, applied) without the constraint
     # solver, which only the second pass (for qacc) needs
-    mujoco.mj_fwdVelocity(m, d)
+    if not velocity_done:
+        mujoco.mj_fwdVelocity(m, d)
     mujoco.mj_fwdActuation(m, d)
     mujoco.mj_fwdAcceleration(m, d)
-    jac = model.coordinate_jacobian(d.qpos)
+    statics = statics_plan(model)
+    jac = statics.jacobian
+    if jac is None:  # T depends on the posture
+        jac = model.coordinate_jacobian(d.qpos)
     # The world holds what is not balanced: give those dofs the force that holds them, so that
     # qacc shows only what the balanced coordinates (and the couplings' softness) do.
-    holding_q = np.zeros(m.nv)
-    holding_q[plan.held_dofs] = -(jac[:, plan.held_columns].T @ d.qfrc_smooth)
-    holding_q[plan.free_dofs] = -d.qfrc_smooth[plan.free_dofs]
-    d.qfrc_applied[:] = holding_q
-    mujoco.mj_forwardSkip(m, d, mujoco.mjtStage.mjSTAGE_VEL, 0)  # positions and velocities as they were
-    balance = jac[:, plan.balanced_columns].T @ d.qfrc_smooth
-    return BalanceCheck(
+    held = plan.held_dofs.size or plan.free_dofs.size
+    if held:
+        smooth = d.qfrc_smooth
+        holding_q = np.zeros(m.nv)
+        if plan.held_dofs.size:
+            held_jac = plan.held_jacobian if plan.held_jacobian is not None else jac[:, plan.held_columns]
+            holding_q[plan.held_dofs] = -(held_jac.T @ smooth)
+        if plan.free_dofs.size:
+            holding_q[plan.free_dofs] = -smooth[plan.free_dofs]
+        d.qfrc_applied[:] = holding_q
+        mujoco.mj_fwdAcceleration(m, d)  # qfrc_smooth with the holding forces
+    # the rest of mj_forwardSkip(m, d, mjSTAGE_VEL, 0) after its actuation stage: the
+    # constraint solver's qacc (mjcb_control and acceleration sensors feed nothing here)
+    mujoco.mj_fwdConstraint(m, d)
+    dofs = statics.balanced_dofs
+    if dofs is not None:  # T_b^T f = f at the balanced dofs
+        balance = d.qfrc_smooth[dofs]
+    else:
+        bal_jac = statics.balanced_jacobian
+        if bal_jac is None:
+            bal_jac = jac[:, plan.balanced_columns]
+        balance = bal_jac.T @ d.qfrc_smooth
+    qacc = d.qacc
+    muscles = statics.muscle_actuators
+    force = d.actuator_force
+    return _balance_check(
         coordinate_names=model.balanced,
         muscle_names=model.muscle_names,
         balance_Nm=balance,
-        qacc=d.qacc[plan.balanced_dofs],
-        max_abs_qacc=float(np.max(np.abs(d.qacc))) if m.nv else 0.0,
-        tension_N=-d.actuator_force[model._muscle_actuator_ids],
+        qacc=qacc[plan.balanced_dofs],
+        max_abs_qacc=_max_abs(qacc) if m.nv else 0.0,  # NaN if one is NaN
+        tension_N=-(force if muscles is None else force[muscles]),
         tolerance_Nm=float(tolerance_Nm),
     )
+
+
+def _balance_check(**fields: Any) -> BalanceCheck:
+    """A :class:`BalanceCheck` of arrays made for it alone (no copies, no checks)."""
+    check = object.__new__(BalanceCheck)
+    for name in ("balance_Nm", "qacc", "tension_N"):
+        fields[name].setflags(write=False)
+    vars(check).update(fields)
+    return check
+
+
+def _max_abs(values: np.ndarray) -> float:
+    """``max |values|`` of a 1-D array, NaN if one is NaN (as numpy's); for a few values in
+    Python, whose loop beats numpy's fixed cost (a balance has one number per balanced
+    coordinate)."""
+    if values.size > _FEW:
+        return float(np.abs(values).max())
+    items = values.tolist()
+    largest = max(map(abs, items))  # ValueError for no values, as numpy's
+    return float(largest) if all(v == v for v in items) else math.nan
+
+
+_FEW = 8
 
 
 def _free_and_ball_dofs(model: MusculoskeletalModel) -> np.ndarray:

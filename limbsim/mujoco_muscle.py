@@ -212,13 +212,23 @@ class MuscleCurveTable:
         k = len(self.actuator_ids)
         if lengths.shape != (k,):
             raise ValueError(f"lengths_m must have shape ({k},), one per actuator; got {lengths.shape}.")
-        if self.vectorised:
-            active, passive = self._vectorised(lengths)
+        return self._at_owned(lengths)
+
+    def _at_owned(self, lengths: np.ndarray) -> MuscleCurves:
+        """:meth:`at` of (K,) float64 lengths [m] the caller made for this call alone (as the
+        statics do from ``data.actuator_length``): no copy, no shape check; the array becomes
+        the curves' read-only ``length_m``."""
+        if self._kernel is not None and self.vectorised:  # the compiled loop: the statics' path
+            active, passive = np.empty_like(lengths), np.empty_like(lengths)
+            self._kernel(lengths, self._params, active, passive)
+        elif self.vectorised:
+            active, passive = self._vectorised_numpy(lengths)
         else:
             active, passive = self._one_by_one(lengths)
         curves = object.__new__(MuscleCurves)  # every array is ours and checked: no copies
-        for array in (lengths, active, passive):
-            array.setflags(write=False)
+        lengths.setflags(write=False)
+        active.setflags(write=False)
+        passive.setflags(write=False)
         vars(curves).update(muscle_names=self.muscle_names, length_m=lengths, fmax_N=self.fmax_N,
                             active_force_N=active, passive_force_N=passive)
         return curves

@@ -465,13 +465,13 @@ class MusculoskeletalSolver:
                     "force below the passive force); MuJoCo cannot be given them: use bounds='physiological'.")
         else:
             closed = check_balance_at(self.model, self._data, activations, loads=site_loads,
-                                      tolerance_Nm=BALANCE_TOL_NM)
+                                      tolerance_Nm=BALANCE_TOL_NM, velocity_done=True)
             if not closed.success:
                 restored = _restore_equilibrium(st, res)
                 if restored is not None:
                     trial = _activations(curves, restored)
                     check_again = check_balance_at(self.model, self._data, trial, loads=site_loads,
-                                                   tolerance_Nm=BALANCE_TOL_NM)
+                                                   tolerance_Nm=BALANCE_TOL_NM, velocity_done=True)
                     if check_again.success:
                         res, activations, closed = restored, trial, check_again
             if not closed.success:

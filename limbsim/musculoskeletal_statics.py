@@ -35,6 +35,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
+import weakref
 from collections.abc import Mapping, Sequence
 
 import mujoco
@@ -43,7 +44,8 @@ import numpy as np
 from limbsim.mechanics import Statics
 from limbsim.musculoskeletal import MusculoskeletalModel, dense_actuator_moment
 
-__all__ = ["LARGEST_SQUARABLE", "SiteLoad", "musculoskeletal_statics", "site_load_force"]
+__all__ = ["LARGEST_SQUARABLE", "SiteLoad", "StaticsPlan", "musculoskeletal_statics", "site_load_force",
+           "statics_plan"]
 
 LARGEST_SQUARABLE = math.sqrt(sys.float_info.max)
 """≈ 1.34e154: the largest magnitude whose square is a finite float64. Force sharing squares
@@ -90,36 +92,96 @@ def site_load_force(model: MusculoskeletalModel, data: mujoco.MjData, loads: Seq
             :meth:`MusculoskeletalModel.load_site_id`).
     """
     m = model.mj_model
-    total = np.zeros(m.nv)
-    jacp = np.zeros((3, m.nv))
+    total = None
+    jacp = np.empty((3, m.nv))  # mj_jacSite writes every entry
     for load in loads:
         site = model.load_site_id(load.site)
         mujoco.mj_jacSite(m, data, jacp, None, site)
-        total += jacp.T @ np.asarray(load.force_N)
-    return total
+        term = jacp.T @ np.asarray(load.force_N)
+        if total is None:
+            total = term
+        else:
+            total += term
+    return np.zeros(m.nv) if total is None else total
 
 
 def _check_load_torque(model: MusculoskeletalModel, load: np.ndarray, loads: Sequence[SiteLoad]) -> None:
     """Refuses load torques the solver would overflow on (see :data:`LARGEST_SQUARABLE`)."""
-    with np.errstate(over="ignore", invalid="ignore"):
-        bad = ~(np.abs(load) <= LARGEST_SQUARABLE)  # NaN and inf included
-    if bad.any():
-        k = int(np.flatnonzero(bad)[0])
-        total = sum(math.hypot(*ld.force_N) for ld in loads)
-        raise ValueError(f"The loads ({total:.6g} N in all) give {float(load[k]):.6g} N·m at "
-                         f"{model.balanced[k]!r}, beyond {LARGEST_SQUARABLE:.3g} N·m, whose square "
-                         f"overflows float64; give a realistic load (or move the load site "
-                         f"nearer the limb).")
+    values = load.tolist()  # (J,) a few numbers: Python compares them faster than numpy's calls
+    if all(abs(v) <= LARGEST_SQUARABLE for v in values):  # False for NaN and inf
+        return
+    k = next(i for i, v in enumerate(values) if not abs(v) <= LARGEST_SQUARABLE)
+    total = sum(math.hypot(*ld.force_N) for ld in loads)
+    raise ValueError(f"The loads ({total:.6g} N in all) give {values[k]:.6g} N·m at "
+                     f"{model.balanced[k]!r}, beyond {LARGEST_SQUARABLE:.3g} N·m, whose square "
+                     f"overflows float64; give a realistic load (or move the load site "
+                     f"nearer the limb).")
 
 
-def _prepare(model: MusculoskeletalModel, data: mujoco.MjData, qpos: np.ndarray) -> None:
+@dataclasses.dataclass(frozen=True, eq=False)
+class StaticsPlan:
+    """What the statics and the closed-loop check of one model need at every posture, found once.
+
+    ``T = dq/dz`` (see :meth:`MusculoskeletalModel.coordinate_jacobian`) depends on the posture
+    only through the couplings' polynomials of degree two and more: when every coupling is
+    linear (MyoSuite's are), ``T`` is the same at every posture and is computed once here. When
+    moreover the balanced coordinates' columns of ``T`` are unit columns (no follower moves with
+    a balanced coordinate), ``T_b^T f`` is ``f`` at their dofs: a selection, not a product.
+
+    Attributes:
+        jacobian: (nv x Z) ``T`` when it is the same at every posture, else None (computed per
+            posture).
+        balanced_jacobian: (nv x J) its balanced columns (C order), or None likewise.
+        balanced_dofs: (J,) the balanced coordinates' dofs when ``T_b^T`` is a selection of them,
+            else None.
+        muscle_actuators: (K,) the muscles' actuator ids, or None when they are the actuators
+            0..nu-1 in order (the arrays are taken whole).
+    """
+
+    jacobian: np.ndarray | None
+    balanced_jacobian: np.ndarray | None
+    balanced_dofs: np.ndarray | None
+    muscle_actuators: np.ndarray | None
+
+
+_PLANS: "weakref.WeakKeyDictionary[MusculoskeletalModel, StaticsPlan]" = weakref.WeakKeyDictionary()
+
+
+def statics_plan(model: MusculoskeletalModel) -> StaticsPlan:
+    """The model's :class:`StaticsPlan`, built on first use and kept while the model lives."""
+    plan = _PLANS.get(model)
+    if plan is not None:
+        return plan
+    m = model.mj_model
+    # a coupling's derivative is c1 + 2 c2 x + 3 c3 x² + 4 c4 x³: constant when c2..c4 are 0
+    constant = all(c.driver is None or not any(c.polycoef[2:]) for c in model.couplings)
+    jacobian = balanced = dofs = None
+    if constant:
+        jacobian = np.array(model.coordinate_jacobian(np.array(m.qpos0)))
+        jacobian.setflags(write=False)
+        balanced = np.ascontiguousarray(jacobian[:, model.balanced_columns])
+        balanced.setflags(write=False)
+        own = np.array([model.coordinate(n).dof_index for n in model.balanced], dtype=int)
+        unit = np.zeros_like(balanced)
+        unit[own, np.arange(len(own))] = 1.0
+        if np.array_equal(balanced, unit):
+            dofs = own
+            dofs.setflags(write=False)
+    actuators = None if model._muscles_are_actuators else model.muscle_actuator_ids
+    plan = StaticsPlan(jacobian=jacobian, balanced_jacobian=balanced, balanced_dofs=dofs,
+                       muscle_actuators=actuators)
+    _PLANS[model] = plan
+    return plan
+
+
+def _prepare(data: mujoco.MjData, qpos: np.ndarray) -> None:
     """Puts ``data`` at rest at ``qpos``: zero velocity, controls, activations and applied forces."""
     data.qpos[:] = qpos
-    data.qvel[:] = 0.0  # statics
-    data.ctrl[:] = 0.0
-    data.act[:] = 0.0
-    data.qfrc_applied[:] = 0.0
-    data.xfrc_applied[:] = 0.0
+    data.qvel.fill(0.0)  # statics
+    data.ctrl.fill(0.0)
+    data.act.fill(0.0)
+    data.qfrc_applied.fill(0.0)
+    data.xfrc_applied.fill(0.0)
 
 
 def musculoskeletal_statics(
@@ -146,36 +208,56 @@ def musculoskeletal_statics(
         ValueError: bad posture names or values, unknown sites (see :meth:`MusculoskeletalModel.qpos`).
     """
     m = model.mj_model
+    plan = statics_plan(model)
     qpos = model.qpos(posture)
     d = data if data is not None else model.new_data()
-    _prepare(model, d, qpos)
+    _prepare(d, qpos)
     mujoco.mj_fwdPosition(m, d)  # kinematics, tendon paths, actuator lengths and moments, constraints
     mujoco.mj_fwdVelocity(m, d)  # qvel = 0: qfrc_passive and qfrc_bias (mj_rne) = gravity alone
     mujoco.mj_fwdActuation(m, d)  # zero controls: the muscles' passive forces, other actuators' biases
-    d.qacc[:] = 0.0  # statics: hold the posture
+    d.qacc.fill(0.0)  # statics: hold the posture
     mujoco.mj_invConstraint(m, d)  # the limits' forces that hold it (mj_inverse's qfrc_constraint)
-    moment = dense_actuator_moment(m, d)
-    if not model._muscles_are_actuators:
-        moment = moment[model._muscle_actuator_ids]
-    projection = model.coordinate_jacobian(qpos)[:, model._balanced_columns].T  # (J x nv)
-    moment_arms = -(projection @ moment.T)  # (J x K): r = -dL/dz
-    curves = model.muscle_curve_table.at(d.actuator_length[model._muscle_actuator_ids])
-    load_q = site_load_force(model, d, loads)
-    load = projection @ load_q
+    moment = dense_actuator_moment(m, d)  # (nu x nv)
+    muscles = plan.muscle_actuators
+    dofs = plan.balanced_dofs
+    load_q = site_load_force(model, d, loads) if loads else None
+    if dofs is not None:  # T_b^T f = f at the balanced dofs
+        moment_arms = moment.T[dofs]  # (J x nu), a new array
+        if muscles is not None:
+            moment_arms = moment_arms[:, muscles]
+        np.negative(moment_arms, out=moment_arms)  # (J x K): r = -dL/dz
+        gravity = -d.qfrc_bias[dofs]
+        passive = d.qfrc_passive[dofs]
+        actuated = d.qfrc_actuator[dofs]
+        constraint = d.qfrc_constraint[dofs]
+        load = load_q[dofs] if load_q is not None else np.zeros(len(dofs))
+    else:
+        balanced = plan.balanced_jacobian
+        if balanced is None:  # T depends on the posture
+            balanced = model.coordinate_jacobian(qpos)[:, model._balanced_columns]
+        projection = balanced.T  # (J x nv)
+        if muscles is not None:
+            moment = moment[muscles]
+        moment_arms = -(projection @ moment.T)  # (J x K): r = -dL/dz
+        gravity = -(projection @ d.qfrc_bias)
+        passive = projection @ d.qfrc_passive
+        actuated = projection @ d.qfrc_actuator
+        constraint = projection @ d.qfrc_constraint
+        load = projection @ load_q if load_q is not None else np.zeros(len(model.balanced))
+    lengths = d.actuator_length.copy() if muscles is None else d.actuator_length[muscles]
+    curves = model.muscle_curve_table._at_owned(lengths)
+    total = 0.0
     if loads:
         _check_load_torque(model, load, loads)
-    gravity = -(projection @ d.qfrc_bias)
-    passive = projection @ d.qfrc_passive
+        total = float(sum(math.hypot(*ld.force_N) for ld in loads))
     # Actuators at zero control: the muscles' passive tension plus whatever other actuators do;
     # the muscles' part, T^T moment^T (-F_PE) = A F_PE, is taken out.
-    other = projection @ d.qfrc_actuator - moment_arms @ curves.passive_force_N
-    constraint = projection @ d.qfrc_constraint
-    total = float(sum(math.hypot(*load.force_N) for load in loads))
+    other = actuated - moment_arms @ curves.passive_force_N
     statics = Statics._made(
         joint_names=model.balanced,
         muscle_names=model.muscle_names,
         angles_rad=qpos[model._balanced_qpos],
-        mtu_length_m=curves.length_m.copy(),
+        mtu_length_m=curves.length_m,  # read-only, shared with the curves
         moment_arms_m=moment_arms,
         gravity_torque_Nm=gravity,
         load_torque_Nm=load,
