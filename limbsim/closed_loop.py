@@ -346,13 +346,12 @@ def check_balance_at(
     held = plan.held_dofs.size or plan.free_dofs.size
     if held:
         smooth = d.qfrc_smooth
-        holding_q = np.zeros(m.nv)
+        holding_q = d.qfrc_applied  # zero but where the world holds
         if plan.held_dofs.size:
             held_jac = plan.held_jacobian if plan.held_jacobian is not None else jac[:, plan.held_columns]
             holding_q[plan.held_dofs] = -(held_jac.T @ smooth)
         if plan.free_dofs.size:
             holding_q[plan.free_dofs] = -smooth[plan.free_dofs]
-        d.qfrc_applied[:] = holding_q
         mujoco.mj_fwdAcceleration(m, d)  # qfrc_smooth with the holding forces
     # the rest of mj_forwardSkip(m, d, mjSTAGE_VEL, 0) after its actuation stage: the
     # constraint solver's qacc (mjcb_control and acceleration sensors feed nothing here)

@@ -31,7 +31,7 @@ from limbsim.arrays import frozen_float_array as _frozen
 
 __all__ = ["GAIN_PARAMETERS", "ACTIVATION_TOL", "CURVE_CHECK_RTOL", "CHECK_LENGTHS",
            "MuscleCurves", "MuscleCurveTable", "muscle_curves",
-           "activation_from_force", "force_from_activation"]
+           "activation_from_force", "defined_activations", "force_from_activation"]
 
 GAIN_PARAMETERS = 9
 """Entries of ``gainprm``/``biasprm`` the muscle functions read."""
@@ -330,6 +330,32 @@ def activation_from_force(curves: MuscleCurves, forces_N: Any) -> np.ndarray:
             f"({curves.length_m[i]:.6g} m, FL = 0), so its tension can only be the passive "
             f"{curves.passive_force_N[i]:.6g} N; got {forces[i]:.6g} N.")
     return np.where(silent, 0.0, extra / np.where(silent, 1.0, active))
+
+
+def defined_activations(curves: MuscleCurves, forces_N: np.ndarray) -> np.ndarray:
+    """Returns ``a = (F - F_PE) / (F0 FL)`` (K,) for solved tensions, NaN where none is defined.
+
+    Where a muscle has no active force at its length (``F0 FL = 0``), its activation is 0 if
+    its tension is its passive force (within :data:`ACTIVATION_TOL` of ``F0``), else NaN: no
+    activation gives that tension. Unlike :func:`activation_from_force`, nothing is checked or
+    refused: ``forces_N`` (K,) [N] float64 is a solver's answer for these curves. One compiled
+    loop with numba (:func:`limbsim.mujoco_muscle_compiled.activations_one`, the same
+    operations), numpy without.
+    """
+    kernel = _compiled.activation_kernel()
+    if kernel is not None:
+        out = np.empty(len(curves.muscle_names))
+        kernel(forces_N, curves.passive_force_N, curves.active_force_N, curves.fmax_N, ACTIVATION_TOL, out)
+        return out
+    extra = forces_N - curves.passive_force_N
+    active = curves.active_force_N
+    live = active > 0
+    if live.all():
+        return extra / active
+    out = np.full(len(curves.muscle_names), np.nan)
+    np.divide(extra, active, out=out, where=live)
+    out[~live & (np.abs(extra) <= ACTIVATION_TOL * curves.fmax_N)] = 0.0
+    return out
 
 
 def force_from_activation(curves: MuscleCurves, activations: Any) -> np.ndarray:

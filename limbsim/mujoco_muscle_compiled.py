@@ -1,4 +1,4 @@
-"""MuJoCo's muscle curves of one posture in one compiled loop (numba, when installed).
+"""MuJoCo's muscle curves and activations of one posture in one compiled loop each (numba, when installed).
 
 :class:`limbsim.mujoco_muscle.MuscleCurveTable` evaluates ``F0 FL(L)`` and ``F_PE(L)`` of every
 muscle by MuJoCo's formulas. In numpy that is ~25 calls on K-element arrays, whose fixed cost
@@ -6,6 +6,8 @@ muscle by MuJoCo's formulas. In numpy that is ~25 calls on K-element arrays, who
 one loop over the muscles, compiled by numba (``cache=True``, as :mod:`limbsim.fast_one`) on
 first use. Without numba (or with ``LIMBSIM_NUMBA=0``) :func:`kernel` returns None and the
 table uses numpy; both are checked against MuJoCo's own functions when a table is built.
+:func:`activations_one` is :func:`limbsim.mujoco_muscle.defined_activations` as one loop (the
+same operations: the same bits).
 
 ``params`` (:data:`ROWS` x K) packs the per-muscle constants, so that a call converts four
 arguments: the rows are named by the ``ROW_*`` constants. The loop does MuJoCo's operations in
@@ -16,13 +18,15 @@ interior-point solver, stops at points that move with the last bits of its input
 from __future__ import annotations
 
 import logging
+import math
 from typing import Any
 
 import numpy as np
 
 from limbsim.fast_one import numba_wanted
 
-__all__ = ["ROWS", "BIAS_NONE", "BIAS_MUSCLE", "BIAS_AFFINE", "curves_one", "kernel"]
+__all__ = ["ROWS", "BIAS_NONE", "BIAS_MUSCLE", "BIAS_AFFINE", "activation_kernel", "activations_one",
+           "curves_one", "kernel"]
 
 logger = logging.getLogger(__name__)
 
@@ -80,30 +84,58 @@ def curves_one(lengths, params, active, passive) -> None:
             passive[k] = 0.0
 
 
+def activations_one(forces, passive, active, fmax, tolerance, out) -> None:
+    """Writes the activations ``(F - F_PE) / (F0 FL)`` of tensions ``forces`` (K,) [N] into
+    ``out``: where ``F0 FL = 0`` (no active force at the length), 0 when ``|F - F_PE| <=
+    tolerance F0``, else NaN (no activation gives the force). numpy's operations, one loop."""
+    for k in range(forces.shape[0]):
+        extra = forces[k] - passive[k]
+        if active[k] > 0.0:
+            out[k] = extra / active[k]
+        elif abs(extra) <= tolerance * fmax[k]:
+            out[k] = 0.0
+        else:
+            out[k] = math.nan
+
+
 _COMPILED: list[Any] = []
 
 
 def kernel() -> Any:
     """The compiled :func:`curves_one`, or None without numba (or with ``LIMBSIM_NUMBA=0``);
     compiled (or loaded from numba's disk cache) on the first call and kept for the process."""
+    return _kernels()[0]
+
+
+def activation_kernel() -> Any:
+    """The compiled :func:`activations_one`, or None, as :func:`kernel`."""
+    return _kernels()[1]
+
+
+def _kernels() -> tuple[Any, Any]:
     if not numba_wanted():
-        return None
+        return None, None
     if not _COMPILED:
         _COMPILED.append(_compile())
     return _COMPILED[0]
 
 
-def _compile() -> Any:
+def _compile() -> tuple[Any, Any]:
     try:
         import numba  # noqa: PLC0415  (optional: the `numba` extra)
     except ImportError:
-        return None
+        return None, None
     try:
-        compiled = numba.njit(cache=True, nogil=True)(curves_one)
+        curves = numba.njit(cache=True, nogil=True)(curves_one)
+        activations = numba.njit(cache=True, nogil=True)(activations_one)
         one = np.ones(1)
-        compiled(one, np.ones((ROWS, 1)), np.empty(1), np.empty(1))  # compile or load now
-        return compiled
+        curves(one, np.ones((ROWS, 1)), np.empty(1), np.empty(1))  # compile or load now
+        frozen = np.ones(1)
+        frozen.setflags(write=False)  # the curves' arrays and a solver's forces are read-only
+        for forces in (frozen, one):
+            activations(forces, frozen, frozen, frozen, 1e-9, np.empty(1))
+        return curves, activations
     except Exception as e:  # noqa: BLE001  (a numba that cannot compile here: numpy instead)
         logger.warning("numba %s could not compile limbsim.mujoco_muscle_compiled (%s: %s); "
                        "MuJoCo's muscle curves run in numpy", numba.__version__, type(e).__name__, e)
-        return None
+        return None, None

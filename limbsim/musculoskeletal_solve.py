@@ -62,7 +62,7 @@ from limbsim.mechanics import BodyMoment, PointLoad, Statics
 from limbsim.muscle_model import SPECIFIC_TENSION_PA
 from limbsim.musculoskeletal import MusculoskeletalModel
 from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
-from limbsim.mujoco_muscle import ACTIVATION_TOL, MuscleCurves
+from limbsim.mujoco_muscle import MuscleCurves, defined_activations
 from limbsim.sharing import DUAL_NEWTON, Bounds, ForceSharingProblem, Objective, SharingResult, Status
 from limbsim.sharing import _Posture  # a validated posture, as Formulation.posture returns it
 from limbsim.solve import SolvedPosture
@@ -259,7 +259,7 @@ def _engaged_limits(model: MusculoskeletalModel, data: Any, st: Statics) -> str:
     e.g. a ligament without stiffness), whose forces static optimisation does not count; empty
     when none adds more than :data:`ENGAGED_LIMIT_TOL_NM`. ``data`` holds the posture's state."""
     torque = np.asarray(st.constraint_torque_Nm, dtype=float)
-    if not torque.size or np.max(np.abs(torque)) <= ENGAGED_LIMIT_TOL_NM:
+    if all(abs(v) <= ENGAGED_LIMIT_TOL_NM for v in torque.tolist()):  # (a NaN counts as engaged)
         return ""
     m = model.mj_model
     names = []
@@ -640,16 +640,7 @@ def _is_batch(postures: Any) -> bool:
 
 def _activations(curves: MuscleCurves, res: SharingResult) -> np.ndarray:
     """``(F - F_PE) / (F0 FL)`` where solved; 0 where ``FL = 0`` and ``F = F_PE``; NaN otherwise."""
-    k = len(curves.muscle_names)
     if not res.success:
-        return np.full(k, np.nan)
-    extra = res.forces_N - curves.passive_force_N
-    active = curves.active_force_N
-    live = active > 0
-    if live.all():
-        return extra / active
-    out = np.full(k, np.nan)
-    np.divide(extra, active, out=out, where=live)
-    out[~live & (np.abs(extra) <= ACTIVATION_TOL * curves.fmax_N)] = 0.0
-    return out
+        return np.full(len(curves.muscle_names), np.nan)
+    return defined_activations(curves, res.forces_N)
 
