@@ -193,7 +193,8 @@ def _fast_stages(model, loads, postures, objective) -> dict[str, float]:
             activations = _activations(st.curves, res)
             t3 = CLOCK()
             if res.success:
-                check_balance_at(model, data, activations, loads=loads, tolerance_Nm=BALANCE_TOL_NM)
+                check_balance_at(model, data, activations, loads=loads, tolerance_Nm=BALANCE_TOL_NM,
+                                 velocity_done=True)
             t4 = CLOCK()
             for key, dt in zip(times, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
                 run[key] += dt
@@ -282,6 +283,7 @@ def run(batch: int, single_repeats: int) -> str:
         lines.append(f"- **{name}**: {_sizes(model)}.")
     lines.append("")
     single_rows, batch_rows, split_rows = [], [], []
+    measured = {}  # (model, objective) -> {"single": {...}, "batch": {...}} [s per posture]
     for name, model, loads in models:
         postures = _postures(model, batch)
         for objective in OBJECTIVES:
@@ -296,6 +298,7 @@ def run(batch: int, single_repeats: int) -> str:
             runs = {key: _best(lambda s=s: s.solve(postures, loads), BATCH_REPEATS) / batch
                     for key, s in solvers.items()}
             runs["SLSQP"] = _best(lambda: _slsqp_loop(model, loads, postures, objective), BATCH_REPEATS) / batch
+            measured[(name, objective)] = {"single": single, "batch": runs}
             fast = solvers[("fast", True)].solve(postures, loads)
             reference = solvers[("reference", True)].solve(postures, loads)
             _, sf, sok = _slsqp_loop(model, loads, postures, objective)
@@ -367,7 +370,54 @@ def run(batch: int, single_repeats: int) -> str:
               f"{1e6 * arm['musculoskeletal_statics']:.0f} µs; `mj_tendon` (the {models[1][1].mj_model.ntendon} "
               f"tendon paths and their {models[1][1].mj_model.nwrap} wrap points) is "
               f"{100 * arm['mj_tendon'] / arm['mj_fwdPosition']:.0f} % of `mj_fwdPosition`.", ""]
+    lines += _goal_lines(measured, batch)
     return "\n".join(lines).rstrip("\n") + "\n"
+
+
+GOALS = (
+    # (model, what, limit, kind): kind "time" is an upper bound [s], "ratio" a lower bound
+    ("myoElbow", "single", 50e-6, "time"),
+    ("myoElbow", "single", 10.0, "ratio"),
+    ("myoArm", "single", 300e-6, "time"),
+    ("myoArm", "batch", 150e-6, "time"),
+    ("myoArm", "batch", 20.0, "ratio"),
+)
+"""Issue #21's speed goals on the models users bring. Each is read against the fast backend
+with the closed-loop check on (``check=True``, the default: what a user gets); the value
+without it (``check=False``) is shown beside it. A ratio is the SLSQP loop's time per posture
+over the fast backend's, on the same postures (one posture: the first; batch: the batch)."""
+
+
+def _goal_lines(measured, batch: int) -> list[str]:
+    rows = []
+    for model, what, limit, kind in GOALS:
+        for objective in OBJECTIVES:
+            times = measured.get((model, objective))
+            if times is None:
+                continue
+            t = times[what]
+            if kind == "time":
+                values = [t[("fast", check)] for check in (True, False)]
+                shown = [f"{1e6 * v:.0f} µs" for v in values]
+                goal = f"<= {1e6 * limit:.0f} µs"
+                met = values[0] <= limit
+            else:
+                values = [t["SLSQP"] / t[("fast", check)] for check in (True, False)]
+                shown = [f"{v:.1f}x" for v in values]
+                goal = f">= {limit:.0f}x the SLSQP loop"
+                met = values[0] >= limit
+            where = "one posture" if what == "single" else f"batch of {batch}, per posture"
+            rows.append([model, where, goal, OBJECTIVE_LABEL[objective], shown[0], shown[1],
+                         "met" if met else "not met"])
+    head = ["model", "measured on", "goal", "objective", "check on (default)", "check off",
+            "goal, check on"]
+    return (["## Issue #21's goals", "",
+             "Each goal is read against the fast backend **with the closed-loop check on** "
+             "(`check=True`, the default: what a user gets); *check off* (`check=False`) is shown "
+             "beside it. Ratios are the SLSQP loop's time over the fast backend's on the same "
+             "postures. Times are this run's (see the machine's load above).", "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+            + ["| " + " | ".join(r) + " |" for r in rows] + [""])
 
 
 def main(argv=None) -> int:
