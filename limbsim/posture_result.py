@@ -47,7 +47,9 @@ class PostureSolution:
             own curves (``statics.curves``).
         posture: ``{coordinate: value}`` of every independent coordinate solved [rad or m];
             None where the solver does not record it (the paper arm's ``statics.angles_rad``).
-        loads: the loads applied, as given to the solver after its checks.
+        loads: the loads applied, as given to the solver after its checks; None where the
+            solution does not record them (a row of the paper arm's batch, whose loads may
+            differ per row: ``PostureBatch.solution(i)``).
         max_load_N: when the load cannot be held, the largest load (N, same direction and
             point) that can be; None otherwise, or when no load along the direction can be held.
             Only the point loads are scaled (body moments stay as given), and it is computed
@@ -72,7 +74,7 @@ class PostureSolution:
     balanced_joints: tuple[str, ...]
     hill: HillState | None = None
     posture: Mapping[str, float] | None = None
-    loads: tuple[Any, ...] = ()
+    loads: tuple[Any, ...] | None = None
     max_load_N: float | None = None
     min_load_N: float | None = None
     slack_muscles: tuple[str, ...] = ()

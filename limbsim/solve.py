@@ -361,7 +361,7 @@ class PostureSolver:
                 self._timings[2] += toc - tic
                 return PostureSolution(statics=st, sharing=res, hill=hill,
                                        activations=activations, balanced_joints=self.balanced,
-                                       slack_muscles=slack)
+                                       loads=tuple(loads), slack_muscles=slack)
             res = self._fast_sharing_one(A, tau, hill, direction, total, tic)
         if total > 0 and not res.success:
             res = self._exact_largest_load(
@@ -375,8 +375,9 @@ class PostureSolver:
                       where=hill.active_force_N > 0)
         self._timings[1] += time.perf_counter() - toc
         return PostureSolution(statics=st, sharing=res, hill=hill, activations=activations,
-                               balanced_joints=self.balanced, max_load_N=res.max_load_scale,
-                               min_load_N=res.min_load_scale, slack_muscles=slack)
+                               balanced_joints=self.balanced, loads=tuple(loads),
+                               max_load_N=res.max_load_scale, min_load_N=res.min_load_scale,
+                               slack_muscles=slack)
 
     def _fast_sharing_one(self, A: np.ndarray, tau: np.ndarray, hill: HillState,
                           direction: np.ndarray | None, total: float,

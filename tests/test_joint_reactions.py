@@ -398,9 +398,19 @@ def test_bad_input_is_named(hinge_arm, paper_arm_case):
         joint_reactions(hinge_arm, [0.0], [1.0], muscles=["biceps"])
     with pytest.raises(KeyError, match="No joint reaction named 'knee'"):
         joint_reactions(hinge_arm, [0.0]).index("knee")
-    model, sol, _ = paper_arm_case
+    model, sol, loads = paper_arm_case
+    batch_row = limbsim.PostureSolver(model).solve(np.array([sol.statics.angles_rad]), loads).solution(0)
     with pytest.raises(ValueError, match="does not record its loads"):
-        solution_reactions(model, sol)
+        solution_reactions(model, batch_row)
+
+
+def test_a_solution_records_its_loads_for_its_reactions(paper_arm_case):
+    """The paper arm's one-posture solution records its loads: its reactions need none given."""
+    model, sol, loads = paper_arm_case
+    assert sol.loads == tuple(loads)
+    recorded = solution_reactions(model, sol)
+    given = solution_reactions(model, sol, loads)
+    np.testing.assert_array_equal(recorded.force_N, given.force_N)
 
 
 # --------------------------------------------------------------- the glenohumeral joint (myoArm)
