@@ -34,6 +34,7 @@ SECOND_LABEL_APART_PX = 250.0  # a level's second label at least this far from i
 EDGE_KEEP_PX = 12.0  # labels this far inside the axes
 END_TICK_SPACE = 0.06  # a colour bar tick this close to an end (share of the bar) gives way to it
 LABEL_WRAP_CHARS = 44  # the colour bar's label is wrapped at this width
+TITLE_WRAP_CHARS = 80  # each title line is wrapped at this width (10 pt: about the axes' width)
 
 
 def arm_cells(ds, variable: str, count: int = 3) -> list[tuple[int, int]]:
@@ -192,6 +193,9 @@ def map_figure(ds, *, variable: str | None = None,
                      f"balanced: {balanced}")
         if "model" in ds.attrs:
             title = f"{ds.attrs['model']}: {title}"
+        # myoArm's seven balanced coordinates make a line wider than the figure
+        title = "\n".join(textwrap.fill(line, TITLE_WRAP_CHARS, break_on_hyphens=False)
+                          for line in title.split("\n"))
     ax.set_title(title, fontsize=10)
     _end_ticks(bar, norm)
     if below or above:  # the scale is clipped: say where the cells themselves end

@@ -119,3 +119,21 @@ def test_an_extended_scale_says_where_the_cells_end(figure, strength, effort):
     written = [float(v) for v in re.findall(r"\d+(?:\.\d+)?(?:e[+-]?\d+)?", label)]
     for extreme in (values.min(), values.max()):
         assert any(v == pytest.approx(extreme, rel=5e-3) for v in written), (name, extreme, label)
+
+
+def test_a_long_title_is_wrapped_inside_the_figure():
+    """myoArm balances seven coordinates: its title line naming them is wrapped, not cut off at
+    the figure's edges (the README's myoArm capability map was cut at both ends)."""
+    pytest.importorskip("myo_sim", reason="MyoSuite's models: pip install -e \".[myo]\"")
+    arm = maps.strength_map(0.3, model="myoarm", x_m=(-0.3, 0.3), z_m=(1.0, 1.6), workers=1)
+    assert len(arm.attrs["balanced_joints"].split()) == 7
+    fig = map_figure(arm)
+    try:
+        fig.canvas.draw()
+        title = _map_axes(fig).title
+        box, page = title.get_window_extent(), fig.bbox
+        assert page.x0 <= box.x0 and box.x1 <= page.x1, (box, page, title.get_text())
+        for name in arm.attrs["balanced_joints"].split():
+            assert name in title.get_text()
+    finally:
+        plt.close(fig)
