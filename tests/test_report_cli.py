@@ -117,3 +117,20 @@ def test_a_task_dataset_read_back_is_checked(holds, tmp_path):
     broken = ds.assign(mvc_fraction=("step", ds["mvc_fraction"].values[:, 0]))
     with pytest.raises(ReportInputError, match=r"mvc_fraction over \('step',\)"):
         report_html(broken)
+
+
+def test_a_map_page_names_the_model_and_prints_settings_as_numbers():
+    """A map of another model (myoArm) says which model on its page, and its settings read as
+    numbers: the step a grid's coordinates give (0.1 + round-off), the direction as a vector."""
+    from limbsim.report.map_page import map_report_html
+
+    x = 0.5 + np.arange(3) * 0.1  # 0.5, 0.6, 0.7: their steps are 0.1 with round-off
+    ds = xr.Dataset({"isotropic_force_N": (("z", "x"), np.ones((2, 3)))},
+                    coords={"x": x, "z": 1.0 + x[:2]},
+                    attrs={"title": "limbsim capability map", "kind": "capability",
+                           "model": "myoarm", "site": "mc3_head_r",
+                           "direction": np.array([0.0, 0.0, -1.0]), "step_m": x[2] - x[1]})
+    assert ds.attrs["step_m"] != 0.1  # the round-off a page should not show
+    meta = re.search(r'<p class="meta">(.*?)</p>', map_report_html(ds)).group(1)
+    assert meta.startswith("model: myoarm; kind: capability; site: mc3_head_r;"), meta
+    assert "direction: (0, 0, -1)" in meta and "step_m: 0.1" in meta.split("; "), meta

@@ -29,6 +29,17 @@ def _flags(da) -> dict[str, str] | None:
     return {str(int(v)): m for v, m in zip(np.atleast_1d(values), str(meanings).split())}
 
 
+def _setting(value: Any) -> str:
+    """A map's setting as the page shows it: numbers to six significant digits (a step the grid's
+    coordinates give carries their round-off), vectors as ``(x, y, z)``."""
+    if isinstance(value, (float, np.floating)):
+        return f"{float(value):.6g}"
+    if isinstance(value, (list, tuple, np.ndarray)) and np.size(value) and all(
+            isinstance(v, (int, float, np.integer, np.floating)) for v in np.ravel(value)):
+        return "(" + ", ".join(f"{float(v):.6g}" for v in np.ravel(value)) + ")"
+    return str(value)
+
+
 def map_data(ds, variable: str | None = None) -> dict[str, Any]:
     """The page's JSON of a map dataset (the numbers exactly the dataset's).
 
@@ -76,9 +87,9 @@ def map_report_html(ds, variable: str | None = None) -> str:
     """One self-contained HTML page of a map dataset (see the module docstring)."""
     data = map_data(ds, variable)
     grid = data["grids"][data["shown"]]
-    settings = [f"{k}: {ds.attrs[k]}" for k in ("kind", "site", "direction", "load_N",
-                                                "objective", "bounds", "balanced_joints",
-                                                "variant", "step_m") if k in ds.attrs]
+    settings = [f"{k}: {_setting(ds.attrs[k])}" for k in (
+        "model", "kind", "site", "direction", "load_N", "objective", "bounds", "balanced_joints",
+        "variant", "step_m") if k in ds.attrs]
     status = ds.get("status")
     counts = ""
     flags = _flags(status) if status is not None else None
