@@ -465,7 +465,7 @@ def _json_rows(table) -> list[dict[str, Any]]:
 
 
 def _posture_argument(model: Any, posture: Mapping[str, float]) -> Any:
-    if hasattr(model, "coordinates"):
+    if model.package is None:  # MuJoCo's own muscles: the solver takes {coordinate: value}
         return dict(posture)
     return np.array([posture.get(n, 0.0) for n in model.joint_names])  # the paper arm: (3,)
 
