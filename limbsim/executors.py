@@ -35,10 +35,10 @@ from typing import Any, ContextManager, TypeVar
 
 import limbsim.model_registry as model_registry
 from limbsim.fast import slice_loads
-from limbsim.loading import load_model
+from limbsim.model_reference import ModelReference
 
 __all__ = ["CACHE_SIZE", "SolverSettings", "cached", "check_executor", "executor_died",
-           "executor_width", "model_fingerprint", "run_in_order", "solve_many_on"]
+           "executor_width", "run_in_order", "solve_many_on"]
 
 T = TypeVar("T")
 
@@ -74,31 +74,6 @@ def cached(key: Hashable, build: Callable[[], T]) -> T:
         while len(_CACHE) > CACHE_SIZE:
             _CACHE.popitem(last=False)
         return value
-
-
-def model_fingerprint(model: Any) -> str:
-    """SHA-256 of a loaded model as a worker would rebuild it: its compiled ``MjModel``
-    (MuJoCo's binary image) and, for the paper's arm, the muscle parameters and the coupling.
-    Equal files, options and MuJoCo versions give equal digests; an edit in memory changes it."""
-    import hashlib  # noqa: PLC0415
-
-    import mujoco  # noqa: PLC0415
-    import numpy as np  # noqa: PLC0415
-
-    m = model.mj_model
-    image = np.zeros(mujoco.mj_sizeModel(m), dtype=np.uint8)
-    mujoco.mj_saveModel(m, None, image)
-    digest = hashlib.sha256(image.tobytes())
-    muscles = getattr(model, "muscle_parameters", None)
-    if muscles is not None:
-        digest.update(repr(tuple(muscles.names)).encode())
-        for name in ("fmax_N", "optimal_fibre_length_m", "tendon_slack_length_m",
-                     "pennation_rad", "pcsa_m2"):
-            digest.update(np.ascontiguousarray(getattr(muscles, name), dtype=float).tobytes())
-    coupling = getattr(model, "coupling", None)
-    if coupling is not None:
-        digest.update(np.ascontiguousarray(coupling, dtype=float).tobytes())
-    return digest.hexdigest()
 
 
 def check_executor(executor: Any, what: str = "executor") -> concurrent.futures.Executor:
@@ -187,14 +162,10 @@ def run_in_order(executor: concurrent.futures.Executor, function: Callable[..., 
 @dataclasses.dataclass(frozen=True)
 class SolverSettings:
     """A :class:`~limbsim.solve.PostureSolver`'s settings, to rebuild it in a worker process:
-    the name and options its model package loads the model with again
-    (:attr:`limbsim.model_package.ModelPackage.load_options`: the paper arm's MJCF file, centre of
-    mass, forearm and girdle), and the SHA-256 of the loaded model (:func:`model_fingerprint`),
-    which the rebuilt model must match. Frozen and hashable: the key of the worker's cache."""
+    the model as its package loads it again (:class:`~limbsim.model_reference.ModelReference`)
+    and the solver's options. Frozen and hashable: the key of the worker's cache."""
 
-    source: str
-    load_options: tuple[tuple[str, Any], ...]
-    model_sha256: str
+    model: ModelReference
     objective: str
     bounds: str
     balanced: tuple[str, ...]
@@ -210,10 +181,7 @@ class SolverSettings:
     @classmethod
     def of(cls, solver: Any) -> SolverSettings:
         """The settings of a ``PostureSolver`` of a model package's model (the paper arm)."""
-        model = solver.model
-        package = model.package
-        return cls(source=package.source, load_options=tuple(sorted(package.load_options.items())),
-                   model_sha256=model_fingerprint(model),
+        return cls(model=ModelReference.of(solver.model),
                    objective=solver.objective.value, bounds=solver.bounds.value,
                    balanced=tuple(solver.balanced),
                    activation_exponent=solver.activation_exponent, solver=solver.solver,
@@ -224,19 +192,12 @@ class SolverSettings:
 
     def build(self) -> Any:
         """The solver (ValueError when the model file now loads as another model)."""
-        options = dict(self.load_options)
-        model = load_model(self.source, **options)
-        if model_fingerprint(model) != self.model_sha256:
-            raise ValueError(f"{options.get('path', self.source)} loads as another model in this worker than the "
-                             f"solver's model (it was changed in memory after loading, or the "
-                             f"file changed): a worker can only rebuild a model from its file. "
-                             f"Solve without executor=, or save the model as an MJCF file.")
+        model = self.model.load("Solve without executor=, or save the model as an MJCF file.")
         return self.solver_type(model, objective=self.objective, bounds=self.bounds,
-                             balanced=self.balanced,
-                             activation_exponent=self.activation_exponent, solver=self.solver,
-                             slsqp_ftol=self.slsqp_ftol, slsqp_normalized=self.slsqp_normalized,
-                             hill=self.hill,
-                             backend=self.backend, curves=self.curves)
+                                balanced=self.balanced,
+                                activation_exponent=self.activation_exponent, solver=self.solver,
+                                slsqp_ftol=self.slsqp_ftol, slsqp_normalized=self.slsqp_normalized,
+                                hill=self.hill, backend=self.backend, curves=self.curves)
 
 
 def _solve_part(settings: SolverSettings, q: Any, loads: list, batched: bool) -> Any:

@@ -66,11 +66,11 @@ import numpy as np
 from scipy.stats import qmc
 
 from limbsim.arrays import frozen_float_array
-from limbsim.executors import (cached, check_executor, executor_width, model_fingerprint,
-                               run_in_order)
+from limbsim.executors import cached, check_executor, executor_width, run_in_order
 from limbsim.fast import FAST_OBJECTIVES, FastStatics, PointLoadArray
 from limbsim.largest_load import checked_load, largest_loads
 from limbsim.loading import load_model
+from limbsim.model_reference import ModelReference
 import limbsim.model_registry as model_registry
 from limbsim.model import Model
 from limbsim.names import checked_names
@@ -95,9 +95,7 @@ DEFAULT_QUANTILES = (0.05, 0.5, 0.95)
 class _Study:
     """What a worker needs to solve one sample (frozen, hashable, picklable)."""
 
-    source: str  # the model package's name and options that load the model again
-    load_options: tuple[tuple[str, Any], ...]
-    model_sha256: str
+    model: ModelReference  # how a worker loads the model again
     objective: str
     bounds: str
     balanced: tuple[str, ...]
@@ -111,12 +109,8 @@ class _Base:
     """A worker's nominal model and statics model for a study (built once per process)."""
 
     def __init__(self, study: _Study) -> None:
-        options = dict(study.load_options)
-        self.model = load_model(study.source, **options)
-        if model_fingerprint(self.model) != study.model_sha256:
-            raise ValueError(f"{options.get('path', study.source)} loads as another model in this worker than the "
-                             f"study's (changed in memory, or the file changed); monte_carlo "
-                             f"needs the model as limbsim.load_model gives it.")
+        self.model = study.model.load("monte_carlo needs the model as limbsim.load_model "
+                                      "gives it.")
         self.statics = statics_model(self.model)
 
 
@@ -416,9 +410,7 @@ def monte_carlo(model: Model, postures: Any, load_N: float, *,
         table = np.column_stack([dist.ppf(unit[:, i]) for i, (_, dist) in enumerate(varied)])
     else:
         table = np.zeros((int(samples), 0))
-    study = _Study(source=model.package.source,
-                   load_options=tuple(sorted(model.package.load_options.items())),
-                   model_sha256=model_fingerprint(model),
+    study = _Study(model=ModelReference.of(model),
                    objective=objective.value, bounds=bounds.value, balanced=balanced,
                    load_site=load_site, load_direction=tuple(float(v) for v in direction),
                    load_N=load, parameter_names=names)

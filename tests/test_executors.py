@@ -159,6 +159,32 @@ def test_a_model_changed_in_memory_is_refused_by_a_worker() -> None:
             solver.solve(POSTURES, [limbsim.downward_load(10.0)], executor=pool)
 
 
+def test_a_model_reference_loads_the_same_model_and_refuses_another() -> None:
+    """One record (ModelReference) tells a worker how to load a package's model again: the
+    loaded model has the caller's digest; options are kept; an edit in memory, a model with
+    no package, are refused by name."""
+    from limbsim.model_reference import ModelReference, model_fingerprint
+
+    model = limbsim.load_model(centre_of_mass="reference")
+    ref = ModelReference.of(model)
+    assert dict(ref.load_options)["centre_of_mass"] == "reference"
+    again = ref.load("Do something else.")
+    assert model_fingerprint(again) == ref.sha256 == model_fingerprint(model)
+    assert ref.sha256 != ModelReference.of(limbsim.load_model()).sha256  # the option counts
+    m = again.mj_model
+    m.body_mass[m.nbody - 1] *= 2.0  # changed in memory after the reference was taken (the hand)
+    assert model_fingerprint(again) != ref.sha256
+    edited = ModelReference(ref.source, ref.load_options, model_fingerprint(again))
+    with pytest.raises(ValueError, match=r"loads as another model in this worker.*Do something"):
+        edited.load("Do something else.")
+    import mujoco
+    from side_arm import ARM_XML  # tests/side_arm.py: a two-segment arm with muscles
+
+    side = limbsim.load_model(mujoco.MjSpec.from_string(ARM_XML))
+    with pytest.raises(ValueError, match="not a model package's model"):
+        ModelReference.of(side)
+
+
 class _DiesAfter(Executor):
     """A thread pool that loses its workers after ``n`` tasks: later futures fail as a broken
     pool's (or a Dask KilledWorker's) do."""
