@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from limbsim.batch_layout import LOAD_DIR_COLUMNS, _fmt, _one_line
+from limbsim.names import enum_option
 
 
 class AngleConvention(enum.Enum):
@@ -37,13 +38,7 @@ class AngleConvention(enum.Enum):
 
     @classmethod
     def parse(cls, value: AngleConvention | str) -> AngleConvention:
-        if isinstance(value, cls):
-            return value
-        try:
-            return cls(str(value).lower())
-        except ValueError:
-            raise ValueError(f"Unknown angle convention {value!r}; choose one of "
-                             f"{', '.join(v.value for v in cls)}.") from None
+        return enum_option(cls, value, "angle convention")
 
 
 # Input angle column sets: (convention, unit) -> the three column names.

@@ -18,10 +18,14 @@ Nothing is dropped or reordered here: the caller puts the names in its model's o
 from __future__ import annotations
 
 import difflib
+import enum
 from collections.abc import Callable, Iterable
-from typing import Any
+from typing import Any, TypeVar
 
-__all__ = ["LIST_ALL_UP_TO", "checked_names", "nearest_names", "option_hint", "unknown_name_hint"]
+E = TypeVar("E", bound=enum.Enum)
+
+__all__ = ["LIST_ALL_UP_TO", "checked_names", "enum_option", "nearest_names", "option_hint",
+           "unknown_name_hint"]
 
 LIST_ALL_UP_TO = 20
 """A model with at most this many names of a kind lists them all when a name is unknown; a larger
@@ -133,3 +137,21 @@ def option_hint(typed: Iterable[str], known: Iterable[str]) -> str:
         if close:
             hints.append(f"{option}: did you mean {' or '.join('--' + o for o in close[:2])}?")
     return ("; " + "; ".join(hints)) if hints else ""
+
+
+def enum_option(cls: type[E], value: E | str, what: str, *, quoted: bool = False,
+                hint: str = "") -> E:
+    """The member of the string enum ``cls`` that ``value`` names: a member, or its value in
+    any case (every option enum's ``parse``).
+
+    Raises:
+        ValueError: ``Unknown {what} {value!r}; choose one of ...`` (values quoted when
+            ``quoted``), then ``hint``.
+    """
+    if isinstance(value, cls):
+        return value
+    try:
+        return cls(str(value).lower())
+    except ValueError:
+        values = ", ".join(repr(m.value) if quoted else str(m.value) for m in cls)
+        raise ValueError(f"Unknown {what} {value!r}; choose one of {values}{hint}.") from None

@@ -38,7 +38,7 @@ import numpy as np
 from limbsim.fast import (DEFAULT_CHUNK, FAST_OBJECTIVES, BodyMomentArray, FastStatics, LoadItem,
                           PointLoadArray, slice_loads)
 from limbsim.mechanics import BodyMoment, PointLoad, Statics, StaticsSolver
-from limbsim.names import checked_names
+from limbsim.names import checked_names, enum_option
 from limbsim.executors import solve_many_on
 from limbsim.statics_model import StaticsModel
 from limbsim.model import Model
@@ -86,13 +86,7 @@ class Backend(enum.Enum):
 
     @classmethod
     def parse(cls, value: "Backend | str") -> "Backend":
-        if isinstance(value, cls):
-            return value
-        try:
-            return cls(str(value).lower())
-        except ValueError:
-            raise ValueError(f"Unknown backend {value!r}; choose one of "
-                             f"{', '.join(v.value for v in cls)}.") from None
+        return enum_option(cls, value, "backend")
 
 
 class PostureSolver:

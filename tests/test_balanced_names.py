@@ -127,3 +127,24 @@ def test_nearest_names_are_the_close_ones_only() -> None:
     assert "lumbar" not in hint
     assert unknown_name_hint("knee", ["shoulder", "elbow"], kinds="joints") == \
         "the joints are shoulder, elbow."
+
+
+def test_every_option_enum_parses_through_one_function() -> None:
+    """An option enum's parse takes a member, or its value in any case, and names the value and
+    the choices otherwise (limbsim.names.enum_option, the one copy)."""
+    import enum
+
+    import pytest
+
+    from limbsim.names import enum_option
+
+    class Colour(enum.Enum):
+        RED = "red"
+        BLUE = "blue"
+
+    assert enum_option(Colour, "RED", "colour") is Colour.RED
+    assert enum_option(Colour, Colour.BLUE, "colour") is Colour.BLUE
+    with pytest.raises(ValueError, match=r"^Unknown colour 'green'; choose one of red, blue\.$"):
+        enum_option(Colour, "green", "colour")
+    with pytest.raises(ValueError, match=r"choose one of 'red', 'blue', or none\.$"):
+        enum_option(Colour, 3, "colour", quoted=True, hint=", or none")

@@ -54,6 +54,7 @@ from limbsim.model import Model
 from limbsim.model_package import ModelPackage
 from limbsim.paper_arm.data import read_table
 from limbsim.paper_arm.hill import MuscleParameters
+from limbsim.names import enum_option
 
 logger = logging.getLogger(__name__)
 
@@ -107,13 +108,7 @@ class Variant(enum.Enum):
 
     @classmethod
     def parse(cls, value: "Variant | str") -> "Variant":
-        if isinstance(value, cls):
-            return value
-        try:
-            return cls(str(value).lower())
-        except ValueError:
-            raise ValueError(f"Unknown model variant {value!r}; choose one of "
-                             f"{', '.join(v.value for v in cls)}.") from None
+        return enum_option(cls, value, "model variant")
 
 
 class Forearm(enum.Enum):
@@ -124,13 +119,7 @@ class Forearm(enum.Enum):
 
     @classmethod
     def parse(cls, value: "Forearm | str") -> "Forearm":
-        if isinstance(value, cls):
-            return value
-        try:
-            return cls(str(value).lower())
-        except ValueError:
-            raise ValueError(f"Unknown forearm option {value!r}; choose one of "
-                             f"{', '.join(v.value for v in cls)}.") from None
+        return enum_option(cls, value, "forearm option")
 
 
 class CentreOfMass(enum.Enum):
@@ -141,13 +130,7 @@ class CentreOfMass(enum.Enum):
 
     @classmethod
     def parse(cls, value: "CentreOfMass | str") -> "CentreOfMass":
-        if isinstance(value, cls):
-            return value
-        try:
-            return cls(str(value).lower())
-        except ValueError:
-            raise ValueError(f"Unknown centre-of-mass option {value!r}; choose one of "
-                             f"{', '.join(v.value for v in cls)}.") from None
+        return enum_option(cls, value, "centre-of-mass option")
 
 
 def segment_to_joint_angles(segment_angles_rad: Sequence[float] | np.ndarray) -> np.ndarray:

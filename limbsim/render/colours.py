@@ -16,6 +16,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from limbsim.names import enum_option
+
 __all__ = ["ACTIVATION_RANGE", "MUSCLE_GRAY", "ColorBy", "MuscleColours", "colormap", "muscle_colours"]
 
 MUSCLE_GRAY = (0.6, 0.6, 0.6)  # RGB in [0, 1]: the paper's gray muscles
@@ -31,14 +33,7 @@ class ColorBy(enum.Enum):
 
     @classmethod
     def parse(cls, value: "ColorBy | str") -> "ColorBy":
-        if isinstance(value, cls):
-            return value
-        try:
-            return cls(str(value).lower())
-        except ValueError:
-            raise ValueError(f"Unknown color_by {value!r}; choose one of "
-                             f"{', '.join(repr(c.value) for c in cls)}, or None for the paper's "
-                             f"gray muscles.") from None
+        return enum_option(cls, value, "color_by", quoted=True, hint=", or None for the paper's gray muscles")
 
     @property
     def title(self) -> str:

@@ -39,6 +39,7 @@ from limbsim.render.muscle_labels import muscle_label_texts
 from limbsim.render.posed_model import Posture, read_model
 from limbsim.render.sagittal_camera import SagittalCamera, _check_size_type
 from limbsim.render.views import FittedView, Framing, MujocoView
+from limbsim.names import enum_option
 
 __all__ = ["Renderer", "Style", "render_image", "render_posture_image"]
 
@@ -54,13 +55,7 @@ class Style(enum.Enum):
 
     @classmethod
     def parse(cls, value: "Style | str") -> "Style":
-        if isinstance(value, cls):
-            return value
-        try:
-            return cls(str(value).lower())
-        except ValueError:
-            raise ValueError(f"Unknown style {value!r}; choose one of "
-                             f"{', '.join(s.value for s in cls)}.") from None
+        return enum_option(cls, value, "style")
 
     @property
     def draws_lines(self) -> bool:

@@ -12,6 +12,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from limbsim.names import enum_option
+
 __all__ = ["FittedView", "Framing", "MujocoView"]
 
 
@@ -24,13 +26,7 @@ class Framing(enum.Enum):
 
     @classmethod
     def parse(cls, value: "Framing | str") -> "Framing":
-        if isinstance(value, cls):
-            return value
-        try:
-            return cls(str(value).lower())
-        except ValueError:
-            raise ValueError(f"Unknown framing {value!r}; choose one of "
-                             f"{', '.join(repr(f.value) for f in cls)}.") from None
+        return enum_option(cls, value, "framing", quoted=True)
 
 
 @dataclasses.dataclass(frozen=True)
