@@ -159,12 +159,12 @@ def _header(args: argparse.Namespace, model: Model, typed: dict[str, float],
 
 def statics_any_model(args: argparse.Namespace) -> int:
     """``limbsim statics --model ...``."""
-    from limbsim.musculoskeletal_statics import musculoskeletal_statics
+    from limbsim.statics import compute_statics
 
     model = _load(args)
     posture, typed = parse_settings(model, args.set, args.radians)
     loads = _site_loads(args, model)
-    st = musculoskeletal_statics(model, posture, loads=loads)
+    st = compute_statics(model, posture, loads)
     j_names = st.joint_names
     if args.json:
         _print_json({
