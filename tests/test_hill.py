@@ -356,6 +356,22 @@ def test_hill_curves_equal_the_validated_functions_bit_for_bit() -> None:
         assert got[2][k] == pytest.approx(_ref_fpe(l, lopt, fmax), rel=EXACT_REL, abs=1e-12)
 
 
+def test_one_posture_of_taut_strings_equals_the_batch_path_bit_for_bit() -> None:
+    """HillCurves.at of one posture whose strings are all taut (its in-place path) gives what
+    the general path gives for the same lengths as a row of a batch, bit for bit."""
+    m = _muscles()
+    params = HillParameters(c_sh=0.5, c_pe=4.0, pe_max=0.7)
+    curves = muscle.HillCurves(m, params)
+    rng = np.random.default_rng(11)
+    mtu = m.tendon_slack_length_m + m.optimal_fibre_length_m * rng.uniform(0.3, 1.8, (40, 3))
+    batch = curves.at(mtu)
+    for i in range(len(mtu)):
+        one = curves.at(mtu[i])
+        for got, want in zip(one, batch):
+            assert np.array_equal(got, want[i])
+        assert not one[3].flags.writeable  # the shared mask of no slack string
+
+
 def test_hill_curves_give_slack_strings_no_force() -> None:
     m = _muscles()
     mtu = m.tendon_slack_length_m + np.array([0.05, 0.0, -0.01])  # B at, C below its tendon

@@ -51,6 +51,7 @@ Conventions of this module (the limb's signs are owned by :mod:`limbsim.mechanic
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
 from collections.abc import Sequence
@@ -486,6 +487,8 @@ class HillCurves:
         """Fibre length [m], F_CE [N], F_PE [N] (..., K) and the slack mask at MTU lengths
         (..., K) m (finite: from MuJoCo)."""
         fibre = mtu_length_m - self._slack_length
+        if fibre.ndim == 1 and fibre.min() > 0.0:  # one posture, no string slack (NaN fails it)
+            return self._taut(fibre)
         slack = ~(fibre > 0.0)
         strain = np.where(slack, self._lopt, fibre) / self._lopt - 1.0
         active = self._fmax * np.exp(-np.square(strain / self.params.c_sh))
@@ -495,6 +498,31 @@ class HillCurves:
             active = np.where(slack, 0.0, active)
             passive = np.where(slack, 0.0, passive)
         return fibre, active, passive, slack
+
+    def _taut(self, fibre: FloatArray
+              ) -> tuple[FloatArray, FloatArray, FloatArray, npt.NDArray[np.bool_]]:
+        """:meth:`at` of one posture whose strings are all taut (fibre > 0): the same expressions
+        bit for bit, computed in place (fewer temporaries; the one-posture solve's hot path),
+        and the shared read-only mask of no slack string."""
+        strain = fibre / self._lopt
+        strain -= 1.0
+        active = strain / self.params.c_sh
+        np.square(active, out=active)
+        np.negative(active, out=active)
+        np.exp(active, out=active)
+        np.multiply(self._fmax, active, out=active)
+        passive = np.maximum(strain, 0.0)
+        np.multiply(self._passive_rate, passive, out=passive)
+        np.expm1(passive, out=passive)
+        np.multiply(self._fmax, passive, out=passive)
+        passive /= self._passive_scale
+        return fibre, active, passive, self._no_slack
+
+    @functools.cached_property
+    def _no_slack(self) -> npt.NDArray[np.bool_]:
+        mask = np.zeros(len(self._fmax), dtype=bool)
+        mask.setflags(write=False)
+        return mask
 
 
 def _which(idx: tuple[int, ...], names: Sequence[str] | None) -> str:
