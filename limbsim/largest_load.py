@@ -1,17 +1,23 @@
-"""The holdable loads of many postures at once, exactly, by the geometry of the torques.
+"""The holdable loads of N postures: the one entry every study uses (:func:`largest_loads`).
 
-:func:`limbsim.load_interval.load_interval` answers, for one posture, the linear programmes
+For each posture it answers the linear programmes
 
     max s  and  min s   subject to   A F = b + s u,   lower <= F <= upper,
 
 (``A`` (J, K) moment arms, ``b`` the torque the muscles must supply without the load, ``u`` the
-torque per unit of load) with HiGHS, a millisecond or so per posture: the holdable loads are
-``[max(s_min, 0), s_max]``. The torques the muscles can supply, ``{A F : lower <= F <= upper}``,
-are a *zonotope* ``Z``: the sum of the K segments ``[lower_k, upper_k] a_k`` (``a_k`` the k-th
-column of ``A``). For J <= 3 balanced joints its facets are known in closed form -- each facet
-normal is orthogonal to J - 1 of the columns (for J = 2 the normal of one column, for J = 3 the
-cross product of two) -- and its support function is ``h(d) = sum_k max(lower_k a_k.d, upper_k
-a_k.d)``. So, with the slack ``h(d) - d.b`` of each facet normal d,
+torque per unit of load): the holdable loads are ``[max(s_min, 0), s_max]``. The solve (one
+posture and a batch, for the largest load of a load that cannot be held), the maps' strength,
+the Monte Carlo (the paper's arm and any model), the sensitivities and the task's largest joint
+torques all call :func:`largest_loads`; :func:`limbsim.load_interval.load_interval` is its
+per-posture LP engine (HiGHS), which only this module and the force-sharing layer's own
+certificate of a failed solve (:mod:`limbsim.sharing`, below this module) call.
+
+The torques the muscles can supply, ``{A F : lower <= F <= upper}``, are a *zonotope* ``Z``:
+the sum of the K segments ``[lower_k, upper_k] a_k`` (``a_k`` the k-th column of ``A``). For
+J <= 3 balanced joints its facets are known in closed form -- each facet normal is orthogonal to
+J - 1 of the columns (for J = 2 the normal of one column, for J = 3 the cross product of two;
+:func:`candidate_normals`) -- and its support function is ``h(d) = sum_k max(lower_k a_k.d,
+upper_k a_k.d)``. So, with the slack ``h(d) - d.b`` of each facet normal d,
 
     b + s u in Z   iff   s (d.u) <= h(d) - d.b for every facet normal d,
     s_max = min over d with d.u > 0 of (h(d) - d.b) / (d.u),
@@ -19,12 +25,13 @@ a_k.d)``. So, with the slack ``h(d) - d.b`` of each facet normal d,
 
 (``s_min`` is ``s_max`` of ``-u``, negated: the normals come in pairs ``±d``), which this module
 evaluates for N postures with numpy: no solver, no iteration, the same numbers as the LPs
-(tested against ``load_interval`` to 1e-9 relative). The normal ``d*`` that attains ``s_max``,
-scaled to ``y = d* / (d*.u)``, is the LP's dual: ``ds_max/db = -y``, and ``ds_max/d upper_k =
-max(a_k.y, 0)``, ``ds_max/d lower_k = min(a_k.y, 0)``, ``ds_max/da_k = F*_k y``
-(:mod:`limbsim.sensitivity` uses it). A posture whose moment arms do not span the J joints (a
-degenerate zonotope, e.g. every muscle crossing one joint only, parallel columns) is handed to
-the LP. Both ends are moved inside by the LP's own relative margin
+(tested against ``load_interval`` to 1e-9 relative; ~1e-15 seen on the paper's arm). The normal
+``d*`` that attains ``s_max``, scaled to ``y = d* / (d*.u)``, is the LP's dual: ``ds_max/db =
+-y``, and ``ds_max/d upper_k = max(a_k.y, 0)``, ``ds_max/d lower_k = min(a_k.y, 0)``,
+``ds_max/da_k = F*_k y`` (:mod:`limbsim.sensitivity` uses it). A posture of more than 3
+balanced joints, or whose moment arms do not span the J joints (a degenerate zonotope, e.g.
+every muscle crossing one joint only, parallel columns), is answered by the LP, with HiGHS's
+dual. Both ends are moved inside by the LP's own relative margin
 (:data:`~limbsim.load_interval.LOAD_INTERVAL_MARGIN`), so that every load between them can be
 held, as ``load_interval`` promises.
 """
@@ -39,12 +46,12 @@ from typing import Any
 import numpy as np
 
 from limbsim.arrays import frozen_float_array
-from limbsim.load_interval import load_interval, shrink_interval
+from limbsim.load_interval import LoadInterval, load_interval, shrink_interval
 from limbsim.sharing import INFEASIBILITY_TOL_NM
 
-__all__ = ["checked_load", "LargestLoads", "largest_loads"]
+__all__ = ["candidate_normals", "checked_load", "LargestLoads", "largest_loads"]
 
-_MAX_JOINTS = 3
+_MAX_CLOSED_FORM_JOINTS = 3  # beyond, the facets are not enumerated: one LP per posture
 _CHUNK_ENTRIES = 4_000_000  # (postures x normals x muscles) floats per numpy step: ~32 MB
 _TIE_RTOL = 1e-9  # two facets within this of the minimum: the optimum is at a vertex
 
@@ -61,11 +68,18 @@ class LargestLoads:
         lowest: (N,) the smallest load scale that can be held, ``max(s_min, 0)``: 0 where the
             posture can be held without the load (``holdable``); NaN where ``load`` is.
         dual: (N, J) ``y = d*/(d*.u)`` at ``s_max``: ``ds_max/db = -y`` [units of load per
-            N·m]; NaN where ``load`` is not finite.
-        unique: (N,) the facet attaining ``s_max`` is unique, so ``load`` is differentiable in
-            the data (False at a vertex of the zonotope, and where ``load`` is not finite).
+            N·m] (HiGHS's multipliers, negated, on the rows answered by the LP); NaN where
+            ``load`` is not finite.
+        limit_share: (N, J) each joint's share of the limit, ``y_j u_j / (y.u)`` (sums to 1):
+            the part of the largest load's fall per unit of load that joint j takes; NaN where
+            ``dual`` is, or ``y.u = 0``.
+        unique: (N,) the dual is unique, so ``load`` is differentiable in the data: the facet
+            attaining ``s_max`` is unique (False at a vertex of the zonotope), or, on an LP
+            row, the moment arms span the J joints and HiGHS gave a finite dual (a vertex is
+            not detected there); False where ``load`` is not finite.
         holdable: (N,) the posture can be held without the load (``b`` in the zonotope).
-        by_lp: (N,) the row was answered by the LP (degenerate moment arms).
+        by_lp: (N,) the row was answered by the LP (more than 3 joints, or degenerate arms).
+        failed: (N,) HiGHS failed on the row's LP: its loads are unknown (NaN), not absent.
     """
 
     load: np.ndarray
@@ -74,18 +88,38 @@ class LargestLoads:
     holdable: np.ndarray
     by_lp: np.ndarray
     lowest: np.ndarray
+    limit_share: np.ndarray
+    failed: np.ndarray
 
     def __post_init__(self) -> None:
-        for name in ("load", "dual", "lowest"):
+        for name in ("load", "dual", "lowest", "limit_share"):
             object.__setattr__(self, name, frozen_float_array(getattr(self, name)))
-        for name in ("unique", "holdable", "by_lp"):
+        for name in ("unique", "holdable", "by_lp", "failed"):
             value = np.array(getattr(self, name), dtype=bool)
             value.setflags(write=False)
             object.__setattr__(self, name, value)
 
+    def interval(self, i: int) -> LoadInterval | None:
+        """Row ``i`` as :func:`~limbsim.load_interval.load_interval` returns it: the interval,
+        or None when no load ``s >= 0`` can be held (not even none).
 
-def _normals(arms: np.ndarray) -> np.ndarray:
-    """(n, C, J) candidate facet normals (unit vectors; zero rows where undefined)."""
+        Raises:
+            ValueError: HiGHS failed on row ``i`` (``failed``): its loads are unknown.
+        """
+        if self.failed[i]:
+            raise ValueError(f"The load-interval LP of posture #{i} failed (HiGHS); its holdable "
+                             f"loads are unknown.")
+        if math.isnan(self.load[i]):
+            return None
+        dual = self.dual[i]
+        return LoadInterval(float(self.lowest[i]), float(self.load[i]),
+                            -np.array(dual) if np.all(np.isfinite(dual)) else None)
+
+
+def candidate_normals(arms: np.ndarray) -> np.ndarray:
+    """(n, C, J) candidate facet normals of the zonotopes of n postures' (n, J, K) moment arms,
+    J <= 3: unit vectors orthogonal to J - 1 columns, in pairs ``±d`` (zero rows where
+    undefined). :mod:`limbsim.capability.zonotope` deduplicates them into facets."""
     n, j, k = arms.shape
     if j == 1:
         d = np.ones((n, 1, 1))
@@ -104,7 +138,7 @@ def _normals(arms: np.ndarray) -> np.ndarray:
 
 def _chunk(arms, fixed, unit, lower, upper):
     n = arms.shape[0]
-    d = _normals(arms)  # (n, C, J)
+    d = candidate_normals(arms)  # (n, C, J)
     proj = np.einsum("njk,ncj->nck", arms, d)  # a_k . d
     support = np.sum(np.maximum(lower[:, None, :] * proj, upper[:, None, :] * proj), axis=-1)
     defined = np.any(d != 0.0, axis=-1)
@@ -151,23 +185,25 @@ def largest_loads(moment_arms_m: Any, fixed_torque_Nm: Any, torque_per_unit_load
     """Holdable loads of N postures; row i equals ``load_interval`` of row i.
 
     Args:
-        moment_arms_m: (N, J, K) moment arms [m], J <= 3 balanced joints.
+        moment_arms_m: (N, J, K) moment arms [m], J >= 1 balanced joints (closed form up to 3,
+            one LP per posture beyond).
         fixed_torque_Nm: (N, J) torque the muscles must supply without the load [N·m].
         torque_per_unit_load_Nm: (N, J) torque the muscles must supply per unit of load.
-        lower_N, upper_N: (N, K) force bounds [N], lower <= upper.
+        lower_N, upper_N: (N, K) force bounds [N], lower <= upper ((K,): the same for every
+            posture).
 
     Returns:
         The loads, their duals and flags (:class:`LargestLoads`): a posture along whose load
-        direction no load can be held is NaN, not an exception: one posture does not stop the
-        others.
+        direction no load can be held is NaN, not an exception, and so is one whose LP HiGHS
+        failed on (``failed``): one posture does not stop the others.
 
     Raises:
-        ValueError: wrong shapes, more than 3 joints, non-finite entries, lower > upper.
+        ValueError: wrong shapes, non-finite entries, lower > upper.
     """
     arms = np.asarray(moment_arms_m, dtype=float)
-    if arms.ndim != 3 or not 1 <= arms.shape[1] <= _MAX_JOINTS:
-        raise ValueError(f"moment_arms_m must have shape (N, J, K) with 1 <= J <= {_MAX_JOINTS} "
-                         f"balanced joints; got shape {arms.shape}.")
+    if arms.ndim != 3 or arms.shape[1] < 1:
+        raise ValueError(f"moment_arms_m must have shape (N, J, K) with J >= 1 balanced joints; "
+                         f"got shape {arms.shape}.")
     n, j, k = arms.shape
     arrays = {}
     for name, value, shape in (("fixed_torque_Nm", fixed_torque_Nm, (n, j)),
@@ -189,31 +225,40 @@ def largest_loads(moment_arms_m: Any, fixed_torque_Nm: Any, torque_per_unit_load
         bad = tuple(int(i) for i in np.argwhere(lower > upper)[0])
         raise ValueError(f"lower_N must not exceed upper_N; at {bad} {lower[bad]} > "
                          f"{upper[bad]} N.")
-    load = np.empty(n)
-    lowest = np.empty(n)
-    dual = np.empty((n, j))
-    unique = np.empty(n, dtype=bool)
-    holdable = np.empty(n, dtype=bool)
-    n_normals = 2 * (1 if j == 1 else k if j == 2 else k * (k - 1) // 2)
-    step = max(1, _CHUNK_ENTRIES // (n_normals * k))
-    for a in range(0, n, step):
-        sl = slice(a, min(a + step, n))
-        load[sl], lowest[sl], dual[sl], unique[sl], holdable[sl] = _chunk(
-            arms[sl], fixed[sl], unit[sl], lower[sl], upper[sl])
-    by_lp = np.linalg.matrix_rank(arms) < j if k >= j else np.ones(n, dtype=bool)
-    lowest, load = shrink_interval(lowest, load)  # the LP's own margins, inside both ends
+    load = np.full(n, math.nan)
+    lowest = np.full(n, math.nan)
+    dual = np.full((n, j), math.nan)
+    unique = np.zeros(n, dtype=bool)
+    holdable = np.zeros(n, dtype=bool)
+    spans = np.linalg.matrix_rank(arms) == j if k >= j else np.zeros(n, dtype=bool)
+    by_lp = ~spans | (j > _MAX_CLOSED_FORM_JOINTS)
+    if j <= _MAX_CLOSED_FORM_JOINTS:
+        n_normals = 2 * (1 if j == 1 else k if j == 2 else k * (k - 1) // 2)
+        step = max(1, _CHUNK_ENTRIES // (n_normals * k))
+        for a in range(0, n, step):
+            sl = slice(a, min(a + step, n))
+            load[sl], lowest[sl], dual[sl], unique[sl], holdable[sl] = _chunk(
+                arms[sl], fixed[sl], unit[sl], lower[sl], upper[sl])
+        lowest, load = shrink_interval(lowest, load)  # the LP's own margins, inside both ends
+    failed = np.zeros(n, dtype=bool)
     for i in np.flatnonzero(by_lp):
-        unique[i] = False
-        dual[i] = np.nan
         try:
             interval = load_interval(arms[i], fixed[i], unit[i], lower[i], upper[i])
         except ValueError:  # HiGHS failed: unknown
-            interval = None
+            interval, failed[i] = None, True
         load[i], lowest[i] = ((math.nan, math.nan) if interval is None
                               else (interval.highest, interval.lowest))
         holdable[i] = interval is not None and interval.lowest == 0.0
+        finite = (interval is not None and interval.highest_dual is not None
+                  and math.isfinite(interval.highest))
+        dual[i] = -np.asarray(interval.highest_dual, dtype=float) if finite else math.nan
+        unique[i] = finite and bool(spans[i])  # degenerate arms: the dual is not unique
+    weight = dual * unit
+    total = np.sum(weight, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        share = np.where(total[:, None] != 0.0, weight / total[:, None], math.nan)
     return LargestLoads(load=load, dual=dual, unique=unique, holdable=holdable, by_lp=by_lp,
-                        lowest=lowest)
+                        lowest=lowest, limit_share=share, failed=failed)
 
 
 def checked_load(load_N: Any, load_direction: Any) -> tuple[float, np.ndarray]:

@@ -15,8 +15,10 @@ out sideways, pushed up at the hand). Every load inside solves; every load outsi
 :func:`load_interval` answers it with two linear programmes (HiGHS through SciPy's
 ``linprog``): ``max s`` and ``min s`` subject to the above, ``s`` free. Its ends are moved
 inside by a relative ``LOAD_INTERVAL_MARGIN`` so that they can be held despite the LP's
-tolerances. :mod:`limbsim.largest_load` gives the same interval for many postures at once in
-closed form.
+tolerances. It is the per-posture LP engine: the studies and the solve ask
+:func:`limbsim.largest_load.largest_loads`, which gives the same interval for N postures (in
+closed form up to 3 balanced joints, by this LP otherwise); only it and the force-sharing
+layer's certificate of a failed solve (:mod:`limbsim.sharing`) call this directly.
 """
 
 from __future__ import annotations

@@ -7,8 +7,8 @@ call a user would make at its posture:
 
 * the candidates come from :mod:`limbsim.map_ik` (the paper arm: each wrist angle x elbow
   branch in range; another model: one damped-least-squares posture, or none);
-* **strength**: the upper end of :func:`limbsim.load_interval.load_interval` on the statics of
-  a 1 N load along ``direction`` (``fixed = required + load torque``, ``per newton = -load
+* **strength**: the largest load, :func:`limbsim.largest_load.largest_loads`, on the statics
+  of a 1 N load along ``direction`` (``fixed = required + load torque``, ``per newton = -load
   torque``), its shares of the limit from the LP's multipliers; the strongest candidate;
 * **effort**: ``PostureSolver.solve`` with the load; the candidate of least objective value
   among those that hold it;
@@ -43,38 +43,12 @@ from typing import Any
 
 import numpy as np
 
+from limbsim.largest_load import largest_loads
 from limbsim.map_dataset import ACTIVATION, FORCE
 from limbsim.map_ik import arm_candidates
 from limbsim.map_settings import CellStatus, MapSettings
 
-__all__ = ["largest_loads", "posture_variable", "solve_cells"]
-
-
-def largest_loads(arms: np.ndarray, fixed: np.ndarray, per_newton: np.ndarray,
-                  lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per row, the upper end of :func:`limbsim.load_interval.load_interval` (the LP ``max s``,
-    with its shrink) and HiGHS's multipliers of the joint equations there: (M,) largest load N
-    (NaN when no load along the direction can be held, inf when unbounded) and (M, J) each
-    joint's share of the limit."""
-    from limbsim.load_interval import load_interval  # noqa: PLC0415
-
-    m, j, _ = arms.shape
-    largest = np.full(m, np.nan)
-    shares = np.full((m, j), np.nan)
-    for i in range(m):
-        try:
-            interval = load_interval(arms[i], fixed[i], per_newton[i], lower[i], upper[i])
-        except ValueError:  # HiGHS failed on this row: unknown
-            continue
-        if interval is None:
-            continue
-        largest[i] = interval.highest
-        if interval.highest_dual is not None:
-            weight = interval.highest_dual * per_newton[i]
-            total = float(weight.sum())
-            if total != 0.0:
-                shares[i] = weight / total
-    return largest, shares
+__all__ = ["posture_variable", "solve_cells"]
 
 
 def posture_variable(model: Any, coordinate: str) -> str:
@@ -161,9 +135,9 @@ class _Kind:
         lt = np.asarray(st.load_torque_Nm)[rows]
         fixed = np.asarray(st.required_torque_Nm)[rows] + lt
         lower, upper = self.bounds(curves)
-        largest, shares = largest_loads(np.asarray(st.moment_arms_m)[rows][None], fixed[None],
-                                        -lt[None], lower[None], upper[None])
-        s = float(largest[0])
+        found = largest_loads(np.asarray(st.moment_arms_m)[rows][None], fixed[None], -lt[None],
+                              lower[None], upper[None])
+        s, shares = float(found.load[0]), found.limit_share
         if math.isnan(s):
             return _Result(held=False)
         values = {"strength_N": s, "limiting_joint": -1}

@@ -19,10 +19,10 @@ the posture used. For each cell:
    ``wrist_rad`` (default only 0, the neutral wrist) both elbow branches; the candidates are
    those with every joint inside its range. A cell no candidate reaches is ``UNREACHABLE``.
 2. **Strength**: for every candidate, the largest load along ``direction`` that the muscles
-   can hold (the upper end of :func:`limbsim.load_interval.load_interval`: ``max s`` with
+   can hold (:func:`limbsim.largest_load.largest_loads`, the upper end of the LP ``max s`` with
    ``A F = -gravity + s u``, ``F`` in its bounds); the cell keeps the **strongest** candidate.
    *Which joint limits it*: the LP's multipliers ``y`` of the balanced joints' equations give
-   each joint's share ``y_j u_j / sum(y u)`` of the limit (they sum to one; a joint whose
+   each joint's share ``y_j u_j / sum(y u)`` of the limit (``limit_share``) (they sum to one; a joint whose
    equation does not bind has share 0); ``limiting_joint`` is the joint of the largest share.
    The multiplier is the rate at which the strength falls per N·m more that joint must supply.
    A cell where no load along ``direction`` can be held at any candidate (not even zero) is
@@ -83,7 +83,8 @@ import numpy as np
 from tqdm import tqdm
 
 from limbsim import map_parts
-from limbsim.map_cells import largest_loads as _largest_loads, solve_cells
+from limbsim.largest_load import largest_loads
+from limbsim.map_cells import solve_cells
 from limbsim.map_dataset import (ACTIVATION as _ACTIVATION, FORCE as _FORCE, MapIncompleteError,
                                  Merger as _Merger, dataset, read_map, write_map)
 from limbsim.map_ik import arm_candidates
@@ -390,10 +391,10 @@ def _solve_cells(settings: MapSettings, x: np.ndarray, z: np.ndarray) -> dict[st
     if settings.kind == "strength":
         rows = [solver.model.joint_names.index(name) for name in solver.balanced]
         st = batch.statics
-        largest, shares = _largest_loads(
-            st.moment_arms_m[:, rows], -st.gravity_torque_Nm[:, rows],
-            -st.load_torque_per_newton_Nm[:, rows], batch.sharing.lower_bound_N,
-            batch.sharing.upper_bound_N)
+        found = largest_loads(st.moment_arms_m[:, rows], -st.gravity_torque_Nm[:, rows],
+                              -st.load_torque_per_newton_Nm[:, rows], batch.sharing.lower_bound_N,
+                              batch.sharing.upper_bound_N)
+        largest, shares = found.load, found.limit_share
         score[cell, cand] = largest
         held = np.isfinite(score) | (score == math.inf)
         best = np.argmax(np.where(np.isnan(score), -math.inf, score), axis=1)

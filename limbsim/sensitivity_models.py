@@ -35,14 +35,14 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from limbsim.largest_load import checked_load
+from limbsim.largest_load import checked_load, largest_loads
 from limbsim.model_parameters import AXES, ModelChange, massive_bodies, optimal_lengths_m, perturbed_mujoco, rebuilt
 from limbsim.mujoco_muscle import muscle_curves
 from limbsim.model import Model
 from limbsim.musculoskeletal_solve import MuJoCoMuscleSolver
 from limbsim.musculoskeletal_statics import SiteLoad
 from limbsim.sharing import Bounds, Objective
-from limbsim.uncertainty_models import strengths, unit_load_statics
+from limbsim.uncertainty_models import unit_load_statics
 
 __all__ = ["LENGTH_STEP", "SITE_STEP_M", "gravity_per_kg", "model_sensitivities", "kkt_response",
            "objective_terms"]
@@ -247,12 +247,12 @@ def model_sensitivities(model: Model, posture: Mapping[str, float] | Sequence[fl
     d_objective = d_value + nu @ (d_tau - d_arm_f) + mu_lo @ d_lower - mu_up @ d_upper
     # strength: ds*/dθ = Σ_k ∂bound*_k c_k + F*·(∂A^T y) - y·∂fixed - s* y·∂u at fixed y
     lo_b, up_b = base.bounds(bounds)
-    strength, dual, unique = strengths(arms[None], base.fixed_torque_Nm[None], base.per_newton_Nm[None],
-                                       lo_b[None], up_b[None])
-    s_star, is_unique = float(strength[0]), bool(unique[0])
+    found = largest_loads(arms[None], base.fixed_torque_Nm[None], base.per_newton_Nm[None],
+                          lo_b[None], up_b[None])
+    s_star, is_unique = float(found.load[0]), bool(found.unique[0])
     d_strength = np.full(p, np.nan)
     if is_unique:
-        y = dual[0]
+        y = found.dual[0]
         c = arms.T @ y
         pushing = c > 0
         f_star = np.where(pushing, up_b, lo_b)

@@ -44,7 +44,8 @@ from limbsim.statics_model import StaticsModel
 from limbsim.model import Model
 from limbsim.muscle_model import HillState, MuscleCurveSet
 import limbsim.model_registry as model_registry
-from limbsim.load_interval import LoadInterval, load_interval
+from limbsim.largest_load import LargestLoads, largest_loads
+from limbsim.load_interval import LoadInterval
 from limbsim.musculoskeletal_solve import MuJoCoMuscleSolver
 from limbsim.posture_batch_parts import BatchSink, concatenate_parts
 from limbsim.posture_result import PostureBatch, PostureSolution
@@ -419,18 +420,34 @@ class PostureSolver:
         without the point loads, and the direction from the point loads scaled to 1 N, so the
         answer does not depend on how much was asked. Only the point loads are scaled. A load
         outside the holdable interval is INFEASIBLE whatever the solver said (a solver may fail
-        outright on an absurd load); a holdable load keeps the solver's own status.
+        outright on an absurd load); a holdable load keeps the solver's own status. The loads
+        are :func:`limbsim.largest_load.largest_loads` of this one posture.
         """
+        inputs = self._largest_load_inputs(res, joint_angles_rad, points, moments, total_N)
+        if inputs is None:
+            return res
+        try:
+            found = largest_loads(*(a[None] for a in inputs))
+        except ValueError:  # inputs the LP refuses: the result stays as the solver left it
+            return res
+        return _with_found_loads(res, found, 0, total_N)
+
+    def _largest_load_inputs(self, res: SharingResult, joint_angles_rad: Any,
+                             points: Sequence[PointLoad], moments: Sequence[BodyMoment],
+                             total_N: float) -> tuple[np.ndarray, ...] | None:
+        """(arms (J, K), torque without the point loads (J,), torque per newton of their total
+        ``total_N`` (J,), lower (K,), upper (K,)) of one posture for :func:`largest_loads`; None
+        when the result has no force bounds to hold them within."""
+        if res.lower_bound_N is None or res.upper_bound_N is None:
+            return None
         rows = self._rows
         unloaded = self.statics_solver.compute(joint_angles_rad, moments)
         fixed, arms = unloaded.required_torque_Nm[rows], unloaded.moment_arms_m[rows]
         direction = -self.statics_solver.compute(
             joint_angles_rad, _unit_point_loads(points, total_N)).load_torque_Nm[rows]
-        try:
-            interval = load_interval(arms, fixed, direction, res.lower_bound_N, res.upper_bound_N)
-        except ValueError:  # the LP failed: the result stays as the solver left it
-            return res
-        return _with_largest_load(res, interval, total_N)
+        return (np.asarray(arms, dtype=float), np.asarray(fixed, dtype=float),
+                np.asarray(direction, dtype=float),
+                np.asarray(res.lower_bound_N, dtype=float), np.asarray(res.upper_bound_N, dtype=float))
 
     def _hill_curves(self) -> MuscleCurveSet:
         """The chosen curves of the model's muscles (curves with parameters, the paper's: with
@@ -616,21 +633,34 @@ class PostureSolver:
 
     def _exact_largest_loads(self, sb: SharingBatch, bs: Statics, loads: list) -> SharingBatch:
         """The batch with each failed loaded row's largest holdable load and status as
-        :meth:`solve` gives them (see :meth:`_exact_largest_load`)."""
+        :meth:`solve` gives them (see :meth:`_exact_largest_load`): the failed rows' loads by
+        one :func:`limbsim.largest_load.largest_loads`."""
         failed = np.flatnonzero(~sb.success & (bs.load_N > 0))
         if failed.size == 0:
             return sb
+        rows, results, inputs = [], [], []
+        for i in failed:
+            i = int(i)
+            items = [_row_load(ld, i) for ld in loads]
+            res = sb.result(i)
+            row = self._largest_load_inputs(
+                res, bs.angles_rad[i], [ld for ld in items if isinstance(ld, PointLoad)],
+                [ld for ld in items if not isinstance(ld, PointLoad)], float(bs.load_N[i]))
+            # inputs the LP refuses (non-finite, crossed bounds): the row stays as it was
+            if row is not None and all(np.all(np.isfinite(a)) for a in row) \
+                    and np.all(row[3] <= row[4]):
+                rows.append(i)
+                results.append(res)
+                inputs.append(row)
+        if not rows:
+            return sb
+        found = largest_loads(*(np.stack(column) for column in zip(*inputs)))
         codes = {st: np.int8(i) for i, st in enumerate(Status)}
         status, largest = sb.status_code.copy(), sb.max_load_scale.copy()
         smallest = sb.min_load_scale.copy()
         messages = dict(sb.messages)
-        for i in failed:
-            i = int(i)
-            items = [_row_load(ld, i) for ld in loads]
-            points = [ld for ld in items if isinstance(ld, PointLoad)]
-            moments = [ld for ld in items if not isinstance(ld, PointLoad)]
-            res = self._exact_largest_load(sb.result(i), bs.angles_rad[i], points, moments,
-                                           float(bs.load_N[i]))
+        for r, (i, res) in enumerate(zip(rows, results)):
+            res = _with_found_loads(res, found, r, float(bs.load_N[i]))
             status[i] = codes[res.status]
             largest[i] = math.nan if res.max_load_scale is None else res.max_load_scale
             smallest[i] = math.nan if res.min_load_scale is None else res.min_load_scale
@@ -690,6 +720,15 @@ def _unit_point_loads(points: Sequence[PointLoad], total_N: float) -> list[Point
     whose largest holdable multiple is asked for)."""
     return [PointLoad(ld.site, tuple(np.asarray(ld.force_N, dtype=float) / total_N))
             for ld in points]
+
+
+def _with_found_loads(res: SharingResult, found: LargestLoads, row: int,
+                      load_N: float) -> SharingResult:
+    """:func:`_with_largest_load` with row ``row`` of ``found``; the result as it was where
+    HiGHS failed on that row (the holdable loads are unknown)."""
+    if found.failed[row]:
+        return res
+    return _with_largest_load(res, found.interval(row), load_N)
 
 
 def _with_largest_load(res: SharingResult, interval: LoadInterval | None,

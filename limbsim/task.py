@@ -10,7 +10,7 @@ run on any model by :func:`run_task`. Per hold, with the posture solved by
   flexion);
 * **largest torque** ``T_j`` the muscles can give about ``j`` in the direction of ``tau_j``
   **while they still hold every other balanced joint** at its required torque (forces within
-  the solver's bounds; one LP by :func:`limbsim.load_interval.load_interval` per joint):
+  the solver's bounds; :func:`limbsim.largest_load.largest_loads`, one row per joint):
   ``T_j = max s`` subject to ``(A F)_j = sign(tau_j)·s``, ``(A F)_i = tau_i`` for ``i != j``,
   ``lower <= F <= upper``. This is the strength the posture allows at ``j``;
   ``max_torque_free_Nm`` gives, beside it, the largest torque with the other joints free
@@ -49,7 +49,7 @@ from typing import Any
 import numpy as np
 
 from limbsim import endurance
-from limbsim.load_interval import load_interval
+from limbsim.largest_load import largest_loads
 
 __all__ = ["Hold", "Rest", "Task", "TaskFileError", "TaskResult", "joint_region", "read_task",
            "run_task"]
@@ -479,8 +479,9 @@ def _bounds(solver: Any, solution: Any) -> tuple[np.ndarray, np.ndarray]:
 def largest_joint_torques(arms: np.ndarray, required: np.ndarray, lower: np.ndarray,
                           upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per joint ``j``: the largest torque along ``sign(required_j)`` the muscles can give,
-    (a) with every other joint held at its required torque (one LP each; 0 when none can be
-    given while they are held) and (b) with the others free (closed form) [N·m].
+    (a) with every other joint held at its required torque (:func:`largest_loads`, a row
+    each; 0 when none can be given while they are held) and (b) with the others free (closed
+    form) [N·m].
 
     Args:
         arms: (J, K) moment arms [m]; required: (J,) [N·m]; lower, upper: (K,) bounds [N].
@@ -488,14 +489,15 @@ def largest_joint_torques(arms: np.ndarray, required: np.ndarray, lower: np.ndar
     j_count = arms.shape[0]
     sign = np.where(required < 0, -1.0, 1.0)
     free = np.sum(np.maximum(sign[:, None] * arms * lower, sign[:, None] * arms * upper), axis=1)
-    held = np.empty(j_count)
-    for j in range(j_count):
-        fixed = required.copy()
-        fixed[j] = 0.0
-        unit = np.zeros(j_count)
-        unit[j] = sign[j]
-        interval = load_interval(arms, fixed, unit, lower, upper)
-        held[j] = 0.0 if interval is None else interval.highest
+    # row j: joint j's torque is the load, along sign(required_j); the others stay required
+    fixed = np.where(np.eye(j_count, dtype=bool), 0.0, required[None, :])  # (J, J)
+    found = largest_loads(np.broadcast_to(arms, (j_count, *arms.shape)), fixed,
+                          np.diag(sign), lower, upper)
+    if found.failed.any():
+        bad = int(np.flatnonzero(found.failed)[0])
+        raise ValueError(f"The largest-torque LP of joint #{bad} failed (HiGHS); its strength is "
+                         f"unknown. Check the posture's moment arms and force bounds.")
+    held = np.where(np.isnan(found.load), 0.0, found.load)
     return held, free
 
 

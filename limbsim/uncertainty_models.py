@@ -17,8 +17,8 @@ sets, bit for bit) from :class:`ModelDistributions`, applies each to a copy of t
 and solves every posture with MuJoCo's statics (:mod:`limbsim.musculoskeletal_statics`) and the
 force sharing of :class:`limbsim.sharing.ForceSharingProblem` (F01-F03 by the batched dual Newton
 of :class:`limbsim.fast.FastSharing`, with its cvxpy fallback). The strength is the largest
-load along the load direction that the muscles can hold (:func:`limbsim.largest_load.largest_loads`
-for up to 3 balanced coordinates, :func:`limbsim.load_interval.load_interval` beyond). The
+load along the load direction that the muscles can hold (:func:`limbsim.largest_load.largest_loads`:
+closed form for up to 3 balanced coordinates, one LP per posture beyond). The
 result is a :class:`limbsim.uncertainty.MonteCarloResult`, its postures an (N, Z) array over
 the model's independent coordinates (``coordinate_names``). The closed-loop check in MuJoCo that
 ``PostureSolver`` runs is not run per sample.
@@ -27,7 +27,6 @@ the model's independent coordinates (``coordinate_names``). The closed-loop chec
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping, Sequence
 from concurrent.futures import Executor
 from typing import Any
@@ -39,7 +38,6 @@ from scipy.stats import qmc
 from limbsim.executors import check_executor, executor_width, run_in_order
 from limbsim.fast import FAST_OBJECTIVES, FastSharing
 from limbsim.largest_load import checked_load, largest_loads
-from limbsim.load_interval import load_interval
 from limbsim.muscle_model import SPECIFIC_TENSION_PA
 from limbsim.model import Model
 from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
@@ -47,7 +45,7 @@ from limbsim.model_parameters import AXES, ModelChange, massive_bodies, perturbe
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, Status
 
 __all__ = ["MODEL_SOURCES", "ModelDistributions", "UnitLoadStatics", "model_monte_carlo", "sample_row",
-           "checked_postures", "map_cell_postures", "unit_load_statics", "strengths"]
+           "checked_postures", "map_cell_postures", "unit_load_statics"]
 
 MODEL_SOURCES: Mapping[str, str] = {
     "fmax_scale": "Lognormal, median 1, sigma 0.2, per muscle: as the paper arm's "
@@ -174,30 +172,6 @@ def unit_load_statics(model: Model, posture: Mapping[str, float], site: str,
         fmax_N=np.asarray(st.curves.fmax_N, dtype=float), qpos=np.asarray(st.qpos, dtype=float))
 
 
-def strengths(arms: np.ndarray, fixed: np.ndarray, per_newton: np.ndarray, lower: np.ndarray,
-              upper: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Largest holdable loads (N,), their duals ``y`` (N, J) (``ds/db = -y``) and uniqueness (N,).
-
-    Up to 3 balanced coordinates by the zonotope's facets (:func:`largest_loads`); beyond, one
-    HiGHS LP per posture (:func:`load_interval`), whose dual is taken as unique where finite.
-    """
-    n, j, _ = arms.shape
-    if j <= 3:
-        ll = largest_loads(arms, fixed, per_newton, lower, upper)
-        return np.array(ll.load), np.array(ll.dual), np.array(ll.unique)
-    load, dual, unique = np.full(n, math.nan), np.full((n, j), math.nan), np.zeros(n, dtype=bool)
-    for i in range(n):
-        try:
-            interval = load_interval(arms[i], fixed[i], per_newton[i], lower[i], upper[i])
-        except ValueError:  # HiGHS failed: unknown, and the other postures go on
-            interval = None
-        if interval is not None:
-            load[i] = interval.highest
-            if interval.highest_dual is not None and math.isfinite(interval.highest):
-                dual[i], unique[i] = -np.asarray(interval.highest_dual, dtype=float), True
-    return load, dual, unique
-
-
 def checked_postures(model: Model, postures: Any) -> tuple[np.ndarray, list[dict[str, float]]]:
     """(N, Z) values of every independent coordinate, and the mappings, for N postures given as a
     sequence of ``{coordinate: value}`` mappings or an (N, Z) array (each checked by ``model.qpos``)."""
@@ -252,7 +226,7 @@ def _solve_sample(study: _Study, row: np.ndarray) -> dict[str, np.ndarray]:
     f_pe = np.stack([s.passive_force_N for s in sts])
     fmax = sts[0].fmax_N
     lower, upper = zip(*(s.bounds(study.bounds) for s in sts))
-    strength, _, _ = strengths(arms, fixed, per_newton, np.stack(lower), np.stack(upper))
+    strength = largest_loads(arms, fixed, per_newton, np.stack(lower), np.stack(upper)).load
     problem = ForceSharingProblem(muscle_names=model.muscle_names, joint_names=model.balanced,
                                   fmax_N=fmax, pcsa_m2=fmax / SPECIFIC_TENSION_PA,
                                   objective=study.objective, bounds=study.bounds)

@@ -8,6 +8,7 @@ import pytest
 import limbsim
 from limbsim.fast import FastStatics
 from limbsim.largest_load import largest_loads
+from limbsim.load_interval import load_interval
 from limbsim.sharing import max_load_scale
 
 MODEL = limbsim.load_model()
@@ -77,8 +78,43 @@ def test_no_load_torque_is_unbounded_and_degenerate_arms_go_to_the_lp() -> None:
 def test_bad_input_is_refused_with_the_shape_or_entry() -> None:
     ones = np.ones((1, 3))
     with pytest.raises(ValueError, match=r"shape \(N, J, K\)"):
-        largest_loads(np.ones((1, 4, 3)), np.ones((1, 4)), np.ones((1, 4)), ones, ones)
+        largest_loads(np.ones((4, 3)), np.ones((1, 4)), np.ones((1, 4)), ones, ones)
     with pytest.raises(ValueError, match="non-finite entry"):
         largest_loads(np.ones((1, 1, 3)), [[np.nan]], [[1.0]], ones, ones)
     with pytest.raises(ValueError, match="must not exceed"):
         largest_loads(np.ones((1, 1, 3)), [[0.0]], [[1.0]], 2 * ones, ones)
+
+
+def test_more_than_three_joints_are_the_lp_row_by_row_with_its_dual() -> None:
+    """Beyond 3 joints every row is HiGHS's LP: the same interval, and ``dual`` is its
+    multipliers negated (``ds_max/db = -y``, checked by a finite difference)."""
+    rng = np.random.default_rng(3)
+    n, j, k = 6, 4, 9
+    a = rng.normal(scale=0.03, size=(n, j, k))
+    fixed = rng.normal(scale=2.0, size=(n, j))
+    unit = rng.normal(scale=0.3, size=(n, j))
+    lower, upper = np.zeros((n, k)), np.full((n, k), 400.0)
+    got = largest_loads(a, fixed, unit, lower, upper)
+    assert got.by_lp.all() and not got.failed.any()
+    finite = 0
+    for i in range(n):
+        ref = load_interval(a[i], fixed[i], unit[i], lower[i], upper[i])
+        row = got.interval(i)
+        assert (row is None) == (ref is None)
+        if ref is None:
+            continue
+        assert (row.lowest, row.highest) == (ref.lowest, ref.highest)
+        if not np.isfinite(ref.highest):
+            continue
+        finite += 1
+        np.testing.assert_array_equal(got.dual[i], -ref.highest_dual)
+        assert got.unique[i]
+        h = 1e-6
+        for jj in range(j):
+            step = np.zeros(j)
+            step[jj] = h
+            fd = (load_interval(a[i], fixed[i] + step, unit[i], lower[i], upper[i]).highest
+                  - load_interval(a[i], fixed[i] - step, unit[i], lower[i], upper[i]).highest) / (2 * h)
+            assert -got.dual[i, jj] == pytest.approx(fd, rel=1e-5, abs=1e-7)
+        np.testing.assert_allclose(got.limit_share[i].sum(), 1.0, rtol=1e-12)
+    assert finite >= 3  # the random rows include bounded intervals

@@ -141,12 +141,11 @@ def test_monte_carlo_strength_is_the_top_of_the_interval():
 
 
 def test_the_strength_map_lp_gives_the_top_of_the_interval():
-    from limbsim import maps
-
     st = FastStatics(MODEL).compute(SIDEWAYS_RAD[None], up(1.0))
     args = (st.moment_arms_m, -st.gravity_torque_Nm, -st.load_torque_Nm,
             np.zeros((1, MODEL.n_muscles)), MODEL.muscle_parameters.fmax_N[None])
-    largest, shares = maps._largest_loads(*args)
+    found = largest_loads(*args)
+    largest, shares = found.load, found.limit_share
     ref = load_interval(*(a[0] for a in args))
     assert ref.lowest > 0 and largest[0] == pytest.approx(ref.highest, rel=1e-12)
     assert np.sum(shares[0]) == pytest.approx(1.0)

@@ -14,6 +14,7 @@ pytest.importorskip("pyarrow", reason="the maps extra brings pyarrow")
 import limbsim  # noqa: E402
 from limbsim import maps  # noqa: E402
 from limbsim.maps import CellStatus, MapIncompleteError, effort_map, strength_map  # noqa: E402
+from limbsim.largest_load import largest_loads  # noqa: E402
 from limbsim.sharing import max_load_scale  # noqa: E402
 
 STEP = 0.1  # 13 x 13 cells: small enough for the reference solver, cell by cell
@@ -113,7 +114,7 @@ def test_strength_lp_equals_max_load_scale():
     args = (st.moment_arms_m[:, rows], -st.gravity_torque_Nm[:, rows],
             -st.load_torque_per_newton_Nm[:, rows], batch.sharing.lower_bound_N,
             batch.sharing.upper_bound_N)
-    largest, _ = maps._largest_loads(*args)
+    largest = largest_loads(*args).load
     for i in range(12):
         assert largest[i] == pytest.approx(max_load_scale(*(a[i] for a in args)), rel=1e-9)
 
@@ -131,13 +132,14 @@ def test_limiting_share_is_the_sensitivity(strength):
     arms, fixed = st.moment_arms_m[:, rows], -st.gravity_torque_Nm[:, rows]
     u = -st.load_torque_per_newton_Nm[:, rows]
     lo, up = b.sharing.lower_bound_N, b.sharing.upper_bound_N
-    s0, share = maps._largest_loads(arms, fixed, u, lo, up)
+    found = largest_loads(arms, fixed, u, lo, up)
+    s0, share = found.load, found.limit_share
     h = 1e-4
     slopes = []
     for j in range(2):
         bumped = fixed.copy()
         bumped[0, j] += h
-        slopes.append((maps._largest_loads(arms, bumped, u, lo, up)[0][0] - s0[0]) / h)
+        slopes.append((largest_loads(arms, bumped, u, lo, up).load[0] - s0[0]) / h)
     weight = -np.array(slopes) * u[0]
     np.testing.assert_allclose(share[0], weight / weight.sum(), atol=1e-4)
 

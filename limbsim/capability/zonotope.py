@@ -6,7 +6,7 @@ the segments ``[lower_k, upper_k] a_k``; its generators are ``w_k = (upper_k - l
 - Facets: every normal orthogonal to n - 1 independent generators is a facet normal (the face
   along it contains those generators' segments), with the support
   ``h(d) = sum_k max(lower_k a_k.d, upper_k a_k.d)``; the normals are those of
-  :func:`limbsim.largest_load._normals`, deduplicated (coplanar generators give one normal
+  :func:`limbsim.largest_load.candidate_normals`, deduplicated (coplanar generators give one normal
   several times).
 - Vertices: the face along ``d`` puts each muscle off the face's plane at the bound its
   generator points to (``upper_k`` if ``a_k.d > 0``), and the muscles in the plane at the
@@ -22,7 +22,7 @@ import itertools
 
 import numpy as np
 
-from limbsim.largest_load import _normals  # the facet normals the largest load uses
+from limbsim.largest_load import candidate_normals  # the facet normals the largest load uses
 
 __all__ = ["facet_normals", "support", "vertices", "volume"]
 
@@ -39,7 +39,7 @@ _ANGLE_ATOL = 1e-12  # rad: two generator directions in a plane closer than this
 def facet_normals(arms: np.ndarray) -> np.ndarray:
     """(C, n) distinct outward unit facet normals of the zonotope with generator directions
     ``arms`` (n, k) (columns: the generators' moment arms, none zero)."""
-    d = _normals(arms[None])[0]
+    d = candidate_normals(arms[None])[0]
     d = d[np.any(d != 0.0, axis=1)]
     # Coplanar generators give one normal many times, equal to round-off (~1e-16): one each.
     # (Two copies straddling a rounding boundary would stay two: a repeated half-space, harmless.)

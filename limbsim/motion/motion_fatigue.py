@@ -11,7 +11,7 @@ held from that frame to the next (zero-order hold; the last frame's ends the ser
   ``tau_j`` the torque the muscles supply (``id_torque - reserve_torque``) and ``T_j`` the
   largest torque they can give about ``j`` in that direction **while holding the other
   balanced coordinates at theirs**, within the frame's force bounds ``passive + a_min F_a <=
-  F <= passive + F_a`` (:func:`limbsim.task.largest_joint_torques`, one LP per joint and
+  F <= passive + F_a`` (:func:`limbsim.task.largest_joint_torques`, a row per joint and
   frame): the %MVC of :mod:`limbsim.task`, frame by frame. A model whose coordinates are coupled
   by joint equalities is refused here (the solution does not carry the coupling).
 
