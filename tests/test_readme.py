@@ -72,6 +72,11 @@ RUN_BY = {
     'solver = limbsim.PostureSolver(model, objective="F02")        # built once':
         "test_first_python_call_prints_the_numbers_in_its_comments",
     "limbsim solve --angles 0 90 0 --load 30": "test_first_solve_prints_what_the_readme_says",
+    'arm = limbsim.load_model("myoarm", locked=["elv_angle_r"':
+        "test_first_python_call_on_myoarm_prints_the_numbers_in_its_comments",
+    "limbsim solve --model myoarm --set elv_angle_r=90":
+        "test_first_solve_on_myoarm_prints_what_the_readme_says",
+    "limbsim map capability --model myoarm": "test_readme_capability_map_and_report_on_myoarm",
     "PointLoadArray.downward(np.full(1000, 30.0)": "test_speed_example_prints_what_it_says",
     'objectives=["F01", "F02"], out="sweep.csv")': "test_batch_example_runs",
     "maps.strength_map(0.02)": "test_maps_example_runs_as_a_script",
@@ -202,21 +207,46 @@ def test_every_example_in_the_docs_is_run_by_a_test() -> None:
 # -- the README -----------------------------------------------------------------------------
 
 
-def test_first_python_call_prints_the_numbers_in_its_comments() -> None:
-    e = example('solver = limbsim.PostureSolver(model, objective="F02")        # built once')
-    assert e.page == README
-    lines = _exec(e.code, e.page).splitlines()
-    assert lines[0].startswith("OPTIMAL")
-    # the comments quote the biceps force, activation and moment arm to the digits shown
+def _assert_prints_its_comments(code: str, lines: list[str]) -> None:
+    """The README's Python calls print a status line, then a force, an activation and a moment arm
+    that the last three comments quote to the digits shown."""
     printed = [float(lines[1].split()[0]), float(lines[2]), float(lines[3].split()[0])]
-    quoted = re.findall(r"# (\d+\.(\d+))", e.code)[-3:]  # the last three comments' numbers
+    quoted = re.findall(r"# (\d+\.(\d+))", code)[-3:]  # the last three comments' numbers
     assert len(quoted) == 3, quoted
     for value, (text, decimals) in zip(printed, quoted):
         assert value == pytest.approx(float(text), abs=0.5 * 10.0 ** -len(decimals)), text
 
 
+def test_first_python_call_prints_the_numbers_in_its_comments() -> None:
+    e = example('solver = limbsim.PostureSolver(model, objective="F02")        # built once')
+    assert e.page == README
+    lines = _exec(e.code, e.page).splitlines()
+    assert lines[0].startswith("OPTIMAL")
+    _assert_prints_its_comments(e.code, lines)
+
+
+def test_first_python_call_on_myoarm_prints_the_numbers_in_its_comments() -> None:
+    """The myoArm twin, run after the paper arm's call in the same session, as the README says."""
+    _needs_myo()
+    first = example('solver = limbsim.PostureSolver(model, objective="F02")        # built once')
+    twin = example('arm = limbsim.load_model("myoarm", locked=["elv_angle_r"')
+    assert twin.page == README and "in the same session" in README.read_text(encoding="utf-8")
+    scope: dict = {}
+    _exec(first.code, first.page, scope)
+    lines = _exec(twin.code, twin.page, scope).splitlines()
+    assert lines[0] == "OPTIMAL True"  # the comment's status, and MuJoCo holds the posture
+    _assert_prints_its_comments(twin.code, lines)
+
+
 def test_first_solve_prints_what_the_readme_says(tmp_path) -> None:
     e = example("limbsim solve --angles 0 90 0 --load 30")
+    assert e.page == README and e.output is not None
+    assert_prints(_run_bash(e.code, tmp_path), e.output)
+
+
+def test_first_solve_on_myoarm_prints_what_the_readme_says(tmp_path) -> None:
+    _needs_myo()
+    e = example("limbsim solve --model myoarm --set elv_angle_r=90")
     assert e.page == README and e.output is not None
     assert_prints(_run_bash(e.code, tmp_path), e.output)
 
@@ -486,27 +516,61 @@ def test_readme_motion_command_writes_its_plot(tmp_path, monkeypatch) -> None:
     assert (ROOT / "renders" / "motion_arm26.png").is_file()
 
 
-def test_readme_capability_map_and_report(tmp_path, monkeypatch) -> None:
-    """The README's two ergonomics commands, through limbsim.cli.main as the installed limbsim
-    runs them (in this process: workers=1 would change nothing but the speed)."""
+def _run_readme_map_and_report(key: str, tmp_path: Path, monkeypatch) -> str:
+    """Run a README map-and-report example through limbsim.cli.main as the installed limbsim runs
+    it (in this process: workers=1 would change nothing but the speed); its --out folder."""
     import shlex
 
     from limbsim.cli import main
-    from limbsim.maps import read_map
 
-    e = example("limbsim map capability --step 0.04 --out out/maps")
-    assert e.page == ROOT / "README.md"
+    e = example(key)
+    assert e.page == README
     monkeypatch.chdir(tmp_path)
+    out = None
     for line in e.code.strip().splitlines():
         words = shlex.split(line)
         assert words[0] == ".venv/bin/limbsim"
+        if words[1] == "map":
+            out = words[words.index("--out") + 1]
         assert main(words[1:] + (["--workers", "1"] if words[1] == "map" else [])) == 0
-    ds = read_map(tmp_path / "out" / "maps" / "capability.nc")
-    assert ds.attrs["title"] == "limbsim capability map"
-    assert (tmp_path / "out" / "maps" / "capability.png").is_file()
-    page = (tmp_path / "out" / "maps" / "capability.html").read_text(encoding="utf-8")
+    assert out is not None
+    page = (tmp_path / out / "capability.html").read_text(encoding="utf-8")
     assert page.startswith("<!DOCTYPE html>") and "limbsim-data" in page
+    assert (tmp_path / out / "capability.png").is_file()
+    return out
+
+
+def test_readme_capability_map_and_report(tmp_path, monkeypatch) -> None:
+    """The README's two ergonomics commands."""
+    from limbsim.maps import read_map
+
+    out = _run_readme_map_and_report("limbsim map capability --step 0.04 --out out/maps",
+                                     tmp_path, monkeypatch)
+    ds = read_map(tmp_path / out / "capability.nc")
+    assert ds.attrs["title"] == "limbsim capability map"
     assert (ROOT / "renders" / "map_capability_paper.png").is_file()
+
+
+def test_readme_capability_map_and_report_on_myoarm(tmp_path, monkeypatch) -> None:
+    """Their myoArm twin: the grid and the held cells the README quotes."""
+    _needs_myo()
+    from limbsim.maps import CellStatus, read_map
+
+    out = _run_readme_map_and_report("limbsim map capability --model myoarm", tmp_path,
+                                     monkeypatch)
+    ds = read_map(tmp_path / out / "capability.nc")
+    assert ds.attrs["title"] == "limbsim capability map" and ds.attrs["model"] == "myoarm"
+    text = " ".join(README.read_text(encoding="utf-8").split())
+    quoted = re.search(r"myoArm's \(the `myo` extra;[^)]*\) on ([\d.]+) m cells, (\d+) x (\d+), "
+                       r"(\d+) held", text)
+    assert quoted is not None, "the README quotes the myoArm map's cells, grid and held cells"
+    step, nx, nz, held = float(quoted[1]), int(quoted[2]), int(quoted[3]), int(quoted[4])
+    assert f"--step {quoted[1]}" in example("limbsim map capability --model myoarm").code
+    assert ds.attrs["step_m"] == pytest.approx(step)
+    assert (ds.sizes["x"], ds.sizes["z"]) == (nx, nz)
+    assert int((ds.status == CellStatus.OK).sum()) == held
+    assert "seven arm coordinates balanced" in text
+    assert len(ds.attrs["balanced_joints"].split()) == 7
 
 
 def test_motion_outputs_example_writes_its_files(tmp_path, monkeypatch) -> None:
