@@ -561,7 +561,7 @@ def test_readme_capability_map_and_report_on_myoarm(tmp_path, monkeypatch) -> No
     ds = read_map(tmp_path / out / "capability.nc")
     assert ds.attrs["title"] == "limbsim capability map" and ds.attrs["model"] == "myoarm"
     text = " ".join(README.read_text(encoding="utf-8").split())
-    quoted = re.search(r"myoArm's \(the `myo` extra;[^)]*\) on ([\d.]+) m cells, (\d+) x (\d+), "
+    quoted = re.search(r"myoArm's map \(the `myo` extra;[^)]*\) on ([\d.]+) m cells, (\d+) x (\d+), "
                        r"(\d+) held", text)
     assert quoted is not None, "the README quotes the myoArm map's cells, grid and held cells"
     step, nx, nz, held = float(quoted[1]), int(quoted[2]), int(quoted[3]), int(quoted[4])
