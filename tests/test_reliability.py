@@ -194,9 +194,9 @@ def test_unknown_names_list_the_valid_ones() -> None:
     statics = compute_statics(MODEL, [0.0, 1.5, 0.0])
     cases = [
         (lambda: SOLVER.solve([0.0, 1.5, 0.0], [PointLoad("nose", (0.0, 0.0, -1.0))]),
-         "Unknown site 'nose'; load sites are hand_end, hand_com"),
+         r"Unknown site 'nose' in .*upper_limb.xml; load sites are hand_end, hand_com"),
         (lambda: SOLVER.solve([0.0, 1.5, 0.0], [BodyMoment("leg", (0.0, 1.0, 0.0))]),
-         "Unknown body 'leg'; the segments are arm, forearm, hand"),
+         r"Unknown body 'leg' in .*upper_limb.xml; the bodies are .*arm, forearm, .*hand"),
         (lambda: statics.moment_arm("biceps", "elbow"), "Unknown muscle 'biceps'; the model has "
                                                         "BIClong, BICshort"),
         (lambda: statics.moment_arm("BIClong", "knee"), "Unknown joint 'knee'; the model has "

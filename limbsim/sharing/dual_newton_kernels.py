@@ -645,10 +645,14 @@ _COMPILED: list[NewtonKernels] = []
 
 def compiled_kernels(numba: Any) -> NewtonKernels:
     """The method compiled by ``numba`` over the loop primitives (``cache=True``), once per
-    process; raises what numba raises when it cannot compile (the caller decides)."""
+    process; raises what numba raises when it cannot compile (the caller decides).
+
+    Compiled with numba's ``error_model="numpy"``: a division by zero (a singular Newton system,
+    a flat secant) gives inf or NaN as in the numpy binding, which the caller reads as not
+    converged, instead of raising ``ZeroDivisionError`` from inside the kernel."""
     if not _COMPILED:
-        jit = numba.njit(cache=True, nogil=True)
-        inline = numba.njit(cache=True, nogil=True, inline="always")
+        jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+        inline = numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")
         _COMPILED.append(_bind({name: globals()[name + "_loops"] for name in _PRIMITIVES},
                                jit, inline))
     return _COMPILED[0]
