@@ -193,6 +193,7 @@ from limbsim.batch_record import make_record
 from limbsim.executors import check_executor, executor_width
 from limbsim.loading import load_model
 from limbsim.names import checked_names
+from limbsim.model_reference import ModelReference
 from limbsim.output_files import refuse_link
 from limbsim.sharing import Bounds, Objective
 from limbsim.batch_layout import (AUTO_PROGRESS_CASES, BALANCE_COLUMN, CASE_KEY,
@@ -441,8 +442,7 @@ def _prepare_model(model: Any, locked: Sequence[str], sites: Sequence[Any],
                          f"its path as model=, or use processes=1.")
     digest = compiled_model_sha256(loaded)
     site_specs = tuple((s.name, s.body, tuple(float(v) for v in s.pos)) for s in sites)
-    settings = _Settings(variant="", centre_of_mass="",
-                         bounds=Bounds.parse(Bounds.PHYSIOLOGICAL if bounds is None
+    settings = _Settings(bounds=Bounds.parse(Bounds.PHYSIOLOGICAL if bounds is None
                                              else bounds).value,
                          balanced=loaded.balanced, objectives=objectives, solver=str(solver),
                          backend=str(backend), model_source=source if source else label,
@@ -643,10 +643,7 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
         arm = _load_default_model(variant_name, centre_of_mass, forearm, shoulder_girdle)
         table = table.joint_angles(arm)  # segment angles by the arm's own convention
         balanced = arm.default_balanced if balanced is None else balanced
-        settings = _Settings(variant=variant_name,
-                             centre_of_mass=_option_name(centre_of_mass),
-                             forearm=_option_name(forearm),
-                             shoulder_girdle=_checked_bool(shoulder_girdle, "shoulder_girdle"),
+        settings = _Settings(package_model=ModelReference.of(arm),
                              bounds=Bounds.parse(Bounds.PAPER if bounds is None else bounds).value,
                              balanced=checked_names(balanced, arm.joint_names),
                              objectives=objective_names, solver=str(solver),
@@ -657,10 +654,10 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
         site = DEFAULT_LOAD_SITE if load_site is None else str(load_site)
         worker.model.site_id(site)  # raises listing the load sites
         layout = _PAPER_LAYOUT
-        record_settings = {"variant": settings.variant,
-                           "centre_of_mass": settings.centre_of_mass,
-                           "forearm": settings.forearm,
-                           "shoulder_girdle": settings.shoulder_girdle,
+        record_settings = {"variant": variant_name,
+                           "centre_of_mass": _option_name(centre_of_mass),
+                           "forearm": _option_name(forearm),
+                           "shoulder_girdle": _checked_bool(shoulder_girdle, "shoulder_girdle"),
                            "bounds": settings.bounds, "curves": settings.curves,
                            "balanced": _in_model_order(settings.balanced, arm.joint_names),
                            "solver": settings.solver.upper(), "limbsim_version": __version__}

@@ -22,7 +22,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from limbsim.executors import cached, executor_died, run_in_order
-from limbsim.loading import load_model
+from limbsim.model_reference import ModelReference
 from limbsim.mechanics import PointLoad
 from limbsim.own_pool import SigintIgnored, own_process_pool
 from limbsim.solve import PostureSolver
@@ -82,16 +82,14 @@ class _Outcome(NamedTuple):
 class _Settings:
     """What every worker needs to build its solvers (picklable)."""
 
-    variant: str  # the default model's (the paper arm's) source: its routing, by name
-    centre_of_mass: str
     bounds: str
     balanced: tuple[str, ...]
     objectives: tuple[str, ...]
     solver: str
     backend: str = "reference"
     curves: str = "paper"  # the muscle curves' registered name (limbsim.model_registry)
-    forearm: str = "supinated"  # the paper arm's forearm rotation (load_model(forearm=...))
-    shoulder_girdle: bool = False  # the paper arm's moving shoulder girdle
+    # the paper arm (a model package's model): how a worker loads it again and checks it
+    package_model: ModelReference | None = None
     # a generic MuJoCo model (None: the paper arm): a path or a name workers load themselves,
     # the coordinates it locks, the sites added to it (name, body, (x, y, z) m), and the SHA-256
     # of its compiled model, which a worker checks
@@ -105,15 +103,14 @@ class _Settings:
 class _Worker:
     """The model and one PostureSolver per objective, built once per process.
 
-    The model is the default model's variant ``settings.variant`` (the paper arm's routings),
-    loaded by name with its options (:func:`limbsim.loading.load_model`, which checks them), or
-    ``model``, loaded so already in this process.
+    The model is the paper arm as ``settings.package_model`` loads it again (its variant and
+    options, checked against the caller's digest), or ``model``, loaded so already in this
+    process.
     """
 
     def __init__(self, settings: _Settings, model: Any = None) -> None:
-        self.model = model if model is not None else load_model(
-            settings.variant, centre_of_mass=settings.centre_of_mass, forearm=settings.forearm,
-            shoulder_girdle=settings.shoulder_girdle)
+        self.model = model if model is not None else settings.package_model.load(
+            "Run the batch with processes=1, or give the model by its options only.")
         self.solvers: dict[str, PostureSolver] = {
             name: PostureSolver(self.model, objective=name, bounds=settings.bounds,
                                 balanced=settings.balanced, solver=settings.solver,
