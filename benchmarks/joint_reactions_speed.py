@@ -1,4 +1,4 @@
-"""Per-frame time of :func:`limbsim.joint_reactions.joint_reactions` (a measurement, not a test).
+"""Per-frame time of :func:`limbsim.statics.joint_reactions.joint_reactions` (a measurement, not a test).
 
 Usage::
 
@@ -21,8 +21,8 @@ import mujoco
 import numpy as np
 
 import limbsim
-from limbsim.joint_reactions import joint_reactions
-from limbsim.musculoskeletal_statics import SiteLoad
+from limbsim.statics.joint_reactions import joint_reactions
+from limbsim.statics.general import SiteLoad
 
 ARM26 = "/work/shared/reference/arm26/mujoco/arm26_cvt3_mj3.xml"
 

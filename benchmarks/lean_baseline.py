@@ -191,7 +191,7 @@ def _workload(n: int):
 
 def run(n: int, rounds: int, batch_n: int) -> str:
     import limbsim  # noqa: PLC0415
-    from limbsim.fast_one import kernels  # noqa: PLC0415
+    from limbsim.solve.fast_one import kernels  # noqa: PLC0415
 
     load_start = os.getloadavg()[0]
     model, q_all, w_all = _workload(max(n, batch_n))

@@ -1,4 +1,4 @@
-"""Benchmark of the workspace maps (limbsim.maps): a 100 x 100 strength and effort map on one
+"""Benchmark of the workspace maps (limbsim.studies.maps.study): a 100 x 100 strength and effort map on one
 core against a Dask LocalCluster of 2 worker processes, and the memory of a map as the number
 of cells grows. Ratios in one run; writes benchmarks/results_maps.md.
 
@@ -23,7 +23,7 @@ from pathlib import Path
 
 
 import limbsim
-from limbsim import maps
+from limbsim.studies.maps import study as maps
 from limbsim.ik import ArmIK
 
 HERE = Path(__file__).resolve().parent

@@ -101,7 +101,7 @@ MYOARM_SCRIPT = r"""
 import json, resource, sys, time
 t0 = time.perf_counter()
 import numpy as np
-from limbsim.loading import load_generic_model
+from limbsim.model.loading import load_generic_model
 from limbsim.motion import compute_kinematics, make_motion
 from limbsim.motion.motion_chunks import solve_in_chunks, solve_motion_frames
 n, out, chunk = int(sys.argv[1]), sys.argv[2], int(sys.argv[3])
@@ -128,7 +128,7 @@ print(json.dumps({"frames": int(status.size), "muscles": int(r.dataset.sizes["mu
 
 def _limbsim(repeats: int) -> dict:
     import limbsim
-    from limbsim.loading import load_generic_model
+    from limbsim.model.loading import load_generic_model
     from limbsim.motion import read_motion
 
     model = load_generic_model(str(MODEL))

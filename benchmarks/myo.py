@@ -9,7 +9,7 @@ It needs the myo extra (``pip install -e ".[myo]"``). Everything is measured in 
 same postures, loads and statics, and compared as ratios (these are measurements, not tests):
 
 * **one posture end to end** and **a batch** of postures (``solver.solve(postures, loads)``,
-  one after the other on one thread): :class:`limbsim.musculoskeletal_solve.MuJoCoMuscleSolver`
+  one after the other on one thread): :class:`limbsim.solve.mujoco_muscle_solver.MuJoCoMuscleSolver`
   with ``backend="fast"`` (the dual Newton method, numba-compiled where installed, the cvxpy
   problem as fallback) and with ``backend="reference"`` (the cvxpy problem, Clarabel), each with
   the closed-loop MuJoCo check (``check=True``, the default: MuJoCo's forward dynamics with the
@@ -74,13 +74,13 @@ CLOCK = time.thread_time
 SOLVERS = (("fast", True), ("fast", False), ("reference", True), ("reference", False))
 
 
-from limbsim.paper_arm.model import SPECIFIC_TENSION_PA  # noqa: E402
+from limbsim.models.paper_arm.model import SPECIFIC_TENSION_PA  # noqa: E402
 
 
 def _models():
-    from limbsim.paper_arm.model_comparison import HAND_SITE, LOAD_N, load_myoarm  # noqa: PLC0415
-    from limbsim.musculoskeletal import load_musculoskeletal  # noqa: PLC0415
-    from limbsim.musculoskeletal_statics import SiteLoad  # noqa: PLC0415
+    from limbsim.models.paper_arm.model_comparison import HAND_SITE, LOAD_N, load_myoarm  # noqa: PLC0415
+    from limbsim.model.musculoskeletal import load_musculoskeletal  # noqa: PLC0415
+    from limbsim.statics.general import SiteLoad  # noqa: PLC0415
 
     elbow = load_musculoskeletal("myoelbow")
     arm, _, _ = load_myoarm()
@@ -114,7 +114,7 @@ def _contracting(statics):
     """Muscles with active force at this length, and the torque left for them.
 
     The others (outside MuJoCo's force-length curve, ``F0 FL = 0``) are pinned at ``F_PE`` and
-    their passive torque moves to the right-hand side, as in ``limbsim.paper_arm.model_comparison``.
+    their passive torque moves to the right-hand side, as in ``limbsim.models.paper_arm.model_comparison``.
     """
     curves = statics.curves
     keep = curves.active_force_N > 0.0
@@ -125,8 +125,8 @@ def _contracting(statics):
 
 def _slsqp_loop(model, loads, postures, objective):
     """The SLSQP loop on the same statics and activations; returns (seconds per stage, forces, successes)."""
-    from limbsim.mujoco_muscle import activation_from_force  # noqa: PLC0415
-    from limbsim.musculoskeletal_statics import musculoskeletal_statics  # noqa: PLC0415
+    from limbsim.muscles.mujoco_muscle import activation_from_force  # noqa: PLC0415
+    from limbsim.statics.general import musculoskeletal_statics  # noqa: PLC0415
     from limbsim.sharing import solve_slsqp  # noqa: PLC0415
 
     data = model.new_data()
@@ -155,7 +155,7 @@ def _slsqp_loop(model, loads, postures, objective):
 
 
 def _solver(model, objective, backend, check):
-    from limbsim.musculoskeletal_solve import MuJoCoMuscleSolver  # noqa: PLC0415
+    from limbsim.solve.mujoco_muscle_solver import MuJoCoMuscleSolver  # noqa: PLC0415
 
     return MuJoCoMuscleSolver(model, objective=objective, backend=backend, check=check)
 
@@ -173,9 +173,9 @@ def _best(fn, repeats: int) -> float:
 
 def _fast_stages(model, loads, postures, objective) -> dict[str, float]:
     """Seconds per posture of the fast path's stages, called as MuJoCoMuscleSolver calls them."""
-    from limbsim.closed_loop import BALANCE_TOL_NM, check_balance_at  # noqa: PLC0415
-    from limbsim.musculoskeletal_solve import _activations  # noqa: PLC0415
-    from limbsim.musculoskeletal_statics import musculoskeletal_statics  # noqa: PLC0415
+    from limbsim.solve.closed_loop import BALANCE_TOL_NM, check_balance_at  # noqa: PLC0415
+    from limbsim.solve.mujoco_muscle_solver import _activations  # noqa: PLC0415
+    from limbsim.statics.general import musculoskeletal_statics  # noqa: PLC0415
 
     solver = _solver(model, objective, "fast", True)
     data = solver._data
@@ -204,8 +204,8 @@ def _fast_stages(model, loads, postures, objective) -> dict[str, float]:
 
 def _stage_times(model, posture, loads) -> dict[str, float]:
     """Seconds per call of MuJoCo's stages at one posture, and of the whole statics."""
-    from limbsim.model_elements import dense_actuator_moment  # noqa: PLC0415
-    from limbsim.musculoskeletal_statics import musculoskeletal_statics  # noqa: PLC0415
+    from limbsim.model.elements import dense_actuator_moment  # noqa: PLC0415
+    from limbsim.statics.general import musculoskeletal_statics  # noqa: PLC0415
 
     m, d = model.mj_model, model.new_data()
     d.qpos[:] = model.qpos(posture)
@@ -260,7 +260,7 @@ def _label(backend: str, check: bool) -> str:
 
 
 def run(batch: int, single_repeats: int) -> str:
-    from limbsim.fast_one import kernels  # noqa: PLC0415
+    from limbsim.solve.fast_one import kernels  # noqa: PLC0415
 
     compiled = kernels() is not None
     lines = ["# limbsim's generic path on MyoSuite's models against a SciPy SLSQP loop", ""]

@@ -169,7 +169,7 @@ def sharing_alone(model, subsample: int, batch_sizes: list[int], rounds: int) ->
 
     import limbsim.sharing as sharing
     import limbsim.sharing.dual_newton as dual_newton  # FastSharing's module: patched below
-    from limbsim.fast import FastSharing, FastStatics, PointLoadArray
+    from limbsim.statics.batched import FastSharing, FastStatics, PointLoadArray
 
     big = max([subsample, *batch_sizes])
     q, w = workload(model, big)
@@ -246,7 +246,7 @@ def sharing_alone(model, subsample: int, batch_sizes: list[int], rounds: int) ->
             methods["DAQP called directly (peer)"] = _time_loop(daqp_loop, rounds)
 
         kernels = fs._kernels
-        if kernels is not None:  # the compiled one-posture kernel (limbsim.fast_one)
+        if kernels is not None:  # the compiled one-posture kernel (limbsim.solve.fast_one)
             fs._loaded_kernels = kernels._replace(solve_one=timed(kernels.solve_one))
             try:
                 methods["limbsim fast, single (compiled)"] = _time_loop(
@@ -345,8 +345,8 @@ def statics_alone(model, n: int, rounds: int, probe: _Probe) -> list[dict]:
     import mujoco
     import mujoco.batch
 
-    from limbsim.fast import FastStatics, PointLoadArray
-    from limbsim.mechanics import StaticsSolver, downward_load
+    from limbsim.statics.batched import FastStatics, PointLoadArray
+    from limbsim.statics.mechanics import StaticsSolver, downward_load
 
     q, w = workload(model, n)
     m = model.mj_model
@@ -441,7 +441,7 @@ _WORKER = {}
 
 def _init_worker(objective: str) -> None:
     import limbsim
-    from limbsim.solve import PostureSolver
+    from limbsim.solve.posture_solver import PostureSolver
 
     warnings.filterwarnings("ignore", category=RuntimeWarning)
     model = limbsim.load_model()
@@ -449,7 +449,7 @@ def _init_worker(objective: str) -> None:
 
 
 def _worker_solve(args) -> tuple[int, float]:
-    from limbsim.fast import PointLoadArray
+    from limbsim.statics.batched import PointLoadArray
 
     q, w = args
     batch = _WORKER["solver"].solve(q, [PointLoadArray.downward(w)])
@@ -488,9 +488,9 @@ def _gaps(batch, reference) -> dict:
 def end_to_end(model, sizes: list[int], subsample: int, rounds: int, processes: bool,
                probe: _Probe) -> tuple[list[dict], list[dict]]:
     """The end-to-end rows, and the SLSQP baselines (one row per objective and formulation)."""
-    from limbsim.fast import PointLoadArray
-    from limbsim.mechanics import downward_load
-    from limbsim.solve import PostureSolver, _stack
+    from limbsim.statics.batched import PointLoadArray
+    from limbsim.statics.mechanics import downward_load
+    from limbsim.solve.posture_solver import PostureSolver, _stack
 
     out, baselines = [], []
     big = max(sizes)
@@ -601,9 +601,9 @@ def first_call_child(objective: str, backend: str) -> None:
     and solve(N), then build a second solver and time the same (prints JSON)."""
     tic = time.perf_counter()
     import limbsim
-    from limbsim.fast import PointLoadArray
-    from limbsim.mechanics import downward_load
-    from limbsim.solve import PostureSolver
+    from limbsim.statics.batched import PointLoadArray
+    from limbsim.statics.mechanics import downward_load
+    from limbsim.solve.posture_solver import PostureSolver
 
     warnings.filterwarnings("ignore", category=RuntimeWarning)
     model = limbsim.load_model()
@@ -658,8 +658,8 @@ def _split(batch) -> dict:
 def memory_child(n: int, objective: str, stream: bool) -> None:
     """Runs one fast batch in this (fresh) process and prints its peak RSS as JSON."""
     import limbsim
-    from limbsim.fast import PointLoadArray
-    from limbsim.solve import PostureSolver
+    from limbsim.statics.batched import PointLoadArray
+    from limbsim.solve.posture_solver import PostureSolver
 
     warnings.filterwarnings("ignore", category=RuntimeWarning)
     model = limbsim.load_model()
@@ -778,7 +778,7 @@ def _end_to_end_report(meta: dict, e2e: list[dict], baselines: list[dict],
     lines += ["", "'one at a time': a loop of `PostureSolver.solve` over the first postures of "
               "the workload (`solve(N)(..., batched=False)`); the other rows batch the first N "
               "postures with `solve` of N postures. 'compiled': the dual Newton of one posture in "
-              "numba (`limbsim.fast_one`, the `numba` extra); 'numpy fallback': the same "
+              "numba (`limbsim.solve.fast_one`, the `numba` extra); 'numpy fallback': the same "
               "solver built with `LIMBSIM_NUMBA=0`. 'failed' counts postures whose load cannot "
               "be held (INFEASIBLE, with deficit and largest load from the reference's LP; most "
               "of their force-sharing time is that LP) plus, for SLSQP, postures it did not "
@@ -857,7 +857,7 @@ def report(meta: dict, sharing: list[dict], statics: list[dict], e2e: list[dict]
     for r in statics:
         lines.append(f"| {r['method']} | {r['postures']:,} | {_f(r['us_per_posture'], 2)} | "
                      f"{_f(r.get('capacity'), 2)} |")
-    lines += ["", "FastStatics runs on the statics-only model of `limbsim.statics_model` (no "
+    lines += ["", "FastStatics runs on the statics-only model of `limbsim.statics.statics_model` (no "
               "actuators, no bone geoms, no via points fixed in one body; checked equal to the "
               "full model when built). 'stages loop' calls the four stages statics needs from "
               "Python, one posture at a time; `mujoco.batch` runs the whole position and "

@@ -6,7 +6,7 @@ Usage::
     python benchmarks/uncertainty.py --quick    # 16 samples x 20 x 20, into results_uncertainty_quick.md
 
 It needs the ``dask`` extra (``pip install -e ".[dask]"``). The same study
-(:func:`limbsim.uncertainty.monte_carlo`: F02, paper bounds, elbow and wrist balanced, 19.6 N
+(:func:`limbsim.studies.uncertainty.study.monte_carlo`: F02, paper bounds, elbow and wrist balanced, 19.6 N
 down at the end of the hand, strength along the same direction) runs
 
 * in this process (``executor=None``: one core),
@@ -18,7 +18,7 @@ and the results are compared bit for bit. Wall-clock speed-ups are ratios of run
 after the other in this one run; CPU seconds (this process and its children) are reported
 beside them, and one sample's CPU time inside a Dask worker beside the same here. A pool's
 time includes its workers' first task, which loads the model (the per-process cache of
-:mod:`limbsim.executors`); the cluster's start-up is timed apart. BLAS threads are pinned to
+:mod:`limbsim.studies.executors`); the cluster's start-up is timed apart. BLAS threads are pinned to
 one, as in ``benchmarks/run.py``. The machine has 2 cores shared with other work (the load
 average is reported), so 2 workers cannot reach a speed-up of 2 here, and the numbers vary
 between runs.
@@ -30,7 +30,7 @@ samples and the same picture).
 
 from __future__ import annotations
 
-from limbsim.paper_arm.model import arm_build
+from limbsim.models.paper_arm.model import arm_build
 import os
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -74,7 +74,7 @@ def children_cpu_s() -> float:
 def sample_cpu_s(study, q, row, repeats: int = 3) -> float:
     """The least thread CPU time of one sample (the solvers already built), s: in the process
     that calls it, whatever else the machine runs."""
-    from limbsim import uncertainty
+    from limbsim.studies.uncertainty import study as uncertainty
 
     uncertainty._solve_sample(study, q, row)
     best = math.inf
@@ -88,7 +88,7 @@ def sample_cpu_s(study, q, row, repeats: int = 3) -> float:
 def settling_plot(result, q: np.ndarray) -> None:
     """renders/mc_settling.png: the bands at the grid postures nearest (0, 60, 0)°,
     (0, 90, 0)° and (0, 120, 0)°."""
-    from limbsim.uncertainty import plot_settling
+    from limbsim.studies.uncertainty.study import plot_settling
 
     picks = [int(np.argmin(np.linalg.norm(np.degrees(q) - np.array(p), axis=1)))
              for p in ((0, 60, 0), (0, 90, 0), (0, 120, 0))]
@@ -109,8 +109,8 @@ def main() -> None:
     import distributed
 
     import limbsim
-    from limbsim import uncertainty
-    from limbsim.uncertainty import monte_carlo
+    from limbsim.studies.uncertainty import study as uncertainty
+    from limbsim.studies.uncertainty.study import monte_carlo
 
     model = limbsim.load_model()
     q = posture_grid(grid)
@@ -207,7 +207,7 @@ def main() -> None:
         f"hand_end; {grid} x {grid} = {len(q)} postures (shoulder -60..180°, elbow 0..150°, "
         f"wrist 0); per posture and sample: strength (largest holdable load), effort "
         f"(objective, largest activation) and 23 forces; {samples * len(q)} posture solves "
-        f"per run. Default distributions (`limbsim.uncertainty.SOURCES`).",
+        f"per run. Default distributions (`limbsim.studies.uncertainty.study.SOURCES`).",
         "",
         "| run | wall-clock [s] | speed-up vs one core | CPU [s] | same bits as one core |",
         "|---|---:|---:|---:|---|",

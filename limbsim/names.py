@@ -1,9 +1,9 @@
 """Names a user gives (the joints the muscles balance, the coordinates the world holds): one check for every entry point.
 
 :func:`checked_names` is the only place that reads a ``balanced=`` (or ``locked=``) argument:
-:class:`limbsim.PostureSolver`, :func:`limbsim.uncertainty.monte_carlo`,
-:func:`limbsim.sensitivity.sensitivities` (through the solver), the maps, :func:`limbsim.batch.solve_batch`,
-:class:`limbsim.model.Model` and the command line all refuse the same
+:class:`limbsim.PostureSolver`, :func:`limbsim.studies.uncertainty.study.monte_carlo`,
+:func:`limbsim.studies.sensitivity.sensitivities` (through the solver), the maps, :func:`limbsim.studies.batch.study.solve_batch`,
+:class:`limbsim.model.model.Model` and the command line all refuse the same
 inputs with the same message:
 
 * a bare string (``balanced="elbow"``): a string is a sequence of letters, and taking it as one

@@ -4,7 +4,7 @@ The reference data set (numbers read from the MoBL-ARMS upper-limb model, Holzba
 Delp 2005, Ann Biomed Eng 33:829-840; dynamic version Saul et al. 2015, Comput Methods Biomech
 Biomed Engin 18:1445-1458) is laid out for reading, with many columns limbsim does not use. This
 script keeps the numbers limbsim builds its model from and validates it against, in the segment
-frames of limbsim's MJCF, and writes them to ``limbsim/paper_arm/data/``:
+frames of limbsim's MJCF, and writes them to ``limbsim/models/paper_arm/data/``:
 
 - ``muscles.csv``: one row per muscle string: Fmax, optimal fibre length, tendon slack length,
   pennation, joints crossed, and the muscle-tendon length in the neutral reference pose (all

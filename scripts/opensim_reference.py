@@ -26,8 +26,8 @@ licence terms are unclear), with OpenSim, and:
   FCU, FCR, FDSL, FDSR) over the table's elbow sweep (0..130 deg, its 10 deg steps, the table's
   clamping) with that wrap's method set in turn to each of OpenSim's three, ``hybrid`` (the
   file's own: these rows are the table's), ``midpoint`` and ``axial``: length and reported elbow
-  moment arm. limbsim ships it as ``limbsim/paper_arm/data/wrap_methods.csv``: where the methods
-  give both signs, the sign depends on the wrapping algorithm (:mod:`limbsim.paper_arm.reference`).
+  moment arm. limbsim ships it as ``limbsim/models/paper_arm/data/wrap_methods.csv``: where the methods
+  give both signs, the sign depends on the wrapping algorithm (:mod:`limbsim.models.paper_arm.reference`).
 - ``--wrap-study``: the ECRL elbow sweep's ``Elbow_PT_ECRL`` wrap (active or not, tangent points
   in the humerus frame) at 0..12 deg, and ECRL's reported moment arm and length slope at a few
   elbow angles with that wrap's method set to hybrid (the file's), midpoint and axial.

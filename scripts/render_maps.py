@@ -10,8 +10,8 @@ The same maps as `limbsim map strength --step 0.02 --load 19.6` and `limbsim map
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from limbsim import maps
-from limbsim.map_plot import plot_map
+from limbsim.studies.maps import study as maps
+from limbsim.studies.maps.plot import plot_map
 
 RENDERS = Path(__file__).resolve().parents[1] / "renders"
 STEP_M = 0.02

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from limbsim.musculoskeletal import load_musculoskeletal, SiteSpec
-from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
-from limbsim.mujoco_muscle import activation_from_force
+from limbsim.model.musculoskeletal import load_musculoskeletal, SiteSpec
+from limbsim.statics.general import SiteLoad, musculoskeletal_statics
+from limbsim.muscles.mujoco_muscle import activation_from_force
 from limbsim.render import MujocoView, render_posture_image
 from limbsim.sharing import ForceSharingProblem, Objective
 

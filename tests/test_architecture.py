@@ -16,10 +16,9 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "limbsim"
 # The engine: statics, force sharing, muscle curves, solve, and any-model discovery. (The paper
 # arm's own renderer, batch table layout and command line sit outside it.)
-CORE = ("loading.py", "statics.py", "mechanics.py", "statics_model.py", "fast.py",
-        *(f"sharing/{p.name}" for p in sorted((PACKAGE / "sharing").glob("*.py"))), "solve.py",
-        "musculoskeletal.py", "musculoskeletal_statics.py", "mujoco_muscle.py", "closed_loop.py",
-        "musculoskeletal_solve.py", "arrays.py")
+CORE = ("model/loading.py", "model/musculoskeletal.py", "arrays.py", "muscles/mujoco_muscle.py",
+        *(f"{package}/{p.name}" for package in ("statics", "sharing", "solve")
+          for p in sorted((PACKAGE / package).glob("*.py"))))
 
 
 def _code_strings(path: Path) -> set[str]:
@@ -45,25 +44,48 @@ def test_the_core_knows_no_joint_or_muscle_name(module: str) -> None:
 
 
 def test_the_paper_arm_is_one_package_beside_the_core() -> None:
-    paper_arm = {p.name for p in (PACKAGE / "paper_arm").glob("*.py")}
+    paper_arm = {p.name for p in (PACKAGE / "models" / "paper_arm").glob("*.py")}
     assert {"model.py", "mjcf_writer.py", "hill.py", "paper.py", "reproduce.py"} <= paper_arm
-    assert not (set(CORE) & paper_arm)
-    assert (PACKAGE / "paper_arm" / "data" / "muscles.csv").is_file()
+    assert not any(module.startswith("models/") for module in CORE)
+    assert (PACKAGE / "models" / "paper_arm" / "data" / "muscles.csv").is_file()
+
+
+def _mapped_paths(block: str) -> tuple[set[str], set[str]]:
+    """The modules and packages a package map lists, as paths under limbsim/: a line's indent
+    (two spaces a level) places it in the package above it; ``a.py, b.py`` lists two."""
+    modules, packages, stack = set(), set(), []
+    for line in block.strip("\n").splitlines()[1:]:  # the first line is limbsim/ itself
+        depth = (len(line) - len(line.lstrip(" "))) // 2 - 1
+        names = re.match(r"((?:[A-Za-z_][A-Za-z0-9_]*(?:\.py|/)(?:, )?)+)", line.lstrip(" "))
+        assert names, f"the map's line {line!r} names no module or package"
+        del stack[depth:]
+        for name in names.group(1).split(", "):
+            if name.endswith("/"):
+                stack.append(name.rstrip("/"))
+                packages.add("/".join(stack))
+            else:
+                modules.add("/".join([*stack, name]))
+    return modules, packages
+
+
+def test_the_package_map_reader_places_lines_by_indent() -> None:
+    block = "\nlimbsim/\n  a.py  x\n  p/  y\n    b.py, c.py  z\n    q/\n      d.py\n  e.py\n"
+    assert _mapped_paths(block) == ({"a.py", "p/b.py", "p/c.py", "p/q/d.py", "e.py"}, {"p", "p/q"})
 
 
 def test_the_readme_maps_every_module_once() -> None:
     text = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")  # the README's map
     block = text.split("# Package map", 1)[1].split("```", 2)[1]
-    listed = re.findall(r"([A-Za-z_][A-Za-z0-9_]*\.py)", block)
-    modules = sorted(p.name for p in PACKAGE.glob("*.py")) + sorted(
-        p.name for sub in PACKAGE.iterdir() if sub.is_dir() and (sub / "__init__.py").is_file()
-        for p in sub.glob("*.py") if p.name != "__init__.py")
-    for sub in PACKAGE.iterdir():
-        if sub.is_dir() and (sub / "__init__.py").is_file():
-            assert f"{sub.name}/" in block, f"the subpackage {sub.name}/ is missing from the map"
-    for name in modules:
-        assert name in listed, f"{name} is missing from the README's package map"
-    assert sorted(set(listed)) == sorted(set(modules)), "the map lists a module that does not exist"
+    listed, packages = _mapped_paths(block)
+    tree = {p.relative_to(PACKAGE).as_posix() for p in PACKAGE.rglob("*.py")
+            if "__pycache__" not in p.parts}
+    tree_packages = {p.parent.relative_to(PACKAGE).as_posix() for p in PACKAGE.rglob("__init__.py")
+                     if p.parent != PACKAGE}
+    assert tree_packages - packages == set(), "subpackages missing from the map"
+    missing = {m for m in tree if not m.endswith("__init__.py")} - listed
+    assert not missing, f"modules missing from the package map: {sorted(missing)}"
+    assert listed - tree == set(), "the map lists a module that does not exist"
+    assert packages - tree_packages == set(), "the map lists a package that does not exist"
 
 
 def test_one_public_entry_per_concept() -> None:
@@ -195,32 +217,32 @@ def test_imports_flow_one_way() -> None:
 
 
 def _may_import_the_paper_arm(module: str) -> bool:
-    return (module == "limbsim" or module.startswith("limbsim.paper_arm")
+    return (module == "limbsim" or module.startswith("limbsim.models.paper_arm")
             or module == "limbsim.cli" or module.startswith("limbsim.cli."))
 
 
 def test_the_graph_sees_every_kind_of_import() -> None:
     """The checks below read a real graph: lazy, relative and package imports are edges."""
     graph = _import_graph()
-    assert "limbsim.model" in graph["limbsim.paper_arm.curves"]  # under TYPE_CHECKING
-    assert "limbsim.musculoskeletal" in graph["limbsim.loading"]  # inside a function
-    assert "limbsim.mujoco_import" in graph["limbsim.mechanics"]
+    assert "limbsim.model.model" in graph["limbsim.models.paper_arm.curves"]  # under TYPE_CHECKING
+    assert "limbsim.model.musculoskeletal" in graph["limbsim.model.loading"]  # inside a function
+    assert "limbsim.mujoco_import" in graph["limbsim.statics.mechanics"]
     modules = _module_names()
-    assert "limbsim.paper_arm.model" in _imports("limbsim.paper_arm", modules["limbsim.paper_arm"],
+    assert "limbsim.models.paper_arm.model" in _imports("limbsim.models.paper_arm", modules["limbsim.models.paper_arm"],
                                                  modules)  # from . import model
 
 
 def test_no_core_module_imports_the_paper_arm() -> None:
     """The paper's arm is a model package on top of the core: the core finds it by name
-    (limbsim.model_registry), never by import. Only the package itself, the public façade
+    (limbsim.model.registry), never by import. Only the package itself, the public façade
     (limbsim/__init__.py, which imports it so that it registers) and the CLI import it."""
     graph = _import_graph()
-    offenders = {m: sorted(t for t in targets if t.startswith("limbsim.paper_arm"))
+    offenders = {m: sorted(t for t in targets if t.startswith("limbsim.models.paper_arm"))
                  for m, targets in graph.items() if not _may_import_the_paper_arm(m)}
     offenders = {m: t for m, t in offenders.items() if t}
     assert not offenders, f"core modules import the paper arm: {offenders}"
     modules = _module_names()
-    assert "limbsim.paper_arm" in _imports("limbsim", modules["limbsim"], modules)  # registers it
+    assert "limbsim.models.paper_arm" in _imports("limbsim", modules["limbsim"], modules)  # registers it
 
 
 # --------------------------------------------------------------------------- the registry
@@ -245,8 +267,8 @@ def tiny_source():
     """A model source named ``tiny_test_arm``, registered for the test and forgotten after it."""
     import mujoco
 
-    from limbsim import model_registry
-    from limbsim.loading import load_generic_model
+    from limbsim.model import registry as model_registry
+    from limbsim.model.loading import load_generic_model
 
     calls: list[dict] = []
 
@@ -262,8 +284,8 @@ def tiny_source():
 
 
 def test_a_registered_model_source_loads_by_name(tiny_source) -> None:
-    from limbsim.model import Model
-    from limbsim.paper_arm.model import arm_build
+    from limbsim.model.model import Model
+    from limbsim.models.paper_arm.model import arm_build
 
     model = limbsim.load_model("Tiny_Test_Arm", balanced=["hinge"])
     assert isinstance(model, Model)
@@ -279,7 +301,7 @@ def test_a_registered_model_source_loads_by_name(tiny_source) -> None:
 
 
 def test_an_unregistered_model_source_is_an_unknown_name(tiny_source) -> None:
-    from limbsim import model_registry
+    from limbsim.model import registry as model_registry
 
     model_registry.unregister_model("tiny_test_arm")
     with pytest.raises(ValueError, match=r"Unknown model variant 'tiny_test_arm'; choose one of "
@@ -289,7 +311,7 @@ def test_an_unregistered_model_source_is_an_unknown_name(tiny_source) -> None:
 
 def test_registered_muscle_curves_are_found_by_name() -> None:
     """PostureSolver(curves=name) builds what the registry holds under the name."""
-    from limbsim import model_registry
+    from limbsim.model import registry as model_registry
 
     paper = model_registry.curve_provider("paper")
     built = []
@@ -314,7 +336,7 @@ def test_registered_muscle_curves_are_found_by_name() -> None:
 
 
 def test_a_registered_source_gets_its_own_options_only() -> None:
-    from limbsim import model_registry
+    from limbsim.model import registry as model_registry
 
     model_registry.register_model("tiny_test_scaled", lambda scale=1.0: ("scaled", scale),
                                   options=("scale",))

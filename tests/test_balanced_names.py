@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 
 import limbsim
-from limbsim import cli, maps
-from limbsim.batch import solve_batch
+from limbsim import cli
+from limbsim.studies.maps import study as maps
+from limbsim.studies.batch.study import solve_batch
 from limbsim.names import checked_names, nearest_names, unknown_name_hint
-from limbsim.sensitivity import sensitivities
-from limbsim.uncertainty import monte_carlo
+from limbsim.studies.sensitivity import sensitivities
+from limbsim.studies.uncertainty.study import monte_carlo
 
 from test_musculoskeletal_solve import ARM_XML
 

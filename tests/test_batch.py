@@ -1,4 +1,4 @@
-"""Tests of limbsim.batch: the batch against a loop of single solves, failures as rows,
+"""Tests of limbsim.studies.batch.study: the batch against a loop of single solves, failures as rows,
 parallel = serial, streaming to CSV with resume after truncation and after a real SIGKILL,
 input checking (arrays, DataFrames, postures CSV files) and the ``batch`` command."""
 
@@ -20,7 +20,7 @@ import pandas as pd
 import pytest
 
 from limbsim import cli
-from limbsim.batch import (
+from limbsim.studies.batch.study import (
     CASE_KEY,
     INVALID_INPUT,
     STATUS_VALUES,
@@ -30,10 +30,10 @@ from limbsim.batch import (
     read_results,
     solve_batch,
 )
-from limbsim.mechanics import downward_load
-from limbsim.paper_arm.model import Variant, joint_to_segment_angles, load_model
+from limbsim.statics.mechanics import downward_load
+from limbsim.models.paper_arm.model import Variant, joint_to_segment_angles, load_model
 from limbsim.sharing import Objective
-from limbsim.solve import PostureSolver
+from limbsim.solve.posture_solver import PostureSolver
 
 # Tolerances, each with its reason.
 FORCE_TOL_N = 1e-9  # the batch runs the same PostureSolver code on the same inputs: only
@@ -356,7 +356,7 @@ def test_killed_batch_resumes_without_loss_or_duplicates(tmp_path: Path) -> None
     streaming = tmp_path / "killed.csv.partial.csv"  # rows stream here; killed.csv is the result
     child = textwrap.dedent(f"""
         import numpy as np
-        from limbsim.batch import solve_batch
+        from limbsim.studies.batch.study import solve_batch
         rng = np.random.default_rng(5)
         n = {n_postures}
         q = np.column_stack([rng.uniform(0.0, 1.0, n), rng.uniform(0.1, 2.4, n),

@@ -22,14 +22,14 @@ import pandas as pd
 import pytest
 
 import limbsim
-from limbsim.batch import (BALANCE_COLUMN, INVALID_INPUT, TABLE_COLUMNS, read_postures_csv,
+from limbsim.studies.batch.study import (BALANCE_COLUMN, INVALID_INPUT, TABLE_COLUMNS, read_postures_csv,
                            read_results, solve_batch)
-from limbsim.batch_record import read_record, record_path
+from limbsim.studies.batch.record import read_record, record_path
 from limbsim.cli import main
-from limbsim.closed_loop import BALANCE_TOL_NM
-from limbsim.musculoskeletal import SiteSpec
-from limbsim.musculoskeletal_statics import SiteLoad
-from limbsim.output_files import OutputLock
+from limbsim.solve.closed_loop import BALANCE_TOL_NM
+from limbsim.model.musculoskeletal import SiteSpec
+from limbsim.statics.general import SiteLoad
+from limbsim.output.files import OutputLock
 
 needs_myo = pytest.mark.skipif(
     importlib.util.find_spec("myo_sim") is None,
@@ -186,7 +186,7 @@ def test_loads_need_a_site_and_paper_options_are_refused(sled_path):
 def test_csv_input_reads_the_models_columns(tmp_path, sled):
     path = tmp_path / "postures.csv"
     path.write_text(f"Posture_ID;elbow_deg;sled_m;note\n{BIG_ID};45;0.01;x\n")
-    with pytest.warns(limbsim.batch.IgnoredColumnsWarning, match="note"):
+    with pytest.warns(limbsim.studies.batch.study.IgnoredColumnsWarning, match="note"):
         frame = read_postures_csv(path, model=sled)
     assert frame.columns.tolist() == ["posture_id", "elbow_deg", "sled_m"]
     assert frame["posture_id"].iloc[0] == BIG_ID

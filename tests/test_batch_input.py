@@ -1,4 +1,4 @@
-"""Tests of limbsim.batch's input side and worker processes: posture ids kept exactly, the
+"""Tests of limbsim.studies.batch.study's input side and worker processes: posture ids kept exactly, the
 default load, postures files with other header case, extra columns or other separators, and
 parallel batches under SIGKILL, Ctrl-C and a dying worker (real subprocesses and signals,
 each bounded in time)."""
@@ -17,7 +17,7 @@ import pytest
 
 from limbsim import cli
 from limbsim.cli.common import _paper_defaults
-from limbsim.batch import (
+from limbsim.studies.batch.study import (
     DEFAULT_LOAD_N,
     IgnoredColumnsWarning,
     _auto_processes,
@@ -25,9 +25,9 @@ from limbsim.batch import (
     read_results,
     solve_batch,
 )
-from limbsim.mechanics import downward_load
-from limbsim.paper_arm.model import load_model
-from limbsim.solve import PostureSolver
+from limbsim.statics.mechanics import downward_load
+from limbsim.models.paper_arm.model import load_model
+from limbsim.solve.posture_solver import PostureSolver
 from processes import alive as _alive
 from processes import children as _children
 from processes import wait_until
@@ -218,8 +218,8 @@ def test_format_errors_name_the_separator(tmp_path: Path, text: str, words: list
 
 
 def test_auto_processes_solves_a_small_batch_in_this_process(monkeypatch) -> None:
-    import limbsim.batch as batch
-    import limbsim.batch_run as batch_run
+    import limbsim.studies.batch.study as batch
+    import limbsim.studies.batch.run as batch_run
 
     def no_pool(*args, **kwargs):
         raise AssertionError("a pool was started for a small batch")
@@ -234,7 +234,7 @@ def test_auto_processes_solves_a_small_batch_in_this_process(monkeypatch) -> Non
 
 
 def test_the_command_says_when_processes_do_not_pay(tmp_path, capsys, monkeypatch) -> None:
-    import limbsim.batch as batch
+    import limbsim.studies.batch.study as batch
 
     path = _write(tmp_path, "shoulder_deg,elbow_deg,wrist_deg\n0,90,0\n")
     monkeypatch.setattr(batch, "_run_parallel", lambda *a: (c for c in ()))  # only the note
@@ -356,8 +356,8 @@ def test_a_dying_worker_gives_a_clear_message(tmp_path) -> None:
 
 def test_worker_death_in_the_api_raises_batch_worker_died(monkeypatch) -> None:
     """The API raises BatchWorkerDied (a RuntimeError) naming the cases, not BrokenProcessPool."""
-    import limbsim.batch as batch
-    import limbsim.batch_run as batch_run
+    import limbsim.studies.batch.study as batch
+    import limbsim.studies.batch.run as batch_run
 
     monkeypatch.setattr(batch_run, "_solve_chunk", _die)
     q = np.radians([[0.0, 90.0, 0.0], [0.0, 60.0, 10.0]])

@@ -1,9 +1,9 @@
 """The batch reads the paper's arm through its model object and the registry, never by import.
 
-The default model (the paper's arm) is loaded by name (:func:`limbsim.loading.load_model`, whose
+The default model (the paper's arm) is loaded by name (:func:`limbsim.model.loading.load_model`, whose
 registered source checks the options), its joint names, default balanced joints and segment-angle
 convention come from the loaded model, and its muscle curves are found by name
-(:func:`limbsim.model_registry.curve_provider`).
+(:func:`limbsim.model.registry.curve_provider`).
 """
 
 from __future__ import annotations
@@ -16,12 +16,12 @@ import numpy as np
 import pytest
 
 import limbsim
-import limbsim.model_registry as model_registry
-from limbsim.batch import TABLE_COLUMNS, AngleConvention, solve_batch
-from limbsim.batch_input import _read_postures
-from limbsim.batch_layout import TABLE_JOINTS
-from limbsim.model import Model
-from limbsim.paper_arm.model import joint_to_segment_angles, segment_to_joint_angles
+import limbsim.model.registry as model_registry
+from limbsim.studies.batch.study import TABLE_COLUMNS, AngleConvention, solve_batch
+from limbsim.studies.batch.inputs import _read_postures
+from limbsim.studies.batch.layout import TABLE_JOINTS
+from limbsim.model.model import Model
+from limbsim.models.paper_arm.model import joint_to_segment_angles, segment_to_joint_angles
 
 POSTURES = np.radians([[0.0, 90.0, 0.0], [10.0, 60.0, -10.0]])  # (N, 3) joint angles, rad
 EXACT = 0.0  # the same arithmetic on the same floats: bit-identical

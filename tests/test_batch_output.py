@@ -26,10 +26,10 @@ import numpy as np
 import pytest
 
 from limbsim import cli
-from limbsim.batch import read_results, solve_batch
-from limbsim.fast import PointLoadArray
-from limbsim.paper_arm.model import load_model
-from limbsim.solve import PostureSolver
+from limbsim.studies.batch.study import read_results, solve_batch
+from limbsim.statics.batched import PointLoadArray
+from limbsim.models.paper_arm.model import load_model
+from limbsim.solve.posture_solver import PostureSolver
 
 MODEL = load_model()
 K = MODEL.n_muscles

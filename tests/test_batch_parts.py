@@ -18,7 +18,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from limbsim.batch import read_results, solve_batch
+from limbsim.studies.batch.study import read_results, solve_batch
 
 POSTURES = np.radians([[0, 90, 0], [0, 60, 10], [0, 120, -20], [10, 30, 0], [20, 100, 30]])
 N_CASES = len(POSTURES) * 2 * 2

@@ -25,9 +25,9 @@ import pandas as pd
 import pytest
 
 from limbsim import cli
-from limbsim.batch import read_results, solve_batch
-from limbsim.paper_arm.model import load_model
-from limbsim.output_files import OutputInUseError, OutputLock
+from limbsim.studies.batch.study import read_results, solve_batch
+from limbsim.models.paper_arm.model import load_model
+from limbsim.output.files import OutputInUseError, OutputLock
 from processes import alive as _alive
 from processes import children as _children
 from processes import wait_until as _wait_until

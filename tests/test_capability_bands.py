@@ -7,9 +7,9 @@ import pytest
 
 pytest.importorskip("xarray")
 
-from limbsim import maps  # noqa: E402
-from limbsim import uncertainty as u  # noqa: E402
-from limbsim import uncertainty_distributions as ud  # noqa: E402
+from limbsim.studies.maps import study as maps  # noqa: E402
+from limbsim.studies.uncertainty import study as u  # noqa: E402
+from limbsim.studies.uncertainty import distributions as ud  # noqa: E402
 
 VALUES = ("polytope_volume", "isotropic_force_N", "weakest_force_N")
 NONE = {k: None for k in ("fmax_scale", "optimal_fibre_length_scale", "moment_arm_scale",
@@ -31,7 +31,7 @@ def bands(cap_map):
 def paper_arm(cap_map):
     """The model the map was made of (its settings' variant and centre of mass)."""
     import limbsim
-    from limbsim.maps import settings_of
+    from limbsim.studies.maps.study import settings_of
 
     settings = settings_of(cap_map)
     return limbsim.load_model(settings.variant, centre_of_mass=settings.centre_of_mass)
@@ -72,8 +72,8 @@ def test_spread_bands_are_ordered_and_the_median_is_near_the_map(cap_map, bands)
 def test_a_samples_value_is_force_polytope_of_its_perturbed_model(cap_map, bands):
     import limbsim
     from limbsim.capability import force_polytope
-    from limbsim.mechanics import PointLoad
-    from limbsim.statics import compute_statics
+    from limbsim.statics.mechanics import PointLoad
+    from limbsim.statics.engine import compute_statics
 
     model = paper_arm(cap_map)
     h = held(cap_map)
@@ -133,7 +133,7 @@ def test_bad_samples_are_refused(cap_map):
 
 def test_another_models_capability_map_with_zero_spread_is_its_own_values():
     import limbsim
-    from limbsim.uncertainty_models import ModelDistributions
+    from limbsim.studies.uncertainty.models import ModelDistributions
 
     try:
         limbsim.load_model("myoarm")

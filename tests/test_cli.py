@@ -21,13 +21,13 @@ from pathlib import Path
 
 import pytest
 
-from limbsim.batch import read_results
+from limbsim.studies.batch.study import read_results
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_CANNOT_HOLD, EXIT_ENVIRONMENT, EXIT_OK, main
-from limbsim.paper_arm.reference import CONSISTENCY_LIMIT_M
+from limbsim.models.paper_arm.reference import CONSISTENCY_LIMIT_M
 from limbsim.render import INSTALL_HINT
 
 SUBPROCESS_TIMEOUT_S = 180  # a fresh interpreter imports cvxpy and MuJoCo (~2 s) first
-PAPER_BICEPS_F01_N = "138.708"  # the paper's Table 1, biceps LH with F01 (limbsim.paper_arm.paper)
+PAPER_BICEPS_F01_N = "138.708"  # the paper's Table 1, biceps LH with F01 (limbsim.models.paper_arm.paper)
 
 
 def _run(capsys, *argv: str) -> tuple[int, str, str]:

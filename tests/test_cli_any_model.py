@@ -12,7 +12,7 @@ import pytest
 
 import limbsim
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_CANNOT_HOLD, EXIT_OK, main
-from limbsim.closed_loop import BALANCE_TOL_NM
+from limbsim.solve.closed_loop import BALANCE_TOL_NM
 
 from test_musculoskeletal_solve import ARM_XML
 

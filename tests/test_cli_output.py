@@ -23,9 +23,9 @@ import numpy as np
 import pytest
 
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_OK, main
-from limbsim.paper_arm.model import JOINT_NAMES, ModelError, load_model
-from limbsim.mechanics import PointLoad
-from limbsim.solve import PostureSolver
+from limbsim.models.paper_arm.model import JOINT_NAMES, ModelError, load_model
+from limbsim.statics.mechanics import PointLoad
+from limbsim.solve.posture_solver import PostureSolver
 
 MJCF = Path(__file__).resolve().parents[1] / "mjcf" / "upper_limb.xml"
 SUBPROCESS_TIMEOUT_S = 180  # a fresh interpreter imports cvxpy and MuJoCo (~2 s) first
@@ -244,12 +244,12 @@ def test_load_direction_is_normalised_without_overflow(capsys, direction, unit) 
 
 def test_a_write_error_without_a_file_name_names_the_output_folder(capsys, monkeypatch,
                                                                    tmp_path) -> None:
-    import limbsim.paper_arm.reproduce
+    import limbsim.models.paper_arm.reproduce
 
     def disk_full(*args, **kwargs):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))  # as a write() raises it
 
-    monkeypatch.setattr(limbsim.paper_arm.reproduce, "reproduce", disk_full)
+    monkeypatch.setattr(limbsim.models.paper_arm.reproduce, "reproduce", disk_full)
     out = tmp_path / "tables"
     code, _, err = _run(capsys, "reproduce", "--out", str(out), "--no-render")
     assert code == EXIT_BAD_INPUT

@@ -99,7 +99,7 @@ def _importing(library: str):
 
 @pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs /proc (Linux)")
 def test_ctrl_c_while_importing_at_startup_exits_130_with_one_line(tmp_path) -> None:
-    # mujoco's shared library is loaded by limbsim/__init__ (via limbsim.paper_arm.model), long before
+    # mujoco's shared library is loaded by limbsim/__init__ (via limbsim.models.paper_arm.model), long before
     # the command runs; then cvxpy (its _cvxcore) is imported
     for library in ("libmujoco", "_cvxcore"):
         code, _, err = _interrupt(["reproduce", "--out", str(tmp_path / library),
@@ -297,7 +297,7 @@ def test_reproduce_accepts_renders_inside_the_out_it_creates(tmp_path, monkeypat
 
 def test_reproduce_command_passes_renders_inside_a_new_out(tmp_path, monkeypatch) -> None:
     """The command line end to end (the reproduction itself replaced by a recorder)."""
-    import limbsim.paper_arm.reproduce
+    import limbsim.models.paper_arm.reproduce
     from limbsim import cli
 
     seen = {}
@@ -306,7 +306,7 @@ def test_reproduce_command_passes_renders_inside_a_new_out(tmp_path, monkeypatch
         seen.update(out=Path(out), **kwargs)
         return Path(out) / "comparison.md"
 
-    monkeypatch.setattr(limbsim.paper_arm.reproduce, "reproduce", record)
+    monkeypatch.setattr(limbsim.models.paper_arm.reproduce, "reproduce", record)
     out = tmp_path / "fresh"
     code = cli.main(["reproduce", "--out", str(out), "--renders", str(out / "renders")])
     assert code == 0, code

@@ -8,15 +8,15 @@ import mujoco
 import numpy as np
 import pytest
 
-from limbsim.mechanics import StaticsSolver, downward_load
-from limbsim.mujoco_muscle import muscle_curves
-from limbsim.paper_arm import millard
-from limbsim.paper_arm.curves import CurveChoice, muscle_curve_set
-from limbsim.paper_arm.hill import HillCurves, HillParameters
-from limbsim.paper_arm.millard import MillardCurves
-from limbsim.paper_arm.model import load_model, segment_to_joint_angles
-from limbsim.paper_arm.mujoco_curves import MujocoCurves
-from limbsim.solve import PostureSolver
+from limbsim.statics.mechanics import StaticsSolver, downward_load
+from limbsim.muscles.mujoco_muscle import muscle_curves
+from limbsim.models.paper_arm import millard
+from limbsim.models.paper_arm.curves import CurveChoice, muscle_curve_set
+from limbsim.models.paper_arm.hill import HillCurves, HillParameters
+from limbsim.models.paper_arm.millard import MillardCurves
+from limbsim.models.paper_arm.model import load_model, segment_to_joint_angles
+from limbsim.models.paper_arm.mujoco_curves import MujocoCurves
+from limbsim.solve.posture_solver import PostureSolver
 
 POSITION_3 = segment_to_joint_angles([0.0, math.pi / 2, math.pi / 2])
 EQUILIBRIUM_TOL_NM = 1e-8  # the sharing module's own acceptance bound

@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from limbsim.batch import solve_batch
+from limbsim.studies.batch.study import solve_batch
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_OK, main
-from limbsim.mechanics import downward_load
-from limbsim.paper_arm.model import load_model
-from limbsim.solve import PostureSolver
+from limbsim.statics.mechanics import downward_load
+from limbsim.models.paper_arm.model import load_model
+from limbsim.solve.posture_solver import PostureSolver
 
 ELBOW_90 = np.array([0.0, math.pi / 2, 0.0])
 ACTIVATION_TOL = 1e-9  # the same solve in and out of the CLI; JSON keeps 17 digits

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import limbsim
-import limbsim.fast_one as fast_one
+import limbsim.solve.fast_one as fast_one
 import limbsim.sharing.dual_newton_kernels as dnk
-from limbsim.fast import FastSharing, FastStatics, PointLoadArray
+from limbsim.statics.batched import FastSharing, FastStatics, PointLoadArray
 from limbsim.motion import frame_sharing
 from limbsim.sharing import ForceSharingProblem
 

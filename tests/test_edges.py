@@ -149,9 +149,9 @@ def test_one_statement_of_fast_equals_reference(capsys) -> None:
     the number the reference's OPTIMAL promises."""
     from pathlib import Path
 
-    import limbsim.batch
-    import limbsim.fast
-    from limbsim.fast import (FAST_EQUALS_REFERENCE, FAST_EQUALS_REFERENCE_ATOL,
+    import limbsim.studies.batch.study
+    import limbsim.statics.batched
+    from limbsim.statics.batched import (FAST_EQUALS_REFERENCE, FAST_EQUALS_REFERENCE_ATOL,
                               FAST_EQUALS_REFERENCE_FORCE_N, FAST_EQUALS_REFERENCE_RTOL)
     from limbsim.sharing import OPTIMALITY_ATOL, OPTIMALITY_RTOL, REFERENCE_ACTIVITY
 
@@ -175,10 +175,10 @@ def test_one_statement_of_fast_equals_reference(capsys) -> None:
     assert FAST_EQUALS_REFERENCE in readme
     assert main(["batch", "--help"]) == EXIT_OK
     assert FAST_EQUALS_REFERENCE in flat(capsys.readouterr().out)
-    for doc in (limbsim.fast.__doc__, limbsim.fast.FastSharing.__doc__,
-                limbsim.batch.solve_batch.__doc__):
+    for doc in (limbsim.statics.batched.__doc__, limbsim.statics.batched.FastSharing.__doc__,
+                limbsim.studies.batch.study.solve_batch.__doc__):
         assert FAST_EQUALS_REFERENCE in flat(doc)
-    for text in (readme, flat(limbsim.fast.__doc__), flat(limbsim.batch.solve_batch.__doc__)):
+    for text in (readme, flat(limbsim.statics.batched.__doc__), flat(limbsim.studies.batch.study.solve_batch.__doc__)):
         assert "1e-3 N" not in text  # the other number that used to be stated
 
 
@@ -288,7 +288,7 @@ ABSURD_LOADS_N = (1e3, 1e6, 1e14, 1e20, 1e100, 1e300)
 def _independent_largest_load(model, q, balance, moment) -> float:
     """The LP of max_load_scale on statics computed separately: gravity and the moment fixed,
     the point load's torque per newton from a 1 N load."""
-    from limbsim.mechanics import BodyMoment, StaticsSolver, downward_load
+    from limbsim.statics.mechanics import BodyMoment, StaticsSolver, downward_load
     from limbsim.sharing import max_load_scale
 
     statics = StaticsSolver(model)
@@ -302,8 +302,8 @@ def _independent_largest_load(model, q, balance, moment) -> float:
 @pytest.mark.parametrize("backend", ["reference", "fast"])
 def test_issue_largest_load_with_a_body_moment_is_holdable(backend) -> None:
     import limbsim
-    from limbsim.fast import BodyMomentArray, PointLoadArray
-    from limbsim.mechanics import BodyMoment
+    from limbsim.statics.batched import BodyMomentArray, PointLoadArray
+    from limbsim.statics.mechanics import BodyMoment
 
     model = limbsim.load_model()
     solver = limbsim.PostureSolver(model, objective="F02", backend=backend)
@@ -332,7 +332,7 @@ def test_issue_largest_load_with_a_body_moment_is_holdable(backend) -> None:
 def test_largest_load_does_not_depend_on_the_asked_load(backend) -> None:
     """1e3 N to 1e300 N asked: the same largest load, INFEASIBLE every time, and holdable."""
     import limbsim
-    from limbsim.fast import PointLoadArray
+    from limbsim.statics.batched import PointLoadArray
 
     model = limbsim.load_model()
     solver = limbsim.PostureSolver(model, objective="F02", backend=backend)

@@ -21,8 +21,8 @@ import pandas as pd
 import pytest
 
 import limbsim
-from limbsim import executors
-from limbsim.batch import BatchWorkerDied, solve_batch
+from limbsim.studies import executors
+from limbsim.studies.batch.study import BatchWorkerDied, solve_batch
 
 MODEL = limbsim.load_model()
 POSTURES = np.radians([[0, 90, 0], [0, 60, 10], [0, 120, -20], [10, 30, 0], [20, 100, 30],
@@ -163,7 +163,7 @@ def test_a_model_reference_loads_the_same_model_and_refuses_another() -> None:
     """One record (ModelReference) tells a worker how to load a package's model again: the
     loaded model has the caller's digest; options are kept; an edit in memory, a model with
     no package, are refused by name."""
-    from limbsim.model_reference import ModelReference, model_fingerprint
+    from limbsim.model.reference import ModelReference, model_fingerprint
 
     model = limbsim.load_model(centre_of_mass="reference")
     ref = ModelReference.of(model)
@@ -239,13 +239,13 @@ def test_an_executor_that_dies_keeps_the_finished_chunks_and_a_rerun_completes(
 def _die_from_posture_4(settings, cases, *args):  # in place of the part task, in the worker
     if cases[0].posture_id >= 4:
         os._exit(9)  # the worker process dies as a killed one does
-    from limbsim import batch_parts
+    from limbsim.studies.batch import parts as batch_parts
 
     return batch_parts._solve_chunk_to_part(settings, cases, *args)
 
 
 def test_a_worker_of_the_callers_process_pool_dies_and_a_rerun_completes(tmp_path, monkeypatch):
-    import limbsim.batch_parts as batch_parts
+    import limbsim.studies.batch.parts as batch_parts
 
     out = tmp_path / "r.csv"
     monkeypatch.setattr(batch_parts, "_solve_chunk_to_part", _die_from_posture_4)
@@ -292,7 +292,7 @@ def test_solve_of_n_postures_on_a_dask_local_cluster_equals_one_process(dask_exe
 
 
 def test_monte_carlo_on_a_dask_local_cluster_equals_one_process(dask_executor) -> None:
-    from limbsim.uncertainty import monte_carlo
+    from limbsim.studies.uncertainty.study import monte_carlo
 
     here = monte_carlo(MODEL, POSTURES, 19.6, samples=4, seed=5)
     there = monte_carlo(MODEL, POSTURES, 19.6, samples=4, seed=5, executor=dask_executor)

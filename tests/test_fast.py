@@ -1,4 +1,4 @@
-"""Tests of limbsim.fast: the batched statics and the dual Newton force sharing against the
+"""Tests of limbsim.statics.batched: the batched statics and the dual Newton force sharing against the
 reference path (StaticsSolver, mj_inverse, the cvxpy/Clarabel ForceSharingProblem), and the
 batch against a plain loop of single solves."""
 
@@ -12,14 +12,14 @@ import numpy as np
 import pytest
 
 import limbsim
-import limbsim.fast as fast
+import limbsim.statics.batched as fast
 import limbsim.sharing.dual_newton_kernels as dual_newton_kernels
-from limbsim.fast import (FastSharing, FastStatics, PointLoadArray, BodyMomentArray,
+from limbsim.statics.batched import (FastSharing, FastStatics, PointLoadArray, BodyMomentArray,
                           SOLVER_NAME)
-from limbsim.statics import StaticsEngine
-from limbsim.mechanics import BodyMoment, PointLoad, StaticsSolver, downward_load
+from limbsim.statics.engine import StaticsEngine
+from limbsim.statics.mechanics import BodyMoment, PointLoad, StaticsSolver, downward_load
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, Status
-from limbsim.solve import PostureSolver
+from limbsim.solve.posture_solver import PostureSolver
 
 # ------------------------------------------------------------------------------------ tolerances
 
@@ -420,11 +420,11 @@ def test_streaming_to_disk_gives_the_same_batch(model, tmp_path):
 
 
 def test_module_docstring_example_runs():
-    """The example in limbsim.fast's docstring (the module's tutorial) runs as written."""
+    """The example in limbsim.statics.batched's docstring (the module's tutorial) runs as written."""
     text = fast.__doc__.split("Example::", 1)[1]
     code = "\n".join(line[4:] for line in text.splitlines() if line.startswith("    "))
     namespace: dict = {}
-    exec(compile(code, "limbsim.fast docstring", "exec"), namespace)
+    exec(compile(code, "limbsim.statics.batched docstring", "exec"), namespace)
     batch = namespace["batch"]
     assert batch.success.all() and batch.forces_N.shape == (3, 23)
     assert batch.result(0).solver == SOLVER_NAME

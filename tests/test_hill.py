@@ -1,4 +1,4 @@
-"""Tests of limbsim.paper_arm.hill: hand-computed values, properties, a scalar reference loop, errors."""
+"""Tests of limbsim.models.paper_arm.hill: hand-computed values, properties, a scalar reference loop, errors."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from limbsim.paper_arm import hill as muscle
-from limbsim.paper_arm.hill import HillParameters, MuscleParameters
+from limbsim.models.paper_arm import hill as muscle
+from limbsim.models.paper_arm.hill import HillParameters, MuscleParameters
 
 # Tolerances, each with its reason.
 EXACT_REL = 1e-12  # one exp/expm1 and a few products in float64: a few ulps, far below 1e-12

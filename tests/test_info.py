@@ -11,9 +11,9 @@ import pytest
 
 import limbsim
 from limbsim import SiteSpec
-from limbsim.batch import solve_batch
+from limbsim.studies.batch.study import solve_batch
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_OK, main
-from limbsim.named_models import MYOARM_ARM_COORDINATES, NAMED
+from limbsim.model.named_models import MYOARM_ARM_COORDINATES, NAMED
 
 from test_musculoskeletal_solve import ARM_XML
 

@@ -12,10 +12,10 @@ import pytest
 
 import limbsim
 from limbsim import SiteSpec
-from limbsim.batch import read_postures_csv, solve_batch
+from limbsim.studies.batch.study import read_postures_csv, solve_batch
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_OK, main
-from limbsim.musculoskeletal import MAX_SITE_OFFSET_M
-from limbsim.musculoskeletal_statics import LARGEST_SQUARABLE, SiteLoad
+from limbsim.model.musculoskeletal import MAX_SITE_OFFSET_M
+from limbsim.statics.general import LARGEST_SQUARABLE, SiteLoad
 
 LOW_DEG, HIGH_DEG = 10.0, 90.0
 RANGED_XML = f"""
@@ -109,7 +109,7 @@ def test_a_load_whose_square_overflows_is_refused() -> None:
 
 def test_a_load_torque_that_overflows_is_refused(tmp_path: Path) -> None:
     xml = RANGED_XML.replace('<site name="palm" pos="0.3 0 0"/>', '<site name="far" pos="9 0 0"/>')
-    model = limbsim.load_model(limbsim.musculoskeletal.mujoco.MjSpec.from_string(xml))
+    model = limbsim.load_model(limbsim.model.musculoskeletal.mujoco.MjSpec.from_string(xml))
     load = SiteLoad("far", (0.0, 0.0, -LARGEST_SQUARABLE))  # accepted alone, 9 m away: 9x too much
     with pytest.raises(ValueError, match=r"N·m at 'elbow'.*overflows"):
         limbsim.PostureSolver(model).solve({"elbow": 0.5}, [load])
@@ -137,7 +137,7 @@ def test_a_repeated_lock_is_refused(capsys) -> None:
 
     xml = ARM_XML.replace('<body name="hand" pos="0.3 0 0">',
                           '<body name="hand" pos="0.3 0 0">\n<joint name="twist" type="hinge" axis="1 0 0"/>')
-    model = limbsim.musculoskeletal.mujoco.MjSpec.from_string(xml)
+    model = limbsim.model.musculoskeletal.mujoco.MjSpec.from_string(xml)
     with pytest.raises(ValueError, match="'twist' is named twice"):
         limbsim.load_model(model, locked=["twist", "twist"])
 

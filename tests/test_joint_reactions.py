@@ -1,4 +1,4 @@
-"""Joint reactions (limbsim.joint_reactions) and glenohumeral stability (limbsim.glenohumeral):
+"""Joint reactions (limbsim.statics.joint_reactions) and glenohumeral stability (limbsim.statics.glenohumeral):
 closed forms on a one-hinge arm, each body's balance, MuJoCo's own interaction forces in a
 motion, and the glenoid's angle on myoArm."""
 
@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 import limbsim
-import limbsim.glenohumeral
-from limbsim.glenohumeral import (STABILITY_HALF_ANGLE_RAD, STABILITY_RATIO, glenohumeral_stability,
+import limbsim.statics.glenohumeral
+from limbsim.statics.glenohumeral import (STABILITY_HALF_ANGLE_RAD, STABILITY_RATIO, glenohumeral_stability,
                                   glenoid_normal)
-from limbsim.joint_reactions import (ExternalWrench, body_wrenches, joint_reactions,
+from limbsim.statics.joint_reactions import (ExternalWrench, body_wrenches, joint_reactions,
                                      solution_reactions, tension_from_actuator_force)
 
 ROUND_OFF_N = 1e-9  # N; sums of forces of up to ~1e3 N in float64 (~1e-13 relative)
@@ -163,7 +163,7 @@ def paper_arm_case():
 @pytest.fixture(scope="module")
 def myoarm_case():
     pytest.importorskip("myo_sim", reason='myoArm needs the myo extra: pip install -e ".[myo]"')
-    from limbsim.musculoskeletal_statics import SiteLoad
+    from limbsim.statics.general import SiteLoad
 
     model = limbsim.load_model("myoarm")
     loads = (SiteLoad("mc3_head_r", (0.0, 0.0, -30.0)),)
@@ -665,10 +665,10 @@ def test_vectorised_reactions_equal_a_per_body_loop(name):
 
 
 def test_the_glenohumeral_docstring_names_the_connection_the_code_reports(myoarm_case):
-    """limbsim.glenohumeral's docstring quotes myoArm's glenohumeral connection as the code
+    """limbsim.statics.glenohumeral's docstring quotes myoArm's glenohumeral connection as the code
     names it (the child body's joints joined by "+", not the body's name)."""
     model, sol, _ = myoarm_case
     connection = glenohumeral_stability(model, solution_reactions(model, sol)).connection
-    quoted = re.search(r"In myoArm that connection is reported as\s+``([^`]+)``", limbsim.glenohumeral.__doc__)
+    quoted = re.search(r"In myoArm that connection is reported as\s+``([^`]+)``", limbsim.statics.glenohumeral.__doc__)
     assert quoted is not None and quoted.group(1) == connection
-    assert f"myoArm's ``{connection}``" in limbsim.glenohumeral.GlenohumeralStability.__doc__
+    assert f"myoArm's ``{connection}``" in limbsim.statics.glenohumeral.GlenohumeralStability.__doc__

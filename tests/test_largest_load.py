@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import limbsim
-from limbsim.fast import FastStatics
-from limbsim.largest_load import largest_loads
-from limbsim.load_interval import load_interval
+from limbsim.statics.batched import FastStatics
+from limbsim.sharing.largest_load import largest_loads
+from limbsim.sharing.load_interval import load_interval
 from limbsim.sharing import max_load_scale
 
 MODEL = limbsim.load_model()

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 import limbsim
-from limbsim.mechanics import downward_load
+from limbsim.statics.mechanics import downward_load
 from limbsim.sharing import Status
-from limbsim.solve import PostureSolver
+from limbsim.solve.posture_solver import PostureSolver
 
 # issue #20 item 2: F02, physiological bounds, the paper's balanced joints (elbow, wrist)
 ITEM_2_ANGLES_RAD = (1.9163529511943125, 0.0031407642858424854, 0.09607330382529633)

@@ -17,12 +17,12 @@ import pytest
 
 import limbsim
 from limbsim.cli import main
-from limbsim.fast import FastStatics
-from limbsim.largest_load import largest_loads
-from limbsim.load_interval import LOAD_INTERVAL_MARGIN, load_interval
-from limbsim.mechanics import BodyMoment, PointLoad, downward_load
+from limbsim.statics.batched import FastStatics
+from limbsim.sharing.largest_load import largest_loads
+from limbsim.sharing.load_interval import LOAD_INTERVAL_MARGIN, load_interval
+from limbsim.statics.mechanics import BodyMoment, PointLoad, downward_load
 from limbsim.sharing import Status
-from limbsim.uncertainty import ParameterDistributions, monte_carlo
+from limbsim.studies.uncertainty.study import ParameterDistributions, monte_carlo
 
 MODEL = limbsim.load_model()
 ALL_JOINTS = ("shoulder", "elbow", "wrist")
@@ -174,7 +174,7 @@ def test_both_ends_hold_over_a_grid_of_postures(backend):
 
 @pytest.mark.parametrize("backend", ["reference", "fast"])
 def test_a_batch_reports_both_ends_as_the_single_solve_does(backend):
-    from limbsim.batch import solve_batch
+    from limbsim.studies.batch.study import solve_batch
 
     postures = np.array([SIDEWAYS_RAD, SIDEWAYS_RAD])  # rad
     result = solve_batch(postures, loads=[100.0], load_direction=(0.0, 0.0, 1.0), objectives=("F02",),

@@ -58,7 +58,7 @@ def test_the_coordinates_that_move_each_body(xml_path) -> None:
 def test_a_follower_moves_its_body_through_its_driver() -> None:
     from test_musculoskeletal_solve import ARM_XML  # the wrist follows the elbow
 
-    model = limbsim.load_model(limbsim.musculoskeletal.mujoco.MjSpec.from_string(ARM_XML))
+    model = limbsim.load_model(limbsim.model.musculoskeletal.mujoco.MjSpec.from_string(ARM_XML))
     assert model.coordinates_moving_body("hand") == ("elbow",)
 
 

@@ -1,5 +1,5 @@
 """A script that starts limbsim's own worker processes outside `if __name__ == "__main__":`
-gets one clear error before any worker starts (limbsim.own_pool), not a pool that breaks with
+gets one clear error before any worker starts (limbsim.studies.own_pool), not a pool that breaks with
 multiprocessing's "bootstrapping phase" traceback in every worker; with the guard, or with
 workers=1, the same script works. Real scripts in subprocesses, each bounded in time."""
 
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from limbsim.own_pool import _is_main_test, unguarded_main_call
+from limbsim.studies.own_pool import _is_main_test, unguarded_main_call
 
 RUN_TIMEOUT_S = 300.0  # a script imports limbsim (cvxpy, MuJoCo) and may start 2 workers
 
@@ -37,7 +37,7 @@ def _needs_two_cores():
 def test_an_unguarded_map_call_says_to_add_the_guard_before_any_worker_starts(tmp_path):
     _needs_two_cores()
     done = _run(tmp_path, f"""
-        from limbsim import maps
+        from limbsim.studies.maps import study as maps
         ds = {MAP.format(extra='')}
         print("done")
     """)
@@ -45,7 +45,7 @@ def test_an_unguarded_map_call_says_to_add_the_guard_before_any_worker_starts(tm
     err = done.stderr
     assert err.count("Traceback") == 1, err  # this process only: no worker ever started
     last = err.strip().splitlines()[-1]
-    assert last.startswith("limbsim.own_pool.MainNotGuardedError: maps.strength_map would "
+    assert last.startswith("limbsim.studies.own_pool.MainNotGuardedError: maps.strength_map would "
                            "start worker processes"), err
     assert f"{str(tmp_path / 'script.py')!r} (line 3)" in last
     assert 'under `if __name__ == "__main__":`' in last and "workers=1" in last
@@ -54,13 +54,13 @@ def test_an_unguarded_map_call_says_to_add_the_guard_before_any_worker_starts(tm
 
 @pytest.mark.parametrize("script", [
     f"""
-        from limbsim import maps
+        from limbsim.studies.maps import study as maps
         if __name__ == "__main__":
             ds = {MAP.format(extra='')}
             print(int((ds.status == 0).sum()), "cells held")
     """,
     f"""
-        from limbsim import maps
+        from limbsim.studies.maps import study as maps
         ds = {MAP.format(extra=', workers=1')}  # in this process: no guard needed
         print(int((ds.status == 0).sum()), "cells held")
     """,
@@ -77,29 +77,29 @@ def test_a_worker_that_starts_the_map_again_says_why_and_the_parent_names_the_gu
     worker refuses while it starts, naming the guard, and the parent's error names it too."""
     _needs_two_cores()
     done = _run(tmp_path, f"""
-        import limbsim.own_pool
-        limbsim.own_pool.unguarded_main_call = lambda *args: None
-        from limbsim import maps
+        import limbsim.studies.own_pool
+        limbsim.studies.own_pool.unguarded_main_call = lambda *args: None
+        from limbsim.studies.maps import study as maps
         ds = {MAP.format(extra='')}
     """)
     assert done.returncode == 1
     err = done.stderr
     assert ("maps.strength_map was called while this worker process was starting" in err), err
     last = err.strip().splitlines()[-1]
-    assert last.startswith("limbsim.maps.MapIncompleteError: 5 of 5 chunks did not finish"), err
+    assert last.startswith("limbsim.studies.maps.study.MapIncompleteError: 5 of 5 chunks did not finish"), err
     assert '`if __name__ == "__main__":`' in last and "workers=1" in last
 
 
 def test_an_unguarded_parallel_batch_says_so_naming_processes_1(tmp_path):
     _needs_two_cores()
     done = _run(tmp_path, """
-        from limbsim.batch import solve_batch
+        from limbsim.studies.batch.study import solve_batch
         solve_batch([[0.0, 1.0, 0.0], [0.0, 1.2, 0.1]], processes=2, chunk_size=1,
                     progress=False)
     """)
     assert done.returncode == 1
     last = done.stderr.strip().splitlines()[-1]
-    assert last.startswith("limbsim.own_pool.MainNotGuardedError: solve_batch would start"), \
+    assert last.startswith("limbsim.studies.own_pool.MainNotGuardedError: solve_batch would start"), \
         done.stderr
     assert "processes=1" in last and "bootstrapping" not in done.stderr
 

@@ -1,7 +1,7 @@
 """Per-cell Monte Carlo bands of an effort map: the map's cells, solved under sampled parameters.
 
-:func:`limbsim.uncertainty.map_bands` feeds the postures an effort map chose to
-:func:`limbsim.uncertainty.monte_carlo` and puts the bands back on the map's grid. The bands
+:func:`limbsim.studies.uncertainty.study.map_bands` feeds the postures an effort map chose to
+:func:`limbsim.studies.uncertainty.study.monte_carlo` and puts the bands back on the map's grid. The bands
 must be exactly those of ``monte_carlo`` on the same postures and settings, NaN outside the
 cells the map holds, and the nominal answer (the map's own) must lie inside them.
 """
@@ -17,8 +17,8 @@ xr = pytest.importorskip("xarray", reason="the maps extra brings xarray")
 pytest.importorskip("pyarrow", reason="the maps extra brings pyarrow")
 
 import limbsim  # noqa: E402
-from limbsim.maps import effort_map, strength_map  # noqa: E402
-from limbsim.uncertainty import map_bands, monte_carlo  # noqa: E402
+from limbsim.studies.maps.study import effort_map, strength_map  # noqa: E402
+from limbsim.studies.uncertainty.study import map_bands, monte_carlo  # noqa: E402
 
 STEP = 0.15  # a coarse grid: a few dozen held cells
 LOAD = 19.6

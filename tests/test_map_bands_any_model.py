@@ -1,6 +1,6 @@
 """Map bands of any model and of every loaded kind (issue 23 item 4).
 
-:func:`limbsim.uncertainty.map_bands` solves each held cell of an effort, endurance or
+:func:`limbsim.studies.uncertainty.study.map_bands` solves each held cell of an effort, endurance or
 joint-load map again under sampled parameters. With no parameter varied every sample is the
 nominal model, so the bands must collapse onto the map's own cells; an endurance map holds the
 same load in the same postures as the effort map of the same settings, so its bands must be
@@ -18,9 +18,9 @@ xr = pytest.importorskip("xarray", reason="the maps extra brings xarray")
 pytest.importorskip("pyarrow", reason="the maps extra brings pyarrow")
 
 import limbsim  # noqa: E402
-from limbsim import maps  # noqa: E402
-from limbsim.uncertainty import ParameterDistributions, map_bands  # noqa: E402
-from limbsim.uncertainty_models import ModelDistributions  # noqa: E402
+from limbsim.studies.maps import study as maps  # noqa: E402
+from limbsim.studies.uncertainty.study import ParameterDistributions, map_bands  # noqa: E402
+from limbsim.studies.uncertainty.models import ModelDistributions  # noqa: E402
 
 try:
     limbsim.load_model("myoarm")

@@ -16,7 +16,7 @@ import pytest
 pytest.importorskip("xarray", reason="the maps extra brings xarray")
 pytest.importorskip("pyarrow", reason="the maps extra brings pyarrow")
 
-from limbsim import maps  # noqa: E402
+from limbsim.studies.maps import study as maps  # noqa: E402
 from limbsim.cli import build_parser  # noqa: E402
 from limbsim.cli.map import resume_command  # noqa: E402
 from processes import alive as _alive
@@ -84,7 +84,7 @@ def test_sigkill_of_a_map_ends_its_workers_and_resource_tracker(tmp_path) -> Non
 
 def _finished_chunks(out: Path) -> int:
     """Chunks whose part file matches its checksum (as a resume counts them)."""
-    from limbsim.part_checksums import DamagedPart, read_verified
+    from limbsim.output.part_checksums import DamagedPart, read_verified
 
     n = 0
     for part in (out / "effort.parts").glob("part-*.parquet"):

@@ -1,4 +1,4 @@
-"""Tests of the maps' heat maps (limbsim.map_plot): contour labels do not pile up where the lines
+"""Tests of the maps' heat maps (limbsim.studies.maps.plot): contour labels do not pile up where the lines
 crowd (a strength map's ridge), and the colour bar has a tick at each end of its scale.
 
 The maps are the README's (renders/strength_map.png, renders/effort_map.png): 0.02 m cells,
@@ -23,8 +23,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.contour import ContourSet  # noqa: E402
 from matplotlib.textpath import TextPath  # noqa: E402
 
-from limbsim import maps  # noqa: E402
-from limbsim.map_plot import map_figure  # noqa: E402
+from limbsim.studies.maps import study as maps  # noqa: E402
+from limbsim.studies.maps.plot import map_figure  # noqa: E402
 
 STEP_M = 0.02
 LOAD_N = 19.6

@@ -12,7 +12,7 @@ import pytest
 xr = pytest.importorskip("xarray", reason="the maps extra brings xarray")
 pytest.importorskip("pyarrow", reason="the maps extra brings pyarrow")
 
-from limbsim import maps  # noqa: E402
+from limbsim.studies.maps import study as maps  # noqa: E402
 from limbsim.cli import main  # noqa: E402
 
 STEP = 0.1  # 13 x 13 cells
@@ -131,7 +131,7 @@ def test_a_grid_over_the_cell_limit_is_refused_before_allocating_naming_a_step_t
     message = str(info.value)
     cells = int(re.search(r"grid of ([\d,]+) cells", message).group(1).replace(",", ""))
     fits = float(re.search(r"a step of at least ([\d.e-]+) m", message).group(1))
-    assert f"{maps.MAX_CELLS:,}" in message and "limbsim.maps.MAX_CELLS" in message
+    assert f"{maps.MAX_CELLS:,}" in message and "limbsim.studies.maps.study.MAX_CELLS" in message
     x, z = maps.map_grid(fits)  # the step named fits
     assert len(x) * len(z) <= maps.MAX_CELLS < cells
     assert cells == int(np.prod([2 * np.floor(r / 1e-5 + 1e-9) + 1 for r in
@@ -175,7 +175,7 @@ def test_the_command_line_refuses_the_step_in_one_line(tmp_path, capsys):
 
 
 def test_workers_one_computes_in_this_process_with_no_pool(monkeypatch):
-    import limbsim.own_pool as own_pool
+    import limbsim.studies.own_pool as own_pool
 
     def no_pool(*args, **kwargs):
         raise AssertionError("workers=1 started a process pool")

@@ -1,4 +1,4 @@
-"""Maps of the reach workspace (limbsim.maps): cells equal single solves, executors agree,
+"""Maps of the reach workspace (limbsim.studies.maps.study): cells equal single solves, executors agree,
 interrupted runs resume to the same map, bad input is refused."""
 
 from concurrent.futures import Executor, Future, ThreadPoolExecutor
@@ -12,9 +12,9 @@ xr = pytest.importorskip("xarray", reason="the maps extra brings xarray")
 pytest.importorskip("pyarrow", reason="the maps extra brings pyarrow")
 
 import limbsim  # noqa: E402
-from limbsim import maps  # noqa: E402
-from limbsim.maps import CellStatus, MapIncompleteError, effort_map, strength_map  # noqa: E402
-from limbsim.largest_load import largest_loads  # noqa: E402
+from limbsim.studies.maps import study as maps  # noqa: E402
+from limbsim.studies.maps.study import CellStatus, MapIncompleteError, effort_map, strength_map  # noqa: E402
+from limbsim.sharing.largest_load import largest_loads  # noqa: E402
 from limbsim.sharing import max_load_scale  # noqa: E402
 
 STEP = 0.1  # 13 x 13 cells: small enough for the reference solver, cell by cell
@@ -302,7 +302,7 @@ def test_bad_input(kwargs, match):
 
 
 def test_plot_writes_a_png(tmp_path, strength, effort):
-    from limbsim.map_plot import arm_cells, plot_map
+    from limbsim.studies.maps.plot import arm_cells, plot_map
 
     for ds in (strength, effort):
         path = plot_map(ds, tmp_path / f"{ds.attrs['kind']}.png", highlight=LOAD)

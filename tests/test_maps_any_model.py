@@ -12,11 +12,11 @@ xr = pytest.importorskip("xarray", reason="the maps extra brings xarray")
 pytest.importorskip("pyarrow", reason="the maps extra brings pyarrow")
 
 import limbsim  # noqa: E402
-from limbsim import maps  # noqa: E402
-from limbsim.map_ik import IK_TOLERANCE_M  # noqa: E402
-from limbsim.map_settings import MapSettings  # noqa: E402
-from limbsim.maps import CellStatus  # noqa: E402
-from limbsim.musculoskeletal_statics import SiteLoad  # noqa: E402
+from limbsim.studies.maps import study as maps  # noqa: E402
+from limbsim.studies.maps.ik import IK_TOLERANCE_M  # noqa: E402
+from limbsim.studies.maps.settings import MapSettings  # noqa: E402
+from limbsim.studies.maps.study import CellStatus  # noqa: E402
+from limbsim.statics.general import SiteLoad  # noqa: E402
 
 try:
     MYOARM = limbsim.load_model("myoarm")
@@ -124,7 +124,7 @@ def test_effort_equals_a_single_solve_at_the_cells_posture(effort) -> None:
 
 
 def test_the_same_netcdf_and_png_as_the_paper_arm(strength, tmp_path) -> None:
-    from limbsim.map_plot import plot_map
+    from limbsim.studies.maps.plot import plot_map
 
     path = maps.write_map(strength, tmp_path / "strength.nc")
     back = maps.read_map(path)

@@ -1,8 +1,8 @@
 """The map kinds beside strength and effort: endurance, capability, joint-load. Each cell must equal
 the library's own single-posture answer at the cell's posture, computed here independently:
 %MVC by a linear programme written in this file and the endurance curves of limbsim.endurance;
-the force polytope of limbsim.capability; the joint reactions of limbsim.joint_reactions (and
-the glenohumeral angle of limbsim.glenohumeral on myoArm)."""
+the force polytope of limbsim.capability; the joint reactions of limbsim.statics.joint_reactions (and
+the glenohumeral angle of limbsim.statics.glenohumeral on myoArm)."""
 
 import math
 
@@ -14,11 +14,12 @@ xr = pytest.importorskip("xarray", reason="the maps extra brings xarray")
 pytest.importorskip("pyarrow", reason="the maps extra brings pyarrow")
 
 import limbsim  # noqa: E402
-from limbsim import endurance, maps  # noqa: E402
+from limbsim import endurance  # noqa: E402
+from limbsim.studies.maps import study as maps
 from limbsim.capability import force_polytope  # noqa: E402
-from limbsim.joint_reactions import solution_reactions  # noqa: E402
-from limbsim.maps import CellStatus  # noqa: E402
-from limbsim.statics import StaticsEngine  # noqa: E402
+from limbsim.statics.joint_reactions import solution_reactions  # noqa: E402
+from limbsim.studies.maps.study import CellStatus  # noqa: E402
+from limbsim.statics.engine import StaticsEngine  # noqa: E402
 
 STEP = 0.15  # 9 x 9 cells of the paper arm's reach
 LOAD = 19.6
@@ -170,8 +171,8 @@ def _myo_posture(ds, iz, ix):
 
 
 def test_myoarm_joint_load_gives_the_glenohumeral_angle(myoarm) -> None:
-    from limbsim.glenohumeral import glenohumeral_stability
-    from limbsim.musculoskeletal_statics import SiteLoad
+    from limbsim.statics.glenohumeral import glenohumeral_stability
+    from limbsim.statics.general import SiteLoad
 
     ds = maps.joint_load_map(LOAD, 0.1, model="myoarm", x_m=(0.1, 0.2), z_m=(1.2, 1.2),
                              workers=1)
@@ -194,7 +195,7 @@ def test_myoarm_capability_is_the_force_polytope(myoarm) -> None:
     ds = maps.capability_map(0.1, model="myoarm", x_m=(0.1, 0.1), z_m=(1.2, 1.2), workers=1)
     assert ds.status.values[0, 0] == CellStatus.OK
     engine = StaticsEngine(myoarm)
-    from limbsim.musculoskeletal_statics import SiteLoad
+    from limbsim.statics.general import SiteLoad
 
     posture = _myo_posture(ds, 0, 0)
     st = engine.compute(posture, [])

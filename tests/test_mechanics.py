@@ -1,4 +1,4 @@
-"""Tests of limbsim.mechanics: closed-form moment arms and torques, then the real model.
+"""Tests of limbsim.statics.mechanics: closed-form moment arms and torques, then the real model.
 
 Order: analytic cases on small inline MJCF models (a string over one hinge, a string through a
 bisector special point, a string wrapping a cylinder, gravity and loads on a two-link chain and
@@ -6,7 +6,7 @@ on a collinear chain), then properties of the real model (moment arms against fi
 differences of tendon length, gravity against a hand formula, loads against r x F, the paper's
 system against ``R F = required``).
 
-Conventions under test (the module docstring of limbsim.mechanics): hinges about -Y, positive
+Conventions under test (the module docstring of limbsim.statics.mechanics): hinges about -Y, positive
 angle = flexion; moment arm ``r = -dL/dq`` (a flexor has r > 0); torques positive = acting to
 flex; ``R F + load + gravity = 0``.
 """
@@ -24,14 +24,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from limbsim.statics import compute_statics
-from limbsim.paper_arm.model import BALANCED_BY_DEFAULT
-from limbsim.mechanics import (BodyMoment, PointLoad, StaticsSolver,
+from limbsim.statics.engine import compute_statics
+from limbsim.models.paper_arm.model import BALANCED_BY_DEFAULT
+from limbsim.statics.mechanics import (BodyMoment, PointLoad, StaticsSolver,
                                body_moment_torque, dense_tendon_jacobian,
                                downward_load, gravity_torque, moment_arm_matrix,
                                point_load_torque)
-from limbsim.model import Model
-from limbsim.paper_arm.model import JOINT_NAMES, load_model
+from limbsim.model.model import Model
+from limbsim.models.paper_arm.model import JOINT_NAMES, load_model
 
 # Tolerances, each with its reason.
 GEOMETRY_ATOL_M = 1e-9  # closed-form lengths and moment arms of ~0.1 m strings: MuJoCo and the
@@ -483,7 +483,7 @@ def test_real_moment_arms_match_finite_differences_of_length(model: Model) -> No
 
 
 def _crossed_joints() -> dict[str, set[str]]:
-    text = resources.files("limbsim.paper_arm.data").joinpath("muscles.csv").read_text()
+    text = resources.files("limbsim.models.paper_arm.data").joinpath("muscles.csv").read_text()
     rows = csv.DictReader(ln for ln in text.splitlines() if ln and not ln.startswith("#"))
     return {r["name"]: set(r["joints_crossed"].split(";")) for r in rows}
 

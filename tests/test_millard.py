@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from limbsim.paper_arm import millard
-from limbsim.paper_arm.hill import MuscleParameters
-from limbsim.paper_arm.millard import MOBL_ARMS, OPENSIM_DEFAULT, MillardCurves, MillardParameters
+from limbsim.models.paper_arm import millard
+from limbsim.models.paper_arm.hill import MuscleParameters
+from limbsim.models.paper_arm.millard import MOBL_ARMS, OPENSIM_DEFAULT, MillardCurves, MillardParameters
 
 GOLDEN = Path(__file__).parent / "data" / "millard_opensim.csv"
 OPENSIM_TOL = 1e-12  # OpenSim inverts x(u) by Newton to ~1e-14 in u; we bisect + Newton to round-off

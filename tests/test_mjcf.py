@@ -1,4 +1,4 @@
-"""Tests of the committed MJCF files and limbsim.paper_arm.mjcf_writer.
+"""Tests of the committed MJCF files and limbsim.models.paper_arm.mjcf_writer.
 
 Order: the files are what the writer writes; their structure keeps the writer's promises
 (bisector bodies, equalities, side sites, one muscle per tendon); the paper routing is the
@@ -17,8 +17,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from limbsim.paper_arm import mjcf_writer
-from limbsim.paper_arm.model import JOINT_NAMES
+from limbsim.models.paper_arm import mjcf_writer
+from limbsim.models.paper_arm.model import JOINT_NAMES
 
 MJCF_DIR = Path(__file__).resolve().parents[1] / "mjcf"
 FILES = {v: MJCF_DIR / mjcf_writer.FILE_NAMES[v] for v in mjcf_writer.VARIANTS}
@@ -61,7 +61,7 @@ def test_committed_file_equals_the_writer_output(key: tuple[str, str, bool]) -> 
     variant, forearm, girdle = key
     written = mjcf_writer.build_mjcf(variant, forearm=forearm, shoulder_girdle=girdle)
     assert ALL_FILES[key].read_text() == written, (
-        f"{ALL_FILES[key].name} is stale; regenerate it with `python -m limbsim.paper_arm.mjcf_writer`.")
+        f"{ALL_FILES[key].name} is stale; regenerate it with `python -m limbsim.models.paper_arm.mjcf_writer`.")
 
 
 def test_build_mjcf_rejects_an_unknown_forearm_pose() -> None:
@@ -133,7 +133,7 @@ def test_bisector_joints_have_half_ranges_and_a_half_angle_equality() -> None:
 
 
 def _reference_joint(pose: str, name: str) -> np.ndarray:
-    text = resources.files("limbsim.paper_arm.data").joinpath("segments.csv").read_text()
+    text = resources.files("limbsim.models.paper_arm.data").joinpath("segments.csv").read_text()
     table = list(csv.DictReader(ln for ln in text.splitlines() if ln and not ln.startswith("#")))
     row = next(r for r in table if r["pose"] == pose and r["distal_point"] == name)
     return np.array([float(row[k]) for k in ("distal_x_m", "distal_y_m", "distal_z_m")])
@@ -193,7 +193,7 @@ def test_anatomical_wrist_is_two_hinges_split_half_and_half(forearm: str) -> Non
 
 
 def _muscle_rows() -> list[dict[str, str]]:
-    text = resources.files("limbsim.paper_arm.data").joinpath("muscles.csv").read_text()
+    text = resources.files("limbsim.models.paper_arm.data").joinpath("muscles.csv").read_text()
     return list(csv.DictReader(ln for ln in text.splitlines() if ln and not ln.startswith("#")))
 
 

@@ -1,4 +1,4 @@
-"""Tests of limbsim.paper_arm.model: posture conventions, loading, names, COM options and bad input.
+"""Tests of limbsim.models.paper_arm.model: posture conventions, loading, names, COM options and bad input.
 
 Order: the angle conventions (the paper's Table 2 by hand, then a round-trip property), the loaded
 model against the MJCF text and the data tables, the centre-of-mass options, and every error a
@@ -21,10 +21,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from limbsim.statics import compute_statics
-from limbsim.model import Model
-from limbsim.paper_arm.model import arm_build
-from limbsim.paper_arm.model import (ANGLE_TOLERANCE_RAD, JOINT_NAMES, SPECIFIC_TENSION_PA, CentreOfMass,
+from limbsim.statics.engine import compute_statics
+from limbsim.model.model import Model
+from limbsim.models.paper_arm.model import arm_build
+from limbsim.models.paper_arm.model import (ANGLE_TOLERANCE_RAD, JOINT_NAMES, SPECIFIC_TENSION_PA, CentreOfMass,
                                      ModelError, Variant, joint_to_segment_angles, load_model,
                                      segment_to_joint_angles)
 
@@ -115,7 +115,7 @@ def test_unknown_centre_of_mass_option_lists_the_choices() -> None:
 
 
 def _muscle_table() -> dict[str, dict[str, str]]:
-    text = resources.files("limbsim.paper_arm.data").joinpath("muscles.csv").read_text()
+    text = resources.files("limbsim.models.paper_arm.data").joinpath("muscles.csv").read_text()
     return {r["name"]: r for r in csv.DictReader(
         ln for ln in text.splitlines() if ln and not ln.startswith("#"))}
 

@@ -1,4 +1,4 @@
-"""myoArm beside the paper arm at P1-P4 (limbsim.paper_arm.model_comparison): needs the myo extra."""
+"""myoArm beside the paper arm at P1-P4 (limbsim.models.paper_arm.model_comparison): needs the myo extra."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ import pytest
 
 pytest.importorskip("myo_sim", reason='MyoSuite models need the myo extra: pip install -e ".[myo]" (myo-sim 0.2.3)')
 
-from limbsim.paper_arm import model_comparison as mc  # noqa: E402
-from limbsim.paper_arm import paper  # noqa: E402
-from limbsim.closed_loop import BALANCE_TOL_NM  # noqa: E402
+from limbsim.models.paper_arm import model_comparison as mc  # noqa: E402
+from limbsim.models.paper_arm import paper  # noqa: E402
+from limbsim.solve.closed_loop import BALANCE_TOL_NM  # noqa: E402
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "myoarm_positions.md"
 EQUILIBRIUM_TOL_NM = 1e-9  # N·m; the polished optimum meets A F = tau to round-off (~1e-14 N·m)
@@ -25,7 +25,7 @@ def comparison():
 
 def test_committed_document_equals_a_fresh_run(comparison):
     assert DOC.read_text(encoding="utf-8") == mc.render_markdown(comparison), (
-        "docs/myoarm_positions.md is stale: regenerate it with python -m limbsim.paper_arm.model_comparison")
+        "docs/myoarm_positions.md is stale: regenerate it with python -m limbsim.models.paper_arm.model_comparison")
 
 
 def test_every_myoarm_solution_holds_in_mujoco(comparison):

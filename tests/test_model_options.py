@@ -1,7 +1,7 @@
 """The core runs on every shipped MJCF of the paper arm's options (issue 12).
 
 The forearm-neutral and moving-shoulder-girdle files add bodies, hinges and couplings; the
-statics-only model (limbsim.statics_model) must still reduce them and check itself equal to the
+statics-only model (limbsim.statics.statics_model) must still reduce them and check itself equal to the
 full model, and the batched backend must still equal the reference one.
 """
 
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import limbsim
-from limbsim.statics_model import statics_model
+from limbsim.statics.statics_model import statics_model
 
 OPTIONS = [{}, {"forearm": "neutral"}, {"shoulder_girdle": True},
            {"forearm": "neutral", "shoulder_girdle": True}]
@@ -47,7 +47,7 @@ def test_fast_backend_equals_the_reference_on_every_option(options) -> None:
 def test_batch_takes_the_options_and_records_them(tmp_path) -> None:
     import json
 
-    from limbsim.batch import solve_batch
+    from limbsim.studies.batch.study import solve_batch
 
     q = np.array([[0.0, np.pi / 2, 0.0], [0.2, 1.0, 0.1]])
     out = tmp_path / "r.csv"

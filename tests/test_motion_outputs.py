@@ -17,8 +17,8 @@ from limbsim.motion.motion_chunks import MotionChunksError, part_name, solve_in_
 from limbsim.motion.motion_outputs import (MotionOutputError, plot_motion, read_motion_netcdf,
                                            render_motion_video, write_motion_netcdf,
                                            write_motion_sto)
-from limbsim.musculoskeletal import load_musculoskeletal
-from limbsim.part_checksums import DamagedPartWarning
+from limbsim.model.musculoskeletal import load_musculoskeletal
+from limbsim.output.part_checksums import DamagedPartWarning
 from tests import motion_fake
 from tests.motion_fake import fake_solve
 

@@ -14,7 +14,7 @@ import pytest
 
 from limbsim.cli import motion as cli_motion
 from limbsim.exit_codes import EXIT_OK
-from limbsim.joint_reactions import joint_reactions
+from limbsim.statics.joint_reactions import joint_reactions
 from limbsim.motion import compute_kinematics, read_motion, solve_motion
 from limbsim.motion.motion_outputs import read_motion_netcdf, write_motion_netcdf
 from limbsim.motion.motion_reactions import VARIABLES, XYZ

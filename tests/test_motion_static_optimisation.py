@@ -464,7 +464,7 @@ def test_the_paper_arm_held_still_gives_the_posture_solvers_forces(objective: st
 
 def test_the_paper_curves_have_no_force_velocity() -> None:
     from limbsim.motion import make_motion
-    from limbsim.paper_arm.curves import muscle_curve_set
+    from limbsim.models.paper_arm.curves import muscle_curve_set
     arm = limbsim.load_model()
     t = np.linspace(0.0, 1.0, 21)
     q = np.stack([np.full(t.size, 0.2), 0.6 + 0.8 * t, np.zeros(t.size)], axis=1)

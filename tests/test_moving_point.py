@@ -2,7 +2,7 @@
 
 The reference moves FPL-P5 on the hand as the wrist flexes (OpenSim MovingPathPoint). The
 anatomical model (forearm supinated) carries it on a slider body whose slide joint follows the
-wrist through a joint-equality polynomial (limbsim.model_elements.PolynomialFollower). These
+wrist through a joint-equality polynomial (limbsim.model.elements.PolynomialFollower). These
 tests pin the geometry to the reference's samples and the chain rule to finite differences.
 """
 
@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 import limbsim
-from limbsim.fast import FastStatics, PointLoadArray
-from limbsim.mechanics import StaticsSolver
-from limbsim.paper_arm.data import read_table
-from limbsim.paper_arm.model import ModelError, load_model
+from limbsim.statics.batched import FastStatics, PointLoadArray
+from limbsim.statics.mechanics import StaticsSolver
+from limbsim.models.paper_arm.data import read_table
+from limbsim.models.paper_arm.model import ModelError, load_model
 
 FD_STEP_RAD = 1e-6
 FD_TOL_M = 1e-8  # central differences of lengths ~0.3 m at 1e-6 rad: round-off ~1e-10 / 1e-6

@@ -8,11 +8,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from limbsim.closed_loop import BALANCE_TOL_NM, check_balance, set_activations
-from limbsim.musculoskeletal import load_musculoskeletal, MissingExtraError, ModelLoadError, SiteSpec
-from limbsim.model_elements import dense_actuator_moment, PassiveKind
-from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
-from limbsim.mujoco_muscle import activation_from_force, force_from_activation
+from limbsim.solve.closed_loop import BALANCE_TOL_NM, check_balance, set_activations
+from limbsim.model.musculoskeletal import load_musculoskeletal, MissingExtraError, ModelLoadError, SiteSpec
+from limbsim.model.elements import dense_actuator_moment, PassiveKind
+from limbsim.statics.general import SiteLoad, musculoskeletal_statics
+from limbsim.muscles.mujoco_muscle import activation_from_force, force_from_activation
 from limbsim.sharing import ForceSharingProblem
 
 FD_STEP = 1e-6  # rad; central differences, error ~ step² x third derivative, far below the tolerances

@@ -1,6 +1,6 @@
 """The generic path's fast parts against their references, on MyoSuite's myoElbow and myoArm.
 
-* MuJoCo's muscle curves vectorised (:class:`limbsim.mujoco_muscle.MuscleCurveTable`) against
+* MuJoCo's muscle curves vectorised (:class:`limbsim.muscles.mujoco_muscle.MuscleCurveTable`) against
   ``mju_muscleGain`` / ``mju_muscleBias`` called one muscle at a time;
 * the statics (``mj_fwdPosition`` + ``mj_fwdVelocity`` + ``mj_fwdActuation`` +
   ``mj_invConstraint``) against the same terms from ``mj_forward`` and ``mj_inverse``;
@@ -21,13 +21,13 @@ import pytest
 myo_sim = pytest.importorskip(
     "myo_sim", reason='MyoSuite models need the myo extra: pip install -e ".[myo]" (myo-sim 0.2.3)')
 
-from limbsim.closed_loop import check_balance, check_balance_at  # noqa: E402
-from limbsim.fast import FAST_EQUALS_REFERENCE_FORCE_N, FAST_OBJECTIVES  # noqa: E402
-from limbsim.musculoskeletal import load_musculoskeletal, SiteSpec  # noqa: E402
-from limbsim.model_elements import dense_actuator_moment  # noqa: E402
-from limbsim.musculoskeletal_solve import MuJoCoMuscleSolver  # noqa: E402
-from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics  # noqa: E402
-from limbsim.mujoco_muscle import CURVE_CHECK_RTOL, MuscleCurveTable  # noqa: E402
+from limbsim.solve.closed_loop import check_balance, check_balance_at  # noqa: E402
+from limbsim.statics.batched import FAST_EQUALS_REFERENCE_FORCE_N, FAST_OBJECTIVES  # noqa: E402
+from limbsim.model.musculoskeletal import load_musculoskeletal, SiteSpec  # noqa: E402
+from limbsim.model.elements import dense_actuator_moment  # noqa: E402
+from limbsim.solve.mujoco_muscle_solver import MuJoCoMuscleSolver  # noqa: E402
+from limbsim.statics.general import SiteLoad, musculoskeletal_statics  # noqa: E402
+from limbsim.muscles.mujoco_muscle import CURVE_CHECK_RTOL, MuscleCurveTable  # noqa: E402
 from limbsim.sharing import Status  # noqa: E402
 
 HAND_SITE = "mc3_head_r"

@@ -9,11 +9,11 @@ import pytest
 myo_sim = pytest.importorskip(
     "myo_sim", reason='MyoSuite models need the myo extra: pip install -e ".[myo]" (myo-sim 0.2.3)')
 
-from limbsim.closed_loop import BALANCE_TOL_NM, check_balance  # noqa: E402
-from limbsim.musculoskeletal import load_musculoskeletal, SiteSpec  # noqa: E402
-from limbsim.model_elements import PassiveKind  # noqa: E402
-from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics  # noqa: E402
-from limbsim.mujoco_muscle import activation_from_force  # noqa: E402
+from limbsim.solve.closed_loop import BALANCE_TOL_NM, check_balance  # noqa: E402
+from limbsim.model.musculoskeletal import load_musculoskeletal, SiteSpec  # noqa: E402
+from limbsim.model.elements import PassiveKind  # noqa: E402
+from limbsim.statics.general import SiteLoad, musculoskeletal_statics  # noqa: E402
+from limbsim.muscles.mujoco_muscle import activation_from_force  # noqa: E402
 from limbsim.sharing import ForceSharingProblem, Objective, Status  # noqa: E402
 
 FD_STEP = 1e-6  # rad; central differences, error ~ step² x third derivative of the wrapped paths

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 import limbsim
-from limbsim.closed_loop import BALANCE_TOL_NM
-from limbsim.musculoskeletal import ModelLoadError, SiteSpec
-from limbsim.model import Model
-from limbsim.musculoskeletal_solve import SPECIFIC_TENSION_PA, MuJoCoMuscleSolver
+from limbsim.solve.closed_loop import BALANCE_TOL_NM
+from limbsim.model.musculoskeletal import ModelLoadError, SiteSpec
+from limbsim.model.model import Model
+from limbsim.solve.mujoco_muscle_solver import SPECIFIC_TENSION_PA, MuJoCoMuscleSolver
 from limbsim.sharing import Bounds, Objective, Status
 
 G = 9.81  # m/s², the inline model's gravity
@@ -112,7 +112,7 @@ def test_one_solver_type_and_one_result_type_for_every_model(arm):
     assert type(both.solution(1)) is type(paper_both.solution(1)) is limbsim.PostureSolution
     np.testing.assert_array_equal(both.forces_N[0], one.forces_N)
     np.testing.assert_allclose(solver.pcsa_m2, solver.fmax_N / SPECIFIC_TENSION_PA)
-    assert SPECIFIC_TENSION_PA == limbsim.paper_arm.model.SPECIFIC_TENSION_PA
+    assert SPECIFIC_TENSION_PA == limbsim.models.paper_arm.model.SPECIFIC_TENSION_PA
     assert isinstance(limbsim.PostureSolver(limbsim.load_model()), limbsim.PostureSolver)
 
 
@@ -319,7 +319,7 @@ def test_load_model_without_myo_sim_says_what_to_install(monkeypatch):
 def test_a_point_mujoco_does_not_hold_is_not_reported_optimal(arm, monkeypatch):
     """The closed-loop check is the verdict: an accepted force-sharing point whose activations
     MuJoCo does not hold to BALANCE_TOL_NM is INACCURATE (forces kept), never OPTIMAL."""
-    import limbsim.musculoskeletal_solve as engine
+    import limbsim.solve.mujoco_muscle_solver as engine
 
     solver = limbsim.PostureSolver(arm, objective="F01")
     assert solver.solve({"elbow": ELBOW}, [LOAD]).status is limbsim.Status.OPTIMAL

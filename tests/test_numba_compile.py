@@ -16,13 +16,13 @@ import numpy as np
 import pytest
 
 import limbsim
-import limbsim.fast_one as fast_one
-from limbsim.fast import FastSharing, FastStatics, PointLoadArray
+import limbsim.solve.fast_one as fast_one
+from limbsim.statics.batched import FastSharing, FastStatics, PointLoadArray
 from limbsim.sharing import ForceSharingProblem
 
 pytest.importorskip("numba", reason="numba not installed (the `numba` extra)")
 
-LOAD_KERNELS = "import limbsim.fast_one as f; f.kernels()"
+LOAD_KERNELS = "import limbsim.solve.fast_one as f; f.kernels()"
 MARKER = "compiling the fast backend's numba kernels"
 WAIT_S = 600  # a bound on the import and the start of the compile, not a timing
 

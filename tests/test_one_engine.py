@@ -2,7 +2,7 @@
 
 The paper arm's own MJCF (``mjcf/upper_limb.xml`` and ``upper_limb_paper.xml``) is a MuJoCo
 musculoskeletal model: 23 ``<muscle>`` actuators on spatial tendons and joint-equality
-couplings of the bisector hinges. Loaded through :func:`limbsim.musculoskeletal.load_musculoskeletal`
+couplings of the bisector hinges. Loaded through :func:`limbsim.model.musculoskeletal.load_musculoskeletal`
 (which knows no joint or muscle name), its statics must equal those of the paper arm's own
 statics (:func:`limbsim.compute_statics`, which knows the model): the same moment arms and the
 same torque the muscles must supply, at any posture, with a load at the hand.
@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import limbsim
-from limbsim.musculoskeletal import load_musculoskeletal
-from limbsim.musculoskeletal_statics import SiteLoad
+from limbsim.model.musculoskeletal import load_musculoskeletal
+from limbsim.statics.general import SiteLoad
 
 JOINTS = ("shoulder", "elbow", "wrist")
 # Both engines call the same MuJoCo stages on the same model; they differ only in how they map

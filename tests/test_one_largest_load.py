@@ -1,4 +1,4 @@
-"""One entry for the holdable loads of N postures (limbsim.largest_load.largest_loads): the solve
+"""One entry for the holdable loads of N postures (limbsim.sharing.largest_load.largest_loads): the solve
 (one posture and a batch), the maps, the Monte Carlo (the paper's arm and any model), the
 sensitivities and the task all go through it, by the import graph and by calling it."""
 
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import limbsim
-import limbsim.largest_load
+import limbsim.sharing.largest_load
 
 PACKAGE = Path(__file__).resolve().parents[1] / "limbsim"
 # module -> what asks it for the holdable loads
@@ -34,27 +34,27 @@ def _imported_names(path: Path) -> set[tuple[str, str]]:
 def test_every_study_imports_the_one_entry_and_none_the_lp_engine() -> None:
     for module in USERS:
         names = _imported_names(PACKAGE / f"{module}.py")
-        assert ("limbsim.largest_load", "largest_loads") in names, (
+        assert ("limbsim.sharing.largest_load", "largest_loads") in names, (
             f"limbsim/{module}.py ({USERS[module]}) does not import largest_loads")
     callers = set()
     for path in PACKAGE.rglob("*.py"):
         names = _imported_names(path)
-        if any(m == "limbsim.load_interval" and n == "load_interval" for m, n in names):
+        if any(m == "limbsim.sharing.load_interval" and n == "load_interval" for m, n in names):
             callers.add(path.relative_to(PACKAGE).with_suffix("").as_posix())
         private = sorted(f"{m}.{n}" for m, n in names
                          if m.startswith("limbsim.") and n.startswith("_") and n != "__version__"
-                         and m == "limbsim.largest_load")
+                         and m == "limbsim.sharing.largest_load")
         assert not private, f"{path.name} imports private names of the largest load: {private}"
     assert callers == ENGINE_CALLERS, (
         f"modules that call the load-interval LP directly: {sorted(callers)}; expected only "
-        f"{sorted(ENGINE_CALLERS)} (the others ask limbsim.largest_load.largest_loads)")
+        f"{sorted(ENGINE_CALLERS)} (the others ask limbsim.sharing.largest_load.largest_loads)")
 
 
 @pytest.fixture
 def calls(monkeypatch):
     """Every call of the entry, by the module that made it (each study's bound name patched)."""
     made: list[tuple[str, int]] = []
-    real = limbsim.largest_load.largest_loads
+    real = limbsim.sharing.largest_load.largest_loads
     for module in USERS:
         mod = __import__(f"limbsim.{module}", fromlist=["largest_loads"])
 
@@ -85,9 +85,9 @@ def test_the_solve_one_posture_and_a_batch_go_through_it(calls) -> None:
 
 
 def test_the_paper_arm_studies_go_through_it(calls) -> None:
-    from limbsim.maps import strength_map
-    from limbsim.sensitivity import sensitivities
-    from limbsim.uncertainty import ParameterDistributions, monte_carlo
+    from limbsim.studies.maps.study import strength_map
+    from limbsim.studies.sensitivity import sensitivities
+    from limbsim.studies.uncertainty.study import ParameterDistributions, monte_carlo
 
     model = limbsim.load_model()
     with ThreadPoolExecutor(max_workers=1) as ex:  # threads: the patched name is seen
@@ -107,11 +107,11 @@ def test_the_paper_arm_studies_go_through_it(calls) -> None:
 
 def test_any_model_studies_and_the_task_go_through_it(calls) -> None:
     pytest.importorskip("myo_sim", reason="MyoSuite's models: pip install -e \".[myo]\"")
-    from limbsim.maps import strength_map
-    from limbsim.sensitivity import sensitivities
-    from limbsim.task import Hold, run_task
-    from limbsim.uncertainty import monte_carlo
-    from limbsim.uncertainty_models import ModelDistributions
+    from limbsim.studies.maps.study import strength_map
+    from limbsim.studies.sensitivity import sensitivities
+    from limbsim.studies.task import Hold, run_task
+    from limbsim.studies.uncertainty.study import monte_carlo
+    from limbsim.studies.uncertainty.models import ModelDistributions
 
     elbow = limbsim.load_model("myoelbow")
     fixed = ModelDistributions(fmax_scale=None, optimal_length_scale=None, mass_scale=None,

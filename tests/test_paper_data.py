@@ -1,4 +1,4 @@
-"""Internal consistency of the Valdmanová & Čechová (2013) data transcribed in limbsim.paper_arm.paper.
+"""Internal consistency of the Valdmanová & Čechová (2013) data transcribed in limbsim.models.paper_arm.paper.
 
 Besides typos in the transcription, these tests pin down what the published numbers do and do
 not satisfy, so later reproduction code does not build on a relation the paper does not obey.
@@ -16,10 +16,10 @@ from importlib import resources
 
 import pytest
 
-from limbsim.paper_arm import paper
-from limbsim.paper_arm.paper import PaperObjective
+from limbsim.models.paper_arm import paper
+from limbsim.models.paper_arm.paper import PaperObjective
 
-# The model's muscle strings, in the order of limbsim/paper_arm/data/muscles.csv (MoBL-ARMS).
+# The model's muscle strings, in the order of limbsim/models/paper_arm/data/muscles.csv (MoBL-ARMS).
 MODEL_STRINGS = (
     "BIClong BICshort BRA BRD TRIlong TRIlat TRImed ANC PT ECRL ECRB EDCL EDCR EDCM EDCI "
     "ECU FCU FCR FPL FDSL FDSR FDSM FDSI"
@@ -249,7 +249,7 @@ def test_load_cases() -> None:
 
 
 def test_model_strings_match_the_package_muscle_table() -> None:
-    text = resources.files("limbsim.paper_arm.data").joinpath("muscles.csv").read_text()
+    text = resources.files("limbsim.models.paper_arm.data").joinpath("muscles.csv").read_text()
     rows = csv.DictReader(line for line in text.splitlines() if not line.startswith("#"))
     assert [row["name"] for row in rows] == MODEL_STRINGS
 

@@ -1,6 +1,6 @@
 """Nothing a long run wrote is read back unchecked: map parts, batch parts and the rows of a
 batch's working file carry checksums; a damaged or edited one is computed again, with a note
-naming it, and the result equals a clean run (limbsim.part_checksums)."""
+naming it, and the result equals a clean run (limbsim.output.part_checksums)."""
 
 from __future__ import annotations
 
@@ -17,9 +17,9 @@ xr = pytest.importorskip("xarray", reason="the maps extra brings xarray")
 pa = pytest.importorskip("pyarrow", reason="the maps extra brings pyarrow")
 import pyarrow.parquet as pq  # noqa: E402
 
-from limbsim import maps  # noqa: E402
-from limbsim.batch import read_results, solve_batch  # noqa: E402
-from limbsim.part_checksums import DamagedPartWarning, checksum_path  # noqa: E402
+from limbsim.studies.maps import study as maps  # noqa: E402
+from limbsim.studies.batch.study import read_results, solve_batch  # noqa: E402
+from limbsim.output.part_checksums import DamagedPartWarning, checksum_path  # noqa: E402
 
 STEP = 0.1  # 13 x 13 cells
 CHUNK_CELLS = 30  # 6 chunks
@@ -195,7 +195,7 @@ def _working_copy(tmp_path: Path) -> tuple[Path, Path, bytes]:
     out = tmp_path / "r.csv"
     working = tmp_path / "r.csv.partial.csv"
     # a run stopped before its final rewrite: its working file, checksums and record stay
-    import limbsim.batch as batch
+    import limbsim.studies.batch.study as batch
 
     real = batch._FileSink.finish
     try:
@@ -266,7 +266,7 @@ def test_a_resume_from_the_finished_out_takes_it_as_it_is(tmp_path) -> None:
 
 def test_limbsim_batch_names_the_cases_solved_again_in_one_note(tmp_path, monkeypatch,
                                                                  capsys) -> None:
-    import limbsim.batch as batch
+    import limbsim.studies.batch.study as batch
     from limbsim.cli import main
 
     postures = tmp_path / "p.csv"

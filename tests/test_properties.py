@@ -20,9 +20,9 @@ import numpy as np
 from hypothesis import HealthCheck, Phase, event, example, given, settings
 from hypothesis import strategies as st
 
-from limbsim.paper_arm.model import arm_build
+from limbsim.models.paper_arm.model import arm_build
 from limbsim import PointLoad, PostureSolver, Status, load_model
-from limbsim.mechanics import StaticsSolver
+from limbsim.statics.mechanics import StaticsSolver
 from limbsim.sharing import Bounds, Objective, solve_slsqp
 
 # -- tolerances, each with its reason ------------------------------------------------------

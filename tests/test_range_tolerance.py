@@ -11,7 +11,7 @@ import pytest
 
 import limbsim
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_OK, main
-from limbsim.model_elements import RANGE_TOLERANCE
+from limbsim.model.elements import RANGE_TOLERANCE
 
 STORED_LIMIT_RAD = 0.785398  # how myoArm's MJCF writes 45 deg: 1.6e-7 rad inside it
 WRIST_XML = f"""

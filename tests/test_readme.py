@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from limbsim.paper_arm.reproduce_comparison import VERSIONED_PACKAGES
+from limbsim.models.paper_arm.reproduce_comparison import VERSIONED_PACKAGES
 from lock_pins import off_lock
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -542,7 +542,7 @@ def _run_readme_map_and_report(key: str, tmp_path: Path, monkeypatch) -> str:
 
 def test_readme_capability_map_and_report(tmp_path, monkeypatch) -> None:
     """The README's two ergonomics commands."""
-    from limbsim.maps import read_map
+    from limbsim.studies.maps.study import read_map
 
     out = _run_readme_map_and_report("limbsim map capability --step 0.04 --out out/maps",
                                      tmp_path, monkeypatch)
@@ -554,7 +554,7 @@ def test_readme_capability_map_and_report(tmp_path, monkeypatch) -> None:
 def test_readme_capability_map_and_report_on_myoarm(tmp_path, monkeypatch) -> None:
     """Their myoArm twin: the grid and the held cells the README quotes."""
     _needs_myo()
-    from limbsim.maps import CellStatus, read_map
+    from limbsim.studies.maps.study import CellStatus, read_map
 
     out = _run_readme_map_and_report("limbsim map capability --model myoarm", tmp_path,
                                      monkeypatch)

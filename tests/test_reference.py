@@ -1,4 +1,4 @@
-"""Which points of the MoBL-ARMS reference curves are used (limbsim.paper_arm.reference).
+"""Which points of the MoBL-ARMS reference curves are used (limbsim.models.paper_arm.reference).
 
 The consistency rule first on made-up curves whose answer is known, then on the shipped table.
 """
@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from limbsim.paper_arm import reference
-from limbsim.paper_arm.reference import (CONSISTENCY_LIMIT_M, ReferencePoint, inconsistent_steps,
+from limbsim.models.paper_arm import reference
+from limbsim.models.paper_arm.reference import (CONSISTENCY_LIMIT_M, ReferencePoint, inconsistent_steps,
                                          reference_points)
 
 
@@ -93,7 +93,7 @@ def test_points_next_to_an_inconsistent_step_are_left_out_and_no_others() -> Non
 def test_the_hybrid_rows_of_the_wrap_method_table_are_the_reference_table() -> None:
     """wrap_methods.csv was recomputed with OpenSim from the source model itself; under the
     source's own algorithm (hybrid) it must reproduce the shipped reference rows (6 decimals)."""
-    from limbsim.paper_arm.data import read_table
+    from limbsim.models.paper_arm.data import read_table
 
     table = {(p.muscle, p.angle_deg): p for p in reference_points(usable_only=False)
              if p.joint == "elbow"}

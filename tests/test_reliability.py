@@ -35,10 +35,10 @@ import limbsim
 from limbsim import (BodyMoment, ModelError, PointLoad, PostureSolver, compute_statics, downward_load,
                      load_model)
 from limbsim import render
-from limbsim.paper_arm import reproduce
-from limbsim.batch import read_results, solve_batch
-from limbsim.paper_arm.model import MJCF_FILES
-from limbsim.paper_arm.table4_plot import Table4Curve
+from limbsim.models.paper_arm import reproduce
+from limbsim.studies.batch.study import read_results, solve_batch
+from limbsim.models.paper_arm.model import MJCF_FILES
+from limbsim.models.paper_arm.table4_plot import Table4Curve
 
 SUBPROCESS_TIMEOUT_S = 180
 PACKAGE_DIR = Path(limbsim.__file__).resolve().parent
@@ -389,7 +389,7 @@ FINGERPRINT = textwrap.dedent('''
     import hashlib, json, sys
     import numpy as np
     import limbsim
-    from limbsim.batch import solve_batch
+    from limbsim.studies.batch.study import solve_batch
 
     POSTURES = [(0.0, 1.5707963267948966, 0.0), (0.4, 1.3, 0.3), (-0.5, 0.2, -0.9)]
     OBJECTIVES = (("F01", "paper"), ("F02", "paper"), ("F03", "paper"),
@@ -401,7 +401,7 @@ FINGERPRINT = textwrap.dedent('''
 
     def fingerprint(out_csv):
         model = limbsim.load_model()
-        statics = limbsim.mechanics.StaticsSolver(model)
+        statics = limbsim.statics.mechanics.StaticsSolver(model)
         found = {}
         for i, q in enumerate(POSTURES):
             loads = [limbsim.PointLoad("hand_end", (3.0, 0.0, -30.0))]
@@ -532,7 +532,7 @@ def test_import_module_only_takes_names_from_a_fixed_list() -> None:
 AUDITED_RUN = textwrap.dedent('''
     import json, sys
     import limbsim
-    from limbsim.batch import read_postures_csv, solve_batch
+    from limbsim.studies.batch.study import read_postures_csv, solve_batch
 
     events = []
 

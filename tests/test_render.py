@@ -21,7 +21,7 @@ from limbsim import load_model
 from limbsim import render
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_ENVIRONMENT, EXIT_OK
 from limbsim.cli import render as cli_render
-from limbsim.mechanics import StaticsSolver
+from limbsim.statics.mechanics import StaticsSolver
 
 BACKENDS = ("egl", "osmesa")
 SIZE_PX = 400  # small images keep each subprocess quick

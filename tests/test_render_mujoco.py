@@ -78,8 +78,8 @@ import json, os, sys
 import numpy as np
 import mujoco
 from limbsim import render
-from limbsim.musculoskeletal import load_musculoskeletal
-from limbsim.musculoskeletal_statics import SiteLoad
+from limbsim.model.musculoskeletal import load_musculoskeletal
+from limbsim.statics.general import SiteLoad
 from limbsim import render as rm
 
 backend, out, xml, posture = sys.argv[1], sys.argv[2], sys.argv[3], json.loads(sys.argv[4])
@@ -165,9 +165,9 @@ import json, sys
 import numpy as np
 import myo_sim
 from limbsim import render
-from limbsim.musculoskeletal import load_musculoskeletal, SiteSpec
-from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
-from limbsim.mujoco_muscle import activation_from_force
+from limbsim.model.musculoskeletal import load_musculoskeletal, SiteSpec
+from limbsim.statics.general import SiteLoad, musculoskeletal_statics
+from limbsim.muscles.mujoco_muscle import activation_from_force
 from limbsim.sharing import ForceSharingProblem, Objective
 from limbsim import render as rm
 

@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from limbsim import load_model, render
-from limbsim.musculoskeletal import load_musculoskeletal
+from limbsim.model.musculoskeletal import load_musculoskeletal
 from limbsim.render.posed_model import read_model
 
 from side_arm import ARM_XML  # tests/side_arm.py: a two-segment arm with muscles, no paper sites
@@ -79,8 +79,8 @@ import json, sys
 import mujoco
 import numpy as np
 from limbsim import load_model, render
-from limbsim.musculoskeletal import load_musculoskeletal
-from limbsim.musculoskeletal_statics import SiteLoad
+from limbsim.model.musculoskeletal import load_musculoskeletal
+from limbsim.statics.general import SiteLoad
 
 out, size, xml = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 paper = load_model()

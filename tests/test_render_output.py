@@ -21,7 +21,7 @@ from limbsim import load_model
 from limbsim import render
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_ENVIRONMENT, EXIT_OK
 from limbsim.cli import render as cli_render
-from limbsim.paper_arm import figures
+from limbsim.models.paper_arm import figures
 
 SUBPROCESS_TIMEOUT_S = 300
 SIZE_PX = 400
@@ -139,9 +139,9 @@ import json, sys
 import numpy as np
 import mujoco
 from limbsim import load_model, render
-from limbsim.paper_arm import figures
-from limbsim.paper_arm.model import segment_to_joint_angles
-from limbsim.paper_arm.paper import TABLE_2_POSITIONS
+from limbsim.models.paper_arm import figures
+from limbsim.models.paper_arm.model import segment_to_joint_angles
+from limbsim.models.paper_arm.paper import TABLE_2_POSITIONS
 
 size = int(sys.argv[1])
 model = load_model()

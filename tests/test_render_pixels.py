@@ -29,8 +29,8 @@ from limbsim.render import sagittal_camera
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_ENVIRONMENT, EXIT_OK
 from limbsim.cli import render as cli_render
 from limbsim.render.annotations import scale_bar_length_m
-from limbsim.paper_arm.model import segment_to_joint_angles
-from limbsim.paper_arm.paper import TABLE_2_POSITIONS
+from limbsim.models.paper_arm.model import segment_to_joint_angles
+from limbsim.models.paper_arm.paper import TABLE_2_POSITIONS
 
 SUBPROCESS_TIMEOUT_S = 300
 SIZE_PX = 400
@@ -49,7 +49,7 @@ import json, sys
 import numpy as np
 import mujoco
 from limbsim import load_model, render
-from limbsim.musculoskeletal import load_musculoskeletal
+from limbsim.model.musculoskeletal import load_musculoskeletal
 
 out, size, xml = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 q = json.loads(sys.argv[4])
@@ -101,7 +101,7 @@ from limbsim import render
 from limbsim.render import line_figure, model_geometry
 from limbsim.render import orthographic as oc
 from limbsim.cli import render as cli_render
-from limbsim.paper_arm import figures
+from limbsim.models.paper_arm import figures
 
 how, argv = sys.argv[1], json.loads(sys.argv[2])
 if how == "fovy":

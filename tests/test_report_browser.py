@@ -28,7 +28,7 @@ from selenium.webdriver.common.action_chains import ActionChains  # noqa: E402
 from selenium.webdriver.common.by import By  # noqa: E402
 from selenium.webdriver.support.ui import WebDriverWait  # noqa: E402
 
-from limbsim import maps  # noqa: E402
+from limbsim.studies.maps import study as maps  # noqa: E402
 from limbsim.cli import report as cli_report  # noqa: E402
 from limbsim.cli import task as cli_task  # noqa: E402
 

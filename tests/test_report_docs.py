@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 import limbsim
-from limbsim.task import _STEP_COLUMNS, TaskFileError, read_task
+from limbsim.studies.task import _STEP_COLUMNS, TaskFileError, read_task
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "report.md"

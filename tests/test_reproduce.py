@@ -23,10 +23,10 @@ import numpy as np
 import pytest
 
 from limbsim.cli import EXIT_BAD_INPUT, EXIT_ENVIRONMENT, EXIT_OK, main
-from limbsim.paper_arm.reproduce_cells import table4_plot_notes
-from limbsim.paper_arm.reproduce_comparison import VERSIONED_PACKAGES, versions_made_with
-from limbsim.paper_arm.table4_plot import Table4Curve
-from limbsim.paper_arm.validation import (SWEEP_TITLES, format_validation, validate_all,
+from limbsim.models.paper_arm.reproduce_cells import table4_plot_notes
+from limbsim.models.paper_arm.reproduce_comparison import VERSIONED_PACKAGES, versions_made_with
+from limbsim.models.paper_arm.table4_plot import Table4Curve
+from limbsim.models.paper_arm.validation import (SWEEP_TITLES, format_validation, validate_all,
                                           validation_report)
 from lock_pins import skip_unless_on_lock
 
@@ -118,8 +118,8 @@ def test_the_comparison_quotes_no_failed_solve_s_message_or_forces(here) -> None
     """SciPy's message for the same SLSQP failure changed between releases ("Positive
     directional derivative for linesearch", "Inequality constraints incompatible"), and so do
     a failed run's forces: the written comparison gives neither (issue 20)."""
-    from limbsim.paper_arm.model import load_model
-    from limbsim.paper_arm.reproduce_cases import BICEPS, table1
+    from limbsim.models.paper_arm.model import load_model
+    from limbsim.models.paper_arm.reproduce_cases import BICEPS, table1
 
     text = (here["out"] / "comparison.md").read_text(encoding="utf-8")
     failed = [sol for case in table1(load_model())
@@ -151,10 +151,10 @@ def test_the_comparison_names_the_versions_that_made_it(here) -> None:
 def test_the_position_2_sum_does_not_depend_on_the_sign_of_round_off(monkeypatch) -> None:
     """"The strings that flex it pull N in all" counted the strings that do not cross the elbow
     by the sign of their round-off moment arm (0.0 or 1e-17 by release): 2284 N or 2314 N."""
-    import limbsim.mechanics
-    from limbsim.paper_arm.model import Variant, load_model
-    from limbsim.paper_arm.reproduce_cases import table3
-    from limbsim.paper_arm.reproduce_comparison import _paper_routing_position_2_lines
+    import limbsim.statics.mechanics
+    from limbsim.models.paper_arm.model import Variant, load_model
+    from limbsim.models.paper_arm.reproduce_cases import table3
+    from limbsim.models.paper_arm.reproduce_comparison import _paper_routing_position_2_lines
 
     model = load_model(Variant.PAPER)
     solutions = table3(model)
@@ -164,13 +164,13 @@ def test_the_position_2_sum_does_not_depend_on_the_sign_of_round_off(monkeypatch
         return re.search(r"pull (\d+) N in all", line).group(1)
 
     exact = sum_in_text()
-    original = limbsim.mechanics.Statics.moment_arm
+    original = limbsim.statics.mechanics.Statics.moment_arm
 
     def round_off_positive(self, muscle, joint):
         value = original(self, muscle, joint)
         return value if value != 0.0 else 1e-17  # the other release's round-off
 
-    monkeypatch.setattr(limbsim.mechanics.Statics, "moment_arm", round_off_positive)
+    monkeypatch.setattr(limbsim.statics.mechanics.Statics, "moment_arm", round_off_positive)
     assert sum_in_text() == exact
 
 
@@ -308,7 +308,7 @@ def test_validation_says_so_where_a_muscle_does_not_cross_the_joint(checks) -> N
 
 def test_committed_validation_equals_a_fresh_run(checks) -> None:
     assert (DOCS / "validation.md").read_text(encoding="utf-8") == validation_report(checks), (
-        "docs/validation.md is stale: python -m limbsim.paper_arm.validation > docs/validation.md")
+        "docs/validation.md is stale: python -m limbsim.models.paper_arm.validation > docs/validation.md")
 
 
 # -- item 14: the benchmark's dependencies and its --quick sizes ------------------------------
@@ -365,7 +365,7 @@ def test_every_module_the_benchmark_imports_is_installed_by_a_readme_step() -> N
 def test_benchmark_statics_runs_with_fewer_postures_than_one_mujoco_chunk(bench) -> None:
     """`--quick` used 2000 postures against a 2048-posture MuJoCo batch: a broadcast error."""
     import limbsim
-    from limbsim.fast import DEFAULT_CHUNK
+    from limbsim.statics.batched import DEFAULT_CHUNK
 
     model = limbsim.load_model()
     n = 50

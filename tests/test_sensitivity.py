@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import limbsim
-from limbsim.sensitivity import sensitivities
+from limbsim.studies.sensitivity import sensitivities
 from limbsim.sharing import ForceSharingProblem, max_load_scale
-from limbsim.uncertainty_distributions import SampleValues, perturbed_model
+from limbsim.studies.uncertainty.distributions import SampleValues, perturbed_model
 
 MODEL = limbsim.load_model()
 Q = np.radians([10.0, 80.0, 10.0])

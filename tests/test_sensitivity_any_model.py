@@ -1,5 +1,5 @@
-"""Sensitivities on any MuJoCo model (limbsim.sensitivity_models) against central differences of
-two solves on the perturbed model (limbsim.model_parameters)."""
+"""Sensitivities on any MuJoCo model (limbsim.studies.sensitivity_models) against central differences of
+two solves on the perturbed model (limbsim.model.parameters)."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import limbsim
-from limbsim.model_parameters import ModelChange, perturbed_mujoco, rebuilt
-from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
-from limbsim.sensitivity import sensitivities
-from limbsim.sensitivity_models import gravity_per_kg
+from limbsim.model.parameters import ModelChange, perturbed_mujoco, rebuilt
+from limbsim.statics.general import SiteLoad, musculoskeletal_statics
+from limbsim.studies.sensitivity import sensitivities
+from limbsim.studies.sensitivity_models import gravity_per_kg
 
 pytest.importorskip("myo_sim", reason="MyoSuite's models: pip install -e \".[myo]\"")
 

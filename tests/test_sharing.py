@@ -571,7 +571,7 @@ def test_inaccurate_solver_status_is_a_failure_with_nan_forces(limb):
 
 def test_the_formulation_is_what_both_solvers_read() -> None:
     """FastSharing is built from the cvxpy problem's own validated formulation, not a copy."""
-    from limbsim.fast import FastSharing
+    from limbsim.statics.batched import FastSharing
     from limbsim.sharing import Formulation
 
     problem = ForceSharingProblem(muscle_names=("a", "b"), joint_names=("elbow",),

@@ -6,7 +6,7 @@ from __future__ import annotations
 import importlib
 from pathlib import Path
 
-import limbsim.fast as fast
+import limbsim.statics.batched as fast
 import limbsim.sharing as sharing
 
 SHARING_DIR = Path(sharing.__file__).resolve().parent

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import limbsim
-from limbsim.fast import FAST_EQUALS_REFERENCE_FORCE_N, FAST_EQUALS_REFERENCE_RTOL
+from limbsim.statics.batched import FAST_EQUALS_REFERENCE_FORCE_N, FAST_EQUALS_REFERENCE_RTOL
 from limbsim.sharing import DUAL_NEWTON, SLSQP, ForceSharingProblem, SharingBatch, Status
 
 JOINTS = ("elbow", "wrist")

@@ -1,8 +1,8 @@
 """The fast backend's single-posture path (issue 13): ``PostureSolver(backend="fast").solve``
 equals the cvxpy reference backend within the one stated tolerance
-(``limbsim.fast.FAST_EQUALS_REFERENCE``) over grids of postures and loads for F01, F02 and F03 --
+(``limbsim.statics.batched.FAST_EQUALS_REFERENCE``) over grids of postures and loads for F01, F02 and F03 --
 light and heavy loads, loads that cannot be held and the largest holdable load itself -- with
-the compiled kernels of :mod:`limbsim.fast_one` (numba) and with the numpy fallback; the
+the compiled kernels of :mod:`limbsim.solve.fast_one` (numba) and with the numpy fallback; the
 kernels equal the numpy functions they replace; bad input still gets the reference's errors;
 and the solver is warm when built. No test here times anything (benchmarks/ does)."""
 
@@ -15,15 +15,15 @@ import numpy as np
 import pytest
 
 import limbsim
-import limbsim.fast as fast
-import limbsim.fast_one as fast_one
+import limbsim.statics.batched as fast
+import limbsim.solve.fast_one as fast_one
 import limbsim.sharing.dual_newton_kernels as dual_newton_kernels
-from limbsim.fast import (FAST_EQUALS_REFERENCE_ATOL, FAST_EQUALS_REFERENCE_FORCE_N,
+from limbsim.statics.batched import (FAST_EQUALS_REFERENCE_ATOL, FAST_EQUALS_REFERENCE_FORCE_N,
                           FAST_EQUALS_REFERENCE_RTOL,
                           FastSharing, FastStatics, PointLoadArray, SOLVER_NAME)
-from limbsim.mechanics import BodyMoment, PointLoad, downward_load
+from limbsim.statics.mechanics import BodyMoment, PointLoad, downward_load
 from limbsim.sharing import OPTIMALITY_RTOL, ForceSharingProblem, SharingResult, Status
-from limbsim.solve import PostureSolver
+from limbsim.solve.posture_solver import PostureSolver
 
 PAPER_OBJECTIVES = ("F01", "F02", "F03")
 MAX_LOAD_RTOL = 1e-9  # the same load LP on statics equal to ~1e-14 N·m
@@ -174,7 +174,7 @@ def test_torques_near_zero_equal_the_reference_within_the_stated_floor(model, ob
     the wrist torque. The fast method balances to 1e-12 of the capacity whatever the torque, so
     its objective may differ from the exact one by more than 1e-6 relative here (8.6e-5 seen);
     the statement's absolute floor covers it, and the forces stay within 1e-6 N."""
-    from limbsim.mechanics import StaticsSolver
+    from limbsim.statics.mechanics import StaticsSolver
 
     kw = dict(objective=objective, balanced=["wrist"])
     fast_solver, reference = PostureSolver(model, backend="fast", **kw), PostureSolver(model, **kw)

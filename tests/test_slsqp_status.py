@@ -15,15 +15,15 @@ import numpy as np
 import pytest
 
 from limbsim.cli import EXIT_SOLVER_FAILED, main
-from limbsim.mechanics import downward_load
-from limbsim.paper_arm.model import load_model
+from limbsim.statics.mechanics import downward_load
+from limbsim.models.paper_arm.model import load_model
 from limbsim.sharing import OPTIMALITY_RTOL, Status
-from limbsim.solve import PostureSolver
+from limbsim.solve.posture_solver import PostureSolver
 
 CLI_DEFAULT_ANGLES_RAD = np.radians([0.0, 90.0, 0.0])  # `limbsim solve` without --angles
 CLI_DEFAULT_LOAD = (30.0, "hand_end")  # 30 N straight down at the end of the hand
 EARLY_STOP_OBJECTIVES = ("F03", "sum_activation_power")  # the review's two cases
-TIGHT_FTOL = 1e-12  # SLSQP's ftol on the scaled objective: converges (limbsim.paper_arm.reproduce)
+TIGHT_FTOL = 1e-12  # SLSQP's ftol on the scaled objective: converges (limbsim.models.paper_arm.reproduce)
 
 
 @pytest.fixture(scope="module")

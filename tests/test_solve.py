@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import limbsim
-from limbsim.mechanics import downward_load
-from limbsim.statics import compute_statics
-from limbsim.paper_arm.model import load_model, muscle_groups
-from limbsim.solve import PostureSolver
+from limbsim.statics.mechanics import downward_load
+from limbsim.statics.engine import compute_statics
+from limbsim.models.paper_arm.model import load_model, muscle_groups
+from limbsim.solve.posture_solver import PostureSolver
 
 ELBOW_90 = np.array([0.0, math.pi / 2, 0.0])
 EQUILIBRIUM_TOL_NM = 1e-8  # the sharing module's own acceptance bound
@@ -112,7 +112,7 @@ def test_fast_backend_holds_a_model_with_springs(tmp_path):
     path.write_text(stiff)
     model = limbsim.load_model(path=path)
     with pytest.raises(ValueError, match="StaticsSolver"):
-        limbsim.fast.FastStatics(model)
+        limbsim.statics.batched.FastStatics(model)
     q = np.radians([[0.0, 60.0, 0.0], [0.0, 90.0, 10.0], [10.0, 110.0, -10.0]])
     fast = limbsim.PostureSolver(model, objective="F03", backend="fast")
     ref = limbsim.PostureSolver(model, objective="F03")
@@ -133,7 +133,7 @@ def test_fast_backend_holds_a_model_with_springs(tmp_path):
 
 @pytest.mark.parametrize("backend", ["reference", "fast"])
 def test_new_hill_parameters_take_effect_on_the_next_solve(backend):
-    from limbsim.paper_arm.hill import HillParameters, hill_state
+    from limbsim.models.paper_arm.hill import HillParameters, hill_state
 
     model = limbsim.load_model()
     solver = limbsim.PostureSolver(model, objective="F02", backend=backend)
@@ -149,7 +149,7 @@ def test_new_hill_parameters_take_effect_on_the_next_solve(backend):
 
 def test_fast_backend_builds_its_statics_model_once(monkeypatch):
     """solve() and solve() with other chunk sizes and threads share one statics model."""
-    import limbsim.fast as fast
+    import limbsim.statics.batched as fast
 
     built = []
     real = fast.statics_model
@@ -167,8 +167,8 @@ def test_fast_backend_builds_its_statics_model_once(monkeypatch):
 
 
 def test_fast_statics_refuses_a_statics_model_of_another_model():
-    from limbsim.fast import FastStatics
-    from limbsim.statics_model import statics_model
+    from limbsim.statics.batched import FastStatics
+    from limbsim.statics.statics_model import statics_model
 
     anatomical, paper = limbsim.load_model(), limbsim.load_model("paper")
     shared = statics_model(anatomical)

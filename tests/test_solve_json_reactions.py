@@ -17,7 +17,7 @@ import pytest
 import limbsim
 from limbsim.cli import EXIT_CANNOT_HOLD, EXIT_OK, main
 from limbsim.cli.reactions import NOT_SOLVED
-from limbsim.musculoskeletal_statics import SiteLoad
+from limbsim.statics.general import SiteLoad
 
 from side_arm import ARM_XML as SIDE_ARM_XML
 from test_musculoskeletal_solve import ARM_XML as JOINT_ARM_XML
@@ -253,14 +253,14 @@ def test_the_null_keys_are_the_keys_of_to_json():
 
 def test_the_public_api_has_the_reactions_and_keeps_the_module_importable():
     """``limbsim.solution_reactions`` and ``limbsim.glenohumeral_stability`` are the modules'
-    functions; ``limbsim.joint_reactions`` stays the module (a function exported under that name
-    would hide it from ``import limbsim.joint_reactions as m``)."""
-    import limbsim.joint_reactions as module
+    functions; ``limbsim.statics.joint_reactions`` stays the module (a function exported under that name
+    would hide it from ``import limbsim.statics.joint_reactions as m``)."""
+    import limbsim.statics.joint_reactions as module
 
-    assert module.__name__ == "limbsim.joint_reactions"
+    assert module.__name__ == "limbsim.statics.joint_reactions"
     assert limbsim.solution_reactions is module.solution_reactions
     assert limbsim.JointReactions is module.JointReactions
-    from limbsim import glenohumeral
+    from limbsim.statics import glenohumeral
 
     assert limbsim.glenohumeral_stability is glenohumeral.glenohumeral_stability
     assert {"solution_reactions", "glenohumeral_stability", "JointReactions",

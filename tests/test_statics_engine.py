@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import limbsim
-from limbsim.musculoskeletal import load_musculoskeletal
-from limbsim.musculoskeletal_statics import SiteLoad
+from limbsim.model.musculoskeletal import load_musculoskeletal
+from limbsim.statics.general import SiteLoad
 
 JOINTS = ("shoulder", "elbow", "wrist")
 POSTURES_RAD = np.array([(0.0, np.pi / 2, 0.0), (0.5, 1.0, -0.4), (1.2, 0.3, 0.6), (-0.6, 2.4, 1.2)])
@@ -55,7 +55,7 @@ def test_paper_arm_batch_rows_equal_single_postures(paper_arm) -> None:
         one = engine.compute(q, loads)
         assert not one.batched
         _same(batch[i], one)
-        _same(one, limbsim.mechanics.StaticsSolver(paper_arm).compute(q, loads))  # mj_inverse path
+        _same(one, limbsim.statics.mechanics.StaticsSolver(paper_arm).compute(q, loads))  # mj_inverse path
     np.testing.assert_array_equal(batch.load_N, 30.0)
 
 
@@ -163,8 +163,8 @@ def test_the_joint_angle_fast_path_equals_the_general_path_on_every_arm(options)
     optimisations of the one engine: on the arm's own Model, read through the general path that
     every MuJoCo model takes (musculoskeletal_statics), they give the same statics to round-off,
     helper joints, polynomial followers and moving girdle included."""
-    from limbsim.mechanics import StaticsSolver
-    from limbsim.model import Model
+    from limbsim.statics.mechanics import StaticsSolver
+    from limbsim.model.model import Model
 
     arm = limbsim.load_model(options.pop("source", None), **options)
     every = Model(arm.mj_model, source=arm.source, balanced=JOINTS)  # MuJoCo's reading alone

@@ -1,4 +1,4 @@
-"""Tests of limbsim.statics_model: the statics-only MuJoCo model equals the full model in every
+"""Tests of limbsim.statics.statics_model: the statics-only MuJoCo model equals the full model in every
 number statics reads, honours edits of the loaded model, and falls back to the full model
 (exact, slower) when it cannot be built."""
 
@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 import limbsim
-from limbsim.fast import FastStatics, PointLoadArray
-from limbsim.mechanics import StaticsSolver, downward_load
-from limbsim.statics_model import (BIAS_CHECK_TOL_NM, JACOBIAN_CHECK_TOL, LENGTH_CHECK_TOL_M,
+from limbsim.statics.batched import FastStatics, PointLoadArray
+from limbsim.statics.mechanics import StaticsSolver, downward_load
+from limbsim.statics.statics_model import (BIAS_CHECK_TOL_NM, JACOBIAN_CHECK_TOL, LENGTH_CHECK_TOL_M,
                                    probe_postures, statics_model)
 
 STATICS_TOL = 1e-12  # m, N·m: FastStatics on the statics model against StaticsSolver on the full
@@ -136,7 +136,7 @@ def test_a_missing_file_falls_back_to_the_full_model(tmp_path, caplog):
     shutil.copy(limbsim.load_model().path, path)
     model = limbsim.load_model(path=path)
     path.unlink()
-    with caplog.at_level(logging.INFO, logger="limbsim.statics_model"):
+    with caplog.at_level(logging.INFO, logger="limbsim.statics.statics_model"):
         sm = statics_model(model)
     assert not sm.reduced
     assert "could not be re-read" in sm.note and str(path) in sm.note
@@ -219,7 +219,7 @@ def test_probe_postures_lie_inside_the_ranges():
 
 
 def test_module_docstring_example_prints_what_its_comments_say(capsys):
-    doc = limbsim.statics_model.__doc__
+    doc = limbsim.statics.statics_model.__doc__
     lines = [line[4:] for line in doc.split("Example::\n\n", 1)[1].splitlines()
              if line.startswith("    ")]
     exec(compile("\n".join(lines), "statics_model docstring", "exec"), {})

@@ -1,6 +1,6 @@
 """The statics' and the closed-loop check's precomputed paths against the plain formulas they replace.
 
-:func:`limbsim.musculoskeletal_statics.statics_plan` keeps ``T = dq/dz`` once per model when every
+:func:`limbsim.statics.general.statics_plan` keeps ``T = dq/dz`` once per model when every
 coupling is linear, and projects by selecting dofs when no follower moves with a balanced
 coordinate; the check reuses the statics' velocity stage. Each path is compared here with the
 formulas written out (``T`` at the posture, dense products, MuJoCo's ``mj_forward``), on a small
@@ -15,13 +15,13 @@ import mujoco
 import numpy as np
 import pytest
 
-import limbsim.mujoco_muscle_compiled as compiled
-from limbsim.closed_loop import BalanceCheck, _max_abs, check_balance, check_balance_at
-from limbsim.model_elements import dense_actuator_moment
-from limbsim.musculoskeletal import load_musculoskeletal
-from limbsim.musculoskeletal_solve import MuJoCoMuscleSolver
-from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics, statics_plan
-from limbsim.mujoco_muscle import ACTIVATION_TOL, defined_activations
+import limbsim.muscles.mujoco_muscle_compiled as compiled
+from limbsim.solve.closed_loop import BalanceCheck, _max_abs, check_balance, check_balance_at
+from limbsim.model.elements import dense_actuator_moment
+from limbsim.model.musculoskeletal import load_musculoskeletal
+from limbsim.solve.mujoco_muscle_solver import MuJoCoMuscleSolver
+from limbsim.statics.general import SiteLoad, musculoskeletal_statics, statics_plan
+from limbsim.muscles.mujoco_muscle import ACTIVATION_TOL, defined_activations
 
 ROUNDOFF_RTOL = 1e-12  # same sums in another order (a selection instead of a product by 0 and 1)
 

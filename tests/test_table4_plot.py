@@ -1,4 +1,4 @@
-"""Tests of the Table 4 plot (``out/table4.png``, limbsim.paper_arm.table4_plot): no note over the
+"""Tests of the Table 4 plot (``out/table4.png``, limbsim.models.paper_arm.table4_plot): no note over the
 plot, no legend entry for a line that is not drawn, and coinciding lines said to coincide, all
 decided from the curves' data. The figure is caught at ``savefig`` through the entry
 ``reproduce`` uses (``reproduce._plot_table4``)."""
@@ -14,9 +14,9 @@ import matplotlib.pyplot  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.text import Text  # noqa: E402
 
-from limbsim.paper_arm import reproduce  # noqa: E402
-from limbsim.paper_arm.table4_plot import Table4Curve  # noqa: E402
-from limbsim.paper_arm.table4_plot import COINCIDE_TOL, coinciding_groups  # noqa: E402
+from limbsim.models.paper_arm import reproduce  # noqa: E402
+from limbsim.models.paper_arm.table4_plot import Table4Curve  # noqa: E402
+from limbsim.models.paper_arm.table4_plot import COINCIDE_TOL, coinciding_groups  # noqa: E402
 
 LOADS = np.arange(1, 11) * 0.5  # kg, as Table 4
 SLSQP = "F03 (SLSQP, ftol 1e-6)"

@@ -1,4 +1,4 @@
-"""limbsim.task: the holds file's checks, and %MVC, endurance time and 3CC-r against the papers'
+"""limbsim.studies.task: the holds file's checks, and %MVC, endurance time and 3CC-r against the papers'
 equations worked by hand on a one-hinge arm, the per-joint LP against an LP written out here,
 and a task on the paper's arm and on myoArm."""
 
@@ -13,7 +13,7 @@ import scipy.optimize
 
 import limbsim
 from limbsim import endurance
-from limbsim.task import Hold, Rest, TaskFileError, largest_joint_torques, read_task, run_task
+from limbsim.studies.task import Hold, Rest, TaskFileError, largest_joint_torques, read_task, run_task
 
 G = 9.81  # m/s², the inline model's gravity
 FOREARM_KG, COM_M, SITE_M = 1.5, 0.15, 0.3  # capsule mass, its centre and the load site (m)

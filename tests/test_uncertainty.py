@@ -12,10 +12,10 @@ import pytest
 import scipy.stats
 
 import limbsim
-from limbsim.fast import FastStatics
+from limbsim.statics.batched import FastStatics
 from limbsim.sharing import max_load_scale
-from limbsim.uncertainty import monte_carlo, plot_settling
-from limbsim.uncertainty_distributions import (SOURCES, ParameterDistributions, SampleValues,
+from limbsim.studies.uncertainty.study import monte_carlo, plot_settling
+from limbsim.studies.uncertainty.distributions import (SOURCES, ParameterDistributions, SampleValues,
                                                perturbed_model)
 
 MODEL = limbsim.load_model()
@@ -90,13 +90,13 @@ def test_masses_and_centres_of_mass_reach_mujoco_gravity() -> None:
     heavy = FastStatics(heavy_model, statics=heavy_statics).compute(q).gravity_torque_Nm[0, 2]
     # (the 1e-6 kg helper bodies, the carpal row and FPL's slider, keep their weight: 1e-7)
     assert heavy == pytest.approx(2 * base, rel=1e-6)
-    ref = limbsim.mechanics.StaticsSolver(heavy_model).compute(q[0]).gravity_torque_Nm[2]  # mj_inverse
+    ref = limbsim.statics.mechanics.StaticsSolver(heavy_model).compute(q[0]).gravity_torque_Nm[2]  # mj_inverse
     assert heavy == pytest.approx(ref, rel=1e-9)
     moved_model, moved_statics = perturbed_model(
         MODEL, dataclasses.replace(SampleValues.nominal(MODEL.n_muscles),
                                    com_offset=np.array([0.0, 0.0, 0.5])))
     moved = FastStatics(moved_model, statics=moved_statics).compute(q).gravity_torque_Nm[0, 2]
-    moved_ref = limbsim.mechanics.StaticsSolver(moved_model).compute(q[0]).gravity_torque_Nm[2]
+    moved_ref = limbsim.statics.mechanics.StaticsSolver(moved_model).compute(q[0]).gravity_torque_Nm[2]
     assert moved == pytest.approx(moved_ref, rel=1e-9)  # the edit reaches MuJoCo's own gravity
     # the COM moves from mid-hand to its end: about twice the lever. Not exactly: the wrist's
     # two hinges (radiocarpal and midcarpal, half each) sit 9 mm apart and turn about the

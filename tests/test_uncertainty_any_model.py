@@ -1,4 +1,4 @@
-"""Monte Carlo on any MuJoCo model (limbsim.uncertainty_models): the nominal solve when nothing
+"""Monte Carlo on any MuJoCo model (limbsim.studies.uncertainty.models): the nominal solve when nothing
 varies, each sample the reference on its perturbed model, MuJoCo reads every change, seeded."""
 
 from __future__ import annotations
@@ -11,11 +11,11 @@ import pytest
 import scipy.stats
 
 import limbsim
-from limbsim.model_parameters import ModelChange, optimal_lengths_m, perturbed_mujoco, rebuilt
-from limbsim.mujoco_muscle import muscle_curves
-from limbsim.musculoskeletal_statics import SiteLoad, musculoskeletal_statics
-from limbsim.uncertainty import ParameterDistributions, monte_carlo
-from limbsim.uncertainty_models import ModelDistributions, change_from_named
+from limbsim.model.parameters import ModelChange, optimal_lengths_m, perturbed_mujoco, rebuilt
+from limbsim.muscles.mujoco_muscle import muscle_curves
+from limbsim.statics.general import SiteLoad, musculoskeletal_statics
+from limbsim.studies.uncertainty.study import ParameterDistributions, monte_carlo
+from limbsim.studies.uncertainty.models import ModelDistributions, change_from_named
 
 pytest.importorskip("myo_sim", reason="MyoSuite's models: pip install -e \".[myo]\"")
 

@@ -13,11 +13,11 @@ import math
 import numpy as np
 import pytest
 
-from limbsim.paper_arm.model import arm_build
+from limbsim.models.paper_arm.model import arm_build
 import limbsim
-from limbsim.paper_arm import validation
-from limbsim.paper_arm.data import read_table
-from limbsim.paper_arm.validation import GIRDLE_KEY, target_checks, validate_all
+from limbsim.models.paper_arm import validation
+from limbsim.models.paper_arm.data import read_table
+from limbsim.models.paper_arm.validation import GIRDLE_KEY, target_checks, validate_all
 
 # (muscle, joint, quantity) of the targets the model does not meet (docs/validation.md).
 NOT_YET_MET = {("ECRL", "elbow", "sign from lengths, left-out steps")}
@@ -141,8 +141,8 @@ def test_ecrls_fitted_cylinder_lies_inside_the_ellipsoids_cross_section() -> Non
     the reference curve; the fit stays between the two semi-axes of the ellipsoid's
     cross-section where the reference path touches it, and it is the RMSE minimum: 0.5 mm more
     or less is worse."""
-    from limbsim.paper_arm import mjcf_routing as routing
-    from limbsim.paper_arm.mjcf_geometry import _Geometry
+    from limbsim.models.paper_arm import mjcf_routing as routing
+    from limbsim.models.paper_arm.mjcf_geometry import _Geometry
 
     geo = _Geometry("supinated")
     w = geo.wraps["Elbow_PT_ECRL"]
@@ -161,7 +161,7 @@ def test_ecrls_fitted_cylinder_lies_inside_the_ellipsoids_cross_section() -> Non
 
 @pytest.mark.parametrize("delta_m", [-5e-4, 5e-4])
 def test_ecrls_radius_is_a_least_squares_minimum(tmp_path, delta_m, checks, monkeypatch) -> None:
-    from limbsim.paper_arm import mjcf_routing, mjcf_writer as writer
+    from limbsim.models.paper_arm import mjcf_routing, mjcf_writer as writer
 
     here = {(c.muscle, c.joint): c for c in checks["anatomical"]}[("ECRL", "elbow")]
     monkeypatch.setattr(mjcf_routing, "ECRL_WRAP_RADIUS_M",
@@ -176,7 +176,7 @@ def test_ecrls_radius_is_a_least_squares_minimum(tmp_path, delta_m, checks, monk
 def test_fpl_is_checked_by_its_lengths_over_the_whole_sweep(checks) -> None:
     """FPL's lengths against the reference's, step by step over -70..70° (its left-out points
     included): the RMSE of the two mean moment arms from the lengths, recomputed here."""
-    from limbsim.paper_arm.reference import reference_points
+    from limbsim.models.paper_arm.reference import reference_points
 
     fpl = {(c.muscle, c.joint): c for c in checks["anatomical"]}[("FPL", "wrist")]
     curve = sorted((p for p in reference_points(consistent_only=False)
@@ -217,7 +217,7 @@ def test_a_left_out_step_keeps_its_sign_check_and_is_also_judged_by_the_spread()
 
 
 def test_the_sign_depends_on_the_algorithm_only_beyond_a_negligible_size() -> None:
-    from limbsim.paper_arm.reference import sign_depends_on_wrap_method as depends
+    from limbsim.models.paper_arm.reference import sign_depends_on_wrap_method as depends
 
     neg = validation.NEGLIGIBLE_M
     assert depends({"hybrid": -7.5e-3, "midpoint": 0.5e-3, "axial": 7.9e-3}, neg)

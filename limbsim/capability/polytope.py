@@ -1,6 +1,6 @@
 """Force polytopes: every end-site force the muscles can hold in a posture, as vertices and facets.
 
-Definition, with the signs of :mod:`limbsim.mechanics`
+Definition, with the signs of :mod:`limbsim.statics.mechanics`
 ------------------------------------------------------
 A hand that pushes on its surroundings with the force ``f`` (3,) [N, world frame] feels the load
 ``-f``. That load does the torque ``Jb (-f)`` on the J balanced joints, ``Jb`` (J, 3) being their
@@ -33,7 +33,7 @@ applies inside it.
 How it is computed
 ------------------
 P is the preimage under ``f -> b + Jb f`` of the torque zonotope ``Z = {A F : box}`` of
-:mod:`limbsim.largest_load`, first reduced to the n torque dimensions its generators span (a
+:mod:`limbsim.sharing.largest_load`, first reduced to the n torque dimensions its generators span (a
 torque combination no muscle moves must be met exactly: a flat or empty set otherwise). For
 n <= 3, Z's facets are known in closed form (:mod:`limbsim.capability.zonotope`: normals ``d``
 orthogonal to n - 1 of its generators, support ``h(d) = sum_k max(lower_k a_k.d, upper_k a_k.d)``,

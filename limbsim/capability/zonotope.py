@@ -6,7 +6,7 @@ the segments ``[lower_k, upper_k] a_k``; its generators are ``w_k = (upper_k - l
 - Facets: every normal orthogonal to n - 1 independent generators is a facet normal (the face
   along it contains those generators' segments), with the support
   ``h(d) = sum_k max(lower_k a_k.d, upper_k a_k.d)``; the normals are those of
-  :func:`limbsim.largest_load.candidate_normals`, deduplicated (coplanar generators give one normal
+  :func:`limbsim.sharing.largest_load.candidate_normals`, deduplicated (coplanar generators give one normal
   several times).
 - Vertices: the face along ``d`` puts each muscle off the face's plane at the bound its
   generator points to (``upper_k`` if ``a_k.d > 0``), and the muscles in the plane at the
@@ -22,7 +22,7 @@ import itertools
 
 import numpy as np
 
-from limbsim.largest_load import candidate_normals  # the facet normals the largest load uses
+from limbsim.sharing.largest_load import candidate_normals  # the facet normals the largest load uses
 
 __all__ = ["facet_normals", "support", "vertices", "volume"]
 

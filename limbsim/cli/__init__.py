@@ -99,7 +99,7 @@ def _main(argv: list[str]) -> int:
 
 def _run_command(args: argparse.Namespace) -> int:
     """Run the parsed command; every error a user can cause becomes a message and an exit code."""
-    from limbsim.paper_arm.model import ModelError
+    from limbsim.models.paper_arm.model import ModelError
 
     try:
         code = int(args.run(args))

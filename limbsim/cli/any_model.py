@@ -19,11 +19,11 @@ from limbsim.cli.common import (ACTIVATION_DIGITS, NOTE_WIDTH, _fixed, _holdable
                                 _load_direction, _print_json)
 from limbsim.cli.reactions import print_reactions, reactions_json
 from limbsim.exit_codes import EXIT_CANNOT_HOLD, EXIT_OK, EXIT_SOLVER_FAILED
-from limbsim.loading import load_generic_model
-from limbsim.musculoskeletal import SiteSpec
-from limbsim.model_elements import CoordinateKind, RANGE_TOLERANCE, SITE_LISTING
-from limbsim.model import Model
-from limbsim.musculoskeletal_statics import SiteLoad
+from limbsim.model.loading import load_generic_model
+from limbsim.model.musculoskeletal import SiteSpec
+from limbsim.model.elements import CoordinateKind, RANGE_TOLERANCE, SITE_LISTING
+from limbsim.model.model import Model
+from limbsim.statics.general import SiteLoad
 
 __all__ = ["solve_any_model", "statics_any_model", "check_any_model", "parse_site", "parse_settings"]
 
@@ -159,7 +159,7 @@ def _header(args: argparse.Namespace, model: Model, typed: dict[str, float],
 
 def statics_any_model(args: argparse.Namespace) -> int:
     """``limbsim statics --model ...``."""
-    from limbsim.statics import compute_statics
+    from limbsim.statics.engine import compute_statics
 
     model = _load(args)
     posture, typed = parse_settings(model, args.set, args.radians)
@@ -196,7 +196,7 @@ def statics_any_model(args: argparse.Namespace) -> int:
 
 
 def _solve(args: argparse.Namespace):
-    from limbsim.solve import PostureSolver
+    from limbsim.solve.posture_solver import PostureSolver
 
     model = _load(args)
     posture, typed = parse_settings(model, args.set, args.radians)

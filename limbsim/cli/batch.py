@@ -1,7 +1,7 @@
-"""``limbsim batch``: many postures from a CSV file into one results table (:mod:`limbsim.batch`).
+"""``limbsim batch``: many postures from a CSV file into one results table (:mod:`limbsim.studies.batch.study`).
 
-The CSV is read by :func:`limbsim.batch.read_postures_csv` and solved by
-:func:`limbsim.batch.solve_batch`, which streams the rows to ``--out``; this module parses the
+The CSV is read by :func:`limbsim.studies.batch.study.read_postures_csv` and solved by
+:func:`limbsim.studies.batch.study.solve_batch`, which streams the rows to ``--out``; this module parses the
 options, turns the API's parameter names in messages into the options (``--no-resume``), and
 turns Ctrl-C, SIGTERM and a dead worker into one line saying what was kept. Exit codes are those
 of :mod:`limbsim.cli`.
@@ -18,18 +18,18 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from limbsim.batch import (BatchWorkerDied, IgnoredColumnsWarning, _check_out, read_postures_csv,
+from limbsim.studies.batch.study import (BatchWorkerDied, IgnoredColumnsWarning, _check_out, read_postures_csv,
                            solve_batch)
-from limbsim.batch_input import OPTIONAL_INPUT_COLUMNS, _describe_column_sets
-from limbsim.batch_layout import _PARTIAL_SUFFIX, DEFAULT_LOAD_N, DEFAULT_LOAD_SITE
-from limbsim.batch_run import (AUTO_PROCESSES, _auto_processes, _parse_processes,
+from limbsim.studies.batch.inputs import OPTIONAL_INPUT_COLUMNS, _describe_column_sets
+from limbsim.studies.batch.layout import _PARTIAL_SUFFIX, DEFAULT_LOAD_N, DEFAULT_LOAD_SITE
+from limbsim.studies.batch.run import (AUTO_PROCESSES, _auto_processes, _parse_processes,
                                _serial_estimate_s)
-from limbsim.batch_record import read_record, record_path
+from limbsim.studies.batch.record import read_record, record_path
 from limbsim.cli.any_model import parse_site
 from limbsim.exit_codes import (EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_SOLVER_FAILED,
                                 EXIT_TERMINATED)
-from limbsim.paper_arm.model import BALANCED_BY_DEFAULT, load_model
-from limbsim.part_checksums import DamagedPartWarning, notes_on_stderr
+from limbsim.models.paper_arm.model import BALANCED_BY_DEFAULT, load_model
+from limbsim.output.part_checksums import DamagedPartWarning, notes_on_stderr
 
 __all__ = ["add_parser", "run"]
 
@@ -100,7 +100,7 @@ def _cli_model(args: argparse.Namespace) -> Any:
                                                         "--shoulder-girdle")):
         if value is not None:
             raise ValueError(f"{option} is for the paper's arm; with --model leave it out.")
-    from limbsim.loading import load_generic_model  # noqa: PLC0415
+    from limbsim.model.loading import load_generic_model  # noqa: PLC0415
 
     return load_generic_model(args.model, locked=args.lock, balanced=args.balance,
                               sites=[parse_site(t) for t in args.add_site])

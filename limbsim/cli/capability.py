@@ -10,7 +10,7 @@ torque the muscles must supply; no other load is applied. Exit codes are those o
 
 from __future__ import annotations
 
-from limbsim.paper_arm.model import arm_build
+from limbsim.models.paper_arm.model import arm_build
 import argparse
 import math
 from typing import Any
@@ -52,7 +52,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def _unit_loads_jacobian(model, posture, site: str, load_type) -> np.ndarray:
     """(Z, 3) torques of 1 N loads along world x, y, z at ``site`` (columns of ``J_site^T``)."""
-    from limbsim.statics import compute_statics  # noqa: PLC0415
+    from limbsim.statics.engine import compute_statics  # noqa: PLC0415
 
     return np.array([compute_statics(model, posture, [load_type(site, tuple(e))]).load_torque_Nm
                      for e in np.eye(3)]).T
@@ -62,12 +62,12 @@ def capability_inputs(args: argparse.Namespace) -> tuple[dict[str, Any], tuple[n
     """The parsed command's description (model, posture, site, balanced joints, bounds) and the
     arrays of :func:`limbsim.capability.force_polytope`: ``A`` (J, K) [m], ``lower``, ``upper``
     (K,) [N], ``b`` (J,) [N·m] and ``Jb`` (J, 3) [N·m per N], over the balanced joints."""
-    from limbsim.solve import PostureSolver  # noqa: PLC0415
+    from limbsim.solve.posture_solver import PostureSolver  # noqa: PLC0415
 
     if args.model is not None:
         from limbsim.cli.any_model import _load, _site_id, parse_settings  # noqa: PLC0415
-        from limbsim.musculoskeletal_statics import SiteLoad  # noqa: PLC0415
-        from limbsim.statics import compute_statics  # noqa: PLC0415
+        from limbsim.statics.general import SiteLoad  # noqa: PLC0415
+        from limbsim.statics.engine import compute_statics  # noqa: PLC0415
 
         model = _load(args)
         posture, _ = parse_settings(model, args.set, args.radians)
@@ -88,8 +88,8 @@ def capability_inputs(args: argparse.Namespace) -> tuple[dict[str, Any], tuple[n
                                        for c in model.coordinates}}
     else:
         from limbsim.cli.common import _joint_angles, _paper_defaults, _paper_only  # noqa: PLC0415
-        from limbsim.mechanics import PointLoad  # noqa: PLC0415
-        from limbsim.paper_arm.model import load_model  # noqa: PLC0415
+        from limbsim.statics.mechanics import PointLoad  # noqa: PLC0415
+        from limbsim.models.paper_arm.model import load_model  # noqa: PLC0415
 
         _paper_only(args)
         _paper_defaults(args)

@@ -158,7 +158,7 @@ def _joint_angles(args: argparse.Namespace, model) -> np.ndarray:
     is a valid posture of a few degrees: when every angle is below pi in magnitude (and not all
     zero, which is the same posture in either unit) a warning on stderr says how they were read.
     """
-    from limbsim.paper_arm.model import JOINT_NAMES, segment_to_joint_angles
+    from limbsim.models.paper_arm.model import JOINT_NAMES, segment_to_joint_angles
 
     values = np.array(args.angles, dtype=float)
     if not np.all(np.isfinite(values)):
@@ -201,7 +201,7 @@ def _load_direction(args: argparse.Namespace) -> np.ndarray:
 
 
 def _loads(args: argparse.Namespace, model) -> list:
-    from limbsim.mechanics import PointLoad
+    from limbsim.statics.mechanics import PointLoad
 
     if not math.isfinite(args.load) or args.load < 0:
         raise ValueError(f"--load {args.load} is not a finite non-negative number of newtons; "

@@ -34,10 +34,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def model_info(model: Any) -> dict[str, Any]:
-    """A :class:`~limbsim.model.Model` described as plain data (SI units)."""
+    """A :class:`~limbsim.model.model.Model` described as plain data (SI units)."""
     import mujoco  # noqa: PLC0415
 
-    from limbsim.model_elements import CoordinateKind  # noqa: PLC0415
+    from limbsim.model.elements import CoordinateKind  # noqa: PLC0415
 
     m = model.mj_model
     bodies = model.body_names
@@ -130,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
     """The parsed ``limbsim info`` command; returns its exit code."""
     from limbsim.cli.common import _print_json  # noqa: PLC0415
     from limbsim.exit_codes import EXIT_OK  # noqa: PLC0415
-    from limbsim.loading import load_generic_model  # noqa: PLC0415
+    from limbsim.model.loading import load_generic_model  # noqa: PLC0415
 
     info = model_info(load_generic_model(args.model))
     if args.json:

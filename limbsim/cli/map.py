@@ -1,10 +1,10 @@
 """``limbsim map strength|effort|endurance|capability|joint-load``: a map of the reach workspace, as netCDF and PNG.
 
 ``--model`` maps another model (``--set`` holds coordinates, ``--move`` names the ones the IK
-moves, ``--plane-axis``/``--plane-offset`` place the grid plane; :mod:`limbsim.map_ik`).
+moves, ``--plane-axis``/``--plane-offset`` place the grid plane; :mod:`limbsim.studies.maps.ik`).
 
-Writes ``<out>/<kind>.nc`` (the :class:`xarray.Dataset` of :mod:`limbsim.maps`) and
-``<out>/<kind>.png`` (:func:`limbsim.map_plot.plot_map`); the part files stay in
+Writes ``<out>/<kind>.nc`` (the :class:`xarray.Dataset` of :mod:`limbsim.studies.maps.study`) and
+``<out>/<kind>.png`` (:func:`limbsim.studies.maps.plot.plot_map`); the part files stay in
 ``<out>/<kind>.parts/`` so that the same command resumes after an interruption. ``--workers``
 sizes the library's own pool (1: in this process); a tqdm bar of the chunks goes to stderr on a
 terminal (``--progress``/``--no-progress``); a part recomputed because it did not match its
@@ -198,13 +198,13 @@ def run(args: argparse.Namespace) -> int:
     except ImportError as e:
         raise ValueError(f"limbsim map needs the maps extra ({e.name} is missing): "
                          f"pip install 'limbsim[maps]'.") from None
-    from limbsim import maps
-    from limbsim.map_plot import plot_map
+    from limbsim.studies.maps import study as maps
+    from limbsim.studies.maps.plot import plot_map
 
     _FUNCTIONS = {"strength": maps.strength_map, "effort": maps.effort_map,
                   "endurance": maps.endurance_map, "capability": maps.capability_map,
                   "joint-load": maps.joint_load_map}
-    from limbsim.part_checksums import notes_on_stderr
+    from limbsim.output.part_checksums import notes_on_stderr
 
     out = Path(args.out)
     if out.exists() and not out.is_dir():

@@ -246,11 +246,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from limbsim.loading import load_generic_model  # noqa: PLC0415
-    from limbsim.model_errors import MissingExtraError  # noqa: PLC0415
+    from limbsim.model.loading import load_generic_model  # noqa: PLC0415
+    from limbsim.model.errors import MissingExtraError  # noqa: PLC0415
     from limbsim.motion import compute_kinematics, read_motion  # noqa: PLC0415
     from limbsim.motion import motion_chunks, motion_outputs  # noqa: PLC0415
-    from limbsim.part_checksums import notes_on_stderr  # noqa: PLC0415
+    from limbsim.output.part_checksums import notes_on_stderr  # noqa: PLC0415
 
     started = time.perf_counter()
     _check_options(args)
@@ -283,7 +283,7 @@ def _run(args: argparse.Namespace) -> int:
     chunk = args.chunk_frames or motion_chunks.CHUNK_FRAMES
     executor, own = None, None
     if args.workers is not None and args.workers > 1:
-        from limbsim.own_pool import own_process_pool  # noqa: PLC0415
+        from limbsim.studies.own_pool import own_process_pool  # noqa: PLC0415
 
         own = executor = own_process_pool(args.workers, COMMAND, "--workers 1")
     try:

@@ -1,8 +1,8 @@
 """``limbsim validate`` and ``limbsim reproduce``: the paper's own commands.
 
 ``validate`` compares the moment arms with the MoBL-ARMS reference curves
-(:mod:`limbsim.paper_arm.validation`); ``reproduce`` reruns the paper's Tables 1, 3 and 4
-(:mod:`limbsim.paper_arm.reproduce`). Exit codes are those of :mod:`limbsim.cli`.
+(:mod:`limbsim.models.paper_arm.validation`); ``reproduce`` reruns the paper's Tables 1, 3 and 4
+(:mod:`limbsim.models.paper_arm.reproduce`). Exit codes are those of :mod:`limbsim.cli`.
 """
 
 from __future__ import annotations
@@ -54,8 +54,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from limbsim.paper_arm.reference import sign_depends_on_wrap_method
-    from limbsim.paper_arm.validation import (GIRDLE_KEY, NEGLIGIBLE_M, format_steps,
+    from limbsim.models.paper_arm.reference import sign_depends_on_wrap_method
+    from limbsim.models.paper_arm.validation import (GIRDLE_KEY, NEGLIGIBLE_M, format_steps,
                                               format_targets, format_validation,
                                               format_wrap_methods, step_checks, target_checks,
                                               validate_all)
@@ -152,7 +152,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from limbsim.render import RenderError
-    from limbsim.paper_arm.reproduce import RENDERS_SUBDIR, reproduce
+    from limbsim.models.paper_arm.reproduce import RENDERS_SUBDIR, reproduce
 
     out = _check_output_folder(args.out, "--out")
     if args.renders is not None:

@@ -1,16 +1,16 @@
 """The joint reactions that ``limbsim solve`` (and ``check``) add: JSON keys and a short table.
 
-``--json`` always carries the keys of :meth:`limbsim.joint_reactions.JointReactions.to_json` of
-the solved posture (:func:`limbsim.joint_reactions.solution_reactions`; statics, the loads of the
-solve), and for a model with the glenoid's body (:data:`limbsim.glenohumeral.GLENOID_BODY`,
+``--json`` always carries the keys of :meth:`limbsim.statics.joint_reactions.JointReactions.to_json` of
+the solved posture (:func:`limbsim.statics.joint_reactions.solution_reactions`; statics, the loads of the
+solve), and for a model with the glenoid's body (:data:`limbsim.statics.glenohumeral.GLENOID_BODY`,
 myoArm's ``scapula_r``) the keys of
-:meth:`limbsim.glenohumeral.GlenohumeralStability.to_json`. When the posture was not solved there
+:meth:`limbsim.statics.glenohumeral.GlenohumeralStability.to_json`. When the posture was not solved there
 are no muscle forces to take them from: every one of those keys is then present and ``null``
 (so a reader finds the same keys whatever the status), and ``joint_reaction_note`` (and
 ``glenohumeral_note``) says why; they are null when the reactions were computed. A model whose
 muscles the reactions cannot take (an actuator on a joint, not a tendon) gets null keys and the
 reason the same way: the solve itself is not affected. The text table (``--reactions``) gives
-each connection's ``|F|`` and world-frame force. Signs and frames: :mod:`limbsim.joint_reactions`.
+each connection's ``|F|`` and world-frame force. Signs and frames: :mod:`limbsim.statics.joint_reactions`.
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ import mujoco
 import numpy as np
 
 from limbsim.cli.common import NOTE_WIDTH, _fixed
-from limbsim.glenohumeral import GLENOID_BODY, GlenohumeralStability, glenohumeral_stability
-from limbsim.joint_reactions import JointReactions, solution_reactions
+from limbsim.statics.glenohumeral import GLENOID_BODY, GlenohumeralStability, glenohumeral_stability
+from limbsim.statics.joint_reactions import JointReactions, solution_reactions
 
 __all__ = ["GLENOHUMERAL_NOTE_KEY", "NOTE_KEY", "NOT_SOLVED", "has_glenoid", "print_reactions",
            "reactions_json"]

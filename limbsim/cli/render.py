@@ -2,7 +2,7 @@
 
 Both draw with :class:`limbsim.render.Renderer`. Without ``--model`` the paper arm drawn as the
 paper's figures (the ``paper`` or ``shaded`` style, options of :func:`_parser`), or with
-``--figures`` the paper's own figures and video (:mod:`limbsim.paper_arm.figures`); with
+``--figures`` the paper's own figures and video (:mod:`limbsim.models.paper_arm.figures`); with
 ``--model`` any MuJoCo model in its own geometry (the ``mujoco`` style, options of
 :func:`_model_parser`: the posture and load options of ``limbsim solve --model``). :func:`limbsim.cli.main` hands ``limbsim render ...`` to
 :func:`main`, which reads the rest itself. Exit codes are those of :mod:`limbsim.cli`: 0
@@ -28,14 +28,14 @@ from limbsim.cli.any_model import _load, _site_loads, parse_settings
 from limbsim.cli.common import _add_posture_args, _echo_posture, _joint_angles, _json_safe, _Parser
 from limbsim.exit_codes import (EXIT_BAD_INPUT, EXIT_CANNOT_HOLD, EXIT_ENVIRONMENT, EXIT_OK,
                                 EXIT_SOLVER_FAILED)
-from limbsim.paper_arm.figures import PAPER_LOAD_N
+from limbsim.models.paper_arm.figures import PAPER_LOAD_N
 from limbsim.render import (ACTIVATION_RANGE, BACKENDS, IMAGE_FORMATS, SEGMENT_SITES, ColorBy,
                             Framing, MujocoView, Renderer, RenderError, Style, fitted_image_size,
                             muscle_colours, save_image, select_backend)
 from limbsim.render.files import _check_output_path
 
 if TYPE_CHECKING:
-    from limbsim.model import Model
+    from limbsim.model.model import Model
 
 __all__ = ["add_parser", "main", "model_main", "run"]
 
@@ -127,8 +127,8 @@ def _parser(prog: str = PROG) -> argparse.ArgumentParser:
 
 def _render_one(args: argparse.Namespace, model: Model) -> tuple[dict[str, Any], str]:
     """Render the posture of ``args`` to ``args.out``; returns (JSON info, unsolved message)."""
-    from limbsim.mechanics import downward_load
-    from limbsim.solve import PostureSolver
+    from limbsim.statics.mechanics import downward_load
+    from limbsim.solve.posture_solver import PostureSolver
 
     out = _check_output_path(args.out, suffixes=tuple(IMAGE_FORMATS), what="--out image")
     value_range = _value_range(args)
@@ -220,8 +220,8 @@ def main(argv: Sequence[str] | None = None, *, prog: str = PROG) -> int:
     drew a frame without the limb (:class:`BlankRenderError`: one line, nothing written).
     Inputs are checked before any OpenGL context is made.
     """
-    from limbsim.paper_arm.figures import render_paper_figures
-    from limbsim.paper_arm.model import ModelError, load_model
+    from limbsim.models.paper_arm.figures import render_paper_figures
+    from limbsim.models.paper_arm.model import ModelError, load_model
 
     argv = list(sys.argv[1:] if argv is None else argv)
     if _asks_for_model(argv):  # any MuJoCo model: its own options
@@ -272,7 +272,7 @@ def main(argv: Sequence[str] | None = None, *, prog: str = PROG) -> int:
         print(json.dumps(info))
     else:
         if args.out is not None:  # the posture drawn, as read from --angles (deg and rad)
-            from limbsim.paper_arm.model import JOINT_NAMES
+            from limbsim.models.paper_arm.model import JOINT_NAMES
 
             _echo_posture(args, JOINT_NAMES, np.array(info["joint_angles_rad"]))
         print(f"wrote {args.out or args.figures} with the {info['backend']} backend in "
@@ -370,7 +370,7 @@ def _view(args: argparse.Namespace):
 
 def _render_model(args: argparse.Namespace) -> tuple[dict, str, int]:
     """Render ``args``'s posture to ``args.out``; returns (JSON info, unsolved message, code)."""
-    from limbsim.solve import PostureSolver
+    from limbsim.solve.posture_solver import PostureSolver
 
     out = render.check_image_path(args.out)  # before anything is loaded, solved or drawn
     for attr, option in PAPER_RENDER_OPTIONS[2:]:  # --angles: any_model's _load says it

@@ -13,7 +13,7 @@ import textwrap
 
 import numpy as np
 
-from limbsim.paper_arm.model import arm_build
+from limbsim.models.paper_arm.model import arm_build
 from limbsim.cli.common import (ACTIVATION_DIGITS, NOTE_WIDTH, _add_posture_args,
                                 _echo_posture_and_load, _fixed, _holdable_loads_line,
                                 _joint_angles, _joint_dict, _loads, _paper_defaults,
@@ -90,8 +90,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _cmd_statics(args: argparse.Namespace) -> int:
-    from limbsim.paper_arm.model import load_model
-    from limbsim.statics import compute_statics
+    from limbsim.models.paper_arm.model import load_model
+    from limbsim.statics.engine import compute_statics
 
     if args.model is not None:
         from limbsim.cli.any_model import statics_any_model
@@ -141,8 +141,8 @@ def _cmd_statics(args: argparse.Namespace) -> int:
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
-    from limbsim.paper_arm.model import load_model
-    from limbsim.solve import PostureSolver
+    from limbsim.models.paper_arm.model import load_model
+    from limbsim.solve.posture_solver import PostureSolver
 
     _check_solver_objective(args)
     if args.model is not None:

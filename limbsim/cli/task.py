@@ -1,4 +1,4 @@
-"""``limbsim task``: a task of holds and rests (:mod:`limbsim.task`) on the command line.
+"""``limbsim task``: a task of holds and rests (:mod:`limbsim.studies.task`) on the command line.
 
 Prints the per-step table (%MVC, endurance time, residual capacity at each step's end, the
 limiting joint and muscle) or, with ``--json``, the table, the fatigue curves and the notes;
@@ -82,9 +82,9 @@ def _pairs(items: list[str], option: str, number: bool) -> dict[str, Any]:
 
 
 def run_from_args(args: argparse.Namespace):
-    """The :class:`limbsim.task.TaskResult` of the parsed options."""
+    """The :class:`limbsim.studies.task.TaskResult` of the parsed options."""
     import limbsim  # noqa: PLC0415
-    from limbsim.task import read_task, run_task  # noqa: PLC0415
+    from limbsim.studies.task import read_task, run_task  # noqa: PLC0415
 
     if not args.holds:
         raise ValueError("--holds FILE is required: the task's holds file (CSV or JSON).")
@@ -106,7 +106,7 @@ def run_from_args(args: argparse.Namespace):
 def write_dataset(ds, path: str, *, overwrite: bool) -> Path:
     """Write ``ds`` as netCDF (SciPy's netCDF3 writer) whole or not at all; an existing file only
     with ``overwrite``."""
-    from limbsim.output_files import refuse_link, replace_whole  # noqa: PLC0415
+    from limbsim.output.files import refuse_link, replace_whole  # noqa: PLC0415
 
     out = Path(path)
     refuse_link(out, "the task file")
@@ -130,7 +130,7 @@ def _print_table(result) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``limbsim task``; returns the exit code."""
-    from limbsim.task import TaskFileError  # noqa: PLC0415
+    from limbsim.studies.task import TaskFileError  # noqa: PLC0415
 
     try:
         result = run_from_args(args)

@@ -2,7 +2,7 @@
 
 Two methods, one result type (:class:`IKSolution`):
 
-- :class:`ArmIK`, the geometric solution for the paper's arm (:class:`~limbsim.model.Model`,
+- :class:`ArmIK`, the geometric solution for the paper's arm (:class:`~limbsim.model.model.Model`,
   every variant): the shoulder turns the arm about world -Y; the elbow turns the forearm about
   any fixed axis of the arm (read from MuJoCo at posture 0: in the anatomical variants the
   MoBL-ARMS elbow flexion axis, 3.5 deg off mediolateral; in the paper variant -Y); the wrist
@@ -42,14 +42,14 @@ Two methods, one result type (:class:`IKSolution`):
   centre's two-link problem, then Newton on (shoulder, elbow) with the wrist following).
 - :func:`solve_ik_dls`, damped least squares on MuJoCo's site Jacobian (``mj_jacSite``), for any
   model with a named end site and a set of free coordinates: the paper's arm or a
-  :class:`~limbsim.model.Model` (``limbsim.load_model("myoarm")``);
+  :class:`~limbsim.model.model.Model` (``limbsim.load_model("myoarm")``);
   position, and optionally the orientation of the site's frame.
   The iterate is kept inside the coordinates' ranges (each step is projected onto them).
 
 A target that cannot be reached is an answer, not an exception: status
 :attr:`IKStatus.UNREACHABLE` with the distance by which it is missed; a posture that reaches
 the target only with a joint outside its range is :attr:`IKStatus.OUT_OF_RANGE`, naming the
-joint. Angles in rad, positions in m, world frame (see :mod:`limbsim.mechanics`).
+joint. Angles in rad, positions in m, world frame (see :mod:`limbsim.statics.mechanics`).
 """
 
 from limbsim.ik.arm import ArmIK

@@ -10,8 +10,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from limbsim.mujoco_import import mujoco  # MuJoCo's safe import (MUJOCO_GL care)
-from limbsim.model import Model
-from limbsim.model_elements import ANGLE_TOLERANCE_RAD
+from limbsim.model.model import Model
+from limbsim.model.elements import ANGLE_TOLERANCE_RAD
 from limbsim.ik.result import IKSolution, IKStatus
 
 __all__ = ["ArmIK", "REACH_TOLERANCE_M"]

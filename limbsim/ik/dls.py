@@ -10,8 +10,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from limbsim.mujoco_import import mujoco  # MuJoCo's safe import (MUJOCO_GL care)
-from limbsim.model import Model
-from limbsim.model_elements import ANGLE_TOLERANCE_RAD
+from limbsim.model.model import Model
+from limbsim.model.elements import ANGLE_TOLERANCE_RAD
 from limbsim.ik.result import IKSolution, IKStatus
 
 __all__ = ["solve_ik_dls"]
@@ -127,7 +127,7 @@ def solve_ik_dls(model: Any, site: str, target_m: Sequence[float], *,
     to the target's (world frame) and ``J`` the same multiple of the rotation Jacobian.
 
     Args:
-        model: a :class:`~limbsim.model.Model` (the paper's arm or any MuJoCo model).
+        model: a :class:`~limbsim.model.model.Model` (the paper's arm or any MuJoCo model).
         site: the end site (ValueError naming the nearest when unknown).
         target_m: (3,) world target, m.
         coordinates: the free coordinates (default: every independent coordinate that is not

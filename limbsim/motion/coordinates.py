@@ -17,7 +17,7 @@ dynamics reports the generalized force that holds them there. The exception is a
 an active joint equality (MJCF ``<equality><joint joint1="follower" joint2="leader"
 polycoef="c0 ... c4"/>``) that the motion does not give: it follows its leader (moving or held)
 through the polynomial, ``y - y0 = c0 + c1 x + ... + c4 x^4`` with ``x = q_leader - q0_leader``,
-its speed and acceleration by the chain rule (:func:`limbsim.joint_equality.polycoef_value`).
+its speed and acceleration by the chain rule (:func:`limbsim.model.joint_equality.polycoef_value`).
 A follower the motion does give keeps the motion's values (they are not checked against the
 polynomial).
 """
@@ -32,7 +32,7 @@ from typing import Mapping, Sequence
 import mujoco
 import numpy as np
 
-from limbsim.joint_equality import POLYCOEF_COUNT, polycoef_slope, polycoef_value
+from limbsim.model.joint_equality import POLYCOEF_COUNT, polycoef_slope, polycoef_value
 
 __all__ = ["CoordinateKind", "Follower", "ModelCoordinates", "nearest_names"]
 

@@ -30,7 +30,7 @@ supply ``tau`` and ``nu`` runs off to infinity) is reported with outcome :data:`
 the caller decides (a linear programme for the torque short, or the cvxpy problem). The next frame
 then starts cold.
 
-The frames run compiled by numba where it is installed (:func:`limbsim.fast_one.kernels`), else
+The frames run compiled by numba where it is installed (:func:`limbsim.solve.fast_one.kernels`), else
 over numpy.
 """
 
@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import numpy as np
 
-import limbsim.fast_one as fast_one
+import limbsim.solve.fast_one as fast_one
 from limbsim.sharing import dual_newton_kernels as kernels_module
 
 __all__ = ["CONVERGED", "EQUILIBRIUM_RTOL", "MAX_ITERATIONS", "NOT_CONVERGED", "solve_frames"]

@@ -5,16 +5,16 @@ pads and filters the record end to end), but each frame's force sharing needs on
 :func:`solve_in_chunks` takes the motion's :class:`~limbsim.motion.kinematics.Kinematics` (computed
 once, small: ``N x K`` numbers), cuts its frames into chunks of ``chunk_frames``, and solves each
 chunk with ``solve(model, kinematics_of_the_chunk, **options)``, in this process or on any
-``concurrent.futures.Executor`` (:mod:`limbsim.executors`: a worker loads the model once per
+``concurrent.futures.Executor`` (:mod:`limbsim.studies.executors`: a worker loads the model once per
 settings and keeps it). A chunk starts cold (the warm start across frames restarts at each chunk).
 
 **On disk** (``out_dir``): each chunk is one netCDF3 part ``<out>/<name>.parts/part-<k>.nc`` with
-its checksum file ``part-<k>.nc.sha256`` (:mod:`limbsim.part_checksums`), written by the task that
+its checksum file ``part-<k>.nc.sha256`` (:mod:`limbsim.output.part_checksums`), written by the task that
 solved it; ``settings.json`` beside them records what was solved (the model, the solver and its
 options, the frames, a digest of the kinematics). A resumed run trusts a part only when its bytes
 match its checksum, its ``limbsim_motion`` attribute is this run's settings digest and its times
 are exactly its chunk's frames; every other part is solved again, and one
-:class:`~limbsim.part_checksums.DamagedPartWarning` names them. A resume with other settings is
+:class:`~limbsim.output.part_checksums.DamagedPartWarning` names them. A resume with other settings is
 refused, naming what changed.
 
 **One file.** The parts are then joined into ``<out>/<name>.nc`` without holding more than one
@@ -43,11 +43,11 @@ from typing import Any
 
 import numpy as np
 
-from limbsim.executors import cached, check_executor, executor_died, executor_width, run_in_order
+from limbsim.studies.executors import cached, check_executor, executor_died, executor_width, run_in_order
 from limbsim.motion.kinematics import Kinematics
 from limbsim.motion.motion_outputs import MotionOutputError, check_motion_dataset, netcdf_bytes
-from limbsim.output_files import refuse_link, replace_whole
-from limbsim.part_checksums import DamagedPart, DamagedPartWarning, read_verified, write_verified
+from limbsim.output.files import refuse_link, replace_whole
+from limbsim.output.part_checksums import DamagedPart, DamagedPartWarning, read_verified, write_verified
 
 __all__ = ["CHUNK_FRAMES", "ChunkedMotion", "MotionChunksError", "part_name", "solve_in_chunks",
            "solve_motion_frames"]
@@ -336,7 +336,7 @@ def solve_in_chunks(model_source: str, kinematics: Kinematics, *, solve: Callabl
     """Solve the frames of ``kinematics`` in chunks (see the module docstring).
 
     Args:
-        model_source: the model as :func:`limbsim.musculoskeletal.load_musculoskeletal` takes
+        model_source: the model as :func:`limbsim.model.musculoskeletal.load_musculoskeletal` takes
             it (a path or a name); each worker loads it once.
         kinematics: the whole motion's filtered coordinates, speeds and accelerations.
         solve: ``solve(model, kinematics, **options)`` -> the Dataset (or an object with
@@ -366,7 +366,7 @@ def solve_in_chunks(model_source: str, kinematics: Kinematics, *, solve: Callabl
     from tqdm import tqdm  # noqa: PLC0415
 
     if load is None:
-        from limbsim.musculoskeletal import load_musculoskeletal as load  # noqa: PLC0415
+        from limbsim.model.musculoskeletal import load_musculoskeletal as load  # noqa: PLC0415
     if isinstance(chunk_frames, bool) or not isinstance(chunk_frames, (int, np.integer)) \
             or chunk_frames < 1:
         raise MotionOutputError(f"chunk_frames={chunk_frames!r}; give a whole number of frames "

@@ -11,12 +11,12 @@ held from that frame to the next (zero-order hold; the last frame's ends the ser
   ``tau_j`` the torque the muscles supply (``id_torque - reserve_torque``) and ``T_j`` the
   largest torque they can give about ``j`` in that direction **while holding the other
   balanced coordinates at theirs**, within the frame's force bounds ``passive + a_min F_a <=
-  F <= passive + F_a`` (:func:`limbsim.task.largest_joint_torques`, a row per joint and
-  frame): the %MVC of :mod:`limbsim.task`, frame by frame. A model whose coordinates are coupled
+  F <= passive + F_a`` (:func:`limbsim.studies.task.largest_joint_torques`, a row per joint and
+  frame): the %MVC of :mod:`limbsim.studies.task`, frame by frame. A model whose coordinates are coupled
   by joint equalities is refused here (the solution does not carry the coupling).
 
 Parameters ``F``, ``R``, ``r`` by body region (:data:`limbsim.endurance.THREE_COMPARTMENT_
-PARAMETERS`): a joint takes its name's region (:func:`limbsim.task.joint_region`: shoulder,
+PARAMETERS`): a joint takes its name's region (:func:`limbsim.studies.task.joint_region`: shoulder,
 elbow, else the pooled ``general`` set, with a note); a muscle takes the region of the balanced
 coordinate about which its mean ``|moment arm|`` over the solved frames is largest.
 ``regions={name: region}`` overrides either. A target of exactly 0 is a rest (``r`` applies);
@@ -40,7 +40,7 @@ import numpy as np
 from limbsim import endurance
 from limbsim.arrays import frozen_float_array
 from limbsim.sharing import Status
-from limbsim.task import joint_region, largest_joint_torques
+from limbsim.studies.task import joint_region, largest_joint_torques
 
 __all__ = ["MotionFatigue", "motion_fatigue"]
 

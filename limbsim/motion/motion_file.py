@@ -44,7 +44,7 @@ import mujoco
 import numpy as np
 
 from limbsim.motion.coordinates import CoordinateKind, ModelCoordinates, nearest_names
-from limbsim.output_files import create_new, refuse_link
+from limbsim.output.files import create_new, refuse_link
 
 __all__ = [
     "ANGLE_TOLERANCE_RAD",

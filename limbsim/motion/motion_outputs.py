@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from limbsim.output_files import refuse_link, replace_whole
+from limbsim.output.files import refuse_link, replace_whole
 
 __all__ = ["ACTIVATION", "FORCE", "Q", "RESERVE", "MotionOutputError", "check_motion_dataset",
            "check_new_file", "moving_coordinates", "plot_motion", "read_motion_netcdf",
@@ -356,7 +356,7 @@ def render_motion_video(model: Any, ds: Any, path: str | os.PathLike, *, fps: fl
     The renderer fits its camera to each posture, so the limb fills every frame.
 
     Args:
-        model: the :class:`~limbsim.model.Model` that was solved.
+        model: the :class:`~limbsim.model.model.Model` that was solved.
         ds: its solved motion's Dataset (``q`` over ``(time, coordinate)`` with the model's
             coordinate names; ``activation`` in ``model.muscle_names`` order or any order).
         path: the ``.mp4`` to write.

@@ -1,7 +1,7 @@
 """Joint reactions over a solved motion: each frame's muscle forces, loads and inertia, per connection.
 
 :func:`limbsim.solve_motion` with ``reactions=True`` calls :func:`motion_reactions` after the
-force sharing: :func:`limbsim.joint_reactions.joint_reactions` (which owns the definition and the
+force sharing: :func:`limbsim.statics.joint_reactions.joint_reactions` (which owns the definition and the
 sign convention: the wrench the parent exerts on the child through the joint, about the child's
 joint anchor) at every solved frame, with
 
@@ -13,7 +13,7 @@ joint anchor) at every solved frame, with
 
 Reserve actuators are not forces on bodies along a path: what a reserve supplies is carried by
 the joint, so the reaction's component along a hinge's axis (its *free-axis moment*,
-:meth:`~limbsim.joint_reactions.JointReactions.along_axis`) is the torque the muscles did not
+:meth:`~limbsim.statics.joint_reactions.JointReactions.along_axis`) is the torque the muscles did not
 supply: ~0 when they hold the whole torque, the reserve torque where reserves act (tested).
 
 The Dataset variables (:data:`VARIABLES`) are over ``(time, joint, xyz)``: ``joint`` is named as
@@ -30,7 +30,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from limbsim.joint_reactions import JointReactions, joint_reactions
+from limbsim.statics.joint_reactions import JointReactions, joint_reactions
 from limbsim.motion.coordinates import ModelCoordinates
 
 __all__ = ["VARIABLES", "XYZ", "motion_reactions", "reaction_variables"]
@@ -50,7 +50,7 @@ VARIABLES = {
                                        "joint reaction moment on the child body about its joint "
                                        "anchor, world frame"),
 }
-"""Dataset variable -> (:class:`~limbsim.joint_reactions.JointReactions` field, units, long
+"""Dataset variable -> (:class:`~limbsim.statics.joint_reactions.JointReactions` field, units, long
 name)."""
 
 
@@ -70,7 +70,7 @@ def motion_reactions(model: mujoco.MjModel, coordinates: ModelCoordinates, *, ti
         loads: the motion's :class:`~limbsim.motion.external_loads.ExternalLoad` list.
 
     Returns:
-        :class:`~limbsim.joint_reactions.JointReactions` with ``(N, J, 3)`` arrays, NaN in the
+        :class:`~limbsim.statics.joint_reactions.JointReactions` with ``(N, J, 3)`` arrays, NaN in the
         frames that were not solved.
 
     Raises:

@@ -1,6 +1,6 @@
 """MuJoCo's muscle curves with velocity, over the frames of a motion: FL x FV and the passive force.
 
-:mod:`limbsim.mujoco_muscle` evaluates MuJoCo's muscle gain at zero velocity (a posture at
+:mod:`limbsim.muscles.mujoco_muscle` evaluates MuJoCo's muscle gain at zero velocity (a posture at
 rest). Over a motion the muscle-tendon unit (MTU: MuJoCo's actuator length, a rigid tendon)
 shortens or lengthens, and MuJoCo's gain has a force-velocity factor. For an actuator of peak
 force ``F0`` (``gainprm[2]``, or ``scale / acc0`` when negative), ``prm = (range[2], force,

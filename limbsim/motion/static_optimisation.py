@@ -64,9 +64,9 @@ import mujoco
 import numpy as np
 import scipy.optimize
 
-from limbsim.model import Model
-from limbsim.model_registry import curve_provider
-from limbsim.muscle_model import SPECIFIC_TENSION_PA  # F02's PCSA = F0 / SPECIFIC_TENSION_PA
+from limbsim.model.model import Model
+from limbsim.model.registry import curve_provider
+from limbsim.muscles.muscle_model import SPECIFIC_TENSION_PA  # F02's PCSA = F0 / SPECIFIC_TENSION_PA
 from limbsim.motion.coordinates import ModelCoordinates, nearest_names
 from limbsim.motion.external_loads import ExternalLoad
 from limbsim.motion.frame_sharing import CONVERGED, solve_frames
@@ -162,7 +162,7 @@ class MotionSolution:
         lowpass_hz: the kinematics' cutoff (None: unfiltered).
         timings: seconds spent in ``kinematics``, ``inverse_dynamics``, ``sharing`` (and
             ``reactions``).
-        reactions: with ``reactions=True``, the :class:`~limbsim.joint_reactions.JointReactions`
+        reactions: with ``reactions=True``, the :class:`~limbsim.statics.joint_reactions.JointReactions`
             of every frame (``(N, J, 3)`` arrays, NaN where the frame is not solved; :mod:`limbsim.
             motion.motion_reactions`) [``joint_reaction_force_N``, ``joint_reaction_moment_Nm``
             over ``(time, joint, xyz)``, child body's frame, and their ``_world`` twins]; else
@@ -316,8 +316,8 @@ def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
     """Static optimisation over a motion (module docstring).
 
     Args:
-        model: a ``mujoco.MjModel``, a :class:`~limbsim.model.Model`,
-            or what :func:`~limbsim.musculoskeletal.load_musculoskeletal` loads (an MJCF path, a
+        model: a ``mujoco.MjModel``, a :class:`~limbsim.model.model.Model`,
+            or what :func:`~limbsim.model.musculoskeletal.load_musculoskeletal` loads (an MJCF path, a
             model name). Its muscles are its actuators with MuJoCo's muscle gain.
         motion: a :class:`~limbsim.motion.motion_file.Motion`, a file
             :func:`~limbsim.motion.motion_file.read_motion` reads, or ready
@@ -438,7 +438,7 @@ def _model_parts(model: Any, curves: str | None
                          f"(limbsim.load_model()).")
     balanced = None
     if not isinstance(model, mujoco.MjModel):
-        from limbsim.musculoskeletal import load_musculoskeletal
+        from limbsim.model.musculoskeletal import load_musculoskeletal
         if not isinstance(model, Model):
             model = load_musculoskeletal(model)
         model, balanced = model.mj_model, model.balanced
@@ -499,7 +499,7 @@ def _kinematics(motion: Any, model: mujoco.MjModel, lowpass_hz: float | None,
 
 def _coupling(coordinates: ModelCoordinates, q: np.ndarray, columns: Sequence[str]) -> np.ndarray:
     """``(N, C, Z)`` ``dq/dz``: the chain rule through the joint equalities, ``z`` = ``columns``."""
-    from limbsim.joint_equality import polycoef_slope
+    from limbsim.model.joint_equality import polycoef_slope
     n = q.shape[0]
     t = np.zeros((n, len(coordinates), len(columns)))
     for z, name in enumerate(columns):

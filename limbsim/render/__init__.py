@@ -58,7 +58,7 @@ with one line) and nothing is written.
 OSMesa (``MUJOCO_GL``); :func:`check_image_size` refuses a size this OpenGL cannot hold.
 **Files** (:mod:`limbsim.render.files`): :func:`save_image` writes PNG or JPEG atomically.
 The paper's own figures (Table 2's positions, Fig. 13 and the flexion video,
-:func:`render_flexion_video`) are :func:`limbsim.paper_arm.figures.render_paper_figures`;
+:func:`render_flexion_video`) are :func:`limbsim.models.paper_arm.figures.render_paper_figures`;
 ``limbsim render`` is :mod:`limbsim.cli.render`.
 """
 

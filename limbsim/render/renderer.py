@@ -286,7 +286,7 @@ class Renderer:
                 it get the colour of the nearer end (the bar then says so).
             cmap: ``"gray_red"`` or a matplotlib colour map name.
             loads: ``mujoco`` style: loads with a ``site`` and a ``force_N`` (e.g.
-                :class:`~limbsim.musculoskeletal_statics.SiteLoad`), each an arrow of fixed
+                :class:`~limbsim.statics.general.SiteLoad`), each an arrow of fixed
                 length from its site along the force.
             load_site, show_load: line styles: the site a load hangs from (default
                 ``"hand_end"``), marked by a downward arrow of fixed length unless

@@ -21,7 +21,7 @@ import numpy as np
 if TYPE_CHECKING:
     import mujoco
 
-    from limbsim.model import Model
+    from limbsim.model.model import Model
 
 __all__ = [
     "SagittalCamera",

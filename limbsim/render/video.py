@@ -16,7 +16,7 @@ from limbsim.render.renderer import ACTIVATION_RANGE, Renderer
 from limbsim.render.sagittal_camera import SagittalCamera, fitted_image_size
 
 if TYPE_CHECKING:
-    from limbsim.model import Model
+    from limbsim.model.model import Model
 
 __all__ = ["FLEXION_ANGLES_DEG", "FlexionVideo", "render_flexion_video"]
 
@@ -65,7 +65,7 @@ def render_flexion_video(model: Model, path: str | Path, *,
                          ) -> FlexionVideo:
     """MP4 of the elbow flexing through ``angles_deg`` holding the load, muscles by activation.
 
-    Each frame's activations come from :class:`limbsim.solve.PostureSolver` (``objective``,
+    Each frame's activations come from :class:`limbsim.solve.posture_solver.PostureSolver` (``objective``,
     default F02) with ``load_N`` hanging at ``load_site``; the colour scale is shared by all
     frames (default the fixed 0-1 :data:`ACTIVATION_RANGE`), and so is the camera, fitted to
     every frame's posture at once. A posture that is not solved is drawn with gray muscles
@@ -92,8 +92,8 @@ def render_flexion_video(model: Model, path: str | Path, *,
     """
     import mediapy
 
-    from limbsim.mechanics import downward_load
-    from limbsim.solve import PostureSolver
+    from limbsim.statics.mechanics import downward_load
+    from limbsim.solve.posture_solver import PostureSolver
 
     if not (math.isfinite(fps) and fps > 0):
         raise ValueError(f"Frame-per-second value {fps!r} is invalid; give a positive number.")

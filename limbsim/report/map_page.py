@@ -1,4 +1,4 @@
-"""The report of a map (:mod:`limbsim.maps`): a heat map whose cells show their numbers on hover.
+"""The report of a map (:mod:`limbsim.studies.maps.study`): a heat map whose cells show their numbers on hover.
 
 Every variable over the map's two dimensions (``z``, ``x``) is shown in a cell's tooltip, each
 variable over one more (``muscle``: forces, activations) as a table; the heat map shows the

@@ -11,7 +11,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from limbsim.output_files import refuse_link, replace_whole
+from limbsim.output.files import refuse_link, replace_whole
 from limbsim.report.map_page import map_report_html
 from limbsim.report.page import ReportInputError
 from limbsim.report.task_page import task_report_html
@@ -21,7 +21,7 @@ __all__ = ["read_dataset", "report_html", "write_report"]
 
 def report_html(source: Any) -> str:
     """The report of a task or a map: an ``xarray.Dataset`` (``TaskResult.to_dataset()``, a map
-    of :mod:`limbsim.maps`), or the path of a netCDF file holding one.
+    of :mod:`limbsim.studies.maps.study`), or the path of a netCDF file holding one.
 
     Raises:
         ReportInputError: a dataset that is neither (its ``title`` attribute says which).
@@ -59,7 +59,7 @@ def write_report(text: str, path: str | os.PathLike, *, overwrite: bool = False)
 
     Raises:
         FileExistsError: ``path`` exists and ``overwrite`` is False.
-        ValueError: ``path`` is a link or a directory (:mod:`limbsim.output_files`).
+        ValueError: ``path`` is a link or a directory (:mod:`limbsim.output.files`).
     """
     path = Path(path)
     refuse_link(path, "the report")

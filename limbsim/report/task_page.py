@@ -1,4 +1,4 @@
-"""The report of a task (:meth:`limbsim.task.TaskResult.to_dataset`): its table, the residual
+"""The report of a task (:meth:`limbsim.studies.task.TaskResult.to_dataset`): its table, the residual
 capacity of each joint over time (hover for the values), and the notes."""
 
 from __future__ import annotations

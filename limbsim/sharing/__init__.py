@@ -12,7 +12,7 @@ has infinitely many solutions, and one is picked by minimising an objective with
 
 Signs: the limb's conventions (tension positive, moment arm ``r = -dL/dq`` positive for a flexor,
 ``tau`` = the torque the muscles must supply, positive = flexion) are owned by
-:mod:`limbsim.mechanics`, which produces ``A`` and ``tau``; this module only assumes them. The
+:mod:`limbsim.statics.mechanics`, which produces ``A`` and ``tau``; this module only assumes them. The
 signs it owns itself:
 
 * ``residual_Nm = A F - tau`` (zero at equilibrium) and, for an infeasible load,
@@ -61,7 +61,7 @@ Example::
     result.dual_Nm                # [10000.] N² per N·m (d f*/d tau = 2 tau / sum r² = 20 / 0.002)
 
 :func:`solve_slsqp` is the paper's solver (SciPy SLSQP), kept as an independent reference, and
-:func:`~limbsim.load_interval.load_interval` finds the loads along a direction that can be held
+:func:`~limbsim.sharing.load_interval.load_interval` finds the loads along a direction that can be held
 (an interval; :func:`max_load_scale` its upper end for a posture held without the load).
 
 Modules (scipy's layout: one entry point, one result type, one module per method)::
@@ -86,8 +86,8 @@ This package re-exports the names others import from ``limbsim.sharing``.
 
 from __future__ import annotations
 
-from limbsim.load_interval import LoadInterval, load_interval
-from limbsim.polish import POLISH_MAX_ROUNDS, POLISH_MAX_STEPS
+from limbsim.sharing.load_interval import LoadInterval, load_interval
+from limbsim.sharing.polish import POLISH_MAX_ROUNDS, POLISH_MAX_STEPS
 from limbsim.sharing.formulation import (OPTIMALITY_ATOL, OPTIMALITY_RTOL, REFERENCE_ACTIVITY,
                                          Formulation)
 from limbsim.sharing.holdable import INFEASIBILITY_TOL_NM, max_load_scale

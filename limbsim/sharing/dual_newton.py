@@ -6,8 +6,8 @@ the cvxpy reference, for one posture or a batch.
 reference -- for the separable objectives F01 ``ΣF²``, F02 ``Σ(F/PCSA)³`` and F03
 ``Σ(F/Fmax)²`` with box bounds, by a damped Newton method on the ``J``-dimensional dual, written
 once in :mod:`limbsim.sharing.dual_newton_kernels`: compiled by numba where it is installed (one
-posture inside :mod:`limbsim.fast_one`'s single call, a batch posture after posture), else run
-over numpy. (Moved here from :mod:`limbsim.fast`, which re-exports its names.)
+posture inside :mod:`limbsim.solve.fast_one`'s single call, a batch posture after posture), else run
+over numpy. (Moved here from :mod:`limbsim.statics.batched`, which re-exports its names.)
 
 The dual method, in the reference's scaled unknowns ``x = F / Fmax`` and scaled objective
 ``Σ c_k x_k^p`` (``p = 2`` for F01 and F03, ``p = 3`` for F02; ``c`` from the cvxpy problem's
@@ -36,7 +36,7 @@ stays within 1e-6: see tests/test_single_posture.py).
 
 The other objectives stay with cvxpy: OpenSim's activation power ``Σ a^p`` (separable too, but
 for any real ``p >= 1``, including the linear programme ``p = 1``) and AnyBody's min-max (a
-linear programme whose forces are not unique); :class:`limbsim.solve.PostureSolver` with
+linear programme whose forces are not unique); :class:`limbsim.solve.posture_solver.PostureSolver` with
 ``backend="fast"`` keeps the cvxpy problem for them, and its results name the cvxpy solver.
 """
 
@@ -47,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-import limbsim.fast_one as fast_one
+import limbsim.solve.fast_one as fast_one
 from limbsim.sharing.formulation import OPTIMALITY_ATOL, OPTIMALITY_RTOL
 import limbsim.sharing.dual_newton_kernels as kernels_module
 from limbsim.sharing.dual_newton_kernels import (CERTIFIED as _CERTIFIED, EQUILIBRIUM_RTOL,
@@ -221,7 +221,7 @@ class FastSharing:
         ``solver`` is :data:`SOLVER_NAME` and ``iterations`` the Newton iterations, unless the
         posture went to the reference (then its solver and iterations). With numba installed
         the Newton iterations and the post-processing run compiled
-        (:mod:`limbsim.fast_one`, :attr:`compiled`), else in numpy; both are the same method.
+        (:mod:`limbsim.solve.fast_one`, :attr:`compiled`), else in numpy; both are the same method.
         """
         started = time.perf_counter()
         posture = self._setup.posture(moment_arms_m, required_torque_Nm, active_force_N,
@@ -230,7 +230,7 @@ class FastSharing:
 
     @property
     def compiled(self) -> bool:
-        """True when :meth:`solve` runs the numba kernels of :mod:`limbsim.fast_one` (numba
+        """True when :meth:`solve` runs the numba kernels of :mod:`limbsim.solve.fast_one` (numba
         installed and ``LIMBSIM_NUMBA`` not 0), False when it runs numpy. Asking loads the
         kernels (see :attr:`_kernels`)."""
         return self._kernels is not None
@@ -314,7 +314,7 @@ class FastSharing:
     def _solve_made(self, arms: np.ndarray, tau: np.ndarray, active: np.ndarray,
                     passive: np.ndarray, direction: np.ndarray | None, load: float,
                     started: float) -> tuple[SharingResult | None, np.ndarray | None]:
-        """One posture whose inputs a :class:`~limbsim.solve.PostureSolver` made (moment arms
+        """One posture whose inputs a :class:`~limbsim.solve.posture_solver.PostureSolver` made (moment arms
         and torques from MuJoCo, F_CE and F_PE >= 0 from the Hill curves), under
         Bounds.PAPER with the compiled kernels: the converged result and the activations
         (Eq. 13, NaN where F_CE = 0) in one kernel call and no validation beyond the kernel's

@@ -3,7 +3,7 @@ one problem (:func:`newton`) and for many in order, cold or warm-started (:func:
 with the method's constants.
 
 Every caller runs these functions: :class:`limbsim.sharing.dual_newton.FastSharing` for one
-posture (inside the compiled :mod:`limbsim.fast_one`) and for a batch, and
+posture (inside the compiled :mod:`limbsim.solve.fast_one`) and for a batch, and
 :mod:`limbsim.motion.frame_sharing` for the frames of a motion. The problem, in the caller's
 scaled unknowns y::
 

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from limbsim.load_interval import LoadInterval, load_interval
+from limbsim.sharing.load_interval import LoadInterval, load_interval
 from limbsim.sharing.holdable import (_LOAD_HEADROOM, INFEASIBILITY_TOL_NM, _min_l1_deficit,
                                       holds_load_either_side, interval_sentence, outside)
 from limbsim.sharing.inputs import _check_sign, _finite_array, _names
@@ -34,7 +34,7 @@ which bounds ``f(F) - f*`` and is zero exactly when the KKT conditions hold:
 :attr:`Formulation.reference_value`); for the min-max LP as the stationarity and
 complementarity of :meth:`ForceSharingProblem.kkt_residual`. A solver's "optimal" that misses
 it is re-solved with tighter solver tolerances, else reported INACCURATE. The fast backend
-(:mod:`limbsim.fast`) is held to the same numbers against this reference."""
+(:mod:`limbsim.statics.batched`) is held to the same numbers against this reference."""
 
 OPTIMALITY_ATOL = 1e-12
 """The absolute floor of the ``OPTIMALITY_RTOL`` promise, as a fraction of the objective with
@@ -67,7 +67,7 @@ class Formulation:
     """The validated numbers a force-sharing problem is built from, shared by its solvers.
 
     :class:`ForceSharingProblem` builds its cvxpy problem from one, and
-    :class:`limbsim.fast.FastSharing` its dual Newton method from the same one
+    :class:`limbsim.statics.batched.FastSharing` its dual Newton method from the same one
     (``ForceSharingProblem.formulation``): the muscle and joint sets, ``fmax`` (K,) N,
     ``pcsa`` (K,) m², the objective, the bounds and the activation exponent; ``scale`` and
     ``weights`` give the scaled objective the solvers see (``Σ (w x)^p`` in ``x = F / Fmax``,
@@ -357,7 +357,7 @@ class Formulation:
 
     def holdable_loads(self, posture: _Posture) -> LoadInterval | None:
         """The loads [N] along the posture's load direction that can be held
-        (:func:`~limbsim.load_interval.load_interval` of the torque without the load), None when
+        (:func:`~limbsim.sharing.load_interval.load_interval` of the torque without the load), None when
         no load along it can be held, not even zero.
 
         Raises:

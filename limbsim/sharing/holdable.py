@@ -1,7 +1,7 @@
 """The loads a posture can hold: the deficit LP of a load that cannot be held, the largest load
 (:func:`max_load_scale`), the proof by linear algebra that a load is inside the holdable
 interval, and the sentences that report it (the interval itself is
-:func:`limbsim.load_interval.load_interval`)."""
+:func:`limbsim.sharing.load_interval.load_interval`)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import scipy.optimize
 
-from limbsim.load_interval import LOAD_INTERVAL_MARGIN, LoadInterval, load_interval
+from limbsim.sharing.load_interval import LOAD_INTERVAL_MARGIN, LoadInterval, load_interval
 from limbsim.sharing.inputs import _finite_array
 
 __all__ = ["INFEASIBILITY_TOL_NM", "max_load_scale", "holds_load_either_side", "holds_more_load",
@@ -163,7 +163,7 @@ def max_load_scale(
 ) -> float:
     """Largest load scale ``s`` such that every load in ``[0, s]`` can be held.
 
-    The upper end of :func:`~limbsim.load_interval.load_interval` (the LP ``max s`` subject to
+    The upper end of :func:`~limbsim.sharing.load_interval.load_interval` (the LP ``max s`` subject to
     ``A F = fixed + s u``, ``lower <= F <= upper``; SciPy ``linprog``, HiGHS) for a posture that
     can be held without the load. When ``u`` is the joint torque of a 1 N load, ``s`` is the
     largest load in newtons along that direction. Because the feasible set of ``s`` is an

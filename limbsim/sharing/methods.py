@@ -50,6 +50,6 @@ def dual_newton_method() -> DualNewtonMethod:
         RuntimeError: none is registered (``import limbsim.sharing`` registers its dual_newton's).
     """
     if not _DUAL_NEWTON_METHOD:
-        raise RuntimeError(f"The {DUAL_NEWTON} solver is limbsim.fast's and is not registered; "
-                           f"import limbsim (which imports limbsim.fast) first.")
+        raise RuntimeError(f"The {DUAL_NEWTON} solver is limbsim.statics.batched's and is not registered; "
+                           f"import limbsim (which imports limbsim.statics.batched) first.")
     return _DUAL_NEWTON_METHOD[0]

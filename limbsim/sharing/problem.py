@@ -15,7 +15,7 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 
-from limbsim.polish import polish as _polish
+from limbsim.sharing.polish import polish as _polish
 from limbsim.sharing.formulation import Formulation, _Posture
 from limbsim.sharing.methods import DUAL_NEWTON, dual_newton_method
 from limbsim.sharing.objectives import Bounds, Objective
@@ -135,7 +135,7 @@ class ForceSharingProblem:
         solver: the solver of this formulation, interchangeable: a cvxpy solver name, passed
             explicitly to every solve (default ``"CLARABEL"``, the reference; only cvxpy's
             ``OPTIMAL`` status counts as success); ``"DUAL_NEWTON"``, limbsim's dual Newton
-            method for F01-F03 (:class:`limbsim.fast.FastSharing`: exact KKT conditions,
+            method for F01-F03 (:class:`limbsim.statics.batched.FastSharing`: exact KKT conditions,
             vectorised in :meth:`solve_batch`; what it does not converge on goes to the cvxpy
             problem), equal to the reference within 1e-6 relative objective (or 1e-12 of the
             objective at 10 % of Fmax, if larger) and 1e-6 N per muscle; or ``"SLSQP"``,
@@ -194,7 +194,7 @@ class ForceSharingProblem:
             self._slsqp_options = {**SLSQP_OPTIONS, **dict(solver_options or {})}
             solver_options = None
         if self._method == DUAL_NEWTON:
-            fast_objectives = dual_newton_method().objectives  # limbsim.fast's, registered
+            fast_objectives = dual_newton_method().objectives  # limbsim.statics.batched's, registered
             if self._setup.objective not in fast_objectives:
                 raise ValueError(
                     f"The dual Newton solver solves {', '.join(o.name for o in fast_objectives)} "
@@ -325,7 +325,7 @@ class ForceSharingProblem:
     @property
     def compiled(self) -> bool:
         """True when the dual Newton solver runs one posture compiled by numba
-        (:mod:`limbsim.fast_one`); False for its numpy path and for every other solver."""
+        (:mod:`limbsim.solve.fast_one`); False for its numpy path and for every other solver."""
         return bool(self._dual_newton is not None and self._dual_newton.compiled)
 
     @property

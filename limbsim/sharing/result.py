@@ -75,7 +75,7 @@ class SharingResult:
         min_load_scale: with ``max_load_scale``, the smallest load that can be held [N]: 0 when
             the posture can be held without the load, more when the load must push back
             against gravity (every load in ``[min_load_scale, max_load_scale]`` solves, none
-            outside it; see :mod:`limbsim.load_interval`); None when ``max_load_scale`` is.
+            outside it; see :mod:`limbsim.sharing.load_interval`); None when ``max_load_scale`` is.
         lower_bound_N: (K,) lower force bounds that applied [N].
         upper_bound_N: (K,) upper force bounds that applied [N].
         lower_bound_dual: (K,) ``d f*/d lower`` >= 0 [objective units per N].
@@ -162,7 +162,7 @@ _OPTIMAL_CODE = _CODE[Status.OPTIMAL]
 class Outcome:
     """How a posture of a :class:`SharingBatch` was solved (values of ``SharingBatch.outcome``).
 
-    * ``NEWTON``: the dual Newton method converged (``solver`` is :data:`limbsim.fast.SOLVER_NAME`).
+    * ``NEWTON``: the dual Newton method converged (``solver`` is :data:`limbsim.statics.batched.SOLVER_NAME`).
     * ``CERTIFIED_INFEASIBLE``: a Farkas direction showed that the load cannot be held, and the
       reference's deficit LP confirmed it (deficit and largest load as the reference reports);
       or Newton converged on a load beyond the reference's largest holdable load, which the
@@ -200,7 +200,7 @@ class SharingBatch:
         lower_bound_N, upper_bound_N: (N, K) force bounds (may be broadcast views).
         lower_bound_dual, upper_bound_dual: (N, K) bound multipliers, objective units per N.
         messages: row -> message for every row whose message is not the converged one.
-        solvers: row -> solver for every row not solved by :data:`limbsim.fast.SOLVER_NAME`.
+        solvers: row -> solver for every row not solved by :data:`limbsim.statics.batched.SOLVER_NAME`.
         solve_time_s: wall-clock time of the whole batch call, s.
         newton_time_s: of which in the Newton sweeps, s.
         reference_time_s: of which in the reference (deficit LPs, cvxpy fallbacks), s.

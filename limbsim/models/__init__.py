@@ -1,0 +1,1 @@
+"""Model packages: what a model brings beyond its MJCF (the paper's arm)."""

@@ -1,0 +1,1 @@
+"""Muscle curves: the protocol every provider follows and MuJoCo's own curves."""

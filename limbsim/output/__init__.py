@@ -1,0 +1,1 @@
+"""Output files written safely, and the checksums of parts read back."""

@@ -1,0 +1,1 @@
+"""PostureSolver: statics + force sharing + activations for one posture or N, for every model."""

@@ -1,0 +1,1 @@
+"""Studies over many postures: batches, maps, Monte Carlo, sensitivities, tasks, their executors."""

@@ -1,0 +1,1 @@
+"""Maps over hand positions: strength, effort, endurance, capability, joint load."""

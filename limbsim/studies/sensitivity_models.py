@@ -1,0 +1,267 @@
+"""Sensitivities of forces, effort and strength to the parameters of any MuJoCo model, from the KKT conditions.
+
+:func:`limbsim.studies.sensitivity.sensitivities` hands a
+:class:`~limbsim.model.model.Model` to :func:`model_sensitivities`. The method
+is the paper arm's (:mod:`limbsim.studies.sensitivity`: implicit differentiation of the force sharing's
+KKT conditions on its active set, the envelope theorem for the objective, Danskin's theorem on
+the strength LP's dual), with the partials of the statics that a MuJoCo model gives. The
+parameters (:mod:`limbsim.model.parameters` says how MuJoCo reads each):
+
+* ``fmax_N[<muscle>]`` (N): the muscle's F0. MuJoCo's active and passive forces scale with it,
+  so the bounds do (``d bound / d F0 = bound / F0``), and F02's PCSA and F03's weight. Exact.
+* ``optimal_length_m[<muscle>]`` (m): ``L0``, with the non-fibre part ``L_s`` fixed. It moves
+  MuJoCo's force-length and passive curves, so the physiological bounds (under the paper's
+  bounds nothing depends on it: 0). Partials of ``F0 FL`` and ``F_PE`` by a central difference
+  of MuJoCo's ``mju_muscleGain``/``mju_muscleBias`` (step :data:`LENGTH_STEP` relative).
+* ``body_mass_kg[<body>]`` (kg): the body's mass (its inertia scaled with it, which statics does
+  not feel): the required torque changes by ``-Tᵀ J_comᵀ g`` per kg (MuJoCo's COM Jacobian,
+  ``mj_jacBodyCom``). Exact. Default: every body with mass a balanced coordinate moves.
+* ``site_pos_m[<site>.<x|y|z>]`` (m): the site's position in its body frame (default the load
+  site; via sites of muscle paths can be named: their moment arms and lengths change). Partials
+  of the moment arms, torques and curves by a central difference of MuJoCo's statics (step
+  :data:`SITE_STEP_M`); the solve is not repeated.
+* ``load_N`` (N).
+
+The result is a :class:`limbsim.studies.sensitivity.Sensitivities`. The paper arm's
+``moment_arm_scale`` and ``segment_mass_kg`` are not parameters here (a MuJoCo model's moment
+arms come from its path geometry; its masses are per body).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from limbsim.sharing.largest_load import checked_load, largest_loads
+from limbsim.model.parameters import AXES, ModelChange, massive_bodies, optimal_lengths_m, perturbed_mujoco, rebuilt
+from limbsim.muscles.mujoco_muscle import muscle_curves
+from limbsim.model.model import Model
+from limbsim.solve.mujoco_muscle_solver import MuJoCoMuscleSolver
+from limbsim.statics.general import SiteLoad
+from limbsim.sharing import Bounds, Objective
+from limbsim.studies.uncertainty.models import unit_load_statics
+
+__all__ = ["LENGTH_STEP", "SITE_STEP_M", "gravity_per_kg", "model_sensitivities", "kkt_response",
+           "objective_terms"]
+
+LENGTH_STEP = 1e-6
+"""Relative step of ``L0`` in the central difference of MuJoCo's curves (error ~ step², round-off
+~ 1e-16 / step: both far below 1e-9 relative)."""
+
+SITE_STEP_M = 1e-6
+"""Step [m] of a site's position in the central difference of MuJoCo's statics (moment arms of
+order 0.01-0.1 m vary on millimetres: error ~ (step / 1 mm)² relative)."""
+
+_BOUND_RTOL = 1e-9  # a force within this (relative to Fmax) of a bound sits at it
+_SMOOTH = (Objective.SUM_SQUARED_FORCE, Objective.SUM_CUBED_STRESS,
+           Objective.SUM_SQUARED_NORMALIZED_FORCE)
+
+
+def gravity_per_kg(model: Model, qpos: np.ndarray, bodies: Sequence[str]) -> np.ndarray:
+    """(B, J) the change of the torque the muscles must supply per kg of each body's mass [N·m/kg]:
+    ``-Tᵀ J_comᵀ g`` on the balanced coordinates (``T = dq/dz``), at ``qpos``."""
+    m = model.mj_model
+    d = mujoco.MjData(m)
+    d.qpos[:] = qpos
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_comPos(m, d)
+    projection = model.coordinate_jacobian(qpos)[:, model.balanced_columns]  # (nv, J)
+    jacp = np.zeros((3, m.nv))
+    out = []
+    for body in bodies:
+        b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body)
+        if b <= 0:
+            raise ValueError(f"Unknown body {body!r} in {model.source}; its bodies are "
+                             f"{', '.join(model.body_names[1:10])}...")
+        mujoco.mj_jacBodyCom(m, d, jacp, None, b)
+        out.append(-(jacp.T @ np.asarray(m.opt.gravity, dtype=float)) @ projection)
+    return np.array(out).reshape(len(bodies), len(model.balanced))
+
+
+def objective_terms(objective: Objective, forces: np.ndarray, fmax: np.ndarray, pcsa: np.ndarray
+                    ) -> tuple[np.ndarray, ...]:
+    """A smooth objective at the forces, per muscle: its terms, gradient and Hessian diagonal,
+    and the partials of the terms and the gradient in each muscle's Fmax (F02's PCSA = Fmax /
+    sigma, so its stress goes as F / Fmax; F01 does not depend on Fmax)."""
+    k = len(forces)
+    if objective is Objective.SUM_SQUARED_FORCE:
+        terms, grad, hess = forces**2, 2 * forces, np.full(k, 2.0)
+        d_terms_fmax, d_grad_fmax = np.zeros(k), np.zeros(k)
+    elif objective is Objective.SUM_CUBED_STRESS:
+        terms, grad, hess = (forces / pcsa) ** 3, 3 * forces**2 / pcsa**3, 6 * forces / pcsa**3
+        d_terms_fmax, d_grad_fmax = -3 * terms / fmax, -3 * grad / fmax
+    else:
+        terms, grad, hess = (forces / fmax) ** 2, 2 * forces / fmax**2, 2 / fmax**2
+        d_terms_fmax, d_grad_fmax = -2 * terms / fmax, -2 * grad / fmax
+    return terms, grad, hess, d_terms_fmax, d_grad_fmax
+
+
+def kkt_response(arms: np.ndarray, forces: np.ndarray, hess: np.ndarray, nu: np.ndarray,
+                 at_lower: np.ndarray, at_upper: np.ndarray, *, d_arms: np.ndarray, d_tau: np.ndarray,
+                 d_lower: np.ndarray, d_upper: np.ndarray, d_grad: np.ndarray
+                 ) -> tuple[np.ndarray, bool]:
+    """``dF/dθ`` (K, P) on a fixed active set (the system of :mod:`limbsim.studies.sensitivity`), and
+    whether the KKT matrix was singular (least squares used).
+
+    Args: ``arms`` (J, K); ``forces``, ``hess`` (Hessian diagonal) (K,); ``nu`` (J,); the bound
+    masks (K,); partials at fixed F: ``d_arms`` (P, J, K), ``d_tau`` (J, P), ``d_lower``,
+    ``d_upper``, ``d_grad`` (K, P).
+    """
+    j, k = arms.shape
+    d_forces = np.zeros_like(d_lower)
+    d_forces[at_lower] = d_lower[at_lower]
+    d_forces[at_upper] = d_upper[at_upper]
+    free = ~(at_lower | at_upper)
+    fr = np.flatnonzero(free)
+    n_free = len(fr)
+    kkt = np.zeros((n_free + j, n_free + j))
+    kkt[:n_free, :n_free] = np.diag(hess[fr])
+    kkt[:n_free, n_free:] = -arms[:, fr].T
+    kkt[n_free:, :n_free] = arms[:, fr]
+    rhs = np.zeros((n_free + j, d_lower.shape[1]))
+    rhs[:n_free] = -d_grad[fr] + np.einsum("pjk,j->kp", d_arms, nu)[fr]
+    rhs[n_free:] = d_tau - np.einsum("pjk,k->jp", d_arms, forces) - arms[:, ~free] @ d_forces[~free]
+    singular = False
+    try:
+        solved = np.linalg.solve(kkt, rhs)
+    except np.linalg.LinAlgError:
+        solved, singular = np.linalg.lstsq(kkt, rhs, rcond=None)[0], True
+    d_forces[fr] = solved[:n_free]
+    return d_forces, singular
+
+
+def model_sensitivities(model: Model, posture: Mapping[str, float] | Sequence[float] | np.ndarray | None,
+                        load_N: float, *, objective: Objective | str, bounds: Bounds | str | None,
+                        load_site: str | None, load_direction: Sequence[float],
+                        bodies: Sequence[str] | None = None, sites: Sequence[str] | None = None
+                        ) -> dict[str, Any]:
+    """:func:`limbsim.studies.sensitivity.sensitivities` for a MuJoCo model: the fields of its
+    :class:`~limbsim.studies.sensitivity.Sensitivities` (which that module builds).
+
+    Raises:
+        ValueError: an objective other than F01-F03, no load site, a bad posture or load, unknown
+            bodies or sites, or a load the muscles cannot hold (the message gives the largest).
+    """
+    objective = Objective.parse(objective)
+    if objective not in _SMOOTH:
+        raise ValueError(f"sensitivities differentiate the KKT conditions of F01, F02 and F03; got "
+                         f"{objective.name} (not smooth).")
+    bounds = Bounds.PHYSIOLOGICAL if bounds is None else Bounds.parse(bounds)
+    site = load_site if load_site is not None else model.default_load_site
+    if site is None:
+        raise ValueError(f"{model.source} has no default load site; give load_site= (one of its sites: "
+                         f"Model.site_names lists them).")
+    model.load_site_id(site)
+    load, direction = checked_load(load_N, load_direction)
+    solver = MuJoCoMuscleSolver(model, objective=objective, bounds=bounds, check=False)
+    mapping = solver.posture_mapping(posture)
+    loads = [SiteLoad(site, tuple(load * direction))] if load > 0 else []
+    sol = solver.solve(mapping, loads)
+    if not sol.success:
+        raise ValueError(f"The posture does not hold {load:g} N ({sol.status.name}: {sol.message}); "
+                         f"sensitivities need an optimum.")
+    res = sol.sharing
+    base = unit_load_statics(model, mapping, site, direction)
+    arms, k = base.moment_arms_m, len(model.muscles)
+    j = arms.shape[0]
+    fmax = base.fmax_N
+    pcsa = np.asarray(solver.pcsa_m2, dtype=float)
+    forces = np.asarray(res.forces_N, dtype=float)
+    lower, upper = np.asarray(res.lower_bound_N), np.asarray(res.upper_bound_N)
+    nu = np.asarray(res.dual_Nm, dtype=float)
+    mu_lo = np.asarray(res.lower_bound_dual, dtype=float)
+    mu_up = np.asarray(res.upper_bound_dual, dtype=float)
+    terms, grad, hess, d_terms_fmax, d_grad_fmax = objective_terms(objective, forces, fmax, pcsa)
+
+    bodies = massive_bodies(model) if bodies is None else tuple(bodies)
+    sites = (site,) if sites is None else tuple(sites)
+    moved = [f"{s}.{a}" for s in sites for a in AXES]
+    names = ([f"fmax_N[{m}]" for m in model.muscle_names]
+             + [f"optimal_length_m[{m}]" for m in model.muscle_names]
+             + [f"body_mass_kg[{b}]" for b in bodies] + [f"site_pos_m[{s}]" for s in moved] + ["load_N"])
+    units = ("N",) * k + ("m",) * k + ("kg",) * len(bodies) + ("m",) * len(moved) + ("N",)
+    ids = model.muscle_actuator_ids
+    length0 = optimal_lengths_m(model.mj_model, ids)
+    m = model.mj_model
+    values = np.concatenate([fmax, length0,
+                             [m.body_mass[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, b)] for b in bodies],
+                             [m.site_pos[model.site_id(s.rsplit('.', 1)[0]), AXES.index(s[-1])] for s in moved],
+                             [load]])
+    p = len(names)
+    d_arms = np.zeros((p, j, k))
+    d_fixed, d_unit = np.zeros((j, p)), np.zeros((j, p))
+    d_active, d_passive = np.zeros((k, p)), np.zeros((k, p))
+    d_grad, d_value = np.zeros((k, p)), np.zeros(p)
+    idx = np.arange(k)
+    d_active[idx, idx] = base.active_force_N / fmax  # F0 FL and F_PE are proportional to F0
+    d_passive[idx, idx] = base.passive_force_N / fmax
+    d_grad[idx, idx] = d_grad_fmax
+    d_value[:k] = d_terms_fmax
+    # optimal lengths: one central difference of every muscle's curves (each reads only its own)
+    plus = perturbed_mujoco(model, ModelChange(optimal_length_scale={n: 1 + LENGTH_STEP for n in model.muscle_names}))
+    minus = perturbed_mujoco(model, ModelChange(optimal_length_scale={n: 1 - LENGTH_STEP for n in model.muscle_names}))
+    lengths = np.asarray(sol.statics.curves.length_m, dtype=float)
+    hi, lo = muscle_curves(plus, ids, lengths), muscle_curves(minus, ids, lengths)
+    step = 2 * LENGTH_STEP * length0
+    d_active[idx, k + idx] = (hi.active_force_N - lo.active_force_N) / step
+    d_passive[idx, k + idx] = (hi.passive_force_N - lo.passive_force_N) / step
+    nb = len(bodies)
+    d_fixed[:, 2 * k:2 * k + nb] = gravity_per_kg(model, base.qpos, bodies).T
+    # site positions: central differences of MuJoCo's statics on a working copy
+    work = rebuilt(model, perturbed_mujoco(model, ModelChange()))
+    data = work.new_data()
+    for i, label in enumerate(moved):
+        s_name, axis = label.rsplit(".", 1)
+        s_id = work.site_id(s_name)
+        column = 2 * k + nb + i
+        ends = []
+        for sign in (1.0, -1.0):
+            work.mj_model.site_pos[s_id, AXES.index(axis)] += sign * SITE_STEP_M
+            ends.append(unit_load_statics(work, mapping, site, direction, data))
+            work.mj_model.site_pos[s_id, AXES.index(axis)] -= sign * SITE_STEP_M
+        a, b = ends
+        h = 2 * SITE_STEP_M
+        d_arms[column] = (a.moment_arms_m - b.moment_arms_m) / h
+        d_fixed[:, column] = (a.fixed_torque_Nm - b.fixed_torque_Nm) / h
+        d_unit[:, column] = (a.per_newton_Nm - b.per_newton_Nm) / h
+        d_active[:, column] = (a.active_force_N - b.active_force_N) / h
+        d_passive[:, column] = (a.passive_force_N - b.passive_force_N) / h
+    d_unit[:, -1] = 0.0
+    d_tau = d_fixed + load * d_unit
+    d_tau[:, -1] = base.per_newton_Nm
+    if bounds is Bounds.PHYSIOLOGICAL:
+        d_lower, d_upper = d_passive, d_passive + d_active
+    else:
+        d_lower, d_upper = np.zeros((k, p)), np.zeros((k, p))
+        d_upper[idx, idx] = 1.0  # upper = F0
+    tol = _BOUND_RTOL * fmax
+    at_lower, at_upper = forces <= lower + tol, forces >= upper - tol
+    degenerate = bool(np.any(at_lower & (mu_lo <= 1e-12 * max(1.0, np.max(np.abs(mu_lo)))))
+                      or np.any(at_upper & (mu_up <= 1e-12 * max(1.0, np.max(np.abs(mu_up))))))
+    d_forces, singular = kkt_response(arms, forces, hess, nu, at_lower, at_upper, d_arms=d_arms,
+                                      d_tau=d_tau, d_lower=d_lower, d_upper=d_upper, d_grad=d_grad)
+    d_arm_f = np.einsum("pjk,k->jp", d_arms, forces)
+    d_objective = d_value + nu @ (d_tau - d_arm_f) + mu_lo @ d_lower - mu_up @ d_upper
+    # strength: ds*/dθ = Σ_k ∂bound*_k c_k + F*·(∂A^T y) - y·∂fixed - s* y·∂u at fixed y
+    lo_b, up_b = base.bounds(bounds)
+    found = largest_loads(arms[None], base.fixed_torque_Nm[None], base.per_newton_Nm[None],
+                          lo_b[None], up_b[None])
+    s_star, is_unique = float(found.load[0]), bool(found.unique[0])
+    d_strength = np.full(p, np.nan)
+    if is_unique:
+        y = found.dual[0]
+        c = arms.T @ y
+        pushing = c > 0
+        f_star = np.where(pushing, up_b, lo_b)
+        d_bound = np.where(pushing[:, None], d_upper, d_lower)
+        d_strength = (c @ d_bound + np.einsum("pjk,k,j->p", d_arms, f_star, y)
+                      - y @ d_fixed - s_star * (y @ d_unit))
+        d_strength[-1] = 0.0
+    return dict(parameter_names=tuple(names), parameter_units=units, parameter_values=values,
+                muscle_names=model.muscle_names, objective=objective, forces_N=forces,
+                d_forces=d_forces, objective_value=float(res.objective_value), d_objective=d_objective,
+                strength_N=s_star, d_strength=d_strength, free=~(at_lower | at_upper),
+                degenerate=degenerate or singular, strength_unique=is_unique)

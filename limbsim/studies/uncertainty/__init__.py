@@ -1,0 +1,1 @@
+"""Monte Carlo over a model's parameters: 5/50/95 % bands."""
