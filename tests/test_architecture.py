@@ -355,3 +355,27 @@ def test_a_registered_source_gets_its_own_options_only() -> None:
         model_registry.unregister_model("tiny_test_scaled")
     with pytest.raises(TypeError, match="unexpected option.*scale"):
         limbsim.load_model(scale=2.0)
+
+
+# --------------------------------------------------------------------------- one statics engine
+
+# The engine's inner paths, and the modules that may take them directly instead of StaticsEngine:
+# the engine itself and its package; the solver, whose fast backend stages the batched path's
+# steps between its own (tested equal to the engine in tests/test_statics_paths.py); the paper
+# arm's Monte Carlo, which runs the batched path on a perturbed statics-only model.
+INNER_STATICS = {"StaticsSolver", "FastStatics", "musculoskeletal_statics"}
+MAY_TAKE_INNER_STATICS = ("limbsim.statics.", "limbsim.solve.", "limbsim.studies.uncertainty.study")
+
+
+def test_every_other_module_takes_its_statics_from_the_engine() -> None:
+    offenders = {}
+    for name, path in _module_names().items():
+        if name.startswith(MAY_TAKE_INNER_STATICS):
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom):
+                taken = {a.name for a in node.names} & INNER_STATICS
+                if taken:
+                    offenders.setdefault(name, set()).update(taken)
+    assert not offenders, (f"modules bypass limbsim.statics.engine.StaticsEngine: {offenders}; "
+                           f"use StaticsEngine(model).compute(postures, loads)")

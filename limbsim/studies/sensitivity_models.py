@@ -42,6 +42,7 @@ from limbsim.model.model import Model
 from limbsim.solve.mujoco_muscle_solver import MuJoCoMuscleSolver
 from limbsim.statics.general import SiteLoad
 from limbsim.sharing import Bounds, Objective
+from limbsim.statics.engine import StaticsEngine
 from limbsim.studies.uncertainty.models import unit_load_statics
 
 __all__ = ["LENGTH_STEP", "SITE_STEP_M", "gravity_per_kg", "model_sensitivities", "kkt_response",
@@ -164,7 +165,7 @@ def model_sensitivities(model: Model, posture: Mapping[str, float] | Sequence[fl
         raise ValueError(f"The posture does not hold {load:g} N ({sol.status.name}: {sol.message}); "
                          f"sensitivities need an optimum.")
     res = sol.sharing
-    base = unit_load_statics(model, mapping, site, direction)
+    base = unit_load_statics(StaticsEngine(model), mapping, site, direction)
     arms, k = base.moment_arms_m, len(model.muscles)
     j = arms.shape[0]
     fmax = base.fmax_N
@@ -212,7 +213,7 @@ def model_sensitivities(model: Model, posture: Mapping[str, float] | Sequence[fl
     d_fixed[:, 2 * k:2 * k + nb] = gravity_per_kg(model, base.qpos, bodies).T
     # site positions: central differences of MuJoCo's statics on a working copy
     work = rebuilt(model, perturbed_mujoco(model, ModelChange()))
-    data = work.new_data()
+    engine = StaticsEngine(work)  # reads work's site positions as they are changed below
     for i, label in enumerate(moved):
         s_name, axis = label.rsplit(".", 1)
         s_id = work.site_id(s_name)
@@ -220,7 +221,7 @@ def model_sensitivities(model: Model, posture: Mapping[str, float] | Sequence[fl
         ends = []
         for sign in (1.0, -1.0):
             work.mj_model.site_pos[s_id, AXES.index(axis)] += sign * SITE_STEP_M
-            ends.append(unit_load_statics(work, mapping, site, direction, data))
+            ends.append(unit_load_statics(engine, mapping, site, direction))
             work.mj_model.site_pos[s_id, AXES.index(axis)] -= sign * SITE_STEP_M
         a, b = ends
         h = 2 * SITE_STEP_M

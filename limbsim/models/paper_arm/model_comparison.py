@@ -53,7 +53,8 @@ from limbsim.model.model import Model
 from limbsim.models.paper_arm.model import SPECIFIC_TENSION_PA, load_model, segment_to_joint_angles
 from limbsim.muscles.mujoco_muscle import activation_from_force
 from limbsim.model.musculoskeletal import load_musculoskeletal, MYO_EXTRA_HINT, MissingExtraError, SiteSpec
-from limbsim.statics.general import SiteLoad, musculoskeletal_statics
+from limbsim.statics.engine import StaticsEngine
+from limbsim.statics.general import SiteLoad
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResult
 from limbsim.solve.posture_solver import PostureSolution, PostureSolver
 
@@ -298,10 +299,11 @@ def compare() -> Comparison:
                      for label, objective in OBJECTIVES.items()}
     load = SiteLoad(HAND_SITE, (0.0, 0.0, -LOAD_N))
     postures, notes, statics, torque_statics, myo, paper_solutions = {}, {}, {}, {}, {}, {}
+    myoarm_statics, torque_model_statics = StaticsEngine(myoarm), StaticsEngine(torque_model)
     for n, p in paper.TABLE_2_POSITIONS.items():
         postures[n], notes[n] = myoarm_posture(myoarm, n)
-        statics[n] = musculoskeletal_statics(myoarm, postures[n], loads=[load])
-        torque_statics[n] = musculoskeletal_statics(torque_model, postures[n], loads=[load])
+        statics[n] = myoarm_statics.compute(postures[n], [load])
+        torque_statics[n] = torque_model_statics.compute(postures[n], [load])
         myo[n] = _solve_myoarm(problems, postures[n], statics[n], load)
         q = segment_to_joint_angles([p.arm_rad, p.forearm_rad, p.hand_rad])
         paper_solutions[n] = {label: solver.solve(q, [downward_load(LOAD_N, PAPER_LOAD_SITE)])

@@ -137,7 +137,7 @@ def _triceps_geometry(model: Model) -> dict[str, float] | None:
     """
     import mujoco
 
-    from limbsim.statics.mechanics import StaticsSolver
+    from limbsim.statics.engine import StaticsEngine
 
     m = model.mj_model
     for name in TRICEPS:
@@ -154,7 +154,7 @@ def _triceps_geometry(model: Model) -> dict[str, float] | None:
         mujoco.mj_kinematics(m, data)
         return float(data.site("TRIlong_insertion").xpos[0] - data.site("elbow_centre").xpos[0])
 
-    statics = StaticsSolver(model)
+    statics = StaticsEngine(model)
     insertion_deg = _elbow_angle_where(insertion_ahead_m, 0.0, 150.0)
     arm_deg = _elbow_angle_where(
         lambda e: statics.compute([0.0, e, 0.0]).moment_arm("TRIlong", "elbow"), 0.0, 150.0)

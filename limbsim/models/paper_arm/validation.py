@@ -21,7 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from limbsim.statics.mechanics import StaticsSolver, mean_moment_arm
+from limbsim.statics.engine import StaticsEngine
+from limbsim.statics.mechanics import mean_moment_arm
 from limbsim.model.model import Model
 from limbsim.models.paper_arm.model import arm_build
 from limbsim.models.paper_arm.model import JOINT_NAMES, Variant, load_model
@@ -156,7 +157,7 @@ class MomentArmCheck:
 def validate_moment_arms(model: Model | None = None) -> list[MomentArmCheck]:
     """Compare every muscle's moment arms with the reference curves, sweep by sweep."""
     model = model or load_model()
-    solver = StaticsSolver(model)
+    solver = StaticsEngine(model)
     points = reference_points()
     every = reference_points(consistent_only=False)
     kept = {(p.muscle, p.joint, p.angle_deg) for p in points}

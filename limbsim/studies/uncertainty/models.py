@@ -40,7 +40,8 @@ from limbsim.statics.batched import FAST_OBJECTIVES, FastSharing
 from limbsim.sharing.largest_load import checked_load, largest_loads
 from limbsim.muscles.muscle_model import SPECIFIC_TENSION_PA
 from limbsim.model.model import Model
-from limbsim.statics.general import SiteLoad, musculoskeletal_statics
+from limbsim.statics.engine import StaticsEngine
+from limbsim.statics.general import SiteLoad
 from limbsim.model.parameters import AXES, ModelChange, massive_bodies, perturbed_mujoco, rebuilt
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, Status
 
@@ -159,10 +160,11 @@ class UnitLoadStatics:
         return np.zeros_like(self.fmax_N), self.fmax_N
 
 
-def unit_load_statics(model: Model, posture: Mapping[str, float], site: str,
-                      direction: np.ndarray, data: Any = None) -> UnitLoadStatics:
-    """MuJoCo's statics at ``posture`` with 1 N at ``site`` along ``direction`` (world frame)."""
-    st = musculoskeletal_statics(model, posture, loads=[SiteLoad(site, tuple(direction))], data=data)
+def unit_load_statics(engine: StaticsEngine, posture: Mapping[str, float], site: str,
+                      direction: np.ndarray) -> UnitLoadStatics:
+    """MuJoCo's statics (``engine``'s model) at ``posture`` with 1 N at ``site`` along
+    ``direction`` (world frame)."""
+    st = engine.compute(posture, [SiteLoad(site, tuple(direction))])
     load = np.asarray(st.load_torque_Nm, dtype=float)
     return UnitLoadStatics(
         moment_arms_m=np.asarray(st.moment_arms_m, dtype=float),
@@ -216,9 +218,9 @@ class _Study:
 def _solve_sample(study: _Study, row: np.ndarray) -> dict[str, np.ndarray]:
     """One sample's strength, effort and forces at every posture (a task)."""
     model = rebuilt(study.model, perturbed_mujoco(study.model, change_from_named(study.parameter_names, row)))
-    data = model.new_data()
+    engine = StaticsEngine(model)
     direction = np.array(study.direction)
-    sts = [unit_load_statics(model, p, study.load_site, direction, data) for p in study.postures]
+    sts = [unit_load_statics(engine, p, study.load_site, direction) for p in study.postures]
     arms = np.stack([s.moment_arms_m for s in sts])
     fixed = np.stack([s.fixed_torque_Nm for s in sts])
     per_newton = np.stack([s.per_newton_Nm for s in sts])
