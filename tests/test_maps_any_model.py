@@ -3,6 +3,7 @@ IK per cell, strength and effort equal to single solves at each cell's posture, 
 marked, the same netCDF + PNG, and bad input refused with a clear message."""
 
 import json
+import re
 
 import mujoco
 import numpy as np
@@ -196,3 +197,68 @@ def test_the_resume_command_repeats_the_model_options() -> None:
     again = build_parser().parse_args(shlex.split(resume_command(args))[1:])
     for name in ("kind", "model", "set", "radians", "move", "plane_axis", "plane_offset", "site"):
         assert getattr(again, name) == getattr(args, name), name
+
+
+# -- a model whose site cannot cover the grid plane (myoElbow: one coordinate, a 1-D arc) ---------
+
+def test_a_one_coordinate_model_is_refused_before_any_cell(tmp_path) -> None:
+    # myoElbow moves only r_elbow_flex: the wrist sweeps an arc, which a plane of (x, z) cells
+    # meets in points at most; the map is refused with the dimensions and the way out, and
+    # nothing is computed (before: 729 cells solved, all unreachable, an empty map)
+    with pytest.raises(ValueError) as refused:
+        maps.strength_map(0.05, model="myoelbow", workers=1, out=tmp_path)
+    text = str(refused.value)
+    for part in ("myoelbow", "'wrist'", "r_elbow_flex", "1 coordinate", "a curve",
+                 "dimension 0 within the grid plane", "needs 2", "limbsim batch --model myoelbow",
+                 "r_elbow_flex_deg"):
+        assert part in text, part
+    assert not list(tmp_path.iterdir())  # no part file, no map
+
+
+def test_a_plane_holding_the_arc_is_refused_too() -> None:
+    # turned towards the arc (plane axis -Y: normal -X, 3.5 deg from the elbow's axis), the plane
+    # meets it in a curve at best, still not an area
+    with pytest.raises(ValueError, match=r"sweeps a curve \(dimension 1\).* meets in .*"
+                                         r"\(dimension [01] within the grid plane\).* needs 2"):
+        maps.strength_map(0.05, model="myoelbow", plane_axis=(0, -1, 0), workers=1)
+
+
+def test_a_one_coordinate_model_is_refused_on_the_command_line(tmp_path, capsys) -> None:
+    from limbsim.cli import main
+
+    assert main(["map", "strength", "--model", "myoelbow", "--workers", "1",
+                 "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert "r_elbow_flex" in err and "dimension 0 within the grid plane" in err
+    assert "no finite value to draw" not in err  # before: the map was written, the plot failed
+    assert not (tmp_path / "strength.nc").exists()
+
+
+def test_the_default_myoarm_plane_is_covered_by_its_three_coordinates() -> None:
+    from limbsim.studies.maps.ik import PlaneIK
+
+    ik = PlaneIK(MYOARM, SITE, name="myoarm")
+    assert (ik.site_dimension, ik.plane_dimension) == (3, 2)
+
+
+def test_a_planar_arm_in_another_plane_is_told_the_plane_that_holds_it(tmp_path) -> None:
+    from side_arm import ARM_XML
+
+    from limbsim.studies.maps.ik import PlaneIK
+
+    path = tmp_path / "two_joint_arm.xml"  # the side arm with a shoulder: both hinges about X
+    path.write_text(ARM_XML.replace(
+        '<body name="upper">',
+        '<body name="upper"><joint name="shoulder" type="hinge" axis="-1 0 0" range="-1 1"/>'))
+    arm = limbsim.load_model(str(path))
+    with pytest.raises(ValueError, match=r"sweeps a surface \(dimension 2\).* \(dimension 1 "
+                                         r"within the grid plane\)") as refused:
+        PlaneIK(arm, "hand", name=str(path))  # the default grid plane: X-Z, across the motion
+    axis = json.loads(re.search(r"plane_axis=(\[[^\]]*\])", str(refused.value)).group(1))
+    np.testing.assert_allclose(np.abs(axis), [0.0, 1.0, 0.0], atol=1e-9)
+    ik = PlaneIK(arm, "hand", plane_axis=axis, name=str(path))
+    assert (ik.site_dimension, ik.plane_dimension) == (2, 2)
+    ds = maps.strength_map(0.1, model=str(path), end_site="hand", plane_axis=axis, workers=1)
+    assert int((ds.status != CellStatus.UNREACHABLE).sum()) >= 4  # the advice gives a map
+    with pytest.raises(ValueError, match=r"sweeps a curve.*others that move the site: shoulder"):
+        PlaneIK(arm, "hand", coordinates=["elbow"], plane_axis=axis, name=str(path))

@@ -52,6 +52,9 @@ IK_TOLERANCE_M = 1e-6
 of the cell's point (1 um: far below a cell, far above round-off)."""
 
 REACH_SAMPLES = 512  # postures spread over the moved coordinates' ranges for the reach bound
+DIMENSION_SAMPLES = 32  # of those, the postures whose site Jacobian gives the reachable dimension
+RANK_RTOL = 1e-6  # a singular value (or the Jacobian's component along the plane's normal)
+#                   below this fraction of the largest is zero
 DLS_RESTARTS = 4  # further descents from postures spread over the ranges (deterministic)
 
 
@@ -159,6 +162,78 @@ class PlaneIK:
         far = max(float(np.linalg.norm(self._site(lo + (hi - lo) * f) - self.shoulder_world_m))
                   for f in _spread_fractions(REACH_SAMPLES, len(coordinates)))
         self.reach = far
+        self.site_dimension, self.plane_dimension = self._dimensions(
+            [self._z0()] + [lo + (hi - lo) * f
+                            for f in _spread_fractions(DIMENSION_SAMPLES, len(coordinates))])
+        if self.plane_dimension < 2:
+            raise ValueError(self._not_an_area(name))
+
+    def _jacobian(self, z: np.ndarray) -> np.ndarray:
+        """(3, Z) the site's world position's derivative by the moved coordinates at ``z``
+        (through the couplings' followers)."""
+        m = self.model.mj_model
+        d = self._kinematics(z)
+        mujoco.mj_comPos(m, d)
+        jacp = np.zeros((3, m.nv))
+        mujoco.mj_jacSite(m, d, jacp, None, self.site_id)
+        cols = [self.model.coordinate_names.index(c) for c in self.coordinates]
+        return jacp @ self.model.coordinate_jacobian(d.qpos)[:, cols]
+
+    def _dimensions(self, postures: Sequence[np.ndarray]) -> tuple[int, int]:
+        """(the dimension of the set of site positions the moved coordinates reach, that of its
+        cut with the grid plane), the largest over ``postures``; ``self._turn_to`` the plane
+        axis of a vertical grid plane holding the site's motion when it lies in one (else
+        None). With the Jacobian ``J``: the first is ``rank J``; the plane (normal ``n``) cuts
+        one dimension from it unless ``n^T J = 0``, i.e. unless the site moves within planes
+        parallel to the grid."""
+        site = plane = 0
+        normals = []
+        for z in postures:
+            jac = self._jacobian(z)
+            u, s, _ = np.linalg.svd(jac)
+            if not s.size or s[0] == 0.0:
+                continue
+            rank = int(np.sum(s > RANK_RTOL * s[0]))
+            leaves = float(np.linalg.norm(self.normal @ jac)) > RANK_RTOL * s[0]
+            site, plane = max(site, rank), max(plane, rank - int(leaves))
+            normals.append(u[:, 2] if rank == 2 else None)
+        self._turn_to = None
+        if site == 2 and normals and all(v is not None and abs(v @ normals[0]) > 1 - RANK_RTOL
+                                         for v in normals) and abs(normals[0][2]) < RANK_RTOL:
+            axis = np.cross([0.0, 0.0, 1.0], normals[0])  # axis x Z = the motion's normal
+            self._turn_to = axis / np.linalg.norm(axis)
+        return site, plane
+
+    def _not_an_area(self, name: str) -> str:
+        """The refusal of a plane the site cannot cover: the dimensions and what to do."""
+        k, coords = len(self.coordinates), ", ".join(self.coordinates)
+        swept = {0: "a point", 1: "a curve", 2: "a surface"}.get(self.site_dimension, "a volume")
+        cut = "points at most" if self.plane_dimension == 0 else "a curve"
+        text = (f"A map of {name or 'this model'} needs its end site {self.site!r} to cover an "
+                f"area of the grid plane, and it cannot: moving {coords} ({k} coordinate"
+                f"{'s' if k > 1 else ''}) the site sweeps {swept} (dimension "
+                f"{self.site_dimension}), which the grid plane (normal "
+                f"{np.round(self.normal, 3).tolist()}, offset {self.offset_m:.3f} m) meets in "
+                f"{cut} (dimension {self.plane_dimension} within the grid plane); a map of (x, "
+                f"z) cells needs 2, else almost every cell is unreachable. ")
+        ways = []
+        if self._turn_to is not None:
+            ways.append(f"turn the grid plane to hold the site's motion (plane_axis="
+                        f"{np.round(self._turn_to, 6).tolist()}, --plane-axis)")
+        others = [c for c in _site_moving_coordinates(self.model, self.site)
+                  if c not in self.coordinates and c not in self.posture]
+        if others:
+            ways.append(f"move more coordinates (coordinates=, --move; others that move the "
+                        f"site: {', '.join(others)})")
+        if ways:
+            way = " or ".join(ways)
+            return text + way[0].upper() + way[1:] + "."
+        c = self.coordinates[0]
+        unit = "_m" if self.model.coordinate(c).kind.value == "slide" else "_deg"
+        return text + (f"The model has no other coordinate to move: compute along {coords} "
+                       f"instead, e.g. limbsim batch --model {name or 'MJCF'} --input a CSV of "
+                       f"the column {c}{unit} (docs/maps.md, 'A model that cannot cover the "
+                       f"plane').")
 
     def _z0(self) -> np.ndarray:
         q0 = self.model.qpos(self.posture)
