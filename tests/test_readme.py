@@ -89,6 +89,8 @@ RUN_BY = {
         "test_myoarm_command_line_prints_what_the_page_says",
     "limbsim batch --model myoelbow --input elbow.csv":
         "test_myoelbow_batch_prints_what_the_page_says",
+    "limbsim batch --model myoelbow --input angles.csv":
+        "test_myoelbow_strength_along_the_elbow_prints_what_the_page_says",
     'motion = read_motion("arm26_InverseKinematics.mot", model)':
         "test_motion_example_runs_on_arm26",
     "limbsim motion --model arm26_cvt3_mj3.xml": "test_motion_command_example_writes_its_files",
@@ -360,6 +362,13 @@ def test_myoarm_command_line_prints_what_the_page_says(tmp_path) -> None:
 def test_myoelbow_batch_prints_what_the_page_says(tmp_path) -> None:
     _needs_myo()
     e = example("limbsim batch --model myoelbow --input elbow.csv")
+    assert e.output is not None
+    assert_prints(_run_bash(e.code, tmp_path), e.output)
+
+
+def test_myoelbow_strength_along_the_elbow_prints_what_the_page_says(tmp_path) -> None:
+    _needs_myo()  # docs/maps.md: what to do where a map is refused for one coordinate
+    e = example("limbsim batch --model myoelbow --input angles.csv")
     assert e.output is not None
     assert_prints(_run_bash(e.code, tmp_path), e.output)
 

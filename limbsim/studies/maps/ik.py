@@ -23,6 +23,15 @@ end site's body. The grid's centre (the "shoulder") is the anchor of the first m
 coordinate's joint, and the reach is the farthest the site gets from it over postures spread
 evenly over the moved coordinates' ranges (a bound for the grid, not a promise: cells the IK
 cannot reach are ``UNREACHABLE`` with the distance by which its closest posture misses them).
+
+**A plane the site cannot cover is refused.** The rank of the site's Jacobian by the moved
+coordinates (at the held posture and :data:`DIMENSION_SAMPLES` spread postures) is the
+dimension of the positions the site reaches; the grid plane cuts one from it unless the site
+moves parallel to the plane. Below 2 (one coordinate, as myoElbow's elbow: an arc; or a surface
+across the plane) a plane of cells meets the reached set in points or a curve, almost every
+cell would be unreachable, and :class:`PlaneIK` raises ``ValueError`` with both dimensions and
+what to do (more coordinates, the plane axis holding a planar motion, or a batch along the one
+coordinate).
 """
 
 from __future__ import annotations
@@ -103,12 +112,15 @@ class PlaneIK:
     Attributes:
         coordinates: the moved coordinates; ``axis``, ``normal`` (3,) world unit vectors;
         ``offset_m``; ``shoulder_world_m`` (3,) the grid's centre, world;
-        ``shoulder_m`` (3,) it in the grid's frame (x along ``axis``, y along ``normal``, z up).
+        ``shoulder_m`` (3,) it in the grid's frame (x along ``axis``, y along ``normal``, z up);
+        ``site_dimension``, ``plane_dimension`` the dimension of the site's reached positions and
+        of their cut with the plane (module docstring).
 
     Raises:
         ValueError: an unknown site or coordinate (nearest names suggested), a coupled or
             locked coordinate to move, a held value outside its range, a plane axis that is not
-            horizontal, no coordinate to move.
+            horizontal, no coordinate to move, moved coordinates whose site cannot cover an
+            area of the plane (``plane_dimension`` < 2).
     """
 
     def __init__(self, model: Any, site: str, *, coordinates: Sequence[str] | None = None,
