@@ -241,15 +241,22 @@ def test_the_default_myoarm_plane_is_covered_by_its_three_coordinates() -> None:
     assert (ik.site_dimension, ik.plane_dimension) == (3, 2)
 
 
-def test_a_planar_arm_in_another_plane_is_told_the_plane_that_holds_it(tmp_path) -> None:
+def _two_joint_arm(tmp_path):
+    """The render tests' side arm with a shoulder: two hinges about X, moving the hand in the
+    Y-Z plane; its MJCF path."""
     from side_arm import ARM_XML
 
-    from limbsim.studies.maps.ik import PlaneIK
-
-    path = tmp_path / "two_joint_arm.xml"  # the side arm with a shoulder: both hinges about X
+    path = tmp_path / "two_joint_arm.xml"
     path.write_text(ARM_XML.replace(
         '<body name="upper">',
         '<body name="upper"><joint name="shoulder" type="hinge" axis="-1 0 0" range="-1 1"/>'))
+    return path
+
+
+def test_a_planar_arm_in_another_plane_is_told_the_plane_that_holds_it(tmp_path) -> None:
+    from limbsim.studies.maps.ik import PlaneIK
+
+    path = _two_joint_arm(tmp_path)
     arm = limbsim.load_model(str(path))
     with pytest.raises(ValueError, match=r"sweeps a surface \(dimension 2\).* \(dimension 1 "
                                          r"within the grid plane\)") as refused:
@@ -262,3 +269,17 @@ def test_a_planar_arm_in_another_plane_is_told_the_plane_that_holds_it(tmp_path)
     assert int((ds.status != CellStatus.UNREACHABLE).sum()) >= 4  # the advice gives a map
     with pytest.raises(ValueError, match=r"sweeps a curve.*others that move the site: shoulder"):
         PlaneIK(arm, "hand", coordinates=["elbow"], plane_axis=axis, name=str(path))
+
+
+def test_a_map_with_no_reached_cell_says_why_it_draws_nothing(tmp_path) -> None:
+    from limbsim.studies.maps.plot import plot_map
+
+    path = _two_joint_arm(tmp_path)
+    # a plane that covers the arm's motion, 1 m beside it: every cell is out of reach
+    ds = maps.strength_map(0.1, model=str(path), end_site="hand", plane_axis=(0, 1, 0),
+                           plane_offset_m=1.0, workers=1)
+    assert (ds.status.values == CellStatus.UNREACHABLE).all()
+    with pytest.raises(ValueError, match=rf"of the map's {ds.status.size} cells "
+                                         rf"{ds.status.size} unreachable; the closest posture "
+                                         rf"missed its cell by 1e\+03 mm"):
+        plot_map(ds, tmp_path / "strength.png")

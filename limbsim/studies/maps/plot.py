@@ -107,7 +107,14 @@ def map_figure(ds, *, variable: str | None = None,
                          f"{', '.join(v for v in ds.data_vars)}.")
     values = np.asarray(ds[variable].values, dtype=float)
     if not np.isfinite(values).any():
-        raise ValueError(f"Variable {variable!r} has no finite value to draw.")
+        counts = {c.name.lower(): int((ds.status.values == c.value).sum()) for c in CellStatus}
+        why = ", ".join(f"{v} {k}" for k, v in counts.items() if v)
+        miss = np.asarray(ds.miss_m.values, dtype=float) if "miss_m" in ds else np.full(1, np.nan)
+        if counts["unreachable"] and np.isfinite(miss).any():
+            why += f"; the closest posture missed its cell by {np.nanmin(miss) * 1e3:.3g} mm"
+        raise ValueError(f"Variable {variable!r} has no finite value to draw: of the map's "
+                         f"{ds.status.size} cells {why}. Choose a grid, plane or posture the "
+                         f"site reaches (docs/maps.md).")
     x = np.asarray(ds.x.values)
     z = np.asarray(ds.z.values)
     units = ds[variable].attrs.get("units", "")
