@@ -1,6 +1,6 @@
 <!--
   limbsim: three-segment right upper limb (arm, forearm, hand), anatomical routing (supinated forearm): reference via points, elbow wrapping surfaces, two-hinge wrist (radiocarpal and midcarpal).
-  Written by limbsim/paper_arm/mjcf_writer.py (python -m limbsim.paper_arm.mjcf_writer); do not edit by hand.
+  Written by limbsim/models/paper_arm/mjcf_writer.py (python -m limbsim.models.paper_arm.mjcf_writer); do not edit by hand.
   Frames and signs (SI units, radians):
     world: origin at the H-point (mid-point of the hip joint centres); X ventral, Y mediolateral
       (to the body's left: this is a right arm, so +Y points medially), Z cranial.

@@ -20,9 +20,14 @@ USERS = {"solve": "the solve", "maps": "the paper arm's strength map",
          "map_cells": "any model's strength map", "uncertainty": "the paper arm's Monte Carlo",
          "uncertainty_models": "any model's Monte Carlo", "sensitivity": "the paper arm's "
          "sensitivities", "sensitivity_models": "any model's sensitivities", "task": "the task"}
+# label -> its module under limbsim/
+PATHS = {"solve": "solve/posture_solver", "maps": "studies/maps/study",
+         "map_cells": "studies/maps/cells", "uncertainty": "studies/uncertainty/study",
+         "uncertainty_models": "studies/uncertainty/models", "sensitivity": "studies/sensitivity",
+         "sensitivity_models": "studies/sensitivity_models", "task": "studies/task"}
 # the per-posture LP engine is called by the entry itself and by the force-sharing layer's own
 # certificate of a failed solve (limbsim.sharing sits below the entry, which reads its tolerance)
-ENGINE_CALLERS = {"largest_load", "sharing/holdable", "sharing/formulation", "sharing/__init__"}
+ENGINE_CALLERS = {"sharing/largest_load", "sharing/holdable", "sharing/formulation", "sharing/__init__"}
 
 
 def _imported_names(path: Path) -> set[tuple[str, str]]:
@@ -33,9 +38,9 @@ def _imported_names(path: Path) -> set[tuple[str, str]]:
 
 def test_every_study_imports_the_one_entry_and_none_the_lp_engine() -> None:
     for module in USERS:
-        names = _imported_names(PACKAGE / f"{module}.py")
+        names = _imported_names(PACKAGE / f"{PATHS[module]}.py")
         assert ("limbsim.sharing.largest_load", "largest_loads") in names, (
-            f"limbsim/{module}.py ({USERS[module]}) does not import largest_loads")
+            f"limbsim/{PATHS[module]}.py ({USERS[module]}) does not import largest_loads")
     callers = set()
     for path in PACKAGE.rglob("*.py"):
         names = _imported_names(path)
@@ -56,7 +61,7 @@ def calls(monkeypatch):
     made: list[tuple[str, int]] = []
     real = limbsim.sharing.largest_load.largest_loads
     for module in USERS:
-        mod = __import__(f"limbsim.{module}", fromlist=["largest_loads"])
+        mod = __import__("limbsim." + PATHS[module].replace("/", "."), fromlist=["largest_loads"])
 
         def counted(*args, _module=module, **kwargs):
             made.append((_module, int(np.shape(args[0])[0])))
