@@ -226,12 +226,13 @@ def test_a_plane_holding_the_arc_is_refused_too() -> None:
 def test_a_one_coordinate_model_is_refused_on_the_command_line(tmp_path, capsys) -> None:
     from limbsim.cli import main
 
+    out = tmp_path / "elbow_map"
     assert main(["map", "strength", "--model", "myoelbow", "--workers", "1",
-                 "--out", str(tmp_path)]) == 1
+                 "--out", str(out)]) == 1
     err = capsys.readouterr().err
     assert "r_elbow_flex" in err and "dimension 0 within the grid plane" in err
     assert "no finite value to draw" not in err  # before: the map was written, the plot failed
-    assert not (tmp_path / "strength.nc").exists()
+    assert not out.exists()  # refused before anything is written: no empty folder either
 
 
 def test_the_default_myoarm_plane_is_covered_by_its_three_coordinates() -> None:

@@ -211,7 +211,6 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--out {str(out)!r} is a file; give a folder (it is created if missing).")
     if not math.isfinite(args.load):
         raise ValueError(f"--load {args.load} is not a finite number of newtons.")
-    out.mkdir(parents=True, exist_ok=True)
     other = _other_model(args)
     common = dict(direction=args.direction, site=args.site, **other,
                   wrist_rad=[math.radians(w) for w in args.wrist_deg],
@@ -246,6 +245,7 @@ def run(args: argparse.Namespace) -> int:
                                 f"{resume_command(args)}") from None
     finally:
         close()
+    out.mkdir(parents=True, exist_ok=True)  # only now: a refused map leaves no folder behind
     data = maps.write_map(ds, out / f"{args.kind}.nc")
     image = plot_map(ds, out / f"{args.kind}.png",
                      highlight=args.load if args.kind == "strength" else None)
