@@ -113,8 +113,13 @@ def set_activations(model: Model, data: mujoco.MjData, activations: Any) -> None
         ValueError: wrong shape, non-finite values or values outside [0, 1] (the muscle is named),
             or an activation dynamics type this function does not know how to bypass.
     """
-    m = model.mj_model
     a = np.asarray(activations, dtype=float)
+    _check_activations(model, a)
+    _write_activations(model, data, a, _plan(model))
+
+
+def _check_activations(model: Model, a: np.ndarray) -> None:
+    """:func:`set_activations`' errors for activations that are not K finite numbers in [0, 1]."""
     k = len(model.muscles)
     if a.shape != (k,):
         raise ValueError(f"activations must be {k} finite numbers in [0, 1], one per muscle; got shape {a.shape}.")
@@ -127,7 +132,11 @@ def set_activations(model: Model, data: mujoco.MjData, activations: Any) -> None
             i = int(np.flatnonzero((a < -ACTIVATION_ROUNDOFF) | (a > 1.0 + ACTIVATION_ROUNDOFF))[0])
             raise ValueError(f"Activation of {model.muscle_names[i]!r} is {a[i]:.6g}, outside [0, 1]; a muscle "
                              f"cannot push nor exceed full activation.")
-    plan = _plan(model)
+
+
+def _write_activations(model: Model, data: mujoco.MjData, a: np.ndarray, plan: "_Plan") -> None:
+    """:func:`set_activations` of checked activations (K,) float64."""
+    m, k = model.mj_model, a.shape[0]
     if plan.activation_error is None:  # every muscle's dynamics known: two scatters
         ctrl, act = data.ctrl, data.act
         if plan.ctrl_whole and ctrl.shape[0] == k:  # every control a muscle's, in order, = a
@@ -287,6 +296,7 @@ def check_balance_at(
     loads: Sequence[SiteLoad] = (),
     tolerance_Nm: float = BALANCE_TOL_NM,
     velocity_done: bool = False,
+    activations_checked: bool = False,
 ) -> BalanceCheck:
     """:func:`check_balance` in an ``MjData`` whose position stage is done at the posture.
 
@@ -305,6 +315,10 @@ def check_balance_at(
             (``mj_fwdVelocity`` after the position stage, as the statics leave it): it is not
             run again. Its results (gravity, passive forces) depend on neither controls nor
             applied forces.
+        activations_checked: True when ``activations`` is a (K,) float64 array the caller has
+            found finite and within [0, 1] up to :data:`ACTIVATION_ROUNDOFF` (as
+            :class:`~limbsim.musculoskeletal_solve.MuJoCoMuscleSolver` does before it checks):
+            :func:`set_activations`' checks are not run again.
 
     Raises:
         ValueError: as :func:`set_activations`.
@@ -317,7 +331,10 @@ def check_balance_at(
     d.qfrc_applied.fill(0.0)
     xfrc = d.xfrc_applied
     xfrc.fill(0.0)
-    set_activations(model, d, activations)
+    if activations_checked:
+        _write_activations(model, d, activations, plan)
+    else:
+        set_activations(model, d, activations)
     if loads:
         site_xpos, xipos = d.site_xpos, d.xipos
         for load in loads:

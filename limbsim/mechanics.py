@@ -245,17 +245,18 @@ class Statics:
         for r in rows:
             if r.batched or r.joint_names != first.joint_names or r.muscle_names != first.muscle_names:
                 raise ValueError("Statics.stack takes single-posture statics of the same joints and muscles.")
+        # np.array of equal-shaped rows stacks them as np.stack does, in one C call
         values = {name: (None if getattr(first, name) is None
-                         else np.stack([np.asarray(getattr(r, name), dtype=float) for r in rows]))
+                         else np.array([getattr(r, name) for r in rows], dtype=float))
                   for name in _ARRAY_FIELDS}
         curves = None
         if first.curves is not None:
             c = [r.curves for r in rows]
             curves = type(c[0])(muscle_names=c[0].muscle_names,
-                                length_m=np.stack([x.length_m for x in c]),
-                                fmax_N=np.stack([x.fmax_N for x in c]),
-                                active_force_N=np.stack([x.active_force_N for x in c]),
-                                passive_force_N=np.stack([x.passive_force_N for x in c]))
+                                length_m=np.array([x.length_m for x in c]),
+                                fmax_N=np.array([x.fmax_N for x in c]),
+                                active_force_N=np.array([x.active_force_N for x in c]),
+                                passive_force_N=np.array([x.passive_force_N for x in c]))
         return cls(joint_names=first.joint_names, muscle_names=first.muscle_names, curves=curves, **values)
 
     def joint_index(self, names: Iterable[str]) -> list[int]:

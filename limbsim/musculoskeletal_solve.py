@@ -336,7 +336,8 @@ class MuJoCoMuscleSolver:
                     "force below the passive force); MuJoCo cannot be given them: use bounds='physiological'.")
         else:
             closed = check_balance_at(self.model, self._data, activations, loads=site_loads,
-                                      tolerance_Nm=BALANCE_TOL_NM, velocity_done=True)
+                                      tolerance_Nm=BALANCE_TOL_NM, velocity_done=True,
+                                      activations_checked=True)
             if not closed.success:
                 restored = _restore_equilibrium(st, res)
                 if restored is not None:

@@ -231,7 +231,7 @@ class PostureBatch:
         if not solutions:
             raise ValueError("A PostureBatch needs at least one solution.")
         first = solutions[0]
-        n, k = len(solutions), len(first.muscle_names)
+        n = len(solutions)
 
         def rows(get) -> np.ndarray:
             return _frozen(np.array([get(s) for s in solutions], dtype=float).reshape(n, -1))
@@ -246,8 +246,7 @@ class PostureBatch:
             active_force_N=rows(lambda s: s.hill.active_force_N) if hill else curves.active_force_N,
             passive_force_N=rows(lambda s: s.hill.passive_force_N) if hill else curves.passive_force_N,
             fibre_length_m=rows(lambda s: s.hill.fibre_length_m) if hill else None,
-            slack=np.array([[m in s.slack_muscles for m in first.muscle_names] for s in solutions],
-                           dtype=bool).reshape(n, k),
+            slack=_slack_rows(solutions, first.muscle_names),
             timings_s=dict(timings_s or {}), coordinate_names=tuple(coordinate_names),
             postures=(rows(lambda s: [s.posture[c] for c in coordinate_names])
                       if first.posture is not None else None),
@@ -319,3 +318,12 @@ class PostureBatch:
             activations=np.array(self.activations[i]), balanced_joints=self.balanced_joints,
             max_load_N=sharing.max_load_scale, min_load_N=sharing.min_load_scale,
             slack_muscles=tuple(n for n, s in zip(names, self.slack[i]) if s))
+
+
+def _slack_rows(solutions: Sequence[PostureSolution], muscle_names: tuple[str, ...]) -> np.ndarray:
+    """(N, K) True where row i's ``slack_muscles`` name the muscle (most rows name none)."""
+    slack = np.zeros((len(solutions), len(muscle_names)), dtype=bool)
+    for i, s in enumerate(solutions):
+        if s.slack_muscles:
+            slack[i] = [m in s.slack_muscles for m in muscle_names]
+    return slack

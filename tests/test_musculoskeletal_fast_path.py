@@ -182,6 +182,28 @@ def test_check_at_the_statics_position_equals_check_balance(arm):
         assert fast.success and full.success
 
 
+@pytest.mark.parametrize("which", ["elbow", "arm"])
+def test_check_of_checked_activations_equals_the_validating_check(which, request):
+    """The solver's call (activations it has found finite and in [0, 1]) skips set_activations'
+    checks and gives the same balance, qacc and tensions, bit for bit."""
+    model = request.getfixturevalue(which)
+    loads = [LOAD] if which == "arm" else []
+    solver = MuJoCoMuscleSolver(model, objective="F03", check=False)
+    data = model.new_data()
+    for posture in _postures(model, 3):
+        sol = solver.solve(posture, loads)
+        checks = []
+        for checked in (False, True):
+            musculoskeletal_statics(model, posture, loads=loads, data=data)
+            checks.append(check_balance_at(model, data, sol.activations, loads=loads,
+                                           velocity_done=True, activations_checked=checked))
+        for name in ("balance_Nm", "qacc", "tension_N", "max_abs_qacc"):
+            np.testing.assert_array_equal(getattr(checks[0], name), getattr(checks[1], name), err_msg=name)
+        assert checks[1].success
+    with pytest.raises(ValueError, match="outside"):  # unchecked activations are still checked
+        check_balance_at(model, data, np.full(len(model.muscles), 1.5), loads=loads)
+
+
 # ---------------------------------------------------------------------- fast against reference
 
 
