@@ -276,11 +276,14 @@ class FastSharing:
                 return None
             if outcome != _NEWTON:
                 return self._reference(posture, outcome, iterations, started)
-            k, j = fmax.shape[0], tau.shape[0]
-            forces, lower_dual, upper_dual = out[:k], out[k:2 * k], out[2 * k:3 * k]
-            residual, dual = out[4 * k:4 * k + j], out[4 * k + j:]
             # beyond the reference's largest holdable load (as the reference decides it)?
-            beyond = loaded and not more and setup.outside_holdable_loads(posture, forces)
+            if loaded and not more and setup.outside_holdable_loads(posture, out[:fmax.shape[0]]):
+                return setup.failure_result(posture, Status.INFEASIBLE, "", solver=SOLVER_NAME,
+                                            iterations=iterations, started=started)
+            for bound in (posture.lower, posture.upper):
+                bound.setflags(write=False)
+            return self._converged_result(out, tau, value, iterations, posture.lower,
+                                          posture.upper, started)
         else:
             # An absurd load (~1e300 N) overflows the dual's value; Newton then does not
             # converge and the reference decides, so the overflow is no error.
@@ -329,7 +332,17 @@ class FastSharing:
             load * _LOAD_HEADROOM if loaded else 0.0)
         if outcome != _NEWTON or (loaded and not more):
             return None, None
-        k, j = arms.shape[1], tau.shape[0]
+        res = self._converged_result(out, tau, value, iterations, *self.paper_bounds_N, started)
+        k = arms.shape[1]
+        return res, out[3 * k:4 * k]
+
+    def _converged_result(self, out: np.ndarray, tau: np.ndarray, value: float, iterations: int,
+                          lower: np.ndarray, upper: np.ndarray, started: float) -> SharingResult:
+        """The result of a posture the compiled kernel solved: ``out`` is its one output array
+        (see :func:`limbsim.fast_one.solve_one`), made read-only here with every view of it;
+        ``tau`` (J,) the torque it was given, made read-only too; ``lower``, ``upper`` the
+        bounds (K,) [N], read-only already. No checks and no copies (the hot path)."""
+        k, j = lower.shape[0], tau.shape[0]
         out.setflags(write=False)  # and so every view of it
         tau.setflags(write=False)
         deficit = np.zeros(j)
@@ -337,13 +350,12 @@ class FastSharing:
         res = object.__new__(SharingResult)
         fields = vars(res)
         fields.update(self._converged)
-        fields.update(forces_N=out[:k], objective_value=value, iterations=iterations,
+        fields.update(forces_N=out[:k], objective_value=float(value), iterations=int(iterations),
                       required_torque_Nm=tau, residual_Nm=out[4 * k:4 * k + j],
                       dual_Nm=out[4 * k + j:], solve_time_s=time.perf_counter() - started,
-                      deficit_Nm=deficit, lower_bound_N=self.paper_bounds_N[0],
-                      upper_bound_N=self.paper_bounds_N[1], lower_bound_dual=out[k:2 * k],
-                      upper_bound_dual=out[2 * k:3 * k])
-        return res, out[3 * k:4 * k]
+                      deficit_Nm=deficit, lower_bound_N=lower, upper_bound_N=upper,
+                      lower_bound_dual=out[k:2 * k], upper_bound_dual=out[2 * k:3 * k])
+        return res
 
     def _reference(self, posture, outcome: int, iterations: int, started: float) -> SharingResult:
         """The reference's answer for a posture Newton did not solve.
