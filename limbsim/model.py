@@ -325,8 +325,10 @@ class Model:
         if flat is not None:  # no driver is itself a follower: every follower at once
             followers, drivers, driver_default, follower_default, coefficients = flat
             x = q[drivers] - driver_default
-            c0, c1, c2, c3, c4 = coefficients
-            q[followers] = follower_default + ((((c4 * x + c3) * x + c2) * x + c1) * x + c0)
+            value = coefficients[-1]  # Horner's scheme from the highest degree any coupling has
+            for c in coefficients[-2::-1]:
+                value = value * x + c
+            q[followers] = follower_default + value
             return q
         for follower, coupling, driver in self._coupling_slots:
             q[follower] = coupling.follower_value(q[driver] if driver >= 0 else 0.0)
@@ -336,16 +338,20 @@ class Model:
     def _flat_couplings(self) -> tuple[np.ndarray, ...] | None:
         """The couplings as arrays when no driver is itself a follower (one level, as in
         MyoSuite's models), else None: (follower qpos indices, driver qpos indices, driver
-        defaults, follower defaults, (5, C) polycoef rows c0..c4). A coupling without a driver
-        (a joint held at a fixed value) keeps the loop."""
+        defaults, follower defaults, (D + 1, C) polycoef rows c0..cD up to the highest degree D
+        of any coupling: MyoSuite's are linear, and the rows of zeros above D would add nothing
+        to Horner's scheme but operations). A coupling without a driver (a joint held at a
+        fixed value) keeps the loop."""
         followers = {c.follower for c in self.couplings}
         if not self.couplings or any(c.driver is None or c.driver in followers for c in self.couplings):
             return None
+        coefficients = np.array([c.polycoef for c in self.couplings], dtype=float).T
+        degree = max([0] + [d for d in range(1, len(coefficients)) if coefficients[d].any()])
         return (np.array([self._scalar[c.follower].qpos_index for c in self.couplings], dtype=int),
                 np.array([self._scalar[c.driver].qpos_index for c in self.couplings], dtype=int),
                 np.array([c.driver_default for c in self.couplings]),
                 np.array([c.follower_default for c in self.couplings]),
-                np.array([c.polycoef for c in self.couplings], dtype=float).T.copy())
+                coefficients[:degree + 1].copy())
 
     @functools.cached_property
     def _default_qpos(self) -> np.ndarray:

@@ -276,6 +276,14 @@ def test_couplings_as_arrays_equal_the_loop_over_couplings(arm):
             posture[name] = float(rng.uniform(lo, hi))
         qpos = arm.qpos(posture)
         jac = arm.coordinate_jacobian(qpos)
+        # myoArm's couplings are linear: Horner's scheme over c0, c1 only, the same numbers as
+        # over c0..c4 with zeros above
+        assert len(arm._flat_couplings[4]) == 2
+        followers, drivers, driver_default, follower_default, _ = arm._flat_couplings
+        c0, c1, c2, c3, c4 = np.array([c.polycoef for c in arm.couplings]).T
+        x = qpos[drivers] - driver_default
+        np.testing.assert_array_equal(
+            qpos[followers], follower_default + ((((c4 * x + c3) * x + c2) * x + c1) * x + c0))
         for coupling in arm.couplings:
             follower, driver = arm.coordinate(coupling.follower), arm.coordinate(coupling.driver)
             assert qpos[follower.qpos_index] == pytest.approx(
