@@ -191,7 +191,7 @@ def dense_actuator_moment(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndar
     ``mjData``); this is the one place that densifies it. ``data`` must hold a posture processed
     by ``mj_forward`` (or ``mj_fwdPosition``).
     """
-    dense = np.zeros((model.nu, model.nv))
+    dense = np.empty((model.nu, model.nv))  # mju_sparse2dense zeroes it before it scatters
     if model.nu and model.nv:
         mujoco.mju_sparse2dense(dense, data.actuator_moment, data.moment_rownnz, data.moment_rowadr,
                                 data.moment_colind)

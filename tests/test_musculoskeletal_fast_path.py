@@ -125,6 +125,19 @@ def test_muscle_curve_table_falls_back_to_mujoco_when_its_formulas_disagree(elbo
 # ---------------------------------------------------------------------- statics
 
 
+def test_dense_actuator_moment_is_the_sparse_moment_with_zeros_elsewhere(arm):
+    m, d = arm.mj_model, arm.new_data()
+    for posture in _postures(arm, 2):
+        d.qpos[:] = arm.qpos(posture)
+        mujoco.mj_fwdPosition(m, d)
+        expected = np.zeros((m.nu, m.nv))
+        for row in range(m.nu):
+            start = d.moment_rowadr[row]
+            for i in range(start, start + d.moment_rownnz[row]):
+                expected[row, d.moment_colind[i]] = d.actuator_moment[i]
+        np.testing.assert_array_equal(dense_actuator_moment(m, d), expected)
+
+
 def _statics_by_forward_and_inverse(model, posture, loads):
     """The statics' terms as mj_forward + mj_inverse give them (the previous implementation)."""
     m, d = model.mj_model, model.new_data()
