@@ -178,11 +178,12 @@ class FastSharing:
         self._code = FAST_OBJECTIVES.index(setup.objective)
         self._loaded_kernels: fast_one.Kernels | None | bool = False  # False: not yet asked
         self._params = newton_params()
-        # the fields every converged single result shares
+        # the fields every converged single result shares (the deficit's zeros read-only)
         self._converged = dict(muscle_names=setup.muscle_names, joint_names=setup.joint_names,
                                objective=setup.objective, status=Status.OPTIMAL,
                                message=_CONVERGED_MESSAGE, solver=SOLVER_NAME,
-                               max_load_scale=None, min_load_scale=None)
+                               max_load_scale=None, min_load_scale=None,
+                               deficit_Nm=_frozen(np.zeros(len(setup.joint_names))))
         # Bounds.PAPER: the force bounds (N) and their scaled x = F / Fmax, read-only, shared by
         # every posture (PostureSolver passes them; _solve_posture then divides nothing)
         self.paper_bounds_N: tuple[np.ndarray, np.ndarray] | None = None
@@ -345,15 +346,13 @@ class FastSharing:
         k, j = lower.shape[0], tau.shape[0]
         out.setflags(write=False)  # and so every view of it
         tau.setflags(write=False)
-        deficit = np.zeros(j)
-        deficit.setflags(write=False)
         res = object.__new__(SharingResult)
         fields = vars(res)
         fields.update(self._converged)
         fields.update(forces_N=out[:k], objective_value=float(value), iterations=int(iterations),
                       required_torque_Nm=tau, residual_Nm=out[4 * k:4 * k + j],
                       dual_Nm=out[4 * k + j:], solve_time_s=time.perf_counter() - started,
-                      deficit_Nm=deficit, lower_bound_N=lower, upper_bound_N=upper,
+                      lower_bound_N=lower, upper_bound_N=upper,
                       lower_bound_dual=out[k:2 * k], upper_bound_dual=out[2 * k:3 * k])
         return res
 

@@ -10,7 +10,7 @@ import functools
 import math
 import time
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -48,9 +48,9 @@ REFERENCE_ACTIVITY = 0.1
 """F / Fmax at which the scaled F01 and F02 objectives equal 1 (see the module docstring)."""
 
 
-@dataclasses.dataclass(frozen=True)
-class _Posture:
-    """Validated per-posture data, in SI units."""
+class _Posture(NamedTuple):
+    """Validated per-posture data, in SI units (immutable; a named tuple, since one is built
+    for every posture solved and a frozen dataclass's fields cost ~3 µs to set)."""
 
     moment_arms: np.ndarray  # (J, K) m
     torque: np.ndarray  # (J,) N·m

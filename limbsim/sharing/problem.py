@@ -6,7 +6,6 @@ problem built once from Parameters (DPP) and solved with Clarabel by default, re
 
 from __future__ import annotations
 
-import dataclasses
 import time
 import warnings
 from collections.abc import Mapping, Sequence
@@ -636,6 +635,6 @@ class ForceSharingProblem:
         posture = setup.posture(
             moment_arms_m, result.required_torque_Nm, active_force_N, passive_force_N, None, None
         )
-        posture = dataclasses.replace(posture, lower=result.lower_bound_N, upper=result.upper_bound_N)
+        posture = posture._replace(lower=result.lower_bound_N, upper=result.upper_bound_N)
         return _kkt_residual(setup, posture, result.forces_N, result.dual_Nm, result.lower_bound_dual,
                              result.upper_bound_dual)
