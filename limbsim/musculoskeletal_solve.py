@@ -356,7 +356,7 @@ class MuJoCoMuscleSolver:
                     f"objective (sum_activation_power, F01, F03) or a nearby posture may solve."))
         qpos = st.qpos.tolist()
         solved = {c.name: qpos[c.qpos_index] for c in self.model.coordinates}
-        return PostureSolution(
+        return PostureSolution._made(
             statics=st, sharing=res, activations=activations, balanced_joints=self.balanced,
             posture=solved, loads=site_loads, max_load_N=res.max_load_scale,
             min_load_N=res.min_load_scale, closed_loop=closed,

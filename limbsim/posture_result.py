@@ -11,6 +11,7 @@ Forces are tensions in N (positive when pulling), activations dimensionless.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -90,6 +91,18 @@ class PostureSolution:
         else:
             a = _frozen(a)
         object.__setattr__(self, "activations", a)
+
+    @classmethod
+    def _made(cls, **fields: Any) -> PostureSolution:
+        """The solution a solver has just built (the single-posture hot path): the constructor's
+        fields and defaults, and ``activations`` a (K,) float64 array made for it alone, made
+        read-only here; without the frozen dataclass's field-by-field set-up (~3 µs)."""
+        self = object.__new__(cls)
+        values = vars(self)
+        values.update(_SOLUTION_DEFAULTS)
+        values.update(fields)
+        values["activations"].setflags(write=False)
+        return self
 
     @property
     def success(self) -> bool:
@@ -174,6 +187,10 @@ class PostureSolution:
                                  f"model has {', '.join(self.muscle_names)}.")
             out[group] = float(sum(forces[s] for s in strings))
         return out
+
+
+_SOLUTION_DEFAULTS = {f.name: f.default for f in dataclasses.fields(PostureSolution)
+                      if f.default is not dataclasses.MISSING}
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)

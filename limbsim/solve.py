@@ -354,9 +354,9 @@ class PostureSolver:
             if res is not None:  # converged in the kernel, activations too
                 toc = time.perf_counter()
                 self._timings[2] += toc - tic
-                return PostureSolution(statics=st, sharing=res, hill=hill,
-                                       activations=activations, balanced_joints=self.balanced,
-                                       loads=tuple(loads), slack_muscles=slack)
+                return PostureSolution._made(statics=st, sharing=res, hill=hill,
+                                             activations=activations, balanced_joints=self.balanced,
+                                             loads=tuple(loads), slack_muscles=slack)
             res = self._fast_sharing_one(A, tau, hill, direction, total, tic)
         if total > 0 and not res.success:
             res = self._exact_largest_load(
@@ -369,10 +369,10 @@ class PostureSolver:
             np.divide(res.forces_N - hill.passive_force_N, hill.active_force_N, out=activations,
                       where=hill.active_force_N > 0)
         self._timings[1] += time.perf_counter() - toc
-        return PostureSolution(statics=st, sharing=res, hill=hill, activations=activations,
-                               balanced_joints=self.balanced, loads=tuple(loads),
-                               max_load_N=res.max_load_scale, min_load_N=res.min_load_scale,
-                               slack_muscles=slack)
+        return PostureSolution._made(statics=st, sharing=res, hill=hill, activations=activations,
+                                     balanced_joints=self.balanced, loads=tuple(loads),
+                                     max_load_N=res.max_load_scale, min_load_N=res.min_load_scale,
+                                     slack_muscles=slack)
 
     def _fast_sharing_one(self, A: np.ndarray, tau: np.ndarray, hill: HillState,
                           direction: np.ndarray | None, total: float,

@@ -14,6 +14,8 @@ Needs the myo extra.
 
 from __future__ import annotations
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
@@ -264,6 +266,17 @@ def test_fast_backend_equals_the_reference(which, objective, numba, request, mon
             assert f.status is Status.INFEASIBLE and f.max_load_N is not None
         if i == 7:
             assert np.any(f.curves.active_force_N <= 0) and f.success
+
+
+def test_a_solution_equals_one_built_by_its_constructor(elbow):
+    """The solver builds its PostureSolution without the dataclass's per-field set-up: the
+    same fields and defaults, activations read-only."""
+    sol = MuJoCoMuscleSolver(elbow, objective="F03", backend="fast").solve(_postures(elbow, 1)[0])
+    again = type(sol)(**{f.name: getattr(sol, f.name) for f in dataclasses.fields(sol)})
+    for f in dataclasses.fields(sol):
+        assert getattr(sol, f.name) is getattr(again, f.name) or f.name == "activations", f.name
+    np.testing.assert_array_equal(sol.activations, again.activations)
+    assert not sol.activations.flags.writeable and sol.closed_loop.success
 
 
 def test_fast_batch_equals_a_loop_of_single_postures(arm):

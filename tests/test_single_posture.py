@@ -306,6 +306,13 @@ def test_the_result_is_an_ordinary_frozen_sharing_result(model, kernel):
             assert a == b, f.name
     with pytest.raises(ValueError):
         res.forces_N[0] = 1.0
+    # so is the PostureSolution (built without the dataclass's per-field set-up)
+    again = type(sol)(**{f.name: getattr(sol, f.name) for f in dataclasses.fields(sol)})
+    for f in dataclasses.fields(sol):
+        assert getattr(sol, f.name) is getattr(again, f.name) or f.name == "activations", f.name
+    np.testing.assert_array_equal(sol.activations, again.activations)
+    with pytest.raises(ValueError):
+        sol.activations[0] = 1.0
     # the public FastSharing.solve (with its validation) gives the same numbers
     A = sol.statics.moment_arms_m[1:]
     again = solver.problem.solve(
