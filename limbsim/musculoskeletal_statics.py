@@ -254,6 +254,7 @@ def musculoskeletal_statics(
     # Actuators at zero control: the muscles' passive tension plus whatever other actuators do;
     # the muscles' part, T^T moment^T (-F_PE) = A F_PE, is taken out.
     other = actuated - moment_arms @ curves.passive_force_N
+    per_newton = dict(load_torque_per_newton_Nm=load / total) if total > 0 else {}  # else zeros
     statics = Statics._made(
         joint_names=model.balanced,
         muscle_names=model.muscle_names,
@@ -263,7 +264,7 @@ def musculoskeletal_statics(
         gravity_torque_Nm=gravity,
         load_torque_Nm=load,
         required_torque_Nm=-(gravity + passive + load + other),
-        load_torque_per_newton_Nm=load / total if total > 0 else np.zeros_like(load),
+        **per_newton,
         passive_torque_Nm=passive,
         other_actuator_torque_Nm=other,
         constraint_torque_Nm=constraint,
