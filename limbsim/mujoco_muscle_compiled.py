@@ -1,4 +1,4 @@
-"""MuJoCo's muscle curves and activations of one posture in one compiled loop each (numba, when installed).
+"""MuJoCo's muscle curves, the statics' balanced terms and the activations of one posture in one compiled loop each (numba, when installed).
 
 :class:`limbsim.mujoco_muscle.MuscleCurveTable` evaluates ``F0 FL(L)`` and ``F_PE(L)`` of every
 muscle by MuJoCo's formulas. In numpy that is ~25 calls on K-element arrays, whose fixed cost
@@ -7,7 +7,10 @@ one loop over the muscles, compiled by numba (``cache=True``, as :mod:`limbsim.f
 first use. Without numba (or with ``LIMBSIM_NUMBA=0``) :func:`kernel` returns None and the
 table uses numpy; both are checked against MuJoCo's own functions when a table is built.
 :func:`activations_one` is :func:`limbsim.mujoco_muscle.defined_activations` as one loop (the
-same operations: the same bits).
+same operations: the same bits). :func:`balanced_terms` is the tail of
+:func:`limbsim.musculoskeletal_statics.musculoskeletal_statics` where the balanced coordinates'
+projection selects their dofs (its ~20 numpy calls on J-element arrays: moment arms from MuJoCo's
+sparse actuator moment, gravity, passive, other-actuator, constraint, load and required torques).
 
 ``params`` (:data:`ROWS` x K) packs the per-muscle constants, so that a call converts four
 arguments: the rows are named by the ``ROW_*`` constants. The loop does MuJoCo's operations in
@@ -25,8 +28,8 @@ import numpy as np
 
 from limbsim.fast_one import numba_wanted
 
-__all__ = ["ROWS", "BIAS_NONE", "BIAS_MUSCLE", "BIAS_AFFINE", "activation_kernel", "activations_one",
-           "curves_one", "kernel"]
+__all__ = ["ROWS", "BIAS_NONE", "BIAS_MUSCLE", "BIAS_AFFINE", "TERMS", "activation_kernel",
+           "activations_one", "balanced_terms", "curves_one", "kernel", "terms_kernel"]
 
 logger = logging.getLogger(__name__)
 
@@ -98,6 +101,50 @@ def activations_one(forces, passive, active, fmax, tolerance, out) -> None:
             out[k] = math.nan
 
 
+TERMS = 6
+"""Rows of :func:`balanced_terms`' ``terms``: gravity, passive, other actuators, constraint, load,
+required torque."""
+
+
+def balanced_terms(moment, rownnz, rowadr, colind, dofs, muscles, bias, passive, actuator,
+                   constraint, load, passive_force, arms, terms) -> None:
+    """The statics' terms at the balanced coordinates when ``T_b^T`` selects their ``dofs`` (J,)
+    (:attr:`limbsim.musculoskeletal_statics.StaticsPlan.balanced_dofs`), from MuJoCo's sparse
+    actuator moment (``moment``, ``rownnz``, ``rowadr``, ``colind`` of ``mjData``) and its
+    generalised forces (nv,): writes ``arms`` (J, K) ``= -actuator_moment`` at the ``muscles``'
+    actuator rows (K,) and the dofs' columns, and ``terms`` (:data:`TERMS`, J) gravity
+    ``-qfrc_bias``, ``qfrc_passive``, other actuators ``qfrc_actuator - arms F_PE``
+    (``passive_force`` (K,) N), ``qfrc_constraint``, ``load`` and the required torque
+    ``-(gravity + passive + load + other)``, summed in numpy's order."""
+    row_of_dof = np.full(bias.shape[0], -1)
+    for a in range(dofs.shape[0]):
+        row_of_dof[dofs[a]] = a
+    column_of_actuator = np.full(rownnz.shape[0], -1)
+    for kk in range(muscles.shape[0]):
+        column_of_actuator[muscles[kk]] = kk
+    arms[:] = 0.0
+    for i in range(rownnz.shape[0]):
+        column = column_of_actuator[i]
+        if column >= 0:
+            for e in range(rowadr[i], rowadr[i] + rownnz[i]):
+                row = row_of_dof[colind[e]]
+                if row >= 0:
+                    arms[row, column] = -moment[e]
+    for a in range(dofs.shape[0]):
+        dof = dofs[a]
+        muscles_passive = 0.0
+        for kk in range(arms.shape[1]):
+            muscles_passive += arms[a, kk] * passive_force[kk]
+        gravity = -bias[dof]
+        other = actuator[dof] - muscles_passive
+        terms[0, a] = gravity
+        terms[1, a] = passive[dof]
+        terms[2, a] = other
+        terms[3, a] = constraint[dof]
+        terms[4, a] = load[dof]
+        terms[5, a] = -(gravity + passive[dof] + load[dof] + other)
+
+
 _COMPILED: list[Any] = []
 
 
@@ -112,30 +159,42 @@ def activation_kernel() -> Any:
     return _kernels()[1]
 
 
-def _kernels() -> tuple[Any, Any]:
+def terms_kernel() -> Any:
+    """The compiled :func:`balanced_terms`, or None, as :func:`kernel`."""
+    return _kernels()[2]
+
+
+def _kernels() -> tuple[Any, Any, Any]:
     if not numba_wanted():
-        return None, None
+        return None, None, None
     if not _COMPILED:
         _COMPILED.append(_compile())
     return _COMPILED[0]
 
 
-def _compile() -> tuple[Any, Any]:
+def _compile() -> tuple[Any, Any, Any]:
     try:
         import numba  # noqa: PLC0415  (optional: the `numba` extra)
     except ImportError:
-        return None, None
+        return None, None, None
     try:
         curves = numba.njit(cache=True, nogil=True)(curves_one)
         activations = numba.njit(cache=True, nogil=True)(activations_one)
+        terms = numba.njit(cache=True, nogil=True)(balanced_terms)
         one = np.ones(1)
         curves(one, np.ones((ROWS, 1)), np.empty(1), np.empty(1))  # compile or load now
         frozen = np.ones(1)
         frozen.setflags(write=False)  # the curves' arrays and a solver's forces are read-only
         for forces in (frozen, one):
             activations(forces, frozen, frozen, frozen, 1e-9, np.empty(1))
-        return curves, activations
+        index = np.zeros(1, dtype=np.int32)  # mjData's sparse pattern; the plan's ids read-only
+        ids = np.zeros(1, dtype=np.int64)
+        ids.setflags(write=False)
+        terms(one, index + 1, index, index, ids, ids, one, one, one, one, one, frozen,
+              np.empty((1, 1)), np.empty((TERMS, 1)))
+        return curves, activations, terms
     except Exception as e:  # noqa: BLE001  (a numba that cannot compile here: numpy instead)
         logger.warning("numba %s could not compile limbsim.mujoco_muscle_compiled (%s: %s); "
-                       "MuJoCo's muscle curves run in numpy", numba.__version__, type(e).__name__, e)
-        return None, None
+                       "MuJoCo's muscle curves and statics run in numpy", numba.__version__,
+                       type(e).__name__, e)
+        return None, None, None

@@ -37,10 +37,12 @@ import math
 import sys
 import weakref
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import mujoco
 import numpy as np
 
+import limbsim.mujoco_muscle_compiled as _compiled
 from limbsim.mechanics import Statics
 from limbsim.model_elements import dense_actuator_moment
 from limbsim.model import Model
@@ -137,12 +139,16 @@ class StaticsPlan:
             else None.
         muscle_actuators: (K,) the muscles' actuator ids, or None when they are the actuators
             0..nu-1 in order (the arrays are taken whole).
+        terms_kernel: with ``balanced_dofs``, the compiled
+            :func:`~limbsim.mujoco_muscle_compiled.balanced_terms` (numba installed and
+            ``LIMBSIM_NUMBA`` not 0 when the plan was built), else None (numpy).
     """
 
     jacobian: np.ndarray | None
     balanced_jacobian: np.ndarray | None
     balanced_dofs: np.ndarray | None
     muscle_actuators: np.ndarray | None
+    terms_kernel: Any = None
 
 
 _PLANS: "weakref.WeakKeyDictionary[Model, StaticsPlan]" = weakref.WeakKeyDictionary()
@@ -170,7 +176,8 @@ def statics_plan(model: Model) -> StaticsPlan:
             dofs.setflags(write=False)
     actuators = None if model._muscles_are_actuators else model.muscle_actuator_ids
     plan = StaticsPlan(jacobian=jacobian, balanced_jacobian=balanced, balanced_dofs=dofs,
-                       muscle_actuators=actuators)
+                       muscle_actuators=actuators,
+                       terms_kernel=None if dofs is None else _compiled.terms_kernel())
     _PLANS[model] = plan
     return plan
 
@@ -218,10 +225,58 @@ def musculoskeletal_statics(
     mujoco.mj_fwdActuation(m, d)  # zero controls: the muscles' passive forces, other actuators' biases
     d.qacc.fill(0.0)  # statics: hold the posture
     mujoco.mj_invConstraint(m, d)  # the limits' forces that hold it (mj_inverse's qfrc_constraint)
-    moment = dense_actuator_moment(m, d)  # (nu x nv)
     muscles = plan.muscle_actuators
     dofs = plan.balanced_dofs
     load_q = site_load_force(model, d, loads) if loads else None
+    lengths = d.actuator_length.copy() if muscles is None else d.actuator_length[muscles]
+    curves = model.muscle_curve_table._at_owned(lengths)
+    if plan.terms_kernel is not None:  # T_b^T f = f at the balanced dofs, in one compiled loop
+        moment_arms = np.empty((len(dofs), len(model.muscles)))
+        terms = np.empty((_compiled.TERMS, len(dofs)))
+        plan.terms_kernel(d.actuator_moment, d.moment_rownnz, d.moment_rowadr, d.moment_colind,
+                          dofs, model._muscle_actuator_ids, d.qfrc_bias, d.qfrc_passive,
+                          d.qfrc_actuator, d.qfrc_constraint,
+                          np.zeros(m.nv) if load_q is None else load_q, curves.passive_force_N,
+                          moment_arms, terms)
+        gravity, passive, other, constraint, load, required = terms
+    else:
+        moment_arms, gravity, passive, other, constraint, load = _balanced_terms(
+            model, plan, d, qpos, load_q, curves.passive_force_N)
+        required = -(gravity + passive + load + other)
+    if loads:
+        _check_load_torque(model, load, loads)
+    total = float(sum(math.hypot(*ld.force_N) for ld in loads)) if loads else 0.0
+    per_newton = dict(load_torque_per_newton_Nm=load / total) if total > 0 else {}  # else zeros
+    statics = Statics._made(
+        joint_names=model.balanced,
+        muscle_names=model.muscle_names,
+        angles_rad=qpos[model._balanced_qpos],
+        mtu_length_m=curves.length_m,  # read-only, shared with the curves
+        moment_arms_m=moment_arms,
+        gravity_torque_Nm=gravity,
+        load_torque_Nm=load,
+        required_torque_Nm=required,
+        **per_newton,
+        passive_torque_Nm=passive,
+        other_actuator_torque_Nm=other,
+        constraint_torque_Nm=constraint,
+        qpos=qpos,
+    )
+    fields = vars(statics)  # the non-array fields _made leaves out
+    fields["load_N"] = total
+    fields["curves"] = curves
+    return statics
+
+
+def _balanced_terms(model: Model, plan: StaticsPlan, d: mujoco.MjData, qpos: np.ndarray,
+                    load_q: np.ndarray | None, passive_force: np.ndarray
+                    ) -> tuple[np.ndarray, ...]:
+    """The statics' moment arms (J x K) and gravity, passive, other-actuator, constraint and load
+    torques (J,) at the balanced coordinates, in numpy (see :func:`musculoskeletal_statics`)."""
+    m = model.mj_model
+    muscles = plan.muscle_actuators
+    dofs = plan.balanced_dofs
+    moment = dense_actuator_moment(m, d)  # (nu x nv)
     if dofs is not None:  # T_b^T f = f at the balanced dofs
         moment_arms = moment.T[dofs]  # (J x nu), a new array
         if muscles is not None:
@@ -245,32 +300,7 @@ def musculoskeletal_statics(
         actuated = projection @ d.qfrc_actuator
         constraint = projection @ d.qfrc_constraint
         load = projection @ load_q if load_q is not None else np.zeros(len(model.balanced))
-    lengths = d.actuator_length.copy() if muscles is None else d.actuator_length[muscles]
-    curves = model.muscle_curve_table._at_owned(lengths)
-    total = 0.0
-    if loads:
-        _check_load_torque(model, load, loads)
-        total = float(sum(math.hypot(*ld.force_N) for ld in loads))
     # Actuators at zero control: the muscles' passive tension plus whatever other actuators do;
     # the muscles' part, T^T moment^T (-F_PE) = A F_PE, is taken out.
-    other = actuated - moment_arms @ curves.passive_force_N
-    per_newton = dict(load_torque_per_newton_Nm=load / total) if total > 0 else {}  # else zeros
-    statics = Statics._made(
-        joint_names=model.balanced,
-        muscle_names=model.muscle_names,
-        angles_rad=qpos[model._balanced_qpos],
-        mtu_length_m=curves.length_m,  # read-only, shared with the curves
-        moment_arms_m=moment_arms,
-        gravity_torque_Nm=gravity,
-        load_torque_Nm=load,
-        required_torque_Nm=-(gravity + passive + load + other),
-        **per_newton,
-        passive_torque_Nm=passive,
-        other_actuator_torque_Nm=other,
-        constraint_torque_Nm=constraint,
-        qpos=qpos,
-    )
-    fields = vars(statics)  # the non-array fields _made leaves out
-    fields["load_N"] = total
-    fields["curves"] = curves
-    return statics
+    other = actuated - moment_arms @ passive_force
+    return moment_arms, gravity, passive, other, constraint, load

@@ -168,6 +168,14 @@ def _statics_by_forward_and_inverse(model, posture, loads):
 
 
 @pytest.mark.parametrize("which", ["elbow", "arm"])
+def test_compiled_statics_terms_equal_numpy(which, request):
+    from tests.test_statics_paths import assert_compiled_terms_equal_numpy  # noqa: PLC0415
+
+    model = request.getfixturevalue(which)
+    assert_compiled_terms_equal_numpy(model, _postures(model, 4), [LOAD] if which == "arm" else [])
+
+
+@pytest.mark.parametrize("which", ["elbow", "arm"])
 def test_statics_equal_mj_forward_and_mj_inverse(which, request):
     model = request.getfixturevalue(which)
     loads = [LOAD] if which == "arm" else []

@@ -145,6 +145,42 @@ def test_statics_equal_the_plain_formulas(case):
         _close(st.load_torque_per_newton_Nm, plain["load_torque_Nm"] / math.hypot(3.0, 20.0), 1.0)
 
 
+def assert_compiled_terms_equal_numpy(model, postures, loads):
+    """The selection path's compiled loop (plan.terms_kernel) against its numpy operations (the
+    same plan without the kernel): the same numbers, but for the order of the sum A F_PE."""
+    import dataclasses  # noqa: PLC0415
+
+    import limbsim.musculoskeletal_statics as statics_module  # noqa: PLC0415
+
+    plan = statics_plan(model)
+    if compiled.terms_kernel() is None:
+        pytest.skip("numba is not installed (or LIMBSIM_NUMBA=0): only the numpy path runs")
+    assert plan.balanced_dofs is not None and plan.terms_kernel is not None
+    data = model.new_data()
+    for posture in postures:
+        for given in (loads, ()):
+            fast = musculoskeletal_statics(model, posture, loads=given, data=data)
+            statics_module._PLANS[model] = dataclasses.replace(plan, terms_kernel=None)
+            try:
+                slow = musculoskeletal_statics(model, posture, loads=given, data=data)
+            finally:
+                statics_module._PLANS[model] = plan
+            scale = float(np.max(np.abs(slow.required_torque_Nm))) + 1.0
+            for name in ("moment_arms_m", "gravity_torque_Nm", "passive_torque_Nm",
+                         "constraint_torque_Nm", "load_torque_Nm", "load_torque_per_newton_Nm"):
+                np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name), err_msg=name)
+            for name in ("other_actuator_torque_Nm", "required_torque_Nm"):  # A F_PE summed in another order
+                np.testing.assert_allclose(getattr(fast, name), getattr(slow, name), rtol=1e-14,
+                                           atol=1e-15 * scale, err_msg=name)
+            assert not fast.required_torque_Nm.flags.writeable
+
+
+def test_the_selections_compiled_terms_equal_numpy():
+    model = _model("constant T, selection")
+    assert_compiled_terms_equal_numpy(
+        model, [{k: v for k, v in p.items() if k in model.balanced} for p in POSTURES], LOADS)
+
+
 @pytest.mark.parametrize("case", list(CASES))
 def test_check_after_the_statics_equals_a_fresh_check(case):
     """check_balance_at in the statics' MjData (velocity stage reused, as the solver calls it)
