@@ -14,6 +14,8 @@ Needs the myo extra.
 
 from __future__ import annotations
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
@@ -125,6 +127,19 @@ def test_muscle_curve_table_falls_back_to_mujoco_when_its_formulas_disagree(elbo
 # ---------------------------------------------------------------------- statics
 
 
+def test_dense_actuator_moment_is_the_sparse_moment_with_zeros_elsewhere(arm):
+    m, d = arm.mj_model, arm.new_data()
+    for posture in _postures(arm, 2):
+        d.qpos[:] = arm.qpos(posture)
+        mujoco.mj_fwdPosition(m, d)
+        expected = np.zeros((m.nu, m.nv))
+        for row in range(m.nu):
+            start = d.moment_rowadr[row]
+            for i in range(start, start + d.moment_rownnz[row]):
+                expected[row, d.moment_colind[i]] = d.actuator_moment[i]
+        np.testing.assert_array_equal(dense_actuator_moment(m, d), expected)
+
+
 def _statics_by_forward_and_inverse(model, posture, loads):
     """The statics' terms as mj_forward + mj_inverse give them (the previous implementation)."""
     m, d = model.mj_model, model.new_data()
@@ -150,6 +165,14 @@ def _statics_by_forward_and_inverse(model, posture, loads):
                 passive_torque_Nm=jac.T @ passive_q, load_torque_Nm=jac.T @ load_q,
                 other_actuator_torque_Nm=jac.T @ other_q,
                 constraint_torque_Nm=jac.T @ (bias_q - passive_q - d.qfrc_inverse))
+
+
+@pytest.mark.parametrize("which", ["elbow", "arm"])
+def test_compiled_statics_terms_equal_numpy(which, request):
+    from tests.test_statics_paths import assert_compiled_terms_equal_numpy  # noqa: PLC0415
+
+    model = request.getfixturevalue(which)
+    assert_compiled_terms_equal_numpy(model, _postures(model, 4), [LOAD] if which == "arm" else [])
 
 
 @pytest.mark.parametrize("which", ["elbow", "arm"])
@@ -180,6 +203,28 @@ def test_check_at_the_statics_position_equals_check_balance(arm):
         np.testing.assert_allclose(fast.qacc, full.qacc, rtol=1e-9, atol=1e-9)
         np.testing.assert_allclose(fast.tension_N, full.tension_N, rtol=1e-12, atol=1e-9)
         assert fast.success and full.success
+
+
+@pytest.mark.parametrize("which", ["elbow", "arm"])
+def test_check_of_checked_activations_equals_the_validating_check(which, request):
+    """The solver's call (activations it has found finite and in [0, 1]) skips set_activations'
+    checks and gives the same balance, qacc and tensions, bit for bit."""
+    model = request.getfixturevalue(which)
+    loads = [LOAD] if which == "arm" else []
+    solver = MuJoCoMuscleSolver(model, objective="F03", check=False)
+    data = model.new_data()
+    for posture in _postures(model, 3):
+        sol = solver.solve(posture, loads)
+        checks = []
+        for checked in (False, True):
+            musculoskeletal_statics(model, posture, loads=loads, data=data)
+            checks.append(check_balance_at(model, data, sol.activations, loads=loads,
+                                           velocity_done=True, activations_checked=checked))
+        for name in ("balance_Nm", "qacc", "tension_N", "max_abs_qacc"):
+            np.testing.assert_array_equal(getattr(checks[0], name), getattr(checks[1], name), err_msg=name)
+        assert checks[1].success
+    with pytest.raises(ValueError, match="outside"):  # unchecked activations are still checked
+        check_balance_at(model, data, np.full(len(model.muscles), 1.5), loads=loads)
 
 
 # ---------------------------------------------------------------------- fast against reference
@@ -231,6 +276,17 @@ def test_fast_backend_equals_the_reference(which, objective, numba, request, mon
             assert np.any(f.curves.active_force_N <= 0) and f.success
 
 
+def test_a_solution_equals_one_built_by_its_constructor(elbow):
+    """The solver builds its PostureSolution without the dataclass's per-field set-up: the
+    same fields and defaults, activations read-only."""
+    sol = MuJoCoMuscleSolver(elbow, objective="F03", backend="fast").solve(_postures(elbow, 1)[0])
+    again = type(sol)(**{f.name: getattr(sol, f.name) for f in dataclasses.fields(sol)})
+    for f in dataclasses.fields(sol):
+        assert getattr(sol, f.name) is getattr(again, f.name) or f.name == "activations", f.name
+    np.testing.assert_array_equal(sol.activations, again.activations)
+    assert not sol.activations.flags.writeable and sol.closed_loop.success
+
+
 def test_fast_batch_equals_a_loop_of_single_postures(arm):
     solver = MuJoCoMuscleSolver(arm, objective="F02", backend="fast")
     postures = _postures(arm, 4)
@@ -254,6 +310,14 @@ def test_couplings_as_arrays_equal_the_loop_over_couplings(arm):
             posture[name] = float(rng.uniform(lo, hi))
         qpos = arm.qpos(posture)
         jac = arm.coordinate_jacobian(qpos)
+        # myoArm's couplings are linear: Horner's scheme over c0, c1 only, the same numbers as
+        # over c0..c4 with zeros above
+        assert len(arm._flat_couplings[4]) == 2
+        followers, drivers, driver_default, follower_default, _ = arm._flat_couplings
+        c0, c1, c2, c3, c4 = np.array([c.polycoef for c in arm.couplings]).T
+        x = qpos[drivers] - driver_default
+        np.testing.assert_array_equal(
+            qpos[followers], follower_default + ((((c4 * x + c3) * x + c2) * x + c1) * x + c0))
         for coupling in arm.couplings:
             follower, driver = arm.coordinate(coupling.follower), arm.coordinate(coupling.driver)
             assert qpos[follower.qpos_index] == pytest.approx(

@@ -336,7 +336,8 @@ class MuJoCoMuscleSolver:
                     "force below the passive force); MuJoCo cannot be given them: use bounds='physiological'.")
         else:
             closed = check_balance_at(self.model, self._data, activations, loads=site_loads,
-                                      tolerance_Nm=BALANCE_TOL_NM, velocity_done=True)
+                                      tolerance_Nm=BALANCE_TOL_NM, velocity_done=True,
+                                      activations_checked=True)
             if not closed.success:
                 restored = _restore_equilibrium(st, res)
                 if restored is not None:
@@ -355,7 +356,7 @@ class MuJoCoMuscleSolver:
                     f"objective (sum_activation_power, F01, F03) or a nearby posture may solve."))
         qpos = st.qpos.tolist()
         solved = {c.name: qpos[c.qpos_index] for c in self.model.coordinates}
-        return PostureSolution(
+        return PostureSolution._made(
             statics=st, sharing=res, activations=activations, balanced_joints=self.balanced,
             posture=solved, loads=site_loads, max_load_N=res.max_load_scale,
             min_load_N=res.min_load_scale, closed_loop=closed,
