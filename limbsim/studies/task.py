@@ -50,6 +50,9 @@ import numpy as np
 
 from limbsim import endurance
 from limbsim.sharing.largest_load import largest_loads
+from limbsim.names import nearest_names
+from limbsim.solve.posture_solver import PostureSolver
+from limbsim.statics.mechanics import PointLoad
 
 __all__ = ["Hold", "Rest", "Task", "TaskFileError", "TaskResult", "joint_region", "read_task",
            "run_task"]
@@ -206,8 +209,6 @@ def _posture_column(column: str, names: tuple[str, ...], kinds: dict[str, str],
                     where: str) -> tuple[str, float]:
     base, _, unit = column.rpartition("_")
     if unit not in _UNIT or base not in kinds:
-        from limbsim.names import nearest_names  # noqa: PLC0415
-
         close = nearest_names(base or column, names) or nearest_names(column, _STEP_COLUMNS)
         hint = f" Did you mean {', '.join(repr(c) for c in close)}?" if close else ""
         raise TaskFileError(
@@ -267,8 +268,6 @@ def _step(row: dict[str, Any], where: str, names: tuple[str, ...], kinds: dict[s
     if site is None:
         raise TaskFileError(f"{where}: the model has no default load site; name one in load_site.")
     if site not in sites:
-        from limbsim.names import nearest_names  # noqa: PLC0415
-
         close = nearest_names(site, sites)
         raise TaskFileError(f"{where}, column 'load_site': unknown site {site!r}"
                             + (f"; did you mean {', '.join(repr(c) for c in close)}?" if close
@@ -521,8 +520,6 @@ def run_task(model: Any, task: Task | Sequence[Hold | Rest], *, solver: Any = No
         :class:`TaskResult`. A hold that cannot be held is a row with its status, NaN numbers
         and a note; the others are kept.
     """
-    from limbsim.solve.posture_solver import PostureSolver  # noqa: PLC0415
-    from limbsim.statics.mechanics import PointLoad  # noqa: PLC0415
 
     steps = tuple(task.steps if isinstance(task, Task) else task)
     if not steps:

@@ -51,6 +51,9 @@ from limbsim.studies.executors import executor_died, run_in_order
 from limbsim.output.files import OutputLock, refuse_link, remove_file
 from limbsim.output.part_checksums import (CHECKSUM_SUFFIX, DamagedPart, DamagedPartWarning,
                                     read_verified, write_verified)
+from limbsim.studies.batch.layout import _OPTIMAL, _fmt
+from limbsim.studies.batch.run import _solve_chunk
+from limbsim.studies.batch.sink import _table_from_results
 
 __all__ = ["PARTS_SUFFIX", "PartDone", "part_dir", "solve_in_parts"]
 
@@ -86,9 +89,6 @@ def _solve_chunk_to_part(settings: Any, cases: list, folder: str, muscles: tuple
     import pyarrow as pa  # noqa: PLC0415
     import pyarrow.parquet as pq  # noqa: PLC0415
 
-    from limbsim.studies.batch.layout import _OPTIMAL  # noqa: PLC0415
-    from limbsim.studies.batch.run import _solve_chunk  # noqa: PLC0415
-    from limbsim.studies.batch.sink import _table_from_results  # noqa: PLC0415
 
     outcomes = _solve_chunk(settings, cases)
     table = _table_from_results(list(zip(cases, outcomes)), muscles, layout)
@@ -179,7 +179,6 @@ def _chunk_plan(n_total: int, size: int, have: dict[int, tuple[int, Path]]
 
 def _write_csv(table: pd.DataFrame, path: str, layout: Any) -> None:
     """The table as :func:`limbsim.studies.batch.study.solve_batch` writes a CSV (floats by repr)."""
-    from limbsim.studies.batch.layout import _fmt  # noqa: PLC0415
 
     floats = [layout.schema[c] == "float64" for c in layout.columns]
     with open(path, "wb") as f:

@@ -29,6 +29,10 @@ from limbsim.solve.posture_solver import PostureSolver
 from limbsim.studies.batch.layout import (INVALID_INPUT, IN_FLIGHT_PER_PROCESS, _SOLVER_ERROR, _fmt,
                                   _one_line)
 from limbsim.studies.batch.inputs import _Postures, _unit_direction
+from limbsim.model.loading import load_generic_model
+from limbsim.model.musculoskeletal import SiteSpec
+from limbsim.statics.batched import PointLoadArray
+from limbsim.statics.general import SiteLoad
 
 
 class _Case(NamedTuple):
@@ -158,7 +162,6 @@ class _Worker:
         """
         if not self.batched:
             return [self.solve(c) for c in cases]
-        from limbsim.statics.batched import PointLoadArray
 
         outcomes: list[_Outcome | None] = [None] * len(cases)
         groups: dict[tuple[str, str], list[int]] = {}
@@ -229,8 +232,6 @@ class _ModelWorker:
                         math.nan, math.nan, self._nan, self._nan, math.nan)
 
     def _loads(self, case: _Case) -> list:
-        from limbsim.statics.general import SiteLoad  # noqa: PLC0415
-
         load, direction = _checked_load(case)
         if load == 0:
             return []
@@ -294,9 +295,6 @@ def _file_sha256(path: Path) -> str:
 
 
 def _load_recorded_model(settings: _Settings) -> Any:
-    from limbsim.model.loading import load_generic_model  # noqa: PLC0415
-    from limbsim.model.musculoskeletal import SiteSpec  # noqa: PLC0415
-
     sites = [SiteSpec(name, body, tuple(pos)) for name, body, pos in settings.sites]
     return load_generic_model(settings.model_source, locked=settings.locked,
                               balanced=settings.balanced or None, sites=sites)

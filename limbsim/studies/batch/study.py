@@ -213,6 +213,11 @@ from limbsim.studies.batch.run import (BatchWorkerDied, _Case, _ModelWorker, _Ou
 from limbsim.studies.batch.sink import (_FileSink, _case_inputs, _output_files, _require_pyarrow,
                                 _table_from_results, read_results)
 from limbsim.studies.batch.result import BatchResult
+from limbsim.model.elements import CoordinateKind
+from limbsim.model.loading import load_generic_model
+from limbsim.model.model import Model
+from limbsim.model.musculoskeletal import NAMED_MODELS
+from limbsim.studies.batch.parts import solve_in_parts
 
 __all__ = [
     "AngleConvention",
@@ -355,7 +360,6 @@ def _model_layout(model: Any) -> _Layout:
     """A generic model's columns: every independent coordinate (``_rad`` for a hinge, ``_m`` for
     a slide), the required torque at each balanced coordinate (``_Nm``, or ``_N`` for a slide),
     and :data:`BALANCE_COLUMN`."""
-    from limbsim.model.elements import CoordinateKind  # noqa: PLC0415
 
     def hinge(name: str) -> bool:
         return model.coordinate(name).kind is CoordinateKind.HINGE
@@ -400,9 +404,6 @@ def _prepare_model(model: Any, locked: Sequence[str], sites: Sequence[Any],
     """Load a generic model once here; its settings for workers, its worker, its record."""
     import mujoco  # noqa: PLC0415
 
-    from limbsim.model.loading import load_generic_model  # noqa: PLC0415
-    from limbsim.model.musculoskeletal import NAMED_MODELS  # noqa: PLC0415
-    from limbsim.model.model import Model  # noqa: PLC0415
 
     locked = (locked,) if isinstance(locked, str) else tuple(locked)
     file_sha = None
@@ -738,7 +739,6 @@ def _solve_in_parts(path: Path, executor: Executor, settings: _Settings,
     """:func:`solve_batch` on the caller's executor with ``out``: each task writes its chunk's
     part file (:mod:`limbsim.studies.batch.parts`); chunks are cut from the whole batch (not from what
     is left), so a rerun finds the same chunks."""
-    from limbsim.studies.batch.parts import solve_in_parts  # noqa: PLC0415
 
     _require_pyarrow(path, f"executor= with out={str(path)!r} has each worker write its chunk "
                            f"to a Parquet part file, which needs pyarrow (not installed): `pip "

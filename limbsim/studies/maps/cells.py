@@ -47,6 +47,15 @@ from limbsim.sharing.largest_load import largest_loads
 from limbsim.studies.maps.dataset import ACTIVATION, FORCE
 from limbsim.studies.maps.ik import arm_candidates
 from limbsim.studies.maps.settings import CellStatus, MapSettings
+from limbsim import endurance
+from limbsim.capability import CapabilityStatus, force_polytope
+from limbsim.sharing import Status
+from limbsim.statics.engine import StaticsEngine
+from limbsim.statics.general import SiteLoad
+from limbsim.statics.glenohumeral import GLENOID_BODY, glenohumeral_stability
+from limbsim.statics.joint_reactions import joint_reactions
+from limbsim.statics.mechanics import PointLoad
+from limbsim.studies.task import joint_region, largest_joint_torques
 
 __all__ = ["posture_variable", "solve_cells"]
 
@@ -76,8 +85,6 @@ class _Kind:
     """The per-candidate evaluation of one kind on one model (built once per chunk)."""
 
     def __init__(self, settings: MapSettings, model: Any, solver: Any) -> None:
-        from limbsim.statics.engine import StaticsEngine  # noqa: PLC0415
-
         self.settings, self.model, self.solver = settings, model, solver
         self.paper = settings.paper_arm
         self.site = settings.site
@@ -87,9 +94,6 @@ class _Kind:
 
     # ---------------------------------------------------------------- helpers
     def load(self, force: np.ndarray) -> Any:
-        from limbsim.statics.mechanics import PointLoad  # noqa: PLC0415
-        from limbsim.statics.general import SiteLoad  # noqa: PLC0415
-
         vec = tuple(float(v) for v in force)
         return PointLoad(self.site, vec) if self.paper else SiteLoad(self.site, vec)
 
@@ -110,8 +114,6 @@ class _Kind:
         return self.solver.solve(posture, loads), loads
 
     def unheld(self, sol: Any) -> _Result:
-        from limbsim.sharing import Status  # noqa: PLC0415
-
         largest = sol.max_load_N
         return _Result(held=False, failed=sol.status is not Status.INFEASIBLE,
                        largest_load_N=math.nan if largest is None else float(largest))
@@ -157,9 +159,6 @@ class _Kind:
         return _Result(held=True, score=-values["objective_value"], values=values)
 
     def endurance(self, posture: np.ndarray) -> _Result:
-        from limbsim import endurance  # noqa: PLC0415
-        from limbsim.studies.task import joint_region, largest_joint_torques  # noqa: PLC0415
-
         sol, _ = self.loaded_solve(posture)
         if not sol.success:
             return self.unheld(sol)
@@ -189,8 +188,6 @@ class _Kind:
         return _Result(held=True, score=-values["objective_value"], values=values)
 
     def capability(self, posture: np.ndarray) -> _Result:
-        from limbsim.capability import CapabilityStatus, force_polytope  # noqa: PLC0415
-
         st = self.engine.compute(posture, [])
         curves = self.solver.solve(posture, []).hill if self.paper else st.curves
         rows = self.rows(st)
@@ -214,8 +211,6 @@ class _Kind:
                        else -math.inf, values=values)
 
     def joint_load(self, posture: np.ndarray) -> _Result:
-        from limbsim.statics.joint_reactions import joint_reactions  # noqa: PLC0415
-
         sol, loads = self.loaded_solve(posture)
         if not sol.success:
             return self.unheld(sol)
@@ -232,7 +227,6 @@ class _Kind:
                 values[f"joint_force_N_{_column(name)}"] = f
                 forces.append(f)
         values["max_joint_force_N"] = max(forces) if forces else math.nan
-        from limbsim.statics.glenohumeral import GLENOID_BODY, glenohumeral_stability  # noqa: PLC0415
 
         if r.parent_bodies.count(GLENOID_BODY) == 1:
             g = glenohumeral_stability(self.model, r)
@@ -360,8 +354,6 @@ def _chain_connections(kind: _Kind) -> list[str]:
 
 
 def _has_glenoid(kind: _Kind) -> bool:
-    from limbsim.statics.glenohumeral import GLENOID_BODY  # noqa: PLC0415
-
     m = kind.model.mj_model
     try:
         glenoid = m.body(GLENOID_BODY).id

@@ -21,6 +21,7 @@ import numpy as np
 from limbsim.studies.maps import parts as map_parts
 from limbsim.studies.maps.settings import CellStatus, MapSettings
 from limbsim.output.part_checksums import DamagedPart
+import limbsim
 
 __all__ = ["FORCE", "ACTIVATION", "MapIncompleteError", "Merger", "PRIMARY_VARIABLE", "dataset",
            "read_map", "write_map"]
@@ -160,7 +161,6 @@ def dataset(settings: MapSettings, x_axis: np.ndarray, z_axis: np.ndarray,
     shoulder, the grid frame), ``axis_names`` the long names of ``x`` and ``z``."""
     import xarray as xr  # noqa: PLC0415
 
-    import limbsim  # noqa: PLC0415
 
     shape = (len(z_axis), len(x_axis))
     data = {}

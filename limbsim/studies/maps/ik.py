@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from limbsim.mujoco_import import mujoco  # MuJoCo's safe import (MUJOCO_GL care)
+from limbsim.ik import IKStatus, solve_ik_dls
 
 __all__ = ["MOVED_COORDINATES", "PLANE_AXES", "PlaneIK", "arm_candidates", "IK_TOLERANCE_M"]
 
@@ -287,7 +288,6 @@ class PlaneIK:
         """(n, 1, Z) postures over ``model.coordinate_names``, (n, 1) reached in range, (n, 1)
         branch 0, (n,) miss (m) of the cells ``xz`` (n, 2): one DLS per cell from the held
         posture, restarted from spread postures when it stops short."""
-        from limbsim.ik import IKStatus, solve_ik_dls  # noqa: PLC0415
 
         names = self.model.coordinate_names
         n = len(xz)

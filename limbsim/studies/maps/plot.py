@@ -24,6 +24,7 @@ from typing import Sequence
 import numpy as np
 
 from limbsim.studies.maps.dataset import PRIMARY_VARIABLE as _DEFAULT_VARIABLE
+from limbsim.studies.maps.study import CellStatus, _engine_here, settings_of
 
 __all__ = ["arm_cells", "map_figure", "plot_map", "spaced_label_points"]
 
@@ -98,7 +99,6 @@ def map_figure(ds, *, variable: str | None = None,
     from matplotlib.colors import LogNorm, Normalize
     from matplotlib.patches import Patch
 
-    from limbsim.studies.maps.study import CellStatus, settings_of, _engine_here
 
     kind = ds.attrs.get("kind", "strength")
     variable = variable or _DEFAULT_VARIABLE.get(kind, "strength_N")

@@ -90,6 +90,15 @@ from limbsim.studies.maps.dataset import (ACTIVATION as _ACTIVATION, FORCE as _F
 from limbsim.studies.maps.ik import arm_candidates
 from limbsim.studies.maps.settings import MAP_KINDS, CellStatus, MapSettings, settings_of
 from limbsim.studies.own_pool import SigintIgnored, own_process_pool
+import limbsim
+from limbsim.ik import ArmIK
+from limbsim.model import registry as model_registry
+from limbsim.model.loading import load_model
+from limbsim.model.model import Model
+from limbsim.names import checked_names
+from limbsim.sharing import Bounds, Objective, Status
+from limbsim.studies.maps.cells import posture_variable
+from limbsim.studies.maps.ik import PlaneIK
 
 __all__ = ["MAP_KINDS", "MAX_CELLS", "CellStatus", "MapIncompleteError", "MapInterrupted",
            "MapSettings", "capability_map", "effort_map", "endurance_map", "joint_load_map",
@@ -144,10 +153,6 @@ def _settings(kind: str, *, site: str | None, direction: Any, load_N: float, wri
               centre_of_mass: Any, model: Any = None, end_site: str | None = None,
               coordinates: Sequence[str] | None = None, posture: Any = None,
               plane_axis: Any = None, plane_offset_m: Any = None) -> MapSettings:
-    from limbsim.model.loading import load_model  # noqa: PLC0415
-    from limbsim.names import checked_names  # noqa: PLC0415
-    from limbsim.sharing import Bounds, Objective  # noqa: PLC0415
-
     if kind not in MAP_KINDS:
         raise ValueError(f"Unknown map kind {kind!r}; choose one of {', '.join(MAP_KINDS)}.")
     if site is not None and end_site is not None and site != end_site:
@@ -178,7 +183,6 @@ def _settings(kind: str, *, site: str | None, direction: Any, load_N: float, wri
                            bounds=Bounds.parse("paper" if bounds is None else bounds).value,
                            balanced=balanced, variant=arm.package.source,
                            centre_of_mass=arm.package.load_options["centre_of_mass"], **common)
-    from limbsim.studies.maps.ik import PlaneIK  # noqa: PLC0415
 
     other = load_model(source)
     if site is None:
@@ -200,8 +204,6 @@ def _settings(kind: str, *, site: str | None, direction: Any, load_N: float, wri
 
 def _model_source(model: Any, variant: Any) -> tuple[str, Any]:
     """("" and the paper arm's variant) or (the source another model loads from, variant)."""
-    from limbsim.model import registry as model_registry  # noqa: PLC0415
-    from limbsim.model.model import Model  # noqa: PLC0415
 
     if model is None:
         return "", variant
@@ -246,16 +248,11 @@ def _engine(settings: MapSettings, thread: int):
     """(model, IK, PostureSolver) of the settings, built once per process and thread: the
     paper arm's :class:`~limbsim.ik.ArmIK`, or another model's :class:`~limbsim.studies.maps.ik.PlaneIK`."""
     del thread  # part of the key only: a PostureSolver is not thread-safe
-    import limbsim  # noqa: PLC0415
 
     if settings.paper_arm:
-        from limbsim.ik import ArmIK  # noqa: PLC0415
-
         model = limbsim.load_model(settings.variant, centre_of_mass=settings.centre_of_mass)
         ik = ArmIK(model, settings.site)
     else:
-        from limbsim.studies.maps.ik import PlaneIK  # noqa: PLC0415
-
         model = limbsim.load_model(settings.model)
         ik = PlaneIK(model, settings.site, coordinates=settings.coordinates,
                      posture=dict(settings.posture), plane_axis=settings.plane_axis,
@@ -284,8 +281,6 @@ def map_grid(step_m: float, *, site: str = "hand_end", wrist_rad: Any = (0.0,),
             (its diameter), bad ranges, a grid of more than :data:`MAX_CELLS` cells (the
             message names the step that fits).
     """
-    from limbsim.ik import ArmIK  # noqa: PLC0415
-    import limbsim  # noqa: PLC0415
 
     if ik is None:
         ik = ArmIK(model if model is not None else limbsim.load_model(), site)
@@ -353,7 +348,6 @@ def _step_that_fits(cells: Any, step_m: float, largest_m: float) -> float:
 
 def _solve_cells(settings: MapSettings, x: np.ndarray, z: np.ndarray) -> dict[str, np.ndarray]:
     """Every variable of the cells (x[i], z[i]) as flat arrays (see the module docstring)."""
-    import limbsim  # noqa: PLC0415
 
     model, ik, solver = _engine_here(settings)
     if not settings.paper_arm or settings.kind not in ("strength", "effort"):
@@ -441,7 +435,6 @@ def _solve_cells(settings: MapSettings, x: np.ndarray, z: np.ndarray) -> dict[st
             lim[cell, cand] = np.asarray(batch.max_load_N)
             statuses = np.full((n, c), -1)
             statuses[cell, cand] = np.asarray(batch.sharing.status_code)
-            from limbsim.sharing import Status  # noqa: PLC0415
 
             infeasible = list(Status).index(Status.INFEASIBLE)
             for i in np.flatnonzero(failed):
@@ -502,7 +495,6 @@ def _model_attrs(settings: MapSettings) -> tuple[dict[str, Any], tuple[str, str]
                  "posture_choice": choice + " (candidates: each wrist angle x elbow branch +1, "
                                             "-1, in range; ties: the first)"},
                 ("site position, X ventral (world frame)", "site position, Z cranial (world frame)"))
-    from limbsim.studies.maps.cells import posture_variable  # noqa: PLC0415
 
     axis = np.round(ik.axis, 12).tolist()
     return ({"model": settings.model, "shoulder_m": np.array(ik.shoulder_m, dtype=float),

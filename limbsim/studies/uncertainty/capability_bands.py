@@ -31,6 +31,19 @@ import numpy as np
 from scipy.stats import qmc
 
 from limbsim.studies.executors import cached, check_executor, executor_width, run_in_order
+import limbsim
+from limbsim.capability import CapabilityStatus, force_polytope
+from limbsim.model.loading import load_model
+from limbsim.model.model import Model
+from limbsim.model.parameters import perturbed_mujoco, rebuilt
+from limbsim.statics.engine import StaticsEngine
+from limbsim.statics.general import SiteLoad
+from limbsim.statics.mechanics import PointLoad
+from limbsim.studies.uncertainty.models import (
+    ModelDistributions,
+    change_from_named,
+    map_cell_postures,
+)
 
 __all__ = ["PaperSampling", "capability_bands", "sample_parameters", "sample_polytopes"]
 
@@ -60,8 +73,6 @@ def sample_parameters(model: Any, site: str, samples: int, seed: int, distributi
         ValueError: fewer than 2 samples, a seed that is not an integer >= 0, the distributions
             of the other kind of model.
     """
-    from limbsim.model.model import Model  # noqa: PLC0415
-    from limbsim.studies.uncertainty.models import ModelDistributions  # noqa: PLC0415
 
     ParameterDistributions = paper.distributions  # noqa: N806  (a class)
 
@@ -92,8 +103,6 @@ def sample_parameters(model: Any, site: str, samples: int, seed: int, distributi
 
 
 def _nominal(settings: Any) -> Any:
-    from limbsim.model.loading import load_model  # noqa: PLC0415
-
     if settings.paper_arm:
         return load_model(settings.variant, centre_of_mass=settings.centre_of_mass)
     return load_model(settings.model)
@@ -104,21 +113,16 @@ def sample_polytopes(settings: Any, postures: Sequence[Any], names: Sequence[str
     """One sample's (N,) volume, isotropic force and weakest-direction force at each posture
     (NaN where the polytope is empty), computed as :mod:`limbsim.studies.maps.cells` computes a
     capability cell (a task: the nominal model is loaded once per process and thread)."""
-    import limbsim  # noqa: PLC0415
-    from limbsim.capability import CapabilityStatus, force_polytope  # noqa: PLC0415
-    from limbsim.statics.engine import StaticsEngine  # noqa: PLC0415
 
     model = cached(("limbsim.studies.uncertainty.capability_bands", settings), lambda: _nominal(settings))
     if settings.paper_arm:
-        from limbsim.statics.mechanics import PointLoad as Load  # noqa: PLC0415
+        Load: Any = PointLoad  # noqa: N806  (a class)
 
         values = paper.values.from_named(model.n_muscles, names, row, model.muscle_names)
         sample, _ = paper.perturbed_model(model, values, load_site=settings.site)
         scale = np.asarray(values.moment_arm_scale, dtype=float)
     else:
-        from limbsim.model.parameters import perturbed_mujoco, rebuilt  # noqa: PLC0415
-        from limbsim.statics.general import SiteLoad as Load  # noqa: PLC0415
-        from limbsim.studies.uncertainty.models import change_from_named  # noqa: PLC0415
+        Load = SiteLoad  # noqa: N806  (a class)
 
         sample = rebuilt(model, perturbed_mujoco(model, change_from_named(names, row)))
         scale = np.ones(len(model.muscle_names))
@@ -184,8 +188,6 @@ def capability_bands(cap_map: Any, settings: Any, *, samples: int, seed: int,
                              "the map is damaged: make it again.")
         postures: list[Any] = list(q)
     else:
-        from limbsim.studies.uncertainty.models import map_cell_postures  # noqa: PLC0415
-
         _, postures = map_cell_postures(cap_map, settings, held)
     model = cached(("limbsim.studies.uncertainty.capability_bands", settings), lambda: _nominal(settings))
     names, table, _ = sample_parameters(model, settings.site, samples, seed, distributions, paper)

@@ -44,6 +44,8 @@ from limbsim.statics.engine import StaticsEngine
 from limbsim.statics.general import SiteLoad
 from limbsim.model.parameters import AXES, ModelChange, massive_bodies, perturbed_mujoco, rebuilt
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, Status
+from limbsim.model.loading import load_model
+from limbsim.studies.maps.cells import posture_variable
 
 __all__ = ["MODEL_SOURCES", "ModelDistributions", "UnitLoadStatics", "model_monte_carlo", "sample_row",
            "checked_postures", "map_cell_postures", "unit_load_statics"]
@@ -331,8 +333,6 @@ def map_cell_postures(cells: Any, settings: Any, held: np.ndarray) -> tuple[Mode
         ValueError: the map lacks a moved coordinate's variable, or a held cell's value is not
             finite (a map read from disk is checked, not trusted).
     """
-    from limbsim.model.loading import load_model  # noqa: PLC0415
-    from limbsim.studies.maps.cells import posture_variable  # noqa: PLC0415
 
     model = load_model(settings.model, balanced=settings.balanced)
     base = dict(settings.posture)

@@ -80,6 +80,9 @@ from limbsim.studies.uncertainty.models import (ModelDistributions, map_cell_pos
                                         sample_row)
 from limbsim.studies.uncertainty.distributions import (SOURCES, ParameterDistributions, SampleValues,
                                                perturbed_model)
+from limbsim.studies.maps.settings import LOADED_KINDS
+from limbsim.studies.maps.study import settings_of
+from limbsim.studies.uncertainty.capability_bands import PaperSampling, capability_bands
 
 CURVES = "paper"  # the paper's Hill-type curves (found by name in limbsim.model.registry)
 
@@ -522,12 +525,9 @@ def map_bands(effort_map: Any, *, samples: int = 64, seed: int = 0,
     """
     import xarray as xr  # noqa: PLC0415  (the maps extra)
 
-    from limbsim.studies.maps.settings import LOADED_KINDS  # noqa: PLC0415
-    from limbsim.studies.maps.study import settings_of  # noqa: PLC0415
 
     settings = settings_of(effort_map)
     if settings.kind == "capability":  # no load: its polytope's bands
-        from limbsim.studies.uncertainty.capability_bands import PaperSampling, capability_bands  # noqa: PLC0415
 
         return capability_bands(effort_map, settings, samples=samples, seed=seed, quantiles=quantiles,
                                 distributions=distributions, executor=executor, paper=PaperSampling(
