@@ -89,7 +89,6 @@ def _solve_chunk_to_part(settings: Any, cases: list, folder: str, muscles: tuple
     import pyarrow as pa  # noqa: PLC0415
     import pyarrow.parquet as pq  # noqa: PLC0415
 
-
     outcomes = _solve_chunk(settings, cases)
     table = _table_from_results(list(zip(cases, outcomes)), muscles, layout)
     first, n = cases[0].index, len(cases)

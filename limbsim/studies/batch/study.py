@@ -404,7 +404,6 @@ def _prepare_model(model: Any, locked: Sequence[str], sites: Sequence[Any],
     """Load a generic model once here; its settings for workers, its worker, its record."""
     import mujoco  # noqa: PLC0415
 
-
     locked = (locked,) if isinstance(locked, str) else tuple(locked)
     file_sha = None
     if isinstance(model, Model) and model.package is None:

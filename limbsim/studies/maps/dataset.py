@@ -161,7 +161,6 @@ def dataset(settings: MapSettings, x_axis: np.ndarray, z_axis: np.ndarray,
     shoulder, the grid frame), ``axis_names`` the long names of ``x`` and ``z``."""
     import xarray as xr  # noqa: PLC0415
 
-
     shape = (len(z_axis), len(x_axis))
     data = {}
     values = dict(values)

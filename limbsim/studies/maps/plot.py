@@ -99,7 +99,6 @@ def map_figure(ds, *, variable: str | None = None,
     from matplotlib.colors import LogNorm, Normalize
     from matplotlib.patches import Patch
 
-
     kind = ds.attrs.get("kind", "strength")
     variable = variable or _DEFAULT_VARIABLE.get(kind, "strength_N")
     if variable not in ds:

@@ -525,7 +525,6 @@ def map_bands(effort_map: Any, *, samples: int = 64, seed: int = 0,
     """
     import xarray as xr  # noqa: PLC0415  (the maps extra)
 
-
     settings = settings_of(effort_map)
     if settings.kind == "capability":  # no load: its polytope's bands
 
