@@ -10,6 +10,7 @@ import numpy as np
 
 from limbsim.model.joint_equality import POLYCOEF_COUNT
 from limbsim.models.paper_arm.mjcf_geometry import _Geometry, JOINT_RANGES, JOINTS
+from limbsim.models.paper_arm.reference import reference_points
 
 __all__: list[str] = []
 
@@ -30,8 +31,6 @@ def _fit_tendon_slack(xml: str, geo: _Geometry) -> dict[str, float]:
     the reference posture (all joints at 0).
     """
     import mujoco
-
-    from limbsim.models.paper_arm.reference import reference_points
 
     m, _d, tendon_lengths = _tendon_length_function(xml)
     table = {mus["name"]: float(mus["tendon_slack_length_m"]) for mus in geo.muscles}

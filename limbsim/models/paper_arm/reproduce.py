@@ -47,7 +47,7 @@ from limbsim.statics.mechanics import downward_load
 from limbsim.models.paper_arm.model import Forearm, load_model, Variant
 from limbsim.solve.posture_solver import PostureSolver
 from limbsim.models.paper_arm.curve_comparison import curve_comparison_markdown
-from limbsim.models.paper_arm.table4_plot import Table4Curve
+from limbsim.models.paper_arm.table4_plot import Table4Curve, plot_table4
 from limbsim.models.paper_arm.reproduce_cases import (BICEPS, _ExtraSolves, forearm_tables, _joint_angles,
                                                PAPER_OBJECTIVES, SLSQP_TIGHT_FTOL, table1, table3,
                                                table4, TABLE_4_LOAD_SITE, TABLE_LOAD_SITE)
@@ -77,7 +77,7 @@ def _write_text_atomically(path: Path, text: str) -> None:
     """Write UTF-8 text under a temporary name beside ``path``, then ``os.replace`` it there, so
     that a crash never leaves a truncated table that looks complete (see
     ``limbsim.render._atomic_output``, which the PNG writers use)."""
-    from limbsim.render import _atomic_output
+    from limbsim.render import _atomic_output  # lazy: limbsim.render needs OpenGL
 
     with _atomic_output(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
@@ -85,8 +85,6 @@ def _write_text_atomically(path: Path, text: str) -> None:
 
 def _plot_table4(path: Path, curves: dict[str, list[Table4Curve]]) -> None:
     """``out/table4.png`` (:mod:`limbsim.models.paper_arm.table4_plot`), of the anatomical routing."""
-    from limbsim.models.paper_arm.table4_plot import plot_table4
-
     plot_table4(path, curves["anatomical"], notes=table4_plot_notes(curves["anatomical"]),
                 decimals=CSV_DECIMALS)
 
@@ -260,7 +258,7 @@ def reproduce(out_dir: str | Path = "out", *, render: bool = True,
     if verbose:
         print(text, flush=True)
     if renders is not None:
-        from limbsim.models.paper_arm.figures import render_paper_figures
+        from limbsim.models.paper_arm.figures import render_paper_figures  # lazy: the renderer
 
         step(f"images and video into {renders}/ (--no-render skips them)")
         render_paper_figures(renders)

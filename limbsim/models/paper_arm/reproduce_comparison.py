@@ -25,6 +25,8 @@ from limbsim.models.paper_arm.reproduce_cases import (BICEPS, _ExtraSolves, _joi
                                                PAPER_OBJECTIVES, Table1Case, TABLE_LOAD_SITE)
 from limbsim.models.paper_arm.reproduce_cells import (_and_list, _curve_status, _force, _iterations,
                                                _md_table, _no_forces, _status_note)
+from limbsim.models.paper_arm.reference import reference_points
+from limbsim.statics.engine import StaticsEngine, compute_statics
 
 __all__ = ["VERSIONED_PACKAGES", "versions_made_with"]
 
@@ -71,16 +73,12 @@ def _deviation_text(value: float) -> str:
 
 
 def _reference_arms_at_90() -> str:
-    from limbsim.models.paper_arm.reference import reference_points
-
     ref = {p.muscle: p.moment_arms_m[1] for p in reference_points()
            if p.joint == "elbow" and p.angle_deg == 90.0}
     return ", ".join(f"{1e3 * ref[n]:.1f}" for n in ("BIClong", "BRA", "BRD")) + " mm"
 
 
 def _moment_arms_at_90(model: Model) -> dict[str, float]:
-    from limbsim.statics.engine import compute_statics
-
     st = compute_statics(model, [0.0, math.pi / 2, 0.0])
     return {n: st.moment_arm(n, "elbow") for n in ("BIClong", "BRA", "BRD", "TRIlong")}
 
@@ -137,8 +135,6 @@ def _triceps_geometry(model: Model) -> dict[str, float] | None:
     """
     import mujoco
 
-    from limbsim.statics.engine import StaticsEngine
-
     m = model.mj_model
     for name in TRICEPS:
         tendon = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, name)
@@ -169,7 +165,6 @@ def _comparison(models: dict[str, Model], curves: dict[str, list[Table4Curve]],
                 t3_solutions: dict[str, dict[int, PostureSolution]],
                 extras: _ExtraSolves) -> str:
     """The written comparison, from the tables already computed and ``extras``."""
-    from limbsim.statics.engine import compute_statics
 
     c4 = {c.label: c for c in curves["anatomical"]}
     lines = ["# limbsim against Valdmanová & Čechová (2013)", "",
@@ -302,8 +297,6 @@ def _comparison(models: dict[str, Model], curves: dict[str, list[Table4Curve]],
 def _issue12_lines(model: Model, t1: list[Table1Case],
                    t3: dict[int, PostureSolution], c4: dict[str, Table4Curve]) -> list[str]:
     """What changed in the anatomical model's numbers with issue 12, and why."""
-    from limbsim.statics.engine import compute_statics
-    from limbsim.models.paper_arm.reference import reference_points
 
     ref = {(p.muscle, p.joint, p.angle_deg): p.moment_arms_m
            for p in reference_points(consistent_only=False)}
@@ -513,7 +506,6 @@ def _table1_case_lines(t1_cases: dict[str, list[Table1Case]], extras: _ExtraSolv
                 f"mid-way along the hand, about where the middle of the palm is) the F02 biceps force is "
                 f"{_force(extras.f02_at_hand_com, [BICEPS]):.1f} N instead of "
                 f"{_force(f02.clarabel, [BICEPS]):.1f} N.")
-    from limbsim.statics.engine import compute_statics
 
     arm = {pose: compute_statics(load_model(Variant.ANATOMICAL, forearm=pose),
                                  [0.0, math.pi / 2, 0.0]).moment_arm(BICEPS, "elbow")

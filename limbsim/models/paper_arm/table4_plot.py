@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Mapping, Sequence
 
 import numpy as np
+from limbsim.models.paper_arm import paper
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -115,8 +116,6 @@ def table4_figure(curves: Sequence[Table4Curve], *, notes: Sequence[str] = (),
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
 
-    from limbsim.models.paper_arm import paper
-
     loads = np.array([r.load_kg for r in paper.TABLE_4])
     paper_curves = {f"paper model {o}": np.array([r.model(o) for r in paper.TABLE_4])
                     for o in OBJECTIVE_STYLE}
@@ -192,7 +191,7 @@ def plot_table4(path: Path, curves: Sequence[Table4Curve], *, notes: Sequence[st
     """Write :func:`table4_figure` to ``path`` as PNG, complete or not at all."""
     import matplotlib.pyplot as plt
 
-    from limbsim.render.files import _atomic_output
+    from limbsim.render.files import _atomic_output  # lazy: limbsim.render needs OpenGL
 
     fig = table4_figure(curves, notes=notes, decimals=decimals)
     try:
