@@ -48,6 +48,7 @@ from limbsim.motion.kinematics import Kinematics
 from limbsim.motion.motion_outputs import MotionOutputError, check_motion_dataset, netcdf_bytes
 from limbsim.output.files import refuse_link, replace_whole
 from limbsim.output.part_checksums import DamagedPart, DamagedPartWarning, read_verified, write_verified
+import limbsim
 
 __all__ = ["CHUNK_FRAMES", "ChunkedMotion", "MotionChunksError", "part_name", "solve_in_chunks",
            "solve_motion_frames"]
@@ -97,7 +98,6 @@ def solve_motion_frames(model: Any, kinematics: Kinematics, *, loads: Sequence[A
     Raises:
         ImportError: this limbsim has no ``solve_motion``.
     """
-    import limbsim  # noqa: PLC0415
 
     solve = getattr(limbsim, "solve_motion", None)
     if solve is None:

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from limbsim.output.files import refuse_link, replace_whole
+from limbsim.motion.motion_file import MotionError, read_sto, write_sto
 
 __all__ = ["ACTIVATION", "FORCE", "Q", "RESERVE", "MotionOutputError", "check_motion_dataset",
            "check_new_file", "moving_coordinates", "plot_motion", "read_motion_netcdf",
@@ -220,7 +221,6 @@ def write_motion_sto(ds: Any, folder: str | os.PathLike, name: str, *,
         MotionOutputError: a Dataset without the layout, no ``force`` variable, a file that
             exists (without ``overwrite``), or a file that does not read back as written.
     """
-    from limbsim.motion.motion_file import MotionError, read_sto, write_sto  # noqa: PLC0415
 
     check_motion_dataset(ds)
     if FORCE not in ds.data_vars:
@@ -374,7 +374,7 @@ def render_motion_video(model: Any, ds: Any, path: str | os.PathLike, *, fps: fl
     """
     import mediapy  # noqa: PLC0415
 
-    from limbsim.render import Renderer  # noqa: PLC0415
+    from limbsim.render import Renderer  # noqa: PLC0415  (lazy: limbsim.render needs OpenGL)
     from limbsim.render.files import _ensure_ffmpeg  # noqa: PLC0415
 
     check_motion_dataset(ds)

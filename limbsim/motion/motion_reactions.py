@@ -32,6 +32,7 @@ import numpy as np
 
 from limbsim.statics.joint_reactions import JointReactions, joint_reactions
 from limbsim.motion.coordinates import ModelCoordinates
+from limbsim.arrays import frozen_float_array
 
 __all__ = ["VARIABLES", "XYZ", "motion_reactions", "reaction_variables"]
 
@@ -92,8 +93,6 @@ def motion_reactions(model: mujoco.MjModel, coordinates: ModelCoordinates, *, ti
     if solved.size == n:
         return found
     import dataclasses  # noqa: PLC0415
-
-    from limbsim.arrays import frozen_float_array  # noqa: PLC0415
 
     filled = {}
     for name in ("force_N", "moment_Nm", "force_world_N", "moment_world_Nm", "anchor_world_m",

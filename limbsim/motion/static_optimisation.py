@@ -75,6 +75,9 @@ from limbsim.motion.kinematics import Kinematics, compute_kinematics
 from limbsim.motion.motion_file import Motion, read_motion
 from limbsim.motion.muscle_velocity import MujocoMuscleParameters, active_force_N, passive_force_N
 from limbsim.sharing import INFEASIBILITY_TOL_NM, Objective, Status
+from limbsim.model.joint_equality import polycoef_slope
+from limbsim.model.musculoskeletal import load_musculoskeletal
+from limbsim.motion.motion_reactions import motion_reactions, reaction_variables
 
 __all__ = ["MotionSolution", "PRESETS", "SharingSettings", "solve_motion"]
 
@@ -296,8 +299,6 @@ class MotionSolution:
         coords = {"time": ("time", self.time, {"units": "s"}), "muscle": list(self.muscles),
                   "coordinate": list(self.coordinates)}
         if self.reactions is not None:
-            from limbsim.motion.motion_reactions import reaction_variables  # noqa: PLC0415
-
             extra = reaction_variables(self.reactions)
             data.update(extra["data"])
             coords.update(extra["coords"])
@@ -386,8 +387,6 @@ def solve_motion(model: Any, motion: Motion | Kinematics | str | os.PathLike, *,
     timings = {"kinematics": t1 - t0, "inverse_dynamics": t2 - t1, "sharing": t3 - t2}
     found = None
     if reactions:
-        from limbsim.motion.motion_reactions import motion_reactions  # noqa: PLC0415
-
         found = motion_reactions(mj, coordinates, time=solution["time"], q=inverse.q,
                                  qdot=inverse.qdot, qddot=inverse.qddot,
                                  force_N=solution["force_N"], muscles=muscle_names, loads=loads)
@@ -438,7 +437,6 @@ def _model_parts(model: Any, curves: str | None
                          f"(limbsim.load_model()).")
     balanced = None
     if not isinstance(model, mujoco.MjModel):
-        from limbsim.model.musculoskeletal import load_musculoskeletal
         if not isinstance(model, Model):
             model = load_musculoskeletal(model)
         model, balanced = model.mj_model, model.balanced
@@ -499,7 +497,6 @@ def _kinematics(motion: Any, model: mujoco.MjModel, lowpass_hz: float | None,
 
 def _coupling(coordinates: ModelCoordinates, q: np.ndarray, columns: Sequence[str]) -> np.ndarray:
     """``(N, C, Z)`` ``dq/dz``: the chain rule through the joint equalities, ``z`` = ``columns``."""
-    from limbsim.model.joint_equality import polycoef_slope
     n = q.shape[0]
     t = np.zeros((n, len(coordinates), len(columns)))
     for z, name in enumerate(columns):
