@@ -84,6 +84,7 @@ import mujoco
 import numpy as np
 
 from limbsim.arrays import frozen_float_array
+from limbsim.motion.external_loads import ExternalLoad, LoadFrame
 
 __all__ = ["ExternalWrench", "JointReactions", "body_wrenches", "joint_reactions",
            "solution_reactions", "tension_from_actuator_force"]
@@ -385,7 +386,6 @@ def _checked_loads(m: mujoco.MjModel, loads: Sequence[Any], frames: int,
                    times: Any) -> list[_Load]:
     """Every load as a :class:`_Load` over ``frames``; a :class:`limbsim.motion.ExternalLoad`
     is sampled at ``times`` (its frames as it states them)."""
-    from limbsim.motion.external_loads import ExternalLoad, LoadFrame  # noqa: PLC0415
 
     out = []
     for load in loads:
