@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from limbsim.studies.executors import cached, check_executor, executor_died, executor_width, run_in_order
+from limbsim.model.musculoskeletal import load_musculoskeletal
 from limbsim.motion.kinematics import Kinematics
 from limbsim.motion.motion_outputs import MotionOutputError, check_motion_dataset, netcdf_bytes
 from limbsim.output.files import refuse_link, replace_whole
@@ -366,7 +367,7 @@ def solve_in_chunks(model_source: str, kinematics: Kinematics, *, solve: Callabl
     from tqdm import tqdm  # noqa: PLC0415
 
     if load is None:
-        from limbsim.model.musculoskeletal import load_musculoskeletal as load  # noqa: PLC0415
+        load = load_musculoskeletal
     if isinstance(chunk_frames, bool) or not isinstance(chunk_frames, (int, np.integer)) \
             or chunk_frames < 1:
         raise MotionOutputError(f"chunk_frames={chunk_frames!r}; give a whole number of frames "
