@@ -21,7 +21,7 @@ USERS = {"solve": "the solve", "maps": "the paper arm's strength map",
          "uncertainty_models": "any model's Monte Carlo", "sensitivity": "the paper arm's "
          "sensitivities", "sensitivity_models": "any model's sensitivities", "task": "the task"}
 # label -> its module under limbsim/
-PATHS = {"solve": "solve/posture_solver", "maps": "studies/maps/study",
+PATHS = {"solve": "solve/exact_largest_load", "maps": "studies/maps/study",
          "map_cells": "studies/maps/cells", "uncertainty": "studies/uncertainty/study",
          "uncertainty_models": "studies/uncertainty/models", "sensitivity": "studies/sensitivity",
          "sensitivity_models": "studies/sensitivity_models", "task": "studies/task"}

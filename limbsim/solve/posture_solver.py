@@ -36,7 +36,7 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from limbsim.statics.batched import (DEFAULT_CHUNK, FAST_OBJECTIVES, BodyMomentArray, FastStatics, LoadItem,
-                          PointLoadArray, slice_loads)
+                          PointLoadArray, row_load, slice_loads)
 from limbsim.statics.mechanics import BodyMoment, PointLoad, Statics, StaticsSolver
 from limbsim.names import checked_names, enum_option
 from limbsim.studies.executors import solve_many_on
@@ -44,14 +44,11 @@ from limbsim.statics.statics_model import StaticsModel
 from limbsim.model.model import Model
 from limbsim.muscles.muscle_model import HillState, MuscleCurveSet
 import limbsim.model.registry as model_registry
-from limbsim.sharing.largest_load import LargestLoads, largest_loads
-from limbsim.sharing.load_interval import LoadInterval
 from limbsim.solve.mujoco_muscle_solver import MuJoCoMuscleSolver
 from limbsim.solve.batch_parts import BatchSink, concatenate_parts
+from limbsim.solve.exact_largest_load import exact_largest_load, exact_largest_loads, unit_point_loads
 from limbsim.solve.posture_result import PostureBatch, PostureSolution
-from limbsim.sharing import (DUAL_NEWTON, SLSQP, Bounds, ForceSharingProblem, Objective, SharingBatch, SharingResult, Status)
-from limbsim.sharing import (INTERVAL_SENTENCES, interval_sentence,  # the reference's own
-                             outside)  # rules and words for the loads that can be held
+from limbsim.sharing import (DUAL_NEWTON, SLSQP, Bounds, ForceSharingProblem, Objective, SharingBatch, SharingResult)
 from limbsim.sharing import _Posture  # a validated posture, as Formulation.posture returns it
 
 __all__ = ["Backend", "PostureBatch", "PostureSolution", "PostureSolver", "solve_posture"]
@@ -337,7 +334,7 @@ class PostureSolver:
             per_newton = st.load_torque_per_newton_Nm
             if with_moments:  # Statics scales the moments too; only the point loads are scaled
                 per_newton = self.statics_solver.compute(
-                    joint_angles_rad, _unit_point_loads(
+                    joint_angles_rad, unit_point_loads(
                         [ld for ld in loads if isinstance(ld, PointLoad)], total)).load_torque_Nm
             direction = -per_newton.take(rows)
         tic = time.perf_counter()
@@ -359,8 +356,9 @@ class PostureSolver:
                                              loads=tuple(loads), slack_muscles=slack)
             res = self._fast_sharing_one(A, tau, hill, direction, total, tic)
         if total > 0 and not res.success:
-            res = self._exact_largest_load(
-                res, joint_angles_rad, [ld for ld in loads if isinstance(ld, PointLoad)],
+            res = exact_largest_load(
+                self.statics_solver, self._rows, res, joint_angles_rad,
+                [ld for ld in loads if isinstance(ld, PointLoad)],
                 [ld for ld in loads if not isinstance(ld, PointLoad)], total)
         toc = time.perf_counter()
         self._timings[2] += toc - tic
@@ -402,46 +400,6 @@ class PostureSolver:
                                                       load_N=total)
             res = fs.solve(A, tau, active_force_N=active, passive_force_N=passive, **extra)
         return res
-
-    def _exact_largest_load(self, res: SharingResult, joint_angles_rad: Any,
-                            points: Sequence[PointLoad], moments: Sequence[BodyMoment],
-                            total_N: float) -> SharingResult:
-        """The failed result with the holdable loads computed from the posture itself.
-
-        The force-sharing layer recovers the torque without the load as
-        ``tau - load * direction``, which loses its digits when the asked load is huge (1e14 N
-        and more): here gravity and the body moments come from a statics of the posture
-        without the point loads, and the direction from the point loads scaled to 1 N, so the
-        answer does not depend on how much was asked. Only the point loads are scaled. A load
-        outside the holdable interval is INFEASIBLE whatever the solver said (a solver may fail
-        outright on an absurd load); a holdable load keeps the solver's own status. The loads
-        are :func:`limbsim.sharing.largest_load.largest_loads` of this one posture.
-        """
-        inputs = self._largest_load_inputs(res, joint_angles_rad, points, moments, total_N)
-        if inputs is None:
-            return res
-        try:
-            found = largest_loads(*(a[None] for a in inputs))
-        except ValueError:  # inputs the LP refuses: the result stays as the solver left it
-            return res
-        return _with_found_loads(res, found, 0, total_N)
-
-    def _largest_load_inputs(self, res: SharingResult, joint_angles_rad: Any,
-                             points: Sequence[PointLoad], moments: Sequence[BodyMoment],
-                             total_N: float) -> tuple[np.ndarray, ...] | None:
-        """(arms (J, K), torque without the point loads (J,), torque per newton of their total
-        ``total_N`` (J,), lower (K,), upper (K,)) of one posture for :func:`largest_loads`; None
-        when the result has no force bounds to hold them within."""
-        if res.lower_bound_N is None or res.upper_bound_N is None:
-            return None
-        rows = self._rows
-        unloaded = self.statics_solver.compute(joint_angles_rad, moments)
-        fixed, arms = unloaded.required_torque_Nm[rows], unloaded.moment_arms_m[rows]
-        direction = -self.statics_solver.compute(
-            joint_angles_rad, _unit_point_loads(points, total_N)).load_torque_Nm[rows]
-        return (np.asarray(arms, dtype=float), np.asarray(fixed, dtype=float),
-                np.asarray(direction, dtype=float),
-                np.asarray(res.lower_bound_N, dtype=float), np.asarray(res.upper_bound_N, dtype=float))
 
     def _hill_curves(self) -> MuscleCurveSet:
         """The chosen curves of the model's muscles (curves with parameters, the paper's: with
@@ -613,7 +571,7 @@ class PostureSolver:
         t_setup = time.perf_counter() - tic
         sb = self.problem.solve_batch(arms, tau, active_force_N=f_ce, passive_force_N=f_pe,
                                            load_torque_per_newton_Nm=direction, load_N=load)
-        sb = self._exact_largest_loads(sb, bs, loads)
+        sb = exact_largest_loads(self.statics_solver, self._rows, sb, bs, loads)
         tic = time.perf_counter()
         activations = _activations(sb, f_ce, f_pe)
         t_setup += time.perf_counter() - tic
@@ -624,43 +582,6 @@ class PostureSolver:
             timings_s={"mujoco": t_mujoco, "setup": t_setup + sb.solve_time_s
                        - sb.newton_time_s - sb.reference_time_s,
                        "solver": sb.newton_time_s, "reference": sb.reference_time_s})
-
-    def _exact_largest_loads(self, sb: SharingBatch, bs: Statics, loads: list) -> SharingBatch:
-        """The batch with each failed loaded row's largest holdable load and status as
-        :meth:`solve` gives them (see :meth:`_exact_largest_load`): the failed rows' loads by
-        one :func:`limbsim.sharing.largest_load.largest_loads`."""
-        failed = np.flatnonzero(~sb.success & (bs.load_N > 0))
-        if failed.size == 0:
-            return sb
-        rows, results, inputs = [], [], []
-        for i in failed:
-            i = int(i)
-            items = [_row_load(ld, i) for ld in loads]
-            res = sb.result(i)
-            row = self._largest_load_inputs(
-                res, bs.angles_rad[i], [ld for ld in items if isinstance(ld, PointLoad)],
-                [ld for ld in items if not isinstance(ld, PointLoad)], float(bs.load_N[i]))
-            # inputs the LP refuses (non-finite, crossed bounds): the row stays as it was
-            if row is not None and all(np.all(np.isfinite(a)) for a in row) \
-                    and np.all(row[3] <= row[4]):
-                rows.append(i)
-                results.append(res)
-                inputs.append(row)
-        if not rows:
-            return sb
-        found = largest_loads(*(np.stack(column) for column in zip(*inputs)))
-        codes = {st: np.int8(i) for i, st in enumerate(Status)}
-        status, largest = sb.status_code.copy(), sb.max_load_scale.copy()
-        smallest = sb.min_load_scale.copy()
-        messages = dict(sb.messages)
-        for r, (i, res) in enumerate(zip(rows, results)):
-            res = _with_found_loads(res, found, r, float(bs.load_N[i]))
-            status[i] = codes[res.status]
-            largest[i] = math.nan if res.max_load_scale is None else res.max_load_scale
-            smallest[i] = math.nan if res.min_load_scale is None else res.min_load_scale
-            messages[i] = res.message
-        return dataclasses.replace(sb, status_code=status, max_load_scale=largest,
-                                   min_load_scale=smallest, messages=messages)
 
     def _fast_chunks(self, engine: FastStatics, q: np.ndarray, loads: list, threads: int
                      ) -> Iterator[tuple[int, PostureBatch]]:
@@ -692,7 +613,7 @@ class PostureSolver:
         before = list(self._timings)
         sols, totals = [], np.zeros(len(q))
         for i in range(len(q)):
-            items = [_row_load(item, i) for item in loads]
+            items = [row_load(item, i) for item in loads]
             totals[i] = sum(math.hypot(*ld.force_N) for ld in items
                             if isinstance(ld, PointLoad))
             sols.append(self._solve_one(q[i], items))
@@ -707,42 +628,6 @@ def _per_newton(item: PointLoad | PointLoadArray, total_N: np.ndarray) -> np.nda
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(total_N[:, None] > 0, force / np.where(total_N > 0, total_N, 1.0)[:, None],
                         0.0)
-
-
-def _unit_point_loads(points: Sequence[PointLoad], total_N: float) -> list[PointLoad]:
-    """The point loads scaled together to 1 N of total magnitude (the direction of the load
-    whose largest holdable multiple is asked for)."""
-    return [PointLoad(ld.site, tuple(np.asarray(ld.force_N, dtype=float) / total_N))
-            for ld in points]
-
-
-def _with_found_loads(res: SharingResult, found: LargestLoads, row: int,
-                      load_N: float) -> SharingResult:
-    """:func:`_with_largest_load` with row ``row`` of ``found``; the result as it was where
-    HiGHS failed on that row (the holdable loads are unknown)."""
-    if found.failed[row]:
-        return res
-    return _with_largest_load(res, found.interval(row), load_N)
-
-
-def _with_largest_load(res: SharingResult, interval: LoadInterval | None,
-                       load_N: float) -> SharingResult:
-    """A failed result with ``interval`` as its holdable loads (None: none) and the status it
-    implies: INFEASIBLE when the load is outside it, else the result as it was (a numerical
-    failure on a holdable load)."""
-    beyond = outside(interval, load_N)
-    if not beyond and res.status is not Status.INFEASIBLE:
-        return res
-    head = res.message
-    for sentence in INTERVAL_SENTENCES:
-        head = head.split(sentence)[0]
-    if res.status is not Status.INFEASIBLE:
-        head = (f"The load cannot be held: it is outside the holdable loads (the solver "
-                f"stopped with {res.status.name}).")
-    return dataclasses.replace(
-        res, status=Status.INFEASIBLE, message=head + interval_sentence(interval, load_N),
-        max_load_scale=None if interval is None else interval.highest,
-        min_load_scale=None if interval is None else interval.lowest)
 
 
 def _is_batch(joint_angles_rad: Any) -> bool:
@@ -781,15 +666,6 @@ def _activations(sharing: SharingBatch, f_ce: np.ndarray, f_pe: np.ndarray) -> n
     live = (f_ce > 0) & sharing.success[:, None]
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(live, (sharing.forces_N - f_pe) / np.where(live, f_ce, 1.0), np.nan)
-
-
-def _row_load(item: LoadItem, i: int) -> PointLoad | BodyMoment:
-    """The load of posture i as a single-posture load item."""
-    if isinstance(item, PointLoadArray):
-        return PointLoad(item.site, tuple(item.force_N[i]))
-    if isinstance(item, BodyMomentArray):
-        return BodyMoment(item.body, tuple(item.moment_Nm[i]))
-    return item
 
 
 def _stack(solutions: Sequence[PostureSolution], solver: PostureSolver, load_N: np.ndarray,

@@ -568,3 +568,12 @@ def slice_loads(loads: list, start: int, stop: int) -> list:
         else:
             out.append(item)
     return out
+
+
+def row_load(item: LoadItem, i: int) -> PointLoad | BodyMoment:
+    """The load of posture i as a single-posture load item."""
+    if isinstance(item, PointLoadArray):
+        return PointLoad(item.site, tuple(item.force_N[i]))
+    if isinstance(item, BodyMomentArray):
+        return BodyMoment(item.body, tuple(item.moment_Nm[i]))
+    return item
