@@ -51,8 +51,7 @@ import limbsim.solve.fast_one as fast_one
 from limbsim.sharing.formulation import OPTIMALITY_ATOL, OPTIMALITY_RTOL
 import limbsim.sharing.dual_newton_kernels as kernels_module
 from limbsim.sharing.dual_newton_kernels import (CERTIFIED as _CERTIFIED, EQUILIBRIUM_RTOL,
-                                                 LINE_SEARCH_MAX_TRIALS, NEWTON as _NEWTON,
-                                                 NEWTON_MAX_ITERATIONS,
+                                                 NEWTON as _NEWTON, NEWTON_MAX_ITERATIONS,
                                                  NOT_CONVERGED as _NOT_CONVERGED, newton_params,
                                                  numpy_kernels)
 from limbsim.sharing.holdable import _LOAD_HEADROOM  # the reference's own margin (outside_holdable_loads)
@@ -72,7 +71,6 @@ __all__ = [
     "FAST_EQUALS_REFERENCE_RTOL",
     "FAST_OBJECTIVES",
     "FastSharing",
-    "LINE_SEARCH_MAX_TRIALS",
     "NEWTON_MAX_ITERATIONS",
     "SOLVER_NAME",
 ]

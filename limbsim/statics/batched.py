@@ -58,7 +58,6 @@ from limbsim.sharing.dual_newton import (DEFAULT_CHUNK, EQUILIBRIUM_RTOL, FAST_E
                                          FAST_EQUALS_REFERENCE_ATOL, FAST_EQUALS_REFERENCE_FORCE_N,
                                          FAST_EQUALS_REFERENCE_RTOL, FAST_OBJECTIVES,
                                          NEWTON_MAX_ITERATIONS, SOLVER_NAME, FastSharing)
-from limbsim.sharing.dual_newton_kernels import LINE_SEARCH_MAX_TRIALS  # noqa: F401  (old path)
 from limbsim.statics.statics_model import StaticsModel, probe_postures, statics_model, statics_stages
 
 import mujoco.batch  # noqa: E402
