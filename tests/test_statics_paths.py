@@ -23,57 +23,10 @@ from limbsim.solve.mujoco_muscle_solver import MuJoCoMuscleSolver
 from limbsim.statics.general import SiteLoad, musculoskeletal_statics, statics_plan
 from limbsim.muscles.mujoco_muscle import ACTIVATION_TOL, defined_activations
 
+from coupled_arm import LINEAR_RHYTHM as LINEAR, NONLINEAR_RHYTHM as NONLINEAR, arm_xml  # tests/coupled_arm.py
+
 ROUNDOFF_RTOL = 1e-12  # same sums in another order (a selection instead of a product by 0 and 1)
 
-# "girdle" follows "shoulder" through a polynomial (COEFFICIENTS); a free body is held by the world.
-XML = """
-<mujoco model="paths_arm">
-  <compiler angle="radian"/>
-  <worldbody>
-    <site name="chest" pos="0.02 0 0.05"/>
-    <body name="girdle">
-      <joint name="girdle" type="hinge" axis="0 1 0" range="-1 1"/>
-      <geom type="sphere" size="0.03" mass="0.5"/>
-      <site name="on_girdle" pos="0.03 0 0.02"/>
-      <body name="upper">
-        <joint name="shoulder" type="hinge" axis="0 1 0" range="-0.5 2.0" stiffness="2"/>
-        <geom type="capsule" fromto="0 0 0 0 0 -0.3" size="0.03" mass="2"/>
-        <site name="upper_front" pos="0.03 0 -0.12"/>
-        <site name="upper_back" pos="-0.03 0 -0.06"/>
-        <body name="fore" pos="0 0 -0.3">
-          <joint name="elbow" type="hinge" axis="0 -1 0" range="0 2.4"/>
-          <geom type="capsule" fromto="0 0 0 0 0 -0.28" size="0.02" mass="1.2"/>
-          <site name="fore_front" pos="0.02 0 -0.05"/>
-          <site name="fore_back" pos="-0.02 0 0.03"/>
-          <site name="hand" pos="0 0 -0.28"/>
-        </body>
-      </body>
-    </body>
-    <body name="loose" pos="1 0 0">
-      <freejoint name="loose"/>
-      <geom type="box" size="0.05 0.05 0.05" mass="1"/>
-    </body>
-  </worldbody>
-  <equality>
-    <joint name="rhythm" joint1="girdle" joint2="shoulder" polycoef="COEFFICIENTS"/>
-  </equality>
-  <tendon>
-    <spatial name="t_deltoid"><site site="chest"/><site site="upper_front"/></spatial>
-    <spatial name="t_flexor"><site site="upper_front"/><site site="fore_front"/></spatial>
-    <spatial name="t_extensor"><site site="upper_back"/><site site="fore_back"/></spatial>
-    <spatial name="t_biarticular"><site site="on_girdle"/><site site="fore_front"/></spatial>
-  </tendon>
-  <actuator>
-    <muscle name="deltoid" tendon="t_deltoid" force="1500" lengthrange="0.11 0.18"/>
-    <muscle name="flexor" tendon="t_flexor" force="600" lengthrange="0.1 0.4"/>
-    <muscle name="extensor" tendon="t_extensor" force="500" lengthrange="0.21 0.28"/>
-    <muscle name="biarticular" tendon="t_biarticular" force="300" lengthrange="0.25 0.39"/>
-  </actuator>
-</mujoco>
-"""
-
-NONLINEAR = "0 0.4 -0.15 0.05 0"  # T changes with the shoulder angle
-LINEAR = "0 0.4 0 0 0"  # T is the same everywhere
 LOADS = (SiteLoad("hand", (3.0, 0.0, -20.0)),)
 POSTURES = ({"shoulder": 0.7, "elbow": 0.4}, {"shoulder": 1.1, "elbow": 1.3}, {"shoulder": 1.8, "elbow": 2.1})
 
@@ -87,8 +40,7 @@ CASES = {
 
 def _model(case: str):
     coefficients, locked = CASES[case]
-    return load_musculoskeletal(mujoco.MjSpec.from_string(XML.replace("COEFFICIENTS", coefficients)),
-                                locked=locked)
+    return load_musculoskeletal(mujoco.MjSpec.from_string(arm_xml(coefficients)), locked=locked)
 
 
 def _plain_statics(model, posture, loads):
