@@ -225,6 +225,26 @@ class MuscleCurveTable:
             active, passive = self._vectorised_numpy(lengths)
         else:
             active, passive = self._one_by_one(lengths)
+        return self._made(lengths, active, passive)
+
+    @property
+    def compiled(self) -> bool:
+        """True when :meth:`curves_into` runs the compiled loop (numba installed, its curves
+        checked equal to MuJoCo's when the table was built)."""
+        return self._kernel is not None and self.vectorised
+
+    def curves_into(self, lengths: np.ndarray, active: np.ndarray, passive: np.ndarray) -> None:
+        """Writes ``F0 FL`` and ``F_PE`` (K,) [N] at actuator lengths (K,) [m] into ``active``
+        and ``passive`` (writable float64 arrays): the compiled loop where :attr:`compiled`,
+        else the numpy or MuJoCo path of :meth:`_at_owned`."""
+        if self._kernel is not None and self.vectorised:
+            self._kernel(lengths, self._params, active, passive)
+        else:
+            active[:], passive[:] = self._vectorised_numpy(lengths) if self.vectorised \
+                else self._one_by_one(lengths)
+
+    def _made(self, lengths: np.ndarray, active: np.ndarray, passive: np.ndarray) -> MuscleCurves:
+        """The curves of (K,) arrays made for them alone (made read-only here; no copies)."""
         curves = object.__new__(MuscleCurves)  # every array is ours and checked: no copies
         lengths.setflags(write=False)
         active.setflags(write=False)

@@ -315,6 +315,37 @@ class FastSharing:
             lower_bound_N=posture.lower, upper_bound_N=posture.upper,
             lower_bound_dual=lower_dual, upper_bound_dual=upper_dual)
 
+    def converged_one(self, arms: np.ndarray, tau: np.ndarray, lower: np.ndarray,
+                      upper: np.ndarray, direction: np.ndarray | None, load: float
+                      ) -> tuple[int, float, np.ndarray] | None:
+        """One posture by the compiled kernel alone, when it settles it: ``(iterations,
+        objective value, out)``, ``out`` the kernel's one array ``[forces (K) | lower_dual (K) |
+        upper_dual (K) | - (K) | residual (J) | dual (J)]`` (:func:`limbsim.solve.fast_one.solve_one`),
+        exactly what :meth:`_solve_posture` builds its converged result from. None where the
+        kernel does not settle it alone (no kernels, a non-finite input, Newton not converged,
+        a load that may need the reference's load LP): the caller then solves the posture by
+        the one-posture path, which decides it.
+
+        Args:
+            arms: (J, K) moment arms [m]; tau: (J,) required torque [N·m] (writable float64,
+                as numba's kernels are compiled for).
+            lower, upper: (K,) force bounds [N] with ``lower <= upper``.
+            direction: (J,) torque per newton of the load, or None without a load; ``load``
+                its magnitude [N].
+        """
+        kernels = self._kernels
+        if kernels is None:
+            return None
+        fmax = self._fmax
+        loaded = direction is not None and load > 0.0
+        iterations, outcome, value, more, out = kernels.solve_one(
+            arms, fmax, self._pcsa, tau, lower / fmax, upper / fmax, lower, upper, self._c,
+            self._p, self._code, self._scale, direction if loaded else tau,
+            load * _LOAD_HEADROOM if loaded else 0.0, fmax, fmax, self._params)
+        if outcome != _NEWTON or (loaded and not more):
+            return None
+        return iterations, value, out
+
     def _solve_made(self, arms: np.ndarray, tau: np.ndarray, active: np.ndarray,
                     passive: np.ndarray, direction: np.ndarray | None, load: float,
                     started: float) -> tuple[SharingResult | None, np.ndarray | None]:

@@ -61,8 +61,11 @@ from limbsim.statics.batched import FAST_OBJECTIVES
 from limbsim.statics.mechanics import BodyMoment, PointLoad, Statics
 from limbsim.muscles.muscle_model import SPECIFIC_TENSION_PA
 from limbsim.model.model import Model
-from limbsim.statics.general import SiteLoad, musculoskeletal_statics
+from limbsim.statics.general import SiteLoad, musculoskeletal_statics, statics_plan
+from limbsim.muscles.mujoco_muscle_compiled import activation_kernel
+from limbsim.solve.mujoco_fast_rows import ENGAGED_LIMIT_TOL_NM, batch_of_rows, solve_rows
 from limbsim.muscles.mujoco_muscle import MuscleCurves, defined_activations
+from limbsim.sharing.dual_newton import SOLVER_NAME as DUAL_NEWTON_SOLVER
 from limbsim.sharing import DUAL_NEWTON, Bounds, ForceSharingProblem, Objective, SharingResult, Status
 from limbsim.sharing import _Posture  # a validated posture, as Formulation.posture returns it
 from limbsim.solve.posture_result import PostureBatch, PostureSolution
@@ -119,10 +122,6 @@ def _restore_equilibrium(st: Statics, res: SharingResult) -> SharingResult | Non
                  f"at most {np.max(np.abs(change), initial=0.0):.2g} N on the muscles off their "
                  f"bounds (the solver stopped {np.max(np.abs(residual)):.2g} N·m from it)."))
 
-
-
-ENGAGED_LIMIT_TOL_NM = 1e-9
-"""A limit constraint adding more than this at a balanced coordinate [N·m] is reported."""
 
 
 def _engaged_limits(model: Model, data: Any, st: Statics) -> str:
@@ -230,6 +229,13 @@ class MuJoCoMuscleSolver:
         if self._dual_newton is not None:  # load (or compile) the kernels now, not in the first solve
             self._dual_newton.compiled  # noqa: B018  (the property loads them)
             model.muscle_curve_table  # noqa: B018  (built once per model, its numba loop loaded)
+        # batches by the fast loop over rows (limbsim.solve.mujoco_fast_rows) where every kernel
+        # it runs is compiled and the bounds are ordered at any length
+        self._fast_rows = bool(
+            self._dual_newton is not None and self._dual_newton.compiled
+            and self.bounds is Bounds.PHYSIOLOGICAL and model.muscle_curve_table.nonnegative
+            and model.muscle_curve_table.compiled and statics_plan(model).terms_kernel is not None
+            and activation_kernel() is not None)
 
     # ------------------------------------------------------------------ input
 
@@ -468,6 +474,8 @@ class MuJoCoMuscleSolver:
         if not rows:
             raise ValueError("No postures given; give at least one.")
         loads = list(loads)
+        if self._fast_rows:
+            return self._solve_rows(rows, loads, self.check if check is None else check)
         solutions = []
         for i, row in enumerate(rows):
             try:
@@ -475,6 +483,32 @@ class MuJoCoMuscleSolver:
             except ValueError as exc:
                 raise ValueError(f"Posture {i}: {exc}") from None
         return PostureBatch.of_solutions(solutions, coordinate_names=self.model.coordinate_names)
+
+    def _solve_rows(self, rows: list[Any], loads: list[Any], check: bool) -> PostureBatch:
+        """:meth:`_solve_batch` by the fast backend's loop over the rows
+        (:mod:`limbsim.solve.mujoco_fast_rows`); the rows it leaves are solved by
+        :meth:`_solve_one`, as ``solve`` of their posture."""
+        started = time.perf_counter()
+        qpos_rows = np.empty((len(rows), self.model.mj_model.nq))
+        for i, row in enumerate(rows):
+            try:
+                qpos_rows[i] = self.model.qpos(self.posture_mapping(row))
+                if i == 0:
+                    site_loads = self.site_loads(loads)
+            except ValueError as exc:
+                raise ValueError(f"Posture {i}: {exc}") from None
+        found = solve_rows(self.model, statics_plan(self.model), self._data, self._dual_newton,
+                           activation_kernel(), qpos_rows, site_loads, check)
+        solved = {}
+        for i in np.flatnonzero(~found.settled).tolist():
+            try:
+                solved[i] = self._solve_one(rows[i], loads, check=check)
+            except ValueError as exc:
+                raise ValueError(f"Posture {i}: {exc}") from None
+        total = time.perf_counter() - started
+        return batch_of_rows(self.model, found, qpos_rows, solved, site_loads, check=check,
+                             objective=self.objective, backend_note=self.backend_note,
+                             solver_name=DUAL_NEWTON_SOLVER, timings_s={"total": total})
 
     def __repr__(self) -> str:
         return (f"MuJoCoMuscleSolver({self.model!r}, objective={self.objective.value}, "

@@ -48,7 +48,7 @@ from limbsim.model.elements import dense_actuator_moment
 from limbsim.model.model import Model
 
 __all__ = ["LARGEST_SQUARABLE", "SiteLoad", "StaticsPlan", "musculoskeletal_statics", "site_load_force",
-           "statics_plan"]
+           "statics_at", "statics_plan"]
 
 LARGEST_SQUARABLE = math.sqrt(sys.float_info.max)
 """≈ 1.34e154: the largest magnitude whose square is a finite float64. Force sharing squares
@@ -192,6 +192,45 @@ def _prepare(data: mujoco.MjData, qpos: np.ndarray) -> None:
     data.xfrc_applied.fill(0.0)
 
 
+def _run_stages(m: mujoco.MjModel, d: mujoco.MjData, qpos: np.ndarray) -> None:
+    """MuJoCo's stages the statics read, at rest at ``qpos`` (see the module docstring)."""
+    _prepare(d, qpos)
+    mujoco.mj_fwdPosition(m, d)  # kinematics, tendon paths, actuator lengths and moments, constraints
+    mujoco.mj_fwdVelocity(m, d)  # qvel = 0: qfrc_passive and qfrc_bias (mj_rne) = gravity alone
+    mujoco.mj_fwdActuation(m, d)  # zero controls: the muscles' passive forces, other actuators' biases
+    d.qacc.fill(0.0)  # statics: hold the posture
+    mujoco.mj_invConstraint(m, d)  # the limits' forces that hold it (mj_inverse's qfrc_constraint)
+
+
+def statics_at(model: Model, plan: StaticsPlan, d: mujoco.MjData, qpos: np.ndarray,
+               loads: Sequence[SiteLoad], lengths: np.ndarray, active: np.ndarray,
+               passive: np.ndarray, moment_arms: np.ndarray, terms: np.ndarray) -> None:
+    """The statics of one posture written into arrays, where ``plan.terms_kernel`` is there
+    (the balanced coordinates' projection selects their dofs, numba installed): the one
+    computation behind :func:`musculoskeletal_statics` and a batch's rows
+    (:mod:`limbsim.solve.mujoco_fast_rows`).
+
+    ``qpos`` (nq,) is a checked configuration (:meth:`Model.qpos`); ``d`` is left at the
+    posture with MuJoCo's position and velocity stages done (what the closed-loop check
+    reuses). Writes the actuator lengths, ``F0 FL`` and ``F_PE`` (K,), the moment arms (J, K) and
+    ``terms`` (:data:`~limbsim.muscles.mujoco_muscle_compiled.TERMS`, J): gravity, passive,
+    other actuators, constraint, load and required torque. The load torque is not checked here
+    (:func:`musculoskeletal_statics` refuses one that overflows).
+    """
+    _run_stages(model.mj_model, d, qpos)
+    muscles = plan.muscle_actuators
+    if muscles is None:
+        lengths[:] = d.actuator_length
+    else:
+        lengths[:] = d.actuator_length[muscles]
+    model.muscle_curve_table.curves_into(lengths, active, passive)
+    # (a new zeros array without loads: numba's kernel is compiled for writable arrays)
+    load_q = site_load_force(model, d, loads) if loads else np.zeros(model.mj_model.nv)
+    plan.terms_kernel(d.actuator_moment, d.moment_rownnz, d.moment_rowadr, d.moment_colind,
+                      plan.balanced_dofs, model._muscle_actuator_ids, d.qfrc_bias, d.qfrc_passive,
+                      d.qfrc_actuator, d.qfrc_constraint, load_q, passive, moment_arms, terms)
+
+
 def musculoskeletal_statics(
     model: Model,
     posture: Mapping[str, float] | None = None,
@@ -215,31 +254,22 @@ def musculoskeletal_statics(
     Raises:
         ValueError: bad posture names or values, unknown sites (see :meth:`Model.qpos`).
     """
-    m = model.mj_model
     plan = statics_plan(model)
     qpos = model.qpos(posture)
     d = data if data is not None else model.new_data()
-    _prepare(d, qpos)
-    mujoco.mj_fwdPosition(m, d)  # kinematics, tendon paths, actuator lengths and moments, constraints
-    mujoco.mj_fwdVelocity(m, d)  # qvel = 0: qfrc_passive and qfrc_bias (mj_rne) = gravity alone
-    mujoco.mj_fwdActuation(m, d)  # zero controls: the muscles' passive forces, other actuators' biases
-    d.qacc.fill(0.0)  # statics: hold the posture
-    mujoco.mj_invConstraint(m, d)  # the limits' forces that hold it (mj_inverse's qfrc_constraint)
-    muscles = plan.muscle_actuators
-    dofs = plan.balanced_dofs
-    load_q = site_load_force(model, d, loads) if loads else None
-    lengths = d.actuator_length.copy() if muscles is None else d.actuator_length[muscles]
-    curves = model.muscle_curve_table._at_owned(lengths)
     if plan.terms_kernel is not None:  # T_b^T f = f at the balanced dofs, in one compiled loop
-        moment_arms = np.empty((len(dofs), len(model.muscles)))
-        terms = np.empty((_compiled.TERMS, len(dofs)))
-        plan.terms_kernel(d.actuator_moment, d.moment_rownnz, d.moment_rowadr, d.moment_colind,
-                          dofs, model._muscle_actuator_ids, d.qfrc_bias, d.qfrc_passive,
-                          d.qfrc_actuator, d.qfrc_constraint,
-                          np.zeros(m.nv) if load_q is None else load_q, curves.passive_force_N,
-                          moment_arms, terms)
+        j, k = len(plan.balanced_dofs), len(model.muscles)
+        lengths, active, passive = np.empty(k), np.empty(k), np.empty(k)
+        moment_arms, terms = np.empty((j, k)), np.empty((_compiled.TERMS, j))
+        statics_at(model, plan, d, qpos, loads, lengths, active, passive, moment_arms, terms)
+        curves = model.muscle_curve_table._made(lengths, active, passive)
         gravity, passive, other, constraint, load, required = terms
     else:
+        _run_stages(model.mj_model, d, qpos)
+        load_q = site_load_force(model, d, loads) if loads else None
+        muscles = plan.muscle_actuators
+        lengths = d.actuator_length.copy() if muscles is None else d.actuator_length[muscles]
+        curves = model.muscle_curve_table._at_owned(lengths)
         moment_arms, gravity, passive, other, constraint, load = _balanced_terms(
             model, plan, d, qpos, load_q, curves.passive_force_N)
         required = -(gravity + passive + load + other)

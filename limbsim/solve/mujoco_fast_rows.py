@@ -1,0 +1,267 @@
+"""The fast backend's batch on a MuJoCo-muscle model: N postures written into (N, ...) arrays.
+
+:meth:`limbsim.solve.mujoco_muscle_solver.MuJoCoMuscleSolver.solve` of N postures with the fast
+backend (F01-F03, physiological bounds, numba's kernels) runs each posture through the same
+computations as its one-posture path, in the same order on the same inputs, but writes the
+results straight into the batch's arrays instead of building a statics, a curves, a
+force-sharing result, a closed-loop verdict and a solution object per posture:
+
+1. the statics (:func:`limbsim.statics.general.statics_at`: MuJoCo's stages at rest, the
+   muscle curves, the balanced terms);
+2. the force sharing by the dual Newton kernel
+   (:meth:`limbsim.sharing.dual_newton.FastSharing.converged_one`);
+3. the activations ``(F - F_PE) / (F0 FL)``;
+4. the closed-loop check in the statics' ``MjData``
+   (:func:`limbsim.solve.closed_loop.check_balance_at`).
+
+A posture that this loop does not settle alone is marked in :attr:`FastRows.settled` and left to
+the one-posture path, which decides it as ``solve`` of that posture does: Newton not converged or
+a load that may need the reference's load LP, activations that are not all defined within
+[0, 1], a limit MuJoCo engages, a load torque too large to square, or a check MuJoCo does not
+pass. The others equal ``solve`` of their posture to the bit (tests/test_mujoco_fast_rows.py).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from limbsim.model.model import Model
+from limbsim.muscles.mujoco_muscle import ACTIVATION_TOL, MuscleCurves
+from limbsim.muscles.mujoco_muscle_compiled import TERMS
+from limbsim.sharing import SharingBatch
+from limbsim.sharing.result import _CODE, _OPTIMAL_CODE, Outcome  # the batch's status codes
+from limbsim.solve.closed_loop import ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, BalanceCheck, check_balance_at
+from limbsim.solve.posture_result import PostureBatch, PostureSolution
+from limbsim.statics.mechanics import Statics
+from limbsim.statics.general import LARGEST_SQUARABLE, SiteLoad, StaticsPlan, statics_at
+
+__all__ = ["FastRows", "RowSolutions", "batch_of_rows", "solve_rows"]
+
+ENGAGED_LIMIT_TOL_NM = 1e-9
+"""A limit constraint adding more than this at a balanced coordinate [N·m] is reported (by the
+one-posture path, which these rows are then left to)."""
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class FastRows:
+    """The arrays of N postures (``K`` muscles, ``J`` balanced coordinates); rows where
+    :attr:`settled` is False hold whatever the loop had reached and are to be replaced.
+
+    Attributes:
+        settled: (N,) True where the loop solved and checked the posture alone.
+        lengths_m, active_force_N, passive_force_N: (N, K) actuator lengths, ``F0 FL``, ``F_PE``.
+        moment_arms_m: (N, J, K).
+        terms_Nm: (N, TERMS, J) gravity, passive, other-actuator, constraint, load and
+            required torque (:data:`~limbsim.muscles.mujoco_muscle_compiled.TERMS`).
+        load_N: the loads' total magnitude [N] as the force sharing takes it (the same for
+            every row).
+        forces_N, lower_bound_dual, upper_bound_dual, activations: (N, K).
+        residual_Nm, dual_Nm: (N, J).
+        objective_value: (N,); iterations: (N,) Newton's.
+        balance_Nm, qacc: (N, J) MuJoCo's closed-loop balance and ``qacc`` at the balanced
+            dofs; max_abs_qacc: (N,); tension_N: (N, K) MuJoCo's tensions (NaN where not
+            checked).
+    """
+
+    settled: np.ndarray
+    lengths_m: np.ndarray
+    active_force_N: np.ndarray
+    passive_force_N: np.ndarray
+    moment_arms_m: np.ndarray
+    terms_Nm: np.ndarray
+    load_N: float
+    forces_N: np.ndarray
+    lower_bound_dual: np.ndarray
+    upper_bound_dual: np.ndarray
+    activations: np.ndarray
+    residual_Nm: np.ndarray
+    dual_Nm: np.ndarray
+    objective_value: np.ndarray
+    iterations: np.ndarray
+    balance_Nm: np.ndarray
+    qacc: np.ndarray
+    max_abs_qacc: np.ndarray
+    tension_N: np.ndarray
+
+
+def solve_rows(model: Model, plan: StaticsPlan, data: Any, sharing: Any, activation_kernel: Any,
+               qpos_rows: np.ndarray, loads: Sequence[SiteLoad], check: bool) -> FastRows:
+    """Statics, force sharing, activations and (with ``check``) the closed-loop check of N
+    checked configurations ``qpos_rows`` (N, nq) under the same site loads, in ``data``.
+
+    ``plan.terms_kernel`` and ``sharing``'s compiled kernels must be there (the caller checks);
+    ``activation_kernel`` is :func:`limbsim.muscles.mujoco_muscle_compiled.activation_kernel`'s.
+    """
+    n = qpos_rows.shape[0]
+    k, j = len(model.muscles), len(plan.balanced_dofs)
+    fmax = model.muscle_curve_table.fmax_N
+    lengths, active, passive = np.empty((n, k)), np.empty((n, k)), np.empty((n, k))
+    arms, terms = np.empty((n, j, k)), np.empty((n, TERMS, j))
+    forces, lower_dual, upper_dual = (np.full((n, k), np.nan) for _ in range(3))
+    activations = np.full((n, k), np.nan)
+    residual, dual = np.full((n, j), np.nan), np.full((n, j), np.nan)
+    value, iterations = np.full(n, np.nan), np.zeros(n, dtype=np.int32)
+    balance, qacc = np.full((n, j), np.nan), np.full((n, j), np.nan)
+    max_qacc, tension = np.full(n, np.nan), np.full((n, k), np.nan)
+    settled = np.zeros(n, dtype=bool)
+    # the load's magnitude as the one-posture path's force sharing takes it
+    total = float(sum(math.sqrt(sum(c * c for c in ld.force_N)) for ld in loads))
+    for i in range(n):
+        statics_at(model, plan, data, qpos_rows[i], loads, lengths[i], active[i], passive[i],
+                   arms[i], terms[i])
+        load = terms[i, 4]
+        if loads and not all(abs(v) <= LARGEST_SQUARABLE for v in load.tolist()):
+            continue  # the one-posture path refuses it, naming the coordinate
+        constraint = terms[i, 3]
+        if not all(abs(v) <= ENGAGED_LIMIT_TOL_NM for v in constraint.tolist()):
+            continue  # an engaged limit: the one-posture path names it in the message
+        direction = -load / total if total > 0 else None
+        found = sharing.converged_one(arms[i], terms[i, 5].copy(), passive[i].copy(),
+                                      passive[i] + active[i], direction, total)
+        if found is None:
+            continue
+        its, val, out = found
+        f = out[:k]
+        a = activations[i]
+        activation_kernel(f, passive[i], active[i], fmax, ACTIVATION_TOL, a)
+        lowest, highest = float(a.min()), float(a.max())
+        if not (-ACTIVATION_ROUNDOFF <= lowest and highest <= 1.0 + ACTIVATION_ROUNDOFF):
+            continue  # NaN (undefined) or outside [0, 1]: the one-posture path says why
+        if check:
+            closed = check_balance_at(model, data, a, loads=loads, tolerance_Nm=BALANCE_TOL_NM,
+                                      velocity_done=True, activations_checked=True)
+            if not closed.success:
+                continue  # the one-posture path tries its restoration, then reports
+            balance[i], qacc[i], tension[i] = closed.balance_Nm, closed.qacc, closed.tension_N
+            max_qacc[i] = closed.max_abs_qacc
+        forces[i], lower_dual[i], upper_dual[i] = f, out[k:2 * k], out[2 * k:3 * k]
+        residual[i], dual[i] = out[4 * k:4 * k + j], out[4 * k + j:]
+        value[i], iterations[i] = val, its
+        settled[i] = True
+    return FastRows(settled=settled, lengths_m=lengths, active_force_N=active,
+                    passive_force_N=passive, moment_arms_m=arms, terms_Nm=terms, load_N=total,
+                    forces_N=forces, lower_bound_dual=lower_dual, upper_bound_dual=upper_dual,
+                    activations=activations, residual_Nm=residual, dual_Nm=dual,
+                    objective_value=value, iterations=iterations, balance_Nm=balance, qacc=qacc,
+                    max_abs_qacc=max_qacc, tension_N=tension)
+
+
+class RowSolutions(Sequence):
+    """The N solutions of a batch, built from its arrays when asked for (row ``i`` as ``solve``
+    of posture ``i`` returns it); the rows the one-posture path solved are kept as it made them."""
+
+    def __init__(self, rows: FastRows, solved: dict[int, PostureSolution],
+                 loads: tuple[SiteLoad, ...], check: bool, backend_note: str) -> None:
+        self._batch: PostureBatch | None = None  # set once the batch is made
+        self._rows, self._solved, self._loads = rows, solved, loads
+        self._check, self._note = check, backend_note
+
+    def __len__(self) -> int:
+        return len(self._batch)
+
+    def __getitem__(self, i: Any) -> Any:
+        if isinstance(i, slice):
+            return [self[r] for r in range(*i.indices(len(self)))]
+        n = len(self)
+        if not -n <= int(i) < n:
+            raise IndexError(f"Posture index {i!r} is outside the batch of {n} postures.")
+        i = int(i) % n
+        solved = self._solved.get(i)
+        if solved is not None:
+            return solved
+        b = self._batch
+        sharing = b.sharing.result(i)
+        closed, note = None, "not checked (check=False)."
+        if self._check:
+            closed = BalanceCheck(coordinate_names=b.statics.joint_names, muscle_names=b.muscle_names,
+                                  balance_Nm=self._rows.balance_Nm[i], qacc=self._rows.qacc[i],
+                                  max_abs_qacc=float(self._rows.max_abs_qacc[i]),
+                                  tension_N=self._rows.tension_N[i], tolerance_Nm=BALANCE_TOL_NM)
+            note = ""
+        posture = dict(zip(b.coordinate_names, b.postures[i].tolist()))
+        return PostureSolution(
+            statics=b.statics[i], sharing=sharing, activations=np.array(b.activations[i]),
+            balanced_joints=b.balanced_joints, posture=posture, loads=self._loads,
+            max_load_N=sharing.max_load_scale, min_load_N=sharing.min_load_scale,
+            closed_loop=closed, closed_loop_note=note, backend_note=self._note)
+
+
+def batch_of_rows(model: Model, rows: FastRows, qpos_rows: np.ndarray,
+                  solved: dict[int, PostureSolution], loads: tuple[SiteLoad, ...], *, check: bool,
+                  objective: Any, backend_note: str, solver_name: str,
+                  timings_s: dict[str, float]) -> PostureBatch:
+    """The :class:`PostureBatch` of the loop's rows, the rows the one-posture path ``solved``
+    ({row: its solution}) put in their place: row ``i`` is ``solve`` of posture ``i``."""
+    n = qpos_rows.shape[0]
+    terms = rows.terms_Nm
+    gravity, passive_t, other, constraint, load, required = (terms[:, r] for r in range(TERMS))
+    magnitude = float(sum(math.hypot(*ld.force_N) for ld in loads))  # as the statics' load_N
+    per_newton = load / magnitude if magnitude > 0 else np.zeros_like(load)
+    statics = dict(angles_rad=qpos_rows[:, model._balanced_qpos], mtu_length_m=rows.lengths_m,
+                   moment_arms_m=rows.moment_arms_m, gravity_torque_Nm=gravity,
+                   load_torque_Nm=load, required_torque_Nm=required,
+                   load_torque_per_newton_Nm=per_newton, load_N=np.full(n, magnitude),
+                   passive_torque_Nm=passive_t, other_actuator_torque_Nm=other,
+                   constraint_torque_Nm=constraint, qpos=qpos_rows)
+    statics = {name: np.array(value) for name, value in statics.items()}  # (N, ...) of our own
+    active, passive = rows.active_force_N.copy(), rows.passive_force_N.copy()
+    lengths = statics["mtu_length_m"]
+    sharing = dict(forces_N=rows.forces_N, objective_value=rows.objective_value,
+                   iterations=rows.iterations, required_torque_Nm=statics["required_torque_Nm"].copy(),
+                   residual_Nm=rows.residual_Nm, dual_Nm=rows.dual_Nm,
+                   deficit_Nm=np.zeros_like(rows.dual_Nm), max_load_scale=np.full(n, np.nan),
+                   min_load_scale=np.full(n, np.nan), lower_bound_N=passive.copy(),
+                   upper_bound_N=passive + active, lower_bound_dual=rows.lower_bound_dual,
+                   upper_bound_dual=rows.upper_bound_dual)
+    status = np.full(n, _OPTIMAL_CODE, dtype=np.int8)
+    outcome = np.full(n, Outcome.NEWTON, dtype=np.int8)
+    activations = rows.activations
+    messages: dict[int, str] = {}
+    solvers: dict[int, str] = {}
+    balance = np.where(rows.settled, np.max(np.abs(rows.balance_Nm), axis=1), np.nan)
+    for i, sol in solved.items():  # the one-posture path's rows in their place
+        st, res = sol.statics, sol.sharing
+        for name in statics:
+            statics[name][i] = getattr(st, name)
+        lengths[i], active[i], passive[i] = (st.curves.length_m, st.curves.active_force_N,
+                                             st.curves.passive_force_N)
+        for name in sharing:
+            value = getattr(res, name)
+            sharing[name][i] = np.nan if value is None else value
+        status[i] = _CODE[res.status]
+        outcome[i] = Outcome.NEWTON if res.solver == solver_name else Outcome.REFERENCE
+        messages[i], solvers[i] = res.message, res.solver
+        activations[i] = sol.activations
+        balance[i] = np.nan if sol.closed_loop is None else sol.closed_loop.max_abs_balance_Nm
+    if not check:
+        balance[:] = np.nan
+    fmax = np.broadcast_to(model.muscle_curve_table.fmax_N, active.shape).copy()
+    curves = MuscleCurves(muscle_names=model.muscle_names, length_m=lengths, fmax_N=fmax,
+                          active_force_N=active, passive_force_N=passive)
+    statics_batch = Statics(joint_names=model.balanced, muscle_names=model.muscle_names,
+                            curves=curves, **statics)
+    sharing_batch = SharingBatch(
+        muscle_names=model.muscle_names, joint_names=model.balanced, objective=objective,
+        status_code=status, outcome=outcome, messages=messages, solvers=solvers,
+        solve_time_s=float(timings_s.get("solver", 0.0)), **sharing)
+    solutions = RowSolutions(rows, solved, loads, check, backend_note)
+    coordinates = model.coordinates
+    postures = qpos_rows[:, [c.qpos_index for c in coordinates]]
+    batch = PostureBatch(
+        statics=statics_batch, sharing=sharing_batch, activations=_read_only(activations),
+        balanced_joints=model.balanced, active_force_N=curves.active_force_N,
+        passive_force_N=curves.passive_force_N, timings_s=dict(timings_s),
+        coordinate_names=model.coordinate_names, postures=_read_only(postures),
+        max_abs_balance_Nm=_read_only(balance), solutions=solutions)
+    solutions._batch = batch
+    return batch
+
+
+def _read_only(values: np.ndarray) -> np.ndarray:
+    values.setflags(write=False)
+    return values
