@@ -334,6 +334,51 @@ class Model:
             q[follower] = coupling.follower_value(q[driver] if driver >= 0 else 0.0)
         return q
 
+    def qpos_many(self, postures: Sequence[Mapping[str, float] | None]) -> np.ndarray:
+        """(N, nq) :meth:`qpos` of N postures ``{coordinate: value}``, row i equal to
+        ``qpos(postures[i])`` to the bit: at once where the rows name the same coordinates and
+        the couplings are one level (MyoSuite's), else row by row.
+
+        Raises:
+            ValueError: as :meth:`qpos`, for the first bad row, its index named.
+        """
+        n = len(postures)
+        out = np.empty((n, self.mj_model.nq))
+        keys = tuple(postures[0] or {}) if n else ()
+        flat = self._flat_couplings
+        same = (flat is not None or not self.couplings) and all(
+            tuple(p or {}) == keys for p in postures)
+        values = None
+        if same and keys:
+            try:
+                for name in keys:
+                    self._check_settable(name, "coordinate")
+                values = np.array([[p[k] for k in keys] for p in postures], dtype=float)
+            except (TypeError, ValueError):
+                values = None  # the row-by-row path names the bad row and value
+        if values is not None and not self.defaults_out_of_range(keys):
+            coords = [self._scalar[k] for k in keys]
+            low = np.array([-np.inf if c.range is None else c.range[0] for c in coords])
+            high = np.array([np.inf if c.range is None else c.range[1] for c in coords])
+            if np.all(np.isfinite(values)) and np.all(values >= low - RANGE_TOLERANCE) \
+                    and np.all(values <= high + RANGE_TOLERANCE):
+                out[:] = self._default_qpos
+                out[:, [c.qpos_index for c in coords]] = np.minimum(np.maximum(values, low), high)
+                if flat is not None:  # Horner's scheme of qpos, on every row at once
+                    followers, drivers, driver_default, follower_default, coefficients = flat
+                    x = out[:, drivers] - driver_default
+                    value = coefficients[-1]
+                    for c in coefficients[-2::-1]:
+                        value = value * x + c
+                    out[:, followers] = follower_default + value
+                return out
+        for i, posture in enumerate(postures):
+            try:
+                out[i] = self.qpos(posture)
+            except ValueError as exc:
+                raise ValueError(f"Posture {i}: {exc}") from None
+        return out
+
     @functools.cached_property
     def _flat_couplings(self) -> tuple[np.ndarray, ...] | None:
         """The couplings as arrays when no driver is itself a follower (one level, as in

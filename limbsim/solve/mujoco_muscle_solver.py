@@ -41,7 +41,10 @@ installed, numpy otherwise; see :meth:`MuJoCoMuscleSolver._fast_sharing`); a pos
 not solve goes to the cvxpy problem, the reference; for the other objectives the cvxpy problem
 solves. :attr:`MuJoCoMuscleSolver.backend_note` and every solution's ``backend_note`` say what
 ran. The closed-loop check (``check=True``, the default) runs in the statics' ``MjData`` and
-reuses their position stage (:func:`limbsim.solve.closed_loop.check_balance_at`).
+reuses their position stage (:func:`limbsim.solve.closed_loop.check_balance_at`). A batch with
+the fast backend runs the same computations posture after posture into arrays
+(:mod:`limbsim.solve.mujoco_fast_rows`), without an object per posture; each row equals ``solve``
+of its posture to the bit.
 """
 
 from __future__ import annotations
@@ -489,14 +492,17 @@ class MuJoCoMuscleSolver:
         (:mod:`limbsim.solve.mujoco_fast_rows`); the rows it leaves are solved by
         :meth:`_solve_one`, as ``solve`` of their posture."""
         started = time.perf_counter()
-        qpos_rows = np.empty((len(rows), self.model.mj_model.nq))
+        mappings = []
         for i, row in enumerate(rows):
             try:
-                qpos_rows[i] = self.model.qpos(self.posture_mapping(row))
-                if i == 0:
-                    site_loads = self.site_loads(loads)
+                mappings.append(self.posture_mapping(row))
             except ValueError as exc:
                 raise ValueError(f"Posture {i}: {exc}") from None
+        qpos_rows = self.model.qpos_many(mappings)
+        try:
+            site_loads = self.site_loads(loads)
+        except ValueError as exc:
+            raise ValueError(f"Posture 0: {exc}") from None
         found = solve_rows(self.model, statics_plan(self.model), self._data, self._dual_newton,
                            activation_kernel(), qpos_rows, site_loads, check)
         solved = {}

@@ -262,7 +262,7 @@ class PostureSolver:
         one). A model with MuJoCo's muscles also takes ``{coordinate: value}`` (unnamed
         coordinates at their default; None: the model's default posture) or a sequence of
         them, site loads, and ``check`` (its closed-loop check, default the solver's); its
-        batches are solved one posture after another
+        batches are solved one posture after another, into arrays with the fast backend
         (:meth:`limbsim.solve.mujoco_muscle_solver.MuJoCoMuscleSolver.solve`).
 
         Raises:
