@@ -38,7 +38,7 @@ from limbsim.sharing.result import _CODE, _OPTIMAL_CODE, Outcome  # the batch's 
 from limbsim.solve.closed_loop import ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, BalanceCheck, check_balance_at
 from limbsim.solve.posture_result import PostureBatch, PostureSolution
 from limbsim.statics.mechanics import Statics
-from limbsim.statics.general import LARGEST_SQUARABLE, SiteLoad, StaticsPlan, statics_at
+from limbsim.statics.general import LARGEST_SQUARABLE, SiteLoad, StaticsPlan, statics_at, statics_fields
 
 __all__ = ["FastRows", "RowSolutions", "batch_of_rows", "solve_rows"]
 
@@ -198,17 +198,8 @@ def batch_of_rows(model: Model, rows: FastRows, qpos_rows: np.ndarray,
     """The :class:`PostureBatch` of the loop's rows, the rows the one-posture path ``solved``
     ({row: its solution}) put in their place: row ``i`` is ``solve`` of posture ``i``."""
     n = qpos_rows.shape[0]
-    terms = rows.terms_Nm
-    gravity, passive_t, other, constraint, load, required = (terms[:, r] for r in range(TERMS))
-    magnitude = float(sum(math.hypot(*ld.force_N) for ld in loads))  # as the statics' load_N
-    per_newton = load / magnitude if magnitude > 0 else np.zeros_like(load)
-    statics = dict(angles_rad=qpos_rows[:, model._balanced_qpos], mtu_length_m=rows.lengths_m,
-                   moment_arms_m=rows.moment_arms_m, gravity_torque_Nm=gravity,
-                   load_torque_Nm=load, required_torque_Nm=required,
-                   load_torque_per_newton_Nm=per_newton, load_N=np.full(n, magnitude),
-                   passive_torque_Nm=passive_t, other_actuator_torque_Nm=other,
-                   constraint_torque_Nm=constraint, qpos=qpos_rows)
-    statics = {name: np.array(value) for name, value in statics.items()}  # (N, ...) of our own
+    statics = statics_fields(model, qpos_rows, rows.lengths_m, rows.moment_arms_m, rows.terms_Nm,
+                             loads)
     active, passive = rows.active_force_N.copy(), rows.passive_force_N.copy()
     lengths = statics["mtu_length_m"]
     sharing = dict(forces_N=rows.forces_N, objective_value=rows.objective_value,

@@ -12,8 +12,9 @@ for N. Which MuJoCo path runs inside is the engine's business:
   :class:`limbsim.statics.mechanics.StaticsSolver` through ``mj_inverse`` posture by posture; the two
   are tested equal;
 * any other MuJoCo model: :func:`limbsim.statics.general.musculoskeletal_statics`
-  (``mj_forward`` and ``mj_inverse`` at rest, moment arms as total derivatives through the
-  model's couplings), posture by posture on one ``MjData``.
+  (MuJoCo's stages at rest, moment arms as total derivatives through the model's couplings),
+  posture by posture on one ``MjData``; N postures written into (N, ...) arrays
+  (:func:`limbsim.statics.general.many_statics`).
 
 Example::
 
@@ -44,8 +45,7 @@ from limbsim.mujoco_import import mujoco  # noqa: F401  (first: MuJoCo's safe im
 from limbsim.statics.batched import DEFAULT_CHUNK, BodyMomentArray, FastStatics, PointLoadArray
 from limbsim.statics.mechanics import BodyMoment, PointLoad, Statics, StaticsSolver
 from limbsim.model.model import Model
-from limbsim.statics.general import SiteLoad, musculoskeletal_statics
-from limbsim.muscles.mujoco_muscle import MuscleCurves
+from limbsim.statics.general import SiteLoad, many_statics, musculoskeletal_statics
 
 __all__ = ["StaticsEngine", "compute_statics"]
 
@@ -141,7 +141,7 @@ class StaticsEngine:
             except ValueError as e:
                 raise ValueError(f"Posture {i}: {e}") from None
             rows.append(self._reference.compute(row, _row_loads(loads, i, len(q))))
-        return _stack(rows)
+        return Statics.stack(rows)
 
     def _generic(self, postures: Any, loads: list) -> Statics:
         model = self.model
@@ -159,14 +159,8 @@ class StaticsEngine:
             raise ValueError(f"Postures of {model.source} are a mapping {{coordinate: value}}, a "
                              f"({len(names)},) array or an (N, {len(names)}) array over "
                              f"model.coordinate_names; got shape {z.shape}.")
-        rows = []
-        for i, row in enumerate(z):
-            try:
-                rows.append(musculoskeletal_statics(model, dict(zip(names, row)), loads=loads,
-                                                    data=self._data))
-            except ValueError as e:
-                raise ValueError(f"Posture {i}: {e}") from None
-        return _stack(rows)
+        return many_statics(model, model.qpos_many([dict(zip(names, row.tolist())) for row in z]),
+                            loads, self._data)
 
 
 def compute_statics(model: Any, postures: Any, loads: Iterable[Any] = (), *,
@@ -193,22 +187,3 @@ def _row_loads(loads: Sequence[Any], i: int, n: int) -> list:
         else:
             out.append(ld)
     return out
-
-
-def _stack(rows: Sequence[Statics]) -> Statics:
-    """The batch of per-posture statics (same model and rows)."""
-    first = rows[0]
-    fields = ("angles_rad", "mtu_length_m", "moment_arms_m", "gravity_torque_Nm", "load_torque_Nm",
-              "required_torque_Nm", "load_torque_per_newton_Nm", "load_N", "passive_torque_Nm",
-              "other_actuator_torque_Nm", "constraint_torque_Nm", "qpos")
-    values = {name: np.stack([getattr(r, name) for r in rows]) for name in fields}
-    curves = None
-    if first.curves is not None:
-        curves = MuscleCurves(
-            muscle_names=first.curves.muscle_names,
-            length_m=np.stack([r.curves.length_m for r in rows]),
-            fmax_N=np.stack([r.curves.fmax_N for r in rows]),
-            active_force_N=np.stack([r.curves.active_force_N for r in rows]),
-            passive_force_N=np.stack([r.curves.passive_force_N for r in rows]))
-    return Statics(joint_names=first.joint_names, muscle_names=first.muscle_names, curves=curves,
-                   **values)

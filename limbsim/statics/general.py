@@ -46,9 +46,10 @@ import limbsim.muscles.mujoco_muscle_compiled as _compiled
 from limbsim.statics.mechanics import Statics
 from limbsim.model.elements import dense_actuator_moment
 from limbsim.model.model import Model
+from limbsim.muscles.mujoco_muscle import MuscleCurves
 
-__all__ = ["LARGEST_SQUARABLE", "SiteLoad", "StaticsPlan", "musculoskeletal_statics", "site_load_force",
-           "statics_at", "statics_plan"]
+__all__ = ["LARGEST_SQUARABLE", "SiteLoad", "StaticsPlan", "many_statics", "musculoskeletal_statics",
+           "site_load_force", "statics_at", "statics_fields", "statics_plan"]
 
 LARGEST_SQUARABLE = math.sqrt(sys.float_info.max)
 """≈ 1.34e154: the largest magnitude whose square is a finite float64. Force sharing squares
@@ -296,6 +297,64 @@ def musculoskeletal_statics(
     fields["load_N"] = total
     fields["curves"] = curves
     return statics
+
+
+def statics_fields(model: Model, qpos_rows: np.ndarray, lengths: np.ndarray,
+                   moment_arms: np.ndarray, terms: np.ndarray, loads: Sequence[SiteLoad]
+                   ) -> dict[str, np.ndarray]:
+    """The (N, ...) fields of the :class:`~limbsim.statics.mechanics.Statics` of N postures
+    whose rows :func:`statics_at` wrote (``curves`` apart), as arrays of their own; row i is
+    :func:`musculoskeletal_statics` of posture i."""
+    n = qpos_rows.shape[0]
+    gravity, passive, other, constraint, load, required = (terms[:, r] for r in range(_compiled.TERMS))
+    total = float(sum(math.hypot(*ld.force_N) for ld in loads))
+    fields = dict(angles_rad=qpos_rows[:, model._balanced_qpos], mtu_length_m=lengths,
+                  moment_arms_m=moment_arms, gravity_torque_Nm=gravity, load_torque_Nm=load,
+                  required_torque_Nm=required,
+                  load_torque_per_newton_Nm=load / total if total > 0 else np.zeros_like(load),
+                  load_N=np.full(n, total), passive_torque_Nm=passive,
+                  other_actuator_torque_Nm=other, constraint_torque_Nm=constraint, qpos=qpos_rows)
+    return {name: np.array(value) for name, value in fields.items()}
+
+
+def many_statics(model: Model, qpos_rows: np.ndarray, loads: Sequence[SiteLoad],
+                 data: mujoco.MjData) -> Statics:
+    """The statics of N checked configurations ``qpos_rows`` (N, nq) under the same loads, in
+    ``data``: :func:`statics_at` per row into (N, ...) arrays where the plan allows it, else
+    :func:`musculoskeletal_statics` per row, stacked. Row i equals the statics of posture i.
+
+    Raises:
+        ValueError: a load torque too large to square (the first such row named).
+    """
+    plan = statics_plan(model)
+    n, k = qpos_rows.shape[0], len(model.muscles)
+    if plan.terms_kernel is None:
+        names = model.coordinate_names
+        index = [c.qpos_index for c in model.coordinates]
+        rows = []
+        for i in range(n):
+            try:
+                rows.append(musculoskeletal_statics(model, dict(zip(names, qpos_rows[i, index])),
+                                                    loads=loads, data=data))
+            except ValueError as e:
+                raise ValueError(f"Posture {i}: {e}") from None
+        return Statics.stack(rows)
+    j = len(plan.balanced_dofs)
+    lengths, active, passive = np.empty((n, k)), np.empty((n, k)), np.empty((n, k))
+    arms, terms = np.empty((n, j, k)), np.empty((n, _compiled.TERMS, j))
+    for i in range(n):
+        statics_at(model, plan, data, qpos_rows[i], loads, lengths[i], active[i], passive[i],
+                   arms[i], terms[i])
+        if loads:
+            try:
+                _check_load_torque(model, terms[i, 4], loads)
+            except ValueError as e:
+                raise ValueError(f"Posture {i}: {e}") from None
+    fmax = np.broadcast_to(model.muscle_curve_table.fmax_N, (n, k)).copy()
+    curves = MuscleCurves(muscle_names=model.muscle_names, length_m=lengths, fmax_N=fmax,
+                          active_force_N=active, passive_force_N=passive)
+    return Statics(joint_names=model.balanced, muscle_names=model.muscle_names, curves=curves,
+                   **statics_fields(model, qpos_rows, lengths, arms, terms, loads))
 
 
 def _balanced_terms(model: Model, plan: StaticsPlan, d: mujoco.MjData, qpos: np.ndarray,
