@@ -41,7 +41,10 @@ installed, numpy otherwise; see :meth:`MuJoCoMuscleSolver._fast_sharing`); a pos
 not solve goes to the cvxpy problem, the reference; for the other objectives the cvxpy problem
 solves. :attr:`MuJoCoMuscleSolver.backend_note` and every solution's ``backend_note`` say what
 ran. The closed-loop check (``check=True``, the default) runs in the statics' ``MjData`` and
-reuses their position stage (:func:`limbsim.solve.closed_loop.check_balance_at`).
+reuses their position stage (:func:`limbsim.solve.closed_loop.check_balance_at`). A batch with
+the fast backend runs the same computations posture after posture into arrays
+(:mod:`limbsim.solve.mujoco_fast_rows`), without an object per posture; each row equals ``solve``
+of its posture to the bit.
 """
 
 from __future__ import annotations
@@ -61,8 +64,11 @@ from limbsim.statics.batched import FAST_OBJECTIVES
 from limbsim.statics.mechanics import BodyMoment, PointLoad, Statics
 from limbsim.muscles.muscle_model import SPECIFIC_TENSION_PA
 from limbsim.model.model import Model
-from limbsim.statics.general import SiteLoad, musculoskeletal_statics
+from limbsim.statics.general import SiteLoad, musculoskeletal_statics, statics_plan
+from limbsim.muscles.mujoco_muscle_compiled import activation_kernel
+from limbsim.solve.mujoco_fast_rows import ENGAGED_LIMIT_TOL_NM, batch_of_rows, solve_rows
 from limbsim.muscles.mujoco_muscle import MuscleCurves, defined_activations
+from limbsim.sharing.dual_newton import SOLVER_NAME as DUAL_NEWTON_SOLVER
 from limbsim.sharing import DUAL_NEWTON, Bounds, ForceSharingProblem, Objective, SharingResult, Status
 from limbsim.sharing import _Posture  # a validated posture, as Formulation.posture returns it
 from limbsim.solve.posture_result import PostureBatch, PostureSolution
@@ -119,10 +125,6 @@ def _restore_equilibrium(st: Statics, res: SharingResult) -> SharingResult | Non
                  f"at most {np.max(np.abs(change), initial=0.0):.2g} N on the muscles off their "
                  f"bounds (the solver stopped {np.max(np.abs(residual)):.2g} N·m from it)."))
 
-
-
-ENGAGED_LIMIT_TOL_NM = 1e-9
-"""A limit constraint adding more than this at a balanced coordinate [N·m] is reported."""
 
 
 def _engaged_limits(model: Model, data: Any, st: Statics) -> str:
@@ -230,6 +232,13 @@ class MuJoCoMuscleSolver:
         if self._dual_newton is not None:  # load (or compile) the kernels now, not in the first solve
             self._dual_newton.compiled  # noqa: B018  (the property loads them)
             model.muscle_curve_table  # noqa: B018  (built once per model, its numba loop loaded)
+        # batches by the fast loop over rows (limbsim.solve.mujoco_fast_rows) where every kernel
+        # it runs is compiled and the bounds are ordered at any length
+        self._fast_rows = bool(
+            self._dual_newton is not None and self._dual_newton.compiled
+            and self.bounds is Bounds.PHYSIOLOGICAL and model.muscle_curve_table.nonnegative
+            and model.muscle_curve_table.compiled and statics_plan(model).terms_kernel is not None
+            and activation_kernel() is not None)
 
     # ------------------------------------------------------------------ input
 
@@ -468,6 +477,8 @@ class MuJoCoMuscleSolver:
         if not rows:
             raise ValueError("No postures given; give at least one.")
         loads = list(loads)
+        if self._fast_rows:
+            return self._solve_rows(rows, loads, self.check if check is None else check)
         solutions = []
         for i, row in enumerate(rows):
             try:
@@ -475,6 +486,35 @@ class MuJoCoMuscleSolver:
             except ValueError as exc:
                 raise ValueError(f"Posture {i}: {exc}") from None
         return PostureBatch.of_solutions(solutions, coordinate_names=self.model.coordinate_names)
+
+    def _solve_rows(self, rows: list[Any], loads: list[Any], check: bool) -> PostureBatch:
+        """:meth:`_solve_batch` by the fast backend's loop over the rows
+        (:mod:`limbsim.solve.mujoco_fast_rows`); the rows it leaves are solved by
+        :meth:`_solve_one`, as ``solve`` of their posture."""
+        started = time.perf_counter()
+        mappings = []
+        for i, row in enumerate(rows):
+            try:
+                mappings.append(self.posture_mapping(row))
+            except ValueError as exc:
+                raise ValueError(f"Posture {i}: {exc}") from None
+        qpos_rows = self.model.qpos_many(mappings)
+        try:
+            site_loads = self.site_loads(loads)
+        except ValueError as exc:
+            raise ValueError(f"Posture 0: {exc}") from None
+        found = solve_rows(self.model, statics_plan(self.model), self._data, self._dual_newton,
+                           activation_kernel(), qpos_rows, site_loads, check)
+        solved = {}
+        for i in np.flatnonzero(~found.settled).tolist():
+            try:
+                solved[i] = self._solve_one(rows[i], loads, check=check)
+            except ValueError as exc:
+                raise ValueError(f"Posture {i}: {exc}") from None
+        total = time.perf_counter() - started
+        return batch_of_rows(self.model, found, qpos_rows, solved, site_loads, check=check,
+                             objective=self.objective, backend_note=self.backend_note,
+                             solver_name=DUAL_NEWTON_SOLVER, timings_s={"total": total})
 
     def __repr__(self) -> str:
         return (f"MuJoCoMuscleSolver({self.model!r}, objective={self.objective.value}, "

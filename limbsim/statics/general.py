@@ -46,9 +46,10 @@ import limbsim.muscles.mujoco_muscle_compiled as _compiled
 from limbsim.statics.mechanics import Statics
 from limbsim.model.elements import dense_actuator_moment
 from limbsim.model.model import Model
+from limbsim.muscles.mujoco_muscle import MuscleCurves
 
-__all__ = ["LARGEST_SQUARABLE", "SiteLoad", "StaticsPlan", "musculoskeletal_statics", "site_load_force",
-           "statics_plan"]
+__all__ = ["LARGEST_SQUARABLE", "SiteLoad", "StaticsPlan", "many_statics", "musculoskeletal_statics",
+           "site_load_force", "statics_at", "statics_fields", "statics_plan"]
 
 LARGEST_SQUARABLE = math.sqrt(sys.float_info.max)
 """≈ 1.34e154: the largest magnitude whose square is a finite float64. Force sharing squares
@@ -192,6 +193,45 @@ def _prepare(data: mujoco.MjData, qpos: np.ndarray) -> None:
     data.xfrc_applied.fill(0.0)
 
 
+def _run_stages(m: mujoco.MjModel, d: mujoco.MjData, qpos: np.ndarray) -> None:
+    """MuJoCo's stages the statics read, at rest at ``qpos`` (see the module docstring)."""
+    _prepare(d, qpos)
+    mujoco.mj_fwdPosition(m, d)  # kinematics, tendon paths, actuator lengths and moments, constraints
+    mujoco.mj_fwdVelocity(m, d)  # qvel = 0: qfrc_passive and qfrc_bias (mj_rne) = gravity alone
+    mujoco.mj_fwdActuation(m, d)  # zero controls: the muscles' passive forces, other actuators' biases
+    d.qacc.fill(0.0)  # statics: hold the posture
+    mujoco.mj_invConstraint(m, d)  # the limits' forces that hold it (mj_inverse's qfrc_constraint)
+
+
+def statics_at(model: Model, plan: StaticsPlan, d: mujoco.MjData, qpos: np.ndarray,
+               loads: Sequence[SiteLoad], lengths: np.ndarray, active: np.ndarray,
+               passive: np.ndarray, moment_arms: np.ndarray, terms: np.ndarray) -> None:
+    """The statics of one posture written into arrays, where ``plan.terms_kernel`` is there
+    (the balanced coordinates' projection selects their dofs, numba installed): the one
+    computation behind :func:`musculoskeletal_statics` and a batch's rows
+    (:mod:`limbsim.solve.mujoco_fast_rows`).
+
+    ``qpos`` (nq,) is a checked configuration (:meth:`Model.qpos`); ``d`` is left at the
+    posture with MuJoCo's position and velocity stages done (what the closed-loop check
+    reuses). Writes the actuator lengths, ``F0 FL`` and ``F_PE`` (K,), the moment arms (J, K) and
+    ``terms`` (:data:`~limbsim.muscles.mujoco_muscle_compiled.TERMS`, J): gravity, passive,
+    other actuators, constraint, load and required torque. The load torque is not checked here
+    (:func:`musculoskeletal_statics` refuses one that overflows).
+    """
+    _run_stages(model.mj_model, d, qpos)
+    muscles = plan.muscle_actuators
+    if muscles is None:
+        lengths[:] = d.actuator_length
+    else:
+        lengths[:] = d.actuator_length[muscles]
+    model.muscle_curve_table.curves_into(lengths, active, passive)
+    # (a new zeros array without loads: numba's kernel is compiled for writable arrays)
+    load_q = site_load_force(model, d, loads) if loads else np.zeros(model.mj_model.nv)
+    plan.terms_kernel(d.actuator_moment, d.moment_rownnz, d.moment_rowadr, d.moment_colind,
+                      plan.balanced_dofs, model._muscle_actuator_ids, d.qfrc_bias, d.qfrc_passive,
+                      d.qfrc_actuator, d.qfrc_constraint, load_q, passive, moment_arms, terms)
+
+
 def musculoskeletal_statics(
     model: Model,
     posture: Mapping[str, float] | None = None,
@@ -215,31 +255,22 @@ def musculoskeletal_statics(
     Raises:
         ValueError: bad posture names or values, unknown sites (see :meth:`Model.qpos`).
     """
-    m = model.mj_model
     plan = statics_plan(model)
     qpos = model.qpos(posture)
     d = data if data is not None else model.new_data()
-    _prepare(d, qpos)
-    mujoco.mj_fwdPosition(m, d)  # kinematics, tendon paths, actuator lengths and moments, constraints
-    mujoco.mj_fwdVelocity(m, d)  # qvel = 0: qfrc_passive and qfrc_bias (mj_rne) = gravity alone
-    mujoco.mj_fwdActuation(m, d)  # zero controls: the muscles' passive forces, other actuators' biases
-    d.qacc.fill(0.0)  # statics: hold the posture
-    mujoco.mj_invConstraint(m, d)  # the limits' forces that hold it (mj_inverse's qfrc_constraint)
-    muscles = plan.muscle_actuators
-    dofs = plan.balanced_dofs
-    load_q = site_load_force(model, d, loads) if loads else None
-    lengths = d.actuator_length.copy() if muscles is None else d.actuator_length[muscles]
-    curves = model.muscle_curve_table._at_owned(lengths)
     if plan.terms_kernel is not None:  # T_b^T f = f at the balanced dofs, in one compiled loop
-        moment_arms = np.empty((len(dofs), len(model.muscles)))
-        terms = np.empty((_compiled.TERMS, len(dofs)))
-        plan.terms_kernel(d.actuator_moment, d.moment_rownnz, d.moment_rowadr, d.moment_colind,
-                          dofs, model._muscle_actuator_ids, d.qfrc_bias, d.qfrc_passive,
-                          d.qfrc_actuator, d.qfrc_constraint,
-                          np.zeros(m.nv) if load_q is None else load_q, curves.passive_force_N,
-                          moment_arms, terms)
+        j, k = len(plan.balanced_dofs), len(model.muscles)
+        lengths, active, passive = np.empty(k), np.empty(k), np.empty(k)
+        moment_arms, terms = np.empty((j, k)), np.empty((_compiled.TERMS, j))
+        statics_at(model, plan, d, qpos, loads, lengths, active, passive, moment_arms, terms)
+        curves = model.muscle_curve_table._made(lengths, active, passive)
         gravity, passive, other, constraint, load, required = terms
     else:
+        _run_stages(model.mj_model, d, qpos)
+        load_q = site_load_force(model, d, loads) if loads else None
+        muscles = plan.muscle_actuators
+        lengths = d.actuator_length.copy() if muscles is None else d.actuator_length[muscles]
+        curves = model.muscle_curve_table._at_owned(lengths)
         moment_arms, gravity, passive, other, constraint, load = _balanced_terms(
             model, plan, d, qpos, load_q, curves.passive_force_N)
         required = -(gravity + passive + load + other)
@@ -266,6 +297,64 @@ def musculoskeletal_statics(
     fields["load_N"] = total
     fields["curves"] = curves
     return statics
+
+
+def statics_fields(model: Model, qpos_rows: np.ndarray, lengths: np.ndarray,
+                   moment_arms: np.ndarray, terms: np.ndarray, loads: Sequence[SiteLoad]
+                   ) -> dict[str, np.ndarray]:
+    """The (N, ...) fields of the :class:`~limbsim.statics.mechanics.Statics` of N postures
+    whose rows :func:`statics_at` wrote (``curves`` apart), as arrays of their own; row i is
+    :func:`musculoskeletal_statics` of posture i."""
+    n = qpos_rows.shape[0]
+    gravity, passive, other, constraint, load, required = (terms[:, r] for r in range(_compiled.TERMS))
+    total = float(sum(math.hypot(*ld.force_N) for ld in loads))
+    fields = dict(angles_rad=qpos_rows[:, model._balanced_qpos], mtu_length_m=lengths,
+                  moment_arms_m=moment_arms, gravity_torque_Nm=gravity, load_torque_Nm=load,
+                  required_torque_Nm=required,
+                  load_torque_per_newton_Nm=load / total if total > 0 else np.zeros_like(load),
+                  load_N=np.full(n, total), passive_torque_Nm=passive,
+                  other_actuator_torque_Nm=other, constraint_torque_Nm=constraint, qpos=qpos_rows)
+    return {name: np.array(value) for name, value in fields.items()}
+
+
+def many_statics(model: Model, qpos_rows: np.ndarray, loads: Sequence[SiteLoad],
+                 data: mujoco.MjData) -> Statics:
+    """The statics of N checked configurations ``qpos_rows`` (N, nq) under the same loads, in
+    ``data``: :func:`statics_at` per row into (N, ...) arrays where the plan allows it, else
+    :func:`musculoskeletal_statics` per row, stacked. Row i equals the statics of posture i.
+
+    Raises:
+        ValueError: a load torque too large to square (the first such row named).
+    """
+    plan = statics_plan(model)
+    n, k = qpos_rows.shape[0], len(model.muscles)
+    if plan.terms_kernel is None:
+        names = model.coordinate_names
+        index = [c.qpos_index for c in model.coordinates]
+        rows = []
+        for i in range(n):
+            try:
+                rows.append(musculoskeletal_statics(model, dict(zip(names, qpos_rows[i, index])),
+                                                    loads=loads, data=data))
+            except ValueError as e:
+                raise ValueError(f"Posture {i}: {e}") from None
+        return Statics.stack(rows)
+    j = len(plan.balanced_dofs)
+    lengths, active, passive = np.empty((n, k)), np.empty((n, k)), np.empty((n, k))
+    arms, terms = np.empty((n, j, k)), np.empty((n, _compiled.TERMS, j))
+    for i in range(n):
+        statics_at(model, plan, data, qpos_rows[i], loads, lengths[i], active[i], passive[i],
+                   arms[i], terms[i])
+        if loads:
+            try:
+                _check_load_torque(model, terms[i, 4], loads)
+            except ValueError as e:
+                raise ValueError(f"Posture {i}: {e}") from None
+    fmax = np.broadcast_to(model.muscle_curve_table.fmax_N, (n, k)).copy()
+    curves = MuscleCurves(muscle_names=model.muscle_names, length_m=lengths, fmax_N=fmax,
+                          active_force_N=active, passive_force_N=passive)
+    return Statics(joint_names=model.balanced, muscle_names=model.muscle_names, curves=curves,
+                   **statics_fields(model, qpos_rows, lengths, arms, terms, loads))
 
 
 def _balanced_terms(model: Model, plan: StaticsPlan, d: mujoco.MjData, qpos: np.ndarray,
