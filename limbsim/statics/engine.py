@@ -42,8 +42,8 @@ from typing import Any
 import numpy as np
 
 from limbsim.mujoco_import import mujoco  # noqa: F401  (first: MuJoCo's safe import, MUJOCO_GL care)
-from limbsim.statics.batched import DEFAULT_CHUNK, BodyMomentArray, FastStatics, PointLoadArray
-from limbsim.statics.mechanics import BodyMoment, PointLoad, Statics, StaticsSolver
+from limbsim.statics.batched import DEFAULT_CHUNK, BodyMomentArray, FastStatics, PointLoadArray, row_load
+from limbsim.statics.mechanics import Statics, StaticsSolver
 from limbsim.model.model import Model
 from limbsim.statics.general import SiteLoad, many_statics, musculoskeletal_statics
 
@@ -174,16 +174,12 @@ def compute_statics(model: Any, postures: Any, loads: Iterable[Any] = (), *,
 
 
 def _row_loads(loads: Sequence[Any], i: int, n: int) -> list:
-    """Posture ``i``'s loads: per-posture arrays become its own PointLoad / BodyMoment."""
-    out = []
+    """Posture ``i``'s loads (:func:`limbsim.statics.batched.row_load` of each), after checking
+    that every per-posture array has a vector for each of the ``n`` postures."""
     for ld in loads:
         if isinstance(ld, (PointLoadArray, BodyMomentArray)):
             vec = ld.force_N if isinstance(ld, PointLoadArray) else ld.moment_Nm
             if vec.shape[0] != n:
                 raise ValueError(f"{type(ld).__name__} has {vec.shape[0]} rows but there are {n} "
                                  f"postures; give one vector per posture.")
-            out.append(PointLoad(ld.site, tuple(vec[i])) if isinstance(ld, PointLoadArray)
-                       else BodyMoment(ld.body, tuple(vec[i])))
-        else:
-            out.append(ld)
-    return out
+    return [row_load(ld, i) for ld in loads]
