@@ -313,6 +313,13 @@ class FastSharing:
             lower_bound_N=posture.lower, upper_bound_N=posture.upper,
             lower_bound_dual=lower_dual, upper_bound_dual=upper_dual)
 
+    def row_constants(self) -> tuple[Any, ...]:
+        """``(fmax, pcsa, c, p, objective code, scale, newton params, load headroom)``: what a
+        compiled caller of :func:`limbsim.solve.fast_one.solve_one` passes for this problem,
+        as :meth:`converged_one` passes it (:mod:`limbsim.solve.mujoco_row_kernel`)."""
+        return (self._fmax, self._pcsa, self._c, self._p, self._code, self._scale, self._params,
+                _LOAD_HEADROOM)
+
     def converged_one(self, arms: np.ndarray, tau: np.ndarray, lower: np.ndarray,
                       upper: np.ndarray, direction: np.ndarray | None, load: float
                       ) -> tuple[int, float, np.ndarray] | None:

@@ -38,7 +38,9 @@ from limbsim.sharing.result import _CODE, _OPTIMAL_CODE, Outcome  # the batch's 
 from limbsim.solve.closed_loop import ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, BalanceCheck, check_balance_at
 from limbsim.solve.posture_result import PostureBatch, PostureSolution
 from limbsim.statics.mechanics import Statics
-from limbsim.statics.general import LARGEST_SQUARABLE, SiteLoad, StaticsPlan, statics_at, statics_fields
+from limbsim.solve.mujoco_row_kernel import SETTLED
+from limbsim.statics.general import (LARGEST_SQUARABLE, SiteLoad, StaticsPlan, run_stages, site_load_force,
+                                    statics_fields)
 
 __all__ = ["FastRows", "RowSolutions", "batch_of_rows", "solve_rows"]
 
@@ -89,64 +91,59 @@ class FastRows:
     tension_N: np.ndarray
 
 
-def solve_rows(model: Model, plan: StaticsPlan, data: Any, sharing: Any, activation_kernel: Any,
+def solve_rows(model: Model, plan: StaticsPlan, data: Any, sharing: Any, row: Any,
                qpos_rows: np.ndarray, loads: Sequence[SiteLoad], check: bool) -> FastRows:
     """Statics, force sharing, activations and (with ``check``) the closed-loop check of N
     checked configurations ``qpos_rows`` (N, nq) under the same site loads, in ``data``.
 
-    ``plan.terms_kernel`` and ``sharing``'s compiled kernels must be there (the caller checks);
-    ``activation_kernel`` is :func:`limbsim.muscles.mujoco_muscle_compiled.activation_kernel`'s.
+    ``row`` is the compiled :func:`limbsim.solve.mujoco_row_kernel.row`; ``plan.terms_kernel``
+    and ``sharing``'s (a :class:`~limbsim.sharing.dual_newton.FastSharing`) compiled kernels are
+    there (the caller checks).
     """
     n = qpos_rows.shape[0]
+    m = model.mj_model
     k, j = len(model.muscles), len(plan.balanced_dofs)
-    fmax = model.muscle_curve_table.fmax_N
+    table = model.muscle_curve_table
     lengths, active, passive = np.empty((n, k)), np.empty((n, k)), np.empty((n, k))
     arms, terms = np.empty((n, j, k)), np.empty((n, TERMS, j))
-    forces, lower_dual, upper_dual = (np.full((n, k), np.nan) for _ in range(3))
+    solved = np.full((n, 4 * k + 2 * j), np.nan)
     activations = np.full((n, k), np.nan)
-    residual, dual = np.full((n, j), np.nan), np.full((n, j), np.nan)
     value, iterations = np.full(n, np.nan), np.zeros(n, dtype=np.int32)
     balance, qacc = np.full((n, j), np.nan), np.full((n, j), np.nan)
     max_qacc, tension = np.full(n, np.nan), np.full((n, k), np.nan)
     settled = np.zeros(n, dtype=bool)
     # the load's magnitude as the one-posture path's force sharing takes it
     total = float(sum(math.sqrt(sum(c * c for c in ld.force_N)) for ld in loads))
+    constants = sharing.row_constants()
+    # MjData's arrays, taken once (each attribute access builds a new view); their buffers
+    # stay where they are for the data's life
+    d = data
+    views = (d.actuator_length, model._muscle_actuator_ids, table._params, d.actuator_moment,
+             d.moment_rownnz, d.moment_rowadr, d.moment_colind, plan.balanced_dofs, d.qfrc_bias,
+             d.qfrc_passive, d.qfrc_actuator, d.qfrc_constraint)
+    outputs = (lengths, active, passive, arms, terms, solved, activations, iterations, value)
+    limits = (ACTIVATION_TOL, ACTIVATION_ROUNDOFF, ENGAGED_LIMIT_TOL_NM, LARGEST_SQUARABLE)
+    no_load = np.zeros(m.nv)
     for i in range(n):
-        statics_at(model, plan, data, qpos_rows[i], loads, lengths[i], active[i], passive[i],
-                   arms[i], terms[i])
-        load = terms[i, 4]
-        if loads and not all(abs(v) <= LARGEST_SQUARABLE for v in load.tolist()):
-            continue  # the one-posture path refuses it, naming the coordinate
-        constraint = terms[i, 3]
-        if not all(abs(v) <= ENGAGED_LIMIT_TOL_NM for v in constraint.tolist()):
-            continue  # an engaged limit: the one-posture path names it in the message
-        direction = -load / total if total > 0 else None
-        found = sharing.converged_one(arms[i], terms[i, 5].copy(), passive[i].copy(),
-                                      passive[i] + active[i], direction, total)
-        if found is None:
-            continue
-        its, val, out = found
-        f = out[:k]
-        a = activations[i]
-        activation_kernel(f, passive[i], active[i], fmax, ACTIVATION_TOL, a)
-        lowest, highest = float(a.min()), float(a.max())
-        if not (-ACTIVATION_ROUNDOFF <= lowest and highest <= 1.0 + ACTIVATION_ROUNDOFF):
-            continue  # NaN (undefined) or outside [0, 1]: the one-posture path says why
+        run_stages(m, d, qpos_rows[i])
+        load_q = site_load_force(model, d, loads) if loads else no_load
+        state = row(i, *views, load_q, total, table.fmax_N, *constants, *limits, *outputs)
+        if state != SETTLED:
+            continue  # the one-posture path decides it, and says why
         if check:
-            closed = check_balance_at(model, data, a, loads=loads, tolerance_Nm=BALANCE_TOL_NM,
-                                      velocity_done=True, activations_checked=True)
+            closed = check_balance_at(model, d, activations[i], loads=loads,
+                                      tolerance_Nm=BALANCE_TOL_NM, velocity_done=True,
+                                      activations_checked=True)
             if not closed.success:
                 continue  # the one-posture path tries its restoration, then reports
             balance[i], qacc[i], tension[i] = closed.balance_Nm, closed.qacc, closed.tension_N
             max_qacc[i] = closed.max_abs_qacc
-        forces[i], lower_dual[i], upper_dual[i] = f, out[k:2 * k], out[2 * k:3 * k]
-        residual[i], dual[i] = out[4 * k:4 * k + j], out[4 * k + j:]
-        value[i], iterations[i] = val, its
         settled[i] = True
     return FastRows(settled=settled, lengths_m=lengths, active_force_N=active,
                     passive_force_N=passive, moment_arms_m=arms, terms_Nm=terms, load_N=total,
-                    forces_N=forces, lower_bound_dual=lower_dual, upper_bound_dual=upper_dual,
-                    activations=activations, residual_Nm=residual, dual_Nm=dual,
+                    forces_N=solved[:, :k], lower_bound_dual=solved[:, k:2 * k],
+                    upper_bound_dual=solved[:, 2 * k:3 * k], activations=activations,
+                    residual_Nm=solved[:, 4 * k:4 * k + j], dual_Nm=solved[:, 4 * k + j:],
                     objective_value=value, iterations=iterations, balance_Nm=balance, qacc=qacc,
                     max_abs_qacc=max_qacc, tension_N=tension)
 

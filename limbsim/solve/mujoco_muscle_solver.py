@@ -65,7 +65,7 @@ from limbsim.statics.mechanics import BodyMoment, PointLoad, Statics
 from limbsim.muscles.muscle_model import SPECIFIC_TENSION_PA
 from limbsim.model.model import Model
 from limbsim.statics.general import SiteLoad, musculoskeletal_statics, statics_plan
-from limbsim.muscles.mujoco_muscle_compiled import activation_kernel
+from limbsim.solve.mujoco_row_kernel import kernel as row_kernel
 from limbsim.solve.mujoco_fast_rows import ENGAGED_LIMIT_TOL_NM, batch_of_rows, solve_rows
 from limbsim.muscles.mujoco_muscle import MuscleCurves, defined_activations
 from limbsim.sharing.dual_newton import SOLVER_NAME as DUAL_NEWTON_SOLVER
@@ -238,7 +238,7 @@ class MuJoCoMuscleSolver:
             self._dual_newton is not None and self._dual_newton.compiled
             and self.bounds is Bounds.PHYSIOLOGICAL and model.muscle_curve_table.nonnegative
             and model.muscle_curve_table.compiled and statics_plan(model).terms_kernel is not None
-            and activation_kernel() is not None)
+            and row_kernel() is not None)
 
     # ------------------------------------------------------------------ input
 
@@ -504,7 +504,7 @@ class MuJoCoMuscleSolver:
         except ValueError as exc:
             raise ValueError(f"Posture 0: {exc}") from None
         found = solve_rows(self.model, statics_plan(self.model), self._data, self._dual_newton,
-                           activation_kernel(), qpos_rows, site_loads, check)
+                           row_kernel(), qpos_rows, site_loads, check)
         solved = {}
         for i in np.flatnonzero(~found.settled).tolist():
             try:

@@ -193,7 +193,7 @@ def _prepare(data: mujoco.MjData, qpos: np.ndarray) -> None:
     data.xfrc_applied.fill(0.0)
 
 
-def _run_stages(m: mujoco.MjModel, d: mujoco.MjData, qpos: np.ndarray) -> None:
+def run_stages(m: mujoco.MjModel, d: mujoco.MjData, qpos: np.ndarray) -> None:
     """MuJoCo's stages the statics read, at rest at ``qpos`` (see the module docstring)."""
     _prepare(d, qpos)
     mujoco.mj_fwdPosition(m, d)  # kinematics, tendon paths, actuator lengths and moments, constraints
@@ -218,7 +218,7 @@ def statics_at(model: Model, plan: StaticsPlan, d: mujoco.MjData, qpos: np.ndarr
     other actuators, constraint, load and required torque. The load torque is not checked here
     (:func:`musculoskeletal_statics` refuses one that overflows).
     """
-    _run_stages(model.mj_model, d, qpos)
+    run_stages(model.mj_model, d, qpos)
     muscles = plan.muscle_actuators
     if muscles is None:
         lengths[:] = d.actuator_length
@@ -266,7 +266,7 @@ def musculoskeletal_statics(
         curves = model.muscle_curve_table._made(lengths, active, passive)
         gravity, passive, other, constraint, load, required = terms
     else:
-        _run_stages(model.mj_model, d, qpos)
+        run_stages(model.mj_model, d, qpos)
         load_q = site_load_force(model, d, loads) if loads else None
         muscles = plan.muscle_actuators
         lengths = d.actuator_length.copy() if muscles is None else d.actuator_length[muscles]
