@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from collections.abc import Sequence
 from typing import Any
 
@@ -68,6 +69,8 @@ class FastRows:
         balance_Nm, qacc: (N, J) MuJoCo's closed-loop balance and ``qacc`` at the balanced
             dofs; max_abs_qacc: (N,); tension_N: (N, K) MuJoCo's tensions (NaN where not
             checked).
+        checks: (N,) the rows' :class:`~limbsim.solve.closed_loop.BalanceCheck` where kept, else
+            None.
     """
 
     settled: np.ndarray
@@ -89,18 +92,22 @@ class FastRows:
     qacc: np.ndarray
     max_abs_qacc: np.ndarray
     tension_N: np.ndarray
+    checks: list[BalanceCheck | None]
 
 
 def solve_rows(model: Model, plan: StaticsPlan, data: Any, sharing: Any, row: Any,
-               qpos_rows: np.ndarray, loads: Sequence[SiteLoad], check: bool) -> FastRows:
+               qpos_rows: np.ndarray, loads: Sequence[SiteLoad], check: bool, *,
+               keep_checks: bool = False) -> FastRows:
     """Statics, force sharing, activations and (with ``check``) the closed-loop check of N
     checked configurations ``qpos_rows`` (N, nq) under the same site loads, in ``data``.
 
     ``row`` is the compiled :func:`limbsim.solve.mujoco_row_kernel.row`; ``plan.terms_kernel``
     and ``sharing``'s (a :class:`~limbsim.sharing.dual_newton.FastSharing`) compiled kernels are
-    there (the caller checks).
+    there (the caller checks). With ``keep_checks`` the rows' :class:`BalanceCheck` are kept in
+    :attr:`FastRows.checks` (a solve of one posture returns its own).
     """
     n = qpos_rows.shape[0]
+    checks: list[BalanceCheck | None] = [None] * n
     m = model.mj_model
     k, j = len(model.muscles), len(plan.balanced_dofs)
     table = model.muscle_curve_table
@@ -138,6 +145,8 @@ def solve_rows(model: Model, plan: StaticsPlan, data: Any, sharing: Any, row: An
                 continue  # the one-posture path tries its restoration, then reports
             balance[i], qacc[i], tension[i] = closed.balance_Nm, closed.qacc, closed.tension_N
             max_qacc[i] = closed.max_abs_qacc
+            if keep_checks:
+                checks[i] = closed
         settled[i] = True
     return FastRows(settled=settled, lengths_m=lengths, active_force_N=active,
                     passive_force_N=passive, moment_arms_m=arms, terms_Nm=terms, load_N=total,
@@ -145,21 +154,66 @@ def solve_rows(model: Model, plan: StaticsPlan, data: Any, sharing: Any, row: An
                     upper_bound_dual=solved[:, 2 * k:3 * k], activations=activations,
                     residual_Nm=solved[:, 4 * k:4 * k + j], dual_Nm=solved[:, 4 * k + j:],
                     objective_value=value, iterations=iterations, balance_Nm=balance, qacc=qacc,
-                    max_abs_qacc=max_qacc, tension_N=tension)
+                    max_abs_qacc=max_qacc, tension_N=tension, checks=checks)
+
+
+def solution_of_row(model: Model, sharing: Any, rows: FastRows, qpos: np.ndarray, i: int,
+                    loads: tuple[SiteLoad, ...], closed: BalanceCheck | None, check: bool,
+                    backend_note: str) -> PostureSolution:
+    """The :class:`PostureSolution` of settled row ``i`` (``qpos`` its configuration), as the
+    one-posture path builds it from the same numbers (its statics, curves and force-sharing
+    result by their unchecked constructors, on copies of the row's arrays); ``closed`` is the
+    row's check (None: built from the row's arrays where ``check``)."""
+    k = len(model.muscles)
+    lengths, active, passive = (rows.lengths_m[i].copy(), rows.active_force_N[i].copy(),
+                                rows.passive_force_N[i].copy())
+    terms = rows.terms_Nm[i].copy()
+    gravity, passive_t, other, constraint, load, required = terms
+    magnitude = float(sum(math.hypot(*ld.force_N) for ld in loads))  # as the statics' load_N
+    per_newton = dict(load_torque_per_newton_Nm=load / magnitude) if magnitude > 0 else {}
+    qpos = qpos.copy()
+    statics = Statics._made(
+        joint_names=model.balanced, muscle_names=model.muscle_names,
+        angles_rad=qpos[model._balanced_qpos], mtu_length_m=lengths,
+        moment_arms_m=rows.moment_arms_m[i].copy(), gravity_torque_Nm=gravity,
+        load_torque_Nm=load, required_torque_Nm=required, **per_newton,
+        passive_torque_Nm=passive_t, other_actuator_torque_Nm=other,
+        constraint_torque_Nm=constraint, qpos=qpos)
+    vars(statics).update(load_N=magnitude,
+                         curves=model.muscle_curve_table._made(lengths, active, passive))
+    j = len(model.balanced)
+    out = np.concatenate([rows.forces_N[i], rows.lower_bound_dual[i], rows.upper_bound_dual[i],
+                          rows.activations[i], rows.residual_Nm[i], rows.dual_Nm[i]])
+    assert out.shape == (4 * k + 2 * j,)
+    result = sharing._converged_result(out, terms[5].copy(), float(rows.objective_value[i]),
+                                       int(rows.iterations[i]), passive.copy(), passive + active,
+                                       time.perf_counter())
+    note = "" if check else "not checked (check=False)."
+    if check and closed is None:
+        closed = BalanceCheck(coordinate_names=model.balanced, muscle_names=model.muscle_names,
+                              balance_Nm=rows.balance_Nm[i], qacc=rows.qacc[i],
+                              max_abs_qacc=float(rows.max_abs_qacc[i]),
+                              tension_N=rows.tension_N[i], tolerance_Nm=BALANCE_TOL_NM)
+    values = qpos.tolist()
+    posture = {c.name: values[c.qpos_index] for c in model.coordinates}
+    return PostureSolution._made(
+        statics=statics, sharing=result, activations=rows.activations[i].copy(),
+        balanced_joints=model.balanced, posture=posture, loads=loads, max_load_N=None,
+        min_load_N=None, closed_loop=closed, closed_loop_note=note, backend_note=backend_note)
 
 
 class RowSolutions(Sequence):
-    """The N solutions of a batch, built from its arrays when asked for (row ``i`` as ``solve``
+    """The N solutions of a batch, built from its rows when asked for (row ``i`` as ``solve``
     of posture ``i`` returns it); the rows the one-posture path solved are kept as it made them."""
 
-    def __init__(self, rows: FastRows, solved: dict[int, PostureSolution],
-                 loads: tuple[SiteLoad, ...], check: bool, backend_note: str) -> None:
-        self._batch: PostureBatch | None = None  # set once the batch is made
-        self._rows, self._solved, self._loads = rows, solved, loads
-        self._check, self._note = check, backend_note
+    def __init__(self, model: Model, sharing: Any, rows: FastRows, qpos_rows: np.ndarray,
+                 solved: dict[int, PostureSolution], loads: tuple[SiteLoad, ...], check: bool,
+                 backend_note: str) -> None:
+        self._model, self._sharing, self._rows, self._qpos = model, sharing, rows, qpos_rows
+        self._solved, self._loads, self._check, self._note = solved, loads, check, backend_note
 
     def __len__(self) -> int:
-        return len(self._batch)
+        return self._qpos.shape[0]
 
     def __getitem__(self, i: Any) -> Any:
         if isinstance(i, slice):
@@ -171,24 +225,11 @@ class RowSolutions(Sequence):
         solved = self._solved.get(i)
         if solved is not None:
             return solved
-        b = self._batch
-        sharing = b.sharing.result(i)
-        closed, note = None, "not checked (check=False)."
-        if self._check:
-            closed = BalanceCheck(coordinate_names=b.statics.joint_names, muscle_names=b.muscle_names,
-                                  balance_Nm=self._rows.balance_Nm[i], qacc=self._rows.qacc[i],
-                                  max_abs_qacc=float(self._rows.max_abs_qacc[i]),
-                                  tension_N=self._rows.tension_N[i], tolerance_Nm=BALANCE_TOL_NM)
-            note = ""
-        posture = dict(zip(b.coordinate_names, b.postures[i].tolist()))
-        return PostureSolution(
-            statics=b.statics[i], sharing=sharing, activations=np.array(b.activations[i]),
-            balanced_joints=b.balanced_joints, posture=posture, loads=self._loads,
-            max_load_N=sharing.max_load_scale, min_load_N=sharing.min_load_scale,
-            closed_loop=closed, closed_loop_note=note, backend_note=self._note)
+        return solution_of_row(self._model, self._sharing, self._rows, self._qpos[i], i,
+                               self._loads, None, self._check, self._note)
 
 
-def batch_of_rows(model: Model, rows: FastRows, qpos_rows: np.ndarray,
+def batch_of_rows(model: Model, sharing: Any, rows: FastRows, qpos_rows: np.ndarray,
                   solved: dict[int, PostureSolution], loads: tuple[SiteLoad, ...], *, check: bool,
                   objective: Any, backend_note: str, solver_name: str,
                   timings_s: dict[str, float]) -> PostureBatch:
@@ -199,7 +240,7 @@ def batch_of_rows(model: Model, rows: FastRows, qpos_rows: np.ndarray,
                              loads)
     active, passive = rows.active_force_N.copy(), rows.passive_force_N.copy()
     lengths = statics["mtu_length_m"]
-    sharing = dict(forces_N=rows.forces_N, objective_value=rows.objective_value,
+    arrays = dict(forces_N=rows.forces_N, objective_value=rows.objective_value,
                    iterations=rows.iterations, required_torque_Nm=statics["required_torque_Nm"].copy(),
                    residual_Nm=rows.residual_Nm, dual_Nm=rows.dual_Nm,
                    deficit_Nm=np.zeros_like(rows.dual_Nm), max_load_scale=np.full(n, np.nan),
@@ -218,9 +259,9 @@ def batch_of_rows(model: Model, rows: FastRows, qpos_rows: np.ndarray,
             statics[name][i] = getattr(st, name)
         lengths[i], active[i], passive[i] = (st.curves.length_m, st.curves.active_force_N,
                                              st.curves.passive_force_N)
-        for name in sharing:
+        for name in arrays:
             value = getattr(res, name)
-            sharing[name][i] = np.nan if value is None else value
+            arrays[name][i] = np.nan if value is None else value
         status[i] = _CODE[res.status]
         outcome[i] = Outcome.NEWTON if res.solver == solver_name else Outcome.REFERENCE
         messages[i], solvers[i] = res.message, res.solver
@@ -236,8 +277,8 @@ def batch_of_rows(model: Model, rows: FastRows, qpos_rows: np.ndarray,
     sharing_batch = SharingBatch(
         muscle_names=model.muscle_names, joint_names=model.balanced, objective=objective,
         status_code=status, outcome=outcome, messages=messages, solvers=solvers,
-        solve_time_s=float(timings_s.get("solver", 0.0)), **sharing)
-    solutions = RowSolutions(rows, solved, loads, check, backend_note)
+        solve_time_s=float(timings_s.get("solver", 0.0)), **arrays)
+    solutions = RowSolutions(model, sharing, rows, qpos_rows, solved, loads, check, backend_note)
     coordinates = model.coordinates
     postures = qpos_rows[:, [c.qpos_index for c in coordinates]]
     batch = PostureBatch(
@@ -246,7 +287,6 @@ def batch_of_rows(model: Model, rows: FastRows, qpos_rows: np.ndarray,
         passive_force_N=curves.passive_force_N, timings_s=dict(timings_s),
         coordinate_names=model.coordinate_names, postures=_read_only(postures),
         max_abs_balance_Nm=_read_only(balance), solutions=solutions)
-    solutions._batch = batch
     return batch
 
 

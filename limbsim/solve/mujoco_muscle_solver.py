@@ -66,7 +66,7 @@ from limbsim.muscles.muscle_model import SPECIFIC_TENSION_PA
 from limbsim.model.model import Model
 from limbsim.statics.general import SiteLoad, musculoskeletal_statics, statics_plan
 from limbsim.solve.mujoco_row_kernel import kernel as row_kernel
-from limbsim.solve.mujoco_fast_rows import ENGAGED_LIMIT_TOL_NM, batch_of_rows, solve_rows
+from limbsim.solve.mujoco_fast_rows import ENGAGED_LIMIT_TOL_NM, batch_of_rows, solution_of_row, solve_rows
 from limbsim.muscles.mujoco_muscle import MuscleCurves, defined_activations
 from limbsim.sharing.dual_newton import SOLVER_NAME as DUAL_NEWTON_SOLVER
 from limbsim.sharing import DUAL_NEWTON, Bounds, ForceSharingProblem, Objective, SharingResult, Status
@@ -309,6 +309,14 @@ class MuJoCoMuscleSolver:
         """
         mapping = self.posture_mapping(posture)
         site_loads = self.site_loads(loads)
+        if self._fast_rows:  # the batch loop's compiled row, for a batch of one
+            check = self.check if check is None else check
+            qpos = self.model.qpos(mapping)[None]
+            found = solve_rows(self.model, statics_plan(self.model), self._data, self._dual_newton,
+                               row_kernel(), qpos, site_loads, check, keep_checks=True)
+            if found.settled[0]:
+                return solution_of_row(self.model, self._dual_newton, found, qpos[0], 0,
+                                       site_loads, found.checks[0], check, self.backend_note)
         st = musculoskeletal_statics(self.model, mapping, loads=site_loads, data=self._data)
         curves = st.curves
         total = float(sum(math.sqrt(sum(c * c for c in ld.force_N)) for ld in site_loads))
@@ -512,7 +520,8 @@ class MuJoCoMuscleSolver:
             except ValueError as exc:
                 raise ValueError(f"Posture {i}: {exc}") from None
         total = time.perf_counter() - started
-        return batch_of_rows(self.model, found, qpos_rows, solved, site_loads, check=check,
+        return batch_of_rows(self.model, self._dual_newton, found, qpos_rows, solved, site_loads,
+                             check=check,
                              objective=self.objective, backend_note=self.backend_note,
                              solver_name=DUAL_NEWTON_SOLVER, timings_s={"total": total})
 
