@@ -112,3 +112,83 @@ def test_qpos_of_many_postures_equals_qpos_of_each(elbow):
     np.testing.assert_array_equal(mixed[5], elbow.qpos({}))
     with pytest.raises(ValueError, match=r"Posture 1: .*finite"):
         elbow.qpos_many([postures[0], {elbow.balanced[0]: float("nan")}])
+
+
+# ---------------------------------------------------------------------- the compiled loop
+
+
+@pytest.fixture(scope="module")
+def arm():
+    myo_sim = pytest.importorskip("myo_sim")
+    from limbsim.model.musculoskeletal import SiteSpec
+
+    spec = myo_sim.load_spec("myoarm")
+    head = tuple(float(v) for v in spec.body("3proxph_r").pos)
+    full = load_musculoskeletal(spec, sites=[SiteSpec("mc3_head_r", "thirdmc_r", head)])
+    balanced = ("elbow_flexion_r", "pro_sup_r", "deviation_r", "flexion_r")
+    return load_musculoskeletal(full.mj_model, balanced=balanced,
+                                locked=[c for c in full.coordinate_names if c not in balanced])
+
+
+def _postures_of(model, n, seed=5):
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        posture = {}
+        for name in model.balanced:
+            lo, hi = model.coordinate(name).range
+            posture[name] = float(rng.uniform(lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo)))
+        out.append(posture)
+    return out
+
+
+@pytest.mark.parametrize("which", ["elbow", "arm"])
+def test_the_compiled_loop_equals_the_python_loop(which, request):
+    """The whole loop in one compiled call (MuJoCo's C functions called from numba) against the
+    same loop from Python: the same row kernel, so the same forces and activations to the bit;
+    MuJoCo's balance within round-off (the holding forces' sums are loops, not BLAS)."""
+    model = request.getfixturevalue(which)
+    solver = MuJoCoMuscleSolver(model, objective="F02", backend="fast")
+    loop = solver._row_loop
+    assert loop.compiled  # numba and MuJoCo's library found: the compiled loop runs
+    site = "mc3_head_r" if which == "arm" else WRIST
+    loads = (SiteLoad(site, (0.0, 0.0, -10.0)),)
+    qpos = model.qpos_many(_postures_of(model, 5))
+    compiled = loop.run(qpos, loads, True)
+    head, loop._compiled = loop._compiled, None
+    try:
+        python = loop.run(qpos, loads, True)
+    finally:
+        loop._compiled = head
+    np.testing.assert_array_equal(compiled.settled, python.settled)
+    assert compiled.settled.all()
+    np.testing.assert_allclose(compiled.moment_arms_m, python.moment_arms_m, rtol=0, atol=0)
+    np.testing.assert_allclose(compiled.terms_Nm, python.terms_Nm, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(compiled.forces_N, python.forces_N, rtol=1e-10, atol=1e-9)
+    np.testing.assert_allclose(compiled.balance_Nm, python.balance_Nm, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(compiled.tension_N, python.tension_N, rtol=1e-10, atol=1e-9)
+
+
+@pytest.mark.parametrize("which", ["elbow", "arm"])
+def test_the_fast_rows_equal_the_one_posture_path(which, request):
+    """A posture through the batch loop (compiled) against the path that builds a statics, a
+    force-sharing result and a check object (the loop's fallback): the same answer, to
+    round-off of the load's Jacobian product."""
+    model = request.getfixturevalue(which)
+    solver = MuJoCoMuscleSolver(model, objective="F03", backend="fast")
+    site = "mc3_head_r" if which == "arm" else WRIST
+    loads = [SiteLoad(site, (0.0, 0.0, -15.0))]
+    for posture in _postures_of(model, 3):
+        fast = solver.solve(posture, loads)
+        solver._fast_rows = False
+        try:
+            slow = solver.solve(posture, loads)
+        finally:
+            solver._fast_rows = True
+        assert fast.success and slow.success and fast.message == slow.message
+        np.testing.assert_allclose(fast.forces_N, slow.forces_N, rtol=1e-9, atol=1e-8)
+        np.testing.assert_allclose(fast.activations, slow.activations, rtol=1e-9, atol=1e-11)
+        np.testing.assert_allclose(fast.statics.required_torque_Nm, slow.statics.required_torque_Nm,
+                                   rtol=1e-12, atol=1e-12)
+        assert fast.closed_loop.success and slow.closed_loop.success
+        assert fast.posture == slow.posture

@@ -36,14 +36,17 @@ from limbsim.muscles.mujoco_muscle import ACTIVATION_TOL, MuscleCurves
 from limbsim.muscles.mujoco_muscle_compiled import TERMS
 from limbsim.sharing import SharingBatch
 from limbsim.sharing.result import _CODE, _OPTIMAL_CODE, Outcome  # the batch's status codes
-from limbsim.solve.closed_loop import ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, BalanceCheck, check_balance_at
+from limbsim.solve.closed_loop import (ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, BalanceCheck, _balance_check,
+                                      check_balance_at)
+from limbsim.solve.closed_loop import _plan as closed_loop_plan
+from limbsim.solve.mujoco_compiled_loop import compiled as compiled_loop
 from limbsim.solve.posture_result import PostureBatch, PostureSolution
 from limbsim.statics.mechanics import Statics
 from limbsim.solve.mujoco_row_kernel import SETTLED
-from limbsim.statics.general import (LARGEST_SQUARABLE, SiteLoad, StaticsPlan, run_stages, site_load_force,
-                                    statics_fields)
+from limbsim.statics.general import (LARGEST_SQUARABLE, SiteLoad, run_stages, site_load_force,
+                                    statics_fields, statics_plan)
 
-__all__ = ["FastRows", "RowSolutions", "batch_of_rows", "solve_rows"]
+__all__ = ["FastRows", "RowLoop", "RowSolutions", "batch_of_rows", "solution_of_row"]
 
 ENGAGED_LIMIT_TOL_NM = 1e-9
 """A limit constraint adding more than this at a balanced coordinate [N·m] is reported (by the
@@ -63,6 +66,8 @@ class FastRows:
             required torque (:data:`~limbsim.muscles.mujoco_muscle_compiled.TERMS`).
         load_N: the loads' total magnitude [N] as the force sharing takes it (the same for
             every row).
+        sharing_out: (N, 4K + 2J) the force sharing kernel's ``out`` of each row
+            (:func:`limbsim.solve.fast_one.solve_one`); the next fields are views of it.
         forces_N, lower_bound_dual, upper_bound_dual, activations: (N, K).
         residual_Nm, dual_Nm: (N, J).
         objective_value: (N,); iterations: (N,) Newton's.
@@ -80,6 +85,7 @@ class FastRows:
     moment_arms_m: np.ndarray
     terms_Nm: np.ndarray
     load_N: float
+    sharing_out: np.ndarray
     forces_N: np.ndarray
     lower_bound_dual: np.ndarray
     upper_bound_dual: np.ndarray
@@ -95,66 +101,161 @@ class FastRows:
     checks: list[BalanceCheck | None]
 
 
-def solve_rows(model: Model, plan: StaticsPlan, data: Any, sharing: Any, row: Any,
-               qpos_rows: np.ndarray, loads: Sequence[SiteLoad], check: bool, *,
-               keep_checks: bool = False) -> FastRows:
-    """Statics, force sharing, activations and (with ``check``) the closed-loop check of N
-    checked configurations ``qpos_rows`` (N, nq) under the same site loads, in ``data``.
+class RowLoop:
+    """The fast backend's loop over postures of one solver: its model, ``MjData`` and force
+    sharing (a :class:`~limbsim.sharing.dual_newton.FastSharing` with compiled kernels), with
+    everything the loop passes at every call found once (MjData's views, whose buffers stay
+    where they are for the data's life; the model's constants; the check's plan).
 
-    ``row`` is the compiled :func:`limbsim.solve.mujoco_row_kernel.row`; ``plan.terms_kernel``
-    and ``sharing``'s (a :class:`~limbsim.sharing.dual_newton.FastSharing`) compiled kernels are
-    there (the caller checks). With ``keep_checks`` the rows' :class:`BalanceCheck` are kept in
-    :attr:`FastRows.checks` (a solve of one posture returns its own).
+    The whole loop runs as one compiled call (:mod:`limbsim.solve.mujoco_compiled_loop`) where
+    that can run; else posture by posture from Python around the compiled row
+    (:func:`limbsim.solve.mujoco_row_kernel.row`) and :func:`check_balance_at`.
     """
-    n = qpos_rows.shape[0]
-    checks: list[BalanceCheck | None] = [None] * n
-    m = model.mj_model
-    k, j = len(model.muscles), len(plan.balanced_dofs)
-    table = model.muscle_curve_table
-    lengths, active, passive = np.empty((n, k)), np.empty((n, k)), np.empty((n, k))
-    arms, terms = np.empty((n, j, k)), np.empty((n, TERMS, j))
-    solved = np.full((n, 4 * k + 2 * j), np.nan)
-    activations = np.full((n, k), np.nan)
-    value, iterations = np.full(n, np.nan), np.zeros(n, dtype=np.int32)
-    balance, qacc = np.full((n, j), np.nan), np.full((n, j), np.nan)
-    max_qacc, tension = np.full(n, np.nan), np.full((n, k), np.nan)
-    settled = np.zeros(n, dtype=bool)
-    # the load's magnitude as the one-posture path's force sharing takes it
-    total = float(sum(math.sqrt(sum(c * c for c in ld.force_N)) for ld in loads))
-    constants = sharing.row_constants()
-    # MjData's arrays, taken once (each attribute access builds a new view); their buffers
-    # stay where they are for the data's life
-    d = data
-    views = (d.actuator_length, model._muscle_actuator_ids, table._params, d.actuator_moment,
-             d.moment_rownnz, d.moment_rowadr, d.moment_colind, plan.balanced_dofs, d.qfrc_bias,
-             d.qfrc_passive, d.qfrc_actuator, d.qfrc_constraint)
-    outputs = (lengths, active, passive, arms, terms, solved, activations, iterations, value)
-    limits = (ACTIVATION_TOL, ACTIVATION_ROUNDOFF, ENGAGED_LIMIT_TOL_NM, LARGEST_SQUARABLE)
-    no_load = np.zeros(m.nv)
-    for i in range(n):
-        run_stages(m, d, qpos_rows[i])
-        load_q = site_load_force(model, d, loads) if loads else no_load
-        state = row(i, *views, load_q, total, table.fmax_N, *constants, *limits, *outputs)
-        if state != SETTLED:
-            continue  # the one-posture path decides it, and says why
-        if check:
-            closed = check_balance_at(model, d, activations[i], loads=loads,
-                                      tolerance_Nm=BALANCE_TOL_NM, velocity_done=True,
-                                      activations_checked=True)
-            if not closed.success:
-                continue  # the one-posture path tries its restoration, then reports
-            balance[i], qacc[i], tension[i] = closed.balance_Nm, closed.qacc, closed.tension_N
-            max_qacc[i] = closed.max_abs_qacc
-            if keep_checks:
-                checks[i] = closed
-        settled[i] = True
-    return FastRows(settled=settled, lengths_m=lengths, active_force_N=active,
-                    passive_force_N=passive, moment_arms_m=arms, terms_Nm=terms, load_N=total,
-                    forces_N=solved[:, :k], lower_bound_dual=solved[:, k:2 * k],
-                    upper_bound_dual=solved[:, 2 * k:3 * k], activations=activations,
-                    residual_Nm=solved[:, 4 * k:4 * k + j], dual_Nm=solved[:, 4 * k + j:],
-                    objective_value=value, iterations=iterations, balance_Nm=balance, qacc=qacc,
-                    max_abs_qacc=max_qacc, tension_N=tension, checks=checks)
+
+    def __init__(self, model: Model, data: Any, sharing: Any, row: Any) -> None:
+        self.model, self.data, self.sharing, self._row = model, data, sharing, row
+        plan = self._plan = statics_plan(model)
+        table = model.muscle_curve_table
+        d, m = data, model.mj_model
+        self._k, self._j = len(model.muscles), len(plan.balanced_dofs)
+        self._views = (d.actuator_length, model._muscle_actuator_ids, table._params,
+                       d.actuator_moment, d.moment_rownnz, d.moment_rowadr, d.moment_colind,
+                       plan.balanced_dofs, d.qfrc_bias, d.qfrc_passive, d.qfrc_actuator,
+                       d.qfrc_constraint)
+        self._constants = sharing.row_constants()
+        self._limits = (ACTIVATION_TOL, ACTIVATION_ROUNDOFF, ENGAGED_LIMIT_TOL_NM, LARGEST_SQUARABLE)
+        self._no_load = np.zeros(m.nv)
+        self._check_plan = check_plan = closed_loop_plan(model)
+        self._loads: tuple[tuple[SiteLoad, ...], tuple] | None = None
+        self._one: tuple | None = None  # a workspace for one posture, reused
+        self._compiled = None
+        found = compiled_loop()
+        if found is not None and check_plan.activation_error is None and plan.jacobian is not None:
+            function, addresses = found
+            (length, muscle_ids, params, moment, rownnz, rowadr, colind, dofs, bias, passive_q,
+             actuator_q, constraint_q) = self._views
+            held = check_plan.held_jacobian if check_plan.held_jacobian is not None \
+                else np.zeros((m.nv, 0))
+            self._compiled = function
+            self._head = (addresses, m._address, d._address, d.qpos, d.qvel, d.ctrl, d.act,
+                          d.qfrc_applied, d.xfrc_applied, d.qacc, length, moment, rownnz, rowadr,
+                          colind, bias, passive_q, actuator_q, constraint_q, d.site_xpos, d.xipos,
+                          d.qfrc_smooth, d.actuator_force, muscle_ids, params, dofs,
+                          table.fmax_N, *self._constants, *self._limits)
+            self._check_args = (check_plan.ctrl_index, check_plan.ctrl_gets_activation,
+                                check_plan.act_index, check_plan.act_muscles,
+                                bool(check_plan.ctrl_whole and m.nu == self._k),
+                                bool(check_plan.act_whole and m.na == self._k),
+                                check_plan.held_dofs, held, check_plan.free_dofs, BALANCE_TOL_NM)
+            self._jacp = np.zeros((3, m.nv))
+
+    @property
+    def compiled(self) -> bool:
+        """True when the whole loop runs as one compiled call."""
+        return self._compiled is not None
+
+    def run(self, qpos_rows: np.ndarray, loads: tuple[SiteLoad, ...], check: bool, *,
+            one: bool = False) -> FastRows:
+        """Statics, force sharing, activations and (with ``check``) the closed-loop check of N
+        checked configurations ``qpos_rows`` (N, nq) under the same site loads.
+
+        With ``one`` (a solve of one posture, whose solution copies what it keeps) the arrays
+        are a workspace the next call with ``one`` overwrites, and the row's
+        :class:`BalanceCheck` is kept in :attr:`FastRows.checks`.
+        """
+        n = qpos_rows.shape[0]
+        k, j = self._k, self._j
+        # the load's magnitude as the one-posture path's force sharing takes it
+        total = float(sum(math.sqrt(sum(c * c for c in ld.force_N)) for ld in loads))
+        work = self._workspace(n, one)
+        (lengths, active, passive, arms, terms, solved, activations, iterations, value, balance,
+         qacc, max_qacc, tension, states) = work
+        checks: list[BalanceCheck | None] = [None] * n
+        if self._compiled is not None:
+            self._compiled(*self._head, *self._load_args(loads), total, self._jacp, bool(check),
+                           *self._check_args, qpos_rows, *work)
+            settled = states == SETTLED
+            if one and check and settled[0]:
+                checks[0] = _balance_check(
+                    coordinate_names=self.model.balanced, muscle_names=self.model.muscle_names,
+                    balance_Nm=balance[0].copy(), qacc=qacc[0].copy(),
+                    max_abs_qacc=float(max_qacc[0]), tension_N=tension[0].copy(),
+                    tolerance_Nm=BALANCE_TOL_NM)
+        else:
+            settled = self._python_loop(qpos_rows, loads, check, total, work, checks, one)
+        return FastRows(settled=settled, lengths_m=lengths, active_force_N=active,
+                        passive_force_N=passive, moment_arms_m=arms, terms_Nm=terms, load_N=total,
+                        sharing_out=solved, forces_N=solved[:, :k],
+                        lower_bound_dual=solved[:, k:2 * k], upper_bound_dual=solved[:, 2 * k:3 * k],
+                        activations=activations, residual_Nm=solved[:, 4 * k:4 * k + j],
+                        dual_Nm=solved[:, 4 * k + j:], objective_value=value,
+                        iterations=iterations, balance_Nm=balance, qacc=qacc,
+                        max_abs_qacc=max_qacc, tension_N=tension, checks=checks)
+
+    def _python_loop(self, qpos_rows: np.ndarray, loads: tuple[SiteLoad, ...], check: bool,
+                     total: float, work: tuple, checks: list, one: bool) -> np.ndarray:
+        """The loop from Python: MuJoCo's stages, the compiled row, the check; the settled rows."""
+        model, d, m = self.model, self.data, self.model.mj_model
+        outputs = work[:9]
+        activations, balance, qacc, max_qacc, tension = work[6], *work[9:13]
+        settled = np.zeros(qpos_rows.shape[0], dtype=bool)
+        fmax = model.muscle_curve_table.fmax_N
+        for i in range(qpos_rows.shape[0]):
+            run_stages(m, d, qpos_rows[i])
+            load_q = site_load_force(model, d, loads) if loads else self._no_load
+            state = self._row(i, *self._views, load_q, total, fmax, *self._constants,
+                              *self._limits, *outputs)
+            if state != SETTLED:
+                continue  # the one-posture path decides it, and says why
+            if check:
+                closed = check_balance_at(model, d, activations[i], loads=loads,
+                                          tolerance_Nm=BALANCE_TOL_NM, velocity_done=True,
+                                          activations_checked=True)
+                if not closed.success:
+                    continue  # the one-posture path tries its restoration, then reports
+                balance[i], qacc[i], tension[i] = closed.balance_Nm, closed.qacc, closed.tension_N
+                max_qacc[i] = closed.max_abs_qacc
+                if one:
+                    checks[i] = closed
+            settled[i] = True
+        return settled
+
+    def _workspace(self, n: int, one: bool) -> tuple:
+        """The loop's output arrays for n rows (NaN where a row is not reached); for ``one``
+        the reused workspace of one row, reset."""
+        if one and self._one is not None:
+            work = self._one
+            for array in work[5:7] + work[8:13]:
+                array.fill(np.nan)
+            return work
+        k, j = self._k, self._j
+        work = (np.empty((n, k)), np.empty((n, k)), np.empty((n, k)), np.empty((n, j, k)),
+                np.empty((n, TERMS, j)), np.full((n, 4 * k + 2 * j), np.nan),
+                np.full((n, k), np.nan), np.zeros(n, dtype=np.int32), np.full(n, np.nan),
+                np.full((n, j), np.nan), np.full((n, j), np.nan), np.full(n, np.nan),
+                np.full((n, k), np.nan), np.zeros(n, dtype=np.int64))
+        if one:
+            self._one = work
+        return work
+
+    def _load_args(self, loads: tuple[SiteLoad, ...]) -> tuple:
+        """(site ids, body ids, forces (L, 3)) of the loads, kept for the last loads given."""
+        if self._loads is not None and self._loads[0] == loads:
+            return self._loads[1]
+        sites = [self._site_body(ld.site) for ld in loads]
+        args = (np.array([s for s, _ in sites], dtype=np.int64),
+                np.array([b for _, b in sites], dtype=np.int64),
+                np.array([ld.force_N for ld in loads], dtype=float).reshape(len(loads), 3))
+        self._loads = (tuple(loads), args)
+        return args
+
+    def _site_body(self, site: str) -> tuple[int, int]:
+        """(site id, body id) of a load site, kept in the check's plan (as the check keeps it)."""
+        ids = self._check_plan.site_bodies.get(site)
+        if ids is None:
+            s = self.model.site_id(site)
+            ids = self._check_plan.site_bodies[site] = (s, int(self.model.mj_model.site_bodyid[s]))
+        return ids
 
 
 def solution_of_row(model: Model, sharing: Any, rows: FastRows, qpos: np.ndarray, i: int,
@@ -164,7 +265,6 @@ def solution_of_row(model: Model, sharing: Any, rows: FastRows, qpos: np.ndarray
     one-posture path builds it from the same numbers (its statics, curves and force-sharing
     result by their unchecked constructors, on copies of the row's arrays); ``closed`` is the
     row's check (None: built from the row's arrays where ``check``)."""
-    k = len(model.muscles)
     lengths, active, passive = (rows.lengths_m[i].copy(), rows.active_force_N[i].copy(),
                                 rows.passive_force_N[i].copy())
     terms = rows.terms_Nm[i].copy()
@@ -181,11 +281,7 @@ def solution_of_row(model: Model, sharing: Any, rows: FastRows, qpos: np.ndarray
         constraint_torque_Nm=constraint, qpos=qpos)
     vars(statics).update(load_N=magnitude,
                          curves=model.muscle_curve_table._made(lengths, active, passive))
-    j = len(model.balanced)
-    out = np.concatenate([rows.forces_N[i], rows.lower_bound_dual[i], rows.upper_bound_dual[i],
-                          rows.activations[i], rows.residual_Nm[i], rows.dual_Nm[i]])
-    assert out.shape == (4 * k + 2 * j,)
-    result = sharing._converged_result(out, terms[5].copy(), float(rows.objective_value[i]),
+    result = sharing._converged_result(rows.sharing_out[i].copy(), terms[5].copy(), float(rows.objective_value[i]),
                                        int(rows.iterations[i]), passive.copy(), passive + active,
                                        time.perf_counter())
     note = "" if check else "not checked (check=False)."

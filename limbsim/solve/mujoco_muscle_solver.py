@@ -66,7 +66,7 @@ from limbsim.muscles.muscle_model import SPECIFIC_TENSION_PA
 from limbsim.model.model import Model
 from limbsim.statics.general import SiteLoad, musculoskeletal_statics, statics_plan
 from limbsim.solve.mujoco_row_kernel import kernel as row_kernel
-from limbsim.solve.mujoco_fast_rows import ENGAGED_LIMIT_TOL_NM, batch_of_rows, solution_of_row, solve_rows
+from limbsim.solve.mujoco_fast_rows import ENGAGED_LIMIT_TOL_NM, RowLoop, batch_of_rows, solution_of_row
 from limbsim.muscles.mujoco_muscle import MuscleCurves, defined_activations
 from limbsim.sharing.dual_newton import SOLVER_NAME as DUAL_NEWTON_SOLVER
 from limbsim.sharing import DUAL_NEWTON, Bounds, ForceSharingProblem, Objective, SharingResult, Status
@@ -239,6 +239,8 @@ class MuJoCoMuscleSolver:
             and self.bounds is Bounds.PHYSIOLOGICAL and model.muscle_curve_table.nonnegative
             and model.muscle_curve_table.compiled and statics_plan(model).terms_kernel is not None
             and row_kernel() is not None)
+        self._row_loop = (RowLoop(model, self._data, self._dual_newton, row_kernel())
+                          if self._fast_rows else None)
 
     # ------------------------------------------------------------------ input
 
@@ -312,8 +314,7 @@ class MuJoCoMuscleSolver:
         if self._fast_rows:  # the batch loop's compiled row, for a batch of one
             check = self.check if check is None else check
             qpos = self.model.qpos(mapping)[None]
-            found = solve_rows(self.model, statics_plan(self.model), self._data, self._dual_newton,
-                               row_kernel(), qpos, site_loads, check, keep_checks=True)
+            found = self._row_loop.run(qpos, site_loads, check, one=True)
             if found.settled[0]:
                 return solution_of_row(self.model, self._dual_newton, found, qpos[0], 0,
                                        site_loads, found.checks[0], check, self.backend_note)
@@ -511,8 +512,7 @@ class MuJoCoMuscleSolver:
             site_loads = self.site_loads(loads)
         except ValueError as exc:
             raise ValueError(f"Posture 0: {exc}") from None
-        found = solve_rows(self.model, statics_plan(self.model), self._data, self._dual_newton,
-                           row_kernel(), qpos_rows, site_loads, check)
+        found = self._row_loop.run(qpos_rows, site_loads, check)
         solved = {}
         for i in np.flatnonzero(~found.settled).tolist():
             try:
