@@ -47,7 +47,6 @@ the parameters that model has (Fmax, optimal lengths, body masses, site position
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 from typing import Any
 
@@ -56,7 +55,8 @@ import numpy as np
 from limbsim.sharing.largest_load import checked_load, largest_loads
 from limbsim.statics.mechanics import PointLoad
 from limbsim.model.model import Model
-from limbsim.studies.sensitivity_models import kkt_response, model_sensitivities, objective_terms
+from limbsim.studies.sensitivity_method import Sensitivities, kkt_response, objective_terms
+from limbsim.studies.sensitivity_models import model_sensitivities
 import limbsim.model.registry as model_registry
 from limbsim.sharing import Bounds, Objective
 from limbsim.solve.posture_solver import PostureSolver
@@ -69,70 +69,6 @@ SEGMENTS = ("arm", "forearm", "hand")
 _BOUND_RTOL = 1e-9  # a force within this (relative to Fmax) of a bound sits at it
 _SMOOTH = (Objective.SUM_SQUARED_FORCE, Objective.SUM_CUBED_STRESS,
            Objective.SUM_SQUARED_NORMALIZED_FORCE)
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class Sensitivities:
-    """Derivatives at one posture and load (``K`` muscles, ``P`` parameters; read-only).
-
-    Attributes:
-        parameter_names: (P,) the paper arm: ``fmax_N[<muscle>]``,
-            ``moment_arm_scale[<muscle>]``, ``segment_mass_kg[<segment>]``, ``load_N``; a MuJoCo
-            model (:mod:`limbsim.studies.sensitivity_models`): ``fmax_N[<muscle>]``,
-            ``optimal_length_m[<muscle>]``, ``body_mass_kg[<body>]``,
-            ``site_pos_m[<site>.<x|y|z>]``, ``load_N``.
-        parameter_units: (P,) e.g. ``N``, ``1``, ``kg``, ``N``.
-        parameter_values: (P,) the values at which the derivatives are taken.
-        muscle_names: (K,).
-        objective: the force-sharing objective.
-        forces_N: (K,) the forces.
-        d_forces: (K, P) ``dF_k/dθ_p`` [N per parameter unit].
-        objective_value: the objective (``objective.units``).
-        d_objective: (P,) ``df*/dθ_p`` [objective units per parameter unit].
-        strength_N: the largest holdable load along the load's direction, N.
-        d_strength: (P,) ``ds*/dθ_p`` [N per parameter unit]; NaN where the optimum is at a
-            vertex (``strength_unique`` False).
-        free: (K,) the muscles strictly inside their bounds (the active set's complement).
-        degenerate: the active set is weakly determined (a force within 1e-9 Fmax of a bound
-            with a zero multiplier): derivatives are one-sided.
-        strength_unique: the strength LP's dual is unique (derivatives exist).
-    """
-
-    parameter_names: tuple[str, ...]
-    parameter_units: tuple[str, ...]
-    parameter_values: np.ndarray
-    muscle_names: tuple[str, ...]
-    objective: Objective
-    forces_N: np.ndarray
-    d_forces: np.ndarray
-    objective_value: float
-    d_objective: np.ndarray
-    strength_N: float
-    d_strength: np.ndarray
-    free: np.ndarray
-    degenerate: bool
-    strength_unique: bool
-
-    def __post_init__(self) -> None:
-        for name in ("parameter_values", "forces_N", "d_forces", "d_objective", "d_strength",
-                     "free"):
-            value = np.array(getattr(self, name))
-            value.setflags(write=False)
-            object.__setattr__(self, name, value)
-
-    def parameter(self, name: str) -> int:
-        """Index of a parameter (KeyError listing the names' forms)."""
-        try:
-            return self.parameter_names.index(name)
-        except ValueError:
-            forms = sorted({n.split("[")[0] for n in self.parameter_names})
-            raise KeyError(f"Unknown parameter {name!r}; the parameters here are "
-                           f"{', '.join(f + '[...]' if f != 'load_N' else f for f in forms)} "
-                           f"(parameter_names lists them).") from None
-
-    def d_force(self, muscle: str, parameter: str) -> float:
-        """``dF_muscle/dθ_parameter`` [N per parameter unit]."""
-        return float(self.d_forces[self.muscle_names.index(muscle), self.parameter(parameter)])
 
 
 def _gravity_per_kg(model: Model, q: np.ndarray, rows: list[int]) -> np.ndarray:

@@ -43,10 +43,10 @@ from limbsim.solve.mujoco_muscle_solver import MuJoCoMuscleSolver
 from limbsim.statics.general import SiteLoad
 from limbsim.sharing import Bounds, Objective
 from limbsim.statics.engine import StaticsEngine
+from limbsim.studies.sensitivity_method import kkt_response, objective_terms
 from limbsim.studies.uncertainty.models import unit_load_statics
 
-__all__ = ["LENGTH_STEP", "SITE_STEP_M", "gravity_per_kg", "model_sensitivities", "kkt_response",
-           "objective_terms"]
+__all__ = ["LENGTH_STEP", "SITE_STEP_M", "gravity_per_kg", "model_sensitivities"]
 
 LENGTH_STEP = 1e-6
 """Relative step of ``L0`` in the central difference of MuJoCo's curves (error ~ step², round-off
@@ -80,58 +80,6 @@ def gravity_per_kg(model: Model, qpos: np.ndarray, bodies: Sequence[str]) -> np.
         mujoco.mj_jacBodyCom(m, d, jacp, None, b)
         out.append(-(jacp.T @ np.asarray(m.opt.gravity, dtype=float)) @ projection)
     return np.array(out).reshape(len(bodies), len(model.balanced))
-
-
-def objective_terms(objective: Objective, forces: np.ndarray, fmax: np.ndarray, pcsa: np.ndarray
-                    ) -> tuple[np.ndarray, ...]:
-    """A smooth objective at the forces, per muscle: its terms, gradient and Hessian diagonal,
-    and the partials of the terms and the gradient in each muscle's Fmax (F02's PCSA = Fmax /
-    sigma, so its stress goes as F / Fmax; F01 does not depend on Fmax)."""
-    k = len(forces)
-    if objective is Objective.SUM_SQUARED_FORCE:
-        terms, grad, hess = forces**2, 2 * forces, np.full(k, 2.0)
-        d_terms_fmax, d_grad_fmax = np.zeros(k), np.zeros(k)
-    elif objective is Objective.SUM_CUBED_STRESS:
-        terms, grad, hess = (forces / pcsa) ** 3, 3 * forces**2 / pcsa**3, 6 * forces / pcsa**3
-        d_terms_fmax, d_grad_fmax = -3 * terms / fmax, -3 * grad / fmax
-    else:
-        terms, grad, hess = (forces / fmax) ** 2, 2 * forces / fmax**2, 2 / fmax**2
-        d_terms_fmax, d_grad_fmax = -2 * terms / fmax, -2 * grad / fmax
-    return terms, grad, hess, d_terms_fmax, d_grad_fmax
-
-
-def kkt_response(arms: np.ndarray, forces: np.ndarray, hess: np.ndarray, nu: np.ndarray,
-                 at_lower: np.ndarray, at_upper: np.ndarray, *, d_arms: np.ndarray, d_tau: np.ndarray,
-                 d_lower: np.ndarray, d_upper: np.ndarray, d_grad: np.ndarray
-                 ) -> tuple[np.ndarray, bool]:
-    """``dF/dθ`` (K, P) on a fixed active set (the system of :mod:`limbsim.studies.sensitivity`), and
-    whether the KKT matrix was singular (least squares used).
-
-    Args: ``arms`` (J, K); ``forces``, ``hess`` (Hessian diagonal) (K,); ``nu`` (J,); the bound
-    masks (K,); partials at fixed F: ``d_arms`` (P, J, K), ``d_tau`` (J, P), ``d_lower``,
-    ``d_upper``, ``d_grad`` (K, P).
-    """
-    j, k = arms.shape
-    d_forces = np.zeros_like(d_lower)
-    d_forces[at_lower] = d_lower[at_lower]
-    d_forces[at_upper] = d_upper[at_upper]
-    free = ~(at_lower | at_upper)
-    fr = np.flatnonzero(free)
-    n_free = len(fr)
-    kkt = np.zeros((n_free + j, n_free + j))
-    kkt[:n_free, :n_free] = np.diag(hess[fr])
-    kkt[:n_free, n_free:] = -arms[:, fr].T
-    kkt[n_free:, :n_free] = arms[:, fr]
-    rhs = np.zeros((n_free + j, d_lower.shape[1]))
-    rhs[:n_free] = -d_grad[fr] + np.einsum("pjk,j->kp", d_arms, nu)[fr]
-    rhs[n_free:] = d_tau - np.einsum("pjk,k->jp", d_arms, forces) - arms[:, ~free] @ d_forces[~free]
-    singular = False
-    try:
-        solved = np.linalg.solve(kkt, rhs)
-    except np.linalg.LinAlgError:
-        solved, singular = np.linalg.lstsq(kkt, rhs, rcond=None)[0], True
-    d_forces[fr] = solved[:n_free]
-    return d_forces, singular
 
 
 def model_sensitivities(model: Model, posture: Mapping[str, float] | Sequence[float] | np.ndarray | None,
