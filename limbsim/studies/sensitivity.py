@@ -129,9 +129,9 @@ def sensitivities(model: Model,
         if balanced is not None:
             raise ValueError("A MuJoCo model balances the coordinates it was loaded with; give "
                              "balanced= to limbsim.load_model, not to sensitivities.")
-        return Sensitivities(**model_sensitivities(
+        return model_sensitivities(
             model, joint_angles_rad, load_N, objective=objective, bounds=bounds,
-            load_site=load_site, load_direction=load_direction, bodies=bodies, sites=sites))
+            load_site=load_site, load_direction=load_direction, bodies=bodies, sites=sites)
     if bodies is not None or sites is not None:
         raise ValueError("bodies= and sites= choose the parameters of a MuJoCo model; the paper "
                          "arm's are its segments' masses (segment_mass_kg[arm|forearm|hand]).")

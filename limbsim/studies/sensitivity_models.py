@@ -1,11 +1,13 @@
 """Sensitivities of forces, effort and strength to the parameters of any MuJoCo model, from the KKT conditions.
 
 :func:`limbsim.studies.sensitivity.sensitivities` hands a
-:class:`~limbsim.model.model.Model` to :func:`model_sensitivities`. The method
-is the paper arm's (:mod:`limbsim.studies.sensitivity`: implicit differentiation of the force sharing's
-KKT conditions on its active set, the envelope theorem for the objective, Danskin's theorem on
-the strength LP's dual), with the partials of the statics that a MuJoCo model gives. The
-parameters (:mod:`limbsim.model.parameters` says how MuJoCo reads each):
+:class:`~limbsim.model.model.Model` to :func:`model_sensitivities`, which builds the partials
+of the statics that a MuJoCo model gives (:class:`~limbsim.studies.sensitivity_method.Partials`)
+and hands them to the method every model kind shares
+(:func:`limbsim.studies.sensitivity_method.differentiate`: implicit differentiation of the force
+sharing's KKT conditions on its active set, the envelope theorem for the objective, Danskin's
+theorem on the strength LP's dual). The parameters (:mod:`limbsim.model.parameters` says how
+MuJoCo reads each):
 
 * ``fmax_N[<muscle>]`` (N): the muscle's F0. MuJoCo's active and passive forces scale with it,
   so the bounds do (``d bound / d F0 = bound / F0``), and F02's PCSA and F03's weight. Exact.
@@ -30,7 +32,6 @@ arms come from its path geometry; its masses are per body).
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
 
 import mujoco
 import numpy as np
@@ -43,7 +44,8 @@ from limbsim.solve.mujoco_muscle_solver import MuJoCoMuscleSolver
 from limbsim.statics.general import SiteLoad
 from limbsim.sharing import Bounds, Objective
 from limbsim.statics.engine import StaticsEngine
-from limbsim.studies.sensitivity_method import kkt_response, objective_terms
+from limbsim.studies.sensitivity_method import (Partials, PostureStatics, Sensitivities, differentiate,
+                                                optimum, smooth_objective)
 from limbsim.studies.uncertainty.models import unit_load_statics
 
 __all__ = ["LENGTH_STEP", "SITE_STEP_M", "gravity_per_kg", "model_sensitivities"]
@@ -55,10 +57,6 @@ LENGTH_STEP = 1e-6
 SITE_STEP_M = 1e-6
 """Step [m] of a site's position in the central difference of MuJoCo's statics (moment arms of
 order 0.01-0.1 m vary on millimetres: error ~ (step / 1 mm)² relative)."""
-
-_BOUND_RTOL = 1e-9  # a force within this (relative to Fmax) of a bound sits at it
-_SMOOTH = (Objective.SUM_SQUARED_FORCE, Objective.SUM_CUBED_STRESS,
-           Objective.SUM_SQUARED_NORMALIZED_FORCE)
 
 
 def gravity_per_kg(model: Model, qpos: np.ndarray, bodies: Sequence[str]) -> np.ndarray:
@@ -86,18 +84,16 @@ def model_sensitivities(model: Model, posture: Mapping[str, float] | Sequence[fl
                         load_N: float, *, objective: Objective | str, bounds: Bounds | str | None,
                         load_site: str | None, load_direction: Sequence[float],
                         bodies: Sequence[str] | None = None, sites: Sequence[str] | None = None
-                        ) -> dict[str, Any]:
-    """:func:`limbsim.studies.sensitivity.sensitivities` for a MuJoCo model: the fields of its
-    :class:`~limbsim.studies.sensitivity.Sensitivities` (which that module builds).
+                        ) -> Sensitivities:
+    """:func:`limbsim.studies.sensitivity.sensitivities` for a MuJoCo model: this model's
+    :class:`~limbsim.studies.sensitivity_method.Partials`, differentiated by
+    :func:`~limbsim.studies.sensitivity_method.differentiate`.
 
     Raises:
         ValueError: an objective other than F01-F03, no load site, a bad posture or load, unknown
             bodies or sites, or a load the muscles cannot hold (the message gives the largest).
     """
-    objective = Objective.parse(objective)
-    if objective not in _SMOOTH:
-        raise ValueError(f"sensitivities differentiate the KKT conditions of F01, F02 and F03; got "
-                         f"{objective.name} (not smooth).")
+    objective = smooth_objective(objective)
     bounds = Bounds.PHYSIOLOGICAL if bounds is None else Bounds.parse(bounds)
     site = load_site if load_site is not None else model.default_load_site
     if site is None:
@@ -109,21 +105,11 @@ def model_sensitivities(model: Model, posture: Mapping[str, float] | Sequence[fl
     mapping = solver.posture_mapping(posture)
     loads = [SiteLoad(site, tuple(load * direction))] if load > 0 else []
     sol = solver.solve(mapping, loads)
-    if not sol.success:
-        raise ValueError(f"The posture does not hold {load:g} N ({sol.status.name}: {sol.message}); "
-                         f"sensitivities need an optimum.")
-    res = sol.sharing
+    res = optimum(sol, load)
     base = unit_load_statics(StaticsEngine(model), mapping, site, direction)
     arms, k = base.moment_arms_m, len(model.muscles)
     j = arms.shape[0]
     fmax = base.fmax_N
-    pcsa = np.asarray(solver.pcsa_m2, dtype=float)
-    forces = np.asarray(res.forces_N, dtype=float)
-    lower, upper = np.asarray(res.lower_bound_N), np.asarray(res.upper_bound_N)
-    nu = np.asarray(res.dual_Nm, dtype=float)
-    mu_lo = np.asarray(res.lower_bound_dual, dtype=float)
-    mu_up = np.asarray(res.upper_bound_dual, dtype=float)
-    terms, grad, hess, d_terms_fmax, d_grad_fmax = objective_terms(objective, forces, fmax, pcsa)
 
     bodies = massive_bodies(model) if bodies is None else tuple(bodies)
     sites = (site,) if sites is None else tuple(sites)
@@ -143,12 +129,12 @@ def model_sensitivities(model: Model, posture: Mapping[str, float] | Sequence[fl
     d_arms = np.zeros((p, j, k))
     d_fixed, d_unit = np.zeros((j, p)), np.zeros((j, p))
     d_active, d_passive = np.zeros((k, p)), np.zeros((k, p))
-    d_grad, d_value = np.zeros((k, p)), np.zeros(p)
+    d_fmax, d_load = np.zeros((k, p)), np.zeros(p)
     idx = np.arange(k)
+    d_fmax[idx, idx] = 1.0
+    d_load[-1] = 1.0
     d_active[idx, idx] = base.active_force_N / fmax  # F0 FL and F_PE are proportional to F0
     d_passive[idx, idx] = base.passive_force_N / fmax
-    d_grad[idx, idx] = d_grad_fmax
-    d_value[:k] = d_terms_fmax
     # optimal lengths: one central difference of every muscle's curves (each reads only its own)
     plus = perturbed_mujoco(model, ModelChange(optimal_length_scale={n: 1 + LENGTH_STEP for n in model.muscle_names}))
     minus = perturbed_mujoco(model, ModelChange(optimal_length_scale={n: 1 - LENGTH_STEP for n in model.muscle_names}))
@@ -178,39 +164,13 @@ def model_sensitivities(model: Model, posture: Mapping[str, float] | Sequence[fl
         d_unit[:, column] = (a.per_newton_Nm - b.per_newton_Nm) / h
         d_active[:, column] = (a.active_force_N - b.active_force_N) / h
         d_passive[:, column] = (a.passive_force_N - b.passive_force_N) / h
-    d_unit[:, -1] = 0.0
-    d_tau = d_fixed + load * d_unit
-    d_tau[:, -1] = base.per_newton_Nm
     if bounds is Bounds.PHYSIOLOGICAL:
         d_lower, d_upper = d_passive, d_passive + d_active
     else:
-        d_lower, d_upper = np.zeros((k, p)), np.zeros((k, p))
-        d_upper[idx, idx] = 1.0  # upper = F0
-    tol = _BOUND_RTOL * fmax
-    at_lower, at_upper = forces <= lower + tol, forces >= upper - tol
-    degenerate = bool(np.any(at_lower & (mu_lo <= 1e-12 * max(1.0, np.max(np.abs(mu_lo)))))
-                      or np.any(at_upper & (mu_up <= 1e-12 * max(1.0, np.max(np.abs(mu_up))))))
-    d_forces, singular = kkt_response(arms, forces, hess, nu, at_lower, at_upper, d_arms=d_arms,
-                                      d_tau=d_tau, d_lower=d_lower, d_upper=d_upper, d_grad=d_grad)
-    d_arm_f = np.einsum("pjk,k->jp", d_arms, forces)
-    d_objective = d_value + nu @ (d_tau - d_arm_f) + mu_lo @ d_lower - mu_up @ d_upper
-    # strength: ds*/dθ = Σ_k ∂bound*_k c_k + F*·(∂A^T y) - y·∂fixed - s* y·∂u at fixed y
+        d_lower, d_upper = np.zeros((k, p)), d_fmax.copy()  # upper = F0
+    partials = Partials(tuple(names), units, values, d_arms=d_arms, d_fixed=d_fixed, d_unit=d_unit,
+                        d_load=d_load, d_lower=d_lower, d_upper=d_upper, d_fmax=d_fmax)
     lo_b, up_b = base.bounds(bounds)
-    found = largest_loads(arms[None], base.fixed_torque_Nm[None], base.per_newton_Nm[None],
-                          lo_b[None], up_b[None])
-    s_star, is_unique = float(found.load[0]), bool(found.unique[0])
-    d_strength = np.full(p, np.nan)
-    if is_unique:
-        y = found.dual[0]
-        c = arms.T @ y
-        pushing = c > 0
-        f_star = np.where(pushing, up_b, lo_b)
-        d_bound = np.where(pushing[:, None], d_upper, d_lower)
-        d_strength = (c @ d_bound + np.einsum("pjk,k,j->p", d_arms, f_star, y)
-                      - y @ d_fixed - s_star * (y @ d_unit))
-        d_strength[-1] = 0.0
-    return dict(parameter_names=tuple(names), parameter_units=units, parameter_values=values,
-                muscle_names=model.muscle_names, objective=objective, forces_N=forces,
-                d_forces=d_forces, objective_value=float(res.objective_value), d_objective=d_objective,
-                strength_N=s_star, d_strength=d_strength, free=~(at_lower | at_upper),
-                degenerate=degenerate or singular, strength_unique=is_unique)
+    statics = PostureStatics(arms, base.fixed_torque_Nm, base.per_newton_Nm, lo_b, up_b, load)
+    return differentiate(res, fmax, solver.pcsa_m2, statics, largest_loads(*statics.one_posture()),
+                         partials)
