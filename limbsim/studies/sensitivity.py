@@ -45,34 +45,13 @@ from limbsim.statics.mechanics import PointLoad
 from limbsim.model.model import Model
 from limbsim.studies.sensitivity_method import (Partials, PostureStatics, Sensitivities, differentiate,
                                                 optimum, smooth_objective)
-from limbsim.studies.sensitivity_models import model_sensitivities
+from limbsim.studies.sensitivity_models import gravity_per_kg, model_sensitivities
 from limbsim.sharing import Bounds, Objective
 from limbsim.solve.posture_solver import PostureSolver
 
 __all__ = ["SEGMENTS", "Sensitivities", "sensitivities"]
 
 SEGMENTS = ("arm", "forearm", "hand")
-
-
-def _gravity_per_kg(model: Model, q: np.ndarray, rows: list[int]) -> np.ndarray:
-    """(3 segments, J) d(required torque)/d(segment mass) [N·m/kg]: minus the generalised force
-    of 1 kg at each segment's COM (MuJoCo's COM Jacobian), on the balanced joints."""
-    import mujoco  # noqa: PLC0415
-
-    m = model.mj_model
-    d = mujoco.MjData(m)
-    d.qpos[:] = model.qpos(q)
-    mujoco.mj_kinematics(m, d)
-    mujoco.mj_comPos(m, d)
-    jacp = np.zeros((3, m.nv))
-    out = []
-    coupling = model.coupling_at(np.asarray(q, dtype=float))
-    for seg in SEGMENTS:
-        body = model.body_id(seg)
-        mujoco.mj_jacBodyCom(m, d, jacp, None, body)
-        generalised = jacp.T @ np.asarray(m.opt.gravity, dtype=float)  # (nv,) per kg
-        out.append(-(generalised @ coupling)[rows])
-    return np.array(out)
 
 
 def sensitivities(model: Model,
@@ -152,7 +131,7 @@ def sensitivities(model: Model,
     d_arms = np.zeros((p, j, k))
     d_arms[k + idx, :, idx] = arms.T  # a moment-arm scale multiplies its muscle's column of A
     d_fixed = np.zeros((j, p))
-    d_fixed[:, 2 * k:2 * k + 3] = _gravity_per_kg(model, q, rows).T
+    d_fixed[:, 2 * k:2 * k + 3] = gravity_per_kg(model, model.qpos(q), SEGMENTS, columns=rows).T
     partials = Partials(
         tuple(names), units, values, d_arms=d_arms, d_fixed=d_fixed, d_unit=np.zeros((j, p)),
         d_load=d_load, d_fmax=d_fmax,  # the bounds scale with Fmax (F_PE, F_CE ∝ Fmax):

@@ -59,15 +59,19 @@ SITE_STEP_M = 1e-6
 order 0.01-0.1 m vary on millimetres: error ~ (step / 1 mm)² relative)."""
 
 
-def gravity_per_kg(model: Model, qpos: np.ndarray, bodies: Sequence[str]) -> np.ndarray:
+def gravity_per_kg(model: Model, qpos: np.ndarray, bodies: Sequence[str],
+                   columns: Sequence[int] | None = None) -> np.ndarray:
     """(B, J) the change of the torque the muscles must supply per kg of each body's mass [N·m/kg]:
-    ``-Tᵀ J_comᵀ g`` on the balanced coordinates (``T = dq/dz``), at ``qpos``."""
+    ``-Tᵀ J_comᵀ g`` on the balanced coordinates (``T = dq/dz``), at ``qpos``. ``columns``: the
+    balanced coordinates' indices among ``model.coordinates`` (default
+    ``model.balanced_columns``; the paper arm balances the joints its solver is given)."""
+    columns = model.balanced_columns if columns is None else list(columns)
     m = model.mj_model
     d = mujoco.MjData(m)
     d.qpos[:] = qpos
     mujoco.mj_kinematics(m, d)
     mujoco.mj_comPos(m, d)
-    projection = model.coordinate_jacobian(qpos)[:, model.balanced_columns]  # (nv, J)
+    projection = model.coordinate_jacobian(qpos)[:, columns]  # (nv, J)
     jacp = np.zeros((3, m.nv))
     out = []
     for body in bodies:
@@ -77,7 +81,7 @@ def gravity_per_kg(model: Model, qpos: np.ndarray, bodies: Sequence[str]) -> np.
                              f"{', '.join(model.body_names[1:10])}...")
         mujoco.mj_jacBodyCom(m, d, jacp, None, b)
         out.append(-(jacp.T @ np.asarray(m.opt.gravity, dtype=float)) @ projection)
-    return np.array(out).reshape(len(bodies), len(model.balanced))
+    return np.array(out).reshape(len(bodies), len(columns))
 
 
 def model_sensitivities(model: Model, posture: Mapping[str, float] | Sequence[float] | np.ndarray | None,
