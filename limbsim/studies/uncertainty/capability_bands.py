@@ -28,9 +28,8 @@ from concurrent.futures import Executor
 from typing import Any
 
 import numpy as np
-from scipy.stats import qmc
 
-from limbsim.studies.executors import cached, check_executor, executor_width, run_in_order
+from limbsim.studies.executors import cached
 import limbsim
 from limbsim.capability import CapabilityStatus, force_polytope
 from limbsim.model.loading import load_model
@@ -39,6 +38,7 @@ from limbsim.model.parameters import perturbed_mujoco, rebuilt
 from limbsim.statics.engine import StaticsEngine
 from limbsim.statics.general import SiteLoad
 from limbsim.statics.mechanics import PointLoad
+from limbsim.studies.uncertainty.driver import checked_sampling, draw, run_tasks
 from limbsim.studies.uncertainty.models import (
     ModelDistributions,
     change_from_named,
@@ -76,11 +76,7 @@ def sample_parameters(model: Any, site: str, samples: int, seed: int, distributi
 
     ParameterDistributions = paper.distributions  # noqa: N806  (a class)
 
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
-        raise ValueError(f"samples must be an integer >= 2; got {samples!r}.")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be an integer >= 0 (the same seed gives the same samples); "
-                         f"got {seed!r}.")
+    checked_sampling(samples, seed)
     if isinstance(model, Model) and model.package is None:
         if distributions is not None and not isinstance(distributions, ModelDistributions):
             raise ValueError(f"A MuJoCo model's map draws from limbsim.studies.uncertainty.models."
@@ -93,12 +89,7 @@ def sample_parameters(model: Any, site: str, samples: int, seed: int, distributi
                              f"ParameterDistributions; got {type(distributions).__name__}.")
         dists = distributions if distributions is not None else ParameterDistributions()
         varied = dists.varied(model.muscle_names)
-    names = tuple(n for n, _ in varied)
-    if varied:  # monte_carlo's draw: one Latin hypercube, each column through its ppf
-        unit = qmc.LatinHypercube(d=len(varied), seed=seed).random(int(samples))
-        table = np.column_stack([dist.ppf(unit[:, i]) for i, (_, dist) in enumerate(varied)])
-    else:
-        table = np.zeros((int(samples), 0))
+    names, table = draw(varied, samples, seed)  # monte_carlo's draw
     return names, table, dists
 
 
@@ -194,13 +185,8 @@ def capability_bands(cap_map: Any, settings: Any, *, samples: int, seed: int,
     qs = np.asarray(quantiles, dtype=float)
     if qs.ndim != 1 or qs.size == 0 or not np.all((qs >= 0) & (qs <= 1)):
         raise ValueError(f"quantiles must be values in [0, 1]; got {list(quantiles)!r}.")
-    tasks = ((settings, postures, names, row, paper) for row in table)
-    if executor is None:
-        results = [sample_polytopes(*t) for t in tasks]
-    else:
-        ex = check_executor(executor)
-        results = [f.result() for _, f in run_in_order(ex, sample_polytopes, tasks,
-                                                        2 * executor_width(ex))]
+    results = run_tasks(sample_polytopes, ((settings, postures, names, row, paper) for row in table),
+                        executor)
     stack = {name: np.stack([r[name] for r in results]) for name in (*VALUES, "held")}  # (S, N)
     shape = held.shape
     dims = tuple(cap_map["status"].dims)

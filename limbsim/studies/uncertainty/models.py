@@ -21,7 +21,8 @@ load along the load direction that the muscles can hold (:func:`limbsim.sharing.
 closed form for up to 3 balanced coordinates, one LP per posture beyond). The
 result is a :class:`limbsim.studies.uncertainty.study.MonteCarloResult`, its postures an (N, Z) array over
 the model's independent coordinates (``coordinate_names``). The closed-loop check in MuJoCo that
-``PostureSolver`` runs is not run per sample.
+``PostureSolver`` runs is not run per sample. The draw, the samples (on an executor too), the force
+sharing and the result's fields are the paper arm's too: :mod:`limbsim.studies.uncertainty.driver`.
 """
 
 from __future__ import annotations
@@ -33,19 +34,18 @@ from typing import Any
 
 import numpy as np
 import scipy.stats
-from scipy.stats import qmc
 
-from limbsim.studies.executors import check_executor, executor_width, run_in_order
-from limbsim.statics.batched import FAST_OBJECTIVES, FastSharing
-from limbsim.sharing.largest_load import checked_load, largest_loads
+from limbsim.sharing.largest_load import largest_loads
 from limbsim.muscles.muscle_model import SPECIFIC_TENSION_PA
 from limbsim.model.model import Model
 from limbsim.statics.engine import StaticsEngine
 from limbsim.statics.general import SiteLoad
 from limbsim.model.parameters import AXES, ModelChange, massive_bodies, perturbed_mujoco, rebuilt
-from limbsim.sharing import Bounds, ForceSharingProblem, Objective, Status
+from limbsim.sharing import Bounds, ForceSharingProblem, Objective
 from limbsim.model.loading import load_model
 from limbsim.studies.maps.cells import posture_variable
+from limbsim.studies.uncertainty.driver import (SampleStatics, SampleStudy, checked_run, draw,
+                                                force_bounds, run_samples, sample_row)
 
 __all__ = ["MODEL_SOURCES", "ModelDistributions", "UnitLoadStatics", "model_monte_carlo", "sample_row",
            "checked_postures", "map_cell_postures", "unit_load_statics"]
@@ -206,56 +206,29 @@ def checked_postures(model: Model, postures: Any) -> tuple[np.ndarray, list[dict
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class _Study:
+class _Study(SampleStudy):
+    """A MuJoCo model's sample: a :class:`ModelChange` on a copy of the model, MuJoCo's statics
+    and curves (postures: ``{coordinate: value}`` mappings)."""
+
     model: Model
-    postures: tuple[Mapping[str, float], ...]
-    objective: Objective
-    bounds: Bounds
-    load_site: str
-    direction: tuple[float, float, float]
-    load_N: float
-    parameter_names: tuple[str, ...]
 
-
-def _solve_sample(study: _Study, row: np.ndarray) -> dict[str, np.ndarray]:
-    """One sample's strength, effort and forces at every posture (a task)."""
-    model = rebuilt(study.model, perturbed_mujoco(study.model, change_from_named(study.parameter_names, row)))
-    engine = StaticsEngine(model)
-    direction = np.array(study.direction)
-    sts = [unit_load_statics(engine, p, study.load_site, direction) for p in study.postures]
-    arms = np.stack([s.moment_arms_m for s in sts])
-    fixed = np.stack([s.fixed_torque_Nm for s in sts])
-    per_newton = np.stack([s.per_newton_Nm for s in sts])
-    f_ce = np.stack([s.active_force_N for s in sts])
-    f_pe = np.stack([s.passive_force_N for s in sts])
-    fmax = sts[0].fmax_N
-    lower, upper = zip(*(s.bounds(study.bounds) for s in sts))
-    strength = largest_loads(arms, fixed, per_newton, np.stack(lower), np.stack(upper)).load
-    problem = ForceSharingProblem(muscle_names=model.muscle_names, joint_names=model.balanced,
-                                  fmax_N=fmax, pcsa_m2=fmax / SPECIFIC_TENSION_PA,
-                                  objective=study.objective, bounds=study.bounds)
-    return sample_row(problem, arms, fixed, per_newton, f_ce, f_pe, study.load_N, strength)
-
-
-def sample_row(problem: Any, arms: np.ndarray, fixed: np.ndarray, per_newton: np.ndarray,
-               f_ce: np.ndarray, f_pe: np.ndarray, load_N: float, strength: np.ndarray
-               ) -> dict[str, np.ndarray]:
-    """One Monte Carlo sample's row over its postures (the paper arm's and any model's): the
-    force sharing of ``load_N`` by the dual Newton, the largest activation (Eq. 13, where the
-    active force is > 0), with the strengths already computed."""
-    n = len(arms)
-    sb = FastSharing(problem).solve_batch(
-        arms, fixed + load_N * per_newton, active_force_N=f_ce, passive_force_N=f_pe,
-        load_torque_per_newton_Nm=per_newton if load_N > 0 else None,
-        load_N=np.full(n, load_N) if load_N > 0 else None)
-    live = (f_ce > 0) & sb.success[:, None]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        activation = np.where(live, (sb.forces_N - f_pe) / np.where(live, f_ce, 1.0), np.nan)
-        max_activation = np.where(sb.success, np.nanmax(np.where(live, activation, -np.inf), axis=1),
-                                  np.nan)
-    return {"strength_N": strength, "objective_value": np.asarray(sb.objective_value),
-            "max_activation": max_activation, "forces_N": np.asarray(sb.forces_N),
-            "status_code": np.asarray(sb.status_code).astype(np.int8)}
+    def sample_statics(self, postures: Sequence[Mapping[str, float]], row: np.ndarray) -> SampleStatics:
+        model = rebuilt(self.model, perturbed_mujoco(self.model, change_from_named(self.parameter_names, row)))
+        engine = StaticsEngine(model)
+        direction = np.array(self.load_direction)
+        sts = [unit_load_statics(engine, p, self.load_site, direction) for p in postures]
+        arms = np.stack([s.moment_arms_m for s in sts])
+        fixed = np.stack([s.fixed_torque_Nm for s in sts])
+        per_newton = np.stack([s.per_newton_Nm for s in sts])
+        f_ce = np.stack([s.active_force_N for s in sts])
+        f_pe = np.stack([s.passive_force_N for s in sts])
+        fmax = sts[0].fmax_N
+        # this module's own call of the one entry (tests/test_one_largest_load.py)
+        strength = largest_loads(arms, fixed, per_newton, *force_bounds(self.bounds, f_ce, f_pe, fmax)).load
+        problem = ForceSharingProblem(muscle_names=model.muscle_names, joint_names=model.balanced,
+                                      fmax_N=fmax, pcsa_m2=fmax / SPECIFIC_TENSION_PA,
+                                      objective=self.objective, bounds=self.bounds)
+        return SampleStatics(problem, arms, fixed, per_newton, f_ce, f_pe, strength)
 
 
 def model_monte_carlo(model: Model, postures: Any, load_N: float, *, samples: int,
@@ -264,7 +237,8 @@ def model_monte_carlo(model: Model, postures: Any, load_N: float, *, samples: in
                       distributions: ModelDistributions | None,
                       executor: Executor | None) -> dict[str, Any]:
     """:func:`limbsim.studies.uncertainty.study.monte_carlo` for a MuJoCo model: its arguments, and the fields
-    of its :class:`~limbsim.studies.uncertainty.study.MonteCarloResult` (which that module builds).
+    of its :class:`~limbsim.studies.uncertainty.study.MonteCarloResult` (which that module builds;
+    the samples are drawn and run by :mod:`limbsim.studies.uncertainty.driver`).
 
     Raises:
         ValueError: as ``monte_carlo``; no load site (a model without a default one needs
@@ -284,43 +258,18 @@ def model_monte_carlo(model: Model, postures: Any, load_N: float, *, samples: in
         raise ValueError(f"{model.source} has no default load site; give load_site= (one of its "
                          f"sites: Model.site_names lists them).")
     model.load_site_id(site)
-    load, direction = checked_load(load_N, load_direction)
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
-        raise ValueError(f"samples must be an integer >= 2; got {samples!r}.")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be an integer >= 0 (the same seed gives the same samples); got {seed!r}.")
-    objective = Objective.parse(objective)
-    if objective not in FAST_OBJECTIVES:
-        raise ValueError(f"monte_carlo solves F01, F02 and F03 (the batched solver's); got {objective.name}.")
+    load, direction, objective = checked_run(load_N, load_direction, samples, seed, objective)
     bounds = Bounds.PHYSIOLOGICAL if bounds is None else Bounds.parse(bounds)
     q, mappings = checked_postures(model, postures)
     dists = distributions if distributions is not None else ModelDistributions()
-    varied = dists.varied(model, site)
-    names = tuple(n for n, _ in varied)
-    if varied:
-        unit = qmc.LatinHypercube(d=len(varied), seed=seed).random(int(samples))
-        table = np.column_stack([dist.ppf(unit[:, i]) for i, (_, dist) in enumerate(varied)])
-    else:
-        table = np.zeros((int(samples), 0))
+    names, table = draw(dists.varied(model, site), samples, seed)
     perturbed_mujoco(model, change_from_named(names, table[0]))  # unknown names: one clear error now
-    study = _Study(model=model, postures=tuple(mappings), objective=objective, bounds=bounds,
-                   load_site=site, direction=tuple(float(v) for v in direction), load_N=load,
-                   parameter_names=names)
-    tasks = ((study, row) for row in table)
-    if executor is None:
-        results = [_solve_sample(*t) for t in tasks]
-    else:
-        ex = check_executor(executor)
-        results = [f.result() for _, f in run_in_order(ex, _solve_sample, tasks, 2 * executor_width(ex))]
-    stack = {key: np.stack([r[key] for r in results]) for key in results[0]}
-    statuses = np.array([s.name for s in Status])[stack["status_code"]]
-    return dict(
-        postures_rad=q, load_N=load, load_site=site, load_direction=study.direction,
-        objective=objective, bounds=bounds, balanced=model.balanced,
-        muscle_names=model.muscle_names, parameter_names=names, parameters=table, seed=int(seed),
-        strength_N=stack["strength_N"], objective_value=stack["objective_value"],
-        max_activation=stack["max_activation"], forces_N=stack["forces_N"], status=statuses,
-        distributions=dists, coordinate_names=model.coordinate_names)
+    study = _Study(objective=objective, bounds=bounds, balanced=model.balanced, load_site=site,
+                   load_direction=tuple(float(v) for v in direction), load_N=load,
+                   parameter_names=names, model=model)
+    return dict(postures_rad=q, muscle_names=model.muscle_names, distributions=dists,
+                coordinate_names=model.coordinate_names,
+                **run_samples(study, tuple(mappings), table, seed, executor))
 
 
 def map_cell_postures(cells: Any, settings: Any, held: np.ndarray) -> tuple[Model, list[dict[str, float]]]:

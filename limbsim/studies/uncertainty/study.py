@@ -1,10 +1,12 @@
 """Monte Carlo over a model's parameters: 5/50/95 % bands of strength, effort and forces.
 
-This module holds the paper arm's study and the result types; :func:`monte_carlo` hands any
+This module holds the paper arm's sample and the result types; :func:`monte_carlo` hands any
 MuJoCo model (a :class:`~limbsim.model.model.Model`) to
 :mod:`limbsim.studies.uncertainty.models`, which varies the parameters such a model has (Fmax, optimal
-lengths, body masses, site positions) and returns the same :class:`MonteCarloResult`. The rest of
-this docstring is the paper arm's.
+lengths, body masses, site positions) and returns the same :class:`MonteCarloResult`. Both run on
+one driver, :mod:`limbsim.studies.uncertainty.driver` (the draw, the samples on an executor, the
+force sharing, the result's fields); each supplies its parameters and how one sample's statics
+and curves are made. The rest of this docstring is the paper arm's.
 
 The model's parameters are not known exactly: a muscle's Fmax, its optimal fibre length and its
 moment arms differ between people and between published parameter sets, and so do segment
@@ -63,12 +65,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.stats import qmc
 
 from limbsim.arrays import frozen_float_array
-from limbsim.studies.executors import cached, check_executor, executor_width, run_in_order
-from limbsim.statics.batched import FAST_OBJECTIVES, FastStatics, PointLoadArray
-from limbsim.sharing.largest_load import checked_load, largest_loads
+from limbsim.studies.executors import cached
+from limbsim.statics.batched import FastStatics, PointLoadArray
+from limbsim.sharing.largest_load import largest_loads
 from limbsim.model.loading import load_model
 from limbsim.model.reference import ModelReference
 import limbsim.model.registry as model_registry
@@ -76,8 +77,9 @@ from limbsim.model.model import Model
 from limbsim.names import checked_names
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, Status
 from limbsim.statics.statics_model import statics_model
-from limbsim.studies.uncertainty.models import (ModelDistributions, map_cell_postures, model_monte_carlo,
-                                        sample_row)
+from limbsim.studies.uncertainty.driver import (SampleStatics, SampleStudy, checked_run, draw,
+                                                force_bounds, run_samples)
+from limbsim.studies.uncertainty.models import ModelDistributions, map_cell_postures, model_monte_carlo
 from limbsim.studies.uncertainty.distributions import (SOURCES, ParameterDistributions, SampleValues,
                                                perturbed_model)
 from limbsim.studies.maps.settings import LOADED_KINDS
@@ -95,17 +97,38 @@ DEFAULT_QUANTILES = (0.05, 0.5, 0.95)
 
 
 @dataclasses.dataclass(frozen=True)
-class _Study:
-    """What a worker needs to solve one sample (frozen, hashable, picklable)."""
+class _Study(SampleStudy):
+    """The paper arm's sample (frozen, hashable, picklable): its perturbed statics-only model,
+    the moment-arm scale on A, its Hill curves (postures: an (N, 3) array)."""
 
     model: ModelReference  # how a worker loads the model again
-    objective: str
-    bounds: str
-    balanced: tuple[str, ...]
-    load_site: str
-    load_direction: tuple[float, float, float]
-    load_N: float
-    parameter_names: tuple[str, ...]
+
+    def sample_statics(self, postures: np.ndarray, row: np.ndarray) -> SampleStatics:
+        base = cached(("limbsim.studies.uncertainty.study", self), lambda: _Base(self))
+        model = base.model
+        values = SampleValues.from_named(model.n_muscles, self.parameter_names, row,
+                                         model.muscle_names)
+        sample, reduced = perturbed_model(model, values, load_site=self.load_site,
+                                          statics=base.statics)
+        n = len(postures)
+        direction = np.array(self.load_direction, dtype=float)
+        engine = FastStatics(sample, chunk_size=min(n, 4096), statics=reduced)
+        bs = engine.compute(postures, [PointLoadArray(self.load_site,
+                                                      np.tile(direction, (n, 1)))])  # 1 N
+        rows = [model.joint_names.index(j) for j in self.balanced]
+        arms = bs.moment_arms_m[:, rows] * values.moment_arm_scale
+        fixed = -bs.gravity_torque_Nm[:, rows]
+        per_newton = -bs.load_torque_Nm[:, rows]  # the muscles' torque per newton of load
+        _, f_ce, f_pe, _ = model_registry.curve_provider(CURVES).build(sample, None).at(
+            bs.mtu_length_m)
+        fmax = sample.muscle_parameters.fmax_N
+        problem = ForceSharingProblem(muscle_names=model.muscle_names, joint_names=self.balanced,
+                                      fmax_N=fmax, pcsa_m2=sample.muscle_parameters.pcsa_m2,
+                                      objective=self.objective, bounds=self.bounds)
+        # this module's own call of the one entry (tests/test_one_largest_load.py)
+        strength = largest_loads(arms, fixed, per_newton,
+                                 *force_bounds(problem.bounds, f_ce, f_pe, fmax)).load
+        return SampleStatics(problem, arms, fixed, per_newton, f_ce, f_pe, strength)
 
 
 class _Base:
@@ -115,33 +138,6 @@ class _Base:
         self.model = study.model.load("monte_carlo needs the model as limbsim.load_model "
                                       "gives it.")
         self.statics = statics_model(self.model)
-
-
-def _solve_sample(study: _Study, postures: np.ndarray, row: np.ndarray) -> dict[str, np.ndarray]:
-    """One sample's strength, effort and forces at every posture (a task)."""
-    base = cached(("limbsim.studies.uncertainty.study", study), lambda: _Base(study))
-    model = base.model
-    values = SampleValues.from_named(model.n_muscles, study.parameter_names, row,
-                                     model.muscle_names)
-    sample, reduced = perturbed_model(model, values, load_site=study.load_site,
-                                      statics=base.statics)
-    n = len(postures)
-    direction = np.array(study.load_direction, dtype=float)
-    engine = FastStatics(sample, chunk_size=min(n, 4096), statics=reduced)
-    bs = engine.compute(postures, [PointLoadArray(study.load_site,
-                                                  np.tile(direction, (n, 1)))])  # 1 N
-    rows = [model.joint_names.index(j) for j in study.balanced]
-    arms = bs.moment_arms_m[:, rows] * values.moment_arm_scale
-    fixed = -bs.gravity_torque_Nm[:, rows]
-    per_newton = -bs.load_torque_Nm[:, rows]  # the muscles' torque per newton of load
-    _, f_ce, f_pe, _ = model_registry.curve_provider(CURVES).build(sample, None).at(bs.mtu_length_m)
-    problem = ForceSharingProblem(muscle_names=model.muscle_names, joint_names=study.balanced,
-                                  fmax_N=sample.muscle_parameters.fmax_N, pcsa_m2=sample.muscle_parameters.pcsa_m2,
-                                  objective=study.objective, bounds=study.bounds)
-    lower, upper = (f_pe, f_pe + f_ce) if problem.bounds is Bounds.PHYSIOLOGICAL else (
-        np.zeros_like(f_ce), np.broadcast_to(sample.muscle_parameters.fmax_N, f_ce.shape))
-    strength = largest_loads(arms, fixed, per_newton, lower, upper).load
-    return sample_row(problem, arms, fixed, per_newton, f_ce, f_pe, study.load_N, strength)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -389,16 +385,7 @@ def monte_carlo(model: Model, postures: Any, load_N: float, *,
     load_site = "hand_end" if load_site is None else load_site
     bounds = Bounds.PAPER if bounds is None else bounds
     q = _checked_postures(postures, model)
-    load, direction = checked_load(load_N, load_direction)
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
-        raise ValueError(f"samples must be an integer >= 2; got {samples!r}.")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be an integer >= 0 (the same seed gives the same samples); "
-                         f"got {seed!r}.")
-    objective = Objective.parse(objective)
-    if objective not in FAST_OBJECTIVES:
-        raise ValueError(f"monte_carlo solves F01, F02 and F03 (the batched solver's); got "
-                         f"{objective.name}.")
+    load, direction, objective = checked_run(load_N, load_direction, samples, seed, objective)
     bounds = Bounds.parse(bounds)
     if balanced is None:
         balanced = model.default_balanced
@@ -406,33 +393,12 @@ def monte_carlo(model: Model, postures: Any, load_N: float, *,
     balanced = tuple(j for j in model.joint_names if j in named)  # in the model's order
     model.site_id(load_site)  # raises listing the load sites
     dists = distributions if distributions is not None else ParameterDistributions()
-    varied = dists.varied(model.muscle_names)
-    names = tuple(n for n, _ in varied)
-    if varied:
-        unit = qmc.LatinHypercube(d=len(varied), seed=seed).random(int(samples))
-        table = np.column_stack([dist.ppf(unit[:, i]) for i, (_, dist) in enumerate(varied)])
-    else:
-        table = np.zeros((int(samples), 0))
-    study = _Study(model=ModelReference.of(model),
-                   objective=objective.value, bounds=bounds.value, balanced=balanced,
-                   load_site=load_site, load_direction=tuple(float(v) for v in direction),
-                   load_N=load, parameter_names=names)
-    tasks = ((study, q, row) for row in table)
-    if executor is None:
-        results = [_solve_sample(*t) for t in tasks]
-    else:
-        ex = check_executor(executor)
-        results = [f.result() for _, f in run_in_order(ex, _solve_sample, tasks,
-                                                        2 * executor_width(ex))]
-    stack = {key: np.stack([r[key] for r in results]) for key in results[0]}
-    statuses = np.array([s.name for s in Status])[stack["status_code"]]
-    return MonteCarloResult(
-        postures_rad=q, load_N=load, load_site=load_site, load_direction=study.load_direction,
-        objective=objective, bounds=bounds, balanced=balanced,
-        muscle_names=model.muscle_names, parameter_names=names, parameters=table, seed=int(seed),
-        strength_N=stack["strength_N"], objective_value=stack["objective_value"],
-        max_activation=stack["max_activation"], forces_N=stack["forces_N"], status=statuses,
-        distributions=dists)
+    names, table = draw(dists.varied(model.muscle_names), samples, seed)
+    study = _Study(objective=objective, bounds=bounds, balanced=balanced, load_site=load_site,
+                   load_direction=tuple(float(v) for v in direction), load_N=load,
+                   parameter_names=names, model=ModelReference.of(model))
+    return MonteCarloResult(postures_rad=q, muscle_names=model.muscle_names, distributions=dists,
+                            **run_samples(study, q, table, seed, executor))
 
 
 def plot_settling(result: MonteCarloResult, path: str | Path, *,
