@@ -30,7 +30,6 @@ samples and the same picture).
 
 from __future__ import annotations
 
-from limbsim.models.paper_arm.model import arm_build
 import os
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -74,13 +73,13 @@ def children_cpu_s() -> float:
 def sample_cpu_s(study, q, row, repeats: int = 3) -> float:
     """The least thread CPU time of one sample (the solvers already built), s: in the process
     that calls it, whatever else the machine runs."""
-    from limbsim.studies.uncertainty import study as uncertainty
+    from limbsim.studies.uncertainty import driver  # the one driver's task: one sample
 
-    uncertainty._solve_sample(study, q, row)
+    driver._solve_sample(study, q, row)
     best = math.inf
     for _ in range(repeats):
         tic = time.thread_time()
-        uncertainty._solve_sample(study, q, row)
+        driver._solve_sample(study, q, row)
         best = min(best, time.thread_time() - tic)
     return best
 
@@ -109,6 +108,8 @@ def main() -> None:
     import distributed
 
     import limbsim
+    from limbsim.model.reference import ModelReference
+    from limbsim.sharing import Bounds, Objective
     from limbsim.studies.uncertainty import study as uncertainty
     from limbsim.studies.uncertainty.study import monte_carlo
 
@@ -139,11 +140,9 @@ def main() -> None:
     varied = dists.varied(model.muscle_names)
     row = np.array([d.median() for _, d in varied])
     probe = uncertainty._Study(
-        variant=arm_build(model).variant.value, centre_of_mass=arm_build(model).centre_of_mass.value,
-        path=str(model.path), model_sha256=uncertainty.model_fingerprint(model),
-        objective="sum_cubed_stress", bounds="paper", balanced=("elbow", "wrist"),
+        objective=Objective.SUM_CUBED_STRESS, bounds=Bounds.PAPER, balanced=("elbow", "wrist"),
         load_site="hand_end", load_direction=(0.0, 0.0, -1.0), load_N=19.6,
-        parameter_names=tuple(n for n, _ in varied))
+        parameter_names=tuple(n for n, _ in varied), model=ModelReference.of(model))
 
     def on_dask(environ: dict | None):
         """(result, wall s, CPU s, start s, probe CPU s) on a fresh 2-worker LocalCluster;
