@@ -17,6 +17,7 @@ import scipy.stats
 
 from limbsim.model.model import Model
 from limbsim.statics.statics_model import StaticsModel, statics_model
+from limbsim.studies.uncertainty.driver import distribution_support
 
 __all__ = ["ParameterDistributions", "SEGMENTS", "SOURCES", "SampleValues", "perturbed_model"]
 
@@ -99,14 +100,10 @@ class ParameterDistributions:
 
     def __post_init__(self) -> None:
         for name in (*_POSITIVE, "com_offset", "load_offset_m"):
-            dist = getattr(self, name)
-            if dist is None:
+            support = distribution_support("ParameterDistributions", name, getattr(self, name))
+            if support is None:
                 continue
-            if not (hasattr(dist, "ppf") and hasattr(dist, "support")):
-                raise ValueError(f"ParameterDistributions.{name} must be a frozen scipy.stats "
-                                 f"distribution (e.g. scipy.stats.lognorm(s=0.2)) or None; got "
-                                 f"{dist!r}.")
-            low, high = (float(v) for v in dist.support())
+            low, high = support
             if name in _POSITIVE and low < 0:
                 raise ValueError(
                     f"ParameterDistributions.{name} allows negative values (its support starts "

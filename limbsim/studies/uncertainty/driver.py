@@ -2,7 +2,7 @@
 kind of model.
 
 The driver checks what every run shares (the load, the number of samples, the seed, the
-objective: :func:`checked_run`), draws the parameter sets (:func:`draw`: one seeded
+objective: :func:`checked_run`; each distribution: :func:`distribution_support`), draws the parameter sets (:func:`draw`: one seeded
 ``scipy.stats.qmc.LatinHypercube``, each column through its distribution's ``ppf``: the same
 seed gives the same sets, bit for bit), runs one task per sample, serially or on any
 ``concurrent.futures.Executor`` (:func:`run_tasks`, :mod:`limbsim.studies.executors`), solves
@@ -40,7 +40,7 @@ from limbsim.sharing.largest_load import checked_load
 from limbsim.statics.batched import FAST_OBJECTIVES, FastSharing
 from limbsim.studies.executors import check_executor, executor_width, run_in_order
 
-__all__ = ["SampleStatics", "SampleStudy", "checked_run", "checked_sampling", "draw",
+__all__ = ["SampleStatics", "SampleStudy", "checked_run", "checked_sampling", "distribution_support", "draw",
            "force_bounds", "run_samples", "run_tasks", "sample_row"]
 
 
@@ -64,6 +64,18 @@ def checked_run(load_N: Any, load_direction: Any, samples: Any, seed: Any,
         raise ValueError(f"monte_carlo solves F01, F02 and F03 (the batched solver's); got "
                          f"{parsed.name}.")
     return load, direction, parsed
+
+
+def distribution_support(owner: str, name: str, dist: Any) -> tuple[float, float] | None:
+    """The ``(low, high)`` support of ``owner.name``'s distribution (None: kept nominal), or a
+    ValueError naming it unless it is a frozen ``scipy.stats`` distribution (``ppf``, ``support``)."""
+    if dist is None:
+        return None
+    if not (hasattr(dist, "ppf") and hasattr(dist, "support")):
+        raise ValueError(f"{owner}.{name} must be a frozen scipy.stats distribution (e.g. "
+                         f"scipy.stats.lognorm(s=0.2)) or None; got {dist!r}.")
+    low, high = (float(v) for v in dist.support())
+    return low, high
 
 
 def draw(varied: Sequence[tuple[str, Any]], samples: int, seed: int

@@ -44,8 +44,9 @@ from limbsim.model.parameters import AXES, ModelChange, massive_bodies, perturbe
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective
 from limbsim.model.loading import load_model
 from limbsim.studies.maps.cells import posture_variable
-from limbsim.studies.uncertainty.driver import (SampleStatics, SampleStudy, checked_run, draw,
-                                                force_bounds, run_samples, sample_row)
+from limbsim.studies.uncertainty.driver import (SampleStatics, SampleStudy, checked_run,
+                                                distribution_support, draw, force_bounds,
+                                                run_samples, sample_row)
 
 __all__ = ["MODEL_SOURCES", "ModelDistributions", "UnitLoadStatics", "model_monte_carlo", "sample_row",
            "checked_postures", "map_cell_postures", "unit_load_statics"]
@@ -95,13 +96,10 @@ class ModelDistributions:
 
     def __post_init__(self) -> None:
         for name in (*_POSITIVE, "site_offset_m"):
-            dist = getattr(self, name)
-            if dist is None:
+            support = distribution_support("ModelDistributions", name, getattr(self, name))
+            if support is None:
                 continue
-            if not (hasattr(dist, "ppf") and hasattr(dist, "support")):
-                raise ValueError(f"ModelDistributions.{name} must be a frozen scipy.stats "
-                                 f"distribution (e.g. scipy.stats.lognorm(s=0.2)) or None; got {dist!r}.")
-            low = float(dist.support()[0])
+            low = support[0]
             if name in _POSITIVE and low < 0:
                 raise ValueError(f"ModelDistributions.{name} allows negative values (its support starts "
                                  f"at {low:g}); a factor must stay > 0. Use a distribution on (0, inf), "
