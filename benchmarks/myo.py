@@ -262,7 +262,11 @@ def _label(backend: str, check: bool) -> str:
 def run(batch: int, single_repeats: int) -> str:
     from limbsim.solve.fast_one import kernels  # noqa: PLC0415
 
+    from limbsim.solve.mujoco_compiled_loop import compiled as compiled_loop  # noqa: PLC0415
+
     compiled = kernels() is not None
+    loop_note = ("compiled here" if compiled_loop() is not None
+                 else "not available here: the Python loop around the compiled row ran")
     lines = ["# limbsim's generic path on MyoSuite's models against a SciPy SLSQP loop", ""]
     lines += [f"Written by `python benchmarks/myo.py{' --quick' if batch < 100 else ''}` on {platform.machine()} "
               f"({os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} when it started), "
@@ -334,16 +338,20 @@ def run(batch: int, single_repeats: int) -> str:
               "without the check.", ""]
     lines += table(["model", "objective"] + heads + ["SLSQP / fast, check", "SLSQP / fast, no check"], single_rows)
     lines += [f"## A batch of {batch} postures, one after the other (one thread)", "",
-              f"`solver.solve(postures, loads)`, µs per posture, best of {BATCH_REPEATS}.", ""]
+              f"`solver.solve(postures, loads)`, µs per posture, best of {BATCH_REPEATS}. The fast backend "
+              "runs a batch (and one posture, a batch of one) as one compiled call that runs MuJoCo's C "
+              f"functions itself ({loop_note}; `limbsim.solve.mujoco_compiled_loop`); the reference "
+              "backend posture by posture.", ""]
     lines += table(["model", "objective", "postures"] + heads
                    + ["SLSQP / fast, check", "SLSQP / fast, no check", "solved fast/reference/SLSQP",
                       "max |ΔF| fast-reference [N]", "max |ΔF| fast-SLSQP [N]", "max objective gap"], batch_rows)
     lines += ["*objective gap*: (SLSQP's objective - fast's) / fast's, over the postures both solved; "
               "positive = limbsim's optimum is lower.", ""]
-    lines += ["## Where the time goes", "", "The fast backend's stages per posture over the batch (µs, best of "
-              f"{BATCH_REPEATS}), called as `MuJoCoMuscleSolver` calls them; *end to end* is the batch's time "
-              "per posture above (the rest is the solver's own bookkeeping: input checks, messages, the "
-              "solution object):", ""]
+    lines += ["## Where the time goes", "", "The stages per posture over the batch (µs, best of "
+              f"{BATCH_REPEATS}) of the path the fast backend falls back to where its compiled loop does not "
+              "settle a posture (statics, force sharing, activations and check as separate calls from "
+              "Python, as `MuJoCoMuscleSolver._solve_one` makes them); *end to end* is the batch's time "
+              "per posture above, by the compiled loop:", ""]
     lines += table(["model", "objective", "statics", "force sharing", "activations", "check", "sum",
                     "end to end, check"], split_rows)
     lines += ["Inside the statics and the check, MuJoCo's calls at the first posture (µs per call, best of 3 "
