@@ -53,7 +53,7 @@ ENGAGED_LIMIT_TOL_NM = 1e-9
 one-posture path, which these rows are then left to)."""
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(eq=False, slots=True)  # not frozen: made once per solve, on the hot path
 class FastRows:
     """The arrays of N postures (``K`` muscles, ``J`` balanced coordinates); rows where
     :attr:`settled` is False hold whatever the loop had reached and are to be replaced.
