@@ -128,6 +128,7 @@ class RowLoop:
         self._check_plan = check_plan = closed_loop_plan(model)
         self._loads: tuple[tuple[SiteLoad, ...], tuple] | None = None
         self._one: tuple | None = None  # a workspace for one posture, reused
+        self._one_call: tuple | None = None  # solve_one's call: (key, arguments, qpos, states, rows)
         self._compiled = None
         found = compiled_loop()
         if found is not None and check_plan.activation_error is None and plan.jacobian is not None:
@@ -154,6 +155,31 @@ class RowLoop:
         """True when the whole loop runs as one compiled call."""
         return self._compiled is not None
 
+    def solve_one(self, qpos: np.ndarray, loads: tuple[SiteLoad, ...], check: bool,
+                  backend_note: str) -> PostureSolution | None:
+        """One checked configuration ``qpos`` (nq,) by the compiled loop, as a batch of one: its
+        solution, or None where the loop does not settle it (or is not compiled here); the
+        caller then solves it by the one-posture path. The call's arguments are kept for the
+        last loads and ``check`` given (a solve of the same loads builds nothing but the answer)."""
+        if self._compiled is None:
+            return None
+        key = (tuple(loads), bool(check))
+        if self._one_call is None or self._one_call[0] != key:
+            work = self._workspace(1, True)
+            total = float(sum(math.sqrt(sum(c * c for c in ld.force_N)) for ld in loads))
+            qbuf = np.empty((1, self.model.mj_model.nq))
+            rows = self._rows_of(work, np.zeros(1, dtype=bool), total, [None])
+            args = (*self._head, *self._load_args(loads), total, self._jacp, bool(check),
+                    *self._check_args, qbuf, *work)
+            self._one_call = (key, args, qbuf, work[-1], rows)
+        _, args, qbuf, states, rows = self._one_call
+        qbuf[0] = qpos
+        self._compiled(*args)
+        if states[0] != SETTLED:
+            return None
+        return solution_of_row(self.model, self.sharing, rows, qbuf[0], 0, loads, None, check,
+                               backend_note)
+
     def run(self, qpos_rows: np.ndarray, loads: tuple[SiteLoad, ...], check: bool, *,
             one: bool = False) -> FastRows:
         """Statics, force sharing, activations and (with ``check``) the closed-loop check of N
@@ -164,7 +190,6 @@ class RowLoop:
         :class:`BalanceCheck` is kept in :attr:`FastRows.checks`.
         """
         n = qpos_rows.shape[0]
-        k, j = self._k, self._j
         # the load's magnitude as the one-posture path's force sharing takes it
         total = float(sum(math.sqrt(sum(c * c for c in ld.force_N)) for ld in loads))
         work = self._workspace(n, one)
@@ -183,6 +208,13 @@ class RowLoop:
                     tolerance_Nm=BALANCE_TOL_NM)
         else:
             settled = self._python_loop(qpos_rows, loads, check, total, work, checks, one)
+        return self._rows_of(work, settled, total, checks)
+
+    def _rows_of(self, work: tuple, settled: np.ndarray, total: float, checks: list) -> FastRows:
+        """The :class:`FastRows` over the loop's output arrays ``work``."""
+        k, j = self._k, self._j
+        (lengths, active, passive, arms, terms, solved, activations, iterations, value, balance,
+         qacc, max_qacc, tension, _) = work
         return FastRows(settled=settled, lengths_m=lengths, active_force_N=active,
                         passive_force_N=passive, moment_arms_m=arms, terms_Nm=terms, load_N=total,
                         sharing_out=solved, forces_N=solved[:, :k],
@@ -223,11 +255,8 @@ class RowLoop:
     def _workspace(self, n: int, one: bool) -> tuple:
         """The loop's output arrays for n rows (NaN where a row is not reached); for ``one``
         the reused workspace of one row, reset."""
-        if one and self._one is not None:
-            work = self._one
-            for array in work[5:7] + work[8:13]:
-                array.fill(np.nan)
-            return work
+        if one and self._one is not None:  # (no reset: a row is read only where settled, and
+            return self._one               # settling writes it whole)
         k, j = self._k, self._j
         work = (np.empty((n, k)), np.empty((n, k)), np.empty((n, k)), np.empty((n, j, k)),
                 np.empty((n, TERMS, j)), np.full((n, 4 * k + 2 * j), np.nan),
@@ -286,10 +315,10 @@ def solution_of_row(model: Model, sharing: Any, rows: FastRows, qpos: np.ndarray
                                        time.perf_counter())
     note = "" if check else "not checked (check=False)."
     if check and closed is None:
-        closed = BalanceCheck(coordinate_names=model.balanced, muscle_names=model.muscle_names,
-                              balance_Nm=rows.balance_Nm[i], qacc=rows.qacc[i],
-                              max_abs_qacc=float(rows.max_abs_qacc[i]),
-                              tension_N=rows.tension_N[i], tolerance_Nm=BALANCE_TOL_NM)
+        closed = _balance_check(coordinate_names=model.balanced, muscle_names=model.muscle_names,
+                                balance_Nm=rows.balance_Nm[i].copy(), qacc=rows.qacc[i].copy(),
+                                max_abs_qacc=float(rows.max_abs_qacc[i]),
+                                tension_N=rows.tension_N[i].copy(), tolerance_Nm=BALANCE_TOL_NM)
     values = qpos.tolist()
     posture = {c.name: values[c.qpos_index] for c in model.coordinates}
     return PostureSolution._made(

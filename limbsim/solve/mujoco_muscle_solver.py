@@ -311,13 +311,17 @@ class MuJoCoMuscleSolver:
         """
         mapping = self.posture_mapping(posture)
         site_loads = self.site_loads(loads)
-        if self._fast_rows:  # the batch loop's compiled row, for a batch of one
+        if self._fast_rows:  # the batch loop, for a batch of one
             check = self.check if check is None else check
-            qpos = self.model.qpos(mapping)[None]
-            found = self._row_loop.run(qpos, site_loads, check, one=True)
-            if found.settled[0]:
-                return solution_of_row(self.model, self._dual_newton, found, qpos[0], 0,
-                                       site_loads, found.checks[0], check, self.backend_note)
+            qpos = self.model.qpos(mapping)
+            sol = self._row_loop.solve_one(qpos, site_loads, check, self.backend_note)
+            if sol is not None:
+                return sol
+            if not self._row_loop.compiled:  # the Python loop around the compiled row
+                found = self._row_loop.run(qpos[None], site_loads, check, one=True)
+                if found.settled[0]:
+                    return solution_of_row(self.model, self._dual_newton, found, qpos, 0,
+                                           site_loads, found.checks[0], check, self.backend_note)
         st = musculoskeletal_statics(self.model, mapping, loads=site_loads, data=self._data)
         curves = st.curves
         total = float(sum(math.sqrt(sum(c * c for c in ld.force_N)) for ld in site_loads))
