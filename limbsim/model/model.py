@@ -56,6 +56,8 @@ from limbsim.names import checked_names, unknown_name_hint
 
 __all__ = ["Model"]
 
+_FLOAT64 = np.dtype(np.float64)  # the dtype of every float64 array (told apart by `is`)
+
 
 class Model:
     """A compiled MuJoCo model with its coordinates, couplings, muscles and passive structures.
@@ -497,9 +499,14 @@ class Model:
         return ranges
 
     @functools.cached_property
-    def _accepted_ranges(self) -> tuple[np.ndarray, np.ndarray]:
+    def _accepted_ranges(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(lowest, highest) value each coordinate may take, as Python floats (the check of
+        one posture compares them to ``tolist()``'s floats: no numpy call per coordinate); an
+        unlimited coordinate's are the largest finite floats, so that +-inf fails the test."""
         lo, hi = self.joint_ranges_rad.T
-        return lo - ANGLE_TOLERANCE_RAD, hi + ANGLE_TOLERANCE_RAD
+        big = float(np.finfo(float).max)
+        return (tuple(np.maximum(lo - ANGLE_TOLERANCE_RAD, -big).tolist()),
+                tuple(np.minimum(hi + ANGLE_TOLERANCE_RAD, big).tolist()))
 
     def check_joint_angles(self, joint_angles_rad: Sequence[float] | np.ndarray) -> np.ndarray:
         """A posture array (Z,) checked: real, finite and inside :attr:`joint_ranges_rad` (a value
@@ -511,9 +518,13 @@ class Model:
         """
         z = joint_angles_rad
         names = self.coordinate_names
-        if type(z) is np.ndarray and z.dtype == np.float64 and z.shape == (len(names),):
-            lo, hi = self._accepted_ranges  # the common case, one vectorised test (NaN fails it)
-            if ((z >= lo) & (z <= hi)).all():
+        if type(z) is np.ndarray and z.dtype is _FLOAT64 and z.shape == (len(names),):
+            # the common case: the values against the ranges in Python (NaN fails it)
+            lowest, highest = self._accepted_ranges
+            for v, lo, hi in zip(z.tolist(), lowest, highest):
+                if not lo <= v <= hi:
+                    break
+            else:
                 return z.copy()
         q = real_array(z)
         listed = ", ".join(names[:8]) + (", ..." if len(names) > 8 else "")

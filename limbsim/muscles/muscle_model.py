@@ -60,6 +60,16 @@ class HillState:
     active_force_N: FloatArray
     passive_force_N: FloatArray
 
+    @classmethod
+    def _made(cls, names: tuple[str, ...], fibre_length_m: FloatArray,
+              active_force_N: FloatArray, passive_force_N: FloatArray) -> HillState:
+        """The state a solver has just computed (the one-posture hot path): the same object as
+        the constructor's, without the frozen dataclass's field-by-field set-up (~2 µs)."""
+        self = object.__new__(cls)
+        vars(self).update(names=names, fibre_length_m=fibre_length_m,
+                          active_force_N=active_force_N, passive_force_N=passive_force_N)
+        return self
+
     def activation(self, force_N: ArrayLike) -> FloatArray:
         """Activation ``N_a = (F - F_PE) / F_CE`` (Eq 13) for total muscle forces ``force_N``.
 

@@ -340,7 +340,8 @@ class FastStatics:
         self._one = dict(qpos=d.qpos, ten_J=d.ten_J, ten_length=d.ten_length,
                          qfrc_bias=d.qfrc_bias, xpos=d.xpos, xmat=d.xmat)
         self._jac = np.zeros((3, m.nv))
-        self._sites: dict[str, tuple[int, np.ndarray]] = {}  # load site -> (body, local pos)
+        self._term = np.empty(m.nv)  # compute_one's J^T f of one load
+        self._sites: dict[str, tuple] = {}  # load site -> _site_views
         self._check_gravity()
 
     @property
@@ -450,64 +451,91 @@ class FastStatics:
         (``mj_kinematics``, ``mj_comPos``, ``mj_tendon``, ``mj_rne`` at rest) on one ``MjData``,
         without the batch's fixed cost; load torques from ``mj_jac`` at the load point.
 
+        The hot path of a one-posture solve: each numpy call on these 3- to 69-entry arrays
+        costs more than its arithmetic, so the products are ``np.dot`` (the same BLAS call as
+        ``@``, bit for bit, for less of numpy's dispatch), written into this engine's buffers
+        where they are not the result's, the followers' polynomials run on Python floats, and
+        each load site's MjData views are looked up once.
+
         Raises:
             ValueError: bad angles, an unknown site or body.
             TypeError: a load of another type.
         """
-        model, full = self.model, self._m
+        model = self.model
         q = model.check_joint_angles(joint_angles_rad)
         m, d, view = self.statics_model.mj_model, self._data, self._one
+        coupling = self._coupling
         qpos = view["qpos"]
-        qpos[:] = self._coupling @ q
+        np.dot(coupling, q, out=qpos)
         followers = self._follower_one  # PolynomialFollower.value and .slope, inlined
-        for qi, j, _dof, c0, c1, c2, c3, c4, _entries in followers:
-            x = q[j]
-            qpos[qi] = (((c4 * x + c3) * x + c2) * x + c1) * x + c0
-        statics_stages(m, d, view["qfrc_bias"])
-        arms = view["ten_J"] @ self._operator
-        gravity = view["qfrc_bias"] @ self._coupling
+        if followers:
+            angles = q.tolist()
+            for qi, j, _dof, c0, c1, c2, c3, c4, _entries in followers:
+                x = angles[j]
+                qpos[qi] = (((c4 * x + c3) * x + c2) * x + c1) * x + c0
+        bias = view["qfrc_bias"]
+        statics_stages(m, d, bias)
+        ten_J = view["ten_J"]
+        arms = np.dot(ten_J, self._operator)
+        gravity = np.dot(bias, coupling)
         slopes = []
-        if followers:  # the chain rule through the polynomial followers (a few scalars)
-            ten_J, bias = view["ten_J"], view["qfrc_bias"]
-            for _qi, j, dof, _c0, c1, c2, c3, c4, entries in followers:
-                x = q[j]
-                slope = ((4.0 * c4 * x + 3.0 * c3) * x + 2.0 * c2) * x + c1
-                slopes.append(slope)
-                for a, e in entries:
-                    arms[a] -= ten_J[e] * slope
-                gravity[j] += bias[dof] * slope
-        arms = arms.reshape(3, -1)
-        gravity = -gravity
-        generalised = np.zeros(self._coupling.shape[0])
+        for _qi, j, dof, _c0, c1, c2, c3, c4, entries in followers:
+            # the chain rule through the polynomial followers (a few scalars)
+            x = angles[j]
+            slope = ((4.0 * c4 * x + 3.0 * c3) * x + 2.0 * c2) * x + c1
+            slopes.append(slope)
+            for a, e in entries:
+                arms[a] -= ten_J[e] * slope
+            gravity[j] += bias[dof] * slope
+        np.negative(gravity, out=gravity)
         total = 0.0
-        jac = self._jac
-        for item in loads:
-            if isinstance(item, PointLoad):
-                place = self._sites.get(item.site)
-                if place is None:
-                    site = model.site_id(item.site)
-                    place = self._sites[item.site] = (int(full.site_bodyid[site]),
-                                                      full.site_pos[site].copy())
-                body, local = place
-                # the site's world position, as mj_kinematics: xpos + xmat @ site_pos
-                point = view["xpos"][body] + view["xmat"][body].reshape(3, 3) @ local
-                mujoco.mj_jac(m, d, jac, None, point, body)
-                generalised += jac.T @ np.asarray(item.force_N)
-                total += math.hypot(*item.force_N)
-            elif isinstance(item, BodyMoment):
-                mujoco.mj_jacBody(m, d, None, jac, model.body_id(item.body))
-                generalised += jac.T @ np.asarray(item.moment_Nm)
-            else:
-                raise TypeError(f"Loads must be PointLoad or BodyMoment; got {item!r}.")
-        load = generalised @ self._coupling
-        for (_qi, j, dof, *_rest), slope in zip(followers, slopes):
-            load[j] += generalised[dof] * slope
+        if loads:
+            generalised = np.zeros(coupling.shape[0])
+            jac, term = self._jac, self._term
+            for item in loads:
+                if isinstance(item, PointLoad):
+                    place = self._sites.get(item.site)
+                    if place is None:
+                        place = self._site_views(item.site)
+                    body, local, xpos, xmat, point = place
+                    # the site's world position, as mj_kinematics: xpos + xmat @ site_pos
+                    np.dot(xmat, local, out=point)
+                    point += xpos
+                    mujoco.mj_jac(m, d, jac, None, point, body)
+                    force = item.force_N
+                    np.dot(jac.T, np.asarray(force), out=term)
+                    generalised += term
+                    total += math.hypot(*force)
+                elif isinstance(item, BodyMoment):
+                    mujoco.mj_jacBody(m, d, None, jac, model.body_id(item.body))
+                    np.dot(jac.T, np.asarray(item.moment_Nm), out=term)
+                    generalised += term
+                else:
+                    raise TypeError(f"Loads must be PointLoad or BodyMoment; got {item!r}.")
+            load = np.dot(generalised, coupling)
+            for (_qi, j, dof, *_rest), slope in zip(followers, slopes):
+                load[j] += generalised[dof] * slope
+        else:
+            load = np.zeros(3)
+        required = gravity + load
+        np.negative(required, out=required)
         return Statics._made(  # every array below is new, made for this result alone
             joint_names=model.joint_names, muscle_names=model.muscle_names, angles_rad=q,
-            mtu_length_m=view["ten_length"] + self._length_offset, moment_arms_m=arms,
-            gravity_torque_Nm=gravity, load_torque_Nm=load, required_torque_Nm=-(gravity + load),
+            mtu_length_m=view["ten_length"] + self._length_offset,
+            moment_arms_m=arms.reshape(3, -1), gravity_torque_Nm=gravity, load_torque_Nm=load,
+            required_torque_Nm=required,
             load_torque_per_newton_Nm=load / total if total > 0 else np.zeros(3),
-            load_N=np.array(float(total)), qpos=view["qpos"].copy())
+            load_N=np.array(total), qpos=qpos.copy())
+
+    def _site_views(self, site_name: str) -> tuple[int, np.ndarray, np.ndarray, np.ndarray,
+                                                   np.ndarray]:
+        """compute_one's (body, local position, views of the body's ``xpos`` and ``xmat`` (3, 3)
+        in its MjData, and a buffer for the world point) of a load site, kept for later calls."""
+        site = self.model.site_id(site_name)
+        body = int(self._m.site_bodyid[site])
+        place = self._sites[site_name] = (body, self._m.site_pos[site].copy(), self._data.xpos[body],
+                                          self._data.xmat[body].reshape(3, 3), np.empty(3))
+        return place
 
     def _loads(self, loads: Iterable[LoadItem], n: int
                ) -> tuple[list[tuple[int, np.ndarray]], list[tuple[int, np.ndarray]]]:
