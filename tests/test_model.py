@@ -21,6 +21,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
+import limbsim
 from limbsim.statics.engine import compute_statics
 from limbsim.model.model import Model
 from limbsim.models.paper_arm.model import arm_build
@@ -501,6 +502,35 @@ def test_check_joint_angles_float_arrays_take_the_same_rules():
                          (np.array([0.0, np.inf, 0.0]), "not a finite number")):
         with pytest.raises(ValueError, match=message):
             model.check_joint_angles(bad)
+
+
+UNLIMITED_SLIDE_XML = """
+<mujoco model="a slide without limits">
+  <worldbody>
+    <body name="cart">
+      <joint name="rail" type="slide" axis="1 0 0" limited="false"/>
+      <geom type="box" size="0.05 0.05 0.05" mass="1"/>
+      <site name="hook" pos="0.05 0 0"/>
+    </body>
+    <site name="anchor" pos="-0.2 0 0"/>
+  </worldbody>
+  <tendon><spatial name="cord"><site site="anchor"/><site site="hook"/></spatial></tendon>
+  <actuator><muscle name="puller" tendon="cord" force="100" lengthrange="0.05 0.6"/></actuator>
+</mujoco>
+"""
+
+
+def test_an_unlimited_coordinate_refuses_infinite_values(tmp_path: Path) -> None:
+    """Its range is (-inf, inf), yet an infinite value is not a posture: the quick test of a
+    float64 array lets it through to the finiteness check, which names it."""
+    path = tmp_path / "slide.xml"
+    path.write_text(UNLIMITED_SLIDE_XML)
+    model = limbsim.load_model(str(path))
+    assert model.joint_ranges_rad.tolist() == [[-math.inf, math.inf]]
+    assert model.check_joint_angles(np.array([1e300])).tolist() == [1e300]
+    for value in (math.inf, -math.inf):
+        with pytest.raises(ValueError, match=r"rail=-?inf is not a finite number"):
+            model.check_joint_angles(np.array([value]))
 
 
 def test_ranges_and_coupling_are_read_only():
