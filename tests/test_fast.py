@@ -5,7 +5,9 @@ batch against a plain loop of single solves."""
 from __future__ import annotations
 
 import copy
+import dataclasses
 import itertools
+import pickle
 
 import mujoco
 import numpy as np
@@ -380,6 +382,60 @@ def test_solve_equals_posture_solver_solve(model, objective):
         single = fast_solver.solve(q[i], [downward_load(newtons[i])])
         np.testing.assert_allclose(single.forces_N, b.forces_N, atol=BATCH_VS_SINGLE_N)
     assert set(got.timings_s) == {"mujoco", "setup", "solver", "reference", "total"}
+
+
+def _every_field(solution, flags: bool = True) -> dict:
+    """Every dataclass field of a solution and of its statics, Hill state and sharing result,
+    arrays as (bytes, read-only) (without ``flags``: bytes; numpy unpickles arrays writable),
+    for exact comparison."""
+    out = {}
+    for prefix, obj in (("", solution), ("statics.", solution.statics), ("hill.", solution.hill),
+                        ("sharing.", solution.sharing)):
+        for f in dataclasses.fields(obj):
+            value = getattr(obj, f.name)
+            if isinstance(value, np.ndarray):
+                out[prefix + f.name] = (value.dtype.str, value.shape, value.tobytes(),
+                                        value.flags.writeable if flags else None)
+            elif f.name != "solve_time_s" and not dataclasses.is_dataclass(value):
+                out[prefix + f.name] = repr(value)
+    return out
+
+
+@pytest.mark.parametrize("objective", PAPER_OBJECTIVES)
+def test_one_posture_built_on_read_equals_its_parts_built_now(model, objective):
+    """A fast one-posture solve that the compiled kernel solves builds its statics, Hill state
+    and sharing result when first read: they are those of compute_one, _hill and the kernel's
+    result, field for field and bit for bit, read-only, built once; success and status need
+    none of them; a pickled, a copied and a replaced solution are the same solution."""
+    solver = PostureSolver(model, objective=objective, backend="fast")
+    q, loads = np.array([0.2, 1.1, -0.3]), [downward_load(25.0)]
+    sol = solver.solve(q, loads)
+    assert sol.success and sol.status is Status.OPTIMAL  # before anything is built
+    assert sol.sharing.solver == SOLVER_NAME and sol.sharing.status is Status.OPTIMAL
+    statics = FastStatics(model, chunk_size=1).compute_one(q, loads)
+    for name in ("angles_rad", "mtu_length_m", "moment_arms_m", "gravity_torque_Nm",
+                 "load_torque_Nm", "required_torque_Nm", "load_torque_per_newton_Nm", "load_N",
+                 "qpos"):
+        built = getattr(sol.statics, name)
+        assert np.array_equal(built, getattr(statics, name)), name
+        assert not built.flags.writeable, name
+    hill, slack = solver._hill(statics)
+    for name in ("fibre_length_m", "active_force_N", "passive_force_N"):
+        assert np.array_equal(getattr(sol.hill, name), getattr(hill, name)), name
+    assert sol.hill.names == hill.names and sol.slack_muscles == slack
+    assert sol.statics is sol.statics and sol.hill is sol.hill and sol.sharing is sol.sharing
+    assert not sol.forces_N.flags.writeable and not sol.activations.flags.writeable
+    expected, values = _every_field(sol), _every_field(sol, flags=False)
+    for other in (copy.copy(sol), dataclasses.replace(sol)):
+        assert _every_field(other) == expected
+    for other in (pickle.loads(pickle.dumps(sol)), copy.deepcopy(sol)):
+        assert _every_field(other, flags=False) == values
+    fresh = solver.solve(q, loads)  # copied before anything is read, then read
+    assert _every_field(pickle.loads(pickle.dumps(fresh)), flags=False) == values
+    assert _every_field(copy.copy(fresh)) == expected and _every_field(fresh) == expected
+    changed = dataclasses.replace(solver.solve(q, loads), activations=np.zeros(model.n_muscles))
+    assert changed.success and np.array_equal(changed.forces_N, sol.forces_N)
+    assert not changed.activations.any()
 
 
 def test_fast_batch_equals_fast_loop_of_solve(model):

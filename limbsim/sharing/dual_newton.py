@@ -137,6 +137,28 @@ def _frozen(array: np.ndarray) -> np.ndarray:
     return out
 
 
+def converged_result(common: dict[str, Any], out: np.ndarray, tau: np.ndarray, value: float,
+                     iterations: int, lower: np.ndarray, upper: np.ndarray,
+                     solve_time_s: float) -> SharingResult:
+    """The SharingResult of a posture the compiled kernel solved, from the kernel's one output
+    array ``out`` (read-only; see :func:`limbsim.solve.fast_one.solve_one`), the torque ``tau``
+    (J,) it was given (read-only), the bounds (K,) [N] (read-only) and ``common``, the fields
+    every converged result of a :class:`FastSharing` shares. Its arrays are views of ``out``:
+    no checks and no copies (the hot path; the fast one-posture path's
+    :class:`~limbsim.solve.posture_result.PostureSolution` builds it when its ``sharing`` is
+    first read)."""
+    k, j = lower.shape[0], tau.shape[0]
+    res = object.__new__(SharingResult)
+    fields = vars(res)
+    fields.update(common)
+    fields.update(forces_N=out[:k], objective_value=float(value), iterations=int(iterations),
+                  required_torque_Nm=tau, residual_Nm=out[4 * k:4 * k + j],
+                  dual_Nm=out[4 * k + j:], solve_time_s=solve_time_s,
+                  lower_bound_N=lower, upper_bound_N=upper,
+                  lower_bound_dual=out[k:2 * k], upper_bound_dual=out[2 * k:3 * k])
+    return res
+
+
 class FastSharing:
     """The force-sharing problem of a :class:`~limbsim.sharing.ForceSharingProblem`, solved fast.
 
@@ -315,27 +337,38 @@ class FastSharing:
             lower_bound_N=posture.lower, upper_bound_N=posture.upper,
             lower_bound_dual=lower_dual, upper_bound_dual=upper_dual)
 
-    def _solve_made(self, arms: np.ndarray, tau: np.ndarray, active: np.ndarray,
-                    passive: np.ndarray, direction: np.ndarray | None, load: float,
-                    started: float) -> tuple[SharingResult | None, np.ndarray | None]:
+    def _solve_packed(self, arms: np.ndarray, tau: np.ndarray, active: np.ndarray,
+                      passive: np.ndarray, direction: np.ndarray | None, load: float
+                      ) -> tuple[np.ndarray, int, float] | None:
         """One posture whose inputs a :class:`~limbsim.solve.posture_solver.PostureSolver` made (moment arms
         and torques from MuJoCo, F_CE and F_PE >= 0 from the Hill curves), under
-        Bounds.PAPER with the compiled kernels: the converged result and the activations
-        (Eq. 13, NaN where F_CE = 0) in one kernel call and no validation beyond the kernel's
-        finiteness check. ``(None, None)`` where it cannot answer alone (no kernels, other
-        bounds, non-finite input, Newton not converged, a load that needs the LP): the caller
-        then builds the posture and calls :meth:`_solve_posture` or :meth:`solve`."""
+        Bounds.PAPER with the compiled kernels, in one kernel call and no validation beyond the
+        kernel's finiteness check: ``(out, iterations, value)``, the kernel's one output array
+        (see :func:`limbsim.solve.fast_one.solve_one`; the activations, Eq. 13, NaN where
+        F_CE = 0, are ``out[3 K:4 K]``), made read-only here with ``tau``, its iterations and
+        objective value, from which :func:`converged_result` builds the result. None where it
+        cannot answer alone (no kernels, other bounds, non-finite input, Newton not converged,
+        a load that needs the LP): the caller then builds the posture and calls
+        :meth:`_solve_posture` or :meth:`solve`."""
         if self._kernels is None or self._packed is None:
-            return None, None
+            return None
         loaded = direction is not None and load > 0.0
         iterations, outcome, value, more, out = self._kernels.solve_packed(
             arms, tau, direction if loaded else tau, active, passive, *self._packed,
             load * _LOAD_HEADROOM if loaded else 0.0)
         if outcome != _NEWTON or (loaded and not more):
-            return None, None
-        res = self._converged_result(out, tau, value, iterations, *self.paper_bounds_N, started)
-        k = arms.shape[1]
-        return res, out[3 * k:4 * k]
+            return None
+        out.setflags(write=False)  # and so every view of it
+        tau.setflags(write=False)
+        return out, iterations, value
+
+    def _converged_parts(self, out: np.ndarray, tau: np.ndarray, value: float, iterations: int,
+                         solve_time_s: float) -> tuple[Any, tuple[Any, ...]]:
+        """(:func:`converged_result`, its arguments) of a posture :meth:`_solve_packed` solved
+        (Bounds.PAPER): what builds its SharingResult when called, with plain values only (no
+        reference to this solver, so that a solution holding it pickles alone)."""
+        return converged_result, (self._converged, out, tau, value, iterations,
+                                  *self.paper_bounds_N, solve_time_s)
 
     def _converged_result(self, out: np.ndarray, tau: np.ndarray, value: float, iterations: int,
                           lower: np.ndarray, upper: np.ndarray, started: float) -> SharingResult:
@@ -343,18 +376,10 @@ class FastSharing:
         (see :func:`limbsim.solve.fast_one.solve_one`), made read-only here with every view of it;
         ``tau`` (J,) the torque it was given, made read-only too; ``lower``, ``upper`` the
         bounds (K,) [N], read-only already. No checks and no copies (the hot path)."""
-        k, j = lower.shape[0], tau.shape[0]
-        out.setflags(write=False)  # and so every view of it
+        out.setflags(write=False)
         tau.setflags(write=False)
-        res = object.__new__(SharingResult)
-        fields = vars(res)
-        fields.update(self._converged)
-        fields.update(forces_N=out[:k], objective_value=float(value), iterations=int(iterations),
-                      required_torque_Nm=tau, residual_Nm=out[4 * k:4 * k + j],
-                      dual_Nm=out[4 * k + j:], solve_time_s=time.perf_counter() - started,
-                      lower_bound_N=lower, upper_bound_N=upper,
-                      lower_bound_dual=out[k:2 * k], upper_bound_dual=out[2 * k:3 * k])
-        return res
+        return converged_result(self._converged, out, tau, value, iterations, lower, upper,
+                                time.perf_counter() - started)
 
     def _reference(self, posture, outcome: int, iterations: int, started: float) -> SharingResult:
         """The reference's answer for a posture Newton did not solve.

@@ -12,6 +12,7 @@ Forces are tensions in N (positive when pulling), activations dimensionless.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -191,6 +192,58 @@ class PostureSolution:
 
 _SOLUTION_DEFAULTS = {f.name: f.default for f in dataclasses.fields(PostureSolution)
                       if f.default is not dataclasses.MISSING}
+
+_DEFAULTS_BUT_HILL = {name: value for name, value in _SOLUTION_DEFAULTS.items() if name != "hill"}
+
+
+class _BuiltOnRead(PostureSolution):
+    """The :class:`PostureSolution` of the fast backend's one-posture path where the compiled
+    kernel converged (status OPTIMAL): the same solution, whose ``statics``, ``hill`` and
+    ``sharing`` are built from the arrays the solve made when first read, and kept. Building
+    the three (read-only flags on a dozen arrays, views of the kernel's one output array, a
+    few dicts) costs more Python than the force sharing itself (~15-25 µs a posture on the
+    paper's arm); a caller who reads only the activations, ``success`` or ``status`` does not
+    pay it, and one who reads them pays it once. Made by :meth:`_made_on_read`; the
+    constructor and ``dataclasses.replace`` set every field, as for any PostureSolution."""
+
+    @classmethod
+    def _made_on_read(cls, statics: Statics | Mapping[str, Any], hill: tuple[Any, ...],
+                      sharing: tuple[Any, tuple[Any, ...]], **fields: Any) -> PostureSolution:
+        """``statics``: the Statics, or the keyword arguments of ``Statics._made`` that build
+        it; ``hill``: the arguments of ``HillState._made``; ``sharing``: (a function, its
+        arguments) that builds the converged SharingResult; ``fields``: the other fields, as
+        :meth:`PostureSolution._made` takes them (``activations`` a (K,) float64 array made for
+        it alone)."""
+        self = object.__new__(cls)
+        values = vars(self)
+        values.update(_DEFAULTS_BUT_HILL)  # (an instance's hill would hide the one built on read)
+        values.update(fields)
+        values["activations"].setflags(write=False)
+        values["statics" if isinstance(statics, Statics) else "_statics_fields"] = statics
+        values["_hill_arrays"], values["_sharing_parts"] = hill, sharing
+        return self
+
+    @functools.cached_property
+    def statics(self) -> Statics:  # type: ignore[override]
+        return Statics._made(**vars(self)["_statics_fields"])
+
+    @functools.cached_property
+    def hill(self) -> HillState | None:  # type: ignore[override]
+        return HillState._made(*vars(self)["_hill_arrays"])
+
+    @functools.cached_property
+    def sharing(self) -> SharingResult:  # type: ignore[override]
+        build, arguments = vars(self)["_sharing_parts"]
+        return build(*arguments)
+
+    @property
+    def success(self) -> bool:
+        """True when the posture was solved (``status is Status.OPTIMAL``)."""
+        return True if "sharing" not in vars(self) else self.sharing.success
+
+    @property
+    def status(self) -> Status:
+        return Status.OPTIMAL if "sharing" not in vars(self) else self.sharing.status
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)

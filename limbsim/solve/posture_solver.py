@@ -48,7 +48,7 @@ from limbsim.sharing.largest_load import LargestLoads, largest_loads
 from limbsim.sharing.load_interval import LoadInterval
 from limbsim.solve.mujoco_muscle_solver import MuJoCoMuscleSolver
 from limbsim.solve.batch_parts import BatchSink, concatenate_parts
-from limbsim.solve.posture_result import PostureBatch, PostureSolution
+from limbsim.solve.posture_result import PostureBatch, PostureSolution, _BuiltOnRead
 from limbsim.sharing import (DUAL_NEWTON, SLSQP, Bounds, ForceSharingProblem, Objective, SharingBatch, SharingResult, Status)
 from limbsim.sharing import (INTERVAL_SENTENCES, interval_sentence,  # the reference's own
                              outside)  # rules and words for the loads that can be held
@@ -312,20 +312,27 @@ class PostureSolver:
 
     def _solve_one(self, joint_angles_rad: Sequence[float] | np.ndarray,
                    loads: Iterable[PointLoad | BodyMoment]) -> PostureSolution:
-        """:meth:`solve` of one posture: statics, Hill state, force sharing, activations."""
+        """:meth:`solve` of one posture: statics, Hill state, force sharing, activations.
+
+        Where the compiled kernel solves the posture (the fast backend's common case), the
+        solution's ``statics``, ``hill`` and ``sharing`` are built from the arrays made here
+        when first read (:class:`limbsim.solve.posture_result._BuiltOnRead`): building them
+        costs more Python than the force sharing. Everywhere else they are built here.
+        """
         loads = list(loads)
         tic = time.perf_counter()
         engine = self._engines.get((1, 1)) or self._engine(1, 1)
-        if engine is not None:
-            st = engine.compute_one(joint_angles_rad, loads)
+        if engine is not None:  # the Statics' fields (the Statics itself when it is needed)
+            st, fields = None, engine._compute_one_fields(joint_angles_rad, loads)
         else:
             st = self.statics_solver.compute(joint_angles_rad, loads)
+            fields = vars(st)
         toc = time.perf_counter()
         self._timings[0] += toc - tic
-        hill, slack = self._hill(st)
+        fibre, f_ce, f_pe, slack = self._hill_arrays(fields["mtu_length_m"])
         rows = self._row_index
-        A = st.moment_arms_m.take(rows, 0)
-        tau = st.required_torque_Nm.take(rows)
+        A = fields["moment_arms_m"].take(rows, 0)
+        tau = fields["required_torque_Nm"].take(rows)
         total, with_moments = 0.0, False
         for ld in loads:
             if isinstance(ld, PointLoad):
@@ -334,7 +341,7 @@ class PostureSolver:
                 with_moments = True
         direction = None
         if total > 0:
-            per_newton = st.load_torque_per_newton_Nm
+            per_newton = fields["load_torque_per_newton_Nm"]
             if with_moments:  # Statics scales the moments too; only the point loads are scaled
                 per_newton = self.statics_solver.compute(
                     joint_angles_rad, _unit_point_loads(
@@ -342,21 +349,30 @@ class PostureSolver:
             direction = -per_newton.take(rows)
         tic = time.perf_counter()
         self._timings[1] += tic - toc
-        if self._fast_sharing is None:
+        fs = self._fast_sharing
+        if fs is not None:
+            solved = fs._solve_packed(A, tau, f_ce, f_pe, direction, total)
+            if solved is not None:  # converged in the kernel, activations too
+                toc = time.perf_counter()
+                self._timings[2] += toc - tic
+                out, iterations, value = solved
+                k = f_ce.shape[0]
+                return _BuiltOnRead._made_on_read(
+                    statics=fields if st is None else st,
+                    hill=(self.model.muscle_parameters.names, fibre, f_ce, f_pe),
+                    sharing=fs._converged_parts(out, tau, value, iterations, toc - tic),
+                    activations=out[3 * k:4 * k], balanced_joints=self.balanced,
+                    loads=tuple(loads), slack_muscles=slack)
+        if st is None:
+            st = Statics._made(**fields)
+        hill = HillState._made(self.model.muscle_parameters.names, fibre, f_ce, f_pe)
+        if fs is None:
             extra = {} if direction is None else dict(load_torque_per_newton_Nm=direction,
                                                       load_N=total)
             state = dict(active_force_N=hill.active_force_N,
                          passive_force_N=hill.passive_force_N)
             res = self.problem.solve(A, tau, **state, **extra)
         else:
-            res, activations = self._fast_sharing._solve_made(
-                A, tau, hill.active_force_N, hill.passive_force_N, direction, total, tic)
-            if res is not None:  # converged in the kernel, activations too
-                toc = time.perf_counter()
-                self._timings[2] += toc - tic
-                return PostureSolution._made(statics=st, sharing=res, hill=hill,
-                                             activations=activations, balanced_joints=self.balanced,
-                                             loads=tuple(loads), slack_muscles=slack)
             res = self._fast_sharing_one(A, tau, hill, direction, total, tic)
         if total > 0 and not res.success:
             res = self._exact_largest_load(
@@ -483,11 +499,18 @@ class PostureSolver:
 
     def _hill(self, st: Statics) -> tuple[HillState, tuple[str, ...]]:
         """Hill state at the posture's lengths; slack strings get zero F_CE and F_PE."""
-        names = self.model.muscle_parameters.names
-        fibre, f_ce, f_pe, slack_mask = self._hill_curves().at(st.mtu_length_m)
+        fibre, f_ce, f_pe, slack = self._hill_arrays(st.mtu_length_m)
+        return HillState._made(self.model.muscle_parameters.names, fibre, f_ce, f_pe), slack
+
+    def _hill_arrays(self, mtu_length_m: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[str, ...]]:
+        """:meth:`_hill`'s fibre lengths, F_CE, F_PE (K,) and slack strings, without the
+        HillState."""
+        fibre, f_ce, f_pe, slack_mask = self._hill_curves().at(mtu_length_m)
         # np.count_nonzero: the mask's test without a ufunc reduction (~1 µs less than .any())
-        slack = tuple(n for n, s in zip(names, slack_mask) if s) if np.count_nonzero(slack_mask) else ()
-        return HillState._made(names, fibre, f_ce, f_pe), slack
+        slack = (tuple(n for n, s in zip(self.model.muscle_parameters.names, slack_mask) if s)
+                 if np.count_nonzero(slack_mask) else ())
+        return fibre, f_ce, f_pe, slack
 
     # ------------------------------------------------------------------ many postures
 

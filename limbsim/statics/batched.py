@@ -80,6 +80,11 @@ __all__ = [
     "SOLVER_NAME",
 ]
 
+_dot = getattr(np.dot, "_implementation", np.dot)
+"""``np.dot`` without its ``__array_function__`` dispatch (NEP 18's ``_implementation``, ~0.3 µs
+a call; plain ``np.dot`` where numpy has no such attribute): compute_one's products, all of
+plain float64 arrays."""
+
 GRAVITY_CHECK_TOL_NM = 1e-12
 """N·m; the constructor's check that ``qfrc_bias`` at rest equals ``mj_inverse``'s
 ``qfrc_inverse`` (they run the same recursive Newton-Euler code: observed 0 difference)."""
@@ -451,11 +456,24 @@ class FastStatics:
         (``mj_kinematics``, ``mj_comPos``, ``mj_tendon``, ``mj_rne`` at rest) on one ``MjData``,
         without the batch's fixed cost; load torques from ``mj_jac`` at the load point.
 
+        Raises:
+            ValueError: bad angles, an unknown site or body.
+            TypeError: a load of another type.
+        """
+        return Statics._made(**self._compute_one_fields(joint_angles_rad, loads))
+
+    def _compute_one_fields(self, joint_angles_rad: Sequence[float] | np.ndarray,
+                           loads: Iterable[PointLoad | BodyMoment] = ()) -> dict[str, Any]:
+        """:meth:`compute_one`'s Statics as the keyword arguments of ``Statics._made``: every
+        array new, made for that result alone and still writable (``Statics._made`` makes them
+        read-only). A one-posture solve reads the few it needs and builds the Statics only if
+        its solution's ``statics`` is read (see :class:`limbsim.solve.posture_result.PostureSolution`).
+
         The hot path of a one-posture solve: each numpy call on these 3- to 69-entry arrays
         costs more than its arithmetic, so the products are ``np.dot`` (the same BLAS call as
-        ``@``, bit for bit, for less of numpy's dispatch), written into this engine's buffers
-        where they are not the result's, the followers' polynomials run on Python floats, and
-        each load site's MjData views are looked up once.
+        ``@``, bit for bit, for less of numpy's dispatch; :data:`_dot`), written into this
+        engine's buffers where they are not the result's, the followers' terms run on Python
+        floats, and each load site's MjData views are looked up once.
 
         Raises:
             ValueError: bad angles, an unknown site or body.
@@ -466,7 +484,7 @@ class FastStatics:
         m, d, view = self.statics_model.mj_model, self._data, self._one
         coupling = self._coupling
         qpos = view["qpos"]
-        np.dot(coupling, q, out=qpos)
+        _dot(coupling, q, out=qpos)
         followers = self._follower_one  # PolynomialFollower.value and .slope, inlined
         if followers:
             angles = q.tolist()
@@ -476,17 +494,17 @@ class FastStatics:
         bias = view["qfrc_bias"]
         statics_stages(m, d, bias)
         ten_J = view["ten_J"]
-        arms = np.dot(ten_J, self._operator)
-        gravity = np.dot(bias, coupling)
+        arms = _dot(ten_J, self._operator)
+        gravity = _dot(bias, coupling)
         slopes = []
         for _qi, j, dof, _c0, c1, c2, c3, c4, entries in followers:
             # the chain rule through the polynomial followers (a few scalars)
             x = angles[j]
             slope = ((4.0 * c4 * x + 3.0 * c3) * x + 2.0 * c2) * x + c1
             slopes.append(slope)
-            for a, e in entries:
-                arms[a] -= ten_J[e] * slope
-            gravity[j] += bias[dof] * slope
+            for a, e in entries:  # on Python floats, as numpy's scalars compute them
+                arms[a] = arms.item(a) - ten_J.item(e) * slope
+            gravity[j] = gravity.item(j) + bias.item(dof) * slope
         np.negative(gravity, out=gravity)
         total = 0.0
         if loads:
@@ -499,27 +517,27 @@ class FastStatics:
                         place = self._site_views(item.site)
                     body, local, xpos, xmat, point = place
                     # the site's world position, as mj_kinematics: xpos + xmat @ site_pos
-                    np.dot(xmat, local, out=point)
+                    _dot(xmat, local, out=point)
                     point += xpos
                     mujoco.mj_jac(m, d, jac, None, point, body)
                     force = item.force_N
-                    np.dot(jac.T, np.asarray(force), out=term)
+                    _dot(jac.T, np.asarray(force), out=term)
                     generalised += term
                     total += math.hypot(*force)
                 elif isinstance(item, BodyMoment):
                     mujoco.mj_jacBody(m, d, None, jac, model.body_id(item.body))
-                    np.dot(jac.T, np.asarray(item.moment_Nm), out=term)
+                    _dot(jac.T, np.asarray(item.moment_Nm), out=term)
                     generalised += term
                 else:
                     raise TypeError(f"Loads must be PointLoad or BodyMoment; got {item!r}.")
-            load = np.dot(generalised, coupling)
+            load = _dot(generalised, coupling)
             for (_qi, j, dof, *_rest), slope in zip(followers, slopes):
-                load[j] += generalised[dof] * slope
+                load[j] = load.item(j) + generalised.item(dof) * slope
         else:
             load = np.zeros(3)
         required = gravity + load
         np.negative(required, out=required)
-        return Statics._made(  # every array below is new, made for this result alone
+        return dict(  # every array below is new, made for this result alone
             joint_names=model.joint_names, muscle_names=model.muscle_names, angles_rad=q,
             mtu_length_m=view["ten_length"] + self._length_offset,
             moment_arms_m=arms.reshape(3, -1), gravity_torque_Nm=gravity, load_torque_Nm=load,

@@ -487,7 +487,8 @@ class HillCurves:
         """Fibre length [m], F_CE [N], F_PE [N] (..., K) and the slack mask at MTU lengths
         (..., K) m (finite: from MuJoCo)."""
         fibre = mtu_length_m - self._slack_length
-        if fibre.ndim == 1 and fibre.min() > 0.0:  # one posture, no string slack (NaN fails it)
+        # one posture, no string slack (NaN fails it); a count, not a ufunc reduction (~0.5 µs)
+        if fibre.ndim == 1 and np.count_nonzero(fibre > 0.0) == fibre.shape[0]:
             return self._taut(fibre)
         slack = ~(fibre > 0.0)
         strain = np.where(slack, self._lopt, fibre) / self._lopt - 1.0
