@@ -69,7 +69,7 @@ import scipy.optimize  # noqa: E402
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 MJCF = ROOT / "mjcf" / "upper_limb.xml"
-MUSCLES_CSV = ROOT / "limbsim" / "paper_arm" / "data" / "muscles.csv"
+MUSCLES_CSV = ROOT / "limbsim" / "models" / "paper_arm" / "data" / "muscles.csv"
 OBJECTIVES = ("F01", "F02", "F03")
 LABEL = {"F01": "F01 ΣF²", "F02": "F02 Σσ³", "F03": "F03 Σ(F/Fmax)²"}
 INDEPENDENT = ("shoulder", "elbow", "wrist")

@@ -423,6 +423,19 @@ def test_one_posture_built_on_read_equals_its_parts_built_now(model, objective):
     for name in ("fibre_length_m", "active_force_N", "passive_force_N"):
         assert np.array_equal(getattr(sol.hill, name), getattr(hill, name)), name
     assert sol.hill.names == hill.names and sol.slack_muscles == slack
+    rows = [model.joint_names.index(j) for j in solver.balanced]
+    eager = solver._fast_sharing.solve(  # the validated path, its result built there
+        statics.moment_arms_m[rows], statics.required_torque_Nm[rows],
+        active_force_N=hill.active_force_N, passive_force_N=hill.passive_force_N,
+        load_torque_per_newton_Nm=-statics.load_torque_per_newton_Nm[rows], load_N=25.0)
+    for f in dataclasses.fields(eager):
+        if f.name != "solve_time_s":
+            value, built = getattr(eager, f.name), getattr(sol.sharing, f.name)
+            if isinstance(value, np.ndarray):
+                assert value.shape == built.shape and np.array_equal(value, built), f.name
+                assert not built.flags.writeable, f.name
+            else:
+                assert value == built, f.name
     assert sol.statics is sol.statics and sol.hill is sol.hill and sol.sharing is sol.sharing
     assert not sol.forces_N.flags.writeable and not sol.activations.flags.writeable
     expected, values = _every_field(sol), _every_field(sol, flags=False)

@@ -153,7 +153,7 @@ def converged_result(common: dict[str, Any], out: np.ndarray, tau: np.ndarray, v
     fields.update(common)
     fields.update(forces_N=out[:k], objective_value=float(value), iterations=int(iterations),
                   required_torque_Nm=tau, residual_Nm=out[4 * k:4 * k + j],
-                  dual_Nm=out[4 * k + j:], solve_time_s=solve_time_s,
+                  dual_Nm=out[4 * k + j:4 * k + 2 * j], solve_time_s=solve_time_s,
                   lower_bound_N=lower, upper_bound_N=upper,
                   lower_bound_dual=out[k:2 * k], upper_bound_dual=out[2 * k:3 * k])
     return res
@@ -337,37 +337,45 @@ class FastSharing:
             lower_bound_N=posture.lower, upper_bound_N=posture.upper,
             lower_bound_dual=lower_dual, upper_bound_dual=upper_dual)
 
-    def _solve_packed(self, arms: np.ndarray, tau: np.ndarray, active: np.ndarray,
-                      passive: np.ndarray, direction: np.ndarray | None, load: float
-                      ) -> tuple[np.ndarray, int, float] | None:
-        """One posture whose inputs a :class:`~limbsim.solve.posture_solver.PostureSolver` made (moment arms
-        and torques from MuJoCo, F_CE and F_PE >= 0 from the Hill curves), under
-        Bounds.PAPER with the compiled kernels, in one kernel call and no validation beyond the
-        kernel's finiteness check: ``(out, iterations, value)``, the kernel's one output array
-        (see :func:`limbsim.solve.fast_one.solve_one`; the activations, Eq. 13, NaN where
-        F_CE = 0, are ``out[3 K:4 K]``), made read-only here with ``tau``, its iterations and
-        objective value, from which :func:`converged_result` builds the result. None where it
-        cannot answer alone (no kernels, other bounds, non-finite input, Newton not converged,
-        a load that needs the LP): the caller then builds the posture and calls
-        :meth:`_solve_posture` or :meth:`solve`."""
-        if self._kernels is None or self._packed is None:
+    def _solve_rows(self, arms: np.ndarray, rows: np.ndarray, required: np.ndarray,
+                    per_newton: np.ndarray, active: np.ndarray, passive: np.ndarray,
+                    load: float) -> tuple[np.ndarray, int, float] | None:
+        """One posture whose inputs a :class:`~limbsim.solve.posture_solver.PostureSolver` made, as
+        its statics give them (moment arms and torques from MuJoCo, F_CE and F_PE >= 0 from
+        the Hill curves), under Bounds.PAPER with the compiled kernels, in one kernel call
+        (:func:`limbsim.solve.fast_one.solve_rows`) and no validation beyond the kernel's
+        finiteness check. ``arms`` (Z, K), ``required`` (Z,) and ``per_newton`` (Z,) are every
+        joint's (writable float64 arrays); ``rows`` (J,) the balanced joints' indices;
+        ``load`` the point loads' total [N] (0: no load, and ``per_newton`` is not read).
+
+        Returns:
+            ``(out, iterations, value)``: the kernel's one output array, read-only, with the
+            activations (Eq. 13, NaN where F_CE = 0) at ``out[3 K:4 K]`` and the torque of
+            the balanced joints at ``out[-J:]``; its iterations and objective value, from
+            which :meth:`_converged_parts` builds the result. None where it cannot answer
+            alone (no kernels, other bounds, non-finite input, Newton not converged, a load
+            that needs the LP): the caller then picks the rows and calls
+            :meth:`_solve_posture` or :meth:`solve`.
+        """
+        kernels = self._kernels
+        if kernels is None or self._packed is None:
             return None
-        loaded = direction is not None and load > 0.0
-        iterations, outcome, value, more, out = self._kernels.solve_packed(
-            arms, tau, direction if loaded else tau, active, passive, *self._packed,
+        loaded = load > 0.0
+        iterations, outcome, value, more, out = kernels.solve_rows(
+            arms, rows, required, per_newton, active, passive, *self._packed,
             load * _LOAD_HEADROOM if loaded else 0.0)
         if outcome != _NEWTON or (loaded and not more):
             return None
         out.setflags(write=False)  # and so every view of it
-        tau.setflags(write=False)
         return out, iterations, value
 
-    def _converged_parts(self, out: np.ndarray, tau: np.ndarray, value: float, iterations: int,
+    def _converged_parts(self, out: np.ndarray, value: float, iterations: int,
                          solve_time_s: float) -> tuple[Any, tuple[Any, ...]]:
-        """(:func:`converged_result`, its arguments) of a posture :meth:`_solve_packed` solved
+        """(:func:`converged_result`, its arguments) of a posture :meth:`_solve_rows` solved
         (Bounds.PAPER): what builds its SharingResult when called, with plain values only (no
         reference to this solver, so that a solution holding it pickles alone)."""
-        return converged_result, (self._converged, out, tau, value, iterations,
+        j = len(self._setup.joint_names)
+        return converged_result, (self._converged, out, out[-j:], value, iterations,
                                   *self.paper_bounds_N, solve_time_s)
 
     def _converged_result(self, out: np.ndarray, tau: np.ndarray, value: float, iterations: int,

@@ -45,13 +45,14 @@ class Kernels(NamedTuple):
     """The compiled functions: the method's :func:`newton
     <limbsim.sharing.dual_newton_kernels.newton>` and :func:`newton_many
     <limbsim.sharing.dual_newton_kernels.newton_many>`, and :func:`finish_one`,
-    :func:`solve_one` and :func:`solve_packed`."""
+    :func:`solve_one`, :func:`solve_packed` and :func:`solve_rows`."""
 
     newton: Any
     newton_many: Any
     finish_one: Any
     solve_one: Any
     solve_packed: Any
+    solve_rows: Any
 
 
 # --------------------------------------------------------------------------- plain Python
@@ -240,6 +241,37 @@ def solve_packed(arms, tau, direction, active, passive, muscles, params, extra):
                      direction, extra, active, passive, params[3:])
 
 
+def solve_rows(arms, rows, required, per_newton, active, passive, muscles, params, extra):
+    """:func:`solve_packed` of one posture's statics as
+    :meth:`limbsim.statics.batched.FastStatics.compute_one` gives them, the balanced joints
+    picked here: ``arms`` (Z, K) m, ``required`` (Z,) N·m and ``per_newton`` (Z,) N·m per N of
+    load of every joint; ``rows`` (J,) the balanced joints' indices. The moment arms, the
+    torque ``tau = required[rows]`` and the load direction ``-per_newton[rows]`` are the ones
+    the caller would take (the same numbers, so the same answer), without the three numpy
+    calls. Returns solve_packed's, its array followed by ``tau``: ``[forces (K) | lower_dual
+    (K) | upper_dual (K) | activations (K) | residual (J) | dual (J) | tau (J)]``."""
+    j = rows.shape[0]
+    k = arms.shape[1]
+    picked = np.empty((j, k))
+    tau = np.empty(j)
+    direction = np.empty(j)
+    for a in range(j):
+        z = rows[a]
+        for kk in range(k):
+            picked[a, kk] = arms[z, kk]
+        tau[a] = required[z]
+        direction[a] = -per_newton[z]
+    iterations, outcome, value, holds, out = solve_packed(picked, tau, direction, active, passive,
+                                                          muscles, params, extra)
+    n = out.shape[0]
+    full = np.empty(n + j)
+    for i in range(n):
+        full[i] = out[i]
+    for a in range(j):
+        full[n + a] = tau[a]
+    return iterations, outcome, value, holds, full
+
+
 # --------------------------------------------------------------------------- compiled
 
 _COMPILED: list[Kernels | None] = []
@@ -286,14 +318,15 @@ cannot spare; ``{cache}`` is the cache folder."""
 
 def _jit(numba: Any) -> Kernels:
     jit = numba.njit(cache=True, nogil=True)
-    global _solve_sym, _finite, _holds_extra, newton_one, finish_one, solve_one
+    global _solve_sym, _finite, _holds_extra, newton_one, finish_one, solve_one, solve_packed
     # the helpers are compiled first and rebound, so the kernels call compiled code
     _solve_sym, _finite, _holds_extra = (jit(f) for f in (_solve_sym, _finite, _holds_extra))
     method = dnk.compiled_kernels(numba)
     newton_one = method.newton
     finish_one, solve_one = jit(finish_one), jit(solve_one)
-    compiled = Kernels(method.newton, method.newton_many, finish_one, solve_one,
-                       jit(solve_packed))
+    solve_packed = jit(solve_packed)
+    compiled = Kernels(method.newton, method.newton_many, finish_one, solve_one, solve_packed,
+                       jit(solve_rows))
     cold = _cold_cache(compiled)  # (the dispatchers compile on their first call, in _warm)
     if cold is not None:
         logger.warning(COMPILING_MESSAGE.format(cache=cold))
@@ -333,5 +366,7 @@ def _warm(k: Kernels) -> None:
         k.newton_many(at[None], tau[None], lo[None], hi[None], c, p, True, params)
         k.finish_one(at, tau, c, c, x, nu, lo, hi, 1.0, 1, tau, 1e-6)
         k.solve_one(at, c, c, tau, lo, hi, lo, hi, c, p, 1, 1.0, tau, 1e-6, c, lo, params)
-        k.solve_packed(at, tau, tau, c, lo, np.stack([c, c, c, lo, hi, lo, hi]),
-                       np.concatenate([[p, 1.0, 1.0], params]), 1e-6)
+        muscles = np.stack([c, c, c, lo, hi, lo, hi])
+        packed = np.concatenate([[p, 1.0, 1.0], params])
+        k.solve_packed(at, tau, tau, c, lo, muscles, packed, 1e-6)
+        k.solve_rows(at, np.arange(2), tau, tau, c, lo, muscles, packed, 1e-6)

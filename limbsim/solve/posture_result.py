@@ -193,8 +193,6 @@ class PostureSolution:
 _SOLUTION_DEFAULTS = {f.name: f.default for f in dataclasses.fields(PostureSolution)
                       if f.default is not dataclasses.MISSING}
 
-_DEFAULTS_BUT_HILL = {name: value for name, value in _SOLUTION_DEFAULTS.items() if name != "hill"}
-
 
 class _BuiltOnRead(PostureSolution):
     """The :class:`PostureSolution` of the fast backend's one-posture path where the compiled
@@ -216,7 +214,8 @@ class _BuiltOnRead(PostureSolution):
         it alone)."""
         self = object.__new__(cls)
         values = vars(self)
-        values.update(_DEFAULTS_BUT_HILL)  # (an instance's hill would hide the one built on read)
+        # the fields left out read their defaults from the class, as the dataclass stores them
+        # (and hill, built on read, must not be an instance attribute)
         values.update(fields)
         values["activations"].setflags(write=False)
         values["statics" if isinstance(statics, Statics) else "_statics_fields"] = statics

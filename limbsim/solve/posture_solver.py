@@ -330,15 +330,32 @@ class PostureSolver:
         toc = time.perf_counter()
         self._timings[0] += toc - tic
         fibre, f_ce, f_pe, slack = self._hill_arrays(fields["mtu_length_m"])
-        rows = self._row_index
-        A = fields["moment_arms_m"].take(rows, 0)
-        tau = fields["required_torque_Nm"].take(rows)
         total, with_moments = 0.0, False
         for ld in loads:
             if isinstance(ld, PointLoad):
                 total += math.hypot(*ld.force_N)
             else:
                 with_moments = True
+        fs = self._fast_sharing
+        rows = self._row_index
+        started = None  # when the compiled kernel was tried
+        if fs is not None and st is None and not with_moments:  # the kernel picks the rows
+            started = time.perf_counter()
+            self._timings[1] += started - toc
+            solved = fs._solve_rows(fields["moment_arms_m"], rows, fields["required_torque_Nm"],
+                                    fields["load_torque_per_newton_Nm"], f_ce, f_pe, total)
+            toc = time.perf_counter()
+            self._timings[2] += toc - started
+            if solved is not None:  # converged in the kernel, activations too
+                out, iterations, value = solved
+                k = f_ce.shape[0]
+                return _BuiltOnRead._made_on_read(
+                    statics=fields, hill=(self.model.muscle_parameters.names, fibre, f_ce, f_pe),
+                    sharing=fs._converged_parts(out, value, iterations, toc - started),
+                    activations=out[3 * k:4 * k], balanced_joints=self.balanced,
+                    loads=tuple(loads), slack_muscles=slack)
+        A = fields["moment_arms_m"].take(rows, 0)
+        tau = fields["required_torque_Nm"].take(rows)
         direction = None
         if total > 0:
             per_newton = fields["load_torque_per_newton_Nm"]
@@ -349,20 +366,6 @@ class PostureSolver:
             direction = -per_newton.take(rows)
         tic = time.perf_counter()
         self._timings[1] += tic - toc
-        fs = self._fast_sharing
-        if fs is not None:
-            solved = fs._solve_packed(A, tau, f_ce, f_pe, direction, total)
-            if solved is not None:  # converged in the kernel, activations too
-                toc = time.perf_counter()
-                self._timings[2] += toc - tic
-                out, iterations, value = solved
-                k = f_ce.shape[0]
-                return _BuiltOnRead._made_on_read(
-                    statics=fields if st is None else st,
-                    hill=(self.model.muscle_parameters.names, fibre, f_ce, f_pe),
-                    sharing=fs._converged_parts(out, tau, value, iterations, toc - tic),
-                    activations=out[3 * k:4 * k], balanced_joints=self.balanced,
-                    loads=tuple(loads), slack_muscles=slack)
         if st is None:
             st = Statics._made(**fields)
         hill = HillState._made(self.model.muscle_parameters.names, fibre, f_ce, f_pe)
@@ -372,8 +375,9 @@ class PostureSolver:
             state = dict(active_force_N=hill.active_force_N,
                          passive_force_N=hill.passive_force_N)
             res = self.problem.solve(A, tau, **state, **extra)
-        else:
-            res = self._fast_sharing_one(A, tau, hill, direction, total, tic)
+        else:  # (its solve time counts from the kernel's try)
+            res = self._fast_sharing_one(A, tau, hill, direction, total,
+                                         tic if started is None else started)
         if total > 0 and not res.success:
             res = self._exact_largest_load(
                 res, joint_angles_rad, [ld for ld in loads if isinstance(ld, PointLoad)],
