@@ -19,6 +19,16 @@ compiles it ahead of time (after installing, or when building an image). It is l
 first single-posture solve or batch of a :class:`~limbsim.sharing.dual_newton.FastSharing`;
 :class:`limbsim.PostureSolver` with ``backend="fast"`` solves one posture in its constructor,
 so that no solve pays for it.
+
+The three objectives cost the same here but for their Newton iterations: F01, F02 and F03 run
+the same kernels, the same post-processing and the same Python around them
+(:meth:`limbsim.solve.posture_solver.PostureSolver._solve_one`), and differ only in the
+exponent and weights Newton is given. On ``benchmarks/run.py``'s workload (300 postures
+uniform in the joint ranges, 0-100 N at the hand end; all solved in the kernel) they take 1.5,
+5.6 and 1.4 iterations a posture, and :func:`solve_rows` 5.5, 8.2 and 6.0 µs (CPU time, best
+of 15 rounds, 2 shared cores), within the ~75-80 µs of a whole ``solve``: F03 is not slower
+than F01. The 60 % that issue #21 quoted (F03 against F01, one posture at a time) was the
+order of its measurements on a shared machine (see docs/speed.md, "F03 against F01").
 """
 
 from __future__ import annotations
