@@ -411,6 +411,10 @@ def test_one_posture_built_on_read_equals_its_parts_built_now(model, objective):
     q, loads = np.array([0.2, 1.1, -0.3]), [downward_load(25.0)]
     sol = solver.solve(q, loads)
     assert sol.success and sol.status is Status.OPTIMAL  # before anything is built
+    forces, by_name = sol.forces_N, sol.forces_by_name()
+    assert list(by_name) == list(model.muscle_names) and sol.muscle_names == model.muscle_names
+    assert sol.forces_N is forces and sol.sharing.forces_N is forces  # one array, read first
+    assert by_name == dict(zip(model.muscle_names, forces.tolist()))
     assert sol.sharing.solver == SOLVER_NAME and sol.sharing.status is Status.OPTIMAL
     statics = FastStatics(model, chunk_size=1).compute_one(q, loads)
     for name in ("angles_rad", "mtu_length_m", "moment_arms_m", "gravity_torque_Nm",
@@ -449,6 +453,11 @@ def test_one_posture_built_on_read_equals_its_parts_built_now(model, objective):
     changed = dataclasses.replace(solver.solve(q, loads), activations=np.zeros(model.n_muscles))
     assert changed.success and np.array_equal(changed.forces_N, sol.forces_N)
     assert not changed.activations.any()
+    other = solver.solve(q, loads)  # the result first, then the forces: the same array
+    assert other.sharing.forces_N is other.forces_N
+    failed = dataclasses.replace(other, sharing=dataclasses.replace(other.sharing,
+                                                                    status=Status.INFEASIBLE))
+    assert not failed.success and failed.status is Status.INFEASIBLE
 
 
 def test_fast_batch_equals_fast_loop_of_solve(model):

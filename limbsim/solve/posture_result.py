@@ -165,7 +165,7 @@ class PostureSolution:
 
     def forces_by_name(self) -> dict[str, float]:
         """Muscle (string) -> tension, N."""
-        return {n: float(f) for n, f in zip(self.muscle_names, self.sharing.forces_N)}
+        return {n: float(f) for n, f in zip(self.muscle_names, self.forces_N)}
 
     def activations_by_name(self) -> dict[str, float]:
         """Muscle (string) -> activation, dimensionless."""
@@ -200,18 +200,21 @@ class _BuiltOnRead(PostureSolution):
     ``sharing`` are built from the arrays the solve made when first read, and kept. Building
     the three (read-only flags on a dozen arrays, views of the kernel's one output array, a
     few dicts) costs more Python than the force sharing itself (~15-25 µs a posture on the
-    paper's arm); a caller who reads only the activations, ``success`` or ``status`` does not
-    pay it, and one who reads them pays it once. Made by :meth:`_made_on_read`; the
-    constructor and ``dataclasses.replace`` set every field, as for any PostureSolution."""
+    paper's arm); a caller who reads only the activations, the forces, ``success`` or
+    ``status`` does not pay it, and one who reads them pays it once. Made by
+    :meth:`_made_on_read`; the constructor and ``dataclasses.replace`` set every field, as for
+    any PostureSolution."""
 
     @classmethod
     def _made_on_read(cls, statics: Statics | Mapping[str, Any], hill: tuple[Any, ...],
-                      sharing: tuple[Any, tuple[Any, ...]], **fields: Any) -> PostureSolution:
+                      sharing: tuple[Any, tuple[Any, ...]], forces_N: np.ndarray,
+                      **fields: Any) -> PostureSolution:
         """``statics``: the Statics, or the keyword arguments of ``Statics._made`` that build
         it; ``hill``: the arguments of ``HillState._made``; ``sharing``: (a function, its
-        arguments) that builds the converged SharingResult; ``fields``: the other fields, as
-        :meth:`PostureSolution._made` takes them (``activations`` a (K,) float64 array made for
-        it alone)."""
+        arguments) that builds the converged SharingResult; ``forces_N``: its forces (K,),
+        read-only (the result built later holds this same array); ``fields``: the other
+        fields, as :meth:`PostureSolution._made` takes them (``activations`` a (K,) float64
+        array made for it alone)."""
         self = object.__new__(cls)
         values = vars(self)
         # the fields left out read their defaults from the class, as the dataclass stores them
@@ -219,7 +222,8 @@ class _BuiltOnRead(PostureSolution):
         values.update(fields)
         values["activations"].setflags(write=False)
         values["statics" if isinstance(statics, Statics) else "_statics_fields"] = statics
-        values["_hill_arrays"], values["_sharing_parts"] = hill, sharing
+        values["_hill_arrays"], values["_sharing_parts"], values["_forces_N"] = (
+            hill, sharing, forces_N)
         return self
 
     @functools.cached_property
@@ -232,8 +236,24 @@ class _BuiltOnRead(PostureSolution):
 
     @functools.cached_property
     def sharing(self) -> SharingResult:  # type: ignore[override]
-        build, arguments = vars(self)["_sharing_parts"]
-        return build(*arguments)
+        values = vars(self)
+        build, arguments = values["_sharing_parts"]
+        result = build(*arguments)
+        vars(result)["forces_N"] = values["_forces_N"]  # the one handed out already, if read
+        return result
+
+    @property
+    def forces_N(self) -> np.ndarray:
+        """(K,) muscle tensions [N]."""
+        values = vars(self)
+        return values["sharing"].forces_N if "sharing" in values else values["_forces_N"]
+
+    @property
+    def muscle_names(self) -> tuple[str, ...]:
+        values = vars(self)
+        if "statics" in values:
+            return values["statics"].muscle_names
+        return values["_statics_fields"]["muscle_names"]  # what the statics will hold
 
     @property
     def success(self) -> bool:

@@ -352,7 +352,7 @@ class PostureSolver:
                 return _BuiltOnRead._made_on_read(
                     statics=fields, hill=(self.model.muscle_parameters.names, fibre, f_ce, f_pe),
                     sharing=fs._converged_parts(out, value, iterations, toc - started),
-                    activations=out[3 * k:4 * k], balanced_joints=self.balanced,
+                    forces_N=out[:k], activations=out[3 * k:4 * k], balanced_joints=self.balanced,
                     loads=tuple(loads), slack_muscles=slack)
         A = fields["moment_arms_m"].take(rows, 0)
         tau = fields["required_torque_Nm"].take(rows)
