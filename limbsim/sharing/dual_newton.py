@@ -137,17 +137,20 @@ def _frozen(array: np.ndarray) -> np.ndarray:
     return out
 
 
-def converged_result(common: dict[str, Any], out: np.ndarray, tau: np.ndarray, value: float,
-                     iterations: int, lower: np.ndarray, upper: np.ndarray,
+def converged_result(common: dict[str, Any], out: np.ndarray, tau: np.ndarray | None,
+                     value: float, iterations: int, lower: np.ndarray, upper: np.ndarray,
                      solve_time_s: float) -> SharingResult:
     """The SharingResult of a posture the compiled kernel solved, from the kernel's one output
     array ``out`` (read-only; see :func:`limbsim.solve.fast_one.solve_one`), the torque ``tau``
-    (J,) it was given (read-only), the bounds (K,) [N] (read-only) and ``common``, the fields
-    every converged result of a :class:`FastSharing` shares. Its arrays are views of ``out``:
-    no checks and no copies (the hot path; the fast one-posture path's
-    :class:`~limbsim.solve.posture_result.PostureSolution` builds it when its ``sharing`` is
-    first read)."""
-    k, j = lower.shape[0], tau.shape[0]
+    (J,) it was given (read-only; None: the torque ends ``out``, as
+    :func:`~limbsim.solve.fast_one.solve_rows` puts it), the bounds (K,) [N] (read-only) and
+    ``common``, the fields every converged result of a :class:`FastSharing` shares. Its
+    arrays are views of ``out``: no checks and no copies (the hot path; the fast one-posture
+    path's :class:`~limbsim.solve.posture_result.PostureSolution` builds it when its
+    ``sharing`` is first read)."""
+    k, j = lower.shape[0], len(common["joint_names"])
+    if tau is None:
+        tau = out[4 * k + 2 * j:]
     res = object.__new__(SharingResult)
     fields = vars(res)
     fields.update(common)
@@ -374,8 +377,7 @@ class FastSharing:
         """(:func:`converged_result`, its arguments) of a posture :meth:`_solve_rows` solved
         (Bounds.PAPER): what builds its SharingResult when called, with plain values only (no
         reference to this solver, so that a solution holding it pickles alone)."""
-        j = len(self._setup.joint_names)
-        return converged_result, (self._converged, out, out[-j:], value, iterations,
+        return converged_result, (self._converged, out, None, value, iterations,
                                   *self.paper_bounds_N, solve_time_s)
 
     def _converged_result(self, out: np.ndarray, tau: np.ndarray, value: float, iterations: int,

@@ -285,7 +285,8 @@ class PostureSolver:
                              "model is solved with its package's curves. Leave check= out.")
         if joint_angles_rad is None:
             raise ValueError(f"Give the joint angles ({', '.join(self.model.joint_names)}) in rad.")
-        if _is_batch(joint_angles_rad):
+        if (joint_angles_rad.ndim == 2 if type(joint_angles_rad) is np.ndarray
+                else _is_batch(joint_angles_rad)):
             return self._solve_batch(joint_angles_rad, loads, out=out, chunk_size=chunk_size,
                                      threads=threads, batched=batched, executor=executor)
         if out is not None:
