@@ -12,7 +12,6 @@ Forces are tensions in N (positive when pulling), activations dimensionless.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -194,6 +193,23 @@ _SOLUTION_DEFAULTS = {f.name: f.default for f in dataclasses.fields(PostureSolut
                       if f.default is not dataclasses.MISSING}
 
 
+class _OnFirstRead:
+    """A field of :class:`_BuiltOnRead` built by the decorated method on its first read, then
+    kept as the instance's own attribute (which the class's descriptor then no longer sees):
+    ``functools.cached_property`` without its lock, whose cost is a good part of a build here.
+    Two threads reading at once may both build it, the same value from the same arrays."""
+
+    def __init__(self, build: Any) -> None:
+        self.build, self.name = build, build.__name__
+        self.__doc__ = build.__doc__
+
+    def __get__(self, instance: Any, owner: Any = None) -> Any:
+        if instance is None:
+            return self
+        value = vars(instance)[self.name] = self.build(instance)
+        return value
+
+
 class _BuiltOnRead(PostureSolution):
     """The :class:`PostureSolution` of the fast backend's one-posture path where the compiled
     kernel converged (status OPTIMAL): the same solution, whose ``statics``, ``hill`` and
@@ -226,15 +242,15 @@ class _BuiltOnRead(PostureSolution):
             hill, sharing, forces_N)
         return self
 
-    @functools.cached_property
+    @_OnFirstRead
     def statics(self) -> Statics:  # type: ignore[override]
         return Statics._made(**vars(self)["_statics_fields"])
 
-    @functools.cached_property
+    @_OnFirstRead
     def hill(self) -> HillState | None:  # type: ignore[override]
         return HillState._made(*vars(self)["_hill_arrays"])
 
-    @functools.cached_property
+    @_OnFirstRead
     def sharing(self) -> SharingResult:  # type: ignore[override]
         values = vars(self)
         build, arguments = values["_sharing_parts"]

@@ -194,10 +194,10 @@ class Statics:
         for name, value in arrays.items():
             value.setflags(write=False)
             fields[name] = value
-        shape = arrays["gravity_torque_Nm"].shape
+        zeros = _read_only_zeros(arrays["gravity_torque_Nm"].shape)
         for name in _ZERO_BY_DEFAULT:
             if name not in arrays:
-                fields[name] = _read_only_zeros(shape)
+                fields[name] = zeros
         fields.setdefault("qpos", None)
         fields["curves"] = None
         return self
