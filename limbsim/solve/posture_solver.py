@@ -320,7 +320,7 @@ class PostureSolver:
         when first read (:class:`limbsim.solve.posture_result._BuiltOnRead`): building them
         costs more Python than the force sharing. Everywhere else they are built here.
         """
-        loads = list(loads)
+        loads = tuple(loads)
         tic = time.perf_counter()
         engine = self._engines.get((1, 1)) or self._engine(1, 1)
         if engine is not None:  # the Statics' fields (the Statics itself when it is needed)
@@ -354,7 +354,7 @@ class PostureSolver:
                     statics=fields, hill=(self.model.muscle_parameters.names, fibre, f_ce, f_pe),
                     sharing=fs._converged_parts(out, value, iterations, toc - started),
                     forces_N=out[:k], activations=out[3 * k:4 * k], balanced_joints=self.balanced,
-                    loads=tuple(loads), slack_muscles=slack)
+                    loads=loads, slack_muscles=slack)
         A = fields["moment_arms_m"].take(rows, 0)
         tau = fields["required_torque_Nm"].take(rows)
         direction = None
@@ -391,7 +391,7 @@ class PostureSolver:
                       where=hill.active_force_N > 0)
         self._timings[1] += time.perf_counter() - toc
         return PostureSolution._made(statics=st, sharing=res, hill=hill, activations=activations,
-                                     balanced_joints=self.balanced, loads=tuple(loads),
+                                     balanced_joints=self.balanced, loads=loads,
                                      max_load_N=res.max_load_scale, min_load_N=res.min_load_scale,
                                      slack_muscles=slack)
 

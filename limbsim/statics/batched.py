@@ -508,7 +508,9 @@ class FastStatics:
         np.negative(gravity, out=gravity)
         total = 0.0
         if loads:
-            generalised = np.zeros(coupling.shape[0])
+            # the loads' generalised force, summed from 0: the first term lands in place and
+            # += 0.0 turns its -0.0 to 0.0, as 0.0 + term does (bit for bit, one call less)
+            generalised = None
             jac, term = self._jac, self._term
             for item in loads:
                 if isinstance(item, PointLoad):
@@ -521,15 +523,21 @@ class FastStatics:
                     point += xpos
                     mujoco.mj_jac(m, d, jac, None, point, body)
                     force = item.force_N
-                    _dot(jac.T, np.asarray(force), out=term)
-                    generalised += term
                     total += math.hypot(*force)
+                    vector = np.asarray(force)
                 elif isinstance(item, BodyMoment):
                     mujoco.mj_jacBody(m, d, None, jac, model.body_id(item.body))
-                    _dot(jac.T, np.asarray(item.moment_Nm), out=term)
-                    generalised += term
+                    vector = np.asarray(item.moment_Nm)
                 else:
                     raise TypeError(f"Loads must be PointLoad or BodyMoment; got {item!r}.")
+                if generalised is None:
+                    generalised = _dot(jac.T, vector)
+                    generalised += 0.0
+                else:
+                    _dot(jac.T, vector, out=term)
+                    generalised += term
+            if generalised is None:  # an empty iterable that was not empty-looking
+                generalised = np.zeros(coupling.shape[0])
             load = _dot(generalised, coupling)
             for (_qi, j, dof, *_rest), slope in zip(followers, slopes):
                 load[j] = load.item(j) + generalised.item(dof) * slope
