@@ -19,6 +19,16 @@ compiles it ahead of time (after installing, or when building an image). It is l
 first single-posture solve or batch of a :class:`~limbsim.sharing.dual_newton.FastSharing`;
 :class:`limbsim.PostureSolver` with ``backend="fast"`` solves one posture in its constructor,
 so that no solve pays for it.
+
+The three objectives cost the same here but for their Newton iterations: F01, F02 and F03 run
+the same kernels, the same post-processing and the same Python around them
+(:meth:`limbsim.solve.posture_solver.PostureSolver._solve_one`), and differ only in the
+exponent and weights Newton is given. On ``benchmarks/run.py``'s workload (300 postures
+uniform in the joint ranges, 0-100 N at the hand end; all solved in the kernel) they take 1.5,
+5.6 and 1.4 iterations a posture, and :func:`solve_rows` 5.5, 8.2 and 6.0 µs (CPU time, best
+of 15 rounds, 2 shared cores), within the ~75-80 µs of a whole ``solve``: F03 is not slower
+than F01. The 60 % that issue #21 quoted (F03 against F01, one posture at a time) was the
+order of its measurements on a shared machine (see docs/speed.md, "F03 against F01").
 """
 
 from __future__ import annotations
@@ -45,13 +55,14 @@ class Kernels(NamedTuple):
     """The compiled functions: the method's :func:`newton
     <limbsim.sharing.dual_newton_kernels.newton>` and :func:`newton_many
     <limbsim.sharing.dual_newton_kernels.newton_many>`, and :func:`finish_one`,
-    :func:`solve_one` and :func:`solve_packed`."""
+    :func:`solve_one`, :func:`solve_packed` and :func:`solve_rows`."""
 
     newton: Any
     newton_many: Any
     finish_one: Any
     solve_one: Any
     solve_packed: Any
+    solve_rows: Any
 
 
 # --------------------------------------------------------------------------- plain Python
@@ -240,6 +251,37 @@ def solve_packed(arms, tau, direction, active, passive, muscles, params, extra):
                      direction, extra, active, passive, params[3:])
 
 
+def solve_rows(arms, rows, required, per_newton, active, passive, muscles, params, extra):
+    """:func:`solve_packed` of one posture's statics as
+    :meth:`limbsim.statics.batched.FastStatics.compute_one` gives them, the balanced joints
+    picked here: ``arms`` (Z, K) m, ``required`` (Z,) N·m and ``per_newton`` (Z,) N·m per N of
+    load of every joint; ``rows`` (J,) the balanced joints' indices. The moment arms, the
+    torque ``tau = required[rows]`` and the load direction ``-per_newton[rows]`` are the ones
+    the caller would take (the same numbers, so the same answer), without the three numpy
+    calls. Returns solve_packed's, its array followed by ``tau``: ``[forces (K) | lower_dual
+    (K) | upper_dual (K) | activations (K) | residual (J) | dual (J) | tau (J)]``."""
+    j = rows.shape[0]
+    k = arms.shape[1]
+    picked = np.empty((j, k))
+    tau = np.empty(j)
+    direction = np.empty(j)
+    for a in range(j):
+        z = rows[a]
+        for kk in range(k):
+            picked[a, kk] = arms[z, kk]
+        tau[a] = required[z]
+        direction[a] = -per_newton[z]
+    iterations, outcome, value, holds, out = solve_packed(picked, tau, direction, active, passive,
+                                                          muscles, params, extra)
+    n = out.shape[0]
+    full = np.empty(n + j)
+    for i in range(n):
+        full[i] = out[i]
+    for a in range(j):
+        full[n + a] = tau[a]
+    return iterations, outcome, value, holds, full
+
+
 # --------------------------------------------------------------------------- compiled
 
 _COMPILED: list[Kernels | None] = []
@@ -286,14 +328,15 @@ cannot spare; ``{cache}`` is the cache folder."""
 
 def _jit(numba: Any) -> Kernels:
     jit = numba.njit(cache=True, nogil=True)
-    global _solve_sym, _finite, _holds_extra, newton_one, finish_one, solve_one
+    global _solve_sym, _finite, _holds_extra, newton_one, finish_one, solve_one, solve_packed
     # the helpers are compiled first and rebound, so the kernels call compiled code
     _solve_sym, _finite, _holds_extra = (jit(f) for f in (_solve_sym, _finite, _holds_extra))
     method = dnk.compiled_kernels(numba)
     newton_one = method.newton
     finish_one, solve_one = jit(finish_one), jit(solve_one)
-    compiled = Kernels(method.newton, method.newton_many, finish_one, solve_one,
-                       jit(solve_packed))
+    solve_packed = jit(solve_packed)
+    compiled = Kernels(method.newton, method.newton_many, finish_one, solve_one, solve_packed,
+                       jit(solve_rows))
     cold = _cold_cache(compiled)  # (the dispatchers compile on their first call, in _warm)
     if cold is not None:
         logger.warning(COMPILING_MESSAGE.format(cache=cold))
@@ -333,5 +376,7 @@ def _warm(k: Kernels) -> None:
         k.newton_many(at[None], tau[None], lo[None], hi[None], c, p, True, params)
         k.finish_one(at, tau, c, c, x, nu, lo, hi, 1.0, 1, tau, 1e-6)
         k.solve_one(at, c, c, tau, lo, hi, lo, hi, c, p, 1, 1.0, tau, 1e-6, c, lo, params)
-        k.solve_packed(at, tau, tau, c, lo, np.stack([c, c, c, lo, hi, lo, hi]),
-                       np.concatenate([[p, 1.0, 1.0], params]), 1e-6)
+        muscles = np.stack([c, c, c, lo, hi, lo, hi])
+        packed = np.concatenate([[p, 1.0, 1.0], params])
+        k.solve_packed(at, tau, tau, c, lo, muscles, packed, 1e-6)
+        k.solve_rows(at, np.arange(2), tau, tau, c, lo, muscles, packed, 1e-6)

@@ -164,7 +164,7 @@ class PostureSolution:
 
     def forces_by_name(self) -> dict[str, float]:
         """Muscle (string) -> tension, N."""
-        return {n: float(f) for n, f in zip(self.muscle_names, self.sharing.forces_N)}
+        return {n: float(f) for n, f in zip(self.muscle_names, self.forces_N)}
 
     def activations_by_name(self) -> dict[str, float]:
         """Muscle (string) -> activation, dimensionless."""
@@ -191,6 +191,94 @@ class PostureSolution:
 
 _SOLUTION_DEFAULTS = {f.name: f.default for f in dataclasses.fields(PostureSolution)
                       if f.default is not dataclasses.MISSING}
+
+
+class _OnFirstRead:
+    """A field of :class:`_BuiltOnRead` built by the decorated method on its first read, then
+    kept as the instance's own attribute (which the class's descriptor then no longer sees):
+    ``functools.cached_property`` without its lock, whose cost is a good part of a build here.
+    Two threads reading at once may both build it, the same value from the same arrays."""
+
+    def __init__(self, build: Any) -> None:
+        self.build, self.name = build, build.__name__
+        self.__doc__ = build.__doc__
+
+    def __get__(self, instance: Any, owner: Any = None) -> Any:
+        if instance is None:
+            return self
+        value = vars(instance)[self.name] = self.build(instance)
+        return value
+
+
+class _BuiltOnRead(PostureSolution):
+    """The :class:`PostureSolution` of the fast backend's one-posture path where the compiled
+    kernel converged (status OPTIMAL): the same solution, whose ``statics``, ``hill`` and
+    ``sharing`` are built from the arrays the solve made when first read, and kept. Building
+    the three (read-only flags on a dozen arrays, views of the kernel's one output array, a
+    few dicts) costs more Python than the force sharing itself (~15-25 µs a posture on the
+    paper's arm); a caller who reads only the activations, the forces, ``success`` or
+    ``status`` does not pay it, and one who reads them pays it once. Made by
+    :meth:`_made_on_read`; the constructor and ``dataclasses.replace`` set every field, as for
+    any PostureSolution."""
+
+    @classmethod
+    def _made_on_read(cls, statics: Statics | Mapping[str, Any], hill: tuple[Any, ...],
+                      sharing: tuple[Any, tuple[Any, ...]], forces_N: np.ndarray,
+                      **fields: Any) -> PostureSolution:
+        """``statics``: the Statics, or the keyword arguments of ``Statics._made`` that build
+        it; ``hill``: the arguments of ``HillState._made``; ``sharing``: (a function, its
+        arguments) that builds the converged SharingResult; ``forces_N``: its forces (K,),
+        read-only (the result built later holds this same array); ``fields``: the other
+        fields, as :meth:`PostureSolution._made` takes them (``activations`` a (K,) float64
+        array made for it alone)."""
+        self = object.__new__(cls)
+        values = vars(self)
+        # the fields left out read their defaults from the class, as the dataclass stores them
+        # (and hill, built on read, must not be an instance attribute)
+        values.update(fields)
+        values["activations"].setflags(write=False)
+        values["statics" if isinstance(statics, Statics) else "_statics_fields"] = statics
+        values["_hill_arrays"], values["_sharing_parts"], values["_forces_N"] = (
+            hill, sharing, forces_N)
+        return self
+
+    @_OnFirstRead
+    def statics(self) -> Statics:  # type: ignore[override]
+        return Statics._made(**vars(self)["_statics_fields"])
+
+    @_OnFirstRead
+    def hill(self) -> HillState | None:  # type: ignore[override]
+        return HillState._made(*vars(self)["_hill_arrays"])
+
+    @_OnFirstRead
+    def sharing(self) -> SharingResult:  # type: ignore[override]
+        values = vars(self)
+        build, arguments = values["_sharing_parts"]
+        result = build(*arguments)
+        vars(result)["forces_N"] = values["_forces_N"]  # the one handed out already, if read
+        return result
+
+    @property
+    def forces_N(self) -> np.ndarray:
+        """(K,) muscle tensions [N]."""
+        values = vars(self)
+        return values["sharing"].forces_N if "sharing" in values else values["_forces_N"]
+
+    @property
+    def muscle_names(self) -> tuple[str, ...]:
+        values = vars(self)
+        if "statics" in values:
+            return values["statics"].muscle_names
+        return values["_statics_fields"]["muscle_names"]  # what the statics will hold
+
+    @property
+    def success(self) -> bool:
+        """True when the posture was solved (``status is Status.OPTIMAL``)."""
+        return True if "sharing" not in vars(self) else self.sharing.success
+
+    @property
+    def status(self) -> Status:
+        return Status.OPTIMAL if "sharing" not in vars(self) else self.sharing.status
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)

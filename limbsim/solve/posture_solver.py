@@ -47,7 +47,7 @@ import limbsim.model.registry as model_registry
 from limbsim.solve.mujoco_muscle_solver import MuJoCoMuscleSolver
 from limbsim.solve.batch_parts import BatchSink, concatenate_parts
 from limbsim.solve.exact_largest_load import exact_largest_load, exact_largest_loads, unit_point_loads
-from limbsim.solve.posture_result import PostureBatch, PostureSolution
+from limbsim.solve.posture_result import PostureBatch, PostureSolution, _BuiltOnRead
 from limbsim.sharing import (DUAL_NEWTON, SLSQP, Bounds, ForceSharingProblem, Objective, SharingBatch, SharingResult)
 from limbsim.sharing import _Posture  # a validated posture, as Formulation.posture returns it
 
@@ -282,7 +282,8 @@ class PostureSolver:
                              "model is solved with its package's curves. Leave check= out.")
         if joint_angles_rad is None:
             raise ValueError(f"Give the joint angles ({', '.join(self.model.joint_names)}) in rad.")
-        if _is_batch(joint_angles_rad):
+        if (joint_angles_rad.ndim == 2 if type(joint_angles_rad) is np.ndarray
+                else _is_batch(joint_angles_rad)):
             return self._solve_batch(joint_angles_rad, loads, out=out, chunk_size=chunk_size,
                                      threads=threads, batched=batched, executor=executor)
         if out is not None:
@@ -309,29 +310,53 @@ class PostureSolver:
 
     def _solve_one(self, joint_angles_rad: Sequence[float] | np.ndarray,
                    loads: Iterable[PointLoad | BodyMoment]) -> PostureSolution:
-        """:meth:`solve` of one posture: statics, Hill state, force sharing, activations."""
-        loads = list(loads)
+        """:meth:`solve` of one posture: statics, Hill state, force sharing, activations.
+
+        Where the compiled kernel solves the posture (the fast backend's common case), the
+        solution's ``statics``, ``hill`` and ``sharing`` are built from the arrays made here
+        when first read (:class:`limbsim.solve.posture_result._BuiltOnRead`): building them
+        costs more Python than the force sharing. Everywhere else they are built here.
+        """
+        loads = tuple(loads)
         tic = time.perf_counter()
         engine = self._engines.get((1, 1)) or self._engine(1, 1)
-        if engine is not None:
-            st = engine.compute_one(joint_angles_rad, loads)
+        if engine is not None:  # the Statics' fields (the Statics itself when it is needed)
+            st, fields = None, engine._compute_one_fields(joint_angles_rad, loads)
         else:
             st = self.statics_solver.compute(joint_angles_rad, loads)
+            fields = vars(st)
         toc = time.perf_counter()
         self._timings[0] += toc - tic
-        hill, slack = self._hill(st)
-        rows = self._row_index
-        A = st.moment_arms_m.take(rows, 0)
-        tau = st.required_torque_Nm.take(rows)
+        fibre, f_ce, f_pe, slack = self._hill_arrays(fields["mtu_length_m"])
         total, with_moments = 0.0, False
         for ld in loads:
             if isinstance(ld, PointLoad):
                 total += math.hypot(*ld.force_N)
             else:
                 with_moments = True
+        fs = self._fast_sharing
+        rows = self._row_index
+        started = None  # when the compiled kernel was tried
+        if fs is not None and st is None and not with_moments:  # the kernel picks the rows
+            started = time.perf_counter()
+            self._timings[1] += started - toc
+            solved = fs._solve_rows(fields["moment_arms_m"], rows, fields["required_torque_Nm"],
+                                    fields["load_torque_per_newton_Nm"], f_ce, f_pe, total)
+            toc = time.perf_counter()
+            self._timings[2] += toc - started
+            if solved is not None:  # converged in the kernel, activations too
+                out, iterations, value = solved
+                k = f_ce.shape[0]
+                return _BuiltOnRead._made_on_read(
+                    statics=fields, hill=(self.model.muscle_parameters.names, fibre, f_ce, f_pe),
+                    sharing=fs._converged_parts(out, value, iterations, toc - started),
+                    forces_N=out[:k], activations=out[3 * k:4 * k], balanced_joints=self.balanced,
+                    loads=loads, slack_muscles=slack)
+        A = fields["moment_arms_m"].take(rows, 0)
+        tau = fields["required_torque_Nm"].take(rows)
         direction = None
         if total > 0:
-            per_newton = st.load_torque_per_newton_Nm
+            per_newton = fields["load_torque_per_newton_Nm"]
             if with_moments:  # Statics scales the moments too; only the point loads are scaled
                 per_newton = self.statics_solver.compute(
                     joint_angles_rad, unit_point_loads(
@@ -339,22 +364,18 @@ class PostureSolver:
             direction = -per_newton.take(rows)
         tic = time.perf_counter()
         self._timings[1] += tic - toc
-        if self._fast_sharing is None:
+        if st is None:
+            st = Statics._made(**fields)
+        hill = HillState._made(self.model.muscle_parameters.names, fibre, f_ce, f_pe)
+        if fs is None:
             extra = {} if direction is None else dict(load_torque_per_newton_Nm=direction,
                                                       load_N=total)
             state = dict(active_force_N=hill.active_force_N,
                          passive_force_N=hill.passive_force_N)
             res = self.problem.solve(A, tau, **state, **extra)
-        else:
-            res, activations = self._fast_sharing._solve_made(
-                A, tau, hill.active_force_N, hill.passive_force_N, direction, total, tic)
-            if res is not None:  # converged in the kernel, activations too
-                toc = time.perf_counter()
-                self._timings[2] += toc - tic
-                return PostureSolution._made(statics=st, sharing=res, hill=hill,
-                                             activations=activations, balanced_joints=self.balanced,
-                                             loads=tuple(loads), slack_muscles=slack)
-            res = self._fast_sharing_one(A, tau, hill, direction, total, tic)
+        else:  # (its solve time counts from the kernel's try)
+            res = self._fast_sharing_one(A, tau, hill, direction, total,
+                                         tic if started is None else started)
         if total > 0 and not res.success:
             res = exact_largest_load(
                 self.statics_solver, self._rows, res, joint_angles_rad,
@@ -368,7 +389,7 @@ class PostureSolver:
                       where=hill.active_force_N > 0)
         self._timings[1] += time.perf_counter() - toc
         return PostureSolution._made(statics=st, sharing=res, hill=hill, activations=activations,
-                                     balanced_joints=self.balanced, loads=tuple(loads),
+                                     balanced_joints=self.balanced, loads=loads,
                                      max_load_N=res.max_load_scale, min_load_N=res.min_load_scale,
                                      slack_muscles=slack)
 
@@ -441,11 +462,18 @@ class PostureSolver:
 
     def _hill(self, st: Statics) -> tuple[HillState, tuple[str, ...]]:
         """Hill state at the posture's lengths; slack strings get zero F_CE and F_PE."""
-        mus = self.model.muscle_parameters
-        fibre, f_ce, f_pe, slack_mask = self._hill_curves().at(st.mtu_length_m)
-        slack = tuple(n for n, s in zip(mus.names, slack_mask) if s) if slack_mask.any() else ()
-        return HillState(names=mus.names, fibre_length_m=fibre, active_force_N=f_ce,
-                         passive_force_N=f_pe), slack
+        fibre, f_ce, f_pe, slack = self._hill_arrays(st.mtu_length_m)
+        return HillState._made(self.model.muscle_parameters.names, fibre, f_ce, f_pe), slack
+
+    def _hill_arrays(self, mtu_length_m: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[str, ...]]:
+        """:meth:`_hill`'s fibre lengths, F_CE, F_PE (K,) and slack strings, without the
+        HillState."""
+        fibre, f_ce, f_pe, slack_mask = self._hill_curves().at(mtu_length_m)
+        # np.count_nonzero: the mask's test without a ufunc reduction (~1 µs less than .any())
+        slack = (tuple(n for n, s in zip(self.model.muscle_parameters.names, slack_mask) if s)
+                 if np.count_nonzero(slack_mask) else ())
+        return fibre, f_ce, f_pe, slack
 
     # ------------------------------------------------------------------ many postures
 
