@@ -245,13 +245,7 @@ class MuscleCurveTable:
 
     def _made(self, lengths: np.ndarray, active: np.ndarray, passive: np.ndarray) -> MuscleCurves:
         """The curves of (K,) arrays made for them alone (made read-only here; no copies)."""
-        curves = object.__new__(MuscleCurves)  # every array is ours and checked: no copies
-        lengths.setflags(write=False)
-        active.setflags(write=False)
-        passive.setflags(write=False)
-        vars(curves).update(muscle_names=self.muscle_names, length_m=lengths, fmax_N=self.fmax_N,
-                            active_force_N=active, passive_force_N=passive)
-        return curves
+        return made_curves(self.muscle_names, self.fmax_N, lengths, active, passive)
 
     def _vectorised(self, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(F0 FL(L), F_PE(L))`` by MuJoCo's formulas (see the class docstring): one compiled
@@ -316,6 +310,19 @@ class MuscleCurveTable:
                 if not np.all(np.abs(np.stack(fast) - exact) <= scale):
                     return False
         return True
+
+
+def made_curves(muscle_names: tuple[str, ...], fmax_N: np.ndarray, lengths: np.ndarray,
+                active: np.ndarray, passive: np.ndarray) -> MuscleCurves:
+    """:class:`MuscleCurves` of (K,) float64 arrays made for them alone and already checked
+    (made read-only here; no copies): the statics' hot path."""
+    curves = object.__new__(MuscleCurves)
+    lengths.setflags(write=False)
+    active.setflags(write=False)
+    passive.setflags(write=False)
+    vars(curves).update(muscle_names=muscle_names, length_m=lengths, fmax_N=fmax_N,
+                        active_force_N=active, passive_force_N=passive)
+    return curves
 
 
 def activation_from_force(curves: MuscleCurves, forces_N: Any) -> np.ndarray:

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from limbsim.model.model import Model
-from limbsim.muscles.mujoco_muscle import ACTIVATION_TOL, MuscleCurves
+from limbsim.muscles.mujoco_muscle import ACTIVATION_TOL, MuscleCurves, made_curves
 from limbsim.muscles.mujoco_muscle_compiled import TERMS
 from limbsim.sharing import SharingBatch
 from limbsim.sharing.result import _CODE, _OPTIMAL_CODE, Outcome  # the batch's status codes
@@ -40,7 +40,8 @@ from limbsim.solve.closed_loop import (ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, Bala
                                       check_balance_at)
 from limbsim.solve.closed_loop import _plan as closed_loop_plan
 from limbsim.solve.mujoco_compiled_loop import compiled as compiled_loop
-from limbsim.solve.posture_result import PostureBatch, PostureSolution
+from limbsim.solve.posture_result import PostureBatch, PostureSolution, _BuiltOnRead
+from limbsim.sharing.dual_newton import converged_result
 from limbsim.statics.mechanics import Statics
 from limbsim.solve.mujoco_row_kernel import SETTLED
 from limbsim.statics.general import (LARGEST_SQUARABLE, SiteLoad, run_stages, site_load_force,
@@ -174,11 +175,12 @@ class RowLoop:
             self._one_call = (key, args, qbuf, work[-1], rows)
         _, args, qbuf, states, rows = self._one_call
         qbuf[0] = qpos
+        started = time.perf_counter()
         self._compiled(*args)
         if states[0] != SETTLED:
             return None
         return solution_of_row(self.model, self.sharing, rows, qbuf[0], 0, loads, None, check,
-                               backend_note)
+                               backend_note, time.perf_counter() - started)
 
     def run(self, qpos_rows: np.ndarray, loads: tuple[SiteLoad, ...], check: bool, *,
             one: bool = False) -> FastRows:
@@ -289,30 +291,31 @@ class RowLoop:
 
 def solution_of_row(model: Model, sharing: Any, rows: FastRows, qpos: np.ndarray, i: int,
                     loads: tuple[SiteLoad, ...], closed: BalanceCheck | None, check: bool,
-                    backend_note: str) -> PostureSolution:
-    """The :class:`PostureSolution` of settled row ``i`` (``qpos`` its configuration), as the
-    one-posture path builds it from the same numbers (its statics, curves and force-sharing
-    result by their unchecked constructors, on copies of the row's arrays); ``closed`` is the
-    row's check (None: built from the row's arrays where ``check``)."""
+                    backend_note: str, solve_time_s: float = 0.0) -> PostureSolution:
+    """The :class:`PostureSolution` of settled row ``i`` (``qpos`` its configuration), equal to
+    the one the one-posture path builds from the same numbers; its statics and force-sharing
+    result are built from copies of the row's arrays when first read
+    (:class:`~limbsim.solve.posture_result._BuiltOnRead`). ``closed`` is the row's check (None:
+    built from the row's arrays where ``check``); ``solve_time_s`` the force-sharing result's
+    time (the loop's, per row)."""
+    k = rows.lengths_m.shape[1]
     lengths, active, passive = (rows.lengths_m[i].copy(), rows.active_force_N[i].copy(),
                                 rows.passive_force_N[i].copy())
     terms = rows.terms_Nm[i].copy()
-    gravity, passive_t, other, constraint, load, required = terms
-    magnitude = float(sum(math.hypot(*ld.force_N) for ld in loads))  # as the statics' load_N
-    per_newton = dict(load_torque_per_newton_Nm=load / magnitude) if magnitude > 0 else {}
     qpos = qpos.copy()
-    statics = Statics._made(
-        joint_names=model.balanced, muscle_names=model.muscle_names,
-        angles_rad=qpos[model._balanced_qpos], mtu_length_m=lengths,
-        moment_arms_m=rows.moment_arms_m[i].copy(), gravity_torque_Nm=gravity,
-        load_torque_Nm=load, required_torque_Nm=required, **per_newton,
-        passive_torque_Nm=passive_t, other_actuator_torque_Nm=other,
-        constraint_torque_Nm=constraint, qpos=qpos)
-    vars(statics).update(load_N=magnitude,
-                         curves=model.muscle_curve_table._made(lengths, active, passive))
-    result = sharing._converged_result(rows.sharing_out[i].copy(), terms[5].copy(), float(rows.objective_value[i]),
-                                       int(rows.iterations[i]), passive.copy(), passive + active,
-                                       time.perf_counter())
+    out = rows.sharing_out[i].copy()
+    out.setflags(write=False)  # and so every view of it
+    magnitude = float(sum(math.hypot(*ld.force_N) for ld in loads))  # as the statics' load_N
+    statics = (_statics_of_row, (model.balanced, model.muscle_names, model._balanced_qpos,
+                                 model.muscle_curve_table.fmax_N, lengths, active, passive,
+                                 rows.moment_arms_m[i].copy(), terms, qpos, magnitude))
+    lower, upper = passive.copy(), passive + active
+    lower.setflags(write=False)
+    upper.setflags(write=False)
+    tau = terms[5].copy()
+    tau.setflags(write=False)
+    result = (converged_result, (sharing._converged, out, tau, float(rows.objective_value[i]),
+                                 int(rows.iterations[i]), lower, upper, solve_time_s))
     note = "" if check else "not checked (check=False)."
     if check and closed is None:
         closed = _balance_check(coordinate_names=model.balanced, muscle_names=model.muscle_names,
@@ -321,10 +324,29 @@ def solution_of_row(model: Model, sharing: Any, rows: FastRows, qpos: np.ndarray
                                 tension_N=rows.tension_N[i].copy(), tolerance_Nm=BALANCE_TOL_NM)
     values = qpos.tolist()
     posture = {c.name: values[c.qpos_index] for c in model.coordinates}
-    return PostureSolution._made(
-        statics=statics, sharing=result, activations=rows.activations[i].copy(),
-        balanced_joints=model.balanced, posture=posture, loads=loads, max_load_N=None,
-        min_load_N=None, closed_loop=closed, closed_loop_note=note, backend_note=backend_note)
+    return _BuiltOnRead._made_on_read(
+        statics=statics, hill=None, sharing=result, forces_N=out[:k],
+        activations=rows.activations[i].copy(), balanced_joints=model.balanced, posture=posture,
+        loads=loads, closed_loop=closed, closed_loop_note=note, backend_note=backend_note)
+
+
+def _statics_of_row(balanced: tuple[str, ...], muscle_names: tuple[str, ...],
+                    balanced_qpos: np.ndarray, fmax_N: np.ndarray, lengths: np.ndarray,
+                    active: np.ndarray, passive: np.ndarray, arms: np.ndarray, terms: np.ndarray,
+                    qpos: np.ndarray, load_N: float) -> Statics:
+    """The statics of one row (arrays of its own; plain values, so that a solution holding
+    them pickles without its model), as
+    :func:`~limbsim.statics.general.musculoskeletal_statics` builds them from the same numbers."""
+    gravity, passive_t, other, constraint, load, required = terms
+    per_newton = dict(load_torque_per_newton_Nm=load / load_N) if load_N > 0 else {}
+    statics = Statics._made(
+        joint_names=balanced, muscle_names=muscle_names, angles_rad=qpos[balanced_qpos],
+        mtu_length_m=lengths, moment_arms_m=arms, gravity_torque_Nm=gravity, load_torque_Nm=load,
+        required_torque_Nm=required, **per_newton, passive_torque_Nm=passive_t,
+        other_actuator_torque_Nm=other, constraint_torque_Nm=constraint, qpos=qpos)
+    vars(statics).update(load_N=load_N,
+                         curves=made_curves(muscle_names, fmax_N, lengths, active, passive))
+    return statics
 
 
 class RowSolutions(Sequence):

@@ -225,26 +225,39 @@ class _BuiltOnRead(PostureSolution):
     def _made_on_read(cls, statics: Statics | Mapping[str, Any], hill: tuple[Any, ...],
                       sharing: tuple[Any, tuple[Any, ...]], forces_N: np.ndarray,
                       **fields: Any) -> PostureSolution:
-        """``statics``: the Statics, or the keyword arguments of ``Statics._made`` that build
-        it; ``hill``: the arguments of ``HillState._made``; ``sharing``: (a function, its
-        arguments) that builds the converged SharingResult; ``forces_N``: its forces (K,),
-        read-only (the result built later holds this same array); ``fields``: the other
-        fields, as :meth:`PostureSolution._made` takes them (``activations`` a (K,) float64
-        array made for it alone)."""
+        """``statics``: the Statics, the keyword arguments of ``Statics._made`` that build it,
+        or (a function, its arguments) that builds it; ``hill``: the arguments of
+        ``HillState._made``, or None (MuJoCo's curves: no Hill state); ``sharing``: (a
+        function, its arguments) that builds the converged SharingResult; ``forces_N``: its
+        forces (K,), read-only (the result built later holds this same array); ``fields``: the
+        other fields, as :meth:`PostureSolution._made` takes them (``activations`` a (K,)
+        float64 array made for it alone)."""
         self = object.__new__(cls)
         values = vars(self)
         # the fields left out read their defaults from the class, as the dataclass stores them
-        # (and hill, built on read, must not be an instance attribute)
+        # (and hill, built on read, must not be an instance attribute unless there is none)
         values.update(fields)
         values["activations"].setflags(write=False)
-        values["statics" if isinstance(statics, Statics) else "_statics_fields"] = statics
-        values["_hill_arrays"], values["_sharing_parts"], values["_forces_N"] = (
-            hill, sharing, forces_N)
+        if isinstance(statics, Statics):
+            values["statics"] = statics
+        elif isinstance(statics, tuple):
+            values["_statics_parts"] = statics
+        else:
+            values["_statics_fields"] = statics
+        if hill is None:
+            values["hill"] = None
+        else:
+            values["_hill_arrays"] = hill
+        values["_sharing_parts"], values["_forces_N"] = sharing, forces_N
         return self
 
     @_OnFirstRead
     def statics(self) -> Statics:  # type: ignore[override]
-        return Statics._made(**vars(self)["_statics_fields"])
+        values = vars(self)
+        if "_statics_parts" in values:
+            build, arguments = values["_statics_parts"]
+            return build(*arguments)
+        return Statics._made(**values["_statics_fields"])
 
     @_OnFirstRead
     def hill(self) -> HillState | None:  # type: ignore[override]
@@ -267,8 +280,8 @@ class _BuiltOnRead(PostureSolution):
     @property
     def muscle_names(self) -> tuple[str, ...]:
         values = vars(self)
-        if "statics" in values:
-            return values["statics"].muscle_names
+        if "statics" in values or "_statics_fields" not in values:
+            return self.statics.muscle_names
         return values["_statics_fields"]["muscle_names"]  # what the statics will hold
 
     @property
