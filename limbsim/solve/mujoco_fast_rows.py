@@ -168,19 +168,22 @@ class RowLoop:
         if self._one_call is None or self._one_call[0] != key:
             work = self._workspace(1, True)
             total = float(sum(math.sqrt(sum(c * c for c in ld.force_N)) for ld in loads))
+            magnitude = float(sum(math.hypot(*ld.force_N) for ld in loads))
             qbuf = np.empty((1, self.model.mj_model.nq))
             rows = self._rows_of(work, np.zeros(1, dtype=bool), total, [None])
             args = (*self._head, *self._load_args(loads), total, self._jacp, bool(check),
                     *self._check_args, qbuf, *work)
-            self._one_call = (key, args, qbuf, work[-1], rows)
-        _, args, qbuf, states, rows = self._one_call
+            self._one_call = (key, args, qbuf, work[-1], _row_views(rows, 0), work[8], work[7],
+                              work[11], magnitude)
+        _, args, qbuf, states, row, value, iterations, max_qacc, magnitude = self._one_call
         qbuf[0] = qpos
         started = time.perf_counter()
         self._compiled(*args)
         if states[0] != SETTLED:
             return None
-        return solution_of_row(self.model, self.sharing, rows, qbuf[0], 0, loads, None, check,
-                               backend_note, time.perf_counter() - started)
+        return solution_of(self.model, self.sharing, row, float(value[0]), int(iterations[0]),
+                           float(max_qacc[0]), qbuf[0], loads, magnitude, None, check,
+                           backend_note, time.perf_counter() - started)
 
     def run(self, qpos_rows: np.ndarray, loads: tuple[SiteLoad, ...], check: bool, *,
             one: bool = False) -> FastRows:
@@ -293,40 +296,57 @@ def solution_of_row(model: Model, sharing: Any, rows: FastRows, qpos: np.ndarray
                     loads: tuple[SiteLoad, ...], closed: BalanceCheck | None, check: bool,
                     backend_note: str, solve_time_s: float = 0.0) -> PostureSolution:
     """The :class:`PostureSolution` of settled row ``i`` (``qpos`` its configuration), equal to
-    the one the one-posture path builds from the same numbers; its statics and force-sharing
-    result are built from copies of the row's arrays when first read
-    (:class:`~limbsim.solve.posture_result._BuiltOnRead`). ``closed`` is the row's check (None:
-    built from the row's arrays where ``check``); ``solve_time_s`` the force-sharing result's
-    time (the loop's, per row)."""
-    k = rows.lengths_m.shape[1]
-    lengths, active, passive = (rows.lengths_m[i].copy(), rows.active_force_N[i].copy(),
-                                rows.passive_force_N[i].copy())
-    terms = rows.terms_Nm[i].copy()
-    qpos = qpos.copy()
-    out = rows.sharing_out[i].copy()
-    out.setflags(write=False)  # and so every view of it
+    the one the one-posture path builds from the same numbers (:func:`solution_of` of the row's
+    arrays); ``closed`` is the row's check (None: built from the row's arrays where ``check``),
+    ``solve_time_s`` the force-sharing result's time (the loop's, per row)."""
     magnitude = float(sum(math.hypot(*ld.force_N) for ld in loads))  # as the statics' load_N
+    return solution_of(model, sharing, _row_views(rows, i), float(rows.objective_value[i]),
+                       int(rows.iterations[i]), float(rows.max_abs_qacc[i]), qpos, loads,
+                       magnitude, closed, check, backend_note, solve_time_s)
+
+
+def _row_views(rows: FastRows, i: int) -> tuple[np.ndarray, ...]:
+    """Row ``i``'s arrays, in :func:`solution_of`'s order."""
+    return (rows.lengths_m[i], rows.active_force_N[i], rows.passive_force_N[i],
+            rows.moment_arms_m[i], rows.terms_Nm[i], rows.sharing_out[i], rows.activations[i],
+            rows.balance_Nm[i], rows.qacc[i], rows.tension_N[i])
+
+
+def solution_of(model: Model, sharing: Any, row: tuple[np.ndarray, ...], value: float,
+                iterations: int, max_abs_qacc: float, qpos: np.ndarray,
+                loads: tuple[SiteLoad, ...], load_N: float, closed: BalanceCheck | None,
+                check: bool, backend_note: str, solve_time_s: float) -> PostureSolution:
+    """The solution of one settled row from its arrays ``row`` (:func:`_row_views`' order),
+    copied: its statics and force-sharing result are built from the copies when first read
+    (:class:`~limbsim.solve.posture_result._BuiltOnRead`); ``load_N`` the loads' magnitude as
+    the statics take it."""
+    lengths, active, passive, arms, terms, out, activations, balance, qacc, tension = row
+    k = lengths.shape[0]
+    lengths, active, passive, terms = lengths.copy(), active.copy(), passive.copy(), terms.copy()
+    qpos = qpos.copy()
+    out = out.copy()
+    out.setflags(write=False)  # and so every view of it
     statics = (_statics_of_row, (model.balanced, model.muscle_names, model._balanced_qpos,
                                  model.muscle_curve_table.fmax_N, lengths, active, passive,
-                                 rows.moment_arms_m[i].copy(), terms, qpos, magnitude))
+                                 arms.copy(), terms, qpos, load_N))
     lower, upper = passive.copy(), passive + active
     lower.setflags(write=False)
     upper.setflags(write=False)
     tau = terms[5].copy()
     tau.setflags(write=False)
-    result = (converged_result, (sharing._converged, out, tau, float(rows.objective_value[i]),
-                                 int(rows.iterations[i]), lower, upper, solve_time_s))
+    result = (converged_result, (sharing._converged, out, tau, value, iterations, lower, upper,
+                                 solve_time_s))
     note = "" if check else "not checked (check=False)."
     if check and closed is None:
         closed = _balance_check(coordinate_names=model.balanced, muscle_names=model.muscle_names,
-                                balance_Nm=rows.balance_Nm[i].copy(), qacc=rows.qacc[i].copy(),
-                                max_abs_qacc=float(rows.max_abs_qacc[i]),
-                                tension_N=rows.tension_N[i].copy(), tolerance_Nm=BALANCE_TOL_NM)
+                                balance_Nm=balance.copy(), qacc=qacc.copy(),
+                                max_abs_qacc=max_abs_qacc, tension_N=tension.copy(),
+                                tolerance_Nm=BALANCE_TOL_NM)
     values = qpos.tolist()
     posture = {c.name: values[c.qpos_index] for c in model.coordinates}
     return _BuiltOnRead._made_on_read(
         statics=statics, hill=None, sharing=result, forces_N=out[:k],
-        activations=rows.activations[i].copy(), balanced_joints=model.balanced, posture=posture,
+        activations=activations.copy(), balanced_joints=model.balanced, posture=posture,
         loads=loads, closed_loop=closed, closed_loop_note=note, backend_note=backend_note)
 
 
