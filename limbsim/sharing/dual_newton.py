@@ -340,41 +340,10 @@ class FastSharing:
 
     def row_constants(self) -> tuple[Any, ...]:
         """``(fmax, pcsa, c, p, objective code, scale, newton params, load headroom)``: what a
-        compiled caller of :func:`limbsim.solve.fast_one.solve_one` passes for this problem,
-        as :meth:`converged_one` passes it (:mod:`limbsim.solve.mujoco_row_kernel`)."""
+        compiled caller of :func:`limbsim.solve.fast_one.solve_one` passes for this problem, as
+        :meth:`_solve_posture` passes it (:mod:`limbsim.solve.mujoco_row_kernel`)."""
         return (self._fmax, self._pcsa, self._c, self._p, self._code, self._scale, self._params,
                 _LOAD_HEADROOM)
-
-    def converged_one(self, arms: np.ndarray, tau: np.ndarray, lower: np.ndarray,
-                      upper: np.ndarray, direction: np.ndarray | None, load: float
-                      ) -> tuple[int, float, np.ndarray] | None:
-        """One posture by the compiled kernel alone, when it settles it: ``(iterations,
-        objective value, out)``, ``out`` the kernel's one array ``[forces (K) | lower_dual (K) |
-        upper_dual (K) | - (K) | residual (J) | dual (J)]`` (:func:`limbsim.solve.fast_one.solve_one`),
-        exactly what :meth:`_solve_posture` builds its converged result from. None where the
-        kernel does not settle it alone (no kernels, a non-finite input, Newton not converged,
-        a load that may need the reference's load LP): the caller then solves the posture by
-        the one-posture path, which decides it.
-
-        Args:
-            arms: (J, K) moment arms [m]; tau: (J,) required torque [N·m] (writable float64,
-                as numba's kernels are compiled for).
-            lower, upper: (K,) force bounds [N] with ``lower <= upper``.
-            direction: (J,) torque per newton of the load, or None without a load; ``load``
-                its magnitude [N].
-        """
-        kernels = self._kernels
-        if kernels is None:
-            return None
-        fmax = self._fmax
-        loaded = direction is not None and load > 0.0
-        iterations, outcome, value, more, out = kernels.solve_one(
-            arms, fmax, self._pcsa, tau, lower / fmax, upper / fmax, lower, upper, self._c,
-            self._p, self._code, self._scale, direction if loaded else tau,
-            load * _LOAD_HEADROOM if loaded else 0.0, fmax, fmax, self._params)
-        if outcome != _NEWTON or (loaded and not more):
-            return None
-        return iterations, value, out
 
     def _solve_rows(self, arms: np.ndarray, rows: np.ndarray, required: np.ndarray,
                     per_newton: np.ndarray, active: np.ndarray, passive: np.ndarray,

@@ -257,6 +257,16 @@ def _plan(model: Model) -> _Plan:
     return plan
 
 
+def site_body(model: Model, plan: _Plan, site: str) -> tuple[int, int]:
+    """(site id, body id) of a load site: the body whose ``xfrc_applied`` carries its load, kept
+    in the check's plan."""
+    ids = plan.site_bodies.get(site)
+    if ids is None:
+        s = model.site_id(site)
+        ids = plan.site_bodies[site] = (s, int(model.mj_model.site_bodyid[s]))
+    return ids
+
+
 def check_balance(
     model: Model,
     posture: Mapping[str, float] | None,
@@ -338,11 +348,7 @@ def check_balance_at(
     if loads:
         site_xpos, xipos = d.site_xpos, d.xipos
         for load in loads:
-            ids = plan.site_bodies.get(load.site)
-            if ids is None:
-                site = model.site_id(load.site)
-                ids = plan.site_bodies[load.site] = (site, int(m.site_bodyid[site]))
-            site, body = ids
+            site, body = site_body(model, plan, load.site)
             fx, fy, fz = load.force_N
             # xfrc_applied acts at the body's centre of mass: move the force there with its moment
             # (r x f, r from the centre of mass to the site; three numbers, written out).

@@ -43,7 +43,7 @@ import numpy as np
 import limbsim.sharing.dual_newton_kernels as dnk
 from limbsim.sharing.dual_newton_kernels import _solve_sym_loops
 
-__all__ = ["COMPILING_MESSAGE", "INVALID", "Kernels", "kernels", "numba_wanted"]
+__all__ = ["COMPILING_MESSAGE", "INVALID", "Kernels", "compiled_once", "kernels", "numba_wanted"]
 
 logger = logging.getLogger(__name__)
 
@@ -298,11 +298,18 @@ def kernels() -> Kernels | None:
     Compiled (or loaded from numba's disk cache) on the first call, for float64 arrays, and
     kept for the process.
     """
+    return compiled_once(_COMPILED, _compile)
+
+
+def compiled_once(slot: list, compile_: Any) -> Any:
+    """``compile_()``'s result, made on the first call and kept in ``slot`` (a module's one-item
+    cache) for the process; None with ``LIMBSIM_NUMBA=0`` (asked at every call, so that the
+    numpy path can be chosen after a compile)."""
     if not numba_wanted():
         return None
-    if not _COMPILED:
-        _COMPILED.append(_compile())
-    return _COMPILED[0]
+    if not slot:
+        slot.append(compile_())
+    return slot[0]
 
 
 def _compile() -> Kernels | None:

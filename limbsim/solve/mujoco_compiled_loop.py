@@ -183,11 +183,7 @@ _COMPILED: list[Any] = []
 def compiled() -> Any:
     """``(the compiled loop, the function addresses)``, or None where it cannot run (see the
     module docstring); compiled or loaded from numba's cache once per process."""
-    if not fast_one.numba_wanted():
-        return None
-    if not _COMPILED:
-        _COMPILED.append(_compile())
-    return _COMPILED[0]
+    return fast_one.compiled_once(_COMPILED, _compile)
 
 
 def _compile() -> Any:

@@ -6,13 +6,14 @@ computations as its one-posture path, in the same order on the same inputs, but 
 results straight into the batch's arrays instead of building a statics, a curves, a
 force-sharing result, a closed-loop verdict and a solution object per posture:
 
-1. the statics (:func:`limbsim.statics.general.statics_at`: MuJoCo's stages at rest, the
-   muscle curves, the balanced terms);
-2. the force sharing by the dual Newton kernel
-   (:meth:`limbsim.sharing.dual_newton.FastSharing.converged_one`);
-3. the activations ``(F - F_PE) / (F0 FL)``;
-4. the closed-loop check in the statics' ``MjData``
-   (:func:`limbsim.solve.closed_loop.check_balance_at`).
+1. MuJoCo's stages at rest (those of :func:`limbsim.statics.general.statics_at`);
+2. one compiled row (:func:`limbsim.solve.mujoco_row_kernel.row`): the muscle curves, the
+   balanced terms, the bounds, the dual Newton force sharing and the activations;
+3. the closed-loop check in the statics' ``MjData`` (as
+   :func:`limbsim.solve.closed_loop.check_balance_at` runs it).
+
+:class:`RowLoop` runs the whole loop as one compiled call where it can
+(:mod:`limbsim.solve.mujoco_compiled_loop`), else the three steps from Python.
 
 A posture that this loop does not settle alone is marked in :attr:`FastRows.settled` and left to
 the one-posture path, which decides it as ``solve`` of that posture does: Newton not converged or
@@ -32,20 +33,21 @@ from typing import Any
 import numpy as np
 
 from limbsim.model.model import Model
-from limbsim.muscles.mujoco_muscle import ACTIVATION_TOL, MuscleCurves, made_curves
+from limbsim.muscles.mujoco_muscle import ACTIVATION_TOL, made_curves
 from limbsim.muscles.mujoco_muscle_compiled import TERMS
 from limbsim.sharing import SharingBatch
 from limbsim.sharing.result import _CODE, _OPTIMAL_CODE, Outcome  # the batch's status codes
 from limbsim.solve.closed_loop import (ACTIVATION_ROUNDOFF, BALANCE_TOL_NM, BalanceCheck, _balance_check,
                                       check_balance_at)
 from limbsim.solve.closed_loop import _plan as closed_loop_plan
+from limbsim.solve.closed_loop import site_body
 from limbsim.solve.mujoco_compiled_loop import compiled as compiled_loop
 from limbsim.solve.posture_result import PostureBatch, PostureSolution, _BuiltOnRead
 from limbsim.sharing.dual_newton import converged_result
 from limbsim.statics.mechanics import Statics
 from limbsim.solve.mujoco_row_kernel import SETTLED
-from limbsim.statics.general import (LARGEST_SQUARABLE, SiteLoad, run_stages, site_load_force,
-                                    statics_fields, statics_plan)
+from limbsim.statics.general import (LARGEST_SQUARABLE, SiteLoad, many_curves, run_stages,
+                                    site_load_force, statics_fields, statics_plan)
 
 __all__ = ["FastRows", "RowLoop", "RowSolutions", "batch_of_rows", "solution_of_row"]
 
@@ -276,20 +278,13 @@ class RowLoop:
         """(site ids, body ids, forces (L, 3)) of the loads, kept for the last loads given."""
         if self._loads is not None and self._loads[0] == loads:
             return self._loads[1]
-        sites = [self._site_body(ld.site) for ld in loads]
+        sites = [site_body(self.model, self._check_plan, ld.site) for ld in loads]
         args = (np.array([s for s, _ in sites], dtype=np.int64),
                 np.array([b for _, b in sites], dtype=np.int64),
                 np.array([ld.force_N for ld in loads], dtype=float).reshape(len(loads), 3))
         self._loads = (tuple(loads), args)
         return args
 
-    def _site_body(self, site: str) -> tuple[int, int]:
-        """(site id, body id) of a load site, kept in the check's plan (as the check keeps it)."""
-        ids = self._check_plan.site_bodies.get(site)
-        if ids is None:
-            s = self.model.site_id(site)
-            ids = self._check_plan.site_bodies[site] = (s, int(self.model.mj_model.site_bodyid[s]))
-        return ids
 
 
 def solution_of_row(model: Model, sharing: Any, rows: FastRows, qpos: np.ndarray, i: int,
@@ -436,9 +431,7 @@ def batch_of_rows(model: Model, sharing: Any, rows: FastRows, qpos_rows: np.ndar
         balance[i] = np.nan if sol.closed_loop is None else sol.closed_loop.max_abs_balance_Nm
     if not check:
         balance[:] = np.nan
-    fmax = np.broadcast_to(model.muscle_curve_table.fmax_N, active.shape).copy()
-    curves = MuscleCurves(muscle_names=model.muscle_names, length_m=lengths, fmax_N=fmax,
-                          active_force_N=active, passive_force_N=passive)
+    curves = many_curves(model, lengths, active, passive)
     statics_batch = Statics(joint_names=model.balanced, muscle_names=model.muscle_names,
                             curves=curves, **statics)
     sharing_batch = SharingBatch(

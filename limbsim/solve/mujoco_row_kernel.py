@@ -102,11 +102,7 @@ _COMPILED: list[Any] = []
 def kernel() -> Any:
     """The compiled :func:`row`, or None without numba (or with ``LIMBSIM_NUMBA=0``, or when
     the kernels it calls are not compiled); compiled or loaded from numba's cache once."""
-    if not fast_one.numba_wanted():
-        return None
-    if not _COMPILED:
-        _COMPILED.append(_compile())
-    return _COMPILED[0]
+    return fast_one.compiled_once(_COMPILED, _compile)
 
 
 def _compile() -> Any:

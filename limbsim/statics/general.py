@@ -49,7 +49,7 @@ from limbsim.model.model import Model
 from limbsim.muscles.mujoco_muscle import MuscleCurves
 
 __all__ = ["LARGEST_SQUARABLE", "SiteLoad", "StaticsPlan", "many_statics", "musculoskeletal_statics",
-           "site_load_force", "statics_at", "statics_fields", "statics_plan"]
+           "many_curves", "site_load_force", "statics_at", "statics_fields", "statics_plan"]
 
 LARGEST_SQUARABLE = math.sqrt(sys.float_info.max)
 """≈ 1.34e154: the largest magnitude whose square is a finite float64. Force sharing squares
@@ -350,11 +350,18 @@ def many_statics(model: Model, qpos_rows: np.ndarray, loads: Sequence[SiteLoad],
                 _check_load_torque(model, terms[i, 4], loads)
             except ValueError as e:
                 raise ValueError(f"Posture {i}: {e}") from None
-    fmax = np.broadcast_to(model.muscle_curve_table.fmax_N, (n, k)).copy()
-    curves = MuscleCurves(muscle_names=model.muscle_names, length_m=lengths, fmax_N=fmax,
-                          active_force_N=active, passive_force_N=passive)
-    return Statics(joint_names=model.balanced, muscle_names=model.muscle_names, curves=curves,
+    return Statics(joint_names=model.balanced, muscle_names=model.muscle_names,
+                   curves=many_curves(model, lengths, active, passive),
                    **statics_fields(model, qpos_rows, lengths, arms, terms, loads))
+
+
+def many_curves(model: Model, lengths: np.ndarray, active: np.ndarray, passive: np.ndarray
+                ) -> MuscleCurves:
+    """The (N, K) :class:`MuscleCurves` of N postures' actuator lengths, ``F0 FL`` and ``F_PE``
+    (``fmax_N`` repeated per row, as :meth:`Statics.stack` gives it)."""
+    fmax = np.broadcast_to(model.muscle_curve_table.fmax_N, lengths.shape).copy()
+    return MuscleCurves(muscle_names=model.muscle_names, length_m=lengths, fmax_N=fmax,
+                        active_force_N=active, passive_force_N=passive)
 
 
 def _balanced_terms(model: Model, plan: StaticsPlan, d: mujoco.MjData, qpos: np.ndarray,
