@@ -171,6 +171,19 @@ def test_a_results_file_without_a_settings_record_is_not_resumed(tmp_path: Path)
 # --------------------------------------------------------------------------- item 2: lock
 
 
+def _wait_until_stopped(pid: int) -> None:
+    """Wait until the kernel shows `pid` stopped ('T' in /proc/<pid>/stat): SIGSTOP takes effect
+    only when the process next leaves the kernel, so a write() it is inside still lands."""
+    stat = Path(f"/proc/{pid}/stat")
+    deadline = time.monotonic() + RUN_TIMEOUT_S
+    while time.monotonic() < deadline:
+        state = stat.read_text().rsplit(")", 1)[1].split()[0]
+        if state == "T":
+            return
+        time.sleep(POLL_S)
+    raise AssertionError(f"pid {pid} is not stopped {RUN_TIMEOUT_S} s after SIGSTOP")
+
+
 def test_a_second_run_on_the_same_output_exits_1_naming_the_first(tmp_path: Path) -> None:
     """Two real processes: the first is stopped (SIGSTOP) while it writes; the second must not
     touch the output. Killing the first releases the lock; the output then resumes whole."""
@@ -189,6 +202,7 @@ def test_a_second_run_on_the_same_output_exits_1_naming_the_first(tmp_path: Path
             time.sleep(POLL_S)
         os.kill(first.pid, signal.SIGSTOP)
         assert first.poll() is None, f"the first run ended too soon: {first.stderr.read()}"
+        _wait_until_stopped(first.pid)  # kill() returns before a write in flight has finished
         rows_before = streaming.read_bytes()
 
         second = subprocess.run([*limbsim_cli, *argv], capture_output=True, text=True,
