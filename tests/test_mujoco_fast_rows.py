@@ -192,3 +192,34 @@ def test_the_fast_rows_equal_the_one_posture_path(which, request):
                                    rtol=1e-12, atol=1e-12)
         assert fast.closed_loop.success and slow.closed_loop.success
         assert fast.posture == slow.posture
+
+
+def test_a_solution_keeps_its_numbers_after_the_next_solve(elbow):
+    """One posture's solution is a read-only copy of the loop's reused workspace, its statics,
+    force sharing and closed-loop check built from that copy when read: a later solve of another
+    posture, read or not, changes nothing of it, and it pickles with the same numbers."""
+    import pickle  # noqa: PLC0415
+
+    solver = MuJoCoMuscleSolver(elbow, objective="F02", backend="fast", check=True)
+    loads = [SiteLoad(WRIST, (0.0, 0.0, -20.0))]
+    first_posture, second_posture = _postures(elbow, 2)
+    first = solver.solve(first_posture, loads)
+    again = pickle.loads(pickle.dumps(first))  # before anything of it was read
+    reference = MuJoCoMuscleSolver(elbow, objective="F02", backend="reference",
+                                   check=True).solve(first_posture, loads)
+    second = solver.solve(second_posture, loads)
+    assert not np.array_equal(second.forces_N, first.forces_N)
+    for solution in (first, again):
+        np.testing.assert_allclose(solution.forces_N, reference.forces_N, rtol=1e-7, atol=1e-7)
+        np.testing.assert_allclose(solution.statics.moment_arms_m, reference.statics.moment_arms_m,
+                                   rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(solution.closed_loop.balance_Nm, reference.closed_loop.balance_Nm,
+                                   atol=1e-6)
+        assert solution.closed_loop.success and solution.sharing.status is Status.OPTIMAL
+    for array in (first.forces_N, first.activations, first.statics.moment_arms_m,  # (numpy's
+                  first.statics.qpos, first.sharing.lower_bound_N,  # pickle drops the flag)
+                  first.closed_loop.tension_N):
+        assert not array.flags.writeable
+    np.testing.assert_array_equal(again.activations, first.activations)
+    np.testing.assert_array_equal(again.closed_loop.tension_N, first.closed_loop.tension_N)
+    np.testing.assert_array_equal(again.statics.required_torque_Nm, first.statics.required_torque_Nm)

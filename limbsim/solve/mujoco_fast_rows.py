@@ -130,8 +130,10 @@ class RowLoop:
         self._no_load = np.zeros(m.nv)
         self._check_plan = check_plan = closed_loop_plan(model)
         self._loads: tuple[tuple[SiteLoad, ...], tuple] | None = None
+        self._layout = row_layout(self._k, self._j, m.nq)
         self._one: tuple | None = None  # a workspace for one posture, reused
-        self._one_call: tuple | None = None  # solve_one's call: (key, arguments, qpos, states, rows)
+        self._one_block = self._one_qpos = np.empty(0)  # its flat block and configuration (1, nq)
+        self._one_call: tuple | None = None  # solve_one's call: (key, arguments, qpos, states, ...)
         self._compiled = None
         found = compiled_loop()
         if found is not None and check_plan.activation_error is None and plan.jacobian is not None:
@@ -171,21 +173,19 @@ class RowLoop:
             work = self._workspace(1, True)
             total = float(sum(math.sqrt(sum(c * c for c in ld.force_N)) for ld in loads))
             magnitude = float(sum(math.hypot(*ld.force_N) for ld in loads))
-            qbuf = np.empty((1, self.model.mj_model.nq))
-            rows = self._rows_of(work, np.zeros(1, dtype=bool), total, [None])
             args = (*self._head, *self._load_args(loads), total, self._jacp, bool(check),
-                    *self._check_args, qbuf, *work)
-            self._one_call = (key, args, qbuf, work[-1], _row_views(rows, 0), work[8], work[7],
-                              work[11], magnitude)
-        _, args, qbuf, states, row, value, iterations, max_qacc, magnitude = self._one_call
+                    *self._check_args, self._one_qpos, *work)
+            self._one_call = (key, args, self._one_qpos, work[-1], work[8], work[7], work[11],
+                              magnitude)
+        _, args, qbuf, states, value, iterations, max_qacc, magnitude = self._one_call
         qbuf[0] = qpos
         started = time.perf_counter()
         self._compiled(*args)
         if states[0] != SETTLED:
             return None
-        return solution_of(self.model, self.sharing, row, float(value[0]), int(iterations[0]),
-                           float(max_qacc[0]), qbuf[0], loads, magnitude, None, check,
-                           backend_note, time.perf_counter() - started)
+        return solution_of(self.model, self.sharing, self._one_block.copy(), self._layout,
+                           float(value[0]), int(iterations[0]), float(max_qacc[0]), loads,
+                           magnitude, None, check, backend_note, time.perf_counter() - started)
 
     def run(self, qpos_rows: np.ndarray, loads: tuple[SiteLoad, ...], check: bool, *,
             one: bool = False) -> FastRows:
@@ -261,18 +261,29 @@ class RowLoop:
 
     def _workspace(self, n: int, one: bool) -> tuple:
         """The loop's output arrays for n rows (NaN where a row is not reached); for ``one``
-        the reused workspace of one row, reset."""
+        the reused workspace of one row, whose float arrays and configuration are views of one
+        flat block (:attr:`_one_block`, laid out by :func:`row_layout`), so that a solution
+        copies the row in one call."""
         if one and self._one is not None:  # (no reset: a row is read only where settled, and
             return self._one               # settling writes it whole)
         k, j = self._k, self._j
-        work = (np.empty((n, k)), np.empty((n, k)), np.empty((n, k)), np.empty((n, j, k)),
+        if one:
+            layout = self._layout
+            block = self._one_block = np.full(layout["end"], np.nan)
+            views = {name: block[item[0]].reshape((1, *item[1]))
+                     for name, item in layout.items() if name != "end"}
+            work = (views["lengths"], views["active"], views["passive"], views["arms"],
+                    views["terms"], views["out"], views["activations"], np.zeros(1, dtype=np.int32),
+                    np.full(1, np.nan), views["balance"], views["qacc"], np.full(1, np.nan),
+                    views["tension"], np.zeros(1, dtype=np.int64))
+            self._one_qpos = views["qpos"]
+            self._one = work
+            return work
+        return (np.empty((n, k)), np.empty((n, k)), np.empty((n, k)), np.empty((n, j, k)),
                 np.empty((n, TERMS, j)), np.full((n, 4 * k + 2 * j), np.nan),
                 np.full((n, k), np.nan), np.zeros(n, dtype=np.int32), np.full(n, np.nan),
                 np.full((n, j), np.nan), np.full((n, j), np.nan), np.full(n, np.nan),
                 np.full((n, k), np.nan), np.zeros(n, dtype=np.int64))
-        if one:
-            self._one = work
-        return work
 
     def _load_args(self, loads: tuple[SiteLoad, ...]) -> tuple:
         """(site ids, body ids, forces (L, 3)) of the loads, kept for the last loads given."""
@@ -287,71 +298,83 @@ class RowLoop:
 
 
 
+def row_layout(k: int, j: int, nq: int) -> dict[str, Any]:
+    """Where one row's arrays sit in a flat block: {name: (slice, shape)}, and ``"end"`` its
+    length. ``out`` is the force sharing kernel's output (4K + 2J; the forces first), ``qpos``
+    the row's configuration; the others as in :class:`FastRows`."""
+    layout: dict[str, Any] = {}
+    start = 0
+    for name, shape in (("lengths", (k,)), ("active", (k,)), ("passive", (k,)), ("arms", (j, k)),
+                        ("terms", (TERMS, j)), ("out", (4 * k + 2 * j,)), ("activations", (k,)),
+                        ("balance", (j,)), ("qacc", (j,)), ("tension", (k,)), ("qpos", (nq,))):
+        size = math.prod(shape)
+        layout[name] = (slice(start, start + size), shape)
+        start += size
+    layout["end"] = start
+    return layout
+
+
 def solution_of_row(model: Model, sharing: Any, rows: FastRows, qpos: np.ndarray, i: int,
                     loads: tuple[SiteLoad, ...], closed: BalanceCheck | None, check: bool,
                     backend_note: str, solve_time_s: float = 0.0) -> PostureSolution:
     """The :class:`PostureSolution` of settled row ``i`` (``qpos`` its configuration), equal to
     the one the one-posture path builds from the same numbers (:func:`solution_of` of the row's
-    arrays); ``closed`` is the row's check (None: built from the row's arrays where ``check``),
-    ``solve_time_s`` the force-sharing result's time (the loop's, per row)."""
+    arrays copied into one block); ``closed`` is the row's check (None: built from the row's
+    arrays where ``check``), ``solve_time_s`` the force-sharing result's time (the loop's, per
+    row)."""
     magnitude = float(sum(math.hypot(*ld.force_N) for ld in loads))  # as the statics' load_N
-    return solution_of(model, sharing, _row_views(rows, i), float(rows.objective_value[i]),
-                       int(rows.iterations[i]), float(rows.max_abs_qacc[i]), qpos, loads,
-                       magnitude, closed, check, backend_note, solve_time_s)
+    block = np.concatenate([
+        rows.lengths_m[i], rows.active_force_N[i], rows.passive_force_N[i],
+        rows.moment_arms_m[i].ravel(), rows.terms_Nm[i].ravel(), rows.sharing_out[i],
+        rows.activations[i], rows.balance_Nm[i], rows.qacc[i], rows.tension_N[i], qpos])
+    layout = row_layout(rows.lengths_m.shape[1], rows.balance_Nm.shape[1], qpos.shape[0])
+    return solution_of(model, sharing, block, layout, float(rows.objective_value[i]),
+                       int(rows.iterations[i]), float(rows.max_abs_qacc[i]), loads, magnitude,
+                       closed, check, backend_note, solve_time_s)
 
 
-def _row_views(rows: FastRows, i: int) -> tuple[np.ndarray, ...]:
-    """Row ``i``'s arrays, in :func:`solution_of`'s order."""
-    return (rows.lengths_m[i], rows.active_force_N[i], rows.passive_force_N[i],
-            rows.moment_arms_m[i], rows.terms_Nm[i], rows.sharing_out[i], rows.activations[i],
-            rows.balance_Nm[i], rows.qacc[i], rows.tension_N[i])
-
-
-def solution_of(model: Model, sharing: Any, row: tuple[np.ndarray, ...], value: float,
-                iterations: int, max_abs_qacc: float, qpos: np.ndarray,
+def solution_of(model: Model, sharing: Any, block: np.ndarray, layout: dict[str, Any],
+                value: float, iterations: int, max_abs_qacc: float,
                 loads: tuple[SiteLoad, ...], load_N: float, closed: BalanceCheck | None,
                 check: bool, backend_note: str, solve_time_s: float) -> PostureSolution:
-    """The solution of one settled row from its arrays ``row`` (:func:`_row_views`' order),
-    copied: its statics and force-sharing result are built from the copies when first read
-    (:class:`~limbsim.solve.posture_result._BuiltOnRead`); ``load_N`` the loads' magnitude as
-    the statics take it."""
-    lengths, active, passive, arms, terms, out, activations, balance, qacc, tension = row
-    k = lengths.shape[0]
-    lengths, active, passive, terms = lengths.copy(), active.copy(), passive.copy(), terms.copy()
-    qpos = qpos.copy()
-    out = out.copy()
-    out.setflags(write=False)  # and so every view of it
-    statics = (_statics_of_row, (model.balanced, model.muscle_names, model._balanced_qpos,
-                                 model.muscle_curve_table.fmax_N, lengths, active, passive,
-                                 arms.copy(), terms, qpos, load_N))
-    lower, upper = passive.copy(), passive + active
-    lower.setflags(write=False)
-    upper.setflags(write=False)
-    tau = terms[5].copy()
-    tau.setflags(write=False)
-    result = (converged_result, (sharing._converged, out, tau, value, iterations, lower, upper,
-                                 solve_time_s))
+    """The solution of one settled row from ``block``, a flat array made for it alone that holds
+    the row's arrays as :func:`row_layout` lays them out (made read-only here): its forces and
+    activations are views of it, and its statics, force-sharing result and closed-loop check
+    are built from it when first read (:class:`~limbsim.solve.posture_result._BuiltOnRead`);
+    ``load_N`` the loads' magnitude as the statics take it."""
+    block.setflags(write=False)  # and so every view of it
+    out_span, k = layout["out"][0], layout["lengths"][1][0]
+    statics = (_statics_of_block, (model.balanced, model.muscle_names, model._balanced_qpos,
+                                   model.muscle_curve_table.fmax_N, block, layout, load_N))
+    result = (_sharing_of_block, (sharing._converged, block, layout, value, iterations,
+                                  solve_time_s))
     note = "" if check else "not checked (check=False)."
-    if check and closed is None:
-        closed = _balance_check(coordinate_names=model.balanced, muscle_names=model.muscle_names,
-                                balance_Nm=balance.copy(), qacc=qacc.copy(),
-                                max_abs_qacc=max_abs_qacc, tension_N=tension.copy(),
-                                tolerance_Nm=BALANCE_TOL_NM)
-    values = qpos.tolist()
+    if check and closed is None:  # built on read, as the statics
+        closed = (_check_of_block, (model.balanced, model.muscle_names, block, layout,
+                                    max_abs_qacc))
+    values = block[layout["qpos"][0]].tolist()
     posture = {c.name: values[c.qpos_index] for c in model.coordinates}
     return _BuiltOnRead._made_on_read(
-        statics=statics, hill=None, sharing=result, forces_N=out[:k],
-        activations=activations.copy(), balanced_joints=model.balanced, posture=posture,
-        loads=loads, closed_loop=closed, closed_loop_note=note, backend_note=backend_note)
+        statics=statics, hill=None, sharing=result,
+        forces_N=block[out_span.start:out_span.start + k],
+        activations=block[layout["activations"][0]], balanced_joints=model.balanced,
+        posture=posture, loads=loads, closed_loop=closed, closed_loop_note=note,
+        backend_note=backend_note)
 
 
-def _statics_of_row(balanced: tuple[str, ...], muscle_names: tuple[str, ...],
-                    balanced_qpos: np.ndarray, fmax_N: np.ndarray, lengths: np.ndarray,
-                    active: np.ndarray, passive: np.ndarray, arms: np.ndarray, terms: np.ndarray,
-                    qpos: np.ndarray, load_N: float) -> Statics:
-    """The statics of one row (arrays of its own; plain values, so that a solution holding
+def _views(block: np.ndarray, layout: dict[str, Any], *names: str) -> list[np.ndarray]:
+    """The arrays ``names`` of a row's ``block`` (:func:`row_layout`), as views."""
+    return [block[layout[n][0]].reshape(layout[n][1]) for n in names]
+
+
+def _statics_of_block(balanced: tuple[str, ...], muscle_names: tuple[str, ...],
+                      balanced_qpos: np.ndarray, fmax_N: np.ndarray, block: np.ndarray,
+                      layout: dict[str, Any], load_N: float) -> Statics:
+    """The statics of one row (its block's views; plain values, so that a solution holding
     them pickles without its model), as
     :func:`~limbsim.statics.general.musculoskeletal_statics` builds them from the same numbers."""
+    lengths, active, passive, arms, terms, qpos = _views(
+        block, layout, "lengths", "active", "passive", "arms", "terms", "qpos")
     gravity, passive_t, other, constraint, load, required = terms
     per_newton = dict(load_torque_per_newton_Nm=load / load_N) if load_N > 0 else {}
     statics = Statics._made(
@@ -362,6 +385,25 @@ def _statics_of_row(balanced: tuple[str, ...], muscle_names: tuple[str, ...],
     vars(statics).update(load_N=load_N,
                          curves=made_curves(muscle_names, fmax_N, lengths, active, passive))
     return statics
+
+
+def _sharing_of_block(common: dict[str, Any], block: np.ndarray, layout: dict[str, Any],
+                      value: float, iterations: int, solve_time_s: float) -> Any:
+    """The converged force-sharing result of one row's block (:func:`converged_result`)."""
+    out, terms, active, passive = _views(block, layout, "out", "terms", "active", "passive")
+    upper = passive + active
+    upper.setflags(write=False)
+    return converged_result(common, out, terms[5], value, iterations, passive, upper,
+                            solve_time_s)
+
+
+def _check_of_block(balanced: tuple[str, ...], muscle_names: tuple[str, ...],
+                    block: np.ndarray, layout: dict[str, Any], max_abs_qacc: float) -> BalanceCheck:
+    """The closed-loop check of one row's block, as the loop made it."""
+    balance, qacc, tension = _views(block, layout, "balance", "qacc", "tension")
+    return _balance_check(coordinate_names=balanced, muscle_names=muscle_names,
+                          balance_Nm=balance, qacc=qacc, max_abs_qacc=max_abs_qacc,
+                          tension_N=tension, tolerance_Nm=BALANCE_TOL_NM)
 
 
 class RowSolutions(Sequence):

@@ -99,6 +99,8 @@ class PostureSolution:
         read-only here; without the frozen dataclass's field-by-field set-up (~3 µs)."""
         self = object.__new__(cls)
         values = vars(self)
+        if type(fields.get("closed_loop")) is tuple:  # (a function, its arguments): built on read
+            fields["_closed_loop_parts"] = fields.pop("closed_loop")
         values.update(_SOLUTION_DEFAULTS)
         values.update(fields)
         values["activations"].setflags(write=False)
@@ -213,7 +215,8 @@ class _OnFirstRead:
 class _BuiltOnRead(PostureSolution):
     """The :class:`PostureSolution` of the fast backend's one-posture path where the compiled
     kernel converged (status OPTIMAL): the same solution, whose ``statics``, ``hill`` and
-    ``sharing`` are built from the arrays the solve made when first read, and kept. Building
+    ``sharing`` (and on a MuJoCo-muscle model ``closed_loop``) are built from the arrays the
+    solve made when first read, and kept. Building
     the three (read-only flags on a dozen arrays, views of the kernel's one output array, a
     few dicts) costs more Python than the force sharing itself (~15-25 µs a posture on the
     paper's arm); a caller who reads only the activations, the forces, ``success`` or
@@ -228,12 +231,16 @@ class _BuiltOnRead(PostureSolution):
         """``statics``: the Statics, the keyword arguments of ``Statics._made`` that build it,
         or (a function, its arguments) that builds it; ``hill``: the arguments of
         ``HillState._made``, or None (MuJoCo's curves: no Hill state); ``sharing``: (a
-        function, its arguments) that builds the converged SharingResult; ``forces_N``: its
+        function, its arguments) that builds the converged SharingResult; ``closed_loop`` among
+        the ``fields`` may be a BalanceCheck, None, or (a function, its arguments) that builds
+        it on first read; ``forces_N``: its
         forces (K,), read-only (the result built later holds this same array); ``fields``: the
         other fields, as :meth:`PostureSolution._made` takes them (``activations`` a (K,)
-        float64 array made for it alone)."""
+        float64 array made for it alone, or a view of a read-only one)."""
         self = object.__new__(cls)
         values = vars(self)
+        if type(fields.get("closed_loop")) is tuple:  # (a function, its arguments): built on read
+            fields["_closed_loop_parts"] = fields.pop("closed_loop")
         # the fields left out read their defaults from the class, as the dataclass stores them
         # (and hill, built on read, must not be an instance attribute unless there is none)
         values.update(fields)
@@ -270,6 +277,14 @@ class _BuiltOnRead(PostureSolution):
         result = build(*arguments)
         vars(result)["forces_N"] = values["_forces_N"]  # the one handed out already, if read
         return result
+
+    @_OnFirstRead
+    def closed_loop(self) -> BalanceCheck | None:  # type: ignore[override]
+        parts = vars(self).get("_closed_loop_parts")
+        if parts is None:  # not given: the field's default
+            return None
+        build, arguments = parts
+        return build(*arguments)
 
     @property
     def forces_N(self) -> np.ndarray:
