@@ -107,6 +107,19 @@ def test_a_load_whose_square_overflows_is_refused() -> None:
     SiteLoad("palm", (0.0, 0.0, -LARGEST_SQUARABLE))  # the largest accepted
 
 
+def test_one_load_class_for_every_model() -> None:
+    """PointLoad is the one load class (SiteLoad is its other name): its checks hold on the
+    paper's arm too, and a MuJoCo model takes it."""
+    assert SiteLoad is limbsim.PointLoad is limbsim.SiteLoad
+    with pytest.raises(ValueError, match="too large to compute with"):
+        limbsim.PointLoad("hand_end", (0.0, 0.0, -1e308))
+    with pytest.raises(ValueError, match="is not three numbers"):
+        limbsim.PointLoad("palm", ("down", 0.0, 0.0))
+    model = limbsim.load_model(limbsim.model.musculoskeletal.mujoco.MjSpec.from_string(RANGED_XML))
+    sol = limbsim.PostureSolver(model).solve({"elbow": 0.5}, [limbsim.PointLoad("palm", (0, 0, -1.0))])
+    assert sol.success
+
+
 def test_a_load_torque_that_overflows_is_refused(tmp_path: Path) -> None:
     xml = RANGED_XML.replace('<site name="palm" pos="0.3 0 0"/>', '<site name="far" pos="9 0 0"/>')
     model = limbsim.load_model(limbsim.model.musculoskeletal.mujoco.MjSpec.from_string(xml))

@@ -23,7 +23,7 @@ from limbsim.model.loading import load_generic_model
 from limbsim.model.musculoskeletal import SiteSpec
 from limbsim.model.elements import CoordinateKind, RANGE_TOLERANCE, SITE_LISTING
 from limbsim.model.model import Model
-from limbsim.statics.general import SiteLoad
+from limbsim.statics.mechanics import PointLoad
 
 __all__ = ["solve_any_model", "statics_any_model", "check_any_model", "parse_site", "parse_settings"]
 
@@ -111,7 +111,7 @@ def _site_id(model: Model, site: str, model_option: str) -> int:
         raise ValueError(text) from None
 
 
-def _site_loads(args: argparse.Namespace, model: Model) -> list[SiteLoad]:
+def _site_loads(args: argparse.Namespace, model: Model) -> list[PointLoad]:
     if not math.isfinite(args.load) or args.load < 0:
         raise ValueError(f"--load {args.load} is not a finite non-negative number of newtons; give the "
                          f"magnitude and set the direction with --load-dir.")
@@ -124,7 +124,7 @@ def _site_loads(args: argparse.Namespace, model: Model) -> list[SiteLoad]:
                          f"NAME=BODY:X,Y,Z), or --load 0 for gravity alone.")
     _site_id(model, site, args.model)  # unknown: nearest names suggested; one no balanced coordinate moves
     unit = _load_direction(args)
-    return [SiteLoad(site, tuple(args.load * unit))]
+    return [PointLoad(site, tuple(args.load * unit))]
 
 
 def _named(names, values) -> dict[str, float]:
@@ -139,7 +139,7 @@ def _typed_unit(model: Model, name: str, radians: bool) -> str:
 
 
 def _header(args: argparse.Namespace, model: Model, typed: dict[str, float],
-            loads: list[SiteLoad]) -> None:
+            loads: list[PointLoad]) -> None:
     print(f"model: {model!r}")
     if typed:
         print("set: " + ", ".join(f"{n} {v:g} {_typed_unit(model, n, args.radians)}" for n, v in typed.items())

@@ -66,7 +66,7 @@ def capability_inputs(args: argparse.Namespace) -> tuple[dict[str, Any], tuple[n
 
     if args.model is not None:
         from limbsim.cli.any_model import _load, _site_id, parse_settings  # noqa: PLC0415
-        from limbsim.statics.general import SiteLoad  # noqa: PLC0415
+        from limbsim.statics.mechanics import PointLoad  # noqa: PLC0415
         from limbsim.statics.engine import compute_statics  # noqa: PLC0415
 
         model = _load(args)
@@ -81,7 +81,7 @@ def capability_inputs(args: argparse.Namespace) -> tuple[dict[str, Any], tuple[n
         solver = PostureSolver(model, bounds=bounds)
         st = compute_statics(model, posture, [])
         active, passive = st.curves.active_force_N, st.curves.passive_force_N
-        jac = _unit_loads_jacobian(model, posture, site, SiteLoad)
+        jac = _unit_loads_jacobian(model, posture, site, PointLoad)
         described = {"model": model.source,
                      "posture": {c.name: float(st.qpos[c.qpos_index]) for c in model.coordinates},
                      "posture_units": {c.name: "m" if c.kind.value == "slide" else "rad"

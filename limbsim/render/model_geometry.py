@@ -175,7 +175,7 @@ class ModelGeometry:
         out = []
         for load in loads:
             if not (hasattr(load, "site") and hasattr(load, "force_N")):
-                raise ValueError(f"loads must be SiteLoad(site, force_N) items; got {load!r}.")
+                raise ValueError(f"loads must be PointLoad(site, force_N) items; got {load!r}.")
             force = np.array(load.force_N, dtype=float)
             norm = float(np.linalg.norm(force))
             if norm > 0.0:

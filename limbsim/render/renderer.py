@@ -286,7 +286,7 @@ class Renderer:
                 it get the colour of the nearer end (the bar then says so).
             cmap: ``"gray_red"`` or a matplotlib colour map name.
             loads: ``mujoco`` style: loads with a ``site`` and a ``force_N`` (e.g.
-                :class:`~limbsim.statics.general.SiteLoad`), each an arrow of fixed
+                :class:`~limbsim.statics.mechanics.PointLoad`), each an arrow of fixed
                 length from its site along the force.
             load_site, show_load: line styles: the site a load hangs from (default
                 ``"hand_end"``), marked by a downward arrow of fixed length unless
@@ -350,7 +350,7 @@ class Renderer:
                                     ("camera", camera)) if v is not None]
             if given:
                 raise ValueError(f"{', '.join(given)} belong to the paper and shaded styles; in "
-                                 f"the mujoco style give loads=[SiteLoad(site, force_N)] and "
+                                 f"the mujoco style give loads=[PointLoad(site, force_N)] and "
                                  f"the renderer's view= and framing=.")
             if not (muscle_labels is None or isinstance(muscle_labels, str)):
                 muscle_label_texts(names, muscle_colours(names), muscle_labels,

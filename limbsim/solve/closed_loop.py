@@ -36,7 +36,8 @@ import numpy as np
 
 from limbsim.arrays import frozen_float_array as _frozen
 from limbsim.model.model import Model
-from limbsim.statics.general import SiteLoad, statics_plan
+from limbsim.statics.general import statics_plan
+from limbsim.statics.mechanics import PointLoad
 
 __all__ = ["BALANCE_TOL_NM", "ACTIVATION_ROUNDOFF", "BalanceCheck", "check_balance", "check_balance_at",
            "set_activations"]
@@ -272,7 +273,7 @@ def check_balance(
     posture: Mapping[str, float] | None,
     activations: Any,
     *,
-    loads: Sequence[SiteLoad] = (),
+    loads: Sequence[PointLoad] = (),
     tolerance_Nm: float = BALANCE_TOL_NM,
     data: mujoco.MjData | None = None,
 ) -> BalanceCheck:
@@ -303,7 +304,7 @@ def check_balance_at(
     data: mujoco.MjData,
     activations: Any,
     *,
-    loads: Sequence[SiteLoad] = (),
+    loads: Sequence[PointLoad] = (),
     tolerance_Nm: float = BALANCE_TOL_NM,
     velocity_done: bool = False,
     activations_checked: bool = False,

@@ -64,7 +64,7 @@ from limbsim.statics.batched import FAST_OBJECTIVES
 from limbsim.statics.mechanics import BodyMoment, PointLoad, Statics
 from limbsim.muscles.muscle_model import SPECIFIC_TENSION_PA
 from limbsim.model.model import Model
-from limbsim.statics.general import SiteLoad, musculoskeletal_statics, statics_plan
+from limbsim.statics.general import musculoskeletal_statics, statics_plan
 from limbsim.solve.mujoco_row_kernel import kernel as row_kernel
 from limbsim.solve.mujoco_fast_rows import ENGAGED_LIMIT_TOL_NM, RowLoop, batch_of_rows, solution_of_row
 from limbsim.muscles.mujoco_muscle import MuscleCurves, defined_activations
@@ -258,19 +258,15 @@ class MuJoCoMuscleSolver:
                              f"got shape {values.shape}. Or give a mapping {{name: value}}.")
         return dict(zip(names, values.tolist()))
 
-    def site_loads(self, loads: Iterable[Any]) -> tuple[SiteLoad, ...]:
-        """Site loads from :class:`SiteLoad` or :class:`limbsim.PointLoad` items (sites checked)."""
+    def site_loads(self, loads: Iterable[Any]) -> tuple[PointLoad, ...]:
+        """The loads as a tuple of :class:`limbsim.PointLoad` items (sites checked)."""
         out = []
-        for load in loads:
-            if isinstance(load, SiteLoad):
-                item = load
-            elif isinstance(load, PointLoad):
-                item = SiteLoad(load.site, load.force_N)
-            elif isinstance(load, BodyMoment):
-                raise ValueError(f"BodyMoment on {load.body!r} is a load of the paper's arm; on a MuJoCo "
-                                 f"model give forces at sites (SiteLoad or PointLoad).")
-            else:
-                raise TypeError(f"A load is a SiteLoad or PointLoad; got {type(load).__name__}.")
+        for item in loads:
+            if isinstance(item, BodyMoment):
+                raise ValueError(f"BodyMoment on {item.body!r} is a load of the paper's arm; on a MuJoCo "
+                                 f"model give forces at sites (PointLoad).")
+            if not isinstance(item, PointLoad):
+                raise TypeError(f"A load is a PointLoad(site, force_N); got {type(item).__name__}.")
             self.model.site_id(item.site)  # unknown sites: nearest names suggested
             out.append(item)
         return tuple(out)
@@ -301,8 +297,7 @@ class MuJoCoMuscleSolver:
         Args:
             posture: ``{coordinate: value}`` in rad (hinge) or m (slide), unnamed ones at the
                 model's default; or a (Z,) array over ``model.coordinate_names``.
-            loads: forces at sites (:class:`~limbsim.statics.general.SiteLoad` or
-                :class:`limbsim.PointLoad`, world frame, N).
+            loads: forces at sites (:class:`limbsim.PointLoad`, world frame, N).
             check: run the closed-loop check (default: the solver's ``check``).
 
         Raises:

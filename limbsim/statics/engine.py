@@ -43,9 +43,9 @@ import numpy as np
 
 from limbsim.mujoco_import import mujoco  # noqa: F401  (first: MuJoCo's safe import, MUJOCO_GL care)
 from limbsim.statics.batched import DEFAULT_CHUNK, BodyMomentArray, FastStatics, PointLoadArray, row_load
-from limbsim.statics.mechanics import Statics, StaticsSolver
+from limbsim.statics.mechanics import PointLoad, Statics, StaticsSolver
 from limbsim.model.model import Model
-from limbsim.statics.general import SiteLoad, many_statics, musculoskeletal_statics
+from limbsim.statics.general import many_statics, musculoskeletal_statics
 
 __all__ = ["StaticsEngine", "compute_statics"]
 
@@ -106,7 +106,7 @@ class StaticsEngine:
             loads: the paper arm: :class:`~limbsim.statics.mechanics.PointLoad` and
                 :class:`~limbsim.statics.mechanics.BodyMoment` on every posture, or
                 :class:`~limbsim.statics.batched.PointLoadArray` / ``BodyMomentArray`` with one vector per
-                posture; a generic model: :class:`~limbsim.statics.general.SiteLoad`
+                posture; a generic model: :class:`~limbsim.statics.mechanics.PointLoad`
                 on every posture.
 
         Returns:
@@ -146,8 +146,8 @@ class StaticsEngine:
     def _generic(self, postures: Any, loads: list) -> Statics:
         model = self.model
         for ld in loads:
-            if not isinstance(ld, SiteLoad):
-                raise TypeError(f"Loads on a generic MuJoCo model are SiteLoad(site, force_N); got "
+            if not isinstance(ld, PointLoad):
+                raise TypeError(f"Loads on a generic MuJoCo model are PointLoad(site, force_N); got "
                                 f"{ld!r}.")
         if postures is None or isinstance(postures, Mapping):
             return musculoskeletal_statics(model, postures, loads=loads, data=self._data)

@@ -31,19 +31,15 @@ forward dynamics and inverse Newton-Euler pass):
 """
 
 from __future__ import annotations
-
 import dataclasses
 import math
-import sys
 import weakref
 from collections.abc import Mapping, Sequence
 from typing import Any
-
 import mujoco
 import numpy as np
-
 import limbsim.muscles.mujoco_muscle_compiled as _compiled
-from limbsim.statics.mechanics import Statics
+from limbsim.statics.mechanics import LARGEST_SQUARABLE, PointLoad, Statics
 from limbsim.model.elements import dense_actuator_moment
 from limbsim.model.model import Model
 from limbsim.muscles.mujoco_muscle import MuscleCurves
@@ -51,41 +47,9 @@ from limbsim.muscles.mujoco_muscle import MuscleCurves
 __all__ = ["LARGEST_SQUARABLE", "SiteLoad", "StaticsPlan", "many_statics", "musculoskeletal_statics",
            "many_curves", "site_load_force", "statics_at", "statics_fields", "statics_plan"]
 
-LARGEST_SQUARABLE = math.sqrt(sys.float_info.max)
-"""≈ 1.34e154: the largest magnitude whose square is a finite float64. Force sharing squares
-loads and torques (norms, objectives), so a load [N] or load torque [N·m] above it is refused
-before solving instead of overflowing inside the solver; every load a limb can hold is more
-than 150 orders of magnitude below it."""
-
-
-@dataclasses.dataclass(frozen=True)
-class SiteLoad:
-    """An external force at a site of the model.
-
-    Attributes:
-        site: the site's name.
-        force_N: (3,) force in the world frame [N]; ``(0, 0, -30)`` is 30 N straight down
-            (MuJoCo's default gravity points along -z).
-    """
-
-    site: str
-    force_N: tuple[float, float, float]
-
-    def __post_init__(self) -> None:
-        try:
-            force = np.array(self.force_N, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f"Force {self.force_N!r} at site {self.site!r} is not three numbers (N).") from None
-        if force.shape != (3,) or not np.all(np.isfinite(force)):
-            raise ValueError(f"Force at site {self.site!r} needs 3 finite components (x, y, z) in N in "
-                             f"the world frame; got {self.force_N!r}.")
-        magnitude = math.hypot(*force)  # scaled: no overflow for a finite force
-        if magnitude > LARGEST_SQUARABLE:
-            raise ValueError(f"Force at site {self.site!r} of {magnitude:.6g} N is too large to compute "
-                             f"with: its square overflows float64 above {LARGEST_SQUARABLE:.3g} N, "
-                             f"and no limb holds a load within 150 orders of magnitude of that; give "
-                             f"a realistic load.")
-        object.__setattr__(self, "force_N", tuple(float(v) for v in force))
+SiteLoad = PointLoad
+"""A force at a site: :class:`limbsim.statics.mechanics.PointLoad`, the one load class of every
+model (this name is kept for code written when MuJoCo models had a class of their own)."""
 
 
 def site_load_force(model: Model, data: mujoco.MjData, loads: Sequence[SiteLoad]) -> np.ndarray:

@@ -35,7 +35,7 @@ in Newton-Euler balance with everything else acting on it::
   ``gear x`` that tension. A tendon's own spring and damper (MuJoCo's ``stiffness``,
   ``springlength``, ``damping``; a ligament routed as a tendon) add the tension
   ``-(f_spring + f_damper)`` along the same path.
-* External loads (:class:`ExternalWrench`, or limbsim's ``PointLoad``/``SiteLoad`` and
+* External loads (:class:`ExternalWrench`, or limbsim's ``PointLoad`` and
   ``BodyMoment``) are forces at a site or a point of a body and pure moments on a body, in the
   world frame; a motion's :class:`~limbsim.motion.external_loads.ExternalLoad` is taken in the
   frames it states and sampled at the frames' ``times``.
@@ -631,7 +631,7 @@ def joint_reactions(model: Any, qpos: Any, muscle_forces_N: Any = None, *,
             no muscle force.
         qvel, qacc: (nv,) or (T, nv); None: zero (statics).
         loads: :class:`ExternalWrench`, or objects with ``site`` and ``force_N`` (limbsim's
-            ``PointLoad``, ``SiteLoad``) or ``body`` and ``moment_Nm`` (``BodyMoment``), all in
+            ``PointLoad``) or ``body`` and ``moment_Nm`` (``BodyMoment``), all in
             the world frame; or :class:`limbsim.motion.external_loads.ExternalLoad` (in the
             frames it states, sampled at ``times``).
         muscles: the actuators the forces are over (default: a limbsim model's ``muscle_names``;

@@ -20,13 +20,11 @@ equal to it). It owns the sign conventions, stated here once:
 """
 
 from __future__ import annotations
-
 import math
+import sys
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Iterable, Sequence
-
 import numpy as np
-
 from limbsim.mujoco_import import mujoco  # MuJoCo's safe import (MUJOCO_GL care)
 from limbsim.model.model import Model
 
@@ -37,7 +35,6 @@ __all__ = ["BodyMoment", "PointLoad", "Statics", "StaticsSolver",
            "body_moment_torque", "dense_tendon_jacobian", "downward_load",
            "gravity_torque", "joint_rows", "mean_moment_arm", "moment_arm_matrix",
            "point_load_torque"]
-
 
 
 def _finite_vector(value, name: str, what: str) -> np.ndarray:
@@ -54,21 +51,41 @@ def _finite_vector(value, name: str, what: str) -> np.ndarray:
     return v
 
 
+LARGEST_SQUARABLE = math.sqrt(sys.float_info.max)
+"""≈ 1.34e154: the largest magnitude whose square is a finite float64. Force sharing squares
+loads and torques (norms, objectives), so a load [N] or load torque [N·m] above it is refused
+before solving instead of overflowing inside the solver; every load a limb can hold is more
+than 150 orders of magnitude below it."""
+
+
 @dataclass(frozen=True)
 class PointLoad:
-    """An external force applied at a site.
+    """An external force applied at a site, on every model (the paper's arm and any MuJoCo
+    model; ``PointLoad`` is this same class under the name MuJoCo models first had for it).
 
     Attributes:
-        site: a site of the model, e.g. ``"hand_end"`` or ``"hand_com"``.
-        force_N: (3,) force in the world frame, N; ``(0, 0, -30)`` is 30 N straight down.
+        site: a site of the model, e.g. ``"hand_end"`` (the paper's arm) or ``"mc3_head_r"``
+            (myoArm).
+        force_N: (3,) force in the world frame, N; ``(0, 0, -30)`` is 30 N straight down
+            (MuJoCo's default gravity points along -z).
+
+    Raises:
+        ValueError: a force that is not three finite numbers, or whose magnitude is above
+            :data:`LARGEST_SQUARABLE` (its square overflows float64).
     """
 
     site: str
     force_N: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "force_N", tuple(
-            float(v) for v in _finite_vector(self.force_N, self.site, "Force")))
+        force = _finite_vector(self.force_N, self.site, "Force")
+        magnitude = math.hypot(*force)  # scaled: no overflow for a finite force
+        if magnitude > LARGEST_SQUARABLE:
+            raise ValueError(f"Force at site {self.site!r} of {magnitude:.6g} N is too large to compute "
+                             f"with: its square overflows float64 above {LARGEST_SQUARABLE:.3g} N, "
+                             f"and no limb holds a load within 150 orders of magnitude of that; give "
+                             f"a realistic load.")
+        object.__setattr__(self, "force_N", tuple(float(v) for v in force))
 
 
 @dataclass(frozen=True)

@@ -41,12 +41,12 @@ from limbsim.model.parameters import AXES, ModelChange, massive_bodies, optimal_
 from limbsim.muscles.mujoco_muscle import muscle_curves
 from limbsim.model.model import Model
 from limbsim.solve.mujoco_muscle_solver import MuJoCoMuscleSolver
-from limbsim.statics.general import SiteLoad
 from limbsim.sharing import Bounds, Objective
 from limbsim.statics.engine import StaticsEngine
 from limbsim.studies.sensitivity_method import (Partials, PostureStatics, Sensitivities, differentiate,
                                                 optimum, smooth_objective)
 from limbsim.studies.uncertainty.models import unit_load_statics
+from limbsim.statics.mechanics import PointLoad
 
 __all__ = ["LENGTH_STEP", "SITE_STEP_M", "gravity_per_kg", "model_sensitivities"]
 
@@ -107,7 +107,7 @@ def model_sensitivities(model: Model, posture: Mapping[str, float] | Sequence[fl
     load, direction = checked_load(load_N, load_direction)
     solver = MuJoCoMuscleSolver(model, objective=objective, bounds=bounds, check=False)
     mapping = solver.posture_mapping(posture)
-    loads = [SiteLoad(site, tuple(load * direction))] if load > 0 else []
+    loads = [PointLoad(site, tuple(load * direction))] if load > 0 else []
     sol = solver.solve(mapping, loads)
     res = optimum(sol, load)
     base = unit_load_statics(StaticsEngine(model), mapping, site, direction)

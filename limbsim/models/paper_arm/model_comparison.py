@@ -48,13 +48,12 @@ import numpy as np
 
 from limbsim.models.paper_arm import paper
 from limbsim.solve.closed_loop import BALANCE_TOL_NM, BalanceCheck, check_balance
-from limbsim.statics.mechanics import Statics, downward_load
+from limbsim.statics.mechanics import PointLoad, Statics, downward_load
 from limbsim.model.model import Model
 from limbsim.models.paper_arm.model import SPECIFIC_TENSION_PA, load_model, segment_to_joint_angles
 from limbsim.muscles.mujoco_muscle import activation_from_force
 from limbsim.model.musculoskeletal import load_musculoskeletal, MYO_EXTRA_HINT, MissingExtraError, SiteSpec
 from limbsim.statics.engine import StaticsEngine
-from limbsim.statics.general import SiteLoad
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective, SharingResult
 from limbsim.solve.posture_solver import PostureSolution, PostureSolver
 
@@ -271,7 +270,7 @@ class _MyoArmProblems:
 
 
 def _solve_myoarm(problems: _MyoArmProblems, posture: Mapping[str, float], statics: Statics,
-                  load: SiteLoad) -> dict[str, MyoArmSolution]:
+                  load: PointLoad) -> dict[str, MyoArmSolution]:
     model = problems.model
     out = {}
     data = model.new_data()
@@ -297,7 +296,7 @@ def compare() -> Comparison:
     paper_arm = load_model()
     paper_solvers = {label: PostureSolver(paper_arm, objective=objective, bounds=Bounds.PHYSIOLOGICAL)
                      for label, objective in OBJECTIVES.items()}
-    load = SiteLoad(HAND_SITE, (0.0, 0.0, -LOAD_N))
+    load = PointLoad(HAND_SITE, (0.0, 0.0, -LOAD_N))
     postures, notes, statics, torque_statics, myo, paper_solutions = {}, {}, {}, {}, {}, {}
     myoarm_statics, torque_model_statics = StaticsEngine(myoarm), StaticsEngine(torque_model)
     for n, p in paper.TABLE_2_POSITIONS.items():

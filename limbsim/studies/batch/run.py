@@ -32,7 +32,6 @@ from limbsim.studies.batch.inputs import _Postures, _unit_direction
 from limbsim.model.loading import load_generic_model
 from limbsim.model.musculoskeletal import SiteSpec
 from limbsim.statics.batched import PointLoadArray
-from limbsim.statics.general import SiteLoad
 
 
 class _Case(NamedTuple):
@@ -239,7 +238,7 @@ class _ModelWorker:
             raise ValueError(f"Load {load:g} N has no load site; give load_site (a site of "
                              f"{self.model.source}; add one with sites=).")
         self.model.site_id(case.load_site)  # unknown: the nearest names suggested
-        return [SiteLoad(case.load_site, tuple(load * direction))]
+        return [PointLoad(case.load_site, tuple(load * direction))]
 
     def posture(self, case: _Case) -> dict[str, float]:
         """The case's coordinates that differ from the model's default (the others stay at

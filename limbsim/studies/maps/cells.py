@@ -51,7 +51,6 @@ from limbsim import endurance
 from limbsim.capability import CapabilityStatus, force_polytope
 from limbsim.sharing import Status
 from limbsim.statics.engine import StaticsEngine
-from limbsim.statics.general import SiteLoad
 from limbsim.statics.glenohumeral import GLENOID_BODY, glenohumeral_stability
 from limbsim.statics.joint_reactions import joint_reactions
 from limbsim.statics.mechanics import PointLoad
@@ -95,7 +94,7 @@ class _Kind:
     # ---------------------------------------------------------------- helpers
     def load(self, force: np.ndarray) -> Any:
         vec = tuple(float(v) for v in force)
-        return PointLoad(self.site, vec) if self.paper else SiteLoad(self.site, vec)
+        return PointLoad(self.site, vec)
 
     def rows(self, st: Any) -> list[int]:
         return [list(st.joint_names).index(j) for j in self.balanced]

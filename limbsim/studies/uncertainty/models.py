@@ -39,7 +39,6 @@ from limbsim.sharing.largest_load import largest_loads
 from limbsim.muscles.muscle_model import SPECIFIC_TENSION_PA
 from limbsim.model.model import Model
 from limbsim.statics.engine import StaticsEngine
-from limbsim.statics.general import SiteLoad
 from limbsim.model.parameters import AXES, ModelChange, massive_bodies, perturbed_mujoco, rebuilt
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective
 from limbsim.model.loading import load_model
@@ -47,6 +46,7 @@ from limbsim.studies.maps.cells import posture_variable
 from limbsim.studies.uncertainty.driver import (SampleStatics, SampleStudy, checked_run,
                                                 distribution_support, draw, force_bounds,
                                                 run_samples, sample_row)
+from limbsim.statics.mechanics import PointLoad
 
 __all__ = ["MODEL_SOURCES", "ModelDistributions", "UnitLoadStatics", "model_monte_carlo", "sample_row",
            "checked_postures", "map_cell_postures", "unit_load_statics"]
@@ -164,7 +164,7 @@ def unit_load_statics(engine: StaticsEngine, posture: Mapping[str, float], site:
                       direction: np.ndarray) -> UnitLoadStatics:
     """MuJoCo's statics (``engine``'s model) at ``posture`` with 1 N at ``site`` along
     ``direction`` (world frame)."""
-    st = engine.compute(posture, [SiteLoad(site, tuple(direction))])
+    st = engine.compute(posture, [PointLoad(site, tuple(direction))])
     load = np.asarray(st.load_torque_Nm, dtype=float)
     return UnitLoadStatics(
         moment_arms_m=np.asarray(st.moment_arms_m, dtype=float),
