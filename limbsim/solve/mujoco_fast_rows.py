@@ -44,10 +44,10 @@ from limbsim.solve.closed_loop import site_body
 from limbsim.solve.mujoco_compiled_loop import compiled as compiled_loop
 from limbsim.solve.posture_result import PostureBatch, PostureSolution, _BuiltOnRead
 from limbsim.sharing.dual_newton import converged_result
-from limbsim.statics.mechanics import Statics
+from limbsim.statics.mechanics import LARGEST_SQUARABLE, PointLoad, Statics
 from limbsim.solve.mujoco_row_kernel import SETTLED
-from limbsim.statics.general import (LARGEST_SQUARABLE, SiteLoad, many_curves, run_stages,
-                                    site_load_force, statics_fields, statics_plan)
+from limbsim.statics.general import (many_curves, run_stages, site_load_force, statics_fields,
+                                    statics_plan)
 
 __all__ = ["FastRows", "RowLoop", "RowSolutions", "batch_of_rows", "solution_of_row"]
 
@@ -129,7 +129,7 @@ class RowLoop:
         self._limits = (ACTIVATION_TOL, ACTIVATION_ROUNDOFF, ENGAGED_LIMIT_TOL_NM, LARGEST_SQUARABLE)
         self._no_load = np.zeros(m.nv)
         self._check_plan = check_plan = closed_loop_plan(model)
-        self._loads: tuple[tuple[SiteLoad, ...], tuple] | None = None
+        self._loads: tuple[tuple[PointLoad, ...], tuple] | None = None
         self._layout = row_layout(self._k, self._j, m.nq)
         self._one: tuple | None = None  # a workspace for one posture, reused
         self._one_block = self._one_qpos = np.empty(0)  # its flat block and configuration (1, nq)
@@ -160,7 +160,7 @@ class RowLoop:
         """True when the whole loop runs as one compiled call."""
         return self._compiled is not None
 
-    def solve_one(self, qpos: np.ndarray, loads: tuple[SiteLoad, ...], check: bool,
+    def solve_one(self, qpos: np.ndarray, loads: tuple[PointLoad, ...], check: bool,
                   backend_note: str) -> PostureSolution | None:
         """One checked configuration ``qpos`` (nq,) by the compiled loop, as a batch of one: its
         solution, or None where the loop does not settle it (or is not compiled here); the
@@ -187,7 +187,7 @@ class RowLoop:
                            float(value[0]), int(iterations[0]), float(max_qacc[0]), loads,
                            magnitude, None, check, backend_note, time.perf_counter() - started)
 
-    def run(self, qpos_rows: np.ndarray, loads: tuple[SiteLoad, ...], check: bool, *,
+    def run(self, qpos_rows: np.ndarray, loads: tuple[PointLoad, ...], check: bool, *,
             one: bool = False) -> FastRows:
         """Statics, force sharing, activations and (with ``check``) the closed-loop check of N
         checked configurations ``qpos_rows`` (N, nq) under the same site loads.
@@ -231,7 +231,7 @@ class RowLoop:
                         iterations=iterations, balance_Nm=balance, qacc=qacc,
                         max_abs_qacc=max_qacc, tension_N=tension, checks=checks)
 
-    def _python_loop(self, qpos_rows: np.ndarray, loads: tuple[SiteLoad, ...], check: bool,
+    def _python_loop(self, qpos_rows: np.ndarray, loads: tuple[PointLoad, ...], check: bool,
                      total: float, work: tuple, checks: list, one: bool) -> np.ndarray:
         """The loop from Python: MuJoCo's stages, the compiled row, the check; the settled rows."""
         model, d, m = self.model, self.data, self.model.mj_model
@@ -285,7 +285,7 @@ class RowLoop:
                 np.full((n, j), np.nan), np.full((n, j), np.nan), np.full(n, np.nan),
                 np.full((n, k), np.nan), np.zeros(n, dtype=np.int64))
 
-    def _load_args(self, loads: tuple[SiteLoad, ...]) -> tuple:
+    def _load_args(self, loads: tuple[PointLoad, ...]) -> tuple:
         """(site ids, body ids, forces (L, 3)) of the loads, kept for the last loads given."""
         if self._loads is not None and self._loads[0] == loads:
             return self._loads[1]
@@ -315,7 +315,7 @@ def row_layout(k: int, j: int, nq: int) -> dict[str, Any]:
 
 
 def solution_of_row(model: Model, sharing: Any, rows: FastRows, qpos: np.ndarray, i: int,
-                    loads: tuple[SiteLoad, ...], closed: BalanceCheck | None, check: bool,
+                    loads: tuple[PointLoad, ...], closed: BalanceCheck | None, check: bool,
                     backend_note: str, solve_time_s: float = 0.0) -> PostureSolution:
     """The :class:`PostureSolution` of settled row ``i`` (``qpos`` its configuration), equal to
     the one the one-posture path builds from the same numbers (:func:`solution_of` of the row's
@@ -335,7 +335,7 @@ def solution_of_row(model: Model, sharing: Any, rows: FastRows, qpos: np.ndarray
 
 def solution_of(model: Model, sharing: Any, block: np.ndarray, layout: dict[str, Any],
                 value: float, iterations: int, max_abs_qacc: float,
-                loads: tuple[SiteLoad, ...], load_N: float, closed: BalanceCheck | None,
+                loads: tuple[PointLoad, ...], load_N: float, closed: BalanceCheck | None,
                 check: bool, backend_note: str, solve_time_s: float) -> PostureSolution:
     """The solution of one settled row from ``block``, a flat array made for it alone that holds
     the row's arrays as :func:`row_layout` lays them out (made read-only here): its forces and
@@ -411,7 +411,7 @@ class RowSolutions(Sequence):
     of posture ``i`` returns it); the rows the one-posture path solved are kept as it made them."""
 
     def __init__(self, model: Model, sharing: Any, rows: FastRows, qpos_rows: np.ndarray,
-                 solved: dict[int, PostureSolution], loads: tuple[SiteLoad, ...], check: bool,
+                 solved: dict[int, PostureSolution], loads: tuple[PointLoad, ...], check: bool,
                  backend_note: str) -> None:
         self._model, self._sharing, self._rows, self._qpos = model, sharing, rows, qpos_rows
         self._solved, self._loads, self._check, self._note = solved, loads, check, backend_note
@@ -434,7 +434,7 @@ class RowSolutions(Sequence):
 
 
 def batch_of_rows(model: Model, sharing: Any, rows: FastRows, qpos_rows: np.ndarray,
-                  solved: dict[int, PostureSolution], loads: tuple[SiteLoad, ...], *, check: bool,
+                  solved: dict[int, PostureSolution], loads: tuple[PointLoad, ...], *, check: bool,
                   objective: Any, backend_note: str, solver_name: str,
                   timings_s: dict[str, float]) -> PostureBatch:
     """The :class:`PostureBatch` of the loop's rows, the rows the one-posture path ``solved``
