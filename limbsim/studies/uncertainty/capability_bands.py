@@ -1,18 +1,20 @@
 """Monte Carlo bands of a capability map: per held cell, the quantiles of its polytope.
 
 :func:`limbsim.studies.uncertainty.study.map_bands` sends a capability map (:func:`limbsim.studies.maps.study.capability_map`)
-here. Each cell the map holds (status ``ok``) keeps the posture the map chose for it; under each
-of ``samples`` parameter sets, drawn as :func:`limbsim.studies.uncertainty.study.monte_carlo` draws them (the
-same distributions, the same seeded Latin hypercube: same seed, same sets), the force polytope
-(:func:`limbsim.capability.force_polytope`) of that posture is computed again as the map
+here, with the posture of each cell the map holds (status ``ok``), the sample study of the map's
+kind of model (a :class:`~limbsim.studies.uncertainty.driver.SampleStudy`: the paper arm's of
+:mod:`limbsim.studies.uncertainty.study`, another model's of
+:mod:`limbsim.studies.uncertainty.models`) and its ``samples`` parameter sets, drawn as
+:func:`limbsim.studies.uncertainty.study.monte_carlo` draws them (the same distributions, the
+same seeded Latin hypercube: same seed, same sets). Under each set the force polytope
+(:func:`limbsim.capability.force_polytope`) of each posture is computed again as the map
 computes it (:mod:`limbsim.studies.maps.cells`: the unloaded statics, ``Jb`` from 1 N loads along world
-X, Y, Z at the map's site, the map's balanced joints and force bounds) on the sample's model:
-
-* the paper arm: :func:`limbsim.studies.uncertainty.distributions.perturbed_model` of the sample's
-  :class:`~limbsim.studies.uncertainty.distributions.SampleValues`, its moment arms times the sample's moment-arm
-  scale (as ``monte_carlo`` applies it);
-* another model: :func:`limbsim.model.parameters.perturbed_mujoco` of the sample's
-  :func:`~limbsim.studies.uncertainty.models.change_from_named`, rebuilt.
+X, Y, Z at the map's site, the map's balanced joints and force bounds) on the sample's model.
+What differs between the kinds is the study's: the sample's model and its moment-arm scale
+(:meth:`~limbsim.studies.uncertainty.driver.SampleStudy.sample_model`, as ``monte_carlo`` makes
+them), the load class (:meth:`~limbsim.studies.uncertainty.driver.SampleStudy.load`), the muscle
+curves (:meth:`~limbsim.studies.uncertainty.driver.SampleStudy.curves`) and the force-sharing
+problem whose bounds the polytope takes (:meth:`~limbsim.studies.uncertainty.driver.SampleStudy.problem`).
 
 Per cell: the quantiles of the polytope's volume, of the isotropic force and of the largest
 force along the weakest direction (over the samples whose polytope is not empty; NaN when none
@@ -22,30 +24,17 @@ is), and the share of samples with a non-empty polytope (``held_fraction``).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from concurrent.futures import Executor
 from typing import Any
 
 import numpy as np
 
-from limbsim.studies.executors import cached
-import limbsim
 from limbsim.capability import CapabilityStatus, force_polytope
-from limbsim.model.loading import load_model
-from limbsim.model.model import Model
-from limbsim.model.parameters import perturbed_mujoco, rebuilt
 from limbsim.statics.engine import StaticsEngine
-from limbsim.statics.general import SiteLoad
-from limbsim.statics.mechanics import PointLoad
-from limbsim.studies.uncertainty.driver import checked_sampling, draw, run_tasks
-from limbsim.studies.uncertainty.models import (
-    ModelDistributions,
-    change_from_named,
-    map_cell_postures,
-)
+from limbsim.studies.uncertainty.driver import SampleStudy, run_tasks
 
-__all__ = ["PaperSampling", "capability_bands", "sample_parameters", "sample_polytopes"]
+__all__ = ["capability_bands", "sample_polytopes"]
 
 VALUES = ("polytope_volume", "isotropic_force_N", "weakest_force_N")
 _LONG = {"polytope_volume": ("polytope volume", "N^d"),
@@ -53,86 +42,25 @@ _LONG = {"polytope_volume": ("polytope volume", "N^d"),
          "weakest_force_N": ("largest force along the weakest direction", "N")}
 
 
-@dataclass(frozen=True)
-class PaperSampling:
-    """The paper arm's sampling, as :mod:`limbsim.studies.uncertainty.study` defines it (given by
-    ``map_bands``, so that this module does not import that one): its
-    ``ParameterDistributions`` class, ``SampleValues`` class and ``perturbed_model``."""
-
-    distributions: Any
-    values: Any
-    perturbed_model: Callable[..., Any]
-
-
-def sample_parameters(model: Any, site: str, samples: int, seed: int, distributions: Any,
-                      paper: PaperSampling) -> tuple[tuple[str, ...], np.ndarray, Any]:
-    """The parameter names, the (samples, P) table and the distributions, drawn as
-    :func:`limbsim.studies.uncertainty.study.monte_carlo` draws them for ``model`` with its load at ``site``.
-
-    Raises:
-        ValueError: fewer than 2 samples, a seed that is not an integer >= 0, the distributions
-            of the other kind of model.
-    """
-
-    ParameterDistributions = paper.distributions  # noqa: N806  (a class)
-
-    checked_sampling(samples, seed)
-    if isinstance(model, Model) and model.package is None:
-        if distributions is not None and not isinstance(distributions, ModelDistributions):
-            raise ValueError(f"A MuJoCo model's map draws from limbsim.studies.uncertainty.models."
-                             f"ModelDistributions; got {type(distributions).__name__}.")
-        dists = distributions if distributions is not None else ModelDistributions()
-        varied = dists.varied(model, site)
-    else:
-        if distributions is not None and not isinstance(distributions, ParameterDistributions):
-            raise ValueError(f"The paper arm's map draws from limbsim.studies.uncertainty.study."
-                             f"ParameterDistributions; got {type(distributions).__name__}.")
-        dists = distributions if distributions is not None else ParameterDistributions()
-        varied = dists.varied(model.muscle_names)
-    names, table = draw(varied, samples, seed)  # monte_carlo's draw
-    return names, table, dists
-
-
-def _nominal(settings: Any) -> Any:
-    if settings.paper_arm:
-        return load_model(settings.variant, centre_of_mass=settings.centre_of_mass)
-    return load_model(settings.model)
-
-
-def sample_polytopes(settings: Any, postures: Sequence[Any], names: Sequence[str],
-                     row: np.ndarray, paper: PaperSampling) -> dict[str, np.ndarray]:
+def sample_polytopes(study: SampleStudy, postures: Sequence[Any], row: np.ndarray
+                     ) -> dict[str, np.ndarray]:
     """One sample's (N,) volume, isotropic force and weakest-direction force at each posture
     (NaN where the polytope is empty), computed as :mod:`limbsim.studies.maps.cells` computes a
-    capability cell (a task: the nominal model is loaded once per process and thread)."""
-
-    model = cached(("limbsim.studies.uncertainty.capability_bands", settings), lambda: _nominal(settings))
-    if settings.paper_arm:
-        Load: Any = PointLoad  # noqa: N806  (a class)
-
-        values = paper.values.from_named(model.n_muscles, names, row, model.muscle_names)
-        sample, _ = paper.perturbed_model(model, values, load_site=settings.site)
-        scale = np.asarray(values.moment_arm_scale, dtype=float)
-    else:
-        Load = SiteLoad  # noqa: N806  (a class)
-
-        sample = rebuilt(model, perturbed_mujoco(model, change_from_named(names, row)))
-        scale = np.ones(len(model.muscle_names))
-    solver = limbsim.PostureSolver(sample, objective=settings.objective, bounds=settings.bounds,
-                                   balanced=settings.balanced, backend="fast")
-    engine = StaticsEngine(sample)
+    capability cell, on ``study``'s sample model of the parameters at ``row`` (a task)."""
+    sample = study.sample_model(row)
+    formulation = study.problem(sample).formulation
+    engine = StaticsEngine(sample.model)
     out = {name: np.full(len(postures), np.nan) for name in VALUES}
     out["held"] = np.zeros(len(postures), dtype=bool)
     for i, posture in enumerate(postures):
         st = engine.compute(posture, [])
-        curves = solver.solve(posture, []).hill if settings.paper_arm else st.curves
-        rows = [list(st.joint_names).index(j) for j in solver.balanced]
-        jac = np.array([np.asarray(engine.compute(
-            posture, [Load(settings.site, tuple(float(v) for v in e))]).load_torque_Nm)
-            for e in np.eye(3)]).T[rows]
-        lower, upper = solver.problem.formulation.force_bounds(curves.active_force_N,
-                                                               curves.passive_force_N)
-        p = force_polytope(np.asarray(st.moment_arms_m)[rows] * scale, lower, upper,
-                           np.asarray(st.required_torque_Nm)[rows], jac)
+        active, passive = study.curves(sample, st)
+        rows = [list(st.joint_names).index(j) for j in study.balanced]
+        jac = np.array([np.asarray(engine.compute(posture, [study.load(e)]).load_torque_Nm)
+                        for e in np.eye(3)]).T[rows]
+        lower, upper = formulation.force_bounds(active, passive)
+        p = force_polytope(np.asarray(st.moment_arms_m)[rows] * sample.moment_arm_scale, lower,
+                           upper, np.asarray(st.required_torque_Nm)[rows], jac)
         if p.status is CapabilityStatus.EMPTY:
             continue
         weakest = np.asarray(p.weakest_direction, dtype=float)
@@ -144,15 +72,15 @@ def sample_polytopes(settings: Any, postures: Sequence[Any], names: Sequence[str
     return out
 
 
-def capability_bands(cap_map: Any, settings: Any, *, samples: int, seed: int,
-                     quantiles: Sequence[float], distributions: Any,
-                     executor: Executor | None, paper: PaperSampling) -> Any:
-    """:func:`limbsim.studies.uncertainty.study.map_bands` of a capability map (the module docstring);
-    ``paper``: the paper arm's sampling, from :mod:`limbsim.studies.uncertainty.study`.
+def capability_bands(cap_map: Any, study: SampleStudy, postures: Sequence[Any], table: np.ndarray,
+                     *, seed: int, quantiles: Sequence[float], executor: Executor | None) -> Any:
+    """:func:`limbsim.studies.uncertainty.study.map_bands` of a capability map (the module
+    docstring): ``postures``, one per held cell of ``cap_map`` in its order; ``study``, the sample
+    study of the map's kind of model (its ``parameter_names`` the columns of ``table``);
+    ``table``, (samples, P) the parameter sets drawn with ``seed``.
 
     Raises:
-        ValueError: a map with no held cell, without (or with a non-finite) posture variable of
-            a held cell, bad samples, seed or quantiles, the other kind of model's distributions.
+        ValueError: bad quantiles, not one posture per held cell.
 
     Returns:
         An ``xarray.Dataset`` on the map's grid with a ``quantile`` dimension:
@@ -164,29 +92,14 @@ def capability_bands(cap_map: Any, settings: Any, *, samples: int, seed: int,
     import xarray as xr  # noqa: PLC0415  (the maps extra)
 
     held = np.asarray(cap_map["status"].values) == 0
-    if not held.any():
-        raise ValueError("The capability map holds no cell (no status ok); there is nothing to "
-                         "sample.")
-    if settings.paper_arm:
-        axes = ("shoulder_rad", "elbow_rad", "wrist_rad")
-        missing = [n for n in axes if n not in cap_map]
-        if missing:
-            raise ValueError(f"The paper arm's map has no posture variable {missing[0]!r}; give "
-                             f"the map as limbsim.studies.maps.study made it (or read_map wrote it).")
-        q = np.stack([np.asarray(cap_map[n].values, dtype=float)[held] for n in axes], axis=-1)
-        if not np.all(np.isfinite(q)):
-            raise ValueError("The map's posture is not finite in a cell it holds (status ok); "
-                             "the map is damaged: make it again.")
-        postures: list[Any] = list(q)
-    else:
-        _, postures = map_cell_postures(cap_map, settings, held)
-    model = cached(("limbsim.studies.uncertainty.capability_bands", settings), lambda: _nominal(settings))
-    names, table, _ = sample_parameters(model, settings.site, samples, seed, distributions, paper)
+    if int(held.sum()) != len(postures):
+        raise ValueError(f"capability_bands needs one posture per held cell of the map "
+                         f"({int(held.sum())}); got {len(postures)}.")
+    names = study.parameter_names
     qs = np.asarray(quantiles, dtype=float)
     if qs.ndim != 1 or qs.size == 0 or not np.all((qs >= 0) & (qs <= 1)):
         raise ValueError(f"quantiles must be values in [0, 1]; got {list(quantiles)!r}.")
-    results = run_tasks(sample_polytopes, ((settings, postures, names, row, paper) for row in table),
-                        executor)
+    results = run_tasks(sample_polytopes, ((study, postures, row) for row in table), executor)
     stack = {name: np.stack([r[name] for r in results]) for name in (*VALUES, "held")}  # (S, N)
     shape = held.shape
     dims = tuple(cap_map["status"].dims)
@@ -215,7 +128,7 @@ def capability_bands(cap_map: Any, settings: Any, *, samples: int, seed: int,
         variables,
         coords={"x": cap_map["x"], "z": cap_map["z"], "quantile": qs,
                 "sample": np.arange(len(table)), "parameter": list(names)},
-        attrs={"settings": cap_map.attrs["settings"], "samples": int(samples),
+        attrs={"settings": cap_map.attrs["settings"], "samples": len(table),
                "seed": int(seed), "sampling": "Latin hypercube (scipy.stats.qmc)",
                "cells": int(held.sum()), "quantiles": list(map(float, qs)),
                "n_quantiles": len(qs)})

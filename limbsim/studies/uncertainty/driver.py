@@ -11,13 +11,19 @@ activation: :func:`sample_row`) and stacks the samples into the fields of a
 :class:`~limbsim.studies.uncertainty.study.MonteCarloResult` (:func:`run_samples`).
 
 A kind of model supplies only what differs: a :class:`SampleStudy` (frozen, picklable: it is
-sent with every task) whose :meth:`SampleStudy.sample_statics` makes one sample's statics at the
-postures from one row of parameter values, a :class:`SampleStatics`:
+sent with every task) with how one row of parameter values becomes the sample's model
+(:meth:`SampleStudy.sample_model`: a :class:`SampleModel`, the model with its moment-arm scale and
+muscle strengths), which load it takes (:meth:`SampleStudy.load`), whose muscle curves it has
+(:meth:`SampleStudy.curves`), and the sample's statics at the postures under the Monte Carlo's
+load (:meth:`SampleStudy.sample_statics`, a :class:`SampleStatics`, made from ``sample_model``):
 
-* the paper arm (:mod:`limbsim.studies.uncertainty.study`): its perturbed statics-only model,
-  the moment-arm scale on A, its Hill curves;
+* the paper arm (:mod:`limbsim.studies.uncertainty.study`): its perturbed model and statics-only
+  model, the moment-arm scale on A, its Hill curves;
 * any MuJoCo model (:mod:`limbsim.studies.uncertainty.models`): a
   :class:`~limbsim.model.parameters.ModelChange` on a copy, MuJoCo's statics and curves.
+
+The Monte Carlo bands of a capability map (:mod:`limbsim.studies.uncertainty.capability_bands`)
+take the same study: its ``sample_model``, ``load``, ``curves`` and :meth:`SampleStudy.problem`.
 
 The sample's strength (the largest load along the load direction,
 :func:`limbsim.sharing.largest_load.largest_loads`, with the force bounds of
@@ -40,7 +46,7 @@ from limbsim.sharing.largest_load import checked_load
 from limbsim.statics.batched import FAST_OBJECTIVES, FastSharing
 from limbsim.studies.executors import check_executor, executor_width, run_in_order
 
-__all__ = ["SampleStatics", "SampleStudy", "checked_run", "checked_sampling", "distribution_support", "draw",
+__all__ = ["SampleModel", "SampleStatics", "SampleStudy", "checked_run", "checked_sampling", "distribution_support", "draw",
            "force_bounds", "run_samples", "run_tasks", "sample_row"]
 
 
@@ -135,6 +141,30 @@ class SampleStatics:
     strength_N: np.ndarray
 
 
+@dataclasses.dataclass(frozen=True, eq=False)
+class SampleModel:
+    """One sample's model, as its kind makes it from one row of parameter values
+    (:meth:`SampleStudy.sample_model`).
+
+    Attributes:
+        model: the sample's :class:`~limbsim.model.model.Model` (a copy: the nominal one is not
+            changed).
+        moment_arm_scale: (K,) the factor on each muscle's column of the moment-arm matrix
+            (ones: the model's own moment arms).
+        fmax_N, pcsa_m2: (K,) the muscles' Fmax and PCSA in the sample's force sharing.
+        curves: the kind's muscle curves of the sample, if they are not the statics' own (the
+            paper arm's Hill curves; None: MuJoCo's, in the statics).
+        statics: the kind's statics-only model of the sample, if it has one (the paper arm's).
+    """
+
+    model: Any
+    moment_arm_scale: np.ndarray
+    fmax_N: np.ndarray
+    pcsa_m2: np.ndarray
+    curves: Any = None
+    statics: Any = None
+
+
 @dataclasses.dataclass(frozen=True)
 class SampleStudy:
     """What every sample of one Monte Carlo shares (frozen, picklable, sent with each task); a
@@ -157,6 +187,27 @@ class SampleStudy:
     def sample_statics(self, postures: Any, row: np.ndarray) -> SampleStatics:
         """One sample's statics at ``postures`` with the parameters at ``row`` (P,)."""
         raise NotImplementedError(f"{type(self).__name__} makes no sample statics.")
+
+    def sample_model(self, row: np.ndarray) -> SampleModel:
+        """The sample's model with the parameters at ``row`` (P,)."""
+        raise NotImplementedError(f"{type(self).__name__} makes no sample model.")
+
+    def load(self, force_N: Sequence[float]) -> Any:
+        """The kind's load of one posture: ``force_N`` (world frame) at :attr:`load_site`, for
+        :meth:`limbsim.statics.engine.StaticsEngine.compute`."""
+        raise NotImplementedError(f"{type(self).__name__} makes no load.")
+
+    def curves(self, sample: SampleModel, statics: Any) -> tuple[np.ndarray, np.ndarray]:
+        """``(F_CE, F_PE)`` [N] of ``sample``'s muscles (``F_CE`` at full activation) at the
+        muscle lengths of ``statics`` (one posture or a batch, of ``sample.model``)."""
+        raise NotImplementedError(f"{type(self).__name__} has no muscle curves.")
+
+    def problem(self, sample: SampleModel) -> ForceSharingProblem:
+        """The sample's force-sharing problem (its Fmax and PCSA, this study's objective,
+        bounds and balanced joints)."""
+        return ForceSharingProblem(muscle_names=sample.model.muscle_names, joint_names=self.balanced,
+                                   fmax_N=sample.fmax_N, pcsa_m2=sample.pcsa_m2,
+                                   objective=self.objective, bounds=self.bounds)
 
 
 def sample_row(problem: Any, arms: np.ndarray, fixed: np.ndarray, per_newton: np.ndarray,

@@ -41,14 +41,14 @@ from limbsim.model.model import Model
 from limbsim.statics.engine import StaticsEngine
 from limbsim.statics.general import SiteLoad
 from limbsim.model.parameters import AXES, ModelChange, massive_bodies, perturbed_mujoco, rebuilt
-from limbsim.sharing import Bounds, ForceSharingProblem, Objective
+from limbsim.sharing import Bounds, Objective
 from limbsim.model.loading import load_model
 from limbsim.studies.maps.cells import posture_variable
-from limbsim.studies.uncertainty.driver import (SampleStatics, SampleStudy, checked_run,
-                                                distribution_support, draw, force_bounds,
-                                                run_samples, sample_row)
+from limbsim.studies.uncertainty.driver import (SampleModel, SampleStatics, SampleStudy,
+                                                checked_run, distribution_support, draw,
+                                                force_bounds, run_samples, sample_row)
 
-__all__ = ["MODEL_SOURCES", "ModelDistributions", "UnitLoadStatics", "model_monte_carlo", "sample_row",
+__all__ = ["MODEL_SOURCES", "ModelDistributions", "UnitLoadStatics", "model_monte_carlo", "model_study", "sample_row",
            "checked_postures", "map_cell_postures", "unit_load_statics"]
 
 MODEL_SOURCES: Mapping[str, str] = {
@@ -210,9 +210,21 @@ class _Study(SampleStudy):
 
     model: Model
 
-    def sample_statics(self, postures: Sequence[Mapping[str, float]], row: np.ndarray) -> SampleStatics:
+    def sample_model(self, row: np.ndarray) -> SampleModel:
         model = rebuilt(self.model, perturbed_mujoco(self.model, change_from_named(self.parameter_names, row)))
-        engine = StaticsEngine(model)
+        fmax = np.asarray(model.muscle_curve_table.fmax_N, dtype=float)
+        return SampleModel(model, np.ones(len(model.muscle_names)), fmax, fmax / SPECIFIC_TENSION_PA)
+
+    def load(self, force_N: Sequence[float]) -> SiteLoad:
+        return SiteLoad(self.load_site, tuple(float(v) for v in force_N))
+
+    def curves(self, sample: SampleModel, statics: Any) -> tuple[np.ndarray, np.ndarray]:
+        return (np.asarray(statics.curves.active_force_N, dtype=float),
+                np.asarray(statics.curves.passive_force_N, dtype=float))
+
+    def sample_statics(self, postures: Sequence[Mapping[str, float]], row: np.ndarray) -> SampleStatics:
+        sample = self.sample_model(row)
+        engine = StaticsEngine(sample.model)
         direction = np.array(self.load_direction)
         sts = [unit_load_statics(engine, p, self.load_site, direction) for p in postures]
         arms = np.stack([s.moment_arms_m for s in sts])
@@ -220,13 +232,40 @@ class _Study(SampleStudy):
         per_newton = np.stack([s.per_newton_Nm for s in sts])
         f_ce = np.stack([s.active_force_N for s in sts])
         f_pe = np.stack([s.passive_force_N for s in sts])
-        fmax = sts[0].fmax_N
         # this module's own call of the one entry (tests/test_one_largest_load.py)
-        strength = largest_loads(arms, fixed, per_newton, *force_bounds(self.bounds, f_ce, f_pe, fmax)).load
-        problem = ForceSharingProblem(muscle_names=model.muscle_names, joint_names=model.balanced,
-                                      fmax_N=fmax, pcsa_m2=fmax / SPECIFIC_TENSION_PA,
-                                      objective=self.objective, bounds=self.bounds)
-        return SampleStatics(problem, arms, fixed, per_newton, f_ce, f_pe, strength)
+        strength = largest_loads(arms, fixed, per_newton,
+                                 *force_bounds(self.bounds, f_ce, f_pe, sample.fmax_N)).load
+        return SampleStatics(self.problem(sample), arms, fixed, per_newton, f_ce, f_pe, strength)
+
+
+def model_study(model: Model, distributions: ModelDistributions | None, *, samples: int, seed: int,
+                objective: Objective, bounds: Bounds, load_site: str,
+                load_direction: Sequence[float], load_N: float) -> tuple[SampleStudy, np.ndarray,
+                                                                         ModelDistributions]:
+    """A MuJoCo model's sample study, its (samples, P) parameter table (drawn by
+    :func:`~limbsim.studies.uncertainty.driver.draw` from ``distributions``, default
+    :class:`ModelDistributions`) and the distributions: for :func:`model_monte_carlo` and for the
+    bands of a capability map (:mod:`limbsim.studies.uncertainty.capability_bands`).
+    ``samples`` and ``seed`` are checked already.
+
+    Raises:
+        ValueError: a paper-arm :class:`~limbsim.studies.uncertainty.study.ParameterDistributions`
+            (or anything but :class:`ModelDistributions`); a parameter the model does not have.
+    """
+    if distributions is not None and not isinstance(distributions, ModelDistributions):
+        raise ValueError(
+            f"A MuJoCo model's Monte Carlo draws from limbsim.studies.uncertainty.models.ModelDistributions "
+            f"(Fmax, optimal length, body mass, site offsets); got {type(distributions).__name__}. "
+            f"The paper arm's moment-arm scale, centre-of-mass offset and load offset along the "
+            f"hand are not parameters of a MuJoCo model: its moment arms come from its path "
+            f"geometry (vary its via sites) and its load site moves by site_offset_m.")
+    dists = distributions if distributions is not None else ModelDistributions()
+    names, table = draw(dists.varied(model, load_site), samples, seed)
+    perturbed_mujoco(model, change_from_named(names, table[0]))  # unknown names: one clear error now
+    study = _Study(objective=objective, bounds=bounds, balanced=model.balanced, load_site=load_site,
+                   load_direction=tuple(float(v) for v in load_direction), load_N=load_N,
+                   parameter_names=names, model=model)
+    return study, table, dists
 
 
 def model_monte_carlo(model: Model, postures: Any, load_N: float, *, samples: int,
@@ -244,13 +283,6 @@ def model_monte_carlo(model: Model, postures: Any, load_N: float, *, samples: in
             (its moment-arm scale, centre-of-mass and load offsets are not parameters of a
             MuJoCo model: give :class:`ModelDistributions`).
     """
-    if distributions is not None and not isinstance(distributions, ModelDistributions):
-        raise ValueError(
-            f"A MuJoCo model's Monte Carlo draws from limbsim.studies.uncertainty.models.ModelDistributions "
-            f"(Fmax, optimal length, body mass, site offsets); got {type(distributions).__name__}. "
-            f"The paper arm's moment-arm scale, centre-of-mass offset and load offset along the "
-            f"hand are not parameters of a MuJoCo model: its moment arms come from its path "
-            f"geometry (vary its via sites) and its load site moves by site_offset_m.")
     site = load_site if load_site is not None else model.default_load_site
     if site is None:
         raise ValueError(f"{model.source} has no default load site; give load_site= (one of its "
@@ -259,12 +291,9 @@ def model_monte_carlo(model: Model, postures: Any, load_N: float, *, samples: in
     load, direction, objective = checked_run(load_N, load_direction, samples, seed, objective)
     bounds = Bounds.PHYSIOLOGICAL if bounds is None else Bounds.parse(bounds)
     q, mappings = checked_postures(model, postures)
-    dists = distributions if distributions is not None else ModelDistributions()
-    names, table = draw(dists.varied(model, site), samples, seed)
-    perturbed_mujoco(model, change_from_named(names, table[0]))  # unknown names: one clear error now
-    study = _Study(objective=objective, bounds=bounds, balanced=model.balanced, load_site=site,
-                   load_direction=tuple(float(v) for v in direction), load_N=load,
-                   parameter_names=names, model=model)
+    study, table, dists = model_study(model, distributions, samples=samples, seed=seed,
+                                      objective=objective, bounds=bounds, load_site=site,
+                                      load_direction=direction, load_N=load)
     return dict(postures_rad=q, muscle_names=model.muscle_names, distributions=dists,
                 coordinate_names=model.coordinate_names,
                 **run_samples(study, tuple(mappings), table, seed, executor))

@@ -75,16 +75,18 @@ from limbsim.model.reference import ModelReference
 import limbsim.model.registry as model_registry
 from limbsim.model.model import Model
 from limbsim.names import checked_names
-from limbsim.sharing import Bounds, ForceSharingProblem, Objective, Status
+from limbsim.sharing import Bounds, Objective, Status
+from limbsim.statics.mechanics import PointLoad
 from limbsim.statics.statics_model import statics_model
-from limbsim.studies.uncertainty.driver import (SampleStatics, SampleStudy, checked_run, draw,
-                                                force_bounds, run_samples)
-from limbsim.studies.uncertainty.models import ModelDistributions, map_cell_postures, model_monte_carlo
+from limbsim.studies.uncertainty.driver import (SampleModel, SampleStatics, SampleStudy, checked_run,
+                                                checked_sampling, draw, force_bounds, run_samples)
+from limbsim.studies.uncertainty.models import (ModelDistributions, map_cell_postures, model_monte_carlo,
+                                                model_study)
 from limbsim.studies.uncertainty.distributions import (SOURCES, ParameterDistributions, SampleValues,
                                                perturbed_model)
 from limbsim.studies.maps.settings import LOADED_KINDS
 from limbsim.studies.maps.study import settings_of
-from limbsim.studies.uncertainty.capability_bands import PaperSampling, capability_bands
+from limbsim.studies.uncertainty.capability_bands import capability_bands
 
 CURVES = "paper"  # the paper's Hill-type curves (found by name in limbsim.model.registry)
 
@@ -98,36 +100,47 @@ DEFAULT_QUANTILES = (0.05, 0.5, 0.95)
 
 @dataclasses.dataclass(frozen=True)
 class _Study(SampleStudy):
-    """The paper arm's sample (frozen, hashable, picklable): its perturbed statics-only model,
-    the moment-arm scale on A, its Hill curves (postures: an (N, 3) array)."""
+    """The paper arm's sample (frozen, hashable, picklable): its perturbed model and statics-only
+    model, the moment-arm scale on A, its Hill curves (postures: an (N, 3) array)."""
 
     model: ModelReference  # how a worker loads the model again
 
-    def sample_statics(self, postures: np.ndarray, row: np.ndarray) -> SampleStatics:
+    def sample_model(self, row: np.ndarray) -> SampleModel:
         base = cached(("limbsim.studies.uncertainty.study", self), lambda: _Base(self))
         model = base.model
         values = SampleValues.from_named(model.n_muscles, self.parameter_names, row,
                                          model.muscle_names)
         sample, reduced = perturbed_model(model, values, load_site=self.load_site,
                                           statics=base.statics)
+        muscles = sample.muscle_parameters
+        return SampleModel(sample, np.asarray(values.moment_arm_scale, dtype=float),
+                           muscles.fmax_N, muscles.pcsa_m2,
+                           curves=model_registry.curve_provider(CURVES).build(sample, None),
+                           statics=reduced)
+
+    def load(self, force_N: Sequence[float]) -> PointLoad:
+        return PointLoad(self.load_site, tuple(float(v) for v in force_N))
+
+    def curves(self, sample: SampleModel, statics: Any) -> tuple[np.ndarray, np.ndarray]:
+        _, active, passive, _ = sample.curves.at(statics.mtu_length_m)
+        return active, passive
+
+    def sample_statics(self, postures: np.ndarray, row: np.ndarray) -> SampleStatics:
+        sample = self.sample_model(row)
         n = len(postures)
         direction = np.array(self.load_direction, dtype=float)
-        engine = FastStatics(sample, chunk_size=min(n, 4096), statics=reduced)
+        engine = FastStatics(sample.model, chunk_size=min(n, 4096), statics=sample.statics)
         bs = engine.compute(postures, [PointLoadArray(self.load_site,
                                                       np.tile(direction, (n, 1)))])  # 1 N
-        rows = [model.joint_names.index(j) for j in self.balanced]
-        arms = bs.moment_arms_m[:, rows] * values.moment_arm_scale
+        rows = [sample.model.joint_names.index(j) for j in self.balanced]
+        arms = bs.moment_arms_m[:, rows] * sample.moment_arm_scale
         fixed = -bs.gravity_torque_Nm[:, rows]
         per_newton = -bs.load_torque_Nm[:, rows]  # the muscles' torque per newton of load
-        _, f_ce, f_pe, _ = model_registry.curve_provider(CURVES).build(sample, None).at(
-            bs.mtu_length_m)
-        fmax = sample.muscle_parameters.fmax_N
-        problem = ForceSharingProblem(muscle_names=model.muscle_names, joint_names=self.balanced,
-                                      fmax_N=fmax, pcsa_m2=sample.muscle_parameters.pcsa_m2,
-                                      objective=self.objective, bounds=self.bounds)
+        f_ce, f_pe = self.curves(sample, bs)
+        problem = self.problem(sample)
         # this module's own call of the one entry (tests/test_one_largest_load.py)
         strength = largest_loads(arms, fixed, per_newton,
-                                 *force_bounds(problem.bounds, f_ce, f_pe, fmax)).load
+                                 *force_bounds(problem.bounds, f_ce, f_pe, sample.fmax_N)).load
         return SampleStatics(problem, arms, fixed, per_newton, f_ce, f_pe, strength)
 
 
@@ -379,26 +392,96 @@ def monte_carlo(model: Model, postures: Any, load_N: float, *,
                          f"limbsim.load_model() gives: a Model (the paper arm, "
                          f"myoelbow, myoarm, an MJCF); got "
                          f"{type(model).__name__}.")
-    if isinstance(distributions, ModelDistributions):
-        raise ValueError("ModelDistributions are for a MuJoCo model; the paper arm draws from "
-                         "ParameterDistributions (its Hill curves, moment-arm scales, segments).")
+    _paper_distributions(distributions)
     load_site = "hand_end" if load_site is None else load_site
     bounds = Bounds.PAPER if bounds is None else bounds
     q = _checked_postures(postures, model)
     load, direction, objective = checked_run(load_N, load_direction, samples, seed, objective)
-    bounds = Bounds.parse(bounds)
-    if balanced is None:
-        balanced = model.default_balanced
+    study, table, dists = _paper_study(
+        model, distributions, samples=samples, seed=seed, objective=objective,
+        bounds=Bounds.parse(bounds), balanced=model.default_balanced if balanced is None else balanced,
+        load_site=load_site, load_direction=direction, load_N=load)
+    return MonteCarloResult(postures_rad=q, muscle_names=model.muscle_names, distributions=dists,
+                            **run_samples(study, q, table, seed, executor))
+
+
+def _paper_distributions(distributions: Any) -> ParameterDistributions:
+    """``distributions``, default :class:`ParameterDistributions`; a ValueError for another kind."""
+    if distributions is None:
+        return ParameterDistributions()
+    if isinstance(distributions, ParameterDistributions):
+        return distributions
+    what = ("ModelDistributions are for a MuJoCo model" if isinstance(distributions, ModelDistributions)
+            else f"got {type(distributions).__name__}")
+    raise ValueError(f"{what}; the paper arm draws from limbsim.studies.uncertainty.study."
+                     f"ParameterDistributions (its Hill curves, moment-arm scales, segments).")
+
+
+def _paper_study(model: Model, distributions: Any, *, samples: int, seed: int,
+                 objective: Objective, bounds: Bounds, balanced: Sequence[str], load_site: str,
+                 load_direction: Sequence[float], load_N: float
+                 ) -> tuple[_Study, np.ndarray, ParameterDistributions]:
+    """The paper arm's sample study, its (samples, P) parameter table (drawn by
+    :func:`~limbsim.studies.uncertainty.driver.draw`) and the distributions: for
+    :func:`monte_carlo` and for the bands of a capability map. ``samples`` and ``seed`` are
+    checked already; the distributions, the balanced joints and the load site here."""
+    dists = _paper_distributions(distributions)
     named = checked_names(balanced, model.joint_names)  # the one check of every entry point
     balanced = tuple(j for j in model.joint_names if j in named)  # in the model's order
     model.site_id(load_site)  # raises listing the load sites
-    dists = distributions if distributions is not None else ParameterDistributions()
     names, table = draw(dists.varied(model.muscle_names), samples, seed)
     study = _Study(objective=objective, bounds=bounds, balanced=balanced, load_site=load_site,
-                   load_direction=tuple(float(v) for v in direction), load_N=load,
+                   load_direction=tuple(float(v) for v in load_direction), load_N=load_N,
                    parameter_names=names, model=ModelReference.of(model))
-    return MonteCarloResult(postures_rad=q, muscle_names=model.muscle_names, distributions=dists,
-                            **run_samples(study, q, table, seed, executor))
+    return study, table, dists
+
+
+def _map_cells(cells: Any, settings: Any, held: np.ndarray
+               ) -> tuple[Model, Any, Sequence[str] | None]:
+    """The model a map was made of, the posture of each held cell (the paper arm: an (N, 3)
+    array of its ``shoulder_rad``, ``elbow_rad``, ``wrist_rad``; another model:
+    :func:`~limbsim.studies.uncertainty.models.map_cell_postures`) and the ``balanced=`` to give
+    :func:`monte_carlo` (None: the model was loaded balancing the map's coordinates).
+
+    Raises:
+        ValueError: the map lacks a posture variable, or a held cell's posture is not finite.
+    """
+    if not settings.paper_arm:
+        model, postures = map_cell_postures(cells, settings, held)
+        return model, postures, None
+    names = ("shoulder_rad", "elbow_rad", "wrist_rad")
+    missing = [n for n in names if n not in cells]
+    if missing:
+        raise ValueError(f"The paper arm's map has no posture variable {missing[0]!r}; give "
+                         f"the map as limbsim.studies.maps.study made it (or read_map wrote it).")
+    q = np.stack([np.asarray(cells[n].values, dtype=float)[held] for n in names], axis=-1)
+    if not np.all(np.isfinite(q)):
+        raise ValueError("The map's posture is not finite in a cell it holds (status ok); "
+                         "the map is damaged: make it again.")
+    return load_model(settings.variant, centre_of_mass=settings.centre_of_mass), q, settings.balanced
+
+
+def _capability_bands(cap_map: Any, settings: Any, *, samples: Any, seed: Any,
+                      quantiles: Sequence[float], distributions: Any,
+                      executor: Executor | None) -> Any:
+    """:func:`map_bands` of a capability map: its held cells' postures and the sample study of
+    the map's kind of model, handed to
+    :func:`limbsim.studies.uncertainty.capability_bands.capability_bands`."""
+    held = np.asarray(cap_map["status"].values) == 0
+    if not held.any():
+        raise ValueError("The capability map holds no cell (no status ok); there is nothing to "
+                         "sample.")
+    model, postures, balanced = _map_cells(cap_map, settings, held)
+    checked_sampling(samples, seed)
+    problem = dict(samples=samples, seed=seed, objective=Objective.parse(settings.objective),
+                   bounds=Bounds.parse(settings.bounds), load_site=settings.site,
+                   load_direction=settings.direction, load_N=0.0)
+    if model.package is None:  # a MuJoCo model balances the coordinates it was loaded with
+        study, table, _ = model_study(model, distributions, **problem)
+    else:
+        study, table, _ = _paper_study(model, distributions, balanced=balanced, **problem)
+    return capability_bands(cap_map, study, postures, table, seed=seed, quantiles=quantiles,
+                            executor=executor)
 
 
 def plot_settling(result: MonteCarloResult, path: str | Path, *,
@@ -493,10 +576,8 @@ def map_bands(effort_map: Any, *, samples: int = 64, seed: int = 0,
 
     settings = settings_of(effort_map)
     if settings.kind == "capability":  # no load: its polytope's bands
-
-        return capability_bands(effort_map, settings, samples=samples, seed=seed, quantiles=quantiles,
-                                distributions=distributions, executor=executor, paper=PaperSampling(
-                                    ParameterDistributions, SampleValues, perturbed_model))
+        return _capability_bands(effort_map, settings, samples=samples, seed=seed,
+                                 quantiles=quantiles, distributions=distributions, executor=executor)
     if settings.kind not in LOADED_KINDS:
         raise ValueError(f"map_bands takes an effort map, or an endurance or joint-load map (its "
                          f"cells hold a load in the posture chosen for it); got a {settings.kind} map, which "
@@ -506,19 +587,7 @@ def map_bands(effort_map: Any, *, samples: int = 64, seed: int = 0,
     if not held.any():
         raise ValueError(f"The {settings.kind} map holds its load in no cell; there is nothing "
                          f"to sample.")
-    if settings.paper_arm:
-        names = ("shoulder_rad", "elbow_rad", "wrist_rad")
-        missing = [n for n in names if n not in effort_map]
-        if missing:
-            raise ValueError(f"The paper arm's map has no posture variable {missing[0]!r}; give "
-                             f"the map as limbsim.studies.maps.study made it (or read_map wrote it).")
-        q: Any = np.stack([np.asarray(effort_map[n].values, dtype=float)[held] for n in names],
-                          axis=-1)
-        model: Any = load_model(settings.variant, centre_of_mass=settings.centre_of_mass)
-        balanced: Sequence[str] | None = settings.balanced
-    else:
-        model, q = map_cell_postures(effort_map, settings, held)
-        balanced = None  # the model was loaded balancing the map's coordinates
+    model, q, balanced = _map_cells(effort_map, settings, held)
     result = monte_carlo(model, q, settings.load_N, samples=samples, seed=seed,
                          objective=settings.objective, bounds=settings.bounds,
                          balanced=balanced, load_site=settings.site,
