@@ -131,17 +131,24 @@ def test_bad_samples_are_refused(cap_map):
         u.map_bands(cap_map, samples=1)
 
 
-def test_another_models_capability_map_with_zero_spread_is_its_own_values():
+@pytest.fixture(scope="module")
+def myo_map():
     import limbsim
-    from limbsim.studies.uncertainty.models import ModelDistributions
 
     try:
         limbsim.load_model("myoarm")
     except Exception:  # noqa: BLE001  (the myo extra is optional)
         pytest.skip("myoArm needs the myo extra: pip install -e '.[myo]'")
     m = maps.capability_map(0.1, model="myoarm", x_m=(0.1, 0.1), z_m=(1.2, 1.2), workers=1)
+    assert held(m).any()
+    return m
+
+
+def test_another_models_capability_map_with_zero_spread_is_its_own_values(myo_map):
+    from limbsim.studies.uncertainty.models import ModelDistributions
+
+    m = myo_map
     h = held(m)
-    assert h.any()
     zero = ModelDistributions(fmax_scale=None, optimal_length_scale=None, mass_scale=None,
                               site_offset_m=None)
     b = u.map_bands(m, samples=2, seed=0, distributions=zero)
@@ -151,6 +158,50 @@ def test_another_models_capability_map_with_zero_spread_is_its_own_values():
                                    rtol=1e-9, err_msg=name)
     with pytest.raises(ValueError, match="ModelDistributions"):
         u.map_bands(m, samples=2, distributions=u.ParameterDistributions())
+
+
+def test_a_samples_value_is_force_polytope_of_its_changed_mujoco_model(myo_map):
+    """One sample of a myoArm map, one cell: the force polytope of the model with that sample's
+    parameters (a ModelChange on a copy), made here from the public pieces."""
+    import limbsim
+    from limbsim.capability import force_polytope
+    from limbsim.model.parameters import perturbed_mujoco, rebuilt
+    from limbsim.statics.engine import StaticsEngine
+    from limbsim.statics.general import SiteLoad
+    from limbsim.studies.maps.cells import posture_variable
+    from limbsim.studies.maps.study import settings_of
+    from limbsim.studies.uncertainty.models import change_from_named
+
+    m = myo_map
+    b = u.map_bands(m, samples=3, seed=5)  # the default distributions: every sample differs
+    settings = settings_of(m)
+    model = limbsim.load_model(settings.model, balanced=settings.balanced)
+    i, j = np.argwhere(held(m))[0]
+    posture = {**dict(settings.posture),
+               **{c: float(m[posture_variable(model, c)].values[i, j]) for c in settings.coordinates}}
+    finite = [k for k in range(3) if np.isfinite(b["isotropic_force_N_samples"].values[k, i, j])]
+    assert finite, "no sample has a finite isotropic force in the cell"
+    s = finite[-1]  # a sample whose values are all numbers
+    row = b["parameters"].values[s]
+    sample = rebuilt(model, perturbed_mujoco(model, change_from_named(list(b["parameter"].values),
+                                                                       row)))
+    engine = StaticsEngine(sample)
+    st = engine.compute(posture, [])
+    rows = [list(st.joint_names).index(n) for n in sample.balanced]
+    jac = np.array([engine.compute(posture, [SiteLoad(settings.site, tuple(e))]).load_torque_Nm
+                    for e in np.eye(3)]).T[rows]
+    assert settings.bounds == "physiological"
+    passive, active = st.curves.passive_force_N, st.curves.active_force_N
+    p = force_polytope(np.asarray(st.moment_arms_m)[rows], passive, passive + active,
+                       np.asarray(st.required_torque_Nm)[rows], jac)
+    got = {n: float(b[f"{n}_samples"].values[s, i, j]) for n in VALUES}
+    np.testing.assert_allclose(got["polytope_volume"], p.volume, rtol=1e-9)
+    np.testing.assert_allclose(got["isotropic_force_N"], p.isotropic_force_N, rtol=1e-9)
+    assert np.isfinite(list(got.values())).all()
+    np.testing.assert_allclose(got["weakest_force_N"], p.largest_force_N(p.weakest_direction),
+                               rtol=1e-9)
+    nominal = float(m["polytope_volume"].values[i, j])
+    assert not np.isclose(got["polytope_volume"], nominal, rtol=1e-6), "the sample changed nothing"
 
 
 def test_an_executor_gives_the_same_bands(cap_map, bands):
