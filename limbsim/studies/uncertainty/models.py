@@ -23,6 +23,8 @@ result is a :class:`limbsim.studies.uncertainty.study.MonteCarloResult`, its pos
 the model's independent coordinates (``coordinate_names``). The closed-loop check in MuJoCo that
 ``PostureSolver`` runs is not run per sample. The draw, the samples (on an executor too), the force
 sharing and the result's fields are the paper arm's too: :mod:`limbsim.studies.uncertainty.driver`.
+:func:`model_study` makes the model's sample study and draws its parameter sets, for the Monte
+Carlo and for the bands of a capability map (:mod:`limbsim.studies.uncertainty.capability_bands`).
 """
 
 from __future__ import annotations

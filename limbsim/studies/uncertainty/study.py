@@ -5,8 +5,12 @@ MuJoCo model (a :class:`~limbsim.model.model.Model`) to
 :mod:`limbsim.studies.uncertainty.models`, which varies the parameters such a model has (Fmax, optimal
 lengths, body masses, site positions) and returns the same :class:`MonteCarloResult`. Both run on
 one driver, :mod:`limbsim.studies.uncertainty.driver` (the draw, the samples on an executor, the
-force sharing, the result's fields); each supplies its parameters and how one sample's statics
-and curves are made. The rest of this docstring is the paper arm's.
+force sharing, the result's fields); each supplies its parameters and its sample study (a
+:class:`~limbsim.studies.uncertainty.driver.SampleStudy`: how one row of parameter values
+becomes the sample's model, with its moment-arm scale, load, curves and statics). The bands of a
+map (:func:`map_bands`) draw and make their samples through the same study of the map's kind of
+model, a capability map's in :mod:`limbsim.studies.uncertainty.capability_bands`. The rest of
+this docstring is the paper arm's.
 
 The model's parameters are not known exactly: a muscle's Fmax, its optimal fibre length and its
 moment arms differ between people and between published parameter sets, and so do segment
