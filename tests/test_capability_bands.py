@@ -131,6 +131,15 @@ def test_bad_samples_are_refused(cap_map):
         u.map_bands(cap_map, samples=1)
 
 
+def test_the_paper_arms_map_refuses_other_distributions_by_name(cap_map):
+    from limbsim.studies.uncertainty.models import ModelDistributions
+
+    with pytest.raises(ValueError, match="ModelDistributions are for a MuJoCo model"):
+        u.map_bands(cap_map, samples=2, distributions=ModelDistributions())
+    with pytest.raises(ValueError, match="got dict; the paper arm draws from .*ParameterDistributions"):
+        u.map_bands(cap_map, samples=2, distributions={"fmax_scale": None})
+
+
 @pytest.fixture(scope="module")
 def myo_map():
     import limbsim
