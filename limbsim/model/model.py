@@ -89,12 +89,16 @@ class Model:
             convention, how to load it again), or None for a model read from MuJoCo alone.
         default_load_site: the site a load acts at unless another is named (a named model's or
             a package's; None for any other model).
+        added_sites: the sites added when it was loaded (``load_model(..., sites=...)``), so that
+            a worker process loads the same model again (:mod:`limbsim.model.reference`).
     """
 
     def __init__(self, mj_model: mujoco.MjModel, *, source: str, locked: Sequence[str] = (),
                  balanced: Sequence[str] | None = None, named: NamedModel | None = None,
-                 package: ModelPackage | None = None, path: str | Path | None = None) -> None:
+                 package: ModelPackage | None = None, path: str | Path | None = None,
+                 added_sites: Sequence[Any] = ()) -> None:
         self.mj_model = mj_model
+        self.added_sites = tuple(added_sites)
         self.source = source
         self.path = Path(path) if path is not None else None
         self.named = named
@@ -718,7 +722,8 @@ class Model:
         new_package = package if package is not None else self.package
         if new_mj is not self.mj_model and not self._same_structure(new_mj):
             return Model(new_mj, source=self.source, locked=self.locked, balanced=self.balanced,
-                         named=self.named, package=new_package, path=self.path)
+                         named=self.named, package=new_package, path=self.path,
+                         added_sites=self.added_sites)
         out = copy.copy(self)  # the discovered records and their caches hold for new_mj too
         out.mj_model, out.package = new_mj, new_package
         return out

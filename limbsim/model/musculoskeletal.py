@@ -104,4 +104,5 @@ def load_musculoskeletal(
         compiled = _compile(spec, label)
     compiled.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     return Model(compiled, source=label, locked=locked, balanced=balanced, named=named,
-                 path=label if isinstance(source, (str, os.PathLike)) and named is None else None)
+                 path=label if isinstance(source, (str, os.PathLike)) and named is None else None,
+                 added_sites=sites)

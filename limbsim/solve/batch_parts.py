@@ -8,6 +8,7 @@ whole or not at all. Each field of a batch is one array with the posture on its 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import shutil
@@ -82,7 +83,9 @@ def _offset(mapping: Mapping[int, str], start: int) -> dict[int, str]:
 def concatenate_parts(parts: Sequence[PostureBatch], timings: Mapping[str, float]) -> PostureBatch:
     """One batch from consecutive chunks."""
     fields = [_fields(p) for p in parts]
-    arrays = {name: np.concatenate([np.asarray(f[name]) for f in fields]) for name in fields[0]}
+    arrays = {name: (None if fields[0][name] is None  # fibre lengths of MuJoCo's curves
+                     else np.concatenate([np.asarray(f[name]) for f in fields]))
+              for name in fields[0]}
     messages: dict[int, str] = {}
     solvers: dict[int, str] = {}
     start = 0
@@ -91,9 +94,18 @@ def concatenate_parts(parts: Sequence[PostureBatch], timings: Mapping[str, float
         solvers.update(_offset(p.sharing.solvers, start))
         start += len(p)
     sh = [p.sharing for p in parts]
-    return _assemble(parts[0], arrays, messages, solvers, sum(s.solve_time_s for s in sh),
-                     sum(s.newton_time_s for s in sh), sum(s.reference_time_s for s in sh),
-                     timings)
+    joined = _assemble(parts[0], arrays, messages, solvers, sum(s.solve_time_s for s in sh),
+                       sum(s.newton_time_s for s in sh), sum(s.reference_time_s for s in sh),
+                       timings)
+    # what a model with MuJoCo's muscles adds: its postures over every independent coordinate,
+    # MuJoCo's closed-loop balance and, where kept, the single-posture solutions
+    solutions = (tuple(s for p in parts for s in p.solutions)
+                 if all(p.solutions is not None for p in parts) else None)
+    return dataclasses.replace(
+        joined, coordinate_names=parts[0].coordinate_names,
+        postures=np.concatenate([p.postures for p in parts]),
+        max_abs_balance_Nm=np.concatenate([p.max_abs_balance_Nm for p in parts]),
+        solutions=solutions)
 
 
 class BatchSink:

@@ -188,6 +188,9 @@ class MuJoCoMuscleSolver:
         if str(solver).upper() == "SLSQP":
             raise ValueError("solver='SLSQP' is the paper arm's reference solver; on a MuJoCo model "
                              "give a cvxpy solver (default CLARABEL).")
+        # the model as given, before balanced= or locked= rebalance it: what a worker process
+        # loads again (limbsim.studies.executors.SolverSettings)
+        self.given_model = model
         if balanced is not None or locked is not None:
             model = Model(
                 model.mj_model, source=model.source,
@@ -197,6 +200,7 @@ class MuJoCoMuscleSolver:
         self.objective = Objective.parse(objective)
         self.bounds = Bounds.parse(bounds)
         self.activation_exponent = float(activation_exponent)
+        self.solver = str(solver)
         self.check = bool(check)
         name = getattr(backend, "value", backend)
         if str(name).lower() not in _BACKENDS:

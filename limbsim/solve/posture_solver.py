@@ -44,7 +44,7 @@ from limbsim.statics.statics_model import StaticsModel
 from limbsim.model.model import Model
 from limbsim.muscles.muscle_model import HillState, MuscleCurveSet
 import limbsim.model.registry as model_registry
-from limbsim.solve.mujoco_muscle_solver import MuJoCoMuscleSolver
+from limbsim.solve.mujoco_muscle_solver import MuJoCoMuscleSolver, _is_batch as _is_mujoco_batch
 from limbsim.solve.batch_parts import BatchSink, concatenate_parts
 from limbsim.solve.exact_largest_load import exact_largest_load, exact_largest_loads, unit_point_loads
 from limbsim.solve.posture_result import PostureBatch, PostureSolution, _BuiltOnRead
@@ -271,11 +271,14 @@ class PostureSolver:
         if self._mujoco_solver is not None:
             given = [name for name, value, default in (
                 ("out", out, None), ("chunk_size", chunk_size, DEFAULT_CHUNK), ("threads", threads, 1),
-                ("batched", batched, True), ("executor", executor, None)) if value != default]
+                ("batched", batched, True)) if value != default
+                and not (name == "chunk_size" and executor is not None)]
             if given:
                 raise ValueError(f"{', '.join(given)}= are the joint-angle engine's batch options; "
                                  f"{self.model.source} is solved with MuJoCo's muscles one posture "
                                  f"after another: leave them out.")
+            if executor is not None:
+                return self._mujoco_on(executor, joint_angles_rad, loads, chunk_size, check)
             return self._mujoco_solver.solve(joint_angles_rad, loads, check=check)
         if check is not None:
             raise ValueError("check= is MuJoCo's closed-loop check of MuJoCo's own muscles; this "
@@ -293,6 +296,27 @@ class PostureSolver:
             raise ValueError("executor= runs the chunks of a batch of postures; give joint angles "
                              "of shape (N, 3), or leave executor= for one posture.")
         return self._solve_one(joint_angles_rad, loads)
+
+    def _mujoco_on(self, executor: Executor, postures: Any, loads: Iterable[Any], chunk_size: int,
+                   check: bool | None) -> PostureBatch:
+        """N postures of a model with MuJoCo's muscles, in chunks of ``chunk_size`` on
+        ``executor`` (:func:`limbsim.studies.executors.solve_many_on`); equal to the batch solved
+        here. The model must be one a worker loads again (by name or from its MJCF file)."""
+        if not _is_mujoco_batch(postures):
+            raise ValueError("executor= runs the chunks of a batch of postures; give a sequence of "
+                             "{coordinate: value} mappings or an (N, Z) array, or leave executor= "
+                             "for one posture.")
+        if not (isinstance(chunk_size, (int, np.integer)) and chunk_size >= 1):
+            raise ValueError(f"chunk_size must be a positive integer; got {chunk_size!r}.")
+        rows = postures if isinstance(postures, np.ndarray) else list(postures)
+        if len(rows) == 0:
+            raise ValueError("No postures given; give at least one.")
+        started = time.perf_counter()
+        parts = [part for _, part in solve_many_on(executor, self, rows, list(loads), chunk_size,
+                                                   True, check)]
+        timings = {"total": time.perf_counter() - started}
+        return dataclasses.replace(parts[0], timings_s=timings) if len(parts) == 1 else (
+            concatenate_parts(parts, timings))
 
     def __getattr__(self, name: str) -> Any:
         """The MuJoCo-muscle solver's own attributes (``posture_mapping``, ``site_loads``,

@@ -162,8 +162,13 @@ def run_in_order(executor: concurrent.futures.Executor, function: Callable[..., 
 @dataclasses.dataclass(frozen=True)
 class SolverSettings:
     """A :class:`~limbsim.solve.posture_solver.PostureSolver`'s settings, to rebuild it in a worker process:
-    the model as its package loads it again (:class:`~limbsim.model.reference.ModelReference`)
-    and the solver's options. Frozen and hashable: the key of the worker's cache."""
+    the model as a worker loads it again (:class:`~limbsim.model.reference.ModelReference`: a
+    model package's, or a MuJoCo model loaded by name or from an MJCF file) and the solver's
+    options. Frozen and hashable: the key of the worker's cache.
+
+    ``slsqp_ftol``, ``slsqp_normalized``, ``hill`` and ``curves`` are a model package's
+    (None for a model with MuJoCo's muscles); ``locked`` and ``check`` a MuJoCo model's (None
+    for a package's)."""
 
     model: ModelReference
     objective: str
@@ -171,47 +176,70 @@ class SolverSettings:
     balanced: tuple[str, ...]
     activation_exponent: float
     solver: str
-    slsqp_ftol: float
-    slsqp_normalized: bool
-    hill: Any  # the curves' parameters (the paper's HillParameters, frozen), or None
     backend: str
-    curves: str  # the name of the solver's muscle curves (limbsim.model.registry)
     solver_type: type  # the solver's class (PostureSolver), rebuilt in the worker
+    slsqp_ftol: float | None = None
+    slsqp_normalized: bool | None = None
+    hill: Any = None  # the curves' parameters (the paper's HillParameters, frozen), or None
+    curves: str | None = None  # the name of the solver's muscle curves (limbsim.model.registry)
+    locked: tuple[str, ...] | None = None
+    check: bool | None = None
 
     @classmethod
     def of(cls, solver: Any) -> SolverSettings:
-        """The settings of a ``PostureSolver`` of a model package's model (the paper arm)."""
+        """The settings of a ``PostureSolver``: of a model package's model (the paper arm), or
+        of a MuJoCo model loaded by name or from an MJCF file.
+
+        Raises:
+            ValueError: the solver's model exists only in memory (:meth:`ModelReference.of`).
+        """
+        common = dict(objective=solver.objective.value, bounds=solver.bounds.value,
+                      balanced=tuple(solver.balanced),
+                      activation_exponent=solver.activation_exponent, solver=solver.solver,
+                      backend=getattr(solver.backend, "value", solver.backend),
+                      solver_type=type(solver))
+        engine = getattr(solver, "_mujoco_solver", None)
+        if engine is not None:  # MuJoCo's muscles: the model as given, its solver's coordinates
+            return cls(model=ModelReference.of(engine.given_model), locked=engine.model.locked,
+                       check=engine.check, **common)
         return cls(model=ModelReference.of(solver.model),
-                   objective=solver.objective.value, bounds=solver.bounds.value,
-                   balanced=tuple(solver.balanced),
-                   activation_exponent=solver.activation_exponent, solver=solver.solver,
                    slsqp_ftol=solver.slsqp_ftol, slsqp_normalized=solver.slsqp_normalized,
-                   hill=solver.hill_parameters, backend=solver.backend.value,
-                   curves=model_registry.curve_provider(solver.curves).name,
-                   solver_type=type(solver))
+                   hill=solver.hill_parameters,
+                   curves=model_registry.curve_provider(solver.curves).name, **common)
 
     def build(self) -> Any:
         """The solver (ValueError when the model file now loads as another model)."""
         model = self.model.load("Solve without executor=, or save the model as an MJCF file.")
+        balanced: tuple[str, ...] | None = self.balanced
+        if self.check is not None:  # MuJoCo's muscles: rebalanced only as the caller's solver was
+            own = dict(check=self.check, locked=None if self.locked == model.locked else self.locked)
+            balanced = None if balanced == model.balanced else balanced
+        else:
+            own = dict(slsqp_ftol=self.slsqp_ftol, slsqp_normalized=self.slsqp_normalized,
+                       hill=self.hill, curves=self.curves)
         return self.solver_type(model, objective=self.objective, bounds=self.bounds,
-                                balanced=self.balanced,
+                                balanced=balanced,
                                 activation_exponent=self.activation_exponent, solver=self.solver,
-                                slsqp_ftol=self.slsqp_ftol, slsqp_normalized=self.slsqp_normalized,
-                                hill=self.hill, backend=self.backend, curves=self.curves)
+                                backend=self.backend, **own)
 
 
 def _solve_part(settings: SolverSettings, q: Any, loads: list, batched: bool) -> Any:
     """A task: one chunk of postures with this process's solver for ``settings``."""
     solver = cached(("limbsim.solve.posture_solver", settings), settings.build)
+    if settings.check is not None:  # MuJoCo's muscles: its own batch of the chunk
+        return solver.solve(q, loads)
     return solver.solve(q, loads, chunk_size=len(q), batched=batched)
 
 
 def solve_many_on(executor: Any, solver: Any, q: Any, loads: list, chunk_size: int,
-                  batched: bool) -> Iterator[tuple[int, Any]]:
+                  batched: bool, check: bool | None = None) -> Iterator[tuple[int, Any]]:
     """``(start, PostureBatch)`` of each chunk of ``chunk_size`` postures of
-    ``solver.solve(q, loads)`` of N postures, solved on ``executor``, in order, a few in flight."""
+    ``solver.solve(q, loads)`` of N postures, solved on ``executor``, in order, a few in flight
+    (``check``: a MuJoCo model's closed-loop check of this call, if not the solver's)."""
     check_executor(executor)
     settings = SolverSettings.of(solver)
+    if check is not None and settings.check is not None:
+        settings = dataclasses.replace(settings, check=bool(check))
     starts = range(0, len(q), chunk_size)
     tasks = ((settings, q[a:a + chunk_size], slice_loads(loads, a, a + chunk_size), batched)
              for a in starts)

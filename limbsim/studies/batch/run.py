@@ -29,8 +29,6 @@ from limbsim.solve.posture_solver import PostureSolver
 from limbsim.studies.batch.layout import (INVALID_INPUT, IN_FLIGHT_PER_PROCESS, _SOLVER_ERROR, _fmt,
                                   _one_line)
 from limbsim.studies.batch.inputs import _Postures, _unit_direction
-from limbsim.model.loading import load_generic_model
-from limbsim.model.musculoskeletal import SiteSpec
 from limbsim.statics.batched import PointLoadArray
 from limbsim.statics.general import SiteLoad
 
@@ -92,29 +90,19 @@ class _Settings:
     solver: str
     backend: str = "reference"
     curves: str = "paper"  # the muscle curves' registered name (limbsim.model.registry)
-    # the paper arm (a model package's model): how a worker loads it again and checks it
-    package_model: ModelReference | None = None
-    # a generic MuJoCo model (None: the paper arm): a path or a name workers load themselves,
-    # the coordinates it locks, the sites added to it (name, body, (x, y, z) m), and the SHA-256
-    # of its compiled model, which a worker checks
-    model_source: str | None = None
-    locked: tuple[str, ...] = ()
-    sites: tuple[tuple[str, str, tuple[float, float, float]], ...] = ()
-    model_sha256: str = ""
-    in_memory: bool = False  # an MjSpec, MjModel or loaded model: processes=1 only
+    # how a worker loads the model again and checks it is the caller's (the paper arm, a model
+    # loaded by name or from an MJCF file); None: a model that exists only in the batch's
+    # process (an MjSpec, an MjModel, a model rebuilt after loading), solved there alone
+    model: ModelReference | None = None
 
 
 class _Worker:
-    """The model and one PostureSolver per objective, built once per process.
+    """A model package's model (the paper arm) and one PostureSolver per objective, built
+    once per process (``model``: as ``settings.model`` loads it again, or loaded so already in
+    this process)."""
 
-    The model is the paper arm as ``settings.package_model`` loads it again (its variant and
-    options, checked against the caller's digest), or ``model``, loaded so already in this
-    process.
-    """
-
-    def __init__(self, settings: _Settings, model: Any = None) -> None:
-        self.model = model if model is not None else settings.package_model.load(
-            "Run the batch with processes=1, or give the model by its options only.")
+    def __init__(self, settings: _Settings, model: Any) -> None:
+        self.model = model
         self.solvers: dict[str, PostureSolver] = {
             name: PostureSolver(self.model, objective=name, bounds=settings.bounds,
                                 balanced=settings.balanced, solver=settings.solver,
@@ -206,19 +194,12 @@ class _Worker:
 
 class _ModelWorker:
     """A generic MuJoCo model and one MuJoCoMuscleSolver per objective, built once per
-    process from the recorded source (a worker process loads the file or name itself)."""
+    process (``model``: as ``settings.model`` loads it again, or loaded so already in this
+    process)."""
 
     batched = False  # MuJoCoMuscleSolver solves case by case (its fast backend per case)
 
-    def __init__(self, settings: _Settings, model: Any = None) -> None:
-        if model is None:
-            model = _load_recorded_model(settings)
-            digest = compiled_model_sha256(model)
-            if settings.model_sha256 and digest != settings.model_sha256:
-                raise ValueError(f"{settings.model_source} compiles to another model in this "
-                                 f"worker than in the batch's process (SHA-256 of the compiled "
-                                 f"model {digest[:12]}..., expected "
-                                 f"{settings.model_sha256[:12]}...): it changed during the run.")
+    def __init__(self, settings: _Settings, model: Any) -> None:
         self.model = model
         self.coordinates = model.coordinates
         self.solvers = {name: PostureSolver(model, objective=name, bounds=settings.bounds,
@@ -276,16 +257,6 @@ class _ModelWorker:
         return [self.solve(c) for c in cases]
 
 
-def compiled_model_sha256(model: Any) -> str:
-    """SHA-256 of a generic model's compiled ``MjModel`` (MuJoCo's binary ``mjb`` image): the
-    same MJCF, sites and MuJoCo version give the same digest."""
-    import mujoco  # noqa: PLC0415
-
-    buffer = np.zeros(mujoco.mj_sizeModel(model.mj_model), dtype=np.uint8)
-    mujoco.mj_saveModel(model.mj_model, None, buffer)
-    return hashlib.sha256(buffer.tobytes()).hexdigest()
-
-
 def _file_sha256(path: Path) -> str:
     digest = hashlib.sha256()
     with open(path, "rb") as f:
@@ -294,14 +265,13 @@ def _file_sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
-def _load_recorded_model(settings: _Settings) -> Any:
-    sites = [SiteSpec(name, body, tuple(pos)) for name, body, pos in settings.sites]
-    return load_generic_model(settings.model_source, locked=settings.locked,
-                              balanced=settings.balanced or None, sites=sites)
-
-
 def _make_worker(settings: _Settings) -> _Worker | _ModelWorker:
-    return _ModelWorker(settings) if settings.model_source is not None else _Worker(settings)
+    """A worker process's model, as ``settings.model`` loads it again (checked against the
+    caller's digest), and its solvers."""
+    model = settings.model.load("Run the batch with processes=1 (it solves the model as the "
+                                "batch's process has it), or save that model as an MJCF file "
+                                "and give its path.")
+    return (_Worker if model.package is not None else _ModelWorker)(settings, model)
 
 
 def _solve_chunk(settings: _Settings, cases: list[_Case]) -> list[_Outcome]:

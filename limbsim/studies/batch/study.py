@@ -45,11 +45,12 @@ column :data:`BALANCE_COLUMN`, MuJoCo's closed-loop balance of the case. A value
 joint's range, NaN or an unknown site is that case's ``INVALID_INPUT``; the others go on. The
 settings record names the model, for a file the SHA-256 of its bytes, the SHA-256 of the
 compiled model, the locked and balanced coordinates and the added sites, so that a resume
-against an edited MJCF is refused. Worker processes (``processes > 1``) load the model
-themselves from its recorded path or name (and check that it compiles to the same model); an
-``MjSpec``, ``MjModel`` or loaded model lives only in the calling process, so it needs
-``processes=1`` (``"auto"`` then picks 1; a number above 1 is refused, saying to save the
-model as an MJCF file). limbsim does not serialise it to XML: ``MjSpec.to_xml`` does not
+against an edited MJCF is refused. Worker processes (``processes > 1``, ``executor=``) load
+the model themselves from its path or name and the options it was loaded with, and check that
+it is the caller's (:class:`limbsim.model.reference.ModelReference`; a loaded ``Model`` read
+from a file or by name too); an ``MjSpec``, an ``MjModel`` or a model rebuilt after loading
+lives only in the calling process, so it needs ``processes=1`` (``"auto"`` then picks 1; a
+number above 1 is refused, saying to save the model as an MJCF file). limbsim does not serialise it to XML: ``MjSpec.to_xml`` does not
 reproduce every model (MuJoCo warns for specs attached with an empty prefix, as myo_sim
 composes myoArm), and a batch must not silently solve another model.
 
@@ -193,7 +194,7 @@ from limbsim.studies.batch.record import make_record
 from limbsim.studies.executors import check_executor, executor_width
 from limbsim.model.loading import load_model
 from limbsim.names import checked_names
-from limbsim.model.reference import ModelReference
+from limbsim.model.reference import ModelReference, model_fingerprint
 from limbsim.output.files import refuse_link
 from limbsim.sharing import Bounds, Objective
 from limbsim.studies.batch.layout import (AUTO_PROGRESS_CASES, BALANCE_COLUMN, CASE_KEY,
@@ -208,8 +209,7 @@ from limbsim.studies.batch.inputs import (AngleConvention, IgnoredColumnsWarning
                                  read_postures_csv)
 from limbsim.studies.batch.run import (BatchWorkerDied, _Case, _ModelWorker, _Outcome, _Settings, _Worker,
                                _auto_processes, _chunks, _file_sha256, _iter_cases,
-                               _parse_processes, _run_parallel, _run_serial, _worker_died,
-                               compiled_model_sha256)
+                               _parse_processes, _run_parallel, _run_serial, _worker_died)
 from limbsim.studies.batch.sink import (_FileSink, _case_inputs, _output_files, _require_pyarrow,
                                 _table_from_results, read_results)
 from limbsim.studies.batch.result import BatchResult
@@ -229,7 +229,6 @@ __all__ = [
     "IgnoredColumnsWarning",
     "STATUS_VALUES",
     "TABLE_COLUMNS",
-    "compiled_model_sha256",
     "read_postures_csv",
     "read_results",
     "solve_batch",
@@ -413,11 +412,11 @@ def _prepare_model(model: Any, locked: Sequence[str], sites: Sequence[Any],
                              "source (a path or name) to solve_batch.")
         loaded = model if balanced is None else Model(
             model.mj_model, source=model.source, locked=model.locked, balanced=balanced,
-            named=model.named)
-        source, label, in_memory = None, model.source, True
+            named=model.named, path=model.path, added_sites=model.added_sites)
+        label = model.source
     elif isinstance(model, (mujoco.MjSpec, mujoco.MjModel)):
         loaded = load_generic_model(model, locked=locked, balanced=balanced, sites=sites)
-        source, label, in_memory = None, loaded.source, True
+        label = loaded.source
     elif isinstance(model, (str, os.PathLike)):
         text = os.fspath(model)
         if text.lower() in NAMED_MODELS:
@@ -430,24 +429,25 @@ def _prepare_model(model: Any, locked: Sequence[str], sites: Sequence[Any],
                 source, label = str(path.resolve()), text
                 file_sha = _file_sha256(path)
         loaded = load_generic_model(source, locked=locked, balanced=balanced, sites=sites)
-        in_memory = False
     else:
         raise TypeError(f"model= is an MJCF path, a model name ('myoelbow', 'myoarm'), an "
                         f"MjSpec, an MjModel or a Model; got "
                         f"{type(model).__name__}.")
-    if in_memory and n_procs_asked is not None and n_procs_asked > 1:
+    try:  # how a worker loads it again; None: it exists only in this process
+        reference: ModelReference | None = ModelReference.of(loaded)
+    except ValueError:
+        reference = None
+    if reference is None and n_procs_asked is not None and n_procs_asked > 1:
         raise ValueError(f"processes={n_procs_asked} needs a model the worker processes can load "
-                         f"themselves: {label} lives only in this process (an MjSpec or MjModel "
-                         f"cannot be sent to a spawned worker). Save it as an MJCF file and pass "
-                         f"its path as model=, or use processes=1.")
-    digest = compiled_model_sha256(loaded)
-    site_specs = tuple((s.name, s.body, tuple(float(v) for v in s.pos)) for s in sites)
+                         f"themselves: {label} lives only in this process (an MjSpec, an MjModel "
+                         f"or a model rebuilt after loading cannot be loaded again by a spawned "
+                         f"worker). Save it as an MJCF file and pass its path as model=, or use "
+                         f"processes=1.")
+    digest = model_fingerprint(loaded) if reference is None else reference.sha256
     settings = _Settings(bounds=Bounds.parse(Bounds.PHYSIOLOGICAL if bounds is None
                                              else bounds).value,
                          balanced=loaded.balanced, objectives=objectives, solver=str(solver),
-                         backend=str(backend), model_source=source if source else label,
-                         locked=loaded.locked, sites=site_specs, model_sha256=digest,
-                         in_memory=in_memory)
+                         backend=str(backend), model=reference)
     worker = _ModelWorker(settings, loaded)  # validates bounds, solver, backend up front
     record: dict[str, Any] = {"model": label}
     if file_sha is not None:
@@ -549,7 +549,8 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
             cases and stderr is a terminal.
         model: any MuJoCo musculoskeletal model instead of the paper arm (see the module
             docstring): an MJCF path, ``"myoelbow"``, ``"myoarm"``, an ``MjSpec`` or ``MjModel``
-            (``processes=1`` only), or a loaded ``Model`` (likewise).
+            (``processes=1`` only), or a loaded ``Model`` (``processes=1`` only unless it was
+            read from a file or by name).
         locked: with ``model``: coordinates held by the world.
         sites: with ``model``: :class:`~limbsim.model.musculoskeletal.SiteSpec` load points to add.
         executor: any ``concurrent.futures.Executor`` to solve the chunks on instead of
@@ -610,11 +611,11 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
                              "and shoulder girdle; with model= leave them unset.")
         generic = _prepare_model(model, locked, sites, balanced, bounds, objective_names,
                                  solver, backend, n_procs_asked)
-        if executor is not None and generic[0].in_memory:
+        if executor is not None and generic[0].model is None:
             raise ValueError("executor= sends the model's source to its workers, and an "
-                             "MjSpec, MjModel or loaded model lives only in this process; "
-                             "save it as an MJCF file and pass its path, or leave executor "
-                             "unset.")
+                             "MjSpec, an MjModel or a model rebuilt after loading lives only "
+                             "in this process; save it as an MJCF file and pass its path, or "
+                             "leave executor unset.")
         settings, worker, record_settings = generic
         table = _read_model_postures(postures, worker.model)
         per_row = table.load_N is not None
@@ -643,7 +644,7 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
         arm = _load_default_model(variant_name, centre_of_mass, forearm, shoulder_girdle)
         table = table.joint_angles(arm)  # segment angles by the arm's own convention
         balanced = arm.default_balanced if balanced is None else balanced
-        settings = _Settings(package_model=ModelReference.of(arm),
+        settings = _Settings(model=ModelReference.of(arm),
                              bounds=Bounds.parse(Bounds.PAPER if bounds is None else bounds).value,
                              balanced=checked_names(balanced, arm.joint_names),
                              objectives=objective_names, solver=str(solver),
@@ -689,7 +690,7 @@ def solve_batch(postures: pd.DataFrame | np.ndarray | Sequence[Sequence[float]],
         if executor is not None:  # the caller's executor: as wide as asked, or as it says
             n_procs = n_procs_asked if n_procs_asked else executor_width(executor)
         else:
-            n_procs = n_procs_asked or (1 if settings.in_memory  # cannot be sent to a worker
+            n_procs = n_procs_asked or (1 if settings.model is None  # cannot be sent to a worker
                                         else _auto_processes(n_todo, settings.backend))
         cap = MAX_AUTO_CHUNK_FAST if worker.batched else MAX_AUTO_CHUNK
         size = chunk or max(1, min(cap, math.ceil(n_todo / (4 * n_procs))))
