@@ -267,6 +267,36 @@ def test_processes_load_the_recorded_file_and_in_memory_models_stay_in_one(sled_
         pd.testing.assert_frame_equal(serial.table, in_memory.table)
 
 
+def test_workers_load_the_model_with_its_options_and_refuse_one_changed_in_memory(sled_path):
+    """The worker processes load the model as the caller loaded it (locked coordinates, added
+    sites; a loaded Model read from a file too) and check it is the caller's
+    (limbsim.model.reference.ModelReference): equal tables, and an edit in memory refused by the
+    workers naming the file and what to do."""
+    frame = pd.DataFrame({"elbow_deg": np.linspace(5.0, 140.0, 6)})
+    options = dict(load_site="tip", loads=(0.0, 10.0), locked=["sled"], sites=[SiteSpec(
+        "tip", "hand", (0.08, 0.0, 0.0))])
+    serial = solve_batch(frame, model=sled_path, **options)
+    parallel = solve_batch(frame, model=sled_path, processes=2, chunk_size=2, **options)
+    pd.testing.assert_frame_equal(serial.table, parallel.table)
+    loaded = limbsim.load_model(sled_path, locked=["sled"], sites=options.pop("sites"))
+    del options["locked"]
+    from_model = solve_batch(frame, model=loaded, processes=2, chunk_size=2, **options)
+    pd.testing.assert_frame_equal(serial.table, from_model.table)
+    loaded.mj_model.body_mass[loaded.body_id("hand")] *= 2.0  # changed after loading
+    with pytest.raises(ValueError, match=rf"{sled_path.resolve()} loads as another model in this "
+                                         rf"worker.*Run the batch with processes=1"):
+        solve_batch(frame, model=loaded, processes=2, chunk_size=2, **options)
+
+
+@needs_myo
+def test_a_myoelbow_batch_on_two_processes_equals_one():
+    frame = pd.DataFrame({"r_elbow_flex_deg": np.linspace(0.0, 130.0, 6)})
+    options = dict(model="myoelbow", load_site="wrist", loads=(0.0, 15.0), objectives=("F02",))
+    serial = solve_batch(frame, processes=1, **options)
+    pd.testing.assert_frame_equal(serial.table, solve_batch(frame, processes=2, chunk_size=3,
+                                                            **options).table)
+
+
 def test_cli_batch_with_a_model(tmp_path, sled_path, capsys):
     source = tmp_path / "in.csv"
     source.write_text("posture_id,elbow_deg,load_N\n1,30,0\n2,60,10\n3,170,10\n")

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import dataclasses
+import importlib.util
 import os
 import threading
 import types
@@ -159,30 +160,38 @@ def test_a_model_changed_in_memory_is_refused_by_a_worker() -> None:
             solver.solve(POSTURES, [limbsim.downward_load(10.0)], executor=pool)
 
 
-def test_a_model_reference_loads_the_same_model_and_refuses_another() -> None:
-    """One record (ModelReference) tells a worker how to load a package's model again: the
-    loaded model has the caller's digest; options are kept; an edit in memory, a model with
-    no package, are refused by name."""
-    from limbsim.model.reference import ModelReference, model_fingerprint
+@pytest.mark.skipif(importlib.util.find_spec("myo_sim") is None,
+                    reason='MyoSuite models need the myo extra: pip install -e ".[myo]"')
+def test_solve_of_n_postures_of_a_mujoco_model_on_a_process_pool_equals_one_process() -> None:
+    """A PostureSolver of MuJoCo's muscles (myoElbow) rebuilt in each worker from its name
+    (SolverSettings.of): the executor's batch equals this process's, with the call's check."""
+    elbow = limbsim.load_model("myoelbow")
+    postures = [{"r_elbow_flex": v} for v in np.linspace(0.1, 2.2, 7)]
+    loads = [limbsim.PointLoad("wrist", (0.0, 0.0, -15.0))]
+    solvers = [limbsim.PostureSolver(elbow, objective="F02"),
+               limbsim.PostureSolver(elbow, objective="F01", backend="fast")]
+    with ProcessPoolExecutor(max_workers=2, mp_context=get_context("spawn")) as pool:
+        for solver in solvers:
+            here = solver.solve(postures, loads)
+            there = solver.solve(postures, loads, executor=pool, chunk_size=3)
+            _same_posture_batch(there, here)
+            np.testing.assert_array_equal(there.postures, here.postures)
+            np.testing.assert_array_equal(there.max_abs_balance_Nm, here.max_abs_balance_Nm)
+            assert np.isfinite(here.max_abs_balance_Nm).all()  # MuJoCo's check ran in the workers
+        unchecked = solvers[0].solve(postures, loads, executor=pool, chunk_size=4, check=False)
+    _same_posture_batch(unchecked, solvers[0].solve(postures, loads, check=False))
+    assert np.isnan(unchecked.max_abs_balance_Nm).all()  # check=False reached the workers
 
-    model = limbsim.load_model(centre_of_mass="reference")
-    ref = ModelReference.of(model)
-    assert dict(ref.load_options)["centre_of_mass"] == "reference"
-    again = ref.load("Do something else.")
-    assert model_fingerprint(again) == ref.sha256 == model_fingerprint(model)
-    assert ref.sha256 != ModelReference.of(limbsim.load_model()).sha256  # the option counts
-    m = again.mj_model
-    m.body_mass[m.nbody - 1] *= 2.0  # changed in memory after the reference was taken (the hand)
-    assert model_fingerprint(again) != ref.sha256
-    edited = ModelReference(ref.source, ref.load_options, model_fingerprint(again))
-    with pytest.raises(ValueError, match=r"loads as another model in this worker.*Do something"):
-        edited.load("Do something else.")
+
+def test_a_mujoco_model_in_memory_is_refused_with_an_executor() -> None:
     import mujoco
     from side_arm import ARM_XML  # tests/side_arm.py: a two-segment arm with muscles
 
-    side = limbsim.load_model(mujoco.MjSpec.from_string(ARM_XML))
-    with pytest.raises(ValueError, match="not a model package's model"):
-        ModelReference.of(side)
+    solver = limbsim.PostureSolver(limbsim.load_model(mujoco.MjSpec.from_string(ARM_XML)))
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        with pytest.raises(ValueError, match=r"the given MjSpec exists only in this process.*Save "
+                                             r"it as an MJCF file"):
+            solver.solve([{"elbow": 0.5}, {"elbow": 1.0}], executor=pool)
 
 
 class _DiesAfter(Executor):
