@@ -138,7 +138,8 @@ def test_the_same_netcdf_and_png_as_the_paper_arm(strength, tmp_path) -> None:
 
 def test_a_paper_arm_maps_key_is_unchanged() -> None:
     key = json.loads(MapSettings(kind="strength").key())
-    assert not {"model", "coordinates", "posture", "plane_axis", "plane_offset_m"} & set(key)
+    assert not {"model", "coordinates", "posture", "plane_axis", "plane_offset_m",
+                "model_sha256"} & set(key)
 
 
 def test_the_command_line_maps_myoarm(tmp_path) -> None:
@@ -284,3 +285,34 @@ def test_a_map_with_no_reached_cell_says_why_it_draws_nothing(tmp_path) -> None:
                                          rf"{ds.status.size} unreachable; the closest posture "
                                          rf"missed its cell by 1e\+03 mm"):
         plot_map(ds, tmp_path / "strength.png")
+
+
+def test_another_models_map_checks_its_model_and_refuses_a_changed_file(tmp_path) -> None:
+    """The settings hold the model's fingerprint; every worker loads the model through it
+    (limbsim.studies.maps.settings.load_map_model), a resume against an edited MJCF is refused,
+    and a loaded model changed after loading is refused before any cell."""
+    from limbsim.model.reference import model_fingerprint
+    from limbsim.studies.maps.settings import load_map_model
+
+    path = _two_joint_arm(tmp_path)
+    options = dict(model=str(path), end_site="hand", plane_axis=(0, 1, 0), workers=1)
+    out = tmp_path / "map"
+    ds = maps.strength_map(0.1, out=out, **options)
+    settings = maps.settings_of(ds)
+    assert settings.model_sha256 == model_fingerprint(limbsim.load_model(str(path)))
+    assert json.loads(settings.key())["model_sha256"] == settings.model_sha256
+    resumed = maps.strength_map(0.1, out=out, **options)
+    assert resumed.attrs["chunks_resumed"] == 1  # the same model: its part is kept
+    xr.testing.assert_equal(resumed, ds)
+    arm = limbsim.load_model(str(path))
+    arm.mj_model.body_mass[arm.body_id("fore")] *= 2.0
+    with pytest.raises(ValueError, match=r"model= is not the model .*two_joint_arm.xml loads \(it "
+                                         r"was changed after loading"):
+        maps.strength_map(0.1, **{**options, "model": arm})
+    path.write_text(path.read_text().replace('mass="1"', 'mass="1.5"'))  # the forearm, edited
+    with pytest.raises(ValueError, match=r"holds part files of a map with other settings "
+                                         r"\(changed: model_sha256\)"):
+        maps.strength_map(0.1, out=out, **options)
+    with pytest.raises(ValueError, match=r"two_joint_arm.xml loads as another model.*restore its "
+                                         r"file, or make the map again"):
+        load_map_model(settings)

@@ -3,10 +3,13 @@
 A map (:mod:`limbsim.studies.maps.study`) is one of :data:`MAP_KINDS` on one model: the paper's arm
 (``model == ""``; its ``variant`` and ``centre_of_mass``) or any other model limbsim loads by
 a name or an MJCF path (``model``), whose grid plane and moved coordinates the settings
-state (``plane_axis``, ``plane_offset_m``, ``coordinates``, ``posture``). The settings are
-hashable (the key of each worker's cache) and their :meth:`MapSettings.key` is recorded in
-every part file and in the map's ``settings`` attribute; a field at its default is left out
-of the key, so that the key of a paper-arm map is the one earlier versions wrote.
+state (``plane_axis``, ``plane_offset_m``, ``coordinates``, ``posture``), with the
+:func:`~limbsim.model.reference.model_fingerprint` of that model (``model_sha256``), which every
+worker checks the model it loads against (:func:`load_map_model`). The settings are hashable
+(the key of each worker's cache) and their :meth:`MapSettings.key` is recorded in every part
+file and in the map's ``settings`` attribute; a field at its default is left out of the key,
+so that the key of a paper-arm map is the one earlier versions wrote (and a resume against an
+edited MJCF of another model is refused: its digest is in the key).
 """
 
 from __future__ import annotations
@@ -15,8 +18,13 @@ import dataclasses
 import enum
 import json
 from dataclasses import dataclass
+from typing import Any
 
-__all__ = ["MAP_KINDS", "SCHEMA_VERSION", "CellStatus", "MapSettings", "settings_of"]
+from limbsim.model.loading import load_model
+from limbsim.model.reference import ModelReference
+
+__all__ = ["MAP_KINDS", "SCHEMA_VERSION", "CellStatus", "MapSettings", "load_map_model",
+           "settings_of"]
 
 SCHEMA_VERSION = 1
 """Bumped when the part files' columns change; a folder of another version is not resumed."""
@@ -40,7 +48,7 @@ class CellStatus(enum.IntEnum):
 # the fields added for maps of other models, and the kinds beside strength and effort; at these
 # defaults they are left out of the key (a paper-arm map's key is unchanged)
 _NEW_FIELD_DEFAULTS = {"model": "", "coordinates": (), "posture": (), "plane_axis": (),
-                       "plane_offset_m": None}
+                       "plane_offset_m": None, "model_sha256": ""}
 
 
 @dataclass(frozen=True)
@@ -65,6 +73,9 @@ class MapSettings:
             ``x``); the grid's ``z`` is world Z.
         plane_offset_m: another model: the grid plane's position along its normal
             ``plane_axis x Z``, m.
+        model_sha256: another model: :func:`~limbsim.model.reference.model_fingerprint` of
+            the model ``model`` loaded when the map was set up ("" in a map of an earlier
+            version, which has none).
     """
 
     kind: str
@@ -82,6 +93,7 @@ class MapSettings:
     posture: tuple[tuple[str, float], ...] = ()
     plane_axis: tuple[float, ...] = ()
     plane_offset_m: float | None = None
+    model_sha256: str = ""
 
     @property
     def paper_arm(self) -> bool:
@@ -105,3 +117,20 @@ def settings_of(ds) -> MapSettings:
     if "posture" in d:
         d["posture"] = tuple((str(k), float(v)) for k, v in d["posture"])
     return MapSettings(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+
+
+def load_map_model(settings: MapSettings, **options: Any) -> Any:
+    """The model of a map of another model than the paper arm: ``settings.model`` loaded (with
+    ``options``, e.g. ``balanced=``) and checked against ``settings.model_sha256``
+    (:class:`~limbsim.model.reference.ModelReference`; unchecked for a map of an earlier version).
+
+    Raises:
+        ValueError: the source now loads as another model (its MJCF file changed, or another
+            MuJoCo), naming it and what to do.
+    """
+    if not settings.model_sha256:
+        return load_model(settings.model, **options)
+    reference = ModelReference(settings.model, tuple(sorted(options.items())),
+                               settings.model_sha256)
+    return reference.load("The map was made of the model as it was then: restore its file, or "
+                          "make the map again (resume=False, --no-resume).")

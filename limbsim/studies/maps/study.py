@@ -88,13 +88,15 @@ from limbsim.studies.maps.cells import solve_cells
 from limbsim.studies.maps.dataset import (ACTIVATION as _ACTIVATION, FORCE as _FORCE, MapIncompleteError,
                                  Merger as _Merger, dataset, read_map, write_map)
 from limbsim.studies.maps.ik import arm_candidates
-from limbsim.studies.maps.settings import MAP_KINDS, CellStatus, MapSettings, settings_of
+from limbsim.studies.maps.settings import (MAP_KINDS, CellStatus, MapSettings, load_map_model,
+                                           settings_of)
 from limbsim.studies.own_pool import SigintIgnored, own_process_pool
 import limbsim
 from limbsim.ik import ArmIK
 from limbsim.model import registry as model_registry
 from limbsim.model.loading import load_model
 from limbsim.model.model import Model
+from limbsim.model.reference import model_fingerprint
 from limbsim.names import checked_names
 from limbsim.sharing import Bounds, Objective, Status
 from limbsim.studies.maps.cells import posture_variable
@@ -185,6 +187,12 @@ def _settings(kind: str, *, site: str | None, direction: Any, load_N: float, wri
                            centre_of_mass=arm.package.load_options["centre_of_mass"], **common)
 
     other = load_model(source)
+    digest = model_fingerprint(other)
+    if isinstance(model, Model) and model_fingerprint(model) != digest:
+        raise ValueError(f"model= is not the model {source} loads (it was changed after loading, "
+                         f"or loaded with sites=): a map loads its model again by name or path in "
+                         f"every worker. Save the model as an MJCF file and give its path, or "
+                         f"give model={source!r}.")
     if site is None:
         site = other.default_load_site
         if site is None:
@@ -199,7 +207,7 @@ def _settings(kind: str, *, site: str | None, direction: Any, load_N: float, wri
                                                            else bounds).value,
                        balanced=balanced, model=source, coordinates=ik.coordinates,
                        posture=held, plane_axis=tuple(float(v) for v in ik.axis),
-                       plane_offset_m=ik.offset_m, **common)
+                       plane_offset_m=ik.offset_m, model_sha256=digest, **common)
 
 
 def _model_source(model: Any, variant: Any) -> tuple[str, Any]:
@@ -253,7 +261,7 @@ def _engine(settings: MapSettings, thread: int):
         model = limbsim.load_model(settings.variant, centre_of_mass=settings.centre_of_mass)
         ik = ArmIK(model, settings.site)
     else:
-        model = limbsim.load_model(settings.model)
+        model = load_map_model(settings)  # checked against the digest the map was set up with
         ik = PlaneIK(model, settings.site, coordinates=settings.coordinates,
                      posture=dict(settings.posture), plane_axis=settings.plane_axis,
                      plane_offset_m=settings.plane_offset_m, name=settings.model)

@@ -38,6 +38,7 @@ from limbsim.model.parameters import perturbed_mujoco, rebuilt
 from limbsim.statics.engine import StaticsEngine
 from limbsim.statics.general import SiteLoad
 from limbsim.statics.mechanics import PointLoad
+from limbsim.studies.maps.settings import load_map_model
 from limbsim.studies.uncertainty.driver import checked_sampling, draw, run_tasks
 from limbsim.studies.uncertainty.models import (
     ModelDistributions,
@@ -96,7 +97,7 @@ def sample_parameters(model: Any, site: str, samples: int, seed: int, distributi
 def _nominal(settings: Any) -> Any:
     if settings.paper_arm:
         return load_model(settings.variant, centre_of_mass=settings.centre_of_mass)
-    return load_model(settings.model)
+    return load_map_model(settings)
 
 
 def sample_polytopes(settings: Any, postures: Sequence[Any], names: Sequence[str],

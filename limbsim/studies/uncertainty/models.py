@@ -42,8 +42,8 @@ from limbsim.statics.engine import StaticsEngine
 from limbsim.statics.general import SiteLoad
 from limbsim.model.parameters import AXES, ModelChange, massive_bodies, perturbed_mujoco, rebuilt
 from limbsim.sharing import Bounds, ForceSharingProblem, Objective
-from limbsim.model.loading import load_model
 from limbsim.studies.maps.cells import posture_variable
+from limbsim.studies.maps.settings import load_map_model
 from limbsim.studies.uncertainty.driver import (SampleStatics, SampleStudy, checked_run,
                                                 distribution_support, draw, force_bounds,
                                                 run_samples, sample_row)
@@ -281,7 +281,7 @@ def map_cell_postures(cells: Any, settings: Any, held: np.ndarray) -> tuple[Mode
             finite (a map read from disk is checked, not trusted).
     """
 
-    model = load_model(settings.model, balanced=settings.balanced)
+    model = load_map_model(settings, balanced=tuple(settings.balanced))
     base = dict(settings.posture)
     columns = {}
     for c in settings.coordinates:
