@@ -260,13 +260,17 @@ class PostureSolver:
         coordinates at their default; None: the model's default posture) or a sequence of
         them, site loads, and ``check`` (its closed-loop check, default the solver's); its
         batches are solved one posture after another, into arrays with the fast backend
-        (:meth:`limbsim.solve.mujoco_muscle_solver.MuJoCoMuscleSolver.solve`).
+        (:meth:`limbsim.solve.mujoco_muscle_solver.MuJoCoMuscleSolver.solve`), or in chunks of
+        ``chunk_size`` postures on ``executor``, each worker loading the model again by its name
+        or MJCF file (:class:`limbsim.model.reference.ModelReference`); the rows equal this
+        process's.
 
         Raises:
             ValueError: bad angles (non-finite, outside the ranges; the first bad row of a
                 batch is named), unknown sites, a muscle shorter than its tendon in this posture
-                under the activation objective, ``out`` with one posture, batch options with
-                MuJoCo's muscles.
+                under the activation objective, ``out`` with one posture, batch options other
+                than ``executor`` and ``chunk_size`` with MuJoCo's muscles, ``executor`` with a
+                model that exists only in memory (an ``MjSpec``, ``MjModel``).
         """
         if self._mujoco_solver is not None:
             given = [name for name, value, default in (
