@@ -43,8 +43,8 @@ from limbsim.model.model import Model
 from limbsim.statics.engine import StaticsEngine
 from limbsim.model.parameters import AXES, ModelChange, massive_bodies, perturbed_mujoco, rebuilt
 from limbsim.sharing import Bounds, Objective
-from limbsim.model.loading import load_model
 from limbsim.studies.maps.cells import posture_variable
+from limbsim.studies.maps.settings import load_map_model
 from limbsim.studies.uncertainty.driver import (SampleModel, SampleStatics, SampleStudy,
                                                 checked_run, distribution_support, draw,
                                                 force_bounds, run_samples, sample_row)
@@ -309,7 +309,7 @@ def map_cell_postures(cells: Any, settings: Any, held: np.ndarray) -> tuple[Mode
             finite (a map read from disk is checked, not trusted).
     """
 
-    model = load_model(settings.model, balanced=settings.balanced)
+    model = load_map_model(settings, balanced=tuple(settings.balanced))
     base = dict(settings.posture)
     columns = {}
     for c in settings.coordinates:
