@@ -12,8 +12,7 @@ computes it (:mod:`limbsim.studies.maps.cells`: the unloaded statics, ``Jb`` fro
 X, Y, Z at the map's site, the map's balanced joints and force bounds) on the sample's model.
 What differs between the kinds is the study's: the sample's model and its moment-arm scale
 (:meth:`~limbsim.studies.uncertainty.driver.SampleStudy.sample_model`, as ``monte_carlo`` makes
-them), the load class (:meth:`~limbsim.studies.uncertainty.driver.SampleStudy.load`), the muscle
-curves (:meth:`~limbsim.studies.uncertainty.driver.SampleStudy.curves`) and the force-sharing
+them), the muscle curves (:meth:`~limbsim.studies.uncertainty.driver.SampleStudy.curves`) and the force-sharing
 problem whose bounds the polytope takes (:meth:`~limbsim.studies.uncertainty.driver.SampleStudy.problem`).
 
 Per cell: the quantiles of the polytope's volume, of the isotropic force and of the largest
