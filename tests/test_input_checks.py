@@ -101,18 +101,22 @@ def test_the_command_line_refuses_it_before_solving(capsys, ranged) -> None:
 
 # ---------------------------------------------------------------- loads that overflow
 
-def test_a_load_whose_square_overflows_is_refused() -> None:
+def test_a_load_whose_square_overflows_is_refused(tmp_path: Path) -> None:
+    # on a MuJoCo model, where it is given (the paper's arm answers it: tests/test_edges.py)
+    model = limbsim.load_model(limbsim.model.musculoskeletal.mujoco.MjSpec.from_string(RANGED_XML))
+    huge = SiteLoad("palm", (0.0, 0.0, -1e308))
+    with pytest.raises(ValueError, match="Force at site 'palm' of 1e\\+308 N is too large to compute with"):
+        limbsim.PostureSolver(model).solve({"elbow": 0.5}, [huge])
     with pytest.raises(ValueError, match="too large to compute with"):
-        SiteLoad("palm", (0.0, 0.0, -1e308))
-    SiteLoad("palm", (0.0, 0.0, -LARGEST_SQUARABLE))  # the largest accepted
+        limbsim.compute_statics(model, {"elbow": 0.5}, [huge])
+    largest = SiteLoad("palm", (0.0, 0.0, -LARGEST_SQUARABLE))  # the largest accepted
+    assert not limbsim.PostureSolver(model).solve({"elbow": 0.5}, [largest]).success
 
 
 def test_one_load_class_for_every_model() -> None:
-    """PointLoad is the one load class (SiteLoad is its other name): its checks hold on the
-    paper's arm too, and a MuJoCo model takes it."""
+    """PointLoad is the one load class (SiteLoad is its other name): its checks hold on every
+    model, and a MuJoCo model takes it."""
     assert SiteLoad is limbsim.PointLoad is limbsim.SiteLoad
-    with pytest.raises(ValueError, match="too large to compute with"):
-        limbsim.PointLoad("hand_end", (0.0, 0.0, -1e308))
     with pytest.raises(ValueError, match="is not three numbers"):
         limbsim.PointLoad("palm", ("down", 0.0, 0.0))
     model = limbsim.load_model(limbsim.model.musculoskeletal.mujoco.MjSpec.from_string(RANGED_XML))

@@ -371,7 +371,7 @@ def test_bad_input_gets_a_clear_error(inline):
     assert "outside the range of 'elbow'" in e["range"]
     assert "needs shape (1,)" in e["qpos_length"] and "got shape (3,)" in e["qpos_length"]
     assert "Unknown site 'hnd'" in e["site"] and "hand" in e["site"]
-    assert "SiteLoad" in e["load_type"]
+    assert "PointLoad(site, force_N)" in e["load_type"]
     assert "closed" in e["closed"]
     assert "Unknown framing 'torso'" in e["framing"] and "'balanced'" in e["framing"]
     assert "too small" in e["small"] and "16 x 16" in e["small"]

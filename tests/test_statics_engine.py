@@ -131,8 +131,8 @@ def test_bad_postures_name_the_row_and_the_expected_shape(paper_arm, generic) ->
         limbsim.compute_statics(generic, q)
     with pytest.raises(ValueError, match=r"an \(N, 3\) array over model.coordinate_names; got shape \(4, 2\)"):
         limbsim.compute_statics(generic, q[:, :2])
-    with pytest.raises(TypeError, match="SiteLoad"):
-        limbsim.compute_statics(generic, {"elbow": 1.0}, [limbsim.downward_load(3.0)])
+    with pytest.raises(TypeError, match=r"PointLoad\(site, force_N\)"):  # the one load class
+        limbsim.compute_statics(generic, {"elbow": 1.0}, [limbsim.BodyMoment("hand", (0, 0, 1.0))])
     with pytest.raises(ValueError, match="for one posture give PointLoad"):
         limbsim.compute_statics(paper_arm, POSTURES_RAD[0],
                                 [limbsim.PointLoadArray.downward(np.array([1.0]))])

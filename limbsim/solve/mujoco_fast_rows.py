@@ -44,9 +44,9 @@ from limbsim.solve.closed_loop import site_body
 from limbsim.solve.mujoco_compiled_loop import compiled as compiled_loop
 from limbsim.solve.posture_result import PostureBatch, PostureSolution, _BuiltOnRead
 from limbsim.sharing.dual_newton import converged_result
-from limbsim.statics.mechanics import LARGEST_SQUARABLE, PointLoad, Statics
+from limbsim.statics.mechanics import PointLoad, Statics
 from limbsim.solve.mujoco_row_kernel import SETTLED
-from limbsim.statics.general import (many_curves, run_stages, site_load_force, statics_fields,
+from limbsim.statics.general import (LARGEST_SQUARABLE, many_curves, run_stages, site_load_force, statics_fields,
                                     statics_plan)
 
 __all__ = ["FastRows", "RowLoop", "RowSolutions", "batch_of_rows", "solution_of_row"]

@@ -64,7 +64,7 @@ from limbsim.statics.batched import FAST_OBJECTIVES
 from limbsim.statics.mechanics import BodyMoment, PointLoad, Statics
 from limbsim.muscles.muscle_model import SPECIFIC_TENSION_PA
 from limbsim.model.model import Model
-from limbsim.statics.general import musculoskeletal_statics, statics_plan
+from limbsim.statics.general import checked_site_loads, musculoskeletal_statics, statics_plan
 from limbsim.solve.mujoco_row_kernel import kernel as row_kernel
 from limbsim.solve.mujoco_fast_rows import ENGAGED_LIMIT_TOL_NM, RowLoop, batch_of_rows, solution_of_row
 from limbsim.muscles.mujoco_muscle import MuscleCurves, defined_activations
@@ -273,6 +273,7 @@ class MuJoCoMuscleSolver:
                 raise TypeError(f"A load is a PointLoad(site, force_N); got {type(item).__name__}.")
             self.model.site_id(item.site)  # unknown sites: nearest names suggested
             out.append(item)
+        checked_site_loads(out)
         return tuple(out)
 
     # ------------------------------------------------------------------ solving

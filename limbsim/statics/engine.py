@@ -45,7 +45,7 @@ from limbsim.mujoco_import import mujoco  # noqa: F401  (first: MuJoCo's safe im
 from limbsim.statics.batched import DEFAULT_CHUNK, BodyMomentArray, FastStatics, PointLoadArray, row_load
 from limbsim.statics.mechanics import PointLoad, Statics, StaticsSolver
 from limbsim.model.model import Model
-from limbsim.statics.general import many_statics, musculoskeletal_statics
+from limbsim.statics.general import checked_site_loads, many_statics, musculoskeletal_statics
 
 __all__ = ["StaticsEngine", "compute_statics"]
 
@@ -149,6 +149,7 @@ class StaticsEngine:
             if not isinstance(ld, PointLoad):
                 raise TypeError(f"Loads on a generic MuJoCo model are PointLoad(site, force_N); got "
                                 f"{ld!r}.")
+        checked_site_loads(loads)
         if postures is None or isinstance(postures, Mapping):
             return musculoskeletal_statics(model, postures, loads=loads, data=self._data)
         z = np.asarray(postures, dtype=float)

@@ -33,23 +33,43 @@ forward dynamics and inverse Newton-Euler pass):
 from __future__ import annotations
 import dataclasses
 import math
+import sys
 import weakref
 from collections.abc import Mapping, Sequence
 from typing import Any
 import mujoco
 import numpy as np
 import limbsim.muscles.mujoco_muscle_compiled as _compiled
-from limbsim.statics.mechanics import LARGEST_SQUARABLE, PointLoad, Statics
+from limbsim.statics.mechanics import PointLoad, Statics
 from limbsim.model.elements import dense_actuator_moment
 from limbsim.model.model import Model
 from limbsim.muscles.mujoco_muscle import MuscleCurves
 
-__all__ = ["LARGEST_SQUARABLE", "SiteLoad", "StaticsPlan", "many_statics", "musculoskeletal_statics",
+__all__ = ["LARGEST_SQUARABLE", "SiteLoad", "StaticsPlan", "checked_site_loads", "many_statics", "musculoskeletal_statics",
            "many_curves", "site_load_force", "statics_at", "statics_fields", "statics_plan"]
+
+LARGEST_SQUARABLE = math.sqrt(sys.float_info.max)
+"""≈ 1.34e154: the largest magnitude whose square is a finite float64. Force sharing squares
+loads and torques (norms, objectives), so a load [N] or load torque [N·m] above it is refused
+before solving instead of overflowing inside the solver; every load a limb can hold is more
+than 150 orders of magnitude below it."""
+
 
 SiteLoad = PointLoad
 """A force at a site: :class:`limbsim.statics.mechanics.PointLoad`, the one load class of every
 model (this name is kept for code written when MuJoCo models had a class of their own)."""
+
+
+def checked_site_loads(loads: Sequence[PointLoad]) -> None:
+    """Refuses, for a MuJoCo model, a load whose square overflows float64 (see
+    :data:`LARGEST_SQUARABLE`): its force sharing squares loads and torques."""
+    for load in loads:
+        magnitude = math.hypot(*load.force_N)  # scaled: no overflow for a finite force
+        if magnitude > LARGEST_SQUARABLE:
+            raise ValueError(f"Force at site {load.site!r} of {magnitude:.6g} N is too large to "
+                             f"compute with: its square overflows float64 above "
+                             f"{LARGEST_SQUARABLE:.3g} N, and no limb holds a load within 150 "
+                             f"orders of magnitude of that; give a realistic load.")
 
 
 def site_load_force(model: Model, data: mujoco.MjData, loads: Sequence[SiteLoad]) -> np.ndarray:

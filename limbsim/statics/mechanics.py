@@ -21,7 +21,6 @@ equal to it). It owns the sign conventions, stated here once:
 
 from __future__ import annotations
 import math
-import sys
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Iterable, Sequence
 import numpy as np
@@ -51,13 +50,6 @@ def _finite_vector(value, name: str, what: str) -> np.ndarray:
     return v
 
 
-LARGEST_SQUARABLE = math.sqrt(sys.float_info.max)
-"""≈ 1.34e154: the largest magnitude whose square is a finite float64. Force sharing squares
-loads and torques (norms, objectives), so a load [N] or load torque [N·m] above it is refused
-before solving instead of overflowing inside the solver; every load a limb can hold is more
-than 150 orders of magnitude below it."""
-
-
 @dataclass(frozen=True)
 class PointLoad:
     """An external force applied at a site, on every model (the paper's arm and any MuJoCo
@@ -70,8 +62,10 @@ class PointLoad:
             (MuJoCo's default gravity points along -z).
 
     Raises:
-        ValueError: a force that is not three finite numbers, or whose magnitude is above
-            :data:`LARGEST_SQUARABLE` (its square overflows float64).
+        ValueError: a force that is not three finite numbers. (A force of any finite size is a
+            load: the paper's arm answers one beyond what it holds as INFEASIBLE with its
+            largest holdable load; a MuJoCo model refuses one whose square overflows,
+            :data:`limbsim.statics.general.LARGEST_SQUARABLE`, when it is given to it.)
     """
 
     site: str
@@ -79,12 +73,6 @@ class PointLoad:
 
     def __post_init__(self) -> None:
         force = _finite_vector(self.force_N, self.site, "Force")
-        magnitude = math.hypot(*force)  # scaled: no overflow for a finite force
-        if magnitude > LARGEST_SQUARABLE:
-            raise ValueError(f"Force at site {self.site!r} of {magnitude:.6g} N is too large to compute "
-                             f"with: its square overflows float64 above {LARGEST_SQUARABLE:.3g} N, "
-                             f"and no limb holds a load within 150 orders of magnitude of that; give "
-                             f"a realistic load.")
         object.__setattr__(self, "force_N", tuple(float(v) for v in force))
 
 
