@@ -133,12 +133,39 @@ def test_the_same_seed_gives_the_same_result_and_an_executor_the_same_bits() -> 
     with ThreadPoolExecutor(max_workers=2) as pool:
         threaded = monte_carlo(ELBOW, Q, LOAD_N, samples=5, seed=3, executor=pool)
     np.testing.assert_array_equal(threaded.forces_N, one.forces_N)
-    with ProcessPoolExecutor(max_workers=2) as pool:  # the model travels pickled with each task
+    with ProcessPoolExecutor(max_workers=2) as pool:  # each worker loads the model by its reference
         processes = monte_carlo(ELBOW, Q, LOAD_N, samples=5, seed=3, executor=pool)
     np.testing.assert_array_equal(processes.forces_N, one.forces_N)
     np.testing.assert_array_equal(processes.strength_N, one.strength_N)
     u = scipy.stats.lognorm(s=0.2).cdf(one.parameters[:, 0])  # one sample per stratum
     assert sorted(np.floor(u * 5).astype(int)) == list(range(5))
+
+
+def test_a_worker_gets_the_model_by_its_reference_not_pickled_whole() -> None:
+    """The study sent with every task carries the model's reference where it has one (a worker
+    loads it once, checked by its fingerprint); a model made in memory travels whole."""
+    import pickle  # noqa: PLC0415
+
+    from limbsim.model.reference import model_fingerprint  # noqa: PLC0415
+    from limbsim.sharing import Bounds, Objective  # noqa: PLC0415
+    from limbsim.studies.uncertainty.models import model_study  # noqa: PLC0415
+
+    def study_of(model):
+        study, _, _ = model_study(model, None, samples=2, seed=0, objective=Objective.parse("F02"),
+                                  bounds=Bounds.PHYSIOLOGICAL, load_site=SITE,
+                                  load_direction=(0.0, 0.0, -1.0), load_N=LOAD_N)
+        return study
+
+    study = study_of(ELBOW)
+    sent = pickle.dumps(study)
+    whole = pickle.dumps(ELBOW)
+    assert study.reference is not None and len(sent) < len(whole) / 20, (len(sent), len(whole))
+    again = pickle.loads(sent)
+    assert model_fingerprint(again.model) == model_fingerprint(ELBOW)
+    assert again.parameter_names == study.parameter_names and again.balanced == study.balanced
+    in_memory = limbsim.load_model(ELBOW.mj_model)  # no file a worker could load
+    study = study_of(in_memory)
+    assert study.reference is None and len(pickle.dumps(study)) > len(whole) / 2
 
 
 def test_myoarm_small_run_works_and_repeats_by_seed() -> None:

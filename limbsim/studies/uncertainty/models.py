@@ -40,6 +40,8 @@ import scipy.stats
 from limbsim.sharing.largest_load import largest_loads
 from limbsim.muscles.muscle_model import SPECIFIC_TENSION_PA
 from limbsim.model.model import Model
+from limbsim.model.reference import ModelReference
+from limbsim.studies.executors import cached
 from limbsim.statics.engine import StaticsEngine
 from limbsim.model.parameters import AXES, ModelChange, massive_bodies, perturbed_mujoco, rebuilt
 from limbsim.sharing import Bounds, Objective
@@ -208,9 +210,21 @@ def checked_postures(model: Model, postures: Any) -> tuple[np.ndarray, list[dict
 @dataclasses.dataclass(frozen=True, eq=False)
 class _Study(SampleStudy):
     """A MuJoCo model's sample: a :class:`ModelChange` on a copy of the model, MuJoCo's statics
-    and curves (postures: ``{coordinate: value}`` mappings)."""
+    and curves (postures: ``{coordinate: value}`` mappings).
+
+    Pickled for a worker, it carries the model's :class:`~limbsim.model.reference.ModelReference`
+    instead of the model (myoArm's ``Model`` pickles to ~50 MB) where the model has one: the
+    worker loads it once per process and thread, checked against the caller's fingerprint. A
+    model that exists only in memory is pickled whole."""
 
     model: Model
+    reference: ModelReference | None = None  # how a worker loads ``model`` again, if it can
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        if self.reference is not None:
+            fields["model"] = None  # the worker loads it by its reference
+        return (_study_of, (fields,))
 
     def sample_model(self, row: np.ndarray) -> SampleModel:
         model = rebuilt(self.model, perturbed_mujoco(self.model, change_from_named(self.parameter_names, row)))
@@ -235,6 +249,16 @@ class _Study(SampleStudy):
         strength = largest_loads(arms, fixed, per_newton,
                                  *force_bounds(self.bounds, f_ce, f_pe, sample.fmax_N)).load
         return SampleStatics(self.problem(sample), arms, fixed, per_newton, f_ce, f_pe, strength)
+
+
+def _study_of(fields: dict[str, Any]) -> _Study:
+    """A :class:`_Study` unpickled: its model loaded by its reference where it was left out."""
+    if fields["model"] is None:
+        reference = fields["reference"]
+        fields["model"] = cached(("limbsim.studies.uncertainty.models", reference),
+                                 lambda: reference.load("Run the Monte Carlo without executor=, "
+                                                        "or save the model as an MJCF file."))
+    return _Study(**fields)
 
 
 def model_study(model: Model, distributions: ModelDistributions | None, *, samples: int, seed: int,
@@ -263,8 +287,16 @@ def model_study(model: Model, distributions: ModelDistributions | None, *, sampl
     perturbed_mujoco(model, change_from_named(names, table[0]))  # unknown names: one clear error now
     study = _Study(objective=objective, bounds=bounds, balanced=model.balanced, load_site=load_site,
                    load_direction=tuple(float(v) for v in load_direction), load_N=load_N,
-                   parameter_names=names, model=model)
+                   parameter_names=names, model=model, reference=_reference(model))
     return study, table, dists
+
+
+def _reference(model: Model) -> ModelReference | None:
+    """The model's reference, or None for a model that exists only in memory."""
+    try:
+        return ModelReference.of(model)
+    except ValueError:
+        return None
 
 
 def model_monte_carlo(model: Model, postures: Any, load_N: float, *, samples: int,
