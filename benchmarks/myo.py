@@ -26,7 +26,8 @@ same postures, loads and statics, and compared as ratios (these are measurements
 
 Times are the best of several repeats of the CPU time of the benchmark's thread
 (``time.thread_time``): everything runs on that one thread, so on an idle machine it equals the
-wall clock, and on a machine other jobs share it is not lengthened by them.
+wall clock, and on a machine other jobs share it is not lengthened by them. Each method is
+called untimed for 0.05 s first, then timed for at least its repeats and 0.1 s (``_best``).
 
 Models: myoElbow (``r_elbow_flex`` balanced, gravity only) and myoArm as in
 ``docs/myoarm_positions.md`` (``elbow_flexion_r``, ``pro_sup_r``, ``deviation_r``, ``flexion_r``
@@ -67,6 +68,9 @@ STAGES = ("mj_kinematics", "mj_tendon", "mj_transmission", "mj_fwdPosition", "mj
           "mj_fwdActuation", "mj_invConstraint", "check_forward", "mj_forward", "mj_inverse",
           "dense_actuator_moment", "coordinate_jacobian", "muscle_curves", "musculoskeletal_statics")
 BATCH_REPEATS = 5  # best of: batches
+WARMUP_S = 0.05  # untimed calls first: a process's first ~15 solves of a posture after its first
+#                  can take ~1.7x (seen here: best of 15 at 65 us, best of the next 2,000 at 37 us)
+MEASURE_S = 0.1  # and the timed calls go on for at least this long (CPU time)
 CLOCK = time.thread_time
 # CPU time of this thread [s]: the work's own time, which other jobs on a shared machine do not
 # lengthen (the wall clock does, by up to the machine's load over its cores); on an idle machine
@@ -161,13 +165,19 @@ def _solver(model, objective, backend, check):
 
 
 def _best(fn, repeats: int) -> float:
-    """The best wall-clock time of ``repeats`` calls of ``fn`` [s] (after one untimed call)."""
+    """The best CPU time of one call of ``fn`` [s], over at least ``repeats`` calls and
+    :data:`MEASURE_S` of calls, after :data:`WARMUP_S` of untimed calls (at least one): every
+    method gets the same windows, however long one call of it takes."""
+    started = CLOCK()
     fn()
-    best = math.inf
-    for _ in range(repeats):
+    while CLOCK() - started < WARMUP_S:
+        fn()
+    best, calls, started = math.inf, 0, CLOCK()
+    while calls < repeats or CLOCK() - started < MEASURE_S:
         t = CLOCK()
         fn()
         best = min(best, CLOCK() - t)
+        calls += 1
     return best
 
 
@@ -274,7 +284,8 @@ def run(batch: int, single_repeats: int) -> str:
               f"Newton kernels {'compiled by numba' if compiled else 'in numpy (no numba)'}. Ratios are of "
               "methods measured in this run on the same postures and statics; times are CPU time of the one thread "
               "that runs everything (`time.thread_time`; on an idle machine the wall clock is the same), the best of "
-              f"{single_repeats} repeats (one posture) or {BATCH_REPEATS} (batches). SLSQP works on F/F0 with the "
+              f"at least {single_repeats} repeats (one posture) or {BATCH_REPEATS} (batches) and of "
+              f"{MEASURE_S:g} s of calls, after {WARMUP_S:g} s of untimed calls. SLSQP works on F/F0 with the "
               f"objective scaled to order one and ftol {SLSQP_FTOL:g}: on forces in N it stops early "
               "(Σ(F/F0)²) or fails (Σσ³), on F/F0 it converges to the same optimum (*max |ΔF|* below).", "",
               "*End to end* is `MuJoCoMuscleSolver.solve`: the statics (MuJoCo at the posture: moment arms, "
@@ -333,8 +344,8 @@ def run(batch: int, single_repeats: int) -> str:
             ["| " + " | ".join(r) + " |" for r in rows] + [""]
 
     heads = [f"{_label(*key)} [µs]" for key in SOLVERS] + ["SLSQP loop [µs]"]
-    lines += ["## One posture, end to end", "", "`solver.solve(posture, loads)` of the first posture, best of "
-              f"{single_repeats}; *SLSQP / fast*: the SLSQP loop's time over the fast backend's, with and "
+    lines += ["## One posture, end to end", "", "`solver.solve(posture, loads)` of the first posture, best of at least "
+              f"{single_repeats} calls and {MEASURE_S:g} s; *SLSQP / fast*: the SLSQP loop's time over the fast backend's, with and "
               "without the check.", ""]
     lines += table(["model", "objective"] + heads + ["SLSQP / fast, check", "SLSQP / fast, no check"], single_rows)
     lines += [f"## A batch of {batch} postures, one after the other (one thread)", "",
