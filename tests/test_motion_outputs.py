@@ -188,6 +188,115 @@ def test_resume_with_other_settings_is_refused(arm26, tmp_path):
     assert redone.solved == (0, 1, 2, 3)
 
 
+def _edited_copy(tmp_path: Path) -> Path:
+    """A copy of Arm26's MJCF (its meshes linked beside it) that the test may edit."""
+    folder = tmp_path / "model"
+    folder.mkdir()
+    (folder / "Geometry").symlink_to(MODEL.parent / "Geometry")
+    copy = folder / MODEL.name
+    copy.write_text(MODEL.read_text(encoding="utf-8"), encoding="utf-8")
+    return copy
+
+
+def _edit_mass(path: Path) -> None:
+    text = path.read_text(encoding="utf-8")
+    assert text.count('mass="1.86457"') == 1  # the humerus
+    path.write_text(text.replace('mass="1.86457"', 'mass="1.9"'), encoding="utf-8")
+
+
+def test_resume_after_the_mjcf_changed_is_refused_naming_the_model(arm26, tmp_path):
+    """The parts record the model's fingerprint: the same file resumes every part, the same path
+    after an edit of one mass is refused (the parts were solved with another model), and
+    resume=False solves every chunk of the edited model."""
+    _, kin = arm26
+    path = _edited_copy(tmp_path)
+    out = tmp_path / "out"
+    first = solve_in_chunks(str(path), kin, solve=fake_solve, out_dir=out, chunk_frames=40)
+    assert first.solved == (0, 1, 2, 3)
+    same = solve_in_chunks(str(path), kin, solve=fake_solve, out_dir=out, chunk_frames=40,
+                           overwrite=True)
+    assert same.solved == () and same.path.read_bytes() == first.path.read_bytes()
+    _edit_mass(path)
+    with pytest.raises(MotionOutputError, match=r"\(changed: model_sha256\): .*"
+                                                r"arm26_cvt3_mj3.xml is not the model they were "
+                                                r"solved with"):
+        solve_in_chunks(str(path), kin, solve=fake_solve, out_dir=out, chunk_frames=40,
+                        overwrite=True)
+    redone = solve_in_chunks(str(path), kin, solve=fake_solve, out_dir=out, chunk_frames=40,
+                             overwrite=True, resume=False)
+    assert redone.solved == (0, 1, 2, 3)
+
+
+def test_parts_of_an_earlier_version_without_the_fingerprint_are_refused(arm26, tmp_path):
+    import json
+
+    _, kin = arm26
+    _run(kin, tmp_path)
+    manifest = tmp_path / "arm26.parts" / "settings.json"
+    record = json.loads(manifest.read_text(encoding="utf-8"))
+    del record["model_sha256"]
+    manifest.write_text(json.dumps(record), encoding="utf-8")
+    with pytest.raises(MotionOutputError, match="did not record the model's fingerprint"):
+        _run(kin, tmp_path)
+
+
+def test_a_loaded_model_on_an_executor_equals_its_path_in_this_process(arm26, tmp_path):
+    """A loaded Model given: the worker threads load it again by its reference and write the
+    bytes of the serial run of its path (the same settings record: a resume of either keeps the
+    other's parts)."""
+    model, kin = arm26
+    here = solve_in_chunks(str(MODEL), kin, solve=fake_solve, out_dir=tmp_path / "a",
+                           chunk_frames=30)
+    with ThreadPoolExecutor(2) as pool:
+        there = solve_in_chunks(model, kin, solve=fake_solve, out_dir=tmp_path / "b",
+                                chunk_frames=30, executor=pool)
+    assert there.solved == (0, 1, 2, 3, 4)
+    assert here.path.read_bytes() == there.path.read_bytes()
+    assert (tmp_path / "a" / "motion.parts" / "settings.json").read_bytes() == (
+        tmp_path / "b" / "motion.parts" / "settings.json").read_bytes()
+
+
+def test_a_spawned_worker_solves_the_model_of_its_reference(arm26, tmp_path):
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+
+    model, kin = arm26
+    here = solve_in_chunks(model, kin, solve=fake_solve, chunk_frames=60).dataset
+    with ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn")) as pool:
+        there = solve_in_chunks(model, kin, solve=fake_solve, chunk_frames=60,
+                                executor=pool).dataset
+    xr.testing.assert_identical(here, there)
+
+
+def test_a_worker_refuses_a_model_whose_file_changed_after_the_caller_loaded_it(arm26,
+                                                                                tmp_path):
+    _, kin = arm26
+    path = _edited_copy(tmp_path)
+    model = load_musculoskeletal(str(path))
+    _edit_mass(path)
+    with ThreadPoolExecutor(1) as pool, pytest.raises(
+            MotionChunksError, match=r"4 of 4 chunks did not finish \(chunk 0: ValueError: "
+                                     r".*arm26_cvt3_mj3.xml loads as another model"):
+        solve_in_chunks(model, kin, solve=fake_solve, out_dir=tmp_path / "out",
+                        chunk_frames=40, executor=pool)
+
+
+def test_a_model_in_memory_is_solved_here_and_refused_on_an_executor(arm26, tmp_path):
+    """A model from an MjSpec has no file a worker could load: it is solved in this process
+    (the same rows as its file's), and executor= is refused, saying what to do."""
+    from limbsim.mujoco_import import mujoco
+
+    model, kin = arm26
+    in_memory = load_musculoskeletal(mujoco.MjSpec.from_file(str(MODEL)))
+    here = solve_in_chunks(in_memory, kin, solve=fake_solve, chunk_frames=40).dataset
+    xr.testing.assert_equal(here, solve_in_chunks(model, kin, solve=fake_solve,
+                                                  chunk_frames=40).dataset)  # attrs: its settings
+    with ThreadPoolExecutor(1) as pool, pytest.raises(
+            ValueError, match=r"exists only in this process .*Save it as an MJCF file .*"
+                              r"or solve without executor="):
+        solve_in_chunks(in_memory, kin, solve=fake_solve, chunk_frames=40, executor=pool)
+
+
 def _failing_solve(model, kinematics, **options):
     if kinematics.time[0] > 0.5:
         raise RuntimeError("this chunk fails")

@@ -289,8 +289,8 @@ def _run(args: argparse.Namespace) -> int:
     try:
         with notes_on_stderr(COMMAND):
             result = motion_chunks.solve_in_chunks(
-                args.model, kin, solve=motion_chunks.solve_motion_frames, options=options,
-                load=load_generic_model, out_dir=out, name=name, chunk_frames=chunk,
+                model, kin, solve=motion_chunks.solve_motion_frames, options=options,
+                out_dir=out, name=name, chunk_frames=chunk,
                 resume=not args.no_resume, overwrite=args.force, executor=executor,
                 progress=args.progress, keep=KEPT)
     except motion_chunks.MotionChunksError as e:

@@ -5,17 +5,26 @@ pads and filters the record end to end), but each frame's force sharing needs on
 :func:`solve_in_chunks` takes the motion's :class:`~limbsim.motion.kinematics.Kinematics` (computed
 once, small: ``N x K`` numbers), cuts its frames into chunks of ``chunk_frames``, and solves each
 chunk with ``solve(model, kinematics_of_the_chunk, **options)``, in this process or on any
-``concurrent.futures.Executor`` (:mod:`limbsim.studies.executors`: a worker loads the model once per
-settings and keeps it). A chunk starts cold (the warm start across frames restarts at each chunk).
+``concurrent.futures.Executor``. A worker loads the model again by its
+:class:`~limbsim.model.reference.ModelReference` (its registered name or MJCF path, with its locked
+and balanced coordinates and added sites), once per process and thread
+(:mod:`limbsim.studies.executors`), and refuses it unless its fingerprint
+(:func:`~limbsim.model.reference.model_fingerprint`) is the caller's: a worker never solves a model
+whose MJCF changed since the run began. A model that exists only in memory (an ``MjSpec``, an
+``MjModel``, a model rebuilt after loading) is solved in this process; an executor is refused for
+it. A chunk starts cold (the warm start across frames restarts at each chunk).
 
 **On disk** (``out_dir``): each chunk is one netCDF3 part ``<out>/<name>.parts/part-<k>.nc`` with
 its checksum file ``part-<k>.nc.sha256`` (:mod:`limbsim.output.part_checksums`), written by the task that
 solved it; ``settings.json`` beside them records what was solved (the model, the solver and its
-options, the frames, a digest of the kinematics). A resumed run trusts a part only when its bytes
+options, the frames, a digest of the kinematics) and ``model_sha256``, the model's fingerprint
+(the compiled model: its MJCF and every file it includes). A resumed run trusts a part only when its bytes
 match its checksum, its ``limbsim_motion`` attribute is this run's settings digest and its times
 are exactly its chunk's frames; every other part is solved again, and one
 :class:`~limbsim.output.part_checksums.DamagedPartWarning` names them. A resume with other settings is
-refused, naming what changed.
+refused, naming what changed: after the model's MJCF changed, ``model_sha256`` (give another out
+folder, or ``resume=False`` to solve every chunk again). The parts of a limbsim from before the
+fingerprint was recorded are refused so once.
 
 **One file.** The parts are then joined into ``<out>/<name>.nc`` without holding more than one
 part in memory: netCDF3 stores the records of its unlimited dimension (``time``) one after the
@@ -44,7 +53,8 @@ from typing import Any
 import numpy as np
 
 from limbsim.studies.executors import cached, check_executor, executor_died, executor_width, run_in_order
-from limbsim.model.musculoskeletal import load_musculoskeletal
+from limbsim.model.loading import load_generic_model
+from limbsim.model.reference import ModelReference, model_fingerprint
 from limbsim.motion.kinematics import Kinematics
 from limbsim.motion.motion_outputs import MotionOutputError, check_motion_dataset, netcdf_bytes
 from limbsim.output.files import refuse_link, replace_whole
@@ -146,23 +156,33 @@ def _kinematics_digest(kin: Kinematics) -> str:
 
 @dataclasses.dataclass(frozen=True)
 class _Settings:
-    """What a chunk task needs besides its frames (picklable; the model is loaded by source)."""
+    """What a chunk task needs besides its frames (picklable: the model goes by its reference)."""
 
-    model: str  # a path or a name, as load_musculoskeletal takes it
-    load: Callable[[str], Any]  # source -> model (module-level, pickled by name)
+    model: ModelReference | None  # how a worker loads the model; None: in this process only
     solve: Callable[..., Any]  # (model, kinematics, **options) -> Dataset or .to_dataset()
     options: tuple[tuple[str, Any], ...]
     key: str  # the digest recorded in every part
 
 
 def _model(settings: _Settings) -> Any:
-    return cached(("limbsim.motion_chunks", settings.model, settings.load),
-                  lambda: settings.load(settings.model))
+    """The worker's model: loaded by its reference once per process and thread, checked by its
+    fingerprint."""
+    reference = settings.model
+    if reference is None:  # solve_in_chunks refuses an executor for such a model
+        raise ValueError("This chunk's model exists only in the caller's process; solve the "
+                         "motion without executor=.")
+    return cached(("limbsim.motion.motion_chunks", reference),
+                  lambda: reference.load("Solve the motion without executor= (--workers 1), or "
+                                         "restore the model's file as it was when the run "
+                                         "began."))
 
 
-def _solve_chunk(settings: _Settings, index: int, kin: Kinematics, part_dir: str | None) -> Any:
-    """Solve one chunk; write its part (and return its frame count), or return its Dataset."""
-    result = settings.solve(_model(settings), kin, **dict(settings.options))
+def _solve_chunk(settings: _Settings, index: int, kin: Kinematics, part_dir: str | None,
+                 model: Any = None) -> Any:
+    """Solve one chunk (with ``model``, in the caller's process; else the settings' model);
+    write its part (and return its frame count), or return its Dataset."""
+    result = settings.solve(_model(settings) if model is None else model, kin,
+                            **dict(settings.options))
     ds = result.to_dataset() if hasattr(result, "to_dataset") else result
     check_motion_dataset(ds, f"the solver's dataset of chunk {index}")
     if not np.array_equal(np.asarray(ds["time"].values, dtype=float), kin.time):
@@ -227,10 +247,51 @@ def _prepare(out_dir: Path, name: str, record: dict, resume: bool) -> Path:
             changed = sorted(k for k in set(have) | set(record) if have.get(k) != record.get(k))
             raise MotionOutputError(
                 f"{str(parts)!r} holds the parts of a run with other settings (changed: "
-                f"{', '.join(changed)}); give another out folder, or resume=False (--no-resume) to "
-                f"discard them.")
+                f"{', '.join(changed)}){_model_changed(have, record)}; give another out folder, "
+                f"or resume=False (--no-resume) to discard them.")
     replace_whole(manifest, json.dumps(record, indent=1).encode(), "The settings record")
     return parts
+
+
+def _model_changed(have: dict, record: dict) -> str:
+    """What a changed ``model_sha256`` means, for the refusal of a resume ('' if it did not)."""
+    if have.get("model_sha256") == record["model_sha256"]:
+        return ""
+    if "model_sha256" not in have:
+        return (": they were written by a limbsim that did not record the model's fingerprint, "
+                "so they cannot be checked against this model")
+    return (f": {record['model']} is not the model they were solved with (its MJCF or a file it "
+            f"includes changed since)")
+
+
+def _model_settings(model: Any, load: Callable[[str], Any], executor: Executor | None
+                    ) -> tuple[Any, ModelReference | None, dict]:
+    """(the loaded model, its reference or None, its entries of the settings record).
+
+    Raises:
+        ValueError: with an executor, a model that exists only in this process.
+    """
+    loaded = model if hasattr(model, "mj_model") else load(
+        os.fspath(model) if isinstance(model, os.PathLike) else model)
+    try:
+        reference: ModelReference | None = ModelReference.of(loaded)
+    except ValueError:
+        reference = None
+    if reference is None and executor is not None:
+        raise ValueError(f"executor= sends the model to workers, which load it again from its "
+                         f"file or name: {loaded.source} exists only in this process (an MjSpec, "
+                         f"an MjModel or a model rebuilt after loading). Save it as an MJCF file "
+                         f"(MjSpec.to_xml or mujoco.mj_saveLastXML) and pass its path, or solve "
+                         f"without executor=.")
+    if reference is not None:
+        entries = {"model": reference.source, "model_options": repr(reference.load_options),
+                   "model_sha256": reference.sha256}
+    else:
+        entries = {"model": str(loaded.source),
+                   "model_options": repr((("balanced", tuple(loaded.balanced)),
+                                          ("locked", tuple(loaded.locked)))),
+                   "model_sha256": model_fingerprint(loaded)}
+    return loaded, reference, entries
 
 
 def _kept(ds: Any, keep: Sequence[str]) -> Any:
@@ -327,7 +388,7 @@ def _join(parts: Path, key: str, starts: Sequence[int], kin: Kinematics, path: P
     return xr.concat(kept, dim="time", data_vars="minimal", coords="minimal")
 
 
-def solve_in_chunks(model_source: str, kinematics: Kinematics, *, solve: Callable[..., Any],
+def solve_in_chunks(model: Any, kinematics: Kinematics, *, solve: Callable[..., Any],
                     load: Callable[[str], Any] | None = None, options: dict | None = None,
                     out_dir: str | os.PathLike | None = None, name: str = "motion",
                     chunk_frames: int = CHUNK_FRAMES, resume: bool = True,
@@ -337,13 +398,16 @@ def solve_in_chunks(model_source: str, kinematics: Kinematics, *, solve: Callabl
     """Solve the frames of ``kinematics`` in chunks (see the module docstring).
 
     Args:
-        model_source: the model as :func:`limbsim.model.musculoskeletal.load_musculoskeletal` takes
-            it (a path or a name); each worker loads it once.
+        model: a loaded :class:`~limbsim.model.model.Model`, or what ``load`` reads in this
+            process (a path or a name; an ``MjSpec`` or ``MjModel``). Each worker loads it again by its
+            :class:`~limbsim.model.reference.ModelReference`, once, checked by its fingerprint; a
+            model that exists only in memory is solved in this process only.
         kinematics: the whole motion's filtered coordinates, speeds and accelerations.
         solve: ``solve(model, kinematics, **options)`` -> the Dataset (or an object with
             ``to_dataset()``) of those frames; a module-level function (executors pickle it by
             name).
-        load: ``load(model_source)`` -> the model (default ``load_musculoskeletal``).
+        load: ``load(path_or_name)`` -> the model, for a ``model`` given as a path or name
+            (default :func:`~limbsim.model.loading.load_generic_model`).
         options: keyword arguments of ``solve`` (picklable; part of the settings).
         out_dir: the folder of the parts and of ``<name>.nc``; None returns the Dataset.
         name: the file name's stem.
@@ -361,13 +425,15 @@ def solve_in_chunks(model_source: str, kinematics: Kinematics, *, solve: Callabl
         :class:`ChunkedMotion`.
 
     Raises:
-        MotionOutputError: a bad option or output folder, settings that differ from the parts'.
+        MotionOutputError: a bad option or output folder, settings that differ from the parts'
+            (the model's fingerprint among them).
+        ValueError: ``executor`` with a model that exists only in memory.
         MotionChunksError: some chunks failed (the others' parts are kept).
     """
     from tqdm import tqdm  # noqa: PLC0415
 
     if load is None:
-        load = load_musculoskeletal
+        load = load_generic_model
     if isinstance(chunk_frames, bool) or not isinstance(chunk_frames, (int, np.integer)) \
             or chunk_frames < 1:
         raise MotionOutputError(f"chunk_frames={chunk_frames!r}; give a whole number of frames "
@@ -377,9 +443,10 @@ def solve_in_chunks(model_source: str, kinematics: Kinematics, *, solve: Callabl
     if not isinstance(name, str) or not name or any(c in name for c in "/\\\0") \
             or name.startswith("."):
         raise MotionOutputError(f"name={name!r}; give a plain file name stem such as 'arm26'.")
+    loaded, reference, model_record = _model_settings(model, load, executor)
     options = dict(options or {})
     opts = tuple(sorted(options.items()))
-    record = {"model": str(model_source),
+    record = {**model_record,
               "solver": f"{getattr(solve, '__module__', '?')}.{getattr(solve, '__qualname__', '?')}",
               "options": {k: repr(v) if isinstance(v, (int, float, str, bool, type(None)))
                           else type(v).__name__ for k, v in opts},
@@ -387,7 +454,7 @@ def solve_in_chunks(model_source: str, kinematics: Kinematics, *, solve: Callabl
               "frames": kinematics.n_frames, "chunk_frames": int(chunk_frames),
               "kinematics_sha256": _kinematics_digest(kinematics)}
     key = _digest(json.dumps(record, sort_keys=True).encode())
-    settings = _Settings(model=str(model_source), load=load, solve=solve, options=opts, key=key)
+    settings = _Settings(model=reference, solve=solve, options=opts, key=key)
     n = kinematics.n_frames
     starts = list(range(0, n, int(chunk_frames)))
     bounds = [(a, starts[k + 1] if k + 1 < len(starts) else n) for k, a in enumerate(starts)]
@@ -429,7 +496,7 @@ def solve_in_chunks(model_source: str, kinematics: Kinematics, *, solve: Callabl
         if executor is None:
             for args in tasks:
                 try:
-                    value = _solve_chunk(*args)
+                    value = _solve_chunk(*args, model=loaded)
                 except Exception as e:  # noqa: BLE001  as on a worker: the other chunks go on
                     errors.append(f"chunk {args[1]}: {type(e).__name__}: {e}")
                     continue
