@@ -23,8 +23,8 @@ match its checksum, its ``limbsim_motion`` attribute is this run's settings dige
 are exactly its chunk's frames; every other part is solved again, and one
 :class:`~limbsim.output.part_checksums.DamagedPartWarning` names them. A resume with other settings is
 refused, naming what changed: after the model's MJCF changed, ``model_sha256`` (give another out
-folder, or ``resume=False`` to solve every chunk again). The parts of a limbsim from before the
-fingerprint was recorded are refused so once.
+folder, or ``resume=False`` to solve every chunk again). Parts written before limbsim recorded
+the fingerprint are refused once for that reason.
 
 **One file.** The parts are then joined into ``<out>/<name>.nc`` without holding more than one
 part in memory: netCDF3 stores the records of its unlimited dimension (``time``) one after the

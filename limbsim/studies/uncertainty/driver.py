@@ -13,8 +13,9 @@ activation: :func:`sample_row`) and stacks the samples into the fields of a
 A kind of model supplies only what differs: a :class:`SampleStudy` (frozen, picklable: it is
 sent with every task) with how one row of parameter values becomes the sample's model
 (:meth:`SampleStudy.sample_model`: a :class:`SampleModel`, the model with its moment-arm scale and
-muscle strengths), whose muscle curves it has (:meth:`SampleStudy.curves`), and the sample's statics at the postures under the Monte Carlo's
-load (:meth:`SampleStudy.sample_statics`, a :class:`SampleStatics`, made from ``sample_model``):
+muscle strengths), whose muscle curves it has (:meth:`SampleStudy.curves`), and the sample's
+statics at the postures under the Monte Carlo's load (:meth:`SampleStudy.sample_statics`, a
+:class:`SampleStatics`, made from ``sample_model``):
 
 * the paper arm (:mod:`limbsim.studies.uncertainty.study`): its perturbed model and statics-only
   model, the moment-arm scale on A, its Hill curves;
