@@ -511,7 +511,8 @@ def test_the_package_loads_no_pickles_or_code_and_imports_no_network_modules() -
                     problems.append(f"{name}:{node.lineno} calls {ast.unparse(func)}()")
                 # np.load refuses pickles unless allow_pickle is set (numpy >= 1.16.3; limbsim
                 # needs >= 1.26): absent or a literal False is safe, anything else is not.
-                if called == "load" and getattr(func.value, "id", "") == "np" and any(
+                if called == "load" and isinstance(func, ast.Attribute) and getattr(
+                        func.value, "id", "") == "np" and any(
                         k.arg == "allow_pickle" and getattr(k.value, "value", None) is not False
                         for k in node.keywords):
                     problems.append(f"{name}:{node.lineno} calls np.load with allow_pickle")
