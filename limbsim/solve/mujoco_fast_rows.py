@@ -192,27 +192,21 @@ class RowLoop:
         """Statics, force sharing, activations and (with ``check``) the closed-loop check of N
         checked configurations ``qpos_rows`` (N, nq) under the same site loads.
 
-        With ``one`` (a solve of one posture, whose solution copies what it keeps) the arrays
-        are a workspace the next call with ``one`` overwrites, and the row's
-        :class:`BalanceCheck` is kept in :attr:`FastRows.checks`.
+        With ``one`` (a solve of one posture by the Python loop, whose solution copies what it
+        keeps; the compiled loop solves one posture by :meth:`solve_one`) the arrays are a
+        workspace the next call with ``one`` overwrites, and the row's :class:`BalanceCheck` is
+        kept in :attr:`FastRows.checks`.
         """
         n = qpos_rows.shape[0]
         # the load's magnitude as the one-posture path's force sharing takes it
         total = float(sum(math.sqrt(sum(c * c for c in ld.force_N)) for ld in loads))
         work = self._workspace(n, one)
-        (lengths, active, passive, arms, terms, solved, activations, iterations, value, balance,
-         qacc, max_qacc, tension, states) = work
+        states = work[-1]
         checks: list[BalanceCheck | None] = [None] * n
         if self._compiled is not None:
             self._compiled(*self._head, *self._load_args(loads), total, self._jacp, bool(check),
                            *self._check_args, qpos_rows, *work)
             settled = states == SETTLED
-            if one and check and settled[0]:
-                checks[0] = _balance_check(
-                    coordinate_names=self.model.balanced, muscle_names=self.model.muscle_names,
-                    balance_Nm=balance[0].copy(), qacc=qacc[0].copy(),
-                    max_abs_qacc=float(max_qacc[0]), tension_N=tension[0].copy(),
-                    tolerance_Nm=BALANCE_TOL_NM)
         else:
             settled = self._python_loop(qpos_rows, loads, check, total, work, checks, one)
         return self._rows_of(work, settled, total, checks)

@@ -31,14 +31,17 @@ forward dynamics and inverse Newton-Euler pass):
 """
 
 from __future__ import annotations
+
 import dataclasses
 import math
 import sys
 import weakref
 from collections.abc import Mapping, Sequence
 from typing import Any
+
 import mujoco
 import numpy as np
+
 import limbsim.muscles.mujoco_muscle_compiled as _compiled
 from limbsim.statics.mechanics import PointLoad, Statics
 from limbsim.model.elements import dense_actuator_moment

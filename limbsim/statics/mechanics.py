@@ -20,10 +20,13 @@ equal to it). It owns the sign conventions, stated here once:
 """
 
 from __future__ import annotations
+
 import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Iterable, Sequence
+
 import numpy as np
+
 from limbsim.mujoco_import import mujoco  # MuJoCo's safe import (MUJOCO_GL care)
 from limbsim.model.model import Model
 
@@ -34,6 +37,7 @@ __all__ = ["BodyMoment", "PointLoad", "Statics", "StaticsSolver",
            "body_moment_torque", "dense_tendon_jacobian", "downward_load",
            "gravity_torque", "joint_rows", "mean_moment_arm", "moment_arm_matrix",
            "point_load_torque"]
+
 
 
 def _finite_vector(value, name: str, what: str) -> np.ndarray:
@@ -53,7 +57,7 @@ def _finite_vector(value, name: str, what: str) -> np.ndarray:
 @dataclass(frozen=True)
 class PointLoad:
     """An external force applied at a site, on every model (the paper's arm and any MuJoCo
-    model; ``PointLoad`` is this same class under the name MuJoCo models first had for it).
+    model; ``SiteLoad`` is this same class under the name MuJoCo models first had for it).
 
     Attributes:
         site: a site of the model, e.g. ``"hand_end"`` (the paper's arm) or ``"mc3_head_r"``
